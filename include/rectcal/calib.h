@@ -1,0 +1,192 @@
+/*
+ * rectcal/calib.h: calibration from views of one rectangle.
+ *
+ * The engine runs the paper's method (METHOD.md §5-§8: vanishing geometry,
+ * the linear solve for the intrinsics, the distortion alternation with
+ * Nelder-Mead, pose and aspect ratio) and, with RECTCAL_METHOD_REFINED, a
+ * joint refinement of every parameter started from the paper's result.
+ *
+ *   size_t n = rectcal_calib_size(max_views, max_points_per_side);
+ *   rectcal_calib_t *c = rectcal_calib_init(mem, n, max_views, max_points_per_side);
+ *   rectcal_calib_params_t p = rectcal_calib_params_default();
+ *   rectcal_calib_solve(c, &result, views, n_views, width, height, &p);
+ *
+ * All memory is the caller's: the engine lives in mem; the result is a
+ * plain struct; the views are read, never kept.
+ */
+#ifndef RECTCAL_CALIB_H
+#define RECTCAL_CALIB_H
+
+#include "rectcal/core.h"
+#include "rectcal/nm.h"
+
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+/* Two labellings times two roots of the two-view quadratic (METHOD.md §5). */
+#define RECTCAL_MAX_CANDIDATES 4
+
+typedef enum {
+    RECTCAL_METHOD_PAPER = 0, /* the paper's alternation only (METHOD.md §7) */
+    RECTCAL_METHOD_REFINED    /* paper, then the joint refinement */
+} rectcal_method_t;
+
+/* Why the paper's alternation stopped (JSON "stop_reason"). */
+#define RECTCAL_STOP_LIST(X)                                                    \
+    X(RECTCAL_STOP_NO_DISTORTION, "no_distortion") /* n_radial 0 or k fixed: one solve */ \
+    X(RECTCAL_STOP_RULE, "stop_rule")              /* eq. 55 fell below xi */          \
+    X(RECTCAL_STOP_ITERATIONS, "iterations")       /* the requested rounds were run */ \
+    X(RECTCAL_STOP_MAX_ROUNDS, "max_rounds")       /* the cap was hit first */
+
+#define RECTCAL_STOP_ENUM_(e, name) e,
+typedef enum { RECTCAL_STOP_LIST(RECTCAL_STOP_ENUM_) RECTCAL_STOP_COUNT } rectcal_stop_t;
+#undef RECTCAL_STOP_ENUM_
+
+const char *rectcal_stop_name(rectcal_stop_t s);
+
+/* Bits of rectcal_calib_params_t.fix_k. */
+#define RECTCAL_FIX_K1 1u
+#define RECTCAL_FIX_K2 2u
+
+/* One round of the alternation, for progress reports and tests. */
+typedef struct {
+    int round; /* 0 is the t = 0 solve with k = 0 */
+    rectcal_camera_t cam;
+    rectcal_distortion_t dist;
+    double aspect;
+    double change; /* the eq. 55 measure against the previous round; 0 at round 0 */
+    double cost;   /* straightness cost after the round (mean squared, px^2) */
+} rectcal_round_t;
+
+typedef void (*rectcal_round_fn)(const rectcal_round_t *round, void *ctx);
+
+typedef struct {
+    rectcal_method_t method; /* RECTCAL_METHOD_REFINED */
+
+    /* Pixel aspect lambda = dy/dx (METHOD.md §1). Known (the three-parameter
+     * model, 2+ views) or estimated (four-parameter model, 3+ views). */
+    int pixel_ratio_known; /* 1 */
+    double pixel_ratio;    /* lambda when known; 1 for square pixels */
+
+    int n_radial; /* radial terms of the correction model, 0..2; 2 */
+
+    /* The alternation (METHOD.md §7). iterations >= 0 runs exactly that
+     * many rounds after the t = 0 solve; -1 uses the stop rule (eq. 55)
+     *   (|c' - c| + |f' - f|) / (|c| + |f|) + |k' - k| / (|k| + stop_D) < stop_xi
+     * capped at max_rounds rounds. */
+    int iterations;   /* -1 */
+    int max_rounds;   /* 50 */
+    double stop_xi;   /* 1e-3, the paper's */
+    double stop_D;    /* 1, the paper's */
+
+    /* Vertex re-estimation (eqs. 53-54): each side split into this many
+     * segments when every segment has at least min_segment_points points,
+     * else one line per side. */
+    int vertex_segments;    /* 4 */
+    int min_segment_points; /* 4 */
+
+    rectcal_nm_params_t nm; /* step 0.05, xtol 1e-12, ftol 1e-15, 2000 evals */
+
+    /* What the user knows (0: unknown). */
+    double aspect;           /* |AB| / |BC| of the rectangle, > 0, or 0 */
+    int fix_principal_point; /* 1: use u0, v0 below */
+    double u0, v0;           /* pixels */
+    unsigned fix_k;          /* RECTCAL_FIX_K1 | RECTCAL_FIX_K2: use k below */
+    double k[RECTCAL_MAX_RADIAL];
+
+    /* Joint refinement (RECTCAL_METHOD_REFINED). */
+    int refine_max_iterations; /* Levenberg-Marquardt iterations; 50 */
+    double refine_loss_px;     /* robust loss scale in px (0: plain least squares); 0 */
+    double max_rel_sigma_f;    /* refuse (RECTCAL_ERR_UNDERDETERMINED) above this; 0.05 */
+    int force;                 /* 1: report a calibration even when underdetermined */
+
+    /* Optional progress callback, called after every round. */
+    rectcal_round_fn on_round;
+    void *on_round_ctx;
+} rectcal_calib_params_t;
+
+rectcal_calib_params_t rectcal_calib_params_default(void);
+
+typedef struct {
+    double fx, fy, u0, v0; /* pixels */
+    double k[RECTCAL_MAX_RADIAL];
+    double aspect, lambda;
+} rectcal_sigma_t;
+
+typedef struct {
+    int relabelled;        /* 1: labels shifted by one vertex to agree with view 0:
+                            * this view's A, B, C, D are read as B, C, D, A */
+    double rms_px;         /* rms distance of the points to their sides, distorted image */
+    double vertices[4][2]; /* A..D as estimated, distorted image, pixels */
+    int has_pose;
+    rectcal_pose_t pose;   /* in this view's (possibly relabelled) rectangle frame */
+    double tilt_deg;       /* angle between the rectangle's normal and the optical axis */
+} rectcal_view_result_t;
+
+typedef struct {
+    rectcal_camera_t cam;
+    rectcal_distortion_t dist;
+    double lambda;
+    double aspect;        /* |AB| / |BC| in view 0's labelling */
+    double rms_px;        /* straightness residual of this candidate */
+    unsigned relabelled;  /* bit i: view i relabelled in this candidate */
+} rectcal_candidate_t;
+
+typedef struct {
+    rectcal_status_t status;
+    int bad_view; /* the view the status is about, or -1 */
+    int bad_side; /* the side (0..3, AB..DA) or the pair (0: AB/CD, 1: BC/DA), or -1 */
+
+    rectcal_method_t method;
+    rectcal_camera_t cam;
+    double lambda;        /* dy/dx = fx/fy */
+    int lambda_estimated; /* 1 when the four-parameter model estimated it */
+    rectcal_distortion_t dist;
+    double aspect;        /* |AB| / |BC| (view 0's labelling) */
+    double C;             /* cos(2 alpha) = (1 - mu^2)/(1 + mu^2), METHOD.md §1 */
+
+    int iterations;       /* rounds of the alternation after t = 0 */
+    rectcal_stop_t stop_reason;
+    int refine_iterations;
+    double rms_px;        /* over all points of all views, distorted image */
+
+    int n_views;
+    rectcal_view_result_t views[RECTCAL_MAX_VIEWS];
+
+    int n_candidates; /* with RECTCAL_AMBIGUOUS */
+    rectcal_candidate_t candidates[RECTCAL_MAX_CANDIDATES];
+
+    int has_sigma;
+    rectcal_sigma_t sigma;  /* 1-sigma, 0 for fixed parameters */
+    double noise_px;        /* noise level estimated from the residuals */
+    double condition;       /* condition number of the scaled normal matrix */
+} rectcal_result_t;
+
+typedef struct rectcal_calib rectcal_calib_t;
+
+/* Bytes the engine needs for up to max_views views of up to
+ * max_points_per_side points on any side; 0 when out of range. */
+size_t rectcal_calib_size(int max_views, int max_points_per_side);
+
+/* Place the engine in mem (size bytes, any alignment). NULL when mem is
+ * NULL, too small, or the maxima are out of range. */
+rectcal_calib_t *rectcal_calib_init(void *mem, size_t size, int max_views,
+                                    int max_points_per_side);
+
+/*
+ * Calibrate from n_views views of one rectangle seen in width x height
+ * frames. Returns result->status: RECTCAL_OK; RECTCAL_AMBIGUOUS with every
+ * candidate in result->candidates; or an error with result->bad_view and
+ * bad_side naming what it is about. On error no numeric field is
+ * meaningful (they are zero, never NaN).
+ */
+rectcal_status_t rectcal_calib_solve(rectcal_calib_t *calib, rectcal_result_t *result,
+                                     const rectcal_view_t *views, int n_views, int width,
+                                     int height, const rectcal_calib_params_t *params);
+
+#ifdef __cplusplus
+}
+#endif
+
+#endif /* RECTCAL_CALIB_H */

@@ -1,0 +1,52 @@
+/*
+ * testutil.h: what every CMocka test here shares: the includes CMocka
+ * needs, comparisons with stated tolerances that print got and expected,
+ * and where the test data lives.
+ */
+#ifndef RECTCAL_TESTUTIL_H
+#define RECTCAL_TESTUTIL_H
+
+#include <math.h>
+#include <setjmp.h>
+#include <stdarg.h>
+#include <stddef.h>
+#include <stdint.h>
+#include <stdio.h>
+#include <stdlib.h>
+
+#include <cmocka.h>
+
+/* Tests run from the repository root (make check); RECTCAL_TESTDATA overrides. */
+static inline const char *testdata_dir(void)
+{
+    const char *d = getenv("RECTCAL_TESTDATA");
+    return d ? d : "tests/data";
+}
+
+/* |got - expected| <= tol, else fail with both values and the name. */
+#define assert_near(got, expected, tol, what)                                          \
+    do {                                                                               \
+        double g_ = (got), e_ = (expected), t_ = (tol);                                \
+        if (!(fabs(g_ - e_) <= t_))                                                    \
+            fail_msg("%s: got %.17g, expected %.17g (|diff| %.3g > tol %.3g)", (what), g_, \
+                     e_, fabs(g_ - e_), t_);                                            \
+    } while (0)
+
+/* Relative: |got - expected| <= tol * |expected|. */
+#define assert_rel(got, expected, tol, what)                                           \
+    do {                                                                               \
+        double g_ = (got), e_ = (expected), t_ = (tol);                                \
+        if (!(fabs(g_ - e_) <= t_ * fabs(e_)))                                         \
+            fail_msg("%s: got %.17g, expected %.17g (rel %.3g > tol %.3g)", (what), g_, e_, \
+                     fabs(g_ - e_) / fabs(e_), t_);                                     \
+    } while (0)
+
+#define assert_status(got, expected)                                                   \
+    do {                                                                               \
+        rectcal_status_t g_ = (got), e_ = (expected);                                  \
+        if (g_ != e_)                                                                  \
+            fail_msg("status: got %s, expected %s", rectcal_status_name(g_),             \
+                     rectcal_status_name(e_));                                         \
+    } while (0)
+
+#endif /* RECTCAL_TESTUTIL_H */
