@@ -1,0 +1,18 @@
+/*
+ * commands.h: the rectcal subcommands, listed once.
+ * X(name, function, one-line summary). Each cmd_<name>(argc, argv) lives
+ * in tools/cmd_<name>.c, gets argv[0] = its own name, prints exactly one
+ * JSON object on stdout (errors included), keeps human progress on
+ * stderr, and returns the process exit status (tool_exit.h).
+ */
+#ifndef RECTCAL_COMMANDS_H
+#define RECTCAL_COMMANDS_H
+
+#define RECTCAL_COMMAND_LIST(X) \
+    X(version, cmd_version, "print the version as JSON")
+
+#define RECTCAL_COMMAND_DECL_(name, fn, summary) int fn(int argc, char **argv);
+RECTCAL_COMMAND_LIST(RECTCAL_COMMAND_DECL_)
+#undef RECTCAL_COMMAND_DECL_
+
+#endif /* RECTCAL_COMMANDS_H */
