@@ -1,0 +1,391 @@
+/*
+ * test_atomic.c: the atomic file writer replaces a file whole or not at
+ * all: on every failing step (the writer, a real kernel write error, each
+ * durable system call, a missing or read-only directory) the previous
+ * file keeps its exact content, no temporary file is left behind, and the
+ * error names the step and the errno. The new file has mode 0644
+ * whatever the umask.
+ */
+#include "testutil.h"
+
+#include <dirent.h>
+#include <errno.h>
+#include <signal.h>
+#include <string.h>
+#include <sys/resource.h>
+#include <sys/stat.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include "atomic.h"
+
+static const char OLD[] = "the previous calibration\n";
+static const char NEW[] = "the new calibration, somewhat longer than the old one\n";
+
+typedef struct {
+    char dir[256];
+    char path[300];
+} fixture_t;
+
+static int setup(void **state)
+{
+    fixture_t *f = calloc(1, sizeof(*f));
+    const char *tmp = getenv("TMPDIR");
+    if (!f)
+        return -1;
+    snprintf(f->dir, sizeof(f->dir), "%s/rectcal-atomic-XXXXXX", tmp ? tmp : "/tmp");
+    if (!mkdtemp(f->dir))
+        return -1;
+    snprintf(f->path, sizeof(f->path), "%s/camera.json", f->dir);
+    *state = f;
+    return 0;
+}
+
+static int teardown(void **state)
+{
+    fixture_t *f = *state;
+    DIR *d = opendir(f->dir);
+    struct dirent *e;
+    char p[600];
+    chmod(f->dir, 0700);
+    while (d && (e = readdir(d))) {
+        if (strcmp(e->d_name, ".") == 0 || strcmp(e->d_name, "..") == 0)
+            continue;
+        snprintf(p, sizeof(p), "%s/%s", f->dir, e->d_name);
+        if (unlink(p) < 0)
+            rmdir(p);
+    }
+    if (d)
+        closedir(d);
+    rmdir(f->dir);
+    free(f);
+    return 0;
+}
+
+static void put_file(const char *path, const char *text)
+{
+    FILE *o = fopen(path, "w");
+    assert_non_null(o);
+    fputs(text, o);
+    assert_int_equal(fclose(o), 0);
+}
+
+static void assert_file_is(const char *path, const char *expected)
+{
+    char buf[512] = {0};
+    FILE *i = fopen(path, "r");
+    size_t n;
+    if (!i)
+        fail_msg("%s: cannot open: %s", path, strerror(errno));
+    n = fread(buf, 1, sizeof(buf) - 1, i);
+    fclose(i);
+    buf[n] = '\0';
+    if (strcmp(buf, expected) != 0)
+        fail_msg("%s: got \"%s\", expected \"%s\"", path, buf, expected);
+}
+
+/* Entries of dir other than . and .. */
+static int count_entries(const char *dir)
+{
+    DIR *d = opendir(dir);
+    struct dirent *e;
+    int n = 0;
+    assert_non_null(d);
+    while ((e = readdir(d)))
+        if (strcmp(e->d_name, ".") != 0 && strcmp(e->d_name, "..") != 0)
+            n++;
+    closedir(d);
+    return n;
+}
+
+static int write_new(FILE *out, void *ctx)
+{
+    (void)ctx;
+    fputs(NEW, out);
+    return 0;
+}
+
+static int write_half_then_fail(FILE *out, void *ctx)
+{
+    (void)ctx;
+    fputs("half of it", out);
+    return -ENOSPC;
+}
+
+/* Writes far more than RLIMIT_FSIZE allows (set by the caller). */
+static int write_large(FILE *out, void *ctx)
+{
+    int i;
+    (void)ctx;
+    for (i = 0; i < 4096; i++)
+        fputs("0123456789abcdef0123456789abcdef0123456789abcdef0123456789abcde\n", out);
+    return 0;
+}
+
+/* Old file intact, only it in the directory, error and step as expected. */
+static void assert_failed_cleanly(const fixture_t *f, int r, atomic_step_t step, atomic_step_t want,
+                                  int want_errno)
+{
+    if (r != -want_errno)
+        fail_msg("return: got %d (%s), expected -%d (%s)", r, strerror(-r), want_errno,
+                 strerror(want_errno));
+    if (step != want)
+        fail_msg("step: got \"%s\", expected \"%s\"", atomic_step_name(step),
+                 atomic_step_name(want));
+    assert_file_is(f->path, OLD);
+    assert_int_equal(count_entries(f->dir), 1);
+}
+
+static void writes_new_file_with_mode_0644_whatever_the_umask(void **state)
+{
+    fixture_t *f = *state;
+    struct stat st;
+    atomic_step_t step;
+    mode_t old = umask(077);
+    int r = atomic_write_file(f->path, write_new, NULL, &step);
+    umask(old);
+    assert_int_equal(r, 0);
+    assert_int_equal(step, ATOMIC_STEP_NONE);
+    assert_file_is(f->path, NEW);
+    assert_int_equal(stat(f->path, &st), 0);
+    if ((st.st_mode & 07777) != 0644)
+        fail_msg("mode: got %o, expected 644", (unsigned)(st.st_mode & 07777));
+    assert_int_equal(count_entries(f->dir), 1);
+}
+
+static void replaces_existing_file(void **state)
+{
+    fixture_t *f = *state;
+    put_file(f->path, OLD);
+    assert_int_equal(atomic_write_buffer(f->path, NEW, strlen(NEW), NULL), 0);
+    assert_file_is(f->path, NEW);
+    assert_int_equal(count_entries(f->dir), 1);
+}
+
+static void failing_writer_keeps_old_file(void **state)
+{
+    fixture_t *f = *state;
+    atomic_step_t step;
+    int r;
+    put_file(f->path, OLD);
+    r = atomic_write_file(f->path, write_half_then_fail, NULL, &step);
+    assert_failed_cleanly(f, r, step, ATOMIC_STEP_WRITE, ENOSPC);
+}
+
+/* A real write error from the kernel (EFBIG past RLIMIT_FSIZE), which the
+ * writer does not see: stdio reports it at the flush. Run in a child so
+ * the limit does not outlive the test. */
+static void kernel_write_error_keeps_old_file(void **state)
+{
+    fixture_t *f = *state;
+    pid_t pid;
+    int status;
+    put_file(f->path, OLD);
+    pid = fork();
+    assert_true(pid >= 0);
+    if (pid == 0) {
+        struct rlimit rl = {1000, 1000};
+        atomic_step_t step;
+        int r;
+        signal(SIGXFSZ, SIG_IGN);
+        if (setrlimit(RLIMIT_FSIZE, &rl) < 0)
+            _exit(10);
+        r = atomic_write_file(f->path, write_large, NULL, &step);
+        if (r != -EFBIG) {
+            fprintf(stderr, "child: got %d (%s), expected -EFBIG\n", r, strerror(-r));
+            _exit(11);
+        }
+        if (step != ATOMIC_STEP_WRITE && step != ATOMIC_STEP_FLUSH) {
+            fprintf(stderr, "child: step \"%s\", expected a write or flush\n",
+                    atomic_step_name(step));
+            _exit(12);
+        }
+        _exit(0);
+    }
+    assert_int_equal(waitpid(pid, &status, 0), pid);
+    assert_true(WIFEXITED(status));
+    assert_int_equal(WEXITSTATUS(status), 0);
+    assert_file_is(f->path, OLD);
+    assert_int_equal(count_entries(f->dir), 1);
+}
+
+/* ---- injected system-call failures -------------------------------------- */
+
+static int fsync_calls, fail_fsync_call;
+
+static int fail_fchmod(int fd, unsigned mode)
+{
+    (void)fd;
+    (void)mode;
+    errno = EPERM;
+    return -1;
+}
+
+/* Fails the fail_fsync_call-th fsync (1: the file, 2: the directory). */
+static int counting_fsync(int fd)
+{
+    if (++fsync_calls == fail_fsync_call) {
+        errno = EIO;
+        return -1;
+    }
+    return fsync(fd);
+}
+
+static int fail_close(int fd)
+{
+    close(fd);
+    errno = EIO;
+    return -1;
+}
+
+static int fail_rename(const char *from, const char *to)
+{
+    (void)from;
+    (void)to;
+    errno = EXDEV;
+    return -1;
+}
+
+static void each_failing_system_call_keeps_old_file(void **state)
+{
+    fixture_t *f = *state;
+    struct {
+        atomic_sys_t sys;
+        atomic_step_t step;
+        int err;
+    } cases[] = {
+        {{fail_fchmod, NULL, NULL, NULL}, ATOMIC_STEP_CHMOD, EPERM},
+        {{NULL, counting_fsync, NULL, NULL}, ATOMIC_STEP_FSYNC, EIO},
+        {{NULL, NULL, fail_close, NULL}, ATOMIC_STEP_CLOSE, EIO},
+        {{NULL, NULL, NULL, fail_rename}, ATOMIC_STEP_RENAME, EXDEV},
+    };
+    size_t i;
+    for (i = 0; i < sizeof(cases) / sizeof(cases[0]); i++) {
+        atomic_step_t step;
+        int r;
+        put_file(f->path, OLD);
+        fsync_calls = 0;
+        fail_fsync_call = 1;
+        r = atomic_write_file_sys(f->path, 0644, write_new, NULL, &step, &cases[i].sys);
+        print_message("case %zu: %s -> %d\n", i, atomic_step_name(step), r);
+        assert_failed_cleanly(f, r, step, cases[i].step, cases[i].err);
+    }
+}
+
+/* The directory fsync comes after the rename: the new file is in place,
+ * and the caller still hears that it may not be durable. */
+static void directory_fsync_failure_is_reported_after_the_rename(void **state)
+{
+    fixture_t *f = *state;
+    atomic_sys_t sys = {NULL, counting_fsync, NULL, NULL};
+    atomic_step_t step;
+    int r;
+    put_file(f->path, OLD);
+    fsync_calls = 0;
+    fail_fsync_call = 2;
+    r = atomic_write_file_sys(f->path, 0644, write_new, NULL, &step, &sys);
+    assert_int_equal(r, -EIO);
+    assert_int_equal(step, ATOMIC_STEP_FSYNC_DIR);
+    assert_file_is(f->path, NEW);
+    assert_int_equal(count_entries(f->dir), 1);
+}
+
+/* ---- real failures -------------------------------------------------------- */
+
+static void missing_directory_fails_at_create(void **state)
+{
+    fixture_t *f = *state;
+    char p[400];
+    atomic_step_t step;
+    int r;
+    snprintf(p, sizeof(p), "%s/no-such-dir/camera.json", f->dir);
+    r = atomic_write_file(p, write_new, NULL, &step);
+    assert_int_equal(r, -ENOENT);
+    assert_int_equal(step, ATOMIC_STEP_CREATE);
+    assert_int_equal(count_entries(f->dir), 0);
+}
+
+static void rename_onto_a_directory_fails_and_removes_temp(void **state)
+{
+    fixture_t *f = *state;
+    char inner[400];
+    atomic_step_t step;
+    int r;
+    assert_int_equal(mkdir(f->path, 0755), 0);
+    snprintf(inner, sizeof(inner), "%s/keep", f->path);
+    put_file(inner, OLD); /* non-empty, so rename cannot replace it */
+    r = atomic_write_file(f->path, write_new, NULL, &step);
+    if (r != -EISDIR && r != -ENOTEMPTY && r != -EEXIST)
+        fail_msg("got %d (%s), expected -EISDIR", r, strerror(-r));
+    assert_int_equal(step, ATOMIC_STEP_RENAME);
+    assert_file_is(inner, OLD);
+    assert_int_equal(count_entries(f->dir), 1);
+    unlink(inner);
+}
+
+/* A read-only directory. root ignores directory permissions, so as root
+ * the attempt runs in a child that has given up root (uid/gid 65534). */
+static void read_only_directory_keeps_old_file(void **state)
+{
+    fixture_t *f = *state;
+    pid_t pid;
+    int status;
+    put_file(f->path, OLD);
+    assert_int_equal(chmod(f->path, 0644), 0);
+    assert_int_equal(chmod(f->dir, 0555), 0);
+    pid = fork();
+    assert_true(pid >= 0);
+    if (pid == 0) {
+        atomic_step_t step;
+        int r;
+        if (geteuid() == 0 && (setgid(65534) < 0 || setuid(65534) < 0))
+            _exit(10);
+        r = atomic_write_file(f->path, write_new, NULL, &step);
+        if (r != -EACCES || step != ATOMIC_STEP_CREATE) {
+            fprintf(stderr, "child: got %d (%s) at \"%s\", expected -EACCES at create\n", r,
+                    strerror(-r), atomic_step_name(step));
+            _exit(11);
+        }
+        _exit(0);
+    }
+    assert_int_equal(waitpid(pid, &status, 0), pid);
+    chmod(f->dir, 0700);
+    assert_true(WIFEXITED(status));
+    assert_int_equal(WEXITSTATUS(status), 0);
+    assert_file_is(f->path, OLD);
+    assert_int_equal(count_entries(f->dir), 1);
+}
+
+static void bad_arguments_are_refused(void **state)
+{
+    fixture_t *f = *state;
+    char p[400];
+    atomic_step_t step;
+    (void)f;
+    assert_int_equal(atomic_write_file(NULL, write_new, NULL, &step), -EINVAL);
+    assert_int_equal(step, ATOMIC_STEP_ARGUMENT);
+    assert_int_equal(atomic_write_file("x.json", NULL, NULL, &step), -EINVAL);
+    snprintf(p, sizeof(p), "%s/", f->dir);
+    assert_int_equal(atomic_write_file(p, write_new, NULL, &step), -EISDIR);
+    assert_string_equal(atomic_step_name(ATOMIC_STEP_FSYNC_DIR), "fsync the directory");
+}
+
+int main(void)
+{
+    const struct CMUnitTest tests[] = {
+        cmocka_unit_test_setup_teardown(writes_new_file_with_mode_0644_whatever_the_umask, setup,
+                                        teardown),
+        cmocka_unit_test_setup_teardown(replaces_existing_file, setup, teardown),
+        cmocka_unit_test_setup_teardown(failing_writer_keeps_old_file, setup, teardown),
+        cmocka_unit_test_setup_teardown(kernel_write_error_keeps_old_file, setup, teardown),
+        cmocka_unit_test_setup_teardown(each_failing_system_call_keeps_old_file, setup, teardown),
+        cmocka_unit_test_setup_teardown(directory_fsync_failure_is_reported_after_the_rename,
+                                        setup, teardown),
+        cmocka_unit_test_setup_teardown(missing_directory_fails_at_create, setup, teardown),
+        cmocka_unit_test_setup_teardown(rename_onto_a_directory_fails_and_removes_temp, setup,
+                                        teardown),
+        cmocka_unit_test_setup_teardown(read_only_directory_keeps_old_file, setup, teardown),
+        cmocka_unit_test_setup_teardown(bad_arguments_are_refused, setup, teardown),
+    };
+    return cmocka_run_group_tests(tests, NULL, NULL);
+}

@@ -1,0 +1,77 @@
+/*
+ * atomic.h: replace a file atomically, so a reader (or a crash, or a full
+ * disk) never sees a half-written calibration.
+ *
+ *   1. create a temporary file in the target's directory (".NAME.XXXXXX",
+ *      so it is on the same file system and hidden from globs),
+ *   2. hand it to the caller's writer as a FILE*, then flush and check,
+ *   3. fchmod 0644 (independent of the umask), fsync, close,
+ *   4. rename it over the target,
+ *   5. fsync the directory, so the rename itself is durable.
+ *
+ * On a failure in steps 1-4 the previous file (if any) is left exactly as
+ * it was and the temporary file is removed. A failure in step 5 happens
+ * after the rename: the new file is in place but its durability is not
+ * guaranteed; it is still reported as an error.
+ *
+ * Every function returns 0 or -errno, and names the failing step through
+ * *failed (atomic_step_name() gives the words for a log line, e.g.
+ * "cannot write out/camera.json: fsync the temporary file: No space left
+ * on device"). Not thread-safe with respect to the process umask or cwd
+ * changing underneath; otherwise reentrant.
+ */
+#ifndef RECTCAL_ATOMIC_H
+#define RECTCAL_ATOMIC_H
+
+#include <stdio.h>
+
+/* The steps, in order. X(ENUM, words for a message) */
+#define ATOMIC_STEP_LIST(X)                                        \
+    X(ATOMIC_STEP_NONE, "no step")                                 \
+    X(ATOMIC_STEP_ARGUMENT, "check the arguments")                 \
+    X(ATOMIC_STEP_CREATE, "create the temporary file")             \
+    X(ATOMIC_STEP_WRITE, "write the temporary file")               \
+    X(ATOMIC_STEP_FLUSH, "flush the temporary file")               \
+    X(ATOMIC_STEP_CHMOD, "set the mode of the temporary file")     \
+    X(ATOMIC_STEP_FSYNC, "fsync the temporary file")               \
+    X(ATOMIC_STEP_CLOSE, "close the temporary file")               \
+    X(ATOMIC_STEP_RENAME, "rename the temporary file over the target") \
+    X(ATOMIC_STEP_OPEN_DIR, "open the directory")                  \
+    X(ATOMIC_STEP_FSYNC_DIR, "fsync the directory")
+
+#define ATOMIC_STEP_ENUM_(e, words) e,
+typedef enum { ATOMIC_STEP_LIST(ATOMIC_STEP_ENUM_) ATOMIC_STEP_COUNT } atomic_step_t;
+#undef ATOMIC_STEP_ENUM_
+
+const char *atomic_step_name(atomic_step_t step);
+
+/*
+ * The caller's writer: writes the whole content to out and returns 0, or
+ * a negative errno (-EIO when it has nothing better) to abandon the write.
+ * Stream errors it does not notice itself (ferror, a failing flush, e.g.
+ * ENOSPC) are caught after it returns.
+ */
+typedef int (*atomic_writer_fn)(FILE *out, void *ctx);
+
+/*
+ * The system calls the durable steps use, so fault tests can fail any one
+ * of them. NULL members (or a NULL table) mean the real call.
+ */
+typedef struct {
+    int (*fchmod)(int fd, unsigned mode);
+    int (*fsync)(int fd);
+    int (*close)(int fd);
+    int (*rename)(const char *from, const char *to);
+} atomic_sys_t;
+
+/* Replace path with what write() produces, mode 0644. */
+int atomic_write_file(const char *path, atomic_writer_fn write, void *ctx, atomic_step_t *failed);
+
+/* The same with a system-call table (tests) and an explicit mode. */
+int atomic_write_file_sys(const char *path, unsigned mode, atomic_writer_fn write, void *ctx,
+                          atomic_step_t *failed, const atomic_sys_t *sys);
+
+/* Convenience: replace path with len bytes of data. */
+int atomic_write_buffer(const char *path, const void *data, size_t len, atomic_step_t *failed);
+
+#endif /* RECTCAL_ATOMIC_H */
