@@ -196,7 +196,7 @@ static void points_are_two_c_locale_numbers(void **state)
         {HEAD "view a\nside AB 2\n@1e 2\n", "not a finite"},
         {HEAD "view a\nside AB 2\n@. 2\n", "not a finite"},
         {HEAD "view a\nside AB 2\n@1 2e+\n", "'2e+'"},
-        {HEAD "view a\nside AB 2\n@1 2 3\n", "expected a point 'u v' (two numbers)"},
+        {HEAD "view a\nside AB 2\n@1 2 3\n", "expected a point 'u v' (two numbers, one point per line)"},
         {HEAD "view a\nside AB 2\n@1\n", "expected a point 'u v'"},
         {HEAD "view a\nside AB 2\n@1 2 # a trailing comment\n", "expected a point"},
         {HEAD "@12 3\n", "a point outside any side"},
