@@ -601,7 +601,7 @@ static void unwritable_path_fails_and_leaves_nothing(void **state)
     assert_non_null(strstr(err, "/nonexistent/dir/x.png"));
     expect_status(image_write(tmpdir, IMAGE_FORMAT_PNG, &a, 0, err, sizeof(err)),
                   IMAGE_ERR_WRITE, err, "onto a directory");
-    snprintf(cmd, sizeof(cmd), "test -z \"$(ls '%s' | grep tmp)\"", tmpdir);
+    snprintf(cmd, sizeof(cmd), "test -z \"$(ls -A '%s' | grep -e '^\\.' -e tmp)\"", tmpdir);
     assert_int_equal(system(cmd), 0);
     tmp_path(path, sizeof(path), "q.jpg");
     expect_status(image_write(path, IMAGE_FORMAT_JPEG, &a, 101, err, sizeof(err)),

@@ -10,6 +10,8 @@
  */
 #include "image.h"
 
+#include "atomic.h"
+
 #include <errno.h>
 #include <limits.h>
 #include <setjmp.h>
@@ -18,7 +20,6 @@
 #include <stdlib.h>
 #include <string.h>
 #include <strings.h>
-#include <unistd.h>
 
 #include <jpeglib.h> /* before jerror.h: its message list depends on jconfig.h */
 #include <jerror.h>
@@ -862,33 +863,19 @@ image_status_t image_write(const char *path, image_format_t fmt, const image_t *
 {
     uint8_t *bytes = NULL;
     size_t len = 0;
-    char tmp[4096];
-    FILE *f;
+    atomic_step_t step = ATOMIC_STEP_NONE;
     image_status_t st;
-    int ok;
+    int rc;
 
     if (!path)
         return fail(IMAGE_ERR_ARGUMENT, err, err_size, NULL, "null path");
     st = image_encode(&bytes, &len, fmt, img, quality, err, err_size);
     if (st != IMAGE_OK)
         return st;
-    if ((size_t)snprintf(tmp, sizeof(tmp), "%s.tmp.%ld", path, (long)getpid()) >= sizeof(tmp)) {
-        free(bytes);
-        return fail(IMAGE_ERR_ARGUMENT, err, err_size, path, "path too long");
-    }
-    f = fopen(tmp, "wb");
-    if (!f) {
-        int e = errno;
-        free(bytes);
-        return fail(IMAGE_ERR_WRITE, err, err_size, path, "%s", strerror(e));
-    }
-    ok = fwrite(bytes, 1, len, f) == len;
-    ok = (fclose(f) == 0) && ok;
+    rc = atomic_write_buffer(path, bytes, len, &step);
     free(bytes);
-    if (!ok || rename(tmp, path) != 0) {
-        int e = errno;
-        remove(tmp);
-        return fail(IMAGE_ERR_WRITE, err, err_size, path, "%s", strerror(e));
-    }
+    if (rc != 0)
+        return fail(IMAGE_ERR_WRITE, err, err_size, path, "%s: %s", atomic_step_name(step),
+                    strerror(-rc));
     return IMAGE_OK;
 }

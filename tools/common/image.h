@@ -130,8 +130,9 @@ image_status_t image_jpeg_decode_gray(uint8_t *dst, size_t dst_size, size_t stri
 /*
  * Writes img (gray or RGB) to path in fmt. quality 1..100 is used by JPEG
  * only (pass 0 for the default, 90). PNM writes P5 for gray and P6 for RGB.
- * The file is written under a temporary name and renamed, so a reader
- * never sees half an image; on failure nothing is left behind.
+ * The file is replaced atomically (atomic.h: temporary file, fsync,
+ * rename, mode 0644), so a reader never sees half an image; on failure
+ * nothing is left behind.
  */
 image_status_t image_write(const char *path, image_format_t fmt, const image_t *img, int quality,
                            char *err, size_t err_size);
