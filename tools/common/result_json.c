@@ -1,0 +1,339 @@
+/*
+ * result_json.c: rectcal_result_t as "rectcal-result 1" JSON (result_json.h).
+ *
+ * The object is written section by section (RESULT_JSON_SECTIONS); each
+ * section decides for itself which statuses it applies to. Numbers go
+ * through json_kv_num / json_kv_nums, which drop a non-finite value's key,
+ * so the output never holds NaN or Inf whatever the struct contains.
+ */
+#include "result_json.h"
+
+#include <errno.h>
+#include <math.h>
+#include <string.h>
+
+static const char *const side_names[4] = {"AB", "BC", "CD", "DA"};
+static const char *const pair_names[2] = {"AB/CD", "BC/DA"};
+
+const char *result_json_method_name(rectcal_method_t m)
+{
+    switch (m) {
+    case RECTCAL_METHOD_PAPER: return "paper";
+    case RECTCAL_METHOD_REFINED: return "refined";
+    }
+    return NULL;
+}
+
+#define STOP_NAME_(e, name) name,
+static const char *const stop_names[] = {RECTCAL_STOP_LIST(STOP_NAME_)};
+#undef STOP_NAME_
+
+const char *result_json_stop_name(rectcal_stop_t s)
+{
+    if ((int)s < 0 || (int)s >= (int)RECTCAL_STOP_COUNT)
+        return "unknown";
+    return stop_names[s];
+}
+
+const char *result_json_view_name(char *buf, size_t size, const result_json_info_t *info, int i)
+{
+    if (info && info->view_names && i >= 0 && i < info->n_names && info->view_names[i])
+        return info->view_names[i];
+    snprintf(buf, size, "%d", i + 1);
+    return buf;
+}
+
+/* Statuses whose bad_side names an opposite pair (calib.h), not a side. */
+static int side_is_pair(rectcal_status_t s)
+{
+    return s == RECTCAL_ERR_PARALLEL_SIDES;
+}
+
+static const char *bad_side_name(const rectcal_result_t *r)
+{
+    if (side_is_pair(r->status))
+        return r->bad_side >= 0 && r->bad_side < 2 ? pair_names[r->bad_side] : NULL;
+    return r->bad_side >= 0 && r->bad_side < 4 ? side_names[r->bad_side] : NULL;
+}
+
+void result_json_message(char *buf, size_t size, const rectcal_result_t *r,
+                         const result_json_info_t *info)
+{
+    char num[16];
+    const char *side = bad_side_name(r);
+    size_t n = 0;
+    if (info && info->message) {
+        snprintf(buf, size, "%s", info->message);
+        return;
+    }
+    if (r->status == RECTCAL_OK) {
+        snprintf(buf, size, "calibrated from %d views", r->n_views);
+        return;
+    }
+    if (r->status == RECTCAL_AMBIGUOUS) {
+        snprintf(buf, size, "%d candidate calibrations: %s", r->n_candidates,
+                 rectcal_status_str(r->status));
+        return;
+    }
+    buf[0] = '\0';
+    if (r->bad_view >= 0) {
+        int k = snprintf(buf, size, "view %s: ", result_json_view_name(num, sizeof(num), info,
+                                                                        r->bad_view));
+        n = k > 0 && (size_t)k < size ? (size_t)k : 0;
+    }
+    if (r->status == RECTCAL_ERR_PARALLEL_SIDES && side) {
+        /* The library's words name no side; with the pair known, say which. */
+        snprintf(buf + n, size - n,
+                 "sides %.2s and %.2s are parallel in the image (a fronto-parallel view); tilt "
+                 "the rectangle by 20 degrees or more",
+                 side, side + 3);
+        return;
+    }
+    if (side) {
+        int k = snprintf(buf + n, size - n, "side %s: ", side);
+        n += k > 0 && (size_t)k < size - n ? (size_t)k : 0;
+    }
+    snprintf(buf + n, size - n, "%s", rectcal_status_str(r->status));
+}
+
+/* ---- sections ------------------------------------------------------------ */
+
+typedef void (*section_fn)(json_writer_t *w, const rectcal_result_t *r,
+                           const result_json_info_t *info);
+
+static int is_ok(const rectcal_result_t *r)
+{
+    return r->status == RECTCAL_OK;
+}
+
+/* format, status, message, the error's view and side, image, method */
+static void section_header(json_writer_t *w, const rectcal_result_t *r,
+                           const result_json_info_t *info)
+{
+    char msg[768], num[16];
+    const char *method = result_json_method_name(r->method);
+    json_kv_str(w, "format", RESULT_JSON_FORMAT);
+    json_kv_str(w, "status", rectcal_status_name(r->status));
+    result_json_message(msg, sizeof(msg), r, info);
+    json_kv_str(w, "message", msg);
+    if (!is_ok(r) && r->status != RECTCAL_AMBIGUOUS) {
+        if (r->bad_view >= 0)
+            json_kv_str(w, "view", result_json_view_name(num, sizeof(num), info, r->bad_view));
+        if (bad_side_name(r))
+            json_kv_str(w, "side", bad_side_name(r));
+    }
+    if (info && info->width > 0 && info->height > 0) {
+        json_key(w, "image");
+        json_begin_array(w);
+        json_int(w, info->width);
+        json_int(w, info->height);
+        json_end_array(w);
+    }
+    if (method)
+        json_kv_str(w, "method", method);
+}
+
+/* fx, fy, u0, v0, lambda, lambda_estimated, k, aspect, rms */
+static void section_intrinsics(json_writer_t *w, const rectcal_result_t *r,
+                               const result_json_info_t *info)
+{
+    int q = r->dist.n;
+    (void)info;
+    if (!is_ok(r))
+        return;
+    json_kv_num(w, "fx", r->cam.fx);
+    json_kv_num(w, "fy", r->cam.fy);
+    json_kv_num(w, "u0", r->cam.u0);
+    json_kv_num(w, "v0", r->cam.v0);
+    json_kv_num(w, "lambda", r->lambda);
+    json_kv_bool(w, "lambda_estimated", r->lambda_estimated);
+    if (q >= 0 && q <= RECTCAL_MAX_RADIAL)
+        json_kv_nums(w, "k", r->dist.k, q);
+    json_kv_num(w, "aspect", r->aspect);
+    json_kv_num(w, "rms", r->rms_px);
+}
+
+/* iterations, stop_reason, refine_iterations */
+static void section_iterations(json_writer_t *w, const rectcal_result_t *r,
+                               const result_json_info_t *info)
+{
+    (void)info;
+    if (!is_ok(r))
+        return;
+    json_kv_int(w, "iterations", r->iterations);
+    json_kv_str(w, "stop_reason", result_json_stop_name(r->stop_reason));
+    if (r->method == RECTCAL_METHOD_REFINED)
+        json_kv_int(w, "refine_iterations", r->refine_iterations);
+}
+
+static int all_finite(const double *v, int n)
+{
+    int i;
+    for (i = 0; i < n; i++)
+        if (!isfinite(v[i]))
+            return 0;
+    return 1;
+}
+
+/* [u, v] of finite numbers */
+static void pair(json_writer_t *w, const double p[2])
+{
+    json_begin_array(w);
+    json_double(w, p[0]);
+    json_double(w, p[1]);
+    json_end_array(w);
+}
+
+static void write_view(json_writer_t *w, const rectcal_result_t *r, const result_json_info_t *info,
+                       int i)
+{
+    const rectcal_view_result_t *v = &r->views[i];
+    char num[16];
+    int j;
+    json_begin_object(w);
+    json_kv_str(w, "name", result_json_view_name(num, sizeof(num), info, i));
+    if (is_ok(r)) {
+        json_kv_bool(w, "relabelled", v->relabelled);
+        json_kv_num(w, "rms", v->rms_px);
+        if (all_finite(&v->vertices[0][0], 8)) {
+            json_key(w, "vertices");
+            json_begin_array(w);
+            for (j = 0; j < 4; j++)
+                pair(w, v->vertices[j]);
+            json_end_array(w);
+        }
+        if (v->has_pose && all_finite(v->pose.R_cam_rect, 9) && all_finite(v->pose.T_cam_rect, 3)) {
+            json_kv_num(w, "tilt_deg", v->tilt_deg);
+            json_key(w, "pose");
+            json_begin_object(w);
+            json_kv_nums(w, "R_cam_rect", v->pose.R_cam_rect, 9);
+            json_kv_nums(w, "T_cam_rect", v->pose.T_cam_rect, 3);
+            json_end_object(w);
+        }
+    }
+    json_end_object(w);
+}
+
+/* views: one per input view, when the result says how many there were */
+static void section_views(json_writer_t *w, const rectcal_result_t *r,
+                          const result_json_info_t *info)
+{
+    int i, n = r->n_views;
+    if (n <= 0 && info)
+        n = info->n_names; /* an error before the solve counted the views */
+    if (n <= 0)
+        return;
+    if (n > RECTCAL_MAX_VIEWS)
+        n = RECTCAL_MAX_VIEWS;
+    json_key(w, "views");
+    json_begin_array(w);
+    for (i = 0; i < n; i++) {
+        if (i < r->n_views)
+            write_view(w, r, info, i);
+        else {
+            char num[16];
+            json_begin_object(w);
+            json_kv_str(w, "name", result_json_view_name(num, sizeof(num), info, i));
+            json_end_object(w);
+        }
+    }
+    json_end_array(w);
+}
+
+/* candidates: every calibration the views admit, with "ambiguous" */
+static void section_candidates(json_writer_t *w, const rectcal_result_t *r,
+                               const result_json_info_t *info)
+{
+    int i, j, n = r->n_candidates;
+    if (r->status != RECTCAL_AMBIGUOUS)
+        return;
+    if (n < 0)
+        n = 0;
+    if (n > RECTCAL_MAX_CANDIDATES)
+        n = RECTCAL_MAX_CANDIDATES;
+    json_key(w, "candidates");
+    json_begin_array(w);
+    for (i = 0; i < n; i++) {
+        const rectcal_candidate_t *c = &r->candidates[i];
+        json_begin_object(w);
+        json_kv_num(w, "fx", c->cam.fx);
+        json_kv_num(w, "fy", c->cam.fy);
+        json_kv_num(w, "u0", c->cam.u0);
+        json_kv_num(w, "v0", c->cam.v0);
+        json_kv_num(w, "lambda", c->lambda);
+        if (c->dist.n >= 0 && c->dist.n <= RECTCAL_MAX_RADIAL)
+            json_kv_nums(w, "k", c->dist.k, c->dist.n);
+        json_kv_num(w, "aspect", c->aspect);
+        json_kv_num(w, "rms", c->rms_px);
+        json_key(w, "relabelled");
+        json_begin_array(w);
+        for (j = 0; j < r->n_views && j < RECTCAL_MAX_VIEWS; j++)
+            if (c->relabelled & (1u << j)) {
+                char num[16];
+                json_str(w, result_json_view_name(num, sizeof(num), info, j));
+            }
+        json_end_array(w);
+        json_end_object(w);
+    }
+    json_end_array(w);
+}
+
+/* The order of the keys in the object. Add a section here to add keys. */
+#define RESULT_JSON_SECTIONS(X) \
+    X(section_header)           \
+    X(section_intrinsics)       \
+    X(section_iterations)       \
+    X(section_views)            \
+    X(section_candidates)
+
+#define SECTION_ENTRY_(fn) fn,
+static const section_fn sections[] = {RESULT_JSON_SECTIONS(SECTION_ENTRY_)};
+#undef SECTION_ENTRY_
+
+void result_json_write(json_writer_t *w, const rectcal_result_t *r, const result_json_info_t *info)
+{
+    size_t i;
+    json_begin_object(w);
+    for (i = 0; i < sizeof(sections) / sizeof(sections[0]); i++)
+        sections[i](w, r, info);
+    if (info && info->extra)
+        info->extra(w, r, info);
+    json_end_object(w);
+}
+
+void result_json_write_error(json_writer_t *w, const char *status, const char *message,
+                             const char *file, int line)
+{
+    json_begin_object(w);
+    json_kv_str(w, "format", RESULT_JSON_FORMAT);
+    json_kv_str(w, "status", status);
+    json_kv_str(w, "message", message);
+    if (file)
+        json_kv_str(w, "file", file);
+    if (line > 0)
+        json_kv_int(w, "line", line);
+    json_end_object(w);
+}
+
+typedef struct {
+    const rectcal_result_t *r;
+    const result_json_info_t *info;
+} save_ctx_t;
+
+static int write_result(FILE *out, void *ctx)
+{
+    const save_ctx_t *c = ctx;
+    json_writer_t w;
+    json_init(&w, out, 1);
+    result_json_write(&w, c->r, c->info);
+    return json_finish(&w) == 0 ? 0 : (errno > 0 ? -errno : -EIO);
+}
+
+int result_json_save(const char *path, const rectcal_result_t *r, const result_json_info_t *info,
+                     atomic_step_t *failed)
+{
+    save_ctx_t c;
+    c.r = r;
+    c.info = info;
+    return atomic_write_file(path, write_result, &c, failed);
+}

@@ -1,0 +1,88 @@
+/*
+ * result_json.h: a calibration result (rectcal_result_t) as the
+ * "rectcal-result 1" JSON object of DESIGN.md, the one answer `rectcal
+ * solve` prints and the JSON file the tool and the daemon write.
+ *
+ * Keys, in order (more may be added, none removed or renamed):
+ *   format            "rectcal-result 1"
+ *   status            "ok", "ambiguous", or the error's name (core.h), or a
+ *                     tool-level "usage" / "parse_error" / "io_error"
+ *   message           what happened and, on error, what to do; an error
+ *                     about one view names it ("view 2: sides AB and CD
+ *                     are parallel in the image; tilt the rectangle ...")
+ *   view, side        on error: the view name and side (or pair "AB/CD")
+ *                     the error is about, when it is about one
+ *   file, line        tool-level errors about an input file
+ *   image             [width, height] pixels
+ *   method            "paper" | "refined"
+ *   -- only with status "ok" (numbers are never NaN: a non-finite value
+ *      loses its key) --
+ *   fx, fy, u0, v0    pixels
+ *   lambda            dy/dx = fx/fy;  lambda_estimated  true | false
+ *   k                 [k1, ...] the paper's correction model (METHOD.md §2), Q terms
+ *   aspect            |AB| / |BC| of the rectangle (view 0's labelling)
+ *   rms               px, all points of all views, distorted image
+ *   iterations        rounds of the alternation after the t = 0 solve
+ *   stop_reason       "no_distortion" | "stop_rule" | "iterations" | "max_rounds"
+ *   refine_iterations with method "refined"
+ *   -- always --
+ *   views             [{name, and with "ok": relabelled, rms (px), vertices
+ *                     [[u, v] x4] A..D, tilt_deg and pose {R_cam_rect (9,
+ *                     row-major), T_cam_rect (3, units of |AB|)} once known}]
+ *   -- with "ambiguous" --
+ *   candidates        [{fx, fy, u0, v0, lambda, k, aspect, rms, relabelled:
+ *                     [names of the views relabelled in this candidate]}]
+ *
+ * To add keys (sigma, opencv, ...): write a section function in
+ * result_json.c and add it to RESULT_JSON_SECTIONS there; or, for keys
+ * only one program writes, pass an extra callback in result_json_info_t.
+ */
+#ifndef RECTCAL_RESULT_JSON_H
+#define RECTCAL_RESULT_JSON_H
+
+#include <stddef.h>
+
+#include "atomic.h"
+#include "json.h"
+#include "rectcal.h"
+
+#define RESULT_JSON_FORMAT "rectcal-result 1"
+
+typedef struct result_json_info result_json_info_t;
+struct result_json_info {
+    int width, height;             /* frame size, pixels ("image") */
+    const char *const *view_names; /* (n_names); NULL or short: "1", "2", ... */
+    int n_names;
+    const char *message;           /* overrides the generated message when not NULL */
+    /* Called before the object closes, to add a program's own keys. */
+    void (*extra)(json_writer_t *w, const rectcal_result_t *r, const result_json_info_t *info);
+    void *extra_ctx;
+};
+
+/* "paper" / "refined"; NULL when out of range. */
+const char *result_json_method_name(rectcal_method_t m);
+/* "no_distortion", ...; "unknown" when out of range. */
+const char *result_json_stop_name(rectcal_stop_t s);
+
+/* Name of view i: view_names[i], or its 1-based number. buf holds the
+ * number; the returned pointer is valid while buf and info are. */
+const char *result_json_view_name(char *buf, size_t size, const result_json_info_t *info, int i);
+
+/* The "message" value for r (see above), into buf. */
+void result_json_message(char *buf, size_t size, const rectcal_result_t *r,
+                         const result_json_info_t *info);
+
+/* Writes the whole object (begin to end) to w. */
+void result_json_write(json_writer_t *w, const rectcal_result_t *r, const result_json_info_t *info);
+
+/* A tool-level error as a whole object: format, status, message, and file
+ * and line when given (file NULL / line 0: omitted). */
+void result_json_write_error(json_writer_t *w, const char *status, const char *message,
+                             const char *file, int line);
+
+/* Writes the object, pretty-printed, to path atomically (atomic.h).
+ * Returns 0 or -errno with the failing step in *failed. */
+int result_json_save(const char *path, const rectcal_result_t *r, const result_json_info_t *info,
+                     atomic_step_t *failed);
+
+#endif /* RECTCAL_RESULT_JSON_H */
