@@ -13,5 +13,6 @@
 #include "rectcal/nm.h"
 #include "rectcal/calib.h"
 #include "rectcal/detect.h"
+#include "rectcal/opencv.h"
 
 #endif /* RECTCAL_H */
