@@ -1,6 +1,6 @@
 /*
  * linalg.c: small dense linear algebra (linalg.h): Cholesky, Householder
- * least squares, one-sided Jacobi SVD, Jacobi symmetric eigen, the polar
+ * least squares, row-by-row Givens least squares, one-sided Jacobi SVD, Jacobi symmetric eigen, the polar
  * factor of a 3 x 2 matrix, and 3 x 3 helpers.
  */
 #include <math.h>
@@ -136,6 +136,63 @@ int rectcal_la_lstsq(double *x, double *resid, double *a, double *b, int m, int 
         *resid = sqrt(s);
     }
     return 0;
+}
+
+/* r is row-major (n+1) x (n+1): R in rows and columns 0..n-1, Q^T b in
+ * column n, and r[n][n] accumulates the residual norm (the last rotation
+ * of each row folds what is left of its b into it). */
+void rectcal_la_givens_reset(rectcal_la_givens_t *q, int n)
+{
+    int i;
+    q->n = n < 1 ? 1 : (n > RECTCAL_LA_GIVENS_MAX_N ? RECTCAL_LA_GIVENS_MAX_N : n);
+    for (i = 0; i < (RECTCAL_LA_GIVENS_MAX_N + 1) * (RECTCAL_LA_GIVENS_MAX_N + 1); i++)
+        q->r[i] = 0.0;
+}
+
+void rectcal_la_givens_add(rectcal_la_givens_t *q, const double *a, double b)
+{
+    int n = q->n, m = n + 1, i, j;
+    double row[RECTCAL_LA_GIVENS_MAX_N + 1];
+    for (j = 0; j < n; j++)
+        row[j] = a[j];
+    row[n] = b;
+    for (i = 0; i <= n; i++) {
+        double rii = q->r[i * m + i], x = row[i], h, c, s;
+        if (x == 0.0)
+            continue;
+        h = sqrt(rii * rii + x * x);
+        c = rii / h;
+        s = x / h;
+        q->r[i * m + i] = h;
+        for (j = i + 1; j <= n; j++) {
+            double t = q->r[i * m + j];
+            q->r[i * m + j] = c * t + s * row[j];
+            row[j] = c * row[j] - s * t;
+        }
+    }
+}
+
+int rectcal_la_givens_solve(double *x, const rectcal_la_givens_t *q)
+{
+    int n = q->n, m = n + 1, i, j;
+    double big = 0.0;
+    for (i = 0; i < n; i++)
+        if (fabs(q->r[i * m + i]) > big)
+            big = fabs(q->r[i * m + i]);
+    if (!(big > 0.0))
+        return -1;
+    for (i = n - 1; i >= 0; i--) {
+        double s = q->r[i * m + n], d = q->r[i * m + i];
+        for (j = i + 1; j < n; j++)
+            s -= q->r[i * m + j] * x[j];
+        x[i] = (fabs(d) > 1e-13 * big) ? s / d : 0.0;
+    }
+    return 0;
+}
+
+double rectcal_la_givens_resid(const rectcal_la_givens_t *q)
+{
+    return fabs(q->r[q->n * (q->n + 1) + q->n]);
 }
 
 int rectcal_la_svd(double *a, double *s, double *v, int m, int n)

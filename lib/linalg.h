@@ -39,6 +39,39 @@ void rectcal_la_cholesky_invert(double *l, int n);
 int rectcal_la_lstsq(double *x, double *resid, double *a, double *b, int m, int n);
 
 /*
+ * Least squares one equation at a time, by Givens rotations (GVL §5.2.3 and
+ * §6.5.2, "updating the QR factorisation"): keeps only the (n+1) x (n+1)
+ * upper triangle of the QR factorisation of [A | b], never A itself, so a
+ * problem with thousands of rows needs O(n^2) memory, and the condition of
+ * A is not squared as it would be by normal equations.
+ *   rectcal_la_givens_t q;
+ *   rectcal_la_givens_reset(&q, n);
+ *   for each equation: rectcal_la_givens_add(&q, a_row, b_i);
+ *   rectcal_la_givens_solve(x, &q);
+ * A damped (Levenberg-Marquardt) step is the same problem with the rows
+ * sqrt(lambda) d_j e_j, 0 added to a copy of q.
+ */
+#define RECTCAL_LA_GIVENS_MAX_N 8
+typedef struct {
+    int n;
+    double r[(RECTCAL_LA_GIVENS_MAX_N + 1) * (RECTCAL_LA_GIVENS_MAX_N + 1)];
+} rectcal_la_givens_t;
+
+/* Starts an empty problem in n unknowns, 1 <= n <= RECTCAL_LA_GIVENS_MAX_N. */
+void rectcal_la_givens_reset(rectcal_la_givens_t *q, int n);
+/* Adds the equation a . x = b (a of length n). */
+void rectcal_la_givens_add(rectcal_la_givens_t *q, const double *a, double b);
+/*
+ * The least-squares solution x (n). Where a pivot of R is below 1e-13 of the
+ * largest (columns dependent to double precision) that unknown is set to 0,
+ * the basic solution, which fits the data as well to that precision.
+ * Returns 0, or -1 when every pivot is zero (no equations, or all zero).
+ */
+int rectcal_la_givens_solve(double *x, const rectcal_la_givens_t *q);
+/* The residual norm |A x - b| of the least-squares solution. */
+double rectcal_la_givens_resid(const rectcal_la_givens_t *q);
+
+/*
  * Thin singular value decomposition a = U diag(s) V^T of an m x n matrix
  * (m >= n, n <= 16) by one-sided Jacobi rotations (Hestenes; GVL §8.6.4),
  * accurate to a few ulps relative to the largest singular value. On return

@@ -35,13 +35,14 @@
  *      true pixel scale along each direction, and how far out the fitted
  *      model stays monotonic.
  * The small least-squares problems are solved by Givens rotations one row
- * at a time (QR without storing the matrix, and without squaring its
- * condition as normal equations would), so the fit needs no memory beyond
- * a few small arrays on the stack (about 3 KB).
+ * at a time (linalg.h: QR without storing the matrix, and without squaring
+ * its condition as normal equations would), so the fit needs no memory
+ * beyond a few small arrays on the stack (about 3 KB).
  */
 #include <math.h>
 #include <string.h>
 
+#include "linalg.h"
 #include "rectcal/model.h"
 #include "rectcal/opencv.h"
 
@@ -77,12 +78,12 @@ static const int form_ncoeffs[] = {RECTCAL_OPENCV_FORM_LIST(NCOEF_)};
 
 const char *rectcal_opencv_form_name(rectcal_opencv_form_t form)
 {
-    return ((int)form >= 0 && form < RECTCAL_OPENCV_FORM_COUNT) ? form_names[form] : "unknown";
+    return ((unsigned)form < (unsigned)RECTCAL_OPENCV_FORM_COUNT) ? form_names[form] : "unknown";
 }
 
 int rectcal_opencv_form_coeffs(rectcal_opencv_form_t form)
 {
-    return ((int)form >= 0 && form < RECTCAL_OPENCV_FORM_COUNT) ? form_ncoeffs[form] : 0;
+    return ((unsigned)form < (unsigned)RECTCAL_OPENCV_FORM_COUNT) ? form_ncoeffs[form] : 0;
 }
 
 rectcal_opencv_params_t rectcal_opencv_params_default(void)
@@ -92,67 +93,6 @@ rectcal_opencv_params_t rectcal_opencv_params_default(void)
     p.minimax_rounds = 100;
     p.lm_iterations = 50;
     return p;
-}
-
-/* ---- least squares by Givens rotations ------------------------------------
- * R is the (n+1) x (n+1) upper triangle of the QR factorisation of [A | b],
- * row-major: R[0..n-1][0..n-1] is R, column n is Q^T b, and R[n][n] is the
- * residual norm of the least-squares solution. */
-typedef struct {
-    int n;
-    double R[(MAX_UNKNOWNS + 1) * (MAX_UNKNOWNS + 1)];
-} lsq_t;
-
-static void lsq_reset(lsq_t *q, int n)
-{
-    q->n = n;
-    memset(q->R, 0, sizeof(q->R));
-}
-
-/* Adds the equation a . x = b (a of length n). */
-static void lsq_add_row(lsq_t *q, const double *a, double b)
-{
-    int n = q->n, m = n + 1, i, j;
-    double row[MAX_UNKNOWNS + 1];
-    for (j = 0; j < n; j++)
-        row[j] = a[j];
-    row[n] = b;
-    for (i = 0; i <= n; i++) {
-        double rii = q->R[i * m + i], x = row[i], h, c, s;
-        if (x == 0.0)
-            continue;
-        h = sqrt(rii * rii + x * x);
-        c = rii / h;
-        s = x / h;
-        q->R[i * m + i] = h;
-        for (j = i + 1; j <= n; j++) {
-            double t = q->R[i * m + j];
-            q->R[i * m + j] = c * t + s * row[j];
-            row[j] = c * row[j] - s * t;
-        }
-    }
-}
-
-/* Back substitution. A pivot below 1e-13 of the largest means the columns
- * are dependent to double precision; that unknown is set to 0 (the basic
- * solution), which leaves the fitted function unchanged to that precision.
- * Returns 0, or -1 when every pivot is zero. */
-static int lsq_solve(double *x, const lsq_t *q)
-{
-    int n = q->n, m = n + 1, i, j;
-    double big = 0.0;
-    for (i = 0; i < n; i++)
-        if (fabs(q->R[i * m + i]) > big)
-            big = fabs(q->R[i * m + i]);
-    if (!(big > 0.0))
-        return -1;
-    for (i = n - 1; i >= 0; i--) {
-        double s = q->R[i * m + n], d = q->R[i * m + i];
-        for (j = i + 1; j < n; j++)
-            s -= q->R[i * m + j] * x[j];
-        x[i] = (fabs(d) > 1e-13 * big) ? s / d : 0.0;
-    }
-    return 0;
 }
 
 /* ---- the radial problem -----------------------------------------------------
@@ -231,9 +171,9 @@ static double radial_cost(double *max_abs, double *e, const radial_t *R, const d
  * W (rn (P - 1) - rd (Q - 1)) = W (rd - rn), linear in a and b. */
 static int fit_equation_error(double *p, const radial_t *R)
 {
-    lsq_t q;
+    rectcal_la_givens_t q;
     int m, j;
-    lsq_reset(&q, 6);
+    rectcal_la_givens_reset(&q, 6);
     for (m = 0; m < FIT_SAMPLES; m++) {
         sample_t s;
         double a[MAX_UNKNOWNS], tj = 1.0;
@@ -243,9 +183,9 @@ static int fit_equation_error(double *p, const radial_t *R)
             a[j] = R->W * s.rn * tj;
             a[j + 3] = -R->W * s.rd * tj;
         }
-        lsq_add_row(&q, a, R->W * (s.rd - s.rn));
+        rectcal_la_givens_add(&q, a, R->W * (s.rd - s.rn));
     }
-    return lsq_solve(p, &q);
+    return rectcal_la_givens_solve(p, &q);
 }
 
 /*
@@ -261,10 +201,10 @@ static void fit_lm(double *p, const radial_t *R, int np, const double *wt, int m
     double mx, cost = radial_cost(&mx, NULL, R, p, np, wt), lambda = LM_LAMBDA_START;
     int it = 0;
     while (it < max_iterations) {
-        lsq_t q;
+        rectcal_la_givens_t q;
         double colsq[MAX_UNKNOWNS] = {0}, delta[MAX_UNKNOWNS], trial[MAX_UNKNOWNS], c;
         int m, k;
-        lsq_reset(&q, np);
+        rectcal_la_givens_reset(&q, np);
         for (m = 0; m < FIT_SAMPLES; m++) {
             sample_t s;
             double P, Q, dP, dQ, a[MAX_UNKNOWNS], tj = 1.0, sw = wt ? sqrt(wt[m]) : 1.0;
@@ -278,16 +218,16 @@ static void fit_lm(double *p, const radial_t *R, int np, const double *wt, int m
             }
             for (k = 0; k < np; k++)
                 colsq[k] += a[k] * a[k];
-            lsq_add_row(&q, a, -sw * R->W * (s.rn * P / Q - s.rd));
+            rectcal_la_givens_add(&q, a, -sw * R->W * (s.rn * P / Q - s.rd));
         }
         for (;;) {
-            lsq_t qd = q;
+            rectcal_la_givens_t qd = q;
             for (k = 0; k < np; k++) {
                 double a[MAX_UNKNOWNS] = {0};
                 a[k] = sqrt(lambda * colsq[k]);
-                lsq_add_row(&qd, a, 0.0);
+                rectcal_la_givens_add(&qd, a, 0.0);
             }
-            if (lsq_solve(delta, &qd) != 0)
+            if (rectcal_la_givens_solve(delta, &qd) != 0)
                 return;
             for (k = 0; k < np; k++)
                 trial[k] = p[k] + delta[k];
@@ -483,7 +423,7 @@ rectcal_status_t rectcal_opencv_fit(rectcal_opencv_fit_t *fit, rectcal_opencv_fo
     if (!fit)
         return RECTCAL_ERR_ARGUMENT;
     memset(fit, 0, sizeof(*fit));
-    if (!cam || (int)form < 0 || form >= RECTCAL_OPENCV_FORM_COUNT || width < 2 || height < 2 ||
+    if (!cam || (unsigned)form >= (unsigned)RECTCAL_OPENCV_FORM_COUNT || width < 2 || height < 2 ||
         prm.check_grid < GRID_MIN || prm.check_grid > GRID_MAX || prm.minimax_rounds < 0 ||
         prm.lm_iterations < 1)
         return RECTCAL_ERR_ARGUMENT;
