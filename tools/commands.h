@@ -9,6 +9,7 @@
 #define RECTCAL_COMMANDS_H
 
 #define RECTCAL_COMMAND_LIST(X) \
+    X(simulate, cmd_simulate, "write observation files from a scene file")  \
     X(version, cmd_version, "print the version as JSON")
 
 #define RECTCAL_COMMAND_DECL_(name, fn, summary) int fn(int argc, char **argv);

@@ -435,6 +435,54 @@ static void writer_refuses_what_the_reader_would_refuse(void **state)
     assert_int_equal(r, -EINVAL);
 }
 
+/* The observation files generated from the real sets (tools/corners2obs.sh)
+ * read back with the views reference_calibration.json suggests. */
+static void bundled_real_observation_files_parse(void **state)
+{
+    static const struct {
+        const char *set;
+        int width, height;
+        const char *views2[2], *views3[3];
+    } sets[] = {
+        {"opencv-left", 640, 480, {"left02", "left05"}, {"left02", "left08", "left11"}},
+        {"boofcv-sony-hx5v-chess", 640, 480, {"frame10", "frame12"},
+         {"frame11", "frame12", "frame13"}},
+        {"zhang-msr-1998", 640, 480, {"CalibIm3", "CalibIm5"}, {"CalibIm2", "CalibIm3", "CalibIm4"}},
+        {"udacity-lane-camcal", 1280, 720, {"calibration13", "calibration9"},
+         {"calibration13", "calibration2", "calibration9"}},
+        {"mrpt-stereo-left", 1024, 768, {"0_left", "2_left"}, {"0_left", "2_left", "3_left"}},
+    };
+    size_t i;
+    int n, v, s;
+    (void)state;
+    for (i = 0; i < sizeof(sets) / sizeof(sets[0]); i++)
+        for (n = 2; n <= 3; n++) {
+            char path[512];
+            obs_set_t set;
+            obs_error_t err;
+            snprintf(path, sizeof(path), "%s/%s/%s-%d.obs", testdata_dir(), sets[i].set,
+                     sets[i].set, n);
+            obs_init(&set);
+            if (obs_read_file(&set, path, &err) != OBS_OK)
+                fail_msg("%s", err.message);
+            assert_int_equal(set.width, sets[i].width);
+            assert_int_equal(set.height, sets[i].height);
+            assert_int_equal(set.n_views, n);
+            for (v = 0; v < n; v++) {
+                assert_string_equal(set.names[v], n == 2 ? sets[i].views2[v] : sets[i].views3[v]);
+                /* Consecutive sides share their vertex (corners.json includes both). */
+                for (s = 0; s < 4; s++) {
+                    const rectcal_view_t *w = &set.views[v];
+                    const double *end = w->pts[s] + 2 * (w->n[s] - 1), *start = w->pts[(s + 1) % 4];
+                    assert_true(w->n[s] >= 4);
+                    assert_near(end[0], start[0], 0, "shared vertex u");
+                    assert_near(end[1], start[1], 0, "shared vertex v");
+                }
+            }
+            obs_free(&set);
+        }
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -449,6 +497,7 @@ int main(void)
         cmocka_unit_test(missing_file_is_an_io_error_naming_it),
         cmocka_unit_test(writer_then_reader_gives_the_same_bits),
         cmocka_unit_test(writer_refuses_what_the_reader_would_refuse),
+        cmocka_unit_test(bundled_real_observation_files_parse),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }
