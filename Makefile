@@ -68,6 +68,9 @@ LIB_OBJ := $(LIB_SRC:%.c=$(BUILD)/obj/%.o)
 COMMON_OBJ := $(COMMON_SRC:%.c=$(BUILD)/obj/%.o)
 TOOL_OBJ := $(TOOL_SRC:%.c=$(BUILD)/obj/%.o)
 DAEMON_OBJ := $(DAEMON_SRC:%.c=$(BUILD)/obj/%.o)
+# Everything of the daemon but main() also goes into an archive the unit
+# tests link, so they can test its modules (config, session, capture...).
+DAEMON_LIB_OBJ := $(filter-out $(BUILD)/obj/daemon/main.o,$(DAEMON_OBJ))
 TEST_BIN := $(TEST_SRC:tests/unit/%.c=$(BUILD)/tests/%)
 CVTEST_BIN := $(CVTEST_SRC:tests/cv/%.cpp=$(BUILD)/tests/%)
 SLOW_BIN := $(SLOW_SRC:tests/slow/%.c=$(BUILD)/slow/%)
@@ -76,18 +79,19 @@ BENCH_BIN := $(BENCH_SRC:tools/bench/%.c=$(BUILD)/%)
 STATIC_LIB := $(BUILD)/librectcal.a
 SHARED_LIB := $(BUILD)/librectcal.so
 COMMON_LIB := $(BUILD)/librectcal-common.a
+DAEMON_LIB := $(BUILD)/librectcald.a
 TOOL_BIN := $(BUILD)/rectcal
 DAEMON_BIN := $(BUILD)/rectcald
 PC_FILE := $(BUILD)/rectcal.pc
 
 HOST_LIBS := $(COMMON_LIB) $(STATIC_LIB) $(PNG_LIBS) $(JPEG_LIBS) -lm
-TEST_LIBS := $(HOST_LIBS) $(CMOCKA_LIBS) $(GSL_LIBS) $(YAML_LIBS)
+TEST_LIBS := $(DAEMON_LIB) $(HOST_LIBS) $(CMOCKA_LIBS) $(GSL_LIBS) $(YAML_LIBS)
 
 ALL := $(STATIC_LIB) $(SHARED_LIB) $(PC_FILE)
 ifneq ($(TOOL_SRC),)
 ALL += $(TOOL_BIN)
 endif
-ifneq ($(DAEMON_SRC),)
+ifneq ($(wildcard daemon/main.c),)
 ALL += $(DAEMON_BIN)
 endif
 
@@ -129,6 +133,11 @@ $(COMMON_LIB): $(COMMON_OBJ)
 	rm -f $@
 	$(AR) rcs $@ $^
 
+$(DAEMON_LIB): $(DAEMON_LIB_OBJ)
+	@mkdir -p $(@D)
+	rm -f $@
+	$(AR) rcs $@ $^
+
 # ---- programs --------------------------------------------------------------
 $(TOOL_BIN): $(TOOL_OBJ) $(COMMON_LIB) $(STATIC_LIB)
 	$(CC) $(SANFLAGS) $(LDFLAGS) -o $@ $(TOOL_OBJ) $(HOST_LIBS)
@@ -137,7 +146,7 @@ $(DAEMON_BIN): $(DAEMON_OBJ) $(COMMON_LIB) $(STATIC_LIB)
 	$(CC) $(SANFLAGS) $(LDFLAGS) -o $@ $(DAEMON_OBJ) $(HOST_LIBS)
 
 # ---- tests -----------------------------------------------------------------
-$(BUILD)/tests/%: tests/unit/%.c $(COMMON_LIB) $(STATIC_LIB)
+$(BUILD)/tests/%: tests/unit/%.c $(DAEMON_LIB) $(COMMON_LIB) $(STATIC_LIB)
 	@mkdir -p $(@D)
 	$(CC) $(HOST_CPPFLAGS) -Itests $(CPPFLAGS) $(HOST_CFLAGS) $(CFLAGS) $(DEPFLAGS) $(LDFLAGS) \
 	  -o $@ $< $(TEST_LIBS)
@@ -146,7 +155,7 @@ $(BUILD)/tests/%: $(BUILD)/obj/tests/cv/%.o $(COMMON_LIB) $(STATIC_LIB)
 	@mkdir -p $(@D)
 	$(CXX) $(SANFLAGS) $(LDFLAGS) -o $@ $< $(HOST_LIBS) $(OPENCV_LIBS) $(YAML_LIBS)
 
-$(BUILD)/slow/%: tests/slow/%.c $(COMMON_LIB) $(STATIC_LIB)
+$(BUILD)/slow/%: tests/slow/%.c $(DAEMON_LIB) $(COMMON_LIB) $(STATIC_LIB)
 	@mkdir -p $(@D)
 	$(CC) $(HOST_CPPFLAGS) -Itests $(CPPFLAGS) $(HOST_CFLAGS) $(CFLAGS) $(DEPFLAGS) $(LDFLAGS) \
 	  -o $@ $< $(TEST_LIBS)

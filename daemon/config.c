@@ -1,0 +1,429 @@
+/*
+ * config.c: the settings table, the config-file parser and the printer
+ * (see config.h). Defaults are written as text in CFG_KEY_LIST and go
+ * through the same parser as the file, so a default can never be a value
+ * the file would refuse.
+ */
+#include "config.h"
+
+#include <errno.h>
+#include <stdarg.h>
+#include <stdlib.h>
+#include <string.h>
+#include <sys/types.h>
+
+#include "capture.h"
+#include "cnum.h"
+#include "dlog.h"
+
+typedef enum { KIND_STR, KIND_INT, KIND_DBL, KIND_BOOL, KIND_ENUM } kind_t;
+
+typedef struct {
+    const char *name;
+    int value;
+} choice_t;
+
+static const choice_t sources[] = {
+    {"v4l2", CFG_SOURCE_V4L2}, {"libcamera", CFG_SOURCE_LIBCAMERA}, {"replay", CFG_SOURCE_REPLAY},
+    {NULL, 0}};
+
+#define FORMAT_CHOICE_(e, fourcc, bpp) {fourcc, e},
+static const choice_t formats[] = {{"auto", -1}, CAP_FORMAT_LIST(FORMAT_CHOICE_){NULL, 0}};
+#undef FORMAT_CHOICE_
+
+static const choice_t methods[] = {
+    {"paper", RECTCAL_METHOD_PAPER}, {"refined", RECTCAL_METHOD_REFINED}, {NULL, 0}};
+
+static const choice_t polarities[] = {{"auto", RECTCAL_POLARITY_AUTO},
+                                      {"bright-on-dark", RECTCAL_POLARITY_BRIGHT_ON_DARK},
+                                      {"dark-on-bright", RECTCAL_POLARITY_DARK_ON_BRIGHT},
+                                      {NULL, 0}};
+
+#define LEVEL_CHOICE_(e, name, prio) {name, e},
+static const choice_t log_levels[] = {DLOG_LEVEL_LIST(LEVEL_CHOICE_){NULL, 0}};
+#undef LEVEL_CHOICE_
+
+typedef struct {
+    const char *name;
+    kind_t kind;
+    size_t offset, size;
+    const choice_t *choices;
+    double lo, hi;
+    const char *zero_word;
+    const char *def;
+    const char *doc;
+} key_desc_t;
+
+#define KEY_DESC_(key, kind, choices, lo, hi, zero, def, doc)                                 \
+    {#key, KIND_##kind, offsetof(cfg_t, key), sizeof(((cfg_t *)0)->key), choices, lo, hi, zero, \
+     def, doc},
+static const key_desc_t keys[CFG_KEY_COUNT] = {CFG_KEY_LIST(KEY_DESC_)};
+#undef KEY_DESC_
+
+const char *cfg_key_name(cfg_key_t k) { return keys[k].name; }
+const char *cfg_key_doc(cfg_key_t k) { return keys[k].doc; }
+const char *cfg_key_default(cfg_key_t k) { return keys[k].def; }
+
+const char *cfg_choice_name(cfg_key_t k, int value)
+{
+    const choice_t *ch = keys[k].choices;
+    for (; ch && ch->name; ch++)
+        if (ch->value == value)
+            return ch->name;
+    return "unknown";
+}
+
+static void errf(char *err, size_t size, const char *where, int line, const char *fmt, ...)
+{
+    va_list ap;
+    int k;
+    if (!err || size == 0)
+        return;
+    if (line > 0)
+        k = snprintf(err, size, "%s:%d: ", where, line);
+    else
+        k = snprintf(err, size, "%s: ", where);
+    if (k < 0 || (size_t)k >= size)
+        return;
+    va_start(ap, fmt);
+    vsnprintf(err + k, size - (size_t)k, fmt, ap);
+    va_end(ap);
+}
+
+static void choices_list(char *buf, size_t size, const choice_t *ch)
+{
+    size_t used = 0;
+    buf[0] = '\0';
+    for (; ch->name && used < size; ch++) {
+        int k = snprintf(buf + used, size - used, "%s%s", used ? ", " : "", ch->name);
+        if (k < 0)
+            break;
+        used += (size_t)k;
+    }
+}
+
+static int parse_bool(const char *v, int *out)
+{
+    static const char *const yes[] = {"yes", "true", "on", "1"};
+    static const char *const no[] = {"no", "false", "off", "0"};
+    size_t i;
+    for (i = 0; i < sizeof(yes) / sizeof(yes[0]); i++) {
+        if (strcmp(v, yes[i]) == 0)
+            return *out = 1, 0;
+        if (strcmp(v, no[i]) == 0)
+            return *out = 0, 0;
+    }
+    return -1;
+}
+
+/* Parses value into the key's field of c, or says why not. */
+static int set_value(cfg_t *c, const key_desc_t *d, const char *value, char *why, size_t why_size)
+{
+    char *field = (char *)c + d->offset;
+    int is_zero = d->zero_word && strcmp(value, d->zero_word) == 0;
+    long l;
+    double x;
+    int b;
+    const choice_t *ch;
+    char list[256];
+
+    switch (d->kind) {
+    case KIND_STR:
+        if (is_zero) {
+            field[0] = '\0';
+            return 0;
+        }
+        if (value[0] == '\0') {
+            snprintf(why, why_size, "%s needs a value", d->name);
+            return -1;
+        }
+        if (strlen(value) >= d->size) {
+            snprintf(why, why_size, "%s is longer than %zu bytes", d->name, d->size - 1);
+            return -1;
+        }
+        memcpy(field, value, strlen(value) + 1);
+        return 0;
+    case KIND_INT:
+        if (is_zero) {
+            *(int *)(void *)field = 0;
+            return 0;
+        }
+        if (cnum_long(value, (long)d->lo, (long)d->hi, &l) != 0) {
+            snprintf(why, why_size, "%s: '%s' is not a whole number from %g to %g%s%s", d->name,
+                     value, d->lo, d->hi, d->zero_word ? " or " : "",
+                     d->zero_word ? d->zero_word : "");
+            return -1;
+        }
+        *(int *)(void *)field = (int)l;
+        return 0;
+    case KIND_DBL:
+        if (is_zero) {
+            *(double *)(void *)field = 0;
+            return 0;
+        }
+        if (cnum_double(value, &x) != 0 || x < d->lo || x > d->hi) {
+            snprintf(why, why_size, "%s: '%s' is not a decimal number from %g to %g%s%s", d->name,
+                     value, d->lo, d->hi, d->zero_word ? " or " : "",
+                     d->zero_word ? d->zero_word : "");
+            return -1;
+        }
+        *(double *)(void *)field = x;
+        return 0;
+    case KIND_BOOL:
+        if (parse_bool(value, &b) != 0) {
+            snprintf(why, why_size, "%s: '%s' is not yes or no", d->name, value);
+            return -1;
+        }
+        *(int *)(void *)field = b;
+        return 0;
+    case KIND_ENUM:
+        for (ch = d->choices; ch->name; ch++)
+            if (strcmp(value, ch->name) == 0) {
+                *(int *)(void *)field = ch->value;
+                return 0;
+            }
+        choices_list(list, sizeof(list), d->choices);
+        snprintf(why, why_size, "%s: '%s' is not one of %s", d->name, value, list);
+        return -1;
+    }
+    return -1;
+}
+
+static const key_desc_t *find_key(const char *name)
+{
+    int i;
+    for (i = 0; i < CFG_KEY_COUNT; i++)
+        if (strcmp(keys[i].name, name) == 0)
+            return &keys[i];
+    return NULL;
+}
+
+void cfg_defaults(cfg_t *c)
+{
+    char why[256];
+    int i;
+    memset(c, 0, sizeof(*c));
+    for (i = 0; i < CFG_KEY_COUNT; i++)
+        (void)set_value(c, &keys[i], keys[i].def, why, sizeof(why)); /* checked by a test */
+}
+
+int cfg_set(cfg_t *c, const char *key, const char *value, const char *where, int line,
+            char *err, size_t err_size)
+{
+    const key_desc_t *d = find_key(key);
+    char why[512];
+    if (!d) {
+        errf(err, err_size, where, line,
+             "unknown key '%s' (rectcald --print-config lists the keys)", key);
+        return -1;
+    }
+    if (set_value(c, d, value, why, sizeof(why)) != 0) {
+        errf(err, err_size, where, line, "%s", why);
+        return -1;
+    }
+    c->origin[d - keys] = where;
+    c->origin_line[d - keys] = line;
+    return 0;
+}
+
+static char *trim(char *s)
+{
+    char *e;
+    while (*s == ' ' || *s == '\t')
+        s++;
+    e = s + strlen(s);
+    while (e > s && (e[-1] == ' ' || e[-1] == '\t' || e[-1] == '\r' || e[-1] == '\n'))
+        *--e = '\0';
+    return s;
+}
+
+/* Cuts a comment: '#' at the start or after a blank. */
+static void cut_comment(char *s)
+{
+    char *p;
+    for (p = s; *p; p++)
+        if (*p == '#' && (p == s || p[-1] == ' ' || p[-1] == '\t')) {
+            *p = '\0';
+            return;
+        }
+}
+
+static int valid_key_chars(const char *k)
+{
+    if (!*k)
+        return 0;
+    for (; *k; k++)
+        if (!((*k >= 'a' && *k <= 'z') || (*k >= '0' && *k <= '9') || *k == '_'))
+            return 0;
+    return 1;
+}
+
+int cfg_load(cfg_t *c, const char *path, char *err, size_t err_size)
+{
+    int seen_line[CFG_KEY_COUNT] = {0};
+    int line = 0, rc = 0;
+    size_t plen = strlen(path), cap = 0;
+    char *buf = NULL;
+    ssize_t len;
+    FILE *f;
+
+    if (plen >= sizeof(c->config_path)) {
+        errf(err, err_size, "config", 0, "path longer than %zu bytes", sizeof(c->config_path) - 1);
+        return -1;
+    }
+    memcpy(c->config_path, path, plen + 1);
+    f = fopen(path, "r");
+    if (!f) {
+        errf(err, err_size, path, 0, "cannot read the config file: %s", strerror(errno));
+        return -1;
+    }
+    while ((len = getline(&buf, &cap, f)) >= 0) {
+        char *s, *eq, *key, *value;
+        const key_desc_t *d;
+        line++;
+        if ((size_t)len > CFG_STR_MAX + 128) {
+            errf(err, err_size, c->config_path, line, "line longer than %d bytes",
+                 CFG_STR_MAX + 128);
+            rc = -1;
+            break;
+        }
+        if (strlen(buf) != (size_t)len) {
+            errf(err, err_size, c->config_path, line, "NUL byte in the line (not a text file?)");
+            rc = -1;
+            break;
+        }
+        cut_comment(buf);
+        s = trim(buf);
+        if (!*s)
+            continue;
+        eq = strchr(s, '=');
+        if (!eq) {
+            errf(err, err_size, c->config_path, line, "expected 'key = value', got '%.60s'", s);
+            rc = -1;
+            break;
+        }
+        *eq = '\0';
+        key = trim(s);
+        value = trim(eq + 1);
+        if (!valid_key_chars(key)) {
+            errf(err, err_size, c->config_path, line,
+                 "'%.60s' is not a key (keys are lower-case words joined by _)", key);
+            rc = -1;
+            break;
+        }
+        d = find_key(key);
+        if (d && seen_line[d - keys]) {
+            errf(err, err_size, c->config_path, line, "%s is already set on line %d", key,
+                 seen_line[d - keys]);
+            rc = -1;
+            break;
+        }
+        if (cfg_set(c, key, value, c->config_path, line, err, err_size) != 0) {
+            rc = -1;
+            break;
+        }
+        seen_line[d - keys] = line;
+    }
+    if (rc == 0 && ferror(f)) {
+        errf(err, err_size, c->config_path, line, "read error: %s", strerror(errno));
+        rc = -1;
+    }
+    free(buf);
+    fclose(f);
+    return rc;
+}
+
+/* "FILE:LINE: " or "--key: " for the key's origin, for cross-key errors. */
+static void origin_of(const cfg_t *c, cfg_key_t k, char *buf, size_t size)
+{
+    if (!c->origin[k])
+        snprintf(buf, size, "default %s", keys[k].name);
+    else if (c->origin_line[k] > 0)
+        snprintf(buf, size, "%s:%d", c->origin[k], c->origin_line[k]);
+    else
+        snprintf(buf, size, "%s", c->origin[k]);
+}
+
+int cfg_check(const cfg_t *c, char *err, size_t err_size)
+{
+    char where[CFG_STR_MAX + 32];
+    if (c->max_views < c->views) {
+        origin_of(c, c->origin[CFG_KEY_max_views] ? CFG_KEY_max_views : CFG_KEY_views, where,
+                  sizeof(where));
+        errf(err, err_size, where, 0, "max_views (%d) is smaller than views (%d)", c->max_views,
+             c->views);
+        return -1;
+    }
+    if (c->source == CFG_SOURCE_REPLAY && !c->replay[0]) {
+        origin_of(c, CFG_KEY_source, where, sizeof(where));
+        errf(err, err_size, where, 0, "source is replay but no replay directory is set "
+             "(replay = DIR, or --replay DIR)");
+        return -1;
+    }
+    if (c->pixel_ratio == 0 && c->views < 3) {
+        origin_of(c, CFG_KEY_pixel_ratio, where, sizeof(where));
+        errf(err, err_size, where, 0, "an unknown pixel ratio needs views = 3 or more "
+             "(views is %d)", c->views);
+        return -1;
+    }
+    if ((c->width == 0) != (c->height == 0)) {
+        origin_of(c, c->width ? CFG_KEY_width : CFG_KEY_height, where, sizeof(where));
+        errf(err, err_size, where, 0, "give both width and height, or neither");
+        return -1;
+    }
+    if (!c->output[0]) {
+        origin_of(c, CFG_KEY_output, where, sizeof(where));
+        errf(err, err_size, where, 0, "output needs a prefix");
+        return -1;
+    }
+    return 0;
+}
+
+static void print_value(const cfg_t *c, const key_desc_t *d, FILE *out)
+{
+    const char *field = (const char *)c + d->offset;
+    int iv;
+    double dv;
+    switch (d->kind) {
+    case KIND_STR:
+        fputs(field[0] || !d->zero_word ? field : d->zero_word, out);
+        break;
+    case KIND_INT:
+        iv = *(const int *)(const void *)field;
+        if (iv == 0 && d->zero_word)
+            fputs(d->zero_word, out);
+        else
+            fprintf(out, "%d", iv);
+        break;
+    case KIND_DBL:
+        dv = *(const double *)(const void *)field;
+        if (dv == 0 && d->zero_word)
+            fputs(d->zero_word, out);
+        else
+            fprintf(out, "%.17g", dv);
+        break;
+    case KIND_BOOL:
+        fputs(*(const int *)(const void *)field ? "yes" : "no", out);
+        break;
+    case KIND_ENUM:
+        fputs(cfg_choice_name((cfg_key_t)(d - keys), *(const int *)(const void *)field), out);
+        break;
+    }
+}
+
+void cfg_print(const cfg_t *c, FILE *out)
+{
+    char where[CFG_STR_MAX + 32];
+    int i;
+    fprintf(out, "# rectcald configuration (rectcald --print-config)\n");
+    for (i = 0; i < CFG_KEY_COUNT; i++) {
+        fprintf(out, "\n# %s\n", keys[i].doc);
+        if (c->origin[i]) {
+            origin_of(c, (cfg_key_t)i, where, sizeof(where));
+            fprintf(out, "# (set by %s; default %s)\n", where, keys[i].def);
+        }
+        fprintf(out, "%s = ", keys[i].name);
+        print_value(c, &keys[i], out);
+        fputc('\n', out);
+    }
+}
