@@ -148,7 +148,7 @@ $(DAEMON_BIN): $(DAEMON_OBJ) $(COMMON_LIB) $(STATIC_LIB)
 # ---- tests -----------------------------------------------------------------
 $(BUILD)/tests/%: tests/unit/%.c $(DAEMON_LIB) $(COMMON_LIB) $(STATIC_LIB)
 	@mkdir -p $(@D)
-	$(CC) $(HOST_CPPFLAGS) -Itests $(CPPFLAGS) $(HOST_CFLAGS) $(CFLAGS) $(DEPFLAGS) $(LDFLAGS) \
+	$(CC) $(HOST_CPPFLAGS) -Itests -Idaemon $(CPPFLAGS) $(HOST_CFLAGS) $(CFLAGS) $(DEPFLAGS) $(LDFLAGS) \
 	  -o $@ $< $(TEST_LIBS)
 
 $(BUILD)/tests/%: $(BUILD)/obj/tests/cv/%.o $(COMMON_LIB) $(STATIC_LIB)
@@ -157,7 +157,7 @@ $(BUILD)/tests/%: $(BUILD)/obj/tests/cv/%.o $(COMMON_LIB) $(STATIC_LIB)
 
 $(BUILD)/slow/%: tests/slow/%.c $(DAEMON_LIB) $(COMMON_LIB) $(STATIC_LIB)
 	@mkdir -p $(@D)
-	$(CC) $(HOST_CPPFLAGS) -Itests $(CPPFLAGS) $(HOST_CFLAGS) $(CFLAGS) $(DEPFLAGS) $(LDFLAGS) \
+	$(CC) $(HOST_CPPFLAGS) -Itests -Idaemon $(CPPFLAGS) $(HOST_CFLAGS) $(CFLAGS) $(DEPFLAGS) $(LDFLAGS) \
 	  -o $@ $< $(TEST_LIBS)
 
 tests: all $(TEST_BIN) $(CVTEST_BIN)

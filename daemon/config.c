@@ -10,6 +10,7 @@
 #include <stdarg.h>
 #include <stdlib.h>
 #include <string.h>
+#include <sys/stat.h>
 #include <sys/types.h>
 
 #include "capture.h"
@@ -265,6 +266,7 @@ int cfg_load(cfg_t *c, const char *path, char *err, size_t err_size)
     size_t plen = strlen(path), cap = 0;
     char *buf = NULL;
     ssize_t len;
+    struct stat st;
     FILE *f;
 
     if (plen >= sizeof(c->config_path)) {
@@ -275,6 +277,11 @@ int cfg_load(cfg_t *c, const char *path, char *err, size_t err_size)
     f = fopen(path, "r");
     if (!f) {
         errf(err, err_size, path, 0, "cannot read the config file: %s", strerror(errno));
+        return -1;
+    }
+    if (fstat(fileno(f), &st) != 0 || !S_ISREG(st.st_mode)) {
+        errf(err, err_size, path, 0, "not a regular file");
+        fclose(f);
         return -1;
     }
     while ((len = getline(&buf, &cap, f)) >= 0) {

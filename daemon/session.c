@@ -131,8 +131,7 @@ static int vanishing(double out[3], const double p0[3], const double p1[3], cons
     return unit3(out, 1e-3); /* the lines coincide: no single point */
 }
 
-int ses_quad_geometry(ses_geometry_t *g, const double quad[4][2], int width, int height,
-                      double f)
+int ses_quad_geometry(ses_geometry_t *g, const double *quad, int width, int height, double f)
 {
     double p[4][3], F[3], S[3], n[3];
     double u0 = (width - 1) / 2.0, v0 = (height - 1) / 2.0;
@@ -140,8 +139,8 @@ int ses_quad_geometry(ses_geometry_t *g, const double quad[4][2], int width, int
     if (!(f > 0))
         return -1;
     for (i = 0; i < 4; i++) {
-        p[i][0] = (quad[i][0] - u0) / f;
-        p[i][1] = (quad[i][1] - v0) / f;
+        p[i][0] = (quad[2 * i] - u0) / f;
+        p[i][1] = (quad[2 * i + 1] - v0) / f;
         p[i][2] = 1;
     }
     /* F: AB and DC; S: AD and BC (METHOD.md §1) */
@@ -161,7 +160,7 @@ int ses_quad_geometry(ses_geometry_t *g, const double quad[4][2], int width, int
 
 /* Largest vertex movement between two quads, over the labellings a
  * detector may pick for the same quad (start vertex and direction). */
-static double quad_motion(const double a[4][2], const double b[4][2])
+static double quad_motion(const double *a, const double *b) /* (4,2) pixels each */
 {
     double best = INFINITY;
     int shift, dir, i;
@@ -170,7 +169,7 @@ static double quad_motion(const double a[4][2], const double b[4][2])
             double worst = 0;
             for (i = 0; i < 4; i++) {
                 int j = dir ? (shift - i + 4) % 4 : (shift + i) % 4;
-                double du = a[i][0] - b[j][0], dv = a[i][1] - b[j][1];
+                double du = a[2 * i] - b[2 * j], dv = a[2 * i + 1] - b[2 * j + 1];
                 worst = fmax(worst, sqrt(du * du + dv * dv));
             }
             best = fmin(best, worst);
@@ -377,7 +376,7 @@ static void judge(ses_t *s, ses_verdict_t *v, const rectcal_detection_t *det, co
                 "hold still or add light (%s)", det->score.blur_px, s->p.max_blur_px, name);
         return;
     }
-    if (ses_quad_geometry(&g, det->quad, s->width, s->height, s->focal_px) != 0) {
+    if (ses_quad_geometry(&g, &det->quad[0][0], s->width, s->height, s->focal_px) != 0) {
         verdict(v, SES_DEGENERATE, "view rejected: the quadrilateral is degenerate (%s)", name);
         return;
     }
@@ -454,7 +453,7 @@ void ses_offer(ses_t *s, ses_verdict_t *v, const rectcal_detection_t *det, int w
                 rectcal_status_str(det->status));
         return;
     }
-    if (s->have_prev && quad_motion(det->quad, s->prev) <= s->p.stable_px) {
+    if (s->have_prev && quad_motion(&det->quad[0][0], &s->prev[0][0]) <= s->p.stable_px) {
         s->still++;
     } else {
         s->still = 1;

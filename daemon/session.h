@@ -107,8 +107,8 @@ typedef struct {
  * F x S. Returns 0, or -1 when the quad is degenerate (coincident
  * vertices, three in a line).
  */
-int ses_quad_geometry(ses_geometry_t *g, const double quad[4][2], int width, int height,
-                      double f);
+int ses_quad_geometry(ses_geometry_t *g, const double *quad /* (4,2) A..D, pixels */, int width,
+                      int height, double f);
 
 typedef struct ses ses_t;
 

@@ -1,0 +1,332 @@
+/*
+ * test_config.c: rectcald's config file: every documented default is a
+ * value the parser takes; good files set what they say; every bad key or
+ * value is refused with the file and line named; --print-config output
+ * reads back to the same settings; and the strict number reader under it.
+ */
+#include "testutil.h"
+
+#include <stdlib.h>
+#include <string.h>
+#include <unistd.h>
+
+#include "cnum.h"
+#include "config.h"
+
+static char g_dir[64];
+
+static int setup_dir(void **state)
+{
+    (void)state;
+    snprintf(g_dir, sizeof(g_dir), "/tmp/rectcal-cfg-XXXXXX");
+    return mkdtemp(g_dir) ? 0 : -1;
+}
+
+static int remove_dir(void **state)
+{
+    char cmd[128];
+    (void)state;
+    snprintf(cmd, sizeof(cmd), "rm -rf '%s'", g_dir);
+    return system(cmd) == 0 ? 0 : -1;
+}
+
+/* Writes text to a file in the test directory; returns its path. */
+static const char *write_file(const char *name, const char *text, size_t len)
+{
+    static char path[128];
+    FILE *f;
+    snprintf(path, sizeof(path), "%s/%s", g_dir, name);
+    f = fopen(path, "wb");
+    assert_non_null(f);
+    assert_int_equal(fwrite(text, 1, len, f), len);
+    fclose(f);
+    return path;
+}
+
+static void every_default_is_a_value_the_parser_accepts(void **state)
+{
+    cfg_t c;
+    char err[512];
+    int k;
+    (void)state;
+    cfg_defaults(&c);
+    for (k = 0; k < CFG_KEY_COUNT; k++)
+        if (cfg_set(&c, cfg_key_name((cfg_key_t)k), cfg_key_default((cfg_key_t)k), "default",
+                    0, err, sizeof(err)) != 0)
+            fail_msg("default of %s refused: %s", cfg_key_name((cfg_key_t)k), err);
+    assert_int_equal(cfg_check(&c, err, sizeof(err)), 0);
+}
+
+static void defaults_are_the_documented_ones(void **state)
+{
+    cfg_t c;
+    (void)state;
+    cfg_defaults(&c);
+    assert_int_equal(c.source, CFG_SOURCE_V4L2);
+    assert_string_equal(c.device, "/dev/video0");
+    assert_near(c.timeout, 120, 0, "timeout (DESIGN.md: default 120 s)");
+    assert_int_equal(c.oneshot, 0);
+    assert_int_equal(c.views, 3);
+    assert_int_equal(c.width, 0);
+    assert_int_equal(c.format, -1);
+    assert_string_equal(c.camera_id, "");
+    assert_near(c.pixel_ratio, 1, 0, "pixel_ratio");
+    assert_near(c.aspect, 0, 0, "aspect unknown");
+    assert_string_equal(c.control_socket, "auto");
+}
+
+static void a_good_file_sets_its_keys_and_remembers_the_lines(void **state)
+{
+    static const char text[] = "# rectcald test config\n"
+                               "\n"
+                               "source = replay\n"
+                               "replay=/data/set one  \n"
+                               "   views = 4   # four views\n"
+                               "max_views = 9\n"
+                               "timeout = 2.5e1\n"
+                               "oneshot = yes\n"
+                               "pixel_ratio = unknown\n"
+                               "format = MJPG\n"
+                               "output = out/cam#1\n"
+                               "polarity = dark-on-bright\n"
+                               "log_level = debug\n"
+                               "control_socket = none\n"
+                               "target_sigma_f = 0.005\n";
+    const char *path = write_file("good.conf", text, sizeof(text) - 1);
+    cfg_t c;
+    char err[512] = "";
+    (void)state;
+    cfg_defaults(&c);
+    if (cfg_load(&c, path, err, sizeof(err)) != 0)
+        fail_msg("refused: %s", err);
+    assert_int_equal(c.source, CFG_SOURCE_REPLAY);
+    assert_string_equal(c.replay, "/data/set one");
+    assert_int_equal(c.views, 4);
+    assert_int_equal(c.max_views, 9);
+    assert_near(c.timeout, 25, 0, "timeout");
+    assert_int_equal(c.oneshot, 1);
+    assert_near(c.pixel_ratio, 0, 0, "unknown pixel ratio reads as 0");
+    assert_string_equal(cfg_choice_name(CFG_KEY_format, c.format), "MJPG");
+    assert_string_equal(c.output, "out/cam#1"); /* '#' not after a blank is data */
+    assert_string_equal(cfg_choice_name(CFG_KEY_polarity, c.polarity), "dark-on-bright");
+    assert_string_equal(c.control_socket, "");
+    assert_near(c.target_sigma_f, 0.005, 0, "target_sigma_f");
+    assert_int_equal(c.origin_line[CFG_KEY_views], 5);
+    assert_string_equal(c.origin[CFG_KEY_views], path);
+    assert_null(c.origin[CFG_KEY_device]);
+    assert_int_equal(cfg_check(&c, err, sizeof(err)), 0);
+}
+
+static void the_command_line_overrides_the_file(void **state)
+{
+    static const char text[] = "views = 5\ntimeout = 60\n";
+    const char *path = write_file("override.conf", text, sizeof(text) - 1);
+    cfg_t c;
+    char err[512];
+    (void)state;
+    cfg_defaults(&c);
+    assert_int_equal(cfg_load(&c, path, err, sizeof(err)), 0);
+    assert_int_equal(cfg_set(&c, "timeout", "7", "--timeout", 0, err, sizeof(err)), 0);
+    assert_near(c.timeout, 7, 0, "timeout from the command line");
+    assert_int_equal(c.views, 5);
+    assert_string_equal(c.origin[CFG_KEY_timeout], "--timeout");
+}
+
+typedef struct {
+    const char *text;
+    int line;           /* the line the message must name */
+    const char *phrase; /* and a phrase it must contain */
+} bad_case_t;
+
+static void every_bad_line_is_an_error_naming_file_and_line(void **state)
+{
+    static const bad_case_t cases[] = {
+        {"views = 3\nvoews = 4\n", 2, "unknown key 'voews'"},
+        {"views 3\n", 1, "expected 'key = value'"},
+        {"\n\ntimeout = nan\n", 3, "timeout: 'nan' is not a decimal number"},
+        {"timeout = inf\n", 1, "'inf'"},
+        {"timeout = 0x10\n", 1, "'0x10'"},
+        {"timeout = 1,5\n", 1, "'1,5'"},
+        {"timeout = 12s\n", 1, "'12s'"},
+        {"timeout = 0\n", 1, "from 0.001 to 604800"},
+        {"timeout =\n", 1, "timeout: '' is not"},
+        {"views = 2.5\n", 1, "views: '2.5' is not a whole number from 2 to 32"},
+        {"views = 33\n", 1, "from 2 to 32"},
+        {"views = 99999999999999999999\n", 1, "not a whole number"},
+        {"oneshot = maybe\n", 1, "oneshot: 'maybe' is not yes or no"},
+        {"source = usb\n", 1, "source: 'usb' is not one of v4l2, libcamera, replay"},
+        {"format = RGB3\n", 1, "is not one of auto, GREY, YUYV, NV12, MJPG"},
+        {"device =\n", 1, "device needs a value"},
+        {"views = 3\nviews = 4\n", 2, "views is already set on line 1"},
+        {"Views = 3\n", 1, "is not a key"},
+        {"= 3\n", 1, "is not a key"},
+        {"pixel_ratio = -1\n", 1, "pixel_ratio: '-1'"},
+        {"width = 640x480\n", 1, "width: '640x480'"},
+    };
+    size_t i;
+    (void)state;
+    for (i = 0; i < sizeof(cases) / sizeof(cases[0]); i++) {
+        const char *path = write_file("bad.conf", cases[i].text, strlen(cases[i].text));
+        char want[256], err[512] = "";
+        cfg_t c;
+        cfg_defaults(&c);
+        if (cfg_load(&c, path, err, sizeof(err)) == 0)
+            fail_msg("case %zu accepted: %s", i, cases[i].text);
+        snprintf(want, sizeof(want), "%s:%d: ", path, cases[i].line);
+        if (strncmp(err, want, strlen(want)) != 0 || !strstr(err, cases[i].phrase))
+            fail_msg("case %zu: got \"%s\", expected \"%s...%s\"", i, err, want, cases[i].phrase);
+        print_message("refused as expected: %s\n", err);
+    }
+}
+
+static void binary_and_overlong_lines_are_refused(void **state)
+{
+    static const char nul[] = "views = 3\nvie\0ws = 4\n";
+    char *big = malloc(3000);
+    const char *path;
+    char err[512] = "";
+    cfg_t c;
+    (void)state;
+    path = write_file("nul.conf", nul, sizeof(nul) - 1);
+    cfg_defaults(&c);
+    assert_int_equal(cfg_load(&c, path, err, sizeof(err)), -1);
+    assert_non_null(strstr(err, ":2: NUL byte"));
+
+    memset(big, 'a', 2999);
+    memcpy(big, "output = ", 9);
+    path = write_file("long.conf", big, 2999);
+    cfg_defaults(&c);
+    assert_int_equal(cfg_load(&c, path, err, sizeof(err)), -1);
+    assert_non_null(strstr(err, ":1: line longer than"));
+    free(big);
+}
+
+static void a_missing_file_is_an_error_naming_it(void **state)
+{
+    cfg_t c;
+    char err[512] = "";
+    (void)state;
+    cfg_defaults(&c);
+    assert_int_equal(cfg_load(&c, "/nonexistent/rectcald.conf", err, sizeof(err)), -1);
+    assert_non_null(strstr(err, "/nonexistent/rectcald.conf: cannot read the config file"));
+    assert_int_equal(cfg_load(&c, g_dir, err, sizeof(err)), -1); /* a directory */
+    assert_non_null(strstr(err, ": not a regular file"));
+}
+
+static void keys_are_checked_against_each_other(void **state)
+{
+    cfg_t c;
+    char err[512] = "";
+    (void)state;
+    cfg_defaults(&c);
+    assert_int_equal(cfg_set(&c, "views", "10", "--views", 0, err, sizeof(err)), 0);
+    assert_int_equal(cfg_check(&c, err, sizeof(err)), -1);
+    assert_non_null(strstr(err, "max_views (8) is smaller than views (10)"));
+
+    cfg_defaults(&c);
+    assert_int_equal(cfg_set(&c, "source", "replay", "test.conf", 4, err, sizeof(err)), 0);
+    assert_int_equal(cfg_check(&c, err, sizeof(err)), -1);
+    assert_non_null(strstr(err, "test.conf:4: source is replay but no replay directory"));
+
+    cfg_defaults(&c);
+    assert_int_equal(cfg_set(&c, "pixel_ratio", "unknown", "x.conf", 2, err, sizeof(err)), 0);
+    assert_int_equal(cfg_set(&c, "views", "2", "x.conf", 3, err, sizeof(err)), 0);
+    assert_int_equal(cfg_check(&c, err, sizeof(err)), -1);
+    assert_non_null(strstr(err, "unknown pixel ratio needs views = 3"));
+
+    cfg_defaults(&c);
+    assert_int_equal(cfg_set(&c, "width", "640", "x.conf", 2, err, sizeof(err)), 0);
+    assert_int_equal(cfg_check(&c, err, sizeof(err)), -1);
+    assert_non_null(strstr(err, "x.conf:2: give both width and height"));
+}
+
+/* The printout without the "(set by ...)" comments, which differ. */
+static char *print_plain(const cfg_t *c)
+{
+    char *buf = NULL, *line, *out, *save = NULL;
+    size_t len = 0;
+    FILE *f = open_memstream(&buf, &len);
+    cfg_print(c, f);
+    fclose(f);
+    out = calloc(1, len + 1);
+    for (line = strtok_r(buf, "\n", &save); line; line = strtok_r(NULL, "\n", &save))
+        if (strncmp(line, "# (set by", 9) != 0)
+            strcat(strcat(out, line), "\n");
+    free(buf);
+    return out;
+}
+
+static void printed_config_reads_back_to_the_same_settings(void **state)
+{
+    static const char text[] = "source = libcamera\ncamera_id = /base/soc/i2c0mux/imx219@10\n"
+                               "width = 1280\nheight = 720\nviews = 5\nmax_views = 12\n"
+                               "min_tilt_deg = 22.5\naspect = 1.4142135623730951\n"
+                               "stats = on\nfps = auto\n";
+    const char *path = write_file("rt.conf", text, sizeof(text) - 1);
+    char *buf = NULL, *a, *b, err[512] = "";
+    size_t len = 0;
+    cfg_t c1, c2;
+    FILE *f;
+    (void)state;
+    cfg_defaults(&c1);
+    assert_int_equal(cfg_load(&c1, path, err, sizeof(err)), 0);
+    f = open_memstream(&buf, &len);
+    cfg_print(&c1, f);
+    fclose(f);
+    path = write_file("printed.conf", buf, len);
+    cfg_defaults(&c2);
+    if (cfg_load(&c2, path, err, sizeof(err)) != 0)
+        fail_msg("printed config refused: %s", err);
+    a = print_plain(&c1);
+    b = print_plain(&c2);
+    assert_string_equal(a, b);
+    assert_near(c2.aspect, 1.4142135623730951, 0, "aspect after the round trip (%.17g)");
+    assert_string_equal(c2.camera_id, "/base/soc/i2c0mux/imx219@10");
+    free(a);
+    free(b);
+    free(buf);
+}
+
+static void strict_numbers_take_c_decimals_only(void **state)
+{
+    static const char *good[] = {"0", "-12", "+3", "0.5", ".5", "5.", "3e-2", "1E+3", "1e-320"};
+    static const double good_v[] = {0, -12, 3, 0.5, 0.5, 5, 0.03, 1000, 1e-320};
+    static const char *bad[] = {"", " 1", "1 ", "nan", "inf", "-inf", "0x10", "0x1p3", "1,5",
+                                "1e", "e3", ".", "-", "1e999", "12abc", "1..2"};
+    size_t i;
+    double x;
+    long l;
+    (void)state;
+    for (i = 0; i < sizeof(good) / sizeof(good[0]); i++) {
+        if (cnum_double(good[i], &x) != 0)
+            fail_msg("'%s' refused", good[i]);
+        assert_near(x, good_v[i], 0, good[i]);
+    }
+    for (i = 0; i < sizeof(bad) / sizeof(bad[0]); i++)
+        if (cnum_double(bad[i], &x) == 0)
+            fail_msg("'%s' accepted as %g", bad[i], x);
+    assert_int_equal(cnum_long("42", 0, 100, &l), 0);
+    assert_int_equal(l, 42);
+    assert_int_equal(cnum_long("4.0", 0, 100, &l), -1);
+    assert_int_equal(cnum_long("1e2", 0, 1000, &l), -1);
+    assert_int_equal(cnum_long("101", 0, 100, &l), -1);
+    assert_int_equal(cnum_long("-1", 0, 100, &l), -1);
+    assert_int_equal(cnum_long("99999999999999999999999", 0, 100, &l), -1);
+}
+
+int main(void)
+{
+    const struct CMUnitTest tests[] = {
+        cmocka_unit_test(every_default_is_a_value_the_parser_accepts),
+        cmocka_unit_test(defaults_are_the_documented_ones),
+        cmocka_unit_test(a_good_file_sets_its_keys_and_remembers_the_lines),
+        cmocka_unit_test(the_command_line_overrides_the_file),
+        cmocka_unit_test(every_bad_line_is_an_error_naming_file_and_line),
+        cmocka_unit_test(binary_and_overlong_lines_are_refused),
+        cmocka_unit_test(a_missing_file_is_an_error_naming_it),
+        cmocka_unit_test(keys_are_checked_against_each_other),
+        cmocka_unit_test(printed_config_reads_back_to_the_same_settings),
+        cmocka_unit_test(strict_numbers_take_c_decimals_only),
+    };
+    return cmocka_run_group_tests(tests, setup_dir, remove_dir);
+}
