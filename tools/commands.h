@@ -9,6 +9,7 @@
 #define RECTCAL_COMMANDS_H
 
 #define RECTCAL_COMMAND_LIST(X) \
+    X(render, cmd_render, "render frames and a truth file from a scene file")  \
     X(simulate, cmd_simulate, "write observation files from a scene file")  \
     X(version, cmd_version, "print the version as JSON")
 

@@ -251,7 +251,7 @@ static int read_scene(ctx_t *c, const json_value_t *root)
 {
     static const char *const keys[] = {"camera", "k",    "rectangle", "views",  "points_per_side",
                                        "noise",  "seed", "inverse",   "render", "description",
-                                       NULL};
+                                       "truth",  NULL};
     scene_t *s = &c->sf->scene;
     const json_value_t *v;
     double k[RECTCAL_MAX_RADIAL], rect[2], x = 0;

@@ -19,10 +19,13 @@
  *                                  how ideal points are distorted (model.h)
  *     "render": {...},             the renderer's settings: not read here
  *     "description": "..."         optional free text
+ *     "truth": {...}               written by `rectcal render` beside its frames
+ *                                  (render.h): not read here, so a truth file
+ *                                  reads back as its scene
  *   }
  *
  * Required: camera, rectangle, views, points_per_side. Optional: k (none),
- * noise (none), seed (0), inverse, render, description. Any other key,
+ * noise (none), seed (0), inverse, render, description, truth. Any other key,
  * a repeated key, a wrong type or a value out of range is an error naming
  * the file and line ("scene.json:7: camera.fx must be a number > 0 (pixels);
  * got -600"). Keys inside "render" are the renderer's to check: the parsed
