@@ -1,0 +1,354 @@
+/*
+ * calfile.c: the calibration files (calfile.h): the OpenCV FileStorage
+ * YAML, the ROS camera_info YAML, the "opencv" section of the JSON, and
+ * the checks that keep NaN and unfinished results out of every file.
+ */
+#include "calfile.h"
+
+#include <errno.h>
+#include <math.h>
+#include <stdlib.h>
+#include <string.h>
+#include <time.h>
+
+static const char *meta_tool(const calfile_meta_t *m)
+{
+    return (m && m->tool) ? m->tool : "rectcal " RECTCAL_VERSION_STRING;
+}
+
+static const char *meta_camera(const calfile_meta_t *m)
+{
+    return (m && m->camera_name && m->camera_name[0]) ? m->camera_name : "camera";
+}
+
+void calfile_now_utc(char *buf, size_t size)
+{
+    time_t t = time(NULL);
+    struct tm tm;
+    if (!gmtime_r(&t, &tm) || strftime(buf, size, "%Y-%m-%dT%H:%M:%SZ", &tm) == 0) {
+        if (size)
+            buf[0] = '\0';
+    }
+}
+
+void calfile_format_real(char buf[40], double v)
+{
+    int prec;
+    char *e;
+    for (prec = 15; prec <= 17; prec++) {
+        snprintf(buf, 40, "%.*g", prec, v);
+        if (strtod(buf, NULL) == v)
+            break;
+    }
+    if (strchr(buf, '.'))
+        return;
+    e = strpbrk(buf, "eE");
+    if (e) { /* "1e+20" -> "1.0e+20" */
+        size_t at = (size_t)(e - buf), len = strlen(buf);
+        memmove(buf + at + 2, buf + at, len - at + 1);
+        buf[at] = '.';
+        buf[at + 1] = '0';
+    } else {
+        strcat(buf, ".0");
+    }
+}
+
+/* ---- checks ---------------------------------------------------------------- */
+
+static int finite_all(const double *v, int n)
+{
+    int i;
+    for (i = 0; i < n; i++)
+        if (!isfinite(v[i]))
+            return 0;
+    return 1;
+}
+
+int calfile_check_result(const rectcal_result_t *r, const calfile_meta_t *meta, char *msg,
+                         size_t msg_size)
+{
+    const rectcal_camera_t *c;
+    if (!r || !meta) {
+        snprintf(msg, msg_size, "no calibration to write");
+        return -EINVAL;
+    }
+    c = &r->cam;
+    if (r->status != RECTCAL_OK) {
+        snprintf(msg, msg_size, "the calibration is not a single solution (%s); no files written",
+                 rectcal_status_name(r->status));
+        return -EINVAL;
+    }
+    if (meta->width < 2 || meta->height < 2) {
+        snprintf(msg, msg_size, "the frame size %dx%d is not a frame size; no files written",
+                 meta->width, meta->height);
+        return -EINVAL;
+    }
+    if (!isfinite(c->fx) || !isfinite(c->fy) || !isfinite(c->u0) || !isfinite(c->v0) ||
+        !(c->fx > 0.0) || !(c->fy > 0.0) || r->dist.n < 0 || r->dist.n > RECTCAL_MAX_RADIAL ||
+        !finite_all(r->dist.k, r->dist.n) || !isfinite(r->lambda) || !isfinite(r->aspect)) {
+        snprintf(msg, msg_size,
+                 "the calibration holds a non-finite or non-positive value (fx %g, fy %g, u0 %g, "
+                 "v0 %g); no files written",
+                 c->fx, c->fy, c->u0, c->v0);
+        return -EINVAL;
+    }
+    return 0;
+}
+
+/* ---- the OpenCV forms ------------------------------------------------------- */
+
+rectcal_status_t calfile_opencv_compute(calfile_opencv_t *o, const rectcal_result_t *r,
+                                        int width, int height, double tol_px)
+{
+    int f;
+    memset(o, 0, sizeof(*o));
+    o->tol_px = tol_px > 0.0 ? tol_px : RECTCAL_OPENCV_DEFAULT_TOL_PX;
+    o->status = RECTCAL_OK;
+    for (f = 0; f < RECTCAL_OPENCV_FORM_COUNT && o->status == RECTCAL_OK; f++)
+        o->status = rectcal_opencv_fit(&o->fits[f], (rectcal_opencv_form_t)f, &r->cam, &r->dist,
+                                       width, height, NULL);
+    if (o->status == RECTCAL_OK)
+        o->chosen = rectcal_opencv_choose(&o->meets, o->fits, o->tol_px);
+    return o->status;
+}
+
+static void fit_json(json_writer_t *w, const rectcal_opencv_fit_t *f)
+{
+    json_key(w, rectcal_opencv_form_name(f->form));
+    json_begin_object(w);
+    json_kv_nums(w, "coefficients", f->coeffs, f->n_coeffs);
+    json_kv_num(w, "max_px", f->max_px);
+    json_kv_num(w, "rms_px", f->rms_px);
+    json_kv_num(w, "max_undistort_px", f->max_undistort_px);
+    json_kv_bool(w, "monotonic", f->monotonic);
+    json_kv_num(w, "r_monotonic", f->r_monotonic);
+    json_end_object(w);
+}
+
+void calfile_opencv_json(json_writer_t *w, const calfile_opencv_t *o)
+{
+    int f;
+    json_key(w, "opencv");
+    json_begin_object(w);
+    json_kv_str(w, "status", rectcal_status_name(o->status));
+    if (o->status != RECTCAL_OK) {
+        json_kv_str(w, "message", rectcal_status_str(o->status));
+        json_end_object(w);
+        return;
+    }
+    json_kv_str(w, "chosen", rectcal_opencv_form_name(o->chosen));
+    json_kv_num(w, "tolerance_px", o->tol_px);
+    json_kv_bool(w, "meets_tolerance", o->meets);
+    json_kv_num(w, "r_max", o->fits[0].r_max);
+    for (f = 0; f < RECTCAL_OPENCV_FORM_COUNT; f++)
+        fit_json(w, &o->fits[f]);
+    json_end_object(w);
+}
+
+/* ---- YAML -------------------------------------------------------------------- */
+
+static void put_real(FILE *out, double v)
+{
+    char buf[40];
+    calfile_format_real(buf, v);
+    fputs(buf, out);
+}
+
+static void put_reals(FILE *out, const double *v, int n)
+{
+    int i;
+    fputs("[", out);
+    for (i = 0; i < n; i++) {
+        fputs(i ? ", " : " ", out);
+        put_real(out, v[i]);
+    }
+    fputs(n ? " ]" : "]", out);
+}
+
+/* A double-quoted scalar, valid in YAML 1.1/1.2 and for FileStorage:
+ * backslash and quote escaped, control characters as \xNN... except that
+ * FileStorage knows only \\ \" \n \t \r; anything else below 0x20 becomes
+ * a space. */
+static void put_string(FILE *out, const char *s)
+{
+    fputc('"', out);
+    for (; s && *s; s++) {
+        unsigned char ch = (unsigned char)*s;
+        if (ch == '"' || ch == '\\') {
+            fputc('\\', out);
+            fputc(ch, out);
+        } else if (ch == '\n') {
+            fputs("\\n", out);
+        } else if (ch == '\t') {
+            fputs("\\t", out);
+        } else if (ch < 0x20 || ch == 0x7f) {
+            fputc(' ', out);
+        } else {
+            fputc(ch, out);
+        }
+    }
+    fputc('"', out);
+}
+
+static void put_key_real(FILE *out, const char *key, double v)
+{
+    fprintf(out, "%s: ", key);
+    put_real(out, v);
+    fputc('\n', out);
+}
+
+static void put_key_string(FILE *out, const char *key, const char *s)
+{
+    fprintf(out, "%s: ", key);
+    put_string(out, s);
+    fputc('\n', out);
+}
+
+static void camera_matrix(double K[9], const rectcal_camera_t *c)
+{
+    K[0] = c->fx, K[1] = 0.0, K[2] = c->u0;
+    K[3] = 0.0, K[4] = c->fy, K[5] = c->v0;
+    K[6] = 0.0, K[7] = 0.0, K[8] = 1.0;
+}
+
+static void opencv_matrix(FILE *out, const char *key, const double *v, int rows, int cols)
+{
+    fprintf(out, "%s: !!opencv-matrix\n   rows: %d\n   cols: %d\n   dt: d\n   data: ", key, rows,
+            cols);
+    put_reals(out, v, rows * cols);
+    fputc('\n', out);
+}
+
+static const char *date_or_now(char *buf, size_t size, const calfile_meta_t *meta)
+{
+    if (meta->date)
+        return meta->date;
+    calfile_now_utc(buf, size);
+    return buf;
+}
+
+int calfile_write_opencv_yaml(FILE *out, const rectcal_result_t *r, const calfile_opencv_t *o,
+                              const calfile_meta_t *meta)
+{
+    const rectcal_opencv_fit_t *f = &o->fits[o->chosen];
+    char date[32];
+    double K[9];
+    int i;
+
+    camera_matrix(K, &r->cam);
+    fputs("%YAML:1.0\n---\n", out);
+    fprintf(out,
+            "# Camera calibration by %s, from views of a rectangle.\n"
+            "# Read with cv::FileStorage: camera_matrix, distortion_coefficients\n"
+            "# (OpenCV's %s model, fitted over the whole frame to rectcal's\n"
+            "# distortion paper_k: distortion_max_deviation_px says how closely),\n"
+            "# image_width, image_height. Pixel (0,0) is the centre of the top-left pixel.\n",
+            meta_tool(meta), rectcal_opencv_form_name(o->chosen));
+    put_key_string(out, "rectcal_format", CALFILE_YAML_FORMAT);
+    put_key_string(out, "calibration_time", date_or_now(date, sizeof(date), meta));
+    put_key_string(out, "tool", meta_tool(meta));
+    put_key_string(out, "camera_name", meta_camera(meta));
+    if (meta->source)
+        put_key_string(out, "source", meta->source);
+    fprintf(out, "image_width: %d\nimage_height: %d\n", meta->width, meta->height);
+    opencv_matrix(out, "camera_matrix", K, 3, 3);
+    put_key_string(out, "distortion_model", rectcal_opencv_form_name(o->chosen));
+    opencv_matrix(out, "distortion_coefficients", f->coeffs, 1, f->n_coeffs);
+    put_key_real(out, "distortion_max_deviation_px", f->max_px);
+    put_key_real(out, "distortion_rms_deviation_px", f->rms_px);
+    put_key_real(out, "distortion_max_undistort_deviation_px", f->max_undistort_px);
+    put_key_real(out, "distortion_tolerance_px", o->tol_px);
+    fprintf(out, "distortion_meets_tolerance: %d\n", o->meets ? 1 : 0);
+    fputs("# radii: ideal normalised, |(x, y)| with x = (u - u0)/fx, y = (v - v0)/fy; the\n"
+          "# fit covers the frame (out to its farthest corner, distortion_fit_radius); the\n"
+          "# fitted model stays monotonic out to distortion_valid_radius\n",
+          out);
+    put_key_real(out, "distortion_fit_radius", f->r_max);
+    put_key_real(out, "distortion_valid_radius", f->r_monotonic);
+    fputs("# rectcal's own model (distorted -> ideal), normalised by fx, fy about (u0, v0):\n"
+          "#   (u, v) = (u0, v0) + (1 + k1 r^2 + k2 r^4) (u_d - u0, v_d - v0)\n",
+          out);
+    fputs("paper_k: ", out);
+    if (r->dist.n > 0)
+        put_reals(out, r->dist.k, r->dist.n);
+    else
+        fputs("[]", out);
+    fputc('\n', out);
+    put_key_string(out, "method", r->method == RECTCAL_METHOD_PAPER ? "paper" : "refined");
+    put_key_real(out, "lambda", r->lambda);
+    fprintf(out, "lambda_estimated: %d\n", r->lambda_estimated ? 1 : 0);
+    put_key_real(out, "aspect", r->aspect);
+    if (isfinite(r->rms_px))
+        put_key_real(out, "rms_px", r->rms_px);
+    fprintf(out, "views: %d\n", r->n_views);
+    if (r->has_sigma) {
+        const rectcal_sigma_t *s = &r->sigma;
+        double sv[4 + RECTCAL_MAX_RADIAL + 2];
+        static const char *const names[] = {"fx", "fy", "u0", "v0"};
+        sv[0] = s->fx, sv[1] = s->fy, sv[2] = s->u0, sv[3] = s->v0;
+        for (i = 0; i < r->dist.n; i++)
+            sv[4 + i] = s->k[i];
+        sv[4 + r->dist.n] = s->aspect;
+        sv[5 + r->dist.n] = s->lambda;
+        if (finite_all(sv, 6 + r->dist.n)) {
+            fputs("# one standard deviation of each estimate\nsigma:\n", out);
+            for (i = 0; i < 4; i++) {
+                fprintf(out, "   %s: ", names[i]);
+                put_real(out, sv[i]);
+                fputc('\n', out);
+            }
+            fputs("   k: ", out);
+            if (r->dist.n > 0)
+                put_reals(out, sv + 4, r->dist.n);
+            else
+                fputs("[]", out);
+            fputs("\n   aspect: ", out);
+            put_real(out, s->aspect);
+            fputs("\n   lambda: ", out);
+            put_real(out, s->lambda);
+            fputc('\n', out);
+        }
+        if (isfinite(r->noise_px))
+            put_key_real(out, "noise_px", r->noise_px);
+    }
+    return ferror(out) ? -EIO : 0;
+}
+
+static void ros_matrix(FILE *out, const char *key, const double *v, int rows, int cols)
+{
+    fprintf(out, "%s:\n  rows: %d\n  cols: %d\n  data: ", key, rows, cols);
+    put_reals(out, v, rows * cols);
+    fputc('\n', out);
+}
+
+/*
+ * ROS camera_info, as camera_calibration_parsers writes and reads it.
+ * Monocular: R = identity, P = [K | 0] (the undistorted image keeps the
+ * camera matrix; `rectcal undistort` does the same).
+ */
+int calfile_write_ros_yaml(FILE *out, const rectcal_result_t *r, const calfile_opencv_t *o,
+                           const calfile_meta_t *meta)
+{
+    const rectcal_opencv_fit_t *f = &o->fits[o->chosen];
+    static const double I[9] = {1, 0, 0, 0, 1, 0, 0, 0, 1};
+    double K[9], P[12];
+    char date[32];
+
+    camera_matrix(K, &r->cam);
+    memset(P, 0, sizeof(P));
+    P[0] = K[0], P[2] = K[2], P[5] = K[4], P[6] = K[5], P[10] = 1.0;
+    fprintf(out,
+            "# ROS camera_info by %s (%s), from views of a rectangle.\n"
+            "# distortion: OpenCV's %s fitted to rectcal's model, within %.3g px\n"
+            "# (largest deviation over the frame); the full result is in the .json.\n",
+            meta_tool(meta), date_or_now(date, sizeof(date), meta),
+            rectcal_opencv_form_name(o->chosen), f->max_px);
+    fprintf(out, "image_width: %d\nimage_height: %d\n", meta->width, meta->height);
+    put_key_string(out, "camera_name", meta_camera(meta));
+    ros_matrix(out, "camera_matrix", K, 3, 3);
+    fprintf(out, "distortion_model: %s\n", rectcal_opencv_form_name(o->chosen));
+    ros_matrix(out, "distortion_coefficients", f->coeffs, 1, f->n_coeffs);
+    ros_matrix(out, "rectification_matrix", I, 3, 3);
+    ros_matrix(out, "projection_matrix", P, 3, 4);
+    return ferror(out) ? -EIO : 0;
+}

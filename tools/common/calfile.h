@@ -1,0 +1,88 @@
+/*
+ * calfile.h: the calibration files other programs read, written in one
+ * place for the tool (`rectcal solve/calibrate -o PREFIX`) and the daemon
+ * (`rectcald --output PREFIX`), and the loader that reads one back.
+ *
+ *   PREFIX.yaml      OpenCV cv::FileStorage (%YAML:1.0): camera_matrix and
+ *                    distortion_coefficients as !!opencv-matrix,
+ *                    image_width, image_height, and rectcal's keys
+ *   PREFIX.ros.yaml  ROS sensor_msgs/CameraInfo in camera_calibration_parsers'
+ *                    layout (plain YAML 1.1)
+ *   PREFIX.json      the "rectcal-result 1" object (result_json.h) with
+ *                    everything, plus the file's metadata
+ *
+ * The distortion: the paper's correction model (distorted -> ideal) has no
+ * exact OpenCV equivalent, so the files carry a fit (rectcal/opencv.h). Both
+ * forms are fitted; the OpenCV and ROS files carry the one the policy
+ * chooses (rectcal_opencv_choose: plumb_bob when it is within the
+ * tolerance, else rational_polynomial), the same form in both, with its
+ * deviation from the paper model written beside it; the JSON has both.
+ *
+ * Each file is replaced atomically (atomic.h). The three are written in the
+ * order .yaml, .ros.yaml, .json; when one fails the error names it, the
+ * ones before it are already new and the ones after it untouched.
+ * Nothing is written for a result that is not "ok" (an ambiguous result
+ * included) or holds a non-finite number: no file ever contains NaN.
+ */
+#ifndef RECTCAL_CALFILE_H
+#define RECTCAL_CALFILE_H
+
+#include <stdio.h>
+
+#include "json.h"
+#include "rectcal.h"
+
+/* "format" of the OpenCV YAML's rectcal keys (rectcal_format). */
+#define CALFILE_YAML_FORMAT "rectcal-opencv 1"
+
+typedef struct {
+    int width, height;       /* frame size the calibration is for, pixels */
+    const char *camera_name; /* ROS camera_name; NULL: "camera" */
+    const char *source;      /* what the views came from, e.g. "solve views.obs" or
+                              * "/dev/video0"; NULL: omitted */
+    const char *tool;        /* NULL: "rectcal " RECTCAL_VERSION_STRING */
+    const char *date;        /* calibration time, ISO 8601 UTC; NULL: now */
+    double tol_px;           /* tolerance for the OpenCV form, distorted pixels;
+                              * <= 0: RECTCAL_OPENCV_DEFAULT_TOL_PX */
+} calfile_meta_t;
+
+/* Both OpenCV forms for one calibration and the policy's choice. */
+typedef struct {
+    rectcal_status_t status;  /* RECTCAL_OK, or why no form could be fitted
+                               * (RECTCAL_ERR_DISTORTION_DOMAIN: the paper's
+                               * correction folds over inside the frame) */
+    rectcal_opencv_fit_t fits[RECTCAL_OPENCV_FORM_COUNT];
+    rectcal_opencv_form_t chosen;
+    int meets;                /* 1: the chosen form is within tol_px */
+    double tol_px;
+} calfile_opencv_t;
+
+/* Fits both forms to r's camera and distortion for width x height frames;
+ * returns o->status. */
+rectcal_status_t calfile_opencv_compute(calfile_opencv_t *o, const rectcal_result_t *r,
+                                        int width, int height, double tol_px);
+
+/* Writes the "opencv" key and its object (README "PREFIX.json"). */
+void calfile_opencv_json(json_writer_t *w, const calfile_opencv_t *o);
+
+/* The OpenCV FileStorage file and the ROS camera_info file, to a stream.
+ * r must be an "ok" result (calfile_check_result). Return 0 or -EIO. */
+int calfile_write_opencv_yaml(FILE *out, const rectcal_result_t *r, const calfile_opencv_t *o,
+                              const calfile_meta_t *meta);
+int calfile_write_ros_yaml(FILE *out, const rectcal_result_t *r, const calfile_opencv_t *o,
+                           const calfile_meta_t *meta);
+
+/* 0 when r can be written (status ok, every number finite, fx, fy > 0, a
+ * frame size of at least 2 x 2); else -EINVAL with the reason in msg. */
+int calfile_check_result(const rectcal_result_t *r, const calfile_meta_t *meta, char *msg,
+                         size_t msg_size);
+
+/* A number as YAML and FileStorage read it back exactly: the shortest of
+ * %.15g..%.17g that round-trips, always with a '.' before any exponent
+ * ("600.0", "1.0e+20"), so every YAML 1.1 reader resolves it as a float. */
+void calfile_format_real(char buf[40], double v);
+
+/* ISO 8601 UTC of now ("2024-05-01T12:00:00Z") into buf (at least 21). */
+void calfile_now_utc(char *buf, size_t size);
+
+#endif /* RECTCAL_CALFILE_H */
