@@ -230,6 +230,182 @@ static void folding_distortion_has_no_opencv_form(void **state)
     assert_null(strstr(buf, "coefficients"));
 }
 
+/* ---- the three files and the loader ------------------------------------------------ */
+
+static char *slurp(const char *path)
+{
+    FILE *f = fopen(path, "rb");
+    char *buf;
+    long n;
+    if (!f)
+        return NULL;
+    fseek(f, 0, SEEK_END);
+    n = ftell(f);
+    rewind(f);
+    buf = calloc(1, (size_t)n + 1);
+    assert_int_equal(fread(buf, 1, (size_t)n, f), (size_t)n);
+    fclose(f);
+    return buf;
+}
+
+static int exists(const char *path)
+{
+    FILE *f = fopen(path, "rb");
+    if (f)
+        fclose(f);
+    return f != NULL;
+}
+
+static void writes_three_files_and_reads_the_json_back(void **state)
+{
+    char dir[] = "/tmp/rectcal-calfile-XXXXXX", prefix[64], path[80], msg[512];
+    rectcal_result_t r = sample_result(0.25, 0.04);
+    calfile_meta_t meta = {800, 600, "left", "solve paper.obs", NULL, "2024-05-01T12:00:00Z", 0};
+    calfile_opencv_t o;
+    calfile_calib_t c;
+    json_value_t *j;
+    const json_value_t *ocv;
+    char *text;
+    (void)state;
+    assert_non_null(mkdtemp(dir));
+    snprintf(prefix, sizeof(prefix), "%s/cam", dir);
+    if (calfile_write(prefix, &r, NULL, &meta, &o, msg, sizeof(msg)) != 0)
+        fail_msg("calfile_write: %s", msg);
+    assert_int_equal(o.chosen, RECTCAL_OPENCV_RATIONAL);
+
+    snprintf(path, sizeof(path), "%s.yaml", prefix);
+    text = slurp(path);
+    assert_non_null(text);
+    assert_true(strncmp(text, "%YAML:1.0\n", 10) == 0);
+    free(text);
+    snprintf(path, sizeof(path), "%s.ros.yaml", prefix);
+    assert_true(exists(path));
+
+    /* The JSON: the result, the "opencv" key with both forms, the metadata. */
+    snprintf(path, sizeof(path), "%s.json", prefix);
+    text = slurp(path);
+    j = json_parse(text, strlen(text), msg, sizeof(msg));
+    assert_non_null(j);
+    ocv = json_get(j, "opencv");
+    assert_non_null(ocv);
+    assert_string_equal(json_get(ocv, "chosen")->string, "rational_polynomial");
+    assert_int_equal(json_get(json_get(ocv, "plumb_bob"), "coefficients")->count, 5);
+    assert_int_equal(json_get(json_get(ocv, "rational_polynomial"), "coefficients")->count, 8);
+    assert_near(json_get(json_get(ocv, "rational_polynomial"), "max_px")->number,
+                o.fits[RECTCAL_OPENCV_RATIONAL].max_px, 0.0, "max_px in the JSON");
+    assert_string_equal(json_get(j, "source")->string, "solve paper.obs");
+    assert_string_equal(json_get(j, "camera_name")->string, "left");
+    assert_string_equal(json_get(j, "date")->string, "2024-05-01T12:00:00Z");
+    json_free(j);
+    free(text);
+
+    /* The loader gets back what was written, bit for bit. */
+    if (calfile_read_json(&c, path, msg, sizeof(msg)) != 0)
+        fail_msg("calfile_read_json: %s", msg);
+    assert_int_equal(c.width, 800);
+    assert_int_equal(c.height, 600);
+    assert_true(c.cam.fx == r.cam.fx && c.cam.fy == r.cam.fy && c.cam.u0 == r.cam.u0 &&
+                c.cam.v0 == r.cam.v0);
+    assert_int_equal(c.dist.n, 2);
+    assert_true(c.dist.k[0] == 0.25 && c.dist.k[1] == 0.04);
+    assert_string_equal(c.source, "solve paper.obs");
+
+    /* ... and refuses frames of another size, saying both sizes. */
+    assert_int_equal(calfile_check_size(&c, path, "frame.png", 800, 600, msg, sizeof(msg)), 0);
+    assert_int_equal(calfile_check_size(&c, path, "frame.png", 1600, 1200, msg, sizeof(msg)),
+                     -EINVAL);
+    printf("%s\n", msg);
+    assert_non_null(strstr(msg, "800x600"));
+    assert_non_null(strstr(msg, "1600x1200"));
+    assert_non_null(strstr(msg, "frame.png"));
+
+    remove(path);
+    snprintf(path, sizeof(path), "%s.yaml", prefix);
+    remove(path);
+    snprintf(path, sizeof(path), "%s.ros.yaml", prefix);
+    remove(path);
+    rmdir(dir);
+}
+
+static void nothing_is_written_for_an_ambiguous_result(void **state)
+{
+    char dir[] = "/tmp/rectcal-calfile-XXXXXX", prefix[64], path[80], msg[512];
+    rectcal_result_t r = sample_result(0.1, 0.0);
+    calfile_meta_t meta = {800, 600, NULL, NULL, NULL, NULL, 0};
+    (void)state;
+    assert_non_null(mkdtemp(dir));
+    snprintf(prefix, sizeof(prefix), "%s/cam", dir);
+    r.status = RECTCAL_AMBIGUOUS;
+    assert_int_equal(calfile_write(prefix, &r, NULL, &meta, NULL, msg, sizeof(msg)), -EINVAL);
+    snprintf(path, sizeof(path), "%s.json", prefix);
+    assert_false(exists(path));
+    snprintf(path, sizeof(path), "%s.yaml", prefix);
+    assert_false(exists(path));
+    rmdir(dir);
+}
+
+/* An unwritable directory: the error names the file and the step. */
+static void a_failed_write_names_the_file(void **state)
+{
+    char msg[512];
+    rectcal_result_t r = sample_result(0.1, 0.0);
+    calfile_meta_t meta = {800, 600, NULL, NULL, NULL, NULL, 0};
+    (void)state;
+    assert_true(calfile_write("/nonexistent-dir/cam", &r, NULL, &meta, NULL, msg, sizeof(msg)) <
+                0);
+    printf("%s\n", msg);
+    assert_non_null(strstr(msg, "/nonexistent-dir/cam.yaml"));
+    assert_non_null(strstr(msg, "create the temporary file"));
+}
+
+static void write_text(const char *path, const char *text)
+{
+    FILE *f = fopen(path, "w");
+    assert_non_null(f);
+    fputs(text, f);
+    fclose(f);
+}
+
+/* The loader refuses what is not a calibration, saying what it is. */
+static void loader_refuses_what_is_not_a_calibration(void **state)
+{
+    static const struct {
+        const char *text, *says;
+    } cases[] = {
+        {"{\"format\": \"rectcal-result 1\", \"status\": \"ambiguous\", \"image\": [800, 600]}",
+         "ambiguous"},
+        {"{\"format\": \"rectcal-result 1\", \"status\": \"parallel_sides\"}", "parallel_sides"},
+        {"{\"camera_matrix\": [1, 0, 0]}", "not a rectcal calibration"},
+        {"{\"format\": \"rectcal-result 1\", \"status\": \"ok\", \"fx\": 600, \"fy\": 600,"
+         " \"u0\": 1, \"v0\": 1}",
+         "image"},
+        {"{\"format\": \"rectcal-result 1\", \"status\": \"ok\", \"image\": [800, 600],"
+         " \"fx\": 600, \"u0\": 1, \"v0\": 1}",
+         "fx, fy"},
+        {"{\"format\": \"rectcal-result 1\", \"status\": \"ok\", \"image\": [800, 600],"
+         " \"fx\": 600, \"fy\": 600, \"u0\": 1, \"v0\": 1, \"k\": [0.1, \"x\"]}",
+         "finite numbers"},
+        {"{\"format\": \"rectcal-result 1\",\n \"status\": ", "line 2"},
+    };
+    char path[] = "/tmp/rectcal-calib-XXXXXX", msg[512];
+    calfile_calib_t c;
+    size_t i;
+    int fd = mkstemp(path);
+    (void)state;
+    assert_true(fd >= 0);
+    close(fd);
+    for (i = 0; i < sizeof(cases) / sizeof(cases[0]); i++) {
+        write_text(path, cases[i].text);
+        assert_int_equal(calfile_read_json(&c, path, msg, sizeof(msg)), -EINVAL);
+        printf("%s\n", msg);
+        if (!strstr(msg, cases[i].says) || !strstr(msg, path))
+            fail_msg("case %d: message '%s' lacks '%s' or the path", (int)i, msg, cases[i].says);
+    }
+    unlink(path);
+    assert_int_equal(calfile_read_json(&c, path, msg, sizeof(msg)), -ENOENT);
+    assert_non_null(strstr(msg, "cannot read"));
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -238,6 +414,10 @@ int main(void)
         cmocka_unit_test(numbers_round_trip_and_look_like_floats),
         cmocka_unit_test(ambiguous_and_nonfinite_results_are_not_written),
         cmocka_unit_test(folding_distortion_has_no_opencv_form),
+        cmocka_unit_test(writes_three_files_and_reads_the_json_back),
+        cmocka_unit_test(nothing_is_written_for_an_ambiguous_result),
+        cmocka_unit_test(a_failed_write_names_the_file),
+        cmocka_unit_test(loader_refuses_what_is_not_a_calibration),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

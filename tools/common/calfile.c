@@ -11,6 +11,8 @@
 #include <string.h>
 #include <time.h>
 
+#include "atomic.h"
+
 static const char *meta_tool(const calfile_meta_t *m)
 {
     return (m && m->tool) ? m->tool : "rectcal " RECTCAL_VERSION_STRING;
@@ -351,4 +353,236 @@ int calfile_write_ros_yaml(FILE *out, const rectcal_result_t *r, const calfile_o
     ros_matrix(out, "rectification_matrix", I, 3, 3);
     ros_matrix(out, "projection_matrix", P, 3, 4);
     return ferror(out) ? -EIO : 0;
+}
+
+/* ---- the three files ----------------------------------------------------------- */
+
+typedef struct {
+    const rectcal_result_t *r;
+    const calfile_opencv_t *o;
+    const calfile_meta_t *meta;
+    const result_json_info_t *info;     /* the caller's, for its extra keys */
+} write_ctx_t;
+
+static int write_yaml_cb(FILE *out, void *ctx)
+{
+    const write_ctx_t *c = ctx;
+    return calfile_write_opencv_yaml(out, c->r, c->o, c->meta);
+}
+
+static int write_ros_cb(FILE *out, void *ctx)
+{
+    const write_ctx_t *c = ctx;
+    return calfile_write_ros_yaml(out, c->r, c->o, c->meta);
+}
+
+/* The JSON's file keys, then the caller's own extra keys. */
+static void meta_json(json_writer_t *w, const rectcal_result_t *r, const result_json_info_t *info)
+{
+    const write_ctx_t *c = info->extra_ctx;
+    json_kv_str(w, "camera_name", meta_camera(c->meta));
+    if (c->meta->source)
+        json_kv_str(w, "source", c->meta->source);
+    json_kv_str(w, "tool", meta_tool(c->meta));
+    json_kv_str(w, "date", c->meta->date);
+    if (c->info && c->info->extra)
+        c->info->extra(w, r, c->info);
+}
+
+static int write_json_cb(FILE *out, void *ctx)
+{
+    const write_ctx_t *c = ctx;
+    result_json_info_t info;
+    json_writer_t w;
+    if (c->info)
+        info = *c->info;
+    else
+        memset(&info, 0, sizeof(info));
+    info.width = c->meta->width;
+    info.height = c->meta->height;
+    info.opencv_tol_px = c->o->tol_px;
+    info.extra = meta_json;
+    info.extra_ctx = (void *)c;
+    json_init(&w, out, 1);
+    result_json_write(&w, c->r, &info);
+    return json_finish(&w) == 0 ? 0 : -EIO;
+}
+
+int calfile_write(const char *prefix, const rectcal_result_t *r, const result_json_info_t *info,
+                  const calfile_meta_t *meta, calfile_opencv_t *opencv, char *msg,
+                  size_t msg_size)
+{
+    static const char *const suffix[3] = {".yaml", ".ros.yaml", ".json"};
+    static const atomic_writer_fn writers[3] = {write_yaml_cb, write_ros_cb, write_json_cb};
+    calfile_opencv_t o;
+    calfile_meta_t m;
+    write_ctx_t ctx;
+    char date[32], *path;
+    size_t plen;
+    int i, rc;
+
+    if (!prefix || !*prefix) {
+        snprintf(msg, msg_size, "no output prefix given");
+        return -EINVAL;
+    }
+    rc = calfile_check_result(r, meta, msg, msg_size);
+    if (rc)
+        return rc;
+    m = *meta;
+    if (!m.date) {
+        calfile_now_utc(date, sizeof(date));
+        m.date = date; /* one date in all three files */
+    }
+    if (calfile_opencv_compute(&o, r, m.width, m.height, m.tol_px) != RECTCAL_OK) {
+        snprintf(msg, msg_size,
+                 "the distortion has no OpenCV form for %dx%d frames (%s: %s); no files written",
+                 m.width, m.height, rectcal_status_name(o.status), rectcal_status_str(o.status));
+        return -EINVAL;
+    }
+    if (opencv)
+        *opencv = o;
+    ctx.r = r;
+    ctx.o = &o;
+    ctx.meta = &m;
+    ctx.info = info;
+    plen = strlen(prefix);
+    path = malloc(plen + 16);
+    if (!path) {
+        snprintf(msg, msg_size, "out of memory");
+        return -ENOMEM;
+    }
+    for (i = 0; i < 3; i++) {
+        atomic_step_t step = ATOMIC_STEP_NONE;
+        memcpy(path, prefix, plen);
+        strcpy(path + plen, suffix[i]);
+        rc = atomic_write_file(path, writers[i], &ctx, &step);
+        if (rc) {
+            snprintf(msg, msg_size, "cannot write %s: %s: %s%s", path, atomic_step_name(step),
+                     strerror(-rc), i ? " (the files before it are written)" : "");
+            break;
+        }
+    }
+    free(path);
+    return rc;
+}
+
+/* ---- reading back ----------------------------------------------------------------- */
+
+static int get_num(double *v, const json_value_t *obj, const char *key)
+{
+    const json_value_t *n = json_get(obj, key);
+    if (!n || n->type != JSON_NUMBER || !isfinite(n->number))
+        return -1;
+    *v = n->number;
+    return 0;
+}
+
+static void get_str(char *buf, size_t size, const json_value_t *obj, const char *key)
+{
+    const json_value_t *s = json_get(obj, key);
+    buf[0] = '\0';
+    if (s && s->type == JSON_STRING && s->string)
+        snprintf(buf, size, "%s", s->string);
+}
+
+int calfile_read_json(calfile_calib_t *c, const char *path, char *msg, size_t msg_size)
+{
+    char err[256];
+    json_value_t *root;
+    const json_value_t *v, *img, *k;
+    FILE *f;
+    int rc = -EINVAL, i;
+
+    memset(c, 0, sizeof(*c));
+    f = fopen(path, "rb");
+    if (!f) {
+        int e = errno > 0 ? errno : EIO;
+        snprintf(msg, msg_size, "cannot read %s: %s", path, strerror(e));
+        return -e;
+    }
+    fclose(f);
+    root = json_parse_file(path, err, sizeof(err));
+    if (!root) {
+        snprintf(msg, msg_size, "%s: %s", path, err);
+        return -EINVAL;
+    }
+    v = json_get(root, "format");
+    if (root->type != JSON_OBJECT || !v || v->type != JSON_STRING ||
+        strcmp(v->string, RESULT_JSON_FORMAT) != 0) {
+        snprintf(msg, msg_size,
+                 "%s: not a rectcal calibration (no \"format\": \"" RESULT_JSON_FORMAT
+                 "\"); give the PREFIX.json that rectcal solve -o or rectcald wrote",
+                 path);
+        goto out;
+    }
+    v = json_get(root, "status");
+    if (!v || v->type != JSON_STRING || strcmp(v->string, "ok") != 0) {
+        const char *st = (v && v->type == JSON_STRING) ? v->string : "missing";
+        snprintf(msg, msg_size, "%s: line %d: status \"%s\" is not a calibration%s", path,
+                 v ? v->line : 1, st,
+                 strcmp(st, "ambiguous") == 0
+                     ? " (it lists candidates); add a view or give --aspect, and solve again"
+                     : "; solve again with better views");
+        goto out;
+    }
+    img = json_get(root, "image");
+    if (!img || img->type != JSON_ARRAY || img->count != 2 || json_at(img, 0)->type != JSON_NUMBER ||
+        json_at(img, 1)->type != JSON_NUMBER || json_at(img, 0)->number < 2 ||
+        json_at(img, 1)->number < 2 || json_at(img, 0)->number > 1e6 ||
+        json_at(img, 1)->number > 1e6 ||
+        json_at(img, 0)->number != (int)json_at(img, 0)->number ||
+        json_at(img, 1)->number != (int)json_at(img, 1)->number) {
+        snprintf(msg, msg_size,
+                 "%s: no valid \"image\": [width, height]; the frame size the calibration is "
+                 "for must be recorded",
+                 path);
+        goto out;
+    }
+    c->width = (int)json_at(img, 0)->number;
+    c->height = (int)json_at(img, 1)->number;
+    if (get_num(&c->cam.fx, root, "fx") || get_num(&c->cam.fy, root, "fy") ||
+        get_num(&c->cam.u0, root, "u0") || get_num(&c->cam.v0, root, "v0") ||
+        !(c->cam.fx > 0.0) || !(c->cam.fy > 0.0)) {
+        snprintf(msg, msg_size, "%s: fx, fy, u0, v0 must be finite numbers, fx and fy > 0", path);
+        goto out;
+    }
+    if (get_num(&c->lambda, root, "lambda"))
+        c->lambda = c->cam.fx / c->cam.fy;
+    k = json_get(root, "k");
+    if (k) {
+        if (k->type != JSON_ARRAY || k->count > RECTCAL_MAX_RADIAL) {
+            snprintf(msg, msg_size, "%s: line %d: \"k\" must be an array of at most %d numbers",
+                     path, k->line, RECTCAL_MAX_RADIAL);
+            goto out;
+        }
+        for (i = 0; i < k->count; i++) {
+            const json_value_t *e = json_at(k, i);
+            if (e->type != JSON_NUMBER || !isfinite(e->number)) {
+                snprintf(msg, msg_size, "%s: line %d: \"k\" must hold finite numbers", path,
+                         e->line);
+                goto out;
+            }
+            c->dist.k[i] = e->number;
+        }
+        c->dist.n = k->count;
+    }
+    get_str(c->camera_name, sizeof(c->camera_name), root, "camera_name");
+    get_str(c->source, sizeof(c->source), root, "source");
+    rc = 0;
+out:
+    json_free(root);
+    return rc;
+}
+
+int calfile_check_size(const calfile_calib_t *c, const char *calib_path, const char *what,
+                       int width, int height, char *msg, size_t msg_size)
+{
+    if (c->width == width && c->height == height)
+        return 0;
+    snprintf(msg, msg_size,
+             "%s is a calibration for %dx%d frames but %s is %dx%d; a resized or cropped frame "
+             "has other intrinsics: calibrate at %dx%d, or use %dx%d frames",
+             calib_path, c->width, c->height, what, width, height, width, height, c->width,
+             c->height);
+    return -EINVAL;
 }

@@ -31,6 +31,7 @@
 
 #include "json.h"
 #include "rectcal.h"
+#include "result_json.h"
 
 /* "format" of the OpenCV YAML's rectcal keys (rectcal_format). */
 #define CALFILE_YAML_FORMAT "rectcal-opencv 1"
@@ -76,6 +77,51 @@ int calfile_write_ros_yaml(FILE *out, const rectcal_result_t *r, const calfile_o
  * frame size of at least 2 x 2); else -EINVAL with the reason in msg. */
 int calfile_check_result(const rectcal_result_t *r, const calfile_meta_t *meta, char *msg,
                          size_t msg_size);
+
+/*
+ * Writes PREFIX.yaml, PREFIX.ros.yaml and PREFIX.json (in that order, each
+ * atomically) for a width x height calibration (meta). info gives the JSON's
+ * view names and extra keys (may be NULL); its image size and tolerance are
+ * replaced by meta's so all three files agree. The JSON also gets the keys
+ * camera_name, source, tool, date. opencv (may be NULL) receives the fits
+ * the files carry, for the caller's log line (warn when !opencv->meets).
+ * Returns 0; -EINVAL when the result cannot be written (msg says why:
+ * not "ok", non-finite, or no OpenCV form); or -errno of the file that
+ * failed, msg naming it and the step ("cannot write out/cam.ros.yaml:
+ * fsync the temporary file: No space left on device").
+ */
+int calfile_write(const char *prefix, const rectcal_result_t *r, const result_json_info_t *info,
+                  const calfile_meta_t *meta, calfile_opencv_t *opencv, char *msg,
+                  size_t msg_size);
+
+/* ---- reading a calibration back (rectcal undistort, the daemon) ------------ */
+
+typedef struct {
+    int width, height;          /* the frame size it is for ("image") */
+    rectcal_camera_t cam;
+    rectcal_distortion_t dist;  /* the paper's model ("k") */
+    double lambda;
+    char camera_name[64];       /* "" when absent */
+    char source[256];           /* "" when absent; cut at 255 bytes */
+} calfile_calib_t;
+
+/*
+ * Reads PREFIX.json (a "rectcal-result 1" object with status "ok").
+ * Returns 0; -errno when the file cannot be read; -EINVAL when it is not a
+ * usable calibration, with msg naming the file (and line) and saying what
+ * to do (an "ambiguous" result, an error result, a missing or non-finite
+ * fx, fy, u0, v0, k or image).
+ */
+int calfile_read_json(calfile_calib_t *c, const char *path, char *msg, size_t msg_size);
+
+/*
+ * 0 when a frame of width x height may use calibration c; else -EINVAL
+ * with msg saying so: a calibration is for the frame size it was made at
+ * (a resized or cropped frame has other intrinsics). what names the frame
+ * ("IMAGE.png", "/dev/video0") for the message.
+ */
+int calfile_check_size(const calfile_calib_t *c, const char *calib_path, const char *what,
+                       int width, int height, char *msg, size_t msg_size);
 
 /* A number as YAML and FileStorage read it back exactly: the shortest of
  * %.15g..%.17g that round-trips, always with a '.' before any exponent

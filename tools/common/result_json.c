@@ -8,6 +8,8 @@
  */
 #include "result_json.h"
 
+#include "calfile.h"
+
 #include <errno.h>
 #include <math.h>
 #include <string.h>
@@ -278,11 +280,54 @@ static void section_candidates(json_writer_t *w, const rectcal_result_t *r,
     json_end_array(w);
 }
 
+/* sigma: the uncertainties, when the solve estimated them */
+static void section_sigma(json_writer_t *w, const rectcal_result_t *r,
+                          const result_json_info_t *info)
+{
+    const rectcal_sigma_t *s = &r->sigma;
+    int q = r->dist.n;
+    (void)info;
+    if (!is_ok(r) || !r->has_sigma)
+        return;
+    json_key(w, "sigma");
+    json_begin_object(w);
+    json_kv_num(w, "fx", s->fx);
+    json_kv_num(w, "fy", s->fy);
+    json_kv_num(w, "u0", s->u0);
+    json_kv_num(w, "v0", s->v0);
+    if (q >= 0 && q <= RECTCAL_MAX_RADIAL)
+        json_kv_nums(w, "k", s->k, q);
+    json_kv_num(w, "aspect", s->aspect);
+    json_kv_num(w, "lambda", s->lambda);
+    json_end_object(w);
+    json_kv_num(w, "noise_px", r->noise_px);
+    json_kv_num(w, "condition", r->condition);
+}
+
+/* opencv: the distortion in OpenCV's forms (calfile.h), fitted here so
+ * every JSON the tools print or save carries the same numbers. */
+static void section_opencv(json_writer_t *w, const rectcal_result_t *r,
+                           const result_json_info_t *info)
+{
+    calfile_opencv_t o;
+    if (!is_ok(r) || !info || info->width < 2 || info->height < 2)
+        return;
+    /* A non-finite or non-positive camera has no OpenCV form to speak of;
+     * its own keys are already missing. */
+    if (calfile_opencv_compute(&o, r, info->width, info->height, info->opencv_tol_px) ==
+            RECTCAL_ERR_NONFINITE ||
+        o.status == RECTCAL_ERR_ARGUMENT)
+        return;
+    calfile_opencv_json(w, &o);
+}
+
 /* The order of the keys in the object. Add a section here to add keys. */
 #define RESULT_JSON_SECTIONS(X) \
     X(section_header)           \
     X(section_intrinsics)       \
     X(section_iterations)       \
+    X(section_sigma)            \
+    X(section_opencv)           \
     X(section_views)            \
     X(section_candidates)
 

@@ -25,6 +25,16 @@
  *   iterations        rounds of the alternation after the t = 0 solve
  *   stop_reason       "no_distortion" | "stop_rule" | "iterations" | "max_rounds"
  *   refine_iterations with method "refined"
+ *   sigma             with status "ok" and uncertainties: 1-sigma of fx, fy, u0,
+ *                     v0, k [..], aspect, lambda (0 for what was fixed or
+ *                     known), noise_px (noise estimated from the residuals),
+ *                     condition (of the scaled normal matrix)
+ *   opencv            with status "ok" and an image size: the distortion in
+ *                     OpenCV's models (calfile.h): status, chosen (the form
+ *                     the .yaml files carry), tolerance_px, meets_tolerance,
+ *                     r_max, and per form ("plumb_bob", "rational_polynomial")
+ *                     coefficients (OpenCV's order k1 k2 p1 p2 k3 [k4 k5 k6]),
+ *                     max_px, rms_px, max_undistort_px, monotonic, r_monotonic
  *   -- always --
  *   views             [{name, and with "ok": relabelled, rms (px), vertices
  *                     [[u, v] x4] A..D, tilt_deg and pose {R_cam_rect (9,
@@ -33,7 +43,7 @@
  *   candidates        [{fx, fy, u0, v0, lambda, k, aspect, rms, relabelled:
  *                     [names of the views relabelled in this candidate]}]
  *
- * To add keys (sigma, opencv, ...): write a section function in
+ * To add keys: write a section function in
  * result_json.c and add it to RESULT_JSON_SECTIONS there; or, for keys
  * only one program writes, pass an extra callback in result_json_info_t.
  */
@@ -57,6 +67,9 @@ struct result_json_info {
     /* Called before the object closes, to add a program's own keys. */
     void (*extra)(json_writer_t *w, const rectcal_result_t *r, const result_json_info_t *info);
     void *extra_ctx;
+    /* Tolerance for choosing the OpenCV form ("opencv"), distorted pixels;
+     * 0: RECTCAL_OPENCV_DEFAULT_TOL_PX. */
+    double opencv_tol_px;
 };
 
 /* "paper" / "refined"; NULL when out of range. */
