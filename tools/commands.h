@@ -10,6 +10,7 @@
 
 #define RECTCAL_COMMAND_LIST(X) \
     X(simulate, cmd_simulate, "write observation files from a scene file")  \
+    X(undistort, cmd_undistort, "remap a frame to the ideal camera (straight lines)") \
     X(version, cmd_version, "print the version as JSON")
 
 #define RECTCAL_COMMAND_DECL_(name, fn, summary) int fn(int argc, char **argv);
