@@ -6,6 +6,7 @@
 #   make bench           benchmarks (median times, workspace sizes)
 #   make demo            calibrate from a bundled recorded set, no camera needed
 #   make cross           firmware builds of lib/ under build/<target>/
+#   make cross-check     imports, size budget, stack, firmware test under qemu
 #   make install         under $(DESTDIR)$(PREFIX)
 #   make SANITIZE=1 ...  everything with ASan and UBSan, under build/san/
 #
@@ -95,7 +96,7 @@ ifneq ($(wildcard daemon/main.c),)
 ALL += $(DAEMON_BIN)
 endif
 
-.PHONY: all check check-slow bench demo cross install uninstall clean tests
+.PHONY: all check check-slow bench demo cross cross-check size-budget install uninstall clean tests
 all: $(ALL)
 
 # ---- compile rules ---------------------------------------------------------
@@ -187,6 +188,115 @@ demo:
 	@sh tools/deps.sh build
 	@$(MAKE) --no-print-directory all
 	sh tools/demo.sh $(BUILD)
+
+# ---- firmware builds: make cross, make cross-check ---------------------------
+# lib/ for Cortex-M7 (double-precision FPU), Cortex-M4F (single-precision FPU,
+# doubles in software) and, when its compiler is installed, RV64GC. Tools are
+# variables, never CC: e.g. make cross CROSS_PREFIX_ARM=/opt/gcc-arm/bin/arm-none-eabi-
+# README "Linking into firmware" explains the flags; tools/firmware/ holds the
+# board support (startup, linker scripts, semihosting) and the checks.
+CROSS_PREFIX_ARM ?= arm-none-eabi-
+CROSS_PREFIX_RV64 ?= riscv64-unknown-elf-
+CROSS_CC_M7 ?= $(CROSS_PREFIX_ARM)gcc
+CROSS_CC_M4 ?= $(CROSS_PREFIX_ARM)gcc
+CROSS_CC_RV64 ?= $(CROSS_PREFIX_RV64)gcc
+CROSS_CFLAGS ?= -O2 -g
+QEMU_ARM ?= qemu-system-arm
+# Debian's riscv64-unknown-elf-gcc ships no C library: lib/ is compiled
+# against newlib's target-neutral headers and links with -nostdlib; the
+# libm and string symbols it imports (listed by cross-check) come from the
+# integrator's C library (e.g. picolibc).
+RV64_SYSINC ?= /usr/include/newlib
+
+CROSS_ARCH_cortex-m7 := -mcpu=cortex-m7 -mfpu=fpv5-d16 -mfloat-abi=hard -mthumb
+CROSS_ARCH_cortex-m4 := -mcpu=cortex-m4 -mfpu=fpv4-sp-d16 -mfloat-abi=hard -mthumb
+CROSS_ARCH_riscv64 := -march=rv64imafdc -mabi=lp64d -mcmodel=medany -isystem $(RV64_SYSINC)
+CROSS_CC_cortex-m7 = $(CROSS_CC_M7)
+CROSS_CC_cortex-m4 = $(CROSS_CC_M4)
+CROSS_CC_riscv64 = $(CROSS_CC_RV64)
+CROSS_BIN_cortex-m7 = $(CROSS_PREFIX_ARM)
+CROSS_BIN_cortex-m4 = $(CROSS_PREFIX_ARM)
+CROSS_BIN_riscv64 = $(CROSS_PREFIX_RV64)
+# qemu boards for the firmware test: AN500 is a Cortex-M7, AN386 a Cortex-M4.
+FW_BOARD_cortex-m7 := mps2-an500
+FW_BOARD_cortex-m4 := mps2-an386
+# Warnings are errors here: warning-clean is checked, not hoped for.
+# -fstack-usage and -fcallgraph-info feed the stack report.
+CROSS_LIB_FLAGS := $(WARN) -Werror -ffp-contract=off -ffunction-sections -fdata-sections \
+  -fstack-usage -fcallgraph-info=su
+CROSS_ARM := cortex-m7 cortex-m4
+CROSS_TARGETS := $(CROSS_ARM) $(if $(shell command -v $(CROSS_CC_RV64) 2>/dev/null),riscv64)
+
+FW_DIR := $(BUILD)/firmware
+FW_TEST_SRC := tests/firmware/fw_test.c tools/common/scene.c
+FW_CPPFLAGS := -Iinclude -Itools/common -Itools/firmware -I$(FW_DIR)
+FW_CFLAGS := $(WARN) -Werror -O2 -g -ffp-contract=off
+
+define CROSS_template
+$(BUILD)/$(1)/obj/lib/%.o: lib/%.c
+	@mkdir -p $$(@D)
+	$$(CROSS_CC_$(1)) $$(CROSS_ARCH_$(1)) $$(LIB_CPPFLAGS) $$(CROSS_LIB_FLAGS) $$(CROSS_CFLAGS) \
+	  $$(DEPFLAGS) -c $$< -o $$@
+
+$(BUILD)/$(1)/librectcal.a: $(LIB_SRC:%.c=$(BUILD)/$(1)/obj/%.o)
+	rm -f $$@
+	$$(CROSS_BIN_$(1))ar rcs $$@ $$^
+endef
+
+# Firmware images for the qemu boards: our startup, linker script and
+# semihosting (tools/firmware), newlib's libc/libm for mem* and math, no
+# startup files and no _sbrk (a malloc anywhere fails to link).
+define FW_template
+$(BUILD)/$(1)/fw_test.elf: $(FW_TEST_SRC) tools/firmware/board_mps2.c $(BUILD)/$(1)/librectcal.a \
+  $(FW_DIR)/fw_have.h $(wildcard tools/firmware/*.ld tools/firmware/*.h)
+	$$(CROSS_CC_$(1)) $$(CROSS_ARCH_$(1)) $$(FW_CPPFLAGS) -DBOARD_NAME='"$(1)"' $$(FW_CFLAGS) \
+	  -ffunction-sections -fdata-sections -nostartfiles -Wl,--gc-sections \
+	  -Ltools/firmware -T $$(FW_BOARD_$(1)).ld -Wl,-Map,$$@.map -o $$@ \
+	  $(FW_TEST_SRC) tools/firmware/board_mps2.c $(BUILD)/$(1)/librectcal.a -lm -lc -lgcc
+
+$(BUILD)/$(1)/example.o: tools/firmware/example_main.c $(wildcard include/rectcal/*.h)
+	@mkdir -p $$(@D)
+	$$(CROSS_CC_$(1)) $$(CROSS_ARCH_$(1)) $$(FW_CPPFLAGS) $$(FW_CFLAGS) -ffunction-sections \
+	  -fdata-sections -c $$< -o $$@
+
+# Links once the detector and the solver are in librectcal (fw_have.h).
+$(BUILD)/$(1)/example.elf: $(BUILD)/$(1)/example.o tools/firmware/board_mps2.c \
+  $(BUILD)/$(1)/librectcal.a $(FW_DIR)/fw_have.h
+	@if grep -q 'FW_HAVE_EXAMPLE 1' $(FW_DIR)/fw_have.h; then \
+	  echo "$$(CROSS_CC_$(1)) ... -o $$@"; \
+	  $$(CROSS_CC_$(1)) $$(CROSS_ARCH_$(1)) $$(FW_CPPFLAGS) -DBOARD_NAME='"$(1)"' $$(FW_CFLAGS) \
+	    -nostartfiles -Wl,--gc-sections -Ltools/firmware -T $$(FW_BOARD_$(1)).ld -o $$@ \
+	    $(BUILD)/$(1)/example.o tools/firmware/board_mps2.c $(BUILD)/$(1)/librectcal.a \
+	    -lm -lc -lgcc; \
+	else echo "example: $$@ not linked yet: $$$$(grep FW_MISSING $(FW_DIR)/fw_have.h)"; fi
+endef
+
+$(foreach t,$(CROSS_TARGETS),$(eval $(call CROSS_template,$(t))))
+$(foreach t,$(CROSS_ARM),$(eval $(call FW_template,$(t))))
+
+# Which entry points librectcal has, so the firmware test grows with it.
+$(FW_DIR)/fw_have.h: $(BUILD)/cortex-m7/librectcal.a tools/firmware/fw_have.sh
+	@mkdir -p $(@D)
+	sh tools/firmware/fw_have.sh $(CROSS_PREFIX_ARM)nm $< > $@.tmp && mv $@.tmp $@
+
+# The same test natively, to compare the targets' results with.
+$(FW_DIR)/fw_test_host: $(FW_TEST_SRC) tools/firmware/board_host.c $(STATIC_LIB) $(FW_DIR)/fw_have.h
+	$(CC) $(FW_CPPFLAGS) $(CPPFLAGS) -D_POSIX_C_SOURCE=200809L $(FW_CFLAGS) $(SANFLAGS) $(LDFLAGS) \
+	  -o $@ $(FW_TEST_SRC) tools/firmware/board_host.c $(STATIC_LIB) -lm
+
+cross: $(foreach t,$(CROSS_TARGETS),$(BUILD)/$(t)/librectcal.a) \
+  $(foreach t,$(CROSS_ARM),$(BUILD)/$(t)/fw_test.elf $(BUILD)/$(t)/example.elf)
+
+# Imports, mutable globals, size budget, stack, then the firmware test
+# under qemu on both boards compared with the host (tools/firmware/cross_check.sh).
+cross-check: cross $(FW_DIR)/fw_test_host
+	BUILD=$(BUILD) CROSS_PREFIX_ARM=$(CROSS_PREFIX_ARM) CROSS_PREFIX_RV64=$(CROSS_PREFIX_RV64) \
+	  QEMU_ARM=$(QEMU_ARM) CROSS_TARGETS="$(CROSS_TARGETS)" sh tools/firmware/cross_check.sh
+
+# After an intended growth: rewrite the budget from this build, then commit it.
+size-budget: cross
+	BUILD=$(BUILD) CROSS_PREFIX_ARM=$(CROSS_PREFIX_ARM) CROSS_PREFIX_RV64=$(CROSS_PREFIX_RV64) \
+	  CROSS_TARGETS="$(CROSS_TARGETS)" sh tools/firmware/cross_check.sh --write-budget
 
 # ---- install ---------------------------------------------------------------
 install: all

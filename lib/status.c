@@ -16,9 +16,12 @@ static const char *const status_messages[] = {RECTCAL_STATUS_LIST(MSG_)};
 static const rectcal_status_class_t status_classes[] = {RECTCAL_STATUS_LIST(CLASS_)};
 #undef CLASS_
 
+/* One unsigned comparison: arm-none-eabi makes enums as small as their
+ * range (AAPCS short enums), where a test for >= 0 is always true and
+ * warns (-Wtype-limits). */
 static int status_valid(rectcal_status_t s)
 {
-    return (int)s >= 0 && (int)s < (int)RECTCAL_STATUS_COUNT;
+    return (unsigned)s < (unsigned)RECTCAL_STATUS_COUNT;
 }
 
 const char *rectcal_status_name(rectcal_status_t s)

@@ -7,7 +7,7 @@
 # One list, by purpose, so .ci/run, `make demo` and `make check` agree.
 BUILD_PKGS="gcc g++ make pkg-config libpng-dev libjpeg-dev"
 TEST_PKGS="libcmocka-dev libgsl-dev libopencv-dev libyaml-dev libapriltag-dev jq"
-EXTRA_PKGS="libcamera-dev clang libclang-rt-14-dev valgrind gcc-arm-none-eabi libnewlib-arm-none-eabi qemu-system-arm"
+EXTRA_PKGS="libcamera-dev clang libclang-rt-14-dev valgrind gcc-arm-none-eabi libnewlib-arm-none-eabi libnewlib-dev qemu-system-arm gcc-riscv64-unknown-elf"
 
 case "${1:-build}" in
 build) want="$BUILD_PKGS" ;;
