@@ -1,9 +1,10 @@
 /*
  * bench_render.c: how long the renderer takes per frame (the README's
  * "Renderer" speed table; `make bench`). Median of 7 runs per case, one
- * core, wall clock: issue 3's sheet (k1 = 0.1, 30-degree tilts) at
- * 640x480 and 1280x720, plain and with the heavier settings (texture,
- * clutter, rounded corners, JPEG), and the reference supersampling.
+ * core, process CPU time (steadier than wall time on a shared machine):
+ * issue 3's sheet (k1 = 0.1, 30-degree tilts) at 640x480 and 1280x720,
+ * plain and with the heavier settings (texture, clutter, rounded corners,
+ * JPEG), and the reference supersampling.
  */
 #include <stdio.h>
 #include <stdlib.h>
@@ -17,7 +18,7 @@
 static double seconds(void)
 {
     struct timespec t;
-    clock_gettime(CLOCK_MONOTONIC, &t);
+    clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &t);
     return (double)t.tv_sec + 1e-9 * (double)t.tv_nsec;
 }
 
@@ -58,7 +59,7 @@ int main(void)
                                         "texture + 12 clutter + corner radius 1 + JPEG q90",
                                         "reference: 8x8 samples in edge pixels"};
     int si, ci, r;
-    printf("| frame | settings | median ms per frame |\n|---|---|---|\n");
+    printf("| frame | settings | median CPU ms per frame |\n|---|---|---|\n");
     for (si = 0; si < 2; si++)
         for (ci = 0; ci < 3; ci++) {
             scene_t s = sheet_scene(sizes[si][0], sizes[si][1]);
