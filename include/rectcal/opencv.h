@@ -21,12 +21,14 @@
  * Outside the frame the fitted polynomials are extrapolations (see
  * r_monotonic).
  *
- * How faithful, for the paper's camera (800x600, f = 600, a 97 degree
- * diagonal field of view): plumb_bob is within 0.02 px for |k1| <= 0.1 and
- * degrades fast beyond (0.14 px at the paper's k = (0.25, 0.04)); wider
- * fields of view need rational_polynomial sooner. rational_polynomial is
- * within 1e-6 px over the paper's k range. The README has the table
- * (tools/bench/bench_opencv_fit.c).
+ * How faithful, for the paper's camera (800x600, f = 600, its farthest
+ * corner 0.92 focal lengths from the principal point): plumb_bob is within
+ * 0.014 px for |k1| <= 0.1 and degrades fast beyond (0.14 px at the
+ * paper's k = (0.25, 0.04)); with the corner at 1.0 focal lengths,
+ * k1 = -0.1 already costs 0.024 px, and wider fields of view need
+ * rational_polynomial sooner. rational_polynomial is within 1e-5 px over
+ * the paper's k range (k1 <= 0.25, k2 <= 0.04). The README has the tables
+ * (tools/bench/bench_opencv_fit.c, `make bench`).
  *
  * Nothing here allocates; the fit needs about 3 KB of stack and no
  * other memory. Reentrant.
