@@ -9,6 +9,7 @@
 #define RECTCAL_COMMANDS_H
 
 #define RECTCAL_COMMAND_LIST(X) \
+    X(report, cmd_report, "draw a calibration as an SVG page") \
     X(simulate, cmd_simulate, "write observation files from a scene file")  \
     X(undistort, cmd_undistort, "remap a frame to the ideal camera (straight lines)") \
     X(version, cmd_version, "print the version as JSON")
