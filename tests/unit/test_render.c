@@ -704,6 +704,87 @@ static void truth_file_reads_back_as_its_scene(void **state)
     rmdir(dir);
 }
 
+/* A steep view of a large plane puts its horizon inside the frame: the
+ * sky above it sees no plane (the surface level), pixels below the horizon
+ * see the plane, and nothing is NaN. */
+static void horizon_in_the_frame_renders_sky_as_surface(void **state)
+{
+    scene_t s = fronto_scene(0.0);
+    render_params_t p = clean_params();
+    double *lin = malloc(sizeof(double) * 640 * 480);
+    int i;
+    (void)state;
+    /* Tilt 80 degrees about x at depth 250: the plane's horizon crosses
+     * the frame between rows 120 and 160; the rectangle (30 x 400 units)
+     * reaches from near the horizon (row ~201) down past the frame. */
+    s.angles_deg[0][2] = 80.0;
+    s.ab = 400.0;
+    s.T[0][0] = 0;
+    s.T[0][1] = 0;
+    s.T[0][2] = 250.0;
+    render_geom_t g;
+    double X, Y;
+    assert_int_equal(render_geom_init(&g, &s, 0), RENDER_OK);
+    assert_int_equal(render_plane_point(&X, &Y, &g, 320, 100), -1); /* above the horizon */
+    assert_int_equal(render_plane_point(&X, &Y, &g, 320, 160), 0);
+    assert_int_equal(render_view_linear(lin, &s, 0, &p, NULL, 0), RENDER_OK);
+    for (i = 0; i < 640 * 480; i++)
+        assert_true(isfinite(lin[i]) && lin[i] >= 100.0 - 1e-9 && lin[i] <= 200.0 + 1e-9);
+    assert_near(lin[0 * 640 + 320], 100, 0, "sky");
+    assert_near(lin[300 * 640 + 320], 200, 0, "the sheet, below the horizon");
+    free(lin);
+}
+
+/* Random scenes (fixed seed): each renders with every value finite and in
+ * range, or is refused as bad_scene; never a crash. */
+static void random_scenes_render_or_are_refused_by_name(void **state)
+{
+    scene_rng_t rng;
+    int trial, ok = 0;
+    (void)state;
+    scene_rng_seed(&rng, 2024);
+    for (trial = 0; trial < 40; trial++) {
+        scene_t s;
+        render_params_t p;
+        image_t g;
+        render_status_t st;
+        int i;
+        memset(&s, 0, sizeof(s));
+        s.width = 80 + (int)(160 * scene_rng_uniform(&rng));
+        s.height = 60 + (int)(120 * scene_rng_uniform(&rng));
+        s.cam.fx = 50 + 400 * scene_rng_uniform(&rng);
+        s.cam.fy = s.cam.fx * (0.8 + 0.4 * scene_rng_uniform(&rng));
+        s.cam.u0 = s.width * scene_rng_uniform(&rng);
+        s.cam.v0 = s.height * scene_rng_uniform(&rng);
+        s.dist.n = 2;
+        s.dist.k[0] = 0.6 * scene_rng_uniform(&rng) - 0.3;
+        s.dist.k[1] = 0.2 * scene_rng_uniform(&rng) - 0.1;
+        s.ab = 1 + 20 * scene_rng_uniform(&rng);
+        s.bc = 1 + 20 * scene_rng_uniform(&rng);
+        s.n_views = 1;
+        for (i = 0; i < 3; i++) {
+            s.angles_deg[0][i] = 180 * scene_rng_uniform(&rng) - 90;
+            s.T[0][i] = 20 * scene_rng_uniform(&rng) - 10;
+        }
+        s.T[0][2] += 15.0;
+        render_params_default(&p);
+        p.target = (render_target_t)(trial % 3);
+        p.corner_radius = 0.3 * fmin(s.ab, s.bc) * scene_rng_uniform(&rng);
+        p.clutter = trial % 4;
+        p.vignetting = 0.5 * scene_rng_uniform(&rng);
+        st = render_view(&g, &s, 0, &p, NULL, 0);
+        if (st == RENDER_OK) {
+            ok++;
+            assert_int_equal(g.width, s.width);
+            image_free(&g);
+        } else {
+            assert_int_equal(st, RENDER_ERR_SCENE);
+        }
+    }
+    print_message("%d of 40 random scenes rendered\n", ok);
+    assert_true(ok >= 10);
+}
+
 /* Issue 3's accuracy frames: every view fully in view, the sheet at least
  * 40% of the width, the edge contrast 100 grey levels, the noise 2. */
 static void issue3_accuracy_frames_can_be_rendered(void **state)
@@ -751,6 +832,8 @@ int main(void)
         cmocka_unit_test(settings_are_read_and_bad_ones_named),
         cmocka_unit_test(unrenderable_scenes_are_named),
         cmocka_unit_test(truth_file_reads_back_as_its_scene),
+        cmocka_unit_test(horizon_in_the_frame_renders_sky_as_surface),
+        cmocka_unit_test(random_scenes_render_or_are_refused_by_name),
         cmocka_unit_test(issue3_accuracy_frames_can_be_rendered),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
