@@ -161,7 +161,27 @@ $(BUILD)/slow/%: tests/slow/%.c $(DAEMON_LIB) $(COMMON_LIB) $(STATIC_LIB)
 	$(CC) $(HOST_CPPFLAGS) -Itests -Idaemon $(CPPFLAGS) $(HOST_CFLAGS) $(CFLAGS) $(DEPFLAGS) $(LDFLAGS) \
 	  -o $@ $< $(TEST_LIBS)
 
-tests: all $(TEST_BIN) $(CVTEST_BIN)
+# The fake camera (tests/fakecam): an LD_PRELOAD interposer with its own
+# PIC build of what it needs (the fake driver, the daemon's format table and
+# replay backend, the image reader), never with sanitizers (a preloaded
+# library cannot come before their runtime; see tests/fakecam/README.md);
+# capstream streams through the real V4L2 backend under it.
+FAKECAM_SO := $(BUILD)/fakecam.so
+FAKECAM_SRC := tests/fakecam/fakecam.c tests/fakecam/fakedev.c daemon/convert.c daemon/replay.c \
+  tools/common/image.c
+CAPSTREAM := $(BUILD)/capstream
+
+$(FAKECAM_SO): $(FAKECAM_SRC) tests/fakecam/fakedev.h daemon/capture.h tools/common/image.h
+	@mkdir -p $(@D)
+	$(CC) $(HOST_CPPFLAGS) $(CPPFLAGS) $(WARN) -fPIC -shared $(CFLAGS) $(LDFLAGS) -o $@ \
+	  $(FAKECAM_SRC) $(PNG_LIBS) $(JPEG_LIBS) -ldl -lpthread
+
+$(CAPSTREAM): tests/fakecam/capstream.c $(DAEMON_LIB) $(COMMON_LIB) $(STATIC_LIB)
+	@mkdir -p $(@D)
+	$(CC) $(HOST_CPPFLAGS) $(CPPFLAGS) $(HOST_CFLAGS) $(CFLAGS) $(DEPFLAGS) $(LDFLAGS) \
+	  -o $@ $< $(DAEMON_LIB) $(HOST_LIBS)
+
+tests: all $(TEST_BIN) $(CVTEST_BIN) $(FAKECAM_SO) $(CAPSTREAM)
 
 # The dependency check runs first: it installs missing Debian packages as
 # root, or names them and stops.
@@ -176,10 +196,10 @@ check-slow:
 	BUILD=$(BUILD) sh tests/run.sh $(BUILD)/slow
 
 # ---- benchmarks and demo ---------------------------------------------------
-$(BUILD)/bench_%: tools/bench/bench_%.c $(COMMON_LIB) $(STATIC_LIB)
+$(BUILD)/bench_%: tools/bench/bench_%.c $(DAEMON_LIB) $(COMMON_LIB) $(STATIC_LIB)
 	@mkdir -p $(@D)
 	$(CC) $(HOST_CPPFLAGS) $(CPPFLAGS) $(HOST_CFLAGS) $(CFLAGS) $(DEPFLAGS) $(LDFLAGS) \
-	  -o $@ $< $(HOST_LIBS)
+	  -o $@ $< $(DAEMON_LIB) $(HOST_LIBS)
 
 bench: all $(BENCH_BIN)
 	@for b in $(BENCH_BIN); do echo "== $$b"; $$b || exit 1; done

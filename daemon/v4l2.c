@@ -639,10 +639,10 @@ static int v4l2_wait(cap_device_t *d, int timeout_ms)
     /* POLLERR with buffers queued while streaming: the device is gone or
      * its queue is in error; either way only a reopen brings it back. */
     if (pfd.revents & (POLLERR | POLLHUP | POLLNVAL))
-        return fail(d, -ENODEV, "poll on %s: %s%s%s (device unplugged?)", d->info.path,
-                    (pfd.revents & POLLERR) ? "POLLERR " : "",
-                    (pfd.revents & POLLHUP) ? "POLLHUP " : "",
-                    (pfd.revents & POLLNVAL) ? "POLLNVAL " : "");
+        return fail(d, -ENODEV, "poll on %s:%s%s%s (device unplugged?)", d->info.path,
+                    (pfd.revents & POLLERR) ? " POLLERR" : "",
+                    (pfd.revents & POLLHUP) ? " POLLHUP" : "",
+                    (pfd.revents & POLLNVAL) ? " POLLNVAL" : "");
     return 0;
 }
 
