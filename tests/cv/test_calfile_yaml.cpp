@@ -142,8 +142,50 @@ static void check_file(double k1, double k2, rectcal_opencv_form_t want)
     unlink(path);
 }
 
+/* The files calfile_write puts on disk (atomically, through atomic.h):
+ * FileStorage reads PREFIX.yaml, and also the JSON (FileStorage reads JSON
+ * too), whose "fx" and "opencv" agree with the YAML. */
+static void check_written_files()
+{
+    char dir[] = "/tmp/rectcal-calfile-XXXXXX";
+    CHECK(mkdtemp(dir) != nullptr, "mkdtemp");
+    std::string prefix = std::string(dir) + "/cam";
+    rectcal_result_t r = paper_result(0.1, 0.0);
+    calfile_meta_t meta = {800, 600, "cam0", "test", nullptr, nullptr, 0.0};
+    calfile_opencv_t o;
+    char msg[512];
+    CHECK(calfile_write(prefix.c_str(), &r, nullptr, &meta, &o, msg, sizeof(msg)) == 0,
+          "calfile_write: %s", msg);
+    cv::FileStorage y(prefix + ".yaml", cv::FileStorage::READ);
+    cv::FileStorage j(prefix + ".json", cv::FileStorage::READ);
+    CHECK(y.isOpened() && j.isOpened(), "FileStorage cannot open the written files");
+    cv::Mat K, D;
+    y["camera_matrix"] >> K;
+    y["distortion_coefficients"] >> D;
+    CHECK(K.at<double>(0, 0) == r.cam.fx, "fx in the .yaml");
+    CHECK((double)j["fx"] == r.cam.fx, "fx in the .json");
+    CHECK((std::string)j["opencv"]["chosen"] == (std::string)y["distortion_model"],
+          "the .json's chosen form is the .yaml's");
+    std::vector<double> jd;
+    j["opencv"][(std::string)y["distortion_model"]]["coefficients"] >> jd;
+    CHECK(jd.size() == D.total(), "coefficient count .json vs .yaml");
+    for (size_t i = 0; i < jd.size() && i < D.total(); i++)
+        CHECK(jd[i] == D.at<double>((int)i), "coefficient %d: .json %.17g, .yaml %.17g", (int)i,
+              jd[i], D.at<double>((int)i));
+    std::string date = (std::string)y["calibration_time"];
+    CHECK(date.size() == 20 && date == (std::string)j["date"],
+          "one date in both files ('%s' vs '%s')", date.c_str(),
+          ((std::string)j["date"]).c_str());
+    y.release();
+    j.release();
+    for (const char *s : {".yaml", ".ros.yaml", ".json"})
+        unlink((prefix + s).c_str());
+    rmdir(dir);
+}
+
 int main()
 {
+    check_written_files();
     check_file(0.05, 0.0, RECTCAL_OPENCV_PLUMB_BOB);  /* mild: plumb_bob meets 0.02 px */
     check_file(0.25, 0.04, RECTCAL_OPENCV_RATIONAL);  /* the paper's: it does not */
     if (failures) {
