@@ -435,6 +435,9 @@ static void missing_file_is_unreadable(void **state)
     assert_null(g.data);
     expect_status(image_read(&g, tmpdir, err, sizeof(err)), IMAGE_ERR_UNREADABLE, err,
                   "directory");
+    expect_status(image_read(&g, "/dev/zero", err, sizeof(err)), IMAGE_ERR_UNREADABLE, err,
+                  "a device");
+    assert_non_null(strstr(err, "not a regular file"));
 }
 
 static void unknown_formats_are_unsupported(void **state)
@@ -554,6 +557,7 @@ static void huge_dimensions_are_refused_before_allocating(void **state)
     image_t a = test_picture(16, 16, 1), g;
     const char pgm[] = "P5\n100000 100000\n255\n\x01\x02";
     const char pgm2[] = "P5 20000 20000 255 \x01"; /* 400 Mpx, under the side limit */
+    const char p2big[] = "P2 10000 10000 255 1 2 3"; /* 1e8 samples promised in 6 bytes */
     size_t len, i;
     uint8_t *png = encode_or_fail(&len, IMAGE_FORMAT_PNG, &a, 0), *jpg;
     char err[256];
@@ -564,6 +568,10 @@ static void huge_dimensions_are_refused_before_allocating(void **state)
     expect_status(
         image_decode(&g, (const uint8_t *)pgm2, sizeof(pgm2) - 1, "pgm", err, sizeof(err)),
         IMAGE_ERR_TOO_LARGE, err, "pgm 400 Mpx");
+    expect_status(
+        image_decode(&g, (const uint8_t *)p2big, sizeof(p2big) - 1, "p2", err, sizeof(err)),
+        IMAGE_ERR_TRUNCATED, err, "P2 promising 1e8 samples");
+    assert_non_null(strstr(err, "cannot hold"));
     /* IHDR at byte 8: length, "IHDR", width, height, ..., CRC over type+data. */
     put_be32(png + 16, 60000);
     put_be32(png + 20, 60000);

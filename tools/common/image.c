@@ -20,6 +20,7 @@
 #include <stdlib.h>
 #include <string.h>
 #include <strings.h>
+#include <sys/stat.h>
 
 #include <jpeglib.h> /* before jerror.h: its message list depends on jconfig.h */
 #include <jerror.h>
@@ -219,6 +220,15 @@ static image_status_t decode_pnm(image_t *gray, const uint8_t *bytes, size_t len
         if ((size_t)(c.end - c.p) < need)
             return fail(IMAGE_ERR_TRUNCATED, err, err_size, what,
                         "PNM raster has %zu of %zu bytes", (size_t)(c.end - c.p), need);
+    } else {
+        /* Each ASCII sample takes a digit and all but the last a separator:
+         * a header promising more than the file can hold is refused before
+         * the raster is allocated. */
+        size_t samples = (size_t)w * (size_t)h * (size_t)channels;
+        if ((size_t)(c.end - c.p) < 2 * samples - 1)
+            return fail(IMAGE_ERR_TRUNCATED, err, err_size, what,
+                        "PNM raster of %zu bytes cannot hold %zu samples",
+                        (size_t)(c.end - c.p), samples);
     }
     st = image_alloc(gray, (int)w, (int)h, 1);
     if (st != IMAGE_OK)
@@ -620,6 +630,14 @@ image_status_t image_read(image_t *gray, const char *path, char *err, size_t err
     f = fopen(path, "rb");
     if (!f)
         return fail(IMAGE_ERR_UNREADABLE, err, err_size, path, "%s", strerror(errno));
+    {
+        /* Devices and pipes could feed us without end: regular files only. */
+        struct stat sb;
+        if (fstat(fileno(f), &sb) != 0 || !S_ISREG(sb.st_mode)) {
+            fclose(f);
+            return fail(IMAGE_ERR_UNREADABLE, err, err_size, path, "not a regular file");
+        }
+    }
     for (;;) {
         size_t got;
         if (len == cap) {

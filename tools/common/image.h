@@ -16,6 +16,9 @@
  *     v8 = (v * 255 + maxval / 2) / maxval.
  *   - Alpha is dropped, not composited (a calibration target is opaque).
  *   - Palette PNGs are expanded first.
+ *   - JPEG EXIF orientation is ignored: the pixels stay in the sensor's own
+ *     order, which is the frame a calibration describes.
+ *   - Only regular files are read (no devices or pipes).
  *
  * Every failure is a named status (image_status_name) plus a message that
  * names the file and says what is wrong; libpng and libjpeg errors are
