@@ -56,7 +56,14 @@ typedef struct {
     rectcal_distortion_t dist;
     double aspect;
     double change; /* the eq. 55 measure against the previous round; 0 at round 0 */
-    double cost;   /* straightness cost after the round (mean squared, px^2) */
+    double cost;   /* straightness cost after the round (mean squared, px^2): the
+                    * points corrected with this round's cam and dist, one
+                    * total-least-squares line per side, squared orthogonal
+                    * residuals averaged over all points of all views */
+    /* Added after the first release of this header: */
+    int candidate;          /* which candidate this is (two-view ambiguity), 0.. */
+    int nm_evals;           /* Nelder-Mead evaluations of this round's k; 0 at round 0 */
+    rectcal_nm_stop_t nm_stop; /* why that Nelder-Mead stopped (meaningless at round 0) */
 } rectcal_round_t;
 
 typedef void (*rectcal_round_fn)(const rectcal_round_t *round, void *ctx);

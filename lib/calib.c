@@ -1,0 +1,985 @@
+/*
+ * calib.c: the calibration engine (rectcal/calib.h): input checks, the
+ * paper's alternation between the linear solve and the distortion
+ * (METHOD.md §7), pose and aspect ratio (§8), residuals and the result.
+ *
+ * One round t >= 1 of the alternation (METHOD.md §7):
+ *   1. k_t = argmin_k straightness(cam_{t-1}, k) by Nelder-Mead, started at
+ *      k_{t-1} (the intrinsics of round t - 1 held fixed);
+ *   2. the vertices of every view from the points corrected with
+ *      (cam_{t-1}, k_t): one total-least-squares line per end segment of
+ *      each side (eqs. 53-54), or per side when a segment would be short;
+ *   3. the linear solve (lsolve.h) from those vertices gives cam_t.
+ * Round 0 is step 3 with k = 0 on the raw points.
+ *
+ * The straightness cost of step 1 is evaluated without touching the
+ * points: with cam fixed, a corrected point is p(k) = c + s(k) delta,
+ * s(k) = 1 + k1 rho + k2 rho^2, delta = p_d - c, rho = |delta|^2 in
+ * normalised units; so in a frame (o, t, n) fitted at the previous k_ref,
+ *   a_i(k) = t . (p_i(k_ref) - o) + dk1 rho delta.t + dk2 rho^2 delta.t,
+ * likewise b_i along n, with dk = k - k_ref. Every second moment of a side
+ * is then a quadratic form in (1, dk1, dk2) whose 3x3 coefficients are
+ * summed once per round; one cost evaluation is O(sides), not O(points).
+ * Expanding about k_ref (not about k = 0) and in the side's own frame
+ * keeps the sums of the small normal offsets free of cancellation.
+ */
+#include <math.h>
+#include <stdint.h>
+#include <string.h>
+
+#include "geom.h"
+#include "lsolve.h"
+#include "pose.h"
+#include "rectcal/calib.h"
+#include "rectcal/model.h"
+
+#define CALIB_MAGIC 0x52434c42u
+/* The most points per side an engine can be sized for. */
+#define MAX_POINTS_PER_SIDE (1 << 22)
+
+/* Opposite (or adjacent) sides count as parallel when the sine of their
+ * angle is within this many standard deviations of the lines' directions
+ * (from their own fit residuals) of zero, or below PARALLEL_MIN_SIN: a
+ * vanishing point that far out (1e4 times the side separation) carries no
+ * usable geometry. */
+#define PARALLEL_SIGMAS 3.0
+#define PARALLEL_MIN_SIN 1e-4
+
+/* Two candidates whose intrinsics agree this closely after the
+ * alternation are one (relative to f, and in C). */
+#define SAME_CANDIDATE_TOL 1e-7
+
+typedef struct {
+    double o[2], t[2], nrm[2]; /* frame of the side's line at k_ref */
+    double n;                  /* points */
+    double sa[3], sb[3];       /* sums of a_p, b_p */
+    double saa[3][3], sab[3][3], sbb[3][3];
+} side_exp_t;
+
+typedef struct {
+    rectcal_lsol_t sol;
+    double k[RECTCAL_MAX_RADIAL];
+    int alive;
+    rectcal_status_t status;
+    int bad_view, bad_side;
+    int rounds;
+    rectcal_stop_t stop;
+    double rms_px;
+} cand_t;
+
+struct rectcal_calib {
+    uint32_t magic;
+    int max_views, max_pts;
+    double (*quad)[4][2];  /* [max_views] corrected vertices, input labelling */
+    side_exp_t *exp;       /* [4 max_views] */
+    double *view_rms;      /* [max_views] */
+    void *lwork;
+    size_t lwork_size;
+    void *nm_scratch;
+    size_t nm_size;
+
+    /* During one solve. */
+    const rectcal_view_t *views;
+    int n_views;
+    const rectcal_calib_params_t *prm;
+    double n_points;
+    double rho_max; /* largest normalised radius^2 of any point at the current cam */
+};
+
+/* ---- names, defaults, sizes -------------------------------------------- */
+
+#define STOP_NAME_(e, name) name,
+static const char *const stop_names[] = {RECTCAL_STOP_LIST(STOP_NAME_)};
+#undef STOP_NAME_
+
+const char *rectcal_stop_name(rectcal_stop_t s)
+{
+    return ((int)s >= 0 && (int)s < (int)RECTCAL_STOP_COUNT) ? stop_names[s] : "unknown";
+}
+
+rectcal_calib_params_t rectcal_calib_params_default(void)
+{
+    rectcal_calib_params_t p;
+    memset(&p, 0, sizeof(p));
+    p.method = RECTCAL_METHOD_REFINED;
+    p.pixel_ratio_known = 1;
+    p.pixel_ratio = 1.0;
+    p.n_radial = 2;
+    p.iterations = -1;
+    p.max_rounds = 50;
+    p.stop_xi = 1e-3;
+    p.stop_D = 1.0;
+    p.vertex_segments = 4;
+    p.min_segment_points = 4;
+    p.nm = rectcal_nm_params_default();
+    p.aspect = 0.0;
+    p.fix_principal_point = 0;
+    p.fix_k = 0;
+    p.refine_max_iterations = 50;
+    p.refine_loss_px = 0.0;
+    p.max_rel_sigma_f = 0.05;
+    p.force = 0;
+    p.on_round = NULL;
+    p.on_round_ctx = NULL;
+    return p;
+}
+
+#define ALIGN_UP(x) (((x) + sizeof(double) - 1) / sizeof(double) * sizeof(double))
+
+size_t rectcal_calib_size(int max_views, int max_points_per_side)
+{
+    size_t s;
+    if (max_views < 1 || max_views > RECTCAL_MAX_VIEWS || max_points_per_side < 2 ||
+        max_points_per_side > MAX_POINTS_PER_SIDE)
+        return 0;
+    s = sizeof(double); /* slack to align mem */
+    s += ALIGN_UP(sizeof(struct rectcal_calib));
+    s += ALIGN_UP((size_t)max_views * sizeof(double[4][2]));
+    s += ALIGN_UP((size_t)max_views * 4 * sizeof(side_exp_t));
+    s += ALIGN_UP((size_t)max_views * sizeof(double));
+    s += ALIGN_UP(rectcal_lsolve_work_size(max_views));
+    s += ALIGN_UP(rectcal_nm_scratch_size(RECTCAL_MAX_RADIAL));
+    return s;
+}
+
+rectcal_calib_t *rectcal_calib_init(void *mem, size_t size, int max_views,
+                                    int max_points_per_side)
+{
+    size_t need = rectcal_calib_size(max_views, max_points_per_side), r;
+    char *p;
+    rectcal_calib_t *c;
+    if (!mem || need == 0 || size < need)
+        return NULL;
+    p = mem;
+    r = (uintptr_t)p % sizeof(double);
+    if (r)
+        p += sizeof(double) - r;
+    c = (rectcal_calib_t *)(void *)p;
+    memset(c, 0, sizeof(*c));
+    p += ALIGN_UP(sizeof(*c));
+    c->quad = (double(*)[4][2])(void *)p;
+    p += ALIGN_UP((size_t)max_views * sizeof(double[4][2]));
+    c->exp = (side_exp_t *)(void *)p;
+    p += ALIGN_UP((size_t)max_views * 4 * sizeof(side_exp_t));
+    c->view_rms = (double *)(void *)p;
+    p += ALIGN_UP((size_t)max_views * sizeof(double));
+    c->lwork = p;
+    c->lwork_size = ALIGN_UP(rectcal_lsolve_work_size(max_views));
+    p += c->lwork_size;
+    c->nm_scratch = p;
+    c->nm_size = ALIGN_UP(rectcal_nm_scratch_size(RECTCAL_MAX_RADIAL));
+    c->max_views = max_views;
+    c->max_pts = max_points_per_side;
+    c->magic = CALIB_MAGIC;
+    return c;
+}
+
+/* ---- corrected points and their lines ---------------------------------- */
+
+static rectcal_camera_t cam_of(const rectcal_lsol_t *s)
+{
+    rectcal_camera_t c;
+    c.fx = s->f;
+    c.fy = s->f / sqrt(s->Lam);
+    c.u0 = s->u0;
+    c.v0 = s->v0;
+    return c;
+}
+
+static rectcal_distortion_t dist_of(const double *k, int n)
+{
+    rectcal_distortion_t d;
+    int i;
+    memset(&d, 0, sizeof(d));
+    d.n = n;
+    for (i = 0; i < n && i < RECTCAL_MAX_RADIAL; i++)
+        d.k[i] = k[i];
+    return d;
+}
+
+/* Total-least-squares line of points [i0, i1) of pts, corrected with
+ * (cam, dist), in three passes (geom.h: centroid, moments, residuals). */
+static rectcal_status_t fit_range(rectcal_line_fit_t *fit, const double *pts, int i0, int i1,
+                                  const rectcal_camera_t *cam, const rectcal_distortion_t *dist)
+{
+    double su = 0.0, sv = 0.0, cu, cv, suu = 0.0, suv = 0.0, svv = 0.0, ss = 0.0, u, v;
+    int i, n = i1 - i0;
+    rectcal_status_t st;
+    if (n < 2)
+        return RECTCAL_ERR_COLLINEAR;
+    for (i = i0; i < i1; i++) {
+        rectcal_correct(&u, &v, cam, dist, pts[2 * i], pts[2 * i + 1]);
+        su += u;
+        sv += v;
+    }
+    cu = su / n;
+    cv = sv / n;
+    for (i = i0; i < i1; i++) {
+        rectcal_correct(&u, &v, cam, dist, pts[2 * i], pts[2 * i + 1]);
+        suu += (u - cu) * (u - cu);
+        suv += (u - cu) * (v - cv);
+        svv += (v - cv) * (v - cv);
+    }
+    st = rectcal_geom_fit_moments(fit, n, cu, cv, suu, suv, svv);
+    if (st != RECTCAL_OK)
+        return st;
+    for (i = i0; i < i1; i++) {
+        double d;
+        rectcal_correct(&u, &v, cam, dist, pts[2 * i], pts[2 * i + 1]);
+        d = fit->line[0] * (u - cu) + fit->line[1] * (v - cv);
+        ss += d * d;
+    }
+    fit->ss_res = ss;
+    return RECTCAL_OK;
+}
+
+/* Vertices of every view (eqs. 53-54) from the points corrected with
+ * (cam, dist): vertex v is the meet of the first segment of side v and the
+ * last segment of side v - 1 (each side runs from its first vertex). */
+static rectcal_status_t estimate_vertices(rectcal_calib_t *c, const rectcal_camera_t *cam,
+                                          const rectcal_distortion_t *dist, int *bad_view,
+                                          int *bad_side)
+{
+    const rectcal_calib_params_t *prm = c->prm;
+    int i, s;
+    for (i = 0; i < c->n_views; i++) {
+        const rectcal_view_t *vw = &c->views[i];
+        rectcal_line_fit_t first[4], last[4];
+        for (s = 0; s < 4; s++) {
+            int n = vw->n[s], N = prm->vertex_segments;
+            rectcal_status_t st;
+            if (N >= 2 && n / N >= prm->min_segment_points) {
+                st = fit_range(&first[s], vw->pts[s], 0, n / N, cam, dist);
+                if (st == RECTCAL_OK)
+                    st = fit_range(&last[s], vw->pts[s], (int)((long)(N - 1) * n / N), n, cam,
+                                   dist);
+            } else {
+                st = fit_range(&first[s], vw->pts[s], 0, n, cam, dist);
+                last[s] = first[s];
+            }
+            if (st != RECTCAL_OK) {
+                *bad_view = i;
+                *bad_side = s;
+                return st;
+            }
+        }
+        for (s = 0; s < 4; s++)
+            if (!rectcal_geom_meet(&c->quad[i][s][0], &c->quad[i][s][1], first[s].line,
+                                   last[(s + 3) & 3].line)) {
+                *bad_view = i;
+                *bad_side = s;
+                return RECTCAL_ERR_COLLINEAR;
+            }
+    }
+    return RECTCAL_OK;
+}
+
+/*
+ * Residuals with (cam, dist): one line per whole side in the corrected
+ * image. Returns the mean squared orthogonal residual there (px^2);
+ * *rms_px gets the rms over all points of the same residuals carried back
+ * to the distorted image, and c->view_rms each view's: a corrected-image
+ * residual b along the line's normal n is |b| / |J^T n| in the distorted
+ * image, J the Jacobian of the correction at the point (the smallest
+ * distorted displacement that moves the corrected point onto the line).
+ */
+static double residuals(rectcal_calib_t *c, double *rms_px, const rectcal_camera_t *cam,
+                        const rectcal_distortion_t *dist)
+{
+    double total = 0.0, total_d = 0.0;
+    double k1 = dist->n > 0 ? dist->k[0] : 0.0, k2 = dist->n > 1 ? dist->k[1] : 0.0;
+    int i, s, j;
+    for (i = 0; i < c->n_views; i++) {
+        const rectcal_view_t *vw = &c->views[i];
+        double view_d = 0.0, count = 0.0;
+        for (s = 0; s < 4; s++) {
+            rectcal_line_fit_t fit;
+            if (fit_range(&fit, vw->pts[s], 0, vw->n[s], cam, dist) != RECTCAL_OK)
+                return HUGE_VAL;
+            total += fit.ss_res;
+            for (j = 0; j < vw->n[s]; j++) {
+                double ud = vw->pts[s][2 * j], vd = vw->pts[s][2 * j + 1], u, v, b;
+                double du = ud - cam->u0, dv = vd - cam->v0;
+                double wu = du / (cam->fx * cam->fx), wv = dv / (cam->fy * cam->fy);
+                double rho = du * wu + dv * wv;
+                double sc = 1.0 + rho * (k1 + rho * k2), sp = k1 + 2.0 * k2 * rho;
+                double dn = du * fit.line[0] + dv * fit.line[1], ju, jv, jn;
+                rectcal_correct(&u, &v, cam, dist, ud, vd);
+                b = rectcal_geom_line_dist(fit.line, u, v);
+                /* J^T n = s n + 2 s' (W delta)(delta . n), W = diag(1/fx^2, 1/fy^2) */
+                ju = sc * fit.line[0] + 2.0 * sp * wu * dn;
+                jv = sc * fit.line[1] + 2.0 * sp * wv * dn;
+                jn = hypot(ju, jv);
+                if (jn > 0.0)
+                    view_d += (b / jn) * (b / jn);
+                count += 1.0;
+            }
+        }
+        c->view_rms[i] = sqrt(view_d / count);
+        total_d += view_d;
+    }
+    *rms_px = sqrt(total_d / c->n_points);
+    return total / c->n_points;
+}
+
+/* ---- the straightness cost for Nelder-Mead ----------------------------- */
+
+static void build_expansion(rectcal_calib_t *c, const rectcal_camera_t *cam, const double *k_ref,
+                            int nk)
+{
+    rectcal_distortion_t dref = dist_of(k_ref, nk);
+    int i, s, j, p, q;
+    c->rho_max = 0.0;
+    for (i = 0; i < c->n_views; i++)
+        for (s = 0; s < 4; s++) {
+            const rectcal_view_t *vw = &c->views[i];
+            side_exp_t *e = &c->exp[4 * i + s];
+            rectcal_line_fit_t fit;
+            memset(e, 0, sizeof(*e));
+            if (fit_range(&fit, vw->pts[s], 0, vw->n[s], cam, &dref) != RECTCAL_OK) {
+                /* Cannot happen after the input checks; an empty expansion
+                 * makes the side cost zero rather than NaN. */
+                continue;
+            }
+            e->o[0] = fit.cu;
+            e->o[1] = fit.cv;
+            e->nrm[0] = fit.line[0];
+            e->nrm[1] = fit.line[1];
+            e->t[0] = -fit.line[1];
+            e->t[1] = fit.line[0];
+            e->n = vw->n[s];
+            for (j = 0; j < vw->n[s]; j++) {
+                double du = vw->pts[s][2 * j] - cam->u0, dv = vw->pts[s][2 * j + 1] - cam->v0;
+                double xn = du / cam->fx, yn = dv / cam->fy, rho = xn * xn + yn * yn, u, v;
+                double a[3], b[3], dt = du * e->t[0] + dv * e->t[1],
+                                   dn = du * e->nrm[0] + dv * e->nrm[1];
+                if (rho > c->rho_max)
+                    c->rho_max = rho;
+                rectcal_correct(&u, &v, cam, &dref, vw->pts[s][2 * j], vw->pts[s][2 * j + 1]);
+                a[0] = (u - e->o[0]) * e->t[0] + (v - e->o[1]) * e->t[1];
+                b[0] = (u - e->o[0]) * e->nrm[0] + (v - e->o[1]) * e->nrm[1];
+                a[1] = rho * dt;
+                b[1] = rho * dn;
+                a[2] = rho * rho * dt;
+                b[2] = rho * rho * dn;
+                for (p = 0; p < 3; p++) {
+                    e->sa[p] += a[p];
+                    e->sb[p] += b[p];
+                    for (q = 0; q < 3; q++) {
+                        e->saa[p][q] += a[p] * a[q];
+                        e->sab[p][q] += a[p] * b[q];
+                        e->sbb[p][q] += b[p] * b[q];
+                    }
+                }
+            }
+        }
+}
+
+typedef struct {
+    rectcal_calib_t *c;
+    double k_ref[RECTCAL_MAX_RADIAL];
+    double k_fixed[RECTCAL_MAX_RADIAL]; /* values of the fixed terms */
+    int idx[RECTCAL_MAX_RADIAL];        /* x[j] is k[idx[j]] */
+    int nfree, nk;
+} nm_ctx_t;
+
+/* Smallest value of g'(r)/1 = 1 + 3 k1 s + 5 k2 s^2 over s = r^2 in
+ * [0, smax] > 0: the correction stays monotonic over every point. */
+static int monotonic_over(double k1, double k2, double smax)
+{
+    double v = 1.0 + 3.0 * k1 * smax + 5.0 * k2 * smax * smax;
+    if (!(v > 0.0))
+        return 0;
+    if (k2 > 0.0) {
+        double s = -3.0 * k1 / (10.0 * k2);
+        if (s > 0.0 && s < smax && !(1.0 + 3.0 * k1 * s + 5.0 * k2 * s * s > 0.0))
+            return 0;
+    }
+    return 1;
+}
+
+static double nm_cost(const double *x, void *vctx)
+{
+    const nm_ctx_t *m = vctx;
+    const rectcal_calib_t *c = m->c;
+    double k[RECTCAL_MAX_RADIAL] = {0.0}, w[3], total = 0.0;
+    int i, p, q;
+    for (i = 0; i < m->nk; i++)
+        k[i] = m->k_fixed[i];
+    for (i = 0; i < m->nfree; i++)
+        k[m->idx[i]] = x[i];
+    if (!monotonic_over(k[0], m->nk > 1 ? k[1] : 0.0, c->rho_max))
+        return HUGE_VAL;
+    w[0] = 1.0;
+    w[1] = m->nk > 0 ? k[0] - m->k_ref[0] : 0.0;
+    w[2] = m->nk > 1 ? k[1] - m->k_ref[1] : 0.0;
+    for (i = 0; i < 4 * c->n_views; i++) {
+        const side_exp_t *e = &c->exp[i];
+        double Sa = 0, Sb = 0, Saa = 0, Sab = 0, Sbb = 0, suu, suv, svv, big, det;
+        if (!(e->n >= 2.0))
+            continue;
+        for (p = 0; p < 3; p++) {
+            Sa += w[p] * e->sa[p];
+            Sb += w[p] * e->sb[p];
+            for (q = 0; q < 3; q++) {
+                Saa += w[p] * w[q] * e->saa[p][q];
+                Sab += w[p] * w[q] * e->sab[p][q];
+                Sbb += w[p] * w[q] * e->sbb[p][q];
+            }
+        }
+        suu = Saa - Sa * Sa / e->n;
+        suv = Sab - Sa * Sb / e->n;
+        svv = Sbb - Sb * Sb / e->n;
+        /* Smaller eigenvalue of the side's scatter = its sum of squared
+         * orthogonal residuals; det / big as in geom.c (suv, svv are small
+         * in the side's own frame, so det does not cancel). */
+        big = 0.5 * (suu + svv) + hypot(0.5 * (suu - svv), suv);
+        det = suu * svv - suv * suv;
+        if (big > 0.0 && det > 0.0)
+            total += det / big;
+    }
+    return total / c->n_points;
+}
+
+/* ---- input checks ------------------------------------------------------ */
+
+static rectcal_status_t check_params(const rectcal_calib_params_t *p)
+{
+    int i;
+    if (p->method != RECTCAL_METHOD_PAPER && p->method != RECTCAL_METHOD_REFINED)
+        return RECTCAL_ERR_ARGUMENT;
+    if (p->n_radial < 0 || p->n_radial > RECTCAL_MAX_RADIAL)
+        return RECTCAL_ERR_ARGUMENT;
+    if (p->pixel_ratio_known && (!isfinite(p->pixel_ratio) || !(p->pixel_ratio > 0.0)))
+        return RECTCAL_ERR_ARGUMENT;
+    if (p->iterations < -1 || (p->iterations == -1 && p->max_rounds < 1))
+        return RECTCAL_ERR_ARGUMENT;
+    if (!(p->stop_xi > 0.0) || !isfinite(p->stop_xi) || !(p->stop_D > 0.0) ||
+        !isfinite(p->stop_D))
+        return RECTCAL_ERR_ARGUMENT;
+    if (p->vertex_segments < 1 || p->min_segment_points < 2)
+        return RECTCAL_ERR_ARGUMENT;
+    if (!isfinite(p->aspect) || p->aspect < 0.0)
+        return RECTCAL_ERR_ARGUMENT;
+    if (p->fix_principal_point && (!isfinite(p->u0) || !isfinite(p->v0)))
+        return RECTCAL_ERR_NONFINITE;
+    for (i = 0; i < RECTCAL_MAX_RADIAL; i++)
+        if ((p->fix_k & (1u << i)) && !isfinite(p->k[i]))
+            return RECTCAL_ERR_NONFINITE;
+    if (p->fix_k & ~(RECTCAL_FIX_K1 | RECTCAL_FIX_K2))
+        return RECTCAL_ERR_ARGUMENT;
+    return RECTCAL_OK;
+}
+
+/* Points present, finite, enough, not too many. */
+static rectcal_status_t check_points(const rectcal_calib_t *c, const rectcal_view_t *views,
+                                     int n_views, int *bad_view, int *bad_side)
+{
+    int i, s, j;
+    for (i = 0; i < n_views; i++)
+        for (s = 0; s < 4; s++) {
+            const rectcal_view_t *vw = &views[i];
+            *bad_view = i;
+            *bad_side = s;
+            if (vw->n[s] < 2)
+                return RECTCAL_ERR_TOO_FEW_POINTS;
+            if (vw->n[s] > c->max_pts)
+                return RECTCAL_ERR_CAPACITY;
+            if (!vw->pts[s])
+                return RECTCAL_ERR_ARGUMENT;
+            for (j = 0; j < 2 * vw->n[s]; j++)
+                if (!isfinite(vw->pts[s][j]))
+                    return RECTCAL_ERR_NONFINITE;
+        }
+    *bad_view = *bad_side = -1;
+    return RECTCAL_OK;
+}
+
+static int lines_parallel(const rectcal_line_fit_t *a, const rectcal_line_fit_t *b)
+{
+    double sn = rectcal_geom_lines_sin(a->line, b->line);
+    double sg = hypot(rectcal_geom_fit_angle_sigma(a), rectcal_geom_fit_angle_sigma(b));
+    double lim = PARALLEL_SIGMAS * sg;
+    return sn <= (lim > PARALLEL_MIN_SIN ? lim : PARALLEL_MIN_SIN);
+}
+
+/* The shape of each view on the raw points: sides that are lines, meet
+ * their neighbours, are not parallel to their opposites, and run from
+ * their first vertex to their second around a convex quadrilateral. */
+static rectcal_status_t check_views(const rectcal_view_t *views, int n_views, int *bad_view,
+                                    int *bad_side)
+{
+    int i, s;
+    for (i = 0; i < n_views; i++) {
+        rectcal_line_fit_t fit[4];
+        double q[4][2], o0 = 0.0;
+        *bad_view = i;
+        for (s = 0; s < 4; s++) {
+            *bad_side = s;
+            if (rectcal_geom_fit_line(&fit[s], views[i].pts[s], views[i].n[s]) != RECTCAL_OK)
+                return RECTCAL_ERR_COLLINEAR;
+        }
+        for (s = 0; s < 4; s++) {
+            *bad_side = (s + 1) & 3;
+            if (lines_parallel(&fit[s], &fit[(s + 1) & 3]))
+                return RECTCAL_ERR_COLLINEAR;
+        }
+        for (s = 0; s < 2; s++) {
+            *bad_side = s;
+            if (lines_parallel(&fit[s], &fit[s + 2]))
+                return RECTCAL_ERR_PARALLEL_SIDES;
+        }
+        for (s = 0; s < 4; s++) {
+            *bad_side = s;
+            if (!rectcal_geom_meet(&q[s][0], &q[s][1], fit[s].line, fit[(s + 3) & 3].line))
+                return RECTCAL_ERR_COLLINEAR;
+        }
+        for (s = 0; s < 4; s++) {
+            double o = rectcal_geom_orient(q[s], q[(s + 1) & 3], q[(s + 2) & 3]);
+            const double *p0 = views[i].pts[s];
+            double d0 = hypot(p0[0] - q[s][0], p0[1] - q[s][1]);
+            double d1 = hypot(p0[0] - q[(s + 1) & 3][0], p0[1] - q[(s + 1) & 3][1]);
+            *bad_side = s;
+            if (s == 0)
+                o0 = o;
+            if (!(o * o0 > 0.0))
+                return RECTCAL_ERR_DEGENERATE_QUAD;
+            /* The side's first point belongs to its first vertex. */
+            if (!(d0 < d1))
+                return RECTCAL_ERR_DEGENERATE_QUAD;
+        }
+    }
+    *bad_view = *bad_side = -1;
+    return RECTCAL_OK;
+}
+
+/* ---- the alternation ---------------------------------------------------- */
+
+static void lprob_of(rectcal_lprob_t *pb, const rectcal_calib_t *c)
+{
+    const rectcal_calib_params_t *p = c->prm;
+    memset(pb, 0, sizeof(*pb));
+    pb->n = c->n_views;
+    pb->quad = (const double(*)[4][2])c->quad;
+    pb->lambda_known = p->pixel_ratio_known;
+    pb->lambda = p->pixel_ratio;
+    if (p->aspect > 0.0) {
+        pb->C_known = 1;
+        pb->C = (1.0 - p->aspect * p->aspect) / (1.0 + p->aspect * p->aspect);
+    }
+    pb->pp_known = p->fix_principal_point;
+    pb->u0 = p->u0;
+    pb->v0 = p->v0;
+}
+
+static double aspect_of(double C)
+{
+    return sqrt((1.0 - C) / (1.0 + C)); /* METHOD.md §1, paper eq. 66 */
+}
+
+/* Paper eq. 55: relative change of (c, f) plus change of k. */
+static double change55(const rectcal_lsol_t *a, const double *ka, const rectcal_lsol_t *b,
+                       const double *kb, int nk, double D)
+{
+    double dc = hypot(a->u0 - b->u0, a->v0 - b->v0), df = fabs(a->f - b->f);
+    double cn = hypot(b->u0, b->v0), dk = 0.0, kn = 0.0;
+    int i;
+    for (i = 0; i < nk; i++) {
+        dk += (ka[i] - kb[i]) * (ka[i] - kb[i]);
+        kn += kb[i] * kb[i];
+    }
+    return (dc + df) / (cn + fabs(b->f)) + sqrt(dk) / (sqrt(kn) + D);
+}
+
+static void report_round(rectcal_calib_t *c, const cand_t *cd, int ci, int round, double change,
+                         int nm_evals, rectcal_nm_stop_t nm_stop)
+{
+    const rectcal_calib_params_t *p = c->prm;
+    rectcal_round_t r;
+    double rms;
+    if (!p->on_round)
+        return;
+    memset(&r, 0, sizeof(r));
+    r.round = round;
+    r.cam = cam_of(&cd->sol);
+    r.dist = dist_of(cd->k, p->n_radial);
+    r.aspect = aspect_of(cd->sol.C);
+    r.change = change;
+    r.cost = residuals(c, &rms, &r.cam, &r.dist);
+    r.candidate = ci;
+    r.nm_evals = nm_evals;
+    r.nm_stop = nm_stop;
+    p->on_round(&r, p->on_round_ctx);
+}
+
+static void fail_cand(cand_t *cd, rectcal_status_t st, int bv, int bs)
+{
+    cd->alive = 0;
+    cd->status = st;
+    cd->bad_view = bv;
+    cd->bad_side = bs;
+}
+
+/* Rounds t >= 1 for one candidate (METHOD.md §7). */
+static void alternate(rectcal_calib_t *c, cand_t *cd, int ci)
+{
+    const rectcal_calib_params_t *p = c->prm;
+    nm_ctx_t m;
+    rectcal_lprob_t pb;
+    int nk = p->n_radial, i, t, any_fixed_nonzero = 0;
+
+    memset(&m, 0, sizeof(m));
+    m.c = c;
+    m.nk = nk;
+    for (i = 0; i < nk; i++) {
+        if (p->fix_k & (1u << i)) {
+            m.k_fixed[i] = p->k[i];
+            if (p->k[i] != 0.0)
+                any_fixed_nonzero = 1;
+        } else {
+            m.idx[m.nfree++] = i;
+        }
+    }
+    cd->rounds = 0;
+    if (m.nfree == 0 && !any_fixed_nonzero) {
+        cd->stop = RECTCAL_STOP_NO_DISTORTION;
+        return;
+    }
+    if (p->iterations == 0) {
+        cd->stop = RECTCAL_STOP_ITERATIONS;
+        return;
+    }
+    lprob_of(&pb, c);
+
+    for (t = 1;; t++) {
+        rectcal_camera_t cam = cam_of(&cd->sol);
+        rectcal_distortion_t dist;
+        rectcal_lsol_t next;
+        double knew[RECTCAL_MAX_RADIAL] = {0.0}, x[RECTCAL_MAX_RADIAL], change;
+        rectcal_nm_report_t rep;
+        int bv = -1, bs = -1;
+        rectcal_status_t st;
+
+        memset(&rep, 0, sizeof(rep));
+        for (i = 0; i < nk; i++)
+            knew[i] = (p->fix_k & (1u << i)) ? p->k[i] : cd->k[i];
+        if (m.nfree > 0) {
+            for (i = 0; i < nk; i++)
+                m.k_ref[i] = cd->k[i];
+            build_expansion(c, &cam, cd->k, nk);
+            for (i = 0; i < m.nfree; i++)
+                x[i] = cd->k[m.idx[i]];
+            st = rectcal_nm_minimize(x, &rep, m.nfree, nm_cost, &m, &p->nm, c->nm_scratch,
+                                     c->nm_size);
+            /* The evaluation cap leaves the best point seen: still the
+             * round's estimate (reported through nm_stop). */
+            if (st != RECTCAL_OK && st != RECTCAL_ERR_NOT_CONVERGED) {
+                fail_cand(cd, st == RECTCAL_ERR_NONFINITE ? RECTCAL_ERR_DISTORTION_DOMAIN : st,
+                          -1, -1);
+                return;
+            }
+            for (i = 0; i < m.nfree; i++)
+                knew[m.idx[i]] = x[i];
+        }
+        dist = dist_of(knew, nk);
+        st = estimate_vertices(c, &cam, &dist, &bv, &bs);
+        if (st == RECTCAL_OK)
+            st = rectcal_lsolve_track(&next, &bv, &bs, &pb, &cd->sol, c->lwork, c->lwork_size);
+        if (st != RECTCAL_OK) {
+            fail_cand(cd, st, bv, bs);
+            return;
+        }
+        change = change55(&cd->sol, cd->k, &next, knew, nk, p->stop_D);
+        cd->sol = next;
+        for (i = 0; i < nk; i++)
+            cd->k[i] = knew[i];
+        cd->rounds = t;
+        report_round(c, cd, ci, t, change, rep.evals, rep.stop);
+
+        if (p->iterations >= 0) {
+            if (t >= p->iterations) {
+                cd->stop = RECTCAL_STOP_ITERATIONS;
+                return;
+            }
+        } else if (change < p->stop_xi) {
+            cd->stop = RECTCAL_STOP_RULE;
+            return;
+        } else if (t >= p->max_rounds) {
+            cd->stop = RECTCAL_STOP_MAX_ROUNDS;
+            return;
+        }
+    }
+}
+
+/* ---- the result --------------------------------------------------------- */
+
+static void fail_result(rectcal_result_t *r, rectcal_status_t st, int bad_view, int bad_side)
+{
+    memset(r, 0, sizeof(*r));
+    r->status = st;
+    r->bad_view = bad_view;
+    r->bad_side = bad_side;
+}
+
+/*
+ * Preference when one candidate has to stand first. METHOD.md §5: the
+ * principal point inside the image, then nearest its centre. Before that
+ * (our addition) the fit: a candidate whose sides stay significantly less
+ * straight than the best candidate's, with distortion estimated for each,
+ * explains the data worse. "Significantly": its residual sum of squares
+ * exceeds the best's by more than ten standard deviations of a chi-square
+ * with the residuals' degrees of freedom (relative sd sqrt(2 / dof)), plus
+ * (1e-3 px)^2 per point so that noise-free rounding never decides.
+ * The ambiguity is still reported; this only orders the candidates.
+ */
+static double pick_score(const cand_t *cd, double best_rms, double n_points, double dof,
+                         int width, int height)
+{
+    double du = cd->sol.u0 - 0.5 * (width - 1), dv = cd->sol.v0 - 0.5 * (height - 1);
+    double rss = cd->rms_px * cd->rms_px * n_points, best = best_rms * best_rms * n_points;
+    int inside = cd->sol.u0 >= 0.0 && cd->sol.u0 <= width - 1 && cd->sol.v0 >= 0.0 &&
+                 cd->sol.v0 <= height - 1;
+    int worse = dof > 0.0 && rss > best * (1.0 + 10.0 * sqrt(2.0 / dof)) + 1e-6 * n_points;
+    return (worse ? 2e30 : 0.0) + (inside ? 0.0 : 1e30) + hypot(du, dv);
+}
+
+static int all_finite(const rectcal_result_t *r)
+{
+    /* The struct is doubles, ints and enums: check every double field we
+     * wrote through a flat walk of the numeric members. */
+    const double *d[] = {&r->cam.fx, &r->cam.fy, &r->cam.u0, &r->cam.v0, &r->lambda,
+                         &r->dist.k[0], &r->dist.k[1], &r->aspect, &r->C, &r->rms_px,
+                         &r->noise_px, &r->condition};
+    size_t i;
+    int v, s;
+    for (i = 0; i < sizeof(d) / sizeof(d[0]); i++)
+        if (!isfinite(*d[i]))
+            return 0;
+    for (v = 0; v < r->n_views; v++) {
+        const rectcal_view_result_t *vr = &r->views[v];
+        if (!isfinite(vr->rms_px) || !isfinite(vr->tilt_deg))
+            return 0;
+        for (s = 0; s < 4; s++)
+            if (!isfinite(vr->vertices[s][0]) || !isfinite(vr->vertices[s][1]))
+                return 0;
+        for (s = 0; s < 9; s++)
+            if (!isfinite(vr->pose.R_cam_rect[s]))
+                return 0;
+        for (s = 0; s < 3; s++)
+            if (!isfinite(vr->pose.T_cam_rect[s]))
+                return 0;
+    }
+    for (v = 0; v < r->n_candidates; v++) {
+        const rectcal_candidate_t *cd = &r->candidates[v];
+        if (!isfinite(cd->cam.fx) || !isfinite(cd->cam.fy) || !isfinite(cd->cam.u0) ||
+            !isfinite(cd->cam.v0) || !isfinite(cd->dist.k[0]) || !isfinite(cd->dist.k[1]) ||
+            !isfinite(cd->lambda) || !isfinite(cd->aspect) || !isfinite(cd->rms_px))
+            return 0;
+    }
+    return 1;
+}
+
+/* Per-view results of the chosen candidate: vertices with its final
+ * intrinsics and k (relabelled views in their new order), carried back to
+ * the distorted image, pose, residuals. */
+static void fill_views(rectcal_calib_t *c, rectcal_result_t *r, const cand_t *cd)
+{
+    rectcal_camera_t cam = cam_of(&cd->sol);
+    rectcal_distortion_t dist = dist_of(cd->k, c->prm->n_radial);
+    double mu = aspect_of(cd->sol.C), rms, sum_d2 = 0.0;
+    int bv, bs, i, s, have_vertices;
+
+    have_vertices = estimate_vertices(c, &cam, &dist, &bv, &bs) == RECTCAL_OK;
+    residuals(c, &rms, &cam, &dist);
+    r->rms_px = rms;
+    r->n_views = c->n_views;
+    for (i = 0; i < c->n_views; i++) {
+        rectcal_view_result_t *vr = &r->views[i];
+        double q[4][2];
+        int rot = (cd->sol.mask >> i) & 1u;
+        vr->relabelled = rot;
+        vr->rms_px = c->view_rms[i];
+        sum_d2 += c->view_rms[i] * c->view_rms[i] *
+                  (c->views[i].n[0] + c->views[i].n[1] + c->views[i].n[2] + c->views[i].n[3]);
+        if (!have_vertices)
+            continue;
+        for (s = 0; s < 4; s++) {
+            q[s][0] = c->quad[i][(s + rot) & 3][0];
+            q[s][1] = c->quad[i][(s + rot) & 3][1];
+            /* Back to the distorted image; a vertex the inverse cannot
+             * reach (outside the model's monotonic domain) stays ideal. */
+            if (rectcal_distort(&vr->vertices[s][0], &vr->vertices[s][1], &cam, &dist, q[s][0],
+                                q[s][1], RECTCAL_INVERSE_NEWTON) != RECTCAL_OK) {
+                vr->vertices[s][0] = q[s][0];
+                vr->vertices[s][1] = q[s][1];
+            }
+        }
+        vr->has_pose = rectcal_pose_from_quad(&vr->pose, &vr->tilt_deg, (const double(*)[2])q,
+                                              &cam, mu) == RECTCAL_OK;
+        if (!vr->has_pose) {
+            memset(&vr->pose, 0, sizeof(vr->pose));
+            vr->tilt_deg = 0.0;
+        }
+    }
+    /* Noise level from the residuals: each side's line takes 2 degrees of
+     * freedom (the intrinsics' few are negligible beside them). */
+    {
+        double dof = c->n_points - 8.0 * c->n_views;
+        r->noise_px = dof > 0.0 ? sqrt(sum_d2 / dof) : 0.0;
+    }
+}
+
+static void fill_candidate(rectcal_candidate_t *out, const cand_t *cd, int n_radial)
+{
+    memset(out, 0, sizeof(*out));
+    out->cam = cam_of(&cd->sol);
+    out->dist = dist_of(cd->k, n_radial);
+    out->lambda = sqrt(cd->sol.Lam);
+    out->aspect = aspect_of(cd->sol.C);
+    out->rms_px = cd->rms_px;
+    out->relabelled = cd->sol.mask;
+}
+
+rectcal_status_t rectcal_calib_solve(rectcal_calib_t *calib, rectcal_result_t *result,
+                                     const rectcal_view_t *views, int n_views, int width,
+                                     int height, const rectcal_calib_params_t *params)
+{
+    rectcal_calib_params_t defaults = rectcal_calib_params_default();
+    const rectcal_calib_params_t *p = params ? params : &defaults;
+    rectcal_lsol_t sols[RECTCAL_LSOLVE_MAX_SOLS];
+    cand_t cands[RECTCAL_LSOLVE_MAX_SOLS];
+    rectcal_lprob_t pb;
+    rectcal_status_t st;
+    int bv = -1, bs = -1, nsol = 0, i, j, nalive, best;
+
+    if (!result)
+        return RECTCAL_ERR_ARGUMENT;
+    if (!calib || calib->magic != CALIB_MAGIC || (!views && n_views > 0) || width <= 0 ||
+        height <= 0) {
+        fail_result(result, RECTCAL_ERR_ARGUMENT, -1, -1);
+        return RECTCAL_ERR_ARGUMENT;
+    }
+    st = check_params(p);
+    if (st != RECTCAL_OK) {
+        fail_result(result, st, -1, -1);
+        return st;
+    }
+    if (n_views > calib->max_views) {
+        fail_result(result, RECTCAL_ERR_CAPACITY, -1, -1);
+        return RECTCAL_ERR_CAPACITY;
+    }
+
+    calib->views = views;
+    calib->n_views = n_views;
+    calib->prm = p;
+    lprob_of(&pb, calib);
+    if (n_views < 1 || n_views < rectcal_lsolve_min_views(&pb)) {
+        fail_result(result, RECTCAL_ERR_TOO_FEW_VIEWS, -1, -1);
+        return RECTCAL_ERR_TOO_FEW_VIEWS;
+    }
+    st = check_points(calib, views, n_views, &bv, &bs);
+    if (st == RECTCAL_OK)
+        st = check_views(views, n_views, &bv, &bs);
+    if (st != RECTCAL_OK) {
+        fail_result(result, st, bv, bs);
+        return st;
+    }
+    calib->n_points = 0.0;
+    for (i = 0; i < n_views; i++)
+        calib->n_points += views[i].n[0] + views[i].n[1] + views[i].n[2] + views[i].n[3];
+
+    /* Round 0: k = 0, vertices from the raw points, the full search. */
+    {
+        rectcal_camera_t ident = {1.0, 1.0, 0.0, 0.0};
+        rectcal_distortion_t none = dist_of(NULL, 0);
+        st = estimate_vertices(calib, &ident, &none, &bv, &bs);
+    }
+    if (st == RECTCAL_OK)
+        st = rectcal_lsolve_search(sols, &nsol, &bv, &bs, &pb, calib->lwork, calib->lwork_size);
+    if (st != RECTCAL_OK) {
+        fail_result(result, st, bv, bs);
+        return st;
+    }
+
+    for (i = 0; i < nsol; i++) {
+        memset(&cands[i], 0, sizeof(cands[i]));
+        cands[i].sol = sols[i];
+        cands[i].alive = 1;
+        report_round(calib, &cands[i], i, 0, 0.0, 0, RECTCAL_NM_STOP_XTOL);
+        alternate(calib, &cands[i], i);
+        if (cands[i].alive) {
+            rectcal_camera_t cam = cam_of(&cands[i].sol);
+            rectcal_distortion_t dist = dist_of(cands[i].k, p->n_radial);
+            residuals(calib, &cands[i].rms_px, &cam, &dist);
+        }
+    }
+    /* One candidate per distinct calibration. */
+    for (i = 0; i < nsol; i++)
+        for (j = 0; j < i; j++)
+            if (cands[i].alive && cands[j].alive &&
+                fabs(cands[i].sol.C - cands[j].sol.C) <= SAME_CANDIDATE_TOL &&
+                hypot(cands[i].sol.u0 - cands[j].sol.u0, cands[i].sol.v0 - cands[j].sol.v0) <=
+                    SAME_CANDIDATE_TOL * cands[j].sol.f &&
+                fabs(cands[i].sol.f - cands[j].sol.f) <= SAME_CANDIDATE_TOL * cands[j].sol.f)
+                cands[i].alive = 0;
+
+    nalive = 0;
+    best = -1;
+    {
+        double best_rms = HUGE_VAL, dof = calib->n_points - 8.0 * n_views, score[RECTCAL_LSOLVE_MAX_SOLS];
+        for (i = 0; i < nsol; i++)
+            if (cands[i].alive && cands[i].rms_px < best_rms)
+                best_rms = cands[i].rms_px;
+        for (i = 0; i < nsol; i++)
+            if (cands[i].alive) {
+                nalive++;
+                score[i] = pick_score(&cands[i], best_rms, calib->n_points, dof, width, height);
+                if (best < 0 || score[i] < score[best])
+                    best = i;
+            }
+        /* Order the candidates by preference (insertion sort of at most 4). */
+        for (i = 1; i < nsol; i++)
+            for (j = i; j > 0 && cands[j].alive &&
+                        (!cands[j - 1].alive || score[j] < score[j - 1]);
+                 j--) {
+                cand_t tc = cands[j];
+                double ts = score[j];
+                cands[j] = cands[j - 1];
+                cands[j - 1] = tc;
+                score[j] = score[j - 1];
+                score[j - 1] = ts;
+            }
+        best = 0;
+    }
+    if (nalive == 0) {
+        fail_result(result, cands[0].status, cands[0].bad_view, cands[0].bad_side);
+        return cands[0].status;
+    }
+
+    memset(result, 0, sizeof(*result));
+    result->status = nalive > 1 ? RECTCAL_AMBIGUOUS : RECTCAL_OK;
+    result->bad_view = result->bad_side = -1;
+    /* RECTCAL_METHOD_REFINED runs the paper's method only until the joint
+     * refinement (issue 4) exists; the result says what was run. */
+    result->method = RECTCAL_METHOD_PAPER;
+    result->cam = cam_of(&cands[best].sol);
+    result->lambda = sqrt(cands[best].sol.Lam);
+    result->lambda_estimated = !p->pixel_ratio_known;
+    result->dist = dist_of(cands[best].k, p->n_radial);
+    result->C = cands[best].sol.C;
+    result->aspect = aspect_of(cands[best].sol.C);
+    result->iterations = cands[best].rounds;
+    result->stop_reason = cands[best].stop;
+    result->refine_iterations = 0;
+    fill_views(calib, result, &cands[best]);
+    if (nalive > 1)
+        for (i = 0; i < nsol; i++) /* every candidate, the preferred one first */
+            if (cands[i].alive)
+                fill_candidate(&result->candidates[result->n_candidates++], &cands[i],
+                               p->n_radial);
+    if (!all_finite(result)) {
+        fail_result(result, RECTCAL_ERR_NOT_CONVERGED, -1, -1);
+        return RECTCAL_ERR_NOT_CONVERGED;
+    }
+    return result->status;
+}
