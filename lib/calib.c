@@ -94,7 +94,7 @@ static const char *const stop_names[] = {RECTCAL_STOP_LIST(STOP_NAME_)};
 
 const char *rectcal_stop_name(rectcal_stop_t s)
 {
-    return ((int)s >= 0 && (int)s < (int)RECTCAL_STOP_COUNT) ? stop_names[s] : "unknown";
+    return (unsigned)s < (unsigned)RECTCAL_STOP_COUNT ? stop_names[s] : "unknown";
 }
 
 rectcal_calib_params_t rectcal_calib_params_default(void)

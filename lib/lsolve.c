@@ -838,8 +838,13 @@ rectcal_status_t rectcal_lsolve_search(rectcal_lsol_t sols[RECTCAL_LSOLVE_MAX_SO
             }
         }
     } else {
-        /* Greedy: flip one view at a time while the cost falls. */
+        /* Greedy: flip one view at a time while the cost falls. When most
+         * views disagree with view 0 the least squares fits them, and every
+         * single flip towards view 0 raises the cost: the trap where view 0
+         * is the odd one out. Flipping view 0 (with C unknown: every other
+         * view at once) is therefore a move too. */
         rectcal_lsol_t s;
+        unsigned all_free = ((n < 32 ? (1u << n) : 0u) - 1u) & ~((1u << first_free) - 1u);
         int improved = 1, pass, i;
         p.c.mask = 0;
         if (solve_mask(&s, 1, &why, &p, NULL) == 1) {
@@ -848,10 +853,11 @@ rectcal_status_t rectcal_lsolve_search(rectcal_lsol_t sols[RECTCAL_LSOLVE_MAX_SO
         } else {
             fail = worse(fail, why);
         }
-        for (pass = 0; pass < 3 && improved; pass++) {
+        for (pass = 0; pass < 4 && improved; pass++) {
             improved = 0;
-            for (i = first_free; i < n; i++) {
-                p.c.mask = (*nsol ? sols[0].mask : 0u) ^ (1u << i);
+            for (i = 0; i < n; i++) {
+                unsigned move = i < first_free ? all_free : (1u << i);
+                p.c.mask = (*nsol ? sols[0].mask : 0u) ^ move;
                 if (solve_mask(&s, 1, &why, &p, NULL) == 1 && (*nsol == 0 || s.cost < sols[0].cost)) {
                     sols[0] = s;
                     *nsol = 1;

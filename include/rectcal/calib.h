@@ -29,7 +29,9 @@ extern "C" {
 
 typedef enum {
     RECTCAL_METHOD_PAPER = 0, /* the paper's alternation only (METHOD.md §7) */
-    RECTCAL_METHOD_REFINED    /* paper, then the joint refinement */
+    RECTCAL_METHOD_REFINED    /* paper, then the joint refinement. Until the
+                               * refinement exists this runs the paper's method
+                               * alone and the result's method says PAPER. */
 } rectcal_method_t;
 
 /* Why the paper's alternation stopped (JSON "stop_reason"). */
@@ -122,11 +124,18 @@ typedef struct {
 } rectcal_sigma_t;
 
 typedef struct {
-    int relabelled;        /* 1: labels shifted by one vertex to agree with view 0:
-                            * this view's A, B, C, D are read as B, C, D, A */
-    double rms_px;         /* rms distance of the points to their sides, distorted image */
-    double vertices[4][2]; /* A..D as estimated, distorted image, pixels */
-    int has_pose;
+    int relabelled;        /* 1: labels shifted by one vertex to agree with view 0
+                            * (or, with a known aspect, with it): this view's
+                            * A, B, C, D are read as B, C, D, A */
+    double rms_px;         /* rms distance of the points to their sides, distorted
+                            * image: each side's line is fitted to the corrected
+                            * points, and a residual b along the line's normal n
+                            * is carried back as b / |J^T n|, J the correction's
+                            * Jacobian at the point */
+    double vertices[4][2]; /* A..D as estimated (eqs. 53-54 with the final
+                            * intrinsics and k), in the labelling used (B, C, D, A
+                            * of the input when relabelled), distorted image, pixels */
+    int has_pose;          /* 0 when the pose came out degenerate (pose and tilt 0) */
     rectcal_pose_t pose;   /* in this view's (possibly relabelled) rectangle frame */
     double tilt_deg;       /* angle between the rectangle's normal and the optical axis */
 } rectcal_view_result_t;
@@ -136,7 +145,8 @@ typedef struct {
     rectcal_distortion_t dist;
     double lambda;
     double aspect;        /* |AB| / |BC| in view 0's labelling */
-    double rms_px;        /* straightness residual of this candidate */
+    double rms_px;        /* straightness residual of this candidate (as the
+                           * result's rms_px, distorted image, pixels) */
     unsigned relabelled;  /* bit i: view i relabelled in this candidate */
 } rectcal_candidate_t;
 
@@ -161,13 +171,23 @@ typedef struct {
     int n_views;
     rectcal_view_result_t views[RECTCAL_MAX_VIEWS];
 
-    int n_candidates; /* with RECTCAL_AMBIGUOUS */
+    /* With RECTCAL_AMBIGUOUS: every candidate (2..4), the preferred one
+     * first, and the result's own fields are those of candidates[0]
+     * (for a caller forced to pick). Preference: a candidate whose sides
+     * stay significantly less straight than the best one's comes last
+     * (its residual sum of squares above the best's by more than ten
+     * chi-square standard deviations); then the principal point inside the
+     * image, nearest its centre (METHOD.md §5). 0 with RECTCAL_OK. */
+    int n_candidates;
     rectcal_candidate_t candidates[RECTCAL_MAX_CANDIDATES];
 
-    int has_sigma;
+    int has_sigma;          /* 0 until the refinement (sigma all 0) */
     rectcal_sigma_t sigma;  /* 1-sigma, 0 for fixed parameters */
-    double noise_px;        /* noise level estimated from the residuals */
-    double condition;       /* condition number of the scaled normal matrix */
+    double noise_px;        /* noise level estimated from the residuals: the
+                             * distorted-image residuals' sum of squares over
+                             * (points - 2 per side) */
+    double condition;       /* condition number of the scaled normal matrix
+                             * (the refinement's; 0 until it exists) */
 } rectcal_result_t;
 
 typedef struct rectcal_calib rectcal_calib_t;
@@ -186,7 +206,32 @@ rectcal_calib_t *rectcal_calib_init(void *mem, size_t size, int max_views,
  * frames. Returns result->status: RECTCAL_OK; RECTCAL_AMBIGUOUS with every
  * candidate in result->candidates; or an error with result->bad_view and
  * bad_side naming what it is about. On error no numeric field is
- * meaningful (they are zero, never NaN).
+ * meaningful (they are zero, never NaN); on success none is NaN.
+ *
+ * Views needed: 2 with a known pixel ratio (1 when the principal point is
+ * fixed too), 3 with an unknown one. Two views without a known aspect are
+ * usually RECTCAL_AMBIGUOUS: both labellings of view 1 are candidate
+ * problems (METHOD.md §1, §5) and each can have two roots.
+ *
+ * Errors (bad_view / bad_side):
+ *   RECTCAL_ERR_ARGUMENT       NULL calib/views, size <= 0, a parameter out of range (-1/-1)
+ *   RECTCAL_ERR_CAPACITY       more views or points than the engine was sized for
+ *   RECTCAL_ERR_TOO_FEW_VIEWS  (-1/-1)
+ *   RECTCAL_ERR_TOO_FEW_POINTS a side with < 2 points (view/side)
+ *   RECTCAL_ERR_NONFINITE      a NaN or infinite coordinate (view/side) or parameter (-1/-1)
+ *   RECTCAL_ERR_COLLINEAR      a side's points coincide (view/side), or two adjacent
+ *                              sides lie on one line (view/the second side)
+ *   RECTCAL_ERR_PARALLEL_SIDES opposite sides parallel in the image (view/pair 0 AB-CD,
+ *                              1 BC-DA): their angle is below 1e-4 rad or within 3
+ *                              sigma of zero, sigma from the sides' own fit residuals
+ *   RECTCAL_ERR_DEGENERATE_QUAD not a convex quadrilateral, or a side's points run from
+ *                              its second vertex to its first (view/side)
+ *   RECTCAL_ERR_IDENTICAL_VIEWS two views with the same vanishing geometry (the later view)
+ *   RECTCAL_ERR_NO_ROOT        no solution with f^2 > 0 in every view and |C| < 1
+ *   RECTCAL_ERR_NO_SOLUTION    unknown pixel ratio: the linear solve gives Lam <= 0 or |C| >= 1
+ *   RECTCAL_ERR_NOT_CONVERGED  a non-finite number came out (never seen; a safety net)
+ * The iteration caps (max_rounds, the Nelder-Mead evaluation cap) are not
+ * errors: stop_reason and the on_round reports say when they were hit.
  */
 rectcal_status_t rectcal_calib_solve(rectcal_calib_t *calib, rectcal_result_t *result,
                                      const rectcal_view_t *views, int n_views, int width,
