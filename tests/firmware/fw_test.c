@@ -458,7 +458,67 @@ static void section_nm(void)
 /* ---- the calibration (calib.h) ------------------------------------------------ */
 
 #if FW_HAVE_CALIB
-#error "write the calibration section"
+/*
+ * The paper's simulation (METHOD.md §9, scene_paper): 2 views x 501 points
+ * per side, k = (0.25, 0.04), with the known aspect 6:8 (so the answer is
+ * unique) and 15 rounds of the alternation. On the board: the tolerances
+ * of tests/unit/test_calib_paper.c. Host and target: the same operations
+ * in the same order, but sin/cos (the scene) and hypot/acos (the solver)
+ * come from different libms, whose last bits may differ; through 15
+ * rounds of Nelder-Mead that can grow to ~1e-10 relative, so 1e-8 relative
+ * (k: 1e-9 absolute) is stated.
+ */
+#define CALIB_PTS 501
+static double calib_pts[2][4 * CALIB_PTS * 2];
+static unsigned char calib_mem[8192];
+
+static void section_calib(void)
+{
+    scene_t s;
+    scene_rng_t rng;
+    rectcal_view_t views[2];
+    rectcal_calib_params_t p = rectcal_calib_params_default();
+    rectcal_result_t r;
+    rectcal_calib_t *c;
+    rectcal_status_t st;
+    size_t need = rectcal_calib_size(2, CALIB_PTS);
+    int v;
+
+    workspace("rectcal_calib_size(2,501)", need);
+    check("calib.workspace_fits", need > 0 && need <= sizeof(calib_mem), NULL);
+    c = rectcal_calib_init(calib_mem, sizeof(calib_mem), 2, CALIB_PTS);
+    check("calib.init", c != NULL, NULL);
+    if (!c)
+        return;
+    scene_paper(&s);
+    scene_rng_seed(&rng, 1);
+    for (v = 0; v < 2; v++)
+        check(name1("calib.sample", v),
+              scene_sample_view(&views[v], calib_pts[v], &s, v, &rng) == RECTCAL_OK, NULL);
+    p.iterations = 15;
+    p.aspect = 0.75;
+
+    MEASURE_BEGIN();
+    st = rectcal_calib_solve(c, &r, views, 2, s.width, s.height, &p);
+    measure_end("rectcal_calib_solve.paper15");
+
+    check("calib.status", st == RECTCAL_OK, rectcal_status_name(st));
+    check("calib.iterations", r.iterations == 15, NULL);
+    check_near("calib.u0", r.cam.u0, 450.0, 2e-3);
+    check_near("calib.v0", r.cam.v0, 320.0, 2e-3);
+    check_near("calib.fx", r.cam.fx, 600.0, 3e-4);
+    check_near("calib.k1", r.dist.k[0], 0.25, 1e-5);
+    check_near("calib.k2", r.dist.k[1], 0.04, 3e-5);
+    check_near("calib.aspect", r.aspect, 0.75, 1e-6);
+    emit_rel("calib.u0", r.cam.u0, 1e-8);
+    emit_rel("calib.v0", r.cam.v0, 1e-8);
+    emit_rel("calib.fx", r.cam.fx, 1e-8);
+    emit_rel("calib.fy", r.cam.fy, 1e-8);
+    emit("calib.k1", r.dist.k[0], 1e-9);
+    emit("calib.k2", r.dist.k[1], 1e-9);
+    emit_int("calib.status", (long)st);
+    emit_int("calib.iterations", r.iterations);
+}
 #else
 static void section_calib(void)
 {
