@@ -161,6 +161,28 @@ static void ros_file_rational_for_the_paper_lens(void **state)
     ros_file_reads_back_with_libyaml(0.25, 0.04, "rational_polynomial");
 }
 
+/* The summary line says the form, how close, and why not plumb_bob. */
+static void summary_says_why(void **state)
+{
+    rectcal_result_t mild = sample_result(0.05, 0.0), strong = sample_result(0.25, 0.04);
+    calfile_opencv_t o;
+    char buf[256];
+    (void)state;
+    assert_int_equal(calfile_opencv_compute(&o, &mild, 800, 600, 0.0), RECTCAL_OK);
+    calfile_opencv_summary(buf, sizeof(buf), &o);
+    printf("%s\n", buf);
+    assert_non_null(strstr(buf, "OpenCV: plumb_bob, within"));
+    assert_null(strstr(buf, "strong"));
+    assert_int_equal(calfile_opencv_compute(&o, &strong, 800, 600, 0.0), RECTCAL_OK);
+    calfile_opencv_summary(buf, sizeof(buf), &o);
+    printf("%s\n", buf);
+    assert_non_null(strstr(buf, "rational_polynomial"));
+    assert_non_null(strstr(buf, "strong lens"));
+    assert_int_equal(calfile_opencv_compute(&o, &strong, 800, 600, 1e-12), RECTCAL_OK);
+    calfile_opencv_summary(buf, sizeof(buf), &o);
+    assert_non_null(strstr(buf, "NOT within the tolerance"));
+}
+
 /* ---- numbers ------------------------------------------------------------------- */
 
 static void numbers_round_trip_and_look_like_floats(void **state)
@@ -411,6 +433,7 @@ int main(void)
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(ros_file_plumb_bob_for_a_mild_lens),
         cmocka_unit_test(ros_file_rational_for_the_paper_lens),
+        cmocka_unit_test(summary_says_why),
         cmocka_unit_test(numbers_round_trip_and_look_like_floats),
         cmocka_unit_test(ambiguous_and_nonfinite_results_are_not_written),
         cmocka_unit_test(folding_distortion_has_no_opencv_form),

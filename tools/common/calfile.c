@@ -114,6 +114,23 @@ rectcal_status_t calfile_opencv_compute(calfile_opencv_t *o, const rectcal_resul
     return o->status;
 }
 
+void calfile_opencv_summary(char *buf, size_t size, const calfile_opencv_t *o)
+{
+    const rectcal_opencv_fit_t *c = &o->fits[o->chosen], *pb = &o->fits[RECTCAL_OPENCV_PLUMB_BOB];
+    char why[160] = "";
+    if (o->status != RECTCAL_OK) {
+        snprintf(buf, size, "OpenCV: no form (%s)", rectcal_status_str(o->status));
+        return;
+    }
+    if (o->chosen != RECTCAL_OPENCV_PLUMB_BOB)
+        snprintf(why, sizeof(why), " (plumb_bob would be %.2g px off%s: a strong lens)",
+                 pb->max_px, pb->monotonic ? "" : " and folds over");
+    snprintf(buf, size, "OpenCV: %s, within %.2g px of rectcal's model%s%s",
+             rectcal_opencv_form_name(o->chosen), c->max_px, why,
+             o->meets ? "" : "; NOT within the tolerance: use the .json's own model where "
+                             "it matters");
+}
+
 static void fit_json(json_writer_t *w, const rectcal_opencv_fit_t *f)
 {
     json_key(w, rectcal_opencv_form_name(f->form));

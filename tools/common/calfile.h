@@ -63,6 +63,14 @@ typedef struct {
 rectcal_status_t calfile_opencv_compute(calfile_opencv_t *o, const rectcal_result_t *r,
                                         int width, int height, double tol_px);
 
+/* One line for a log or stderr saying which form the files carry and how
+ * close it is, and why when it is not plumb_bob (a strong lens) or when
+ * nothing meets the tolerance, e.g.
+ *   "OpenCV: plumb_bob, within 0.0067 px of rectcal's model"
+ *   "OpenCV: rational_polynomial, within 2e-07 px (plumb_bob would be 0.14 px
+ *    off: a strong lens)". */
+void calfile_opencv_summary(char *buf, size_t size, const calfile_opencv_t *o);
+
 /* Writes the "opencv" key and its object (README "PREFIX.json"). */
 void calfile_opencv_json(json_writer_t *w, const calfile_opencv_t *o);
 
