@@ -31,6 +31,7 @@
 #include "lsolve.h"
 #include "pose.h"
 #include "rectcal/calib.h"
+#include "refine.h"
 #include "rectcal/model.h"
 
 #define CALIB_MAGIC 0x52434c42u
@@ -77,6 +78,8 @@ struct rectcal_calib {
     size_t lwork_size;
     void *nm_scratch;
     size_t nm_size;
+    void *rwork; /* the joint refinement's (refine.h) */
+    size_t rwork_size;
 
     /* During one solve. */
     const rectcal_view_t *views;
@@ -119,6 +122,11 @@ rectcal_calib_params_t rectcal_calib_params_default(void)
     p.refine_loss_px = 0.0;
     p.max_rel_sigma_f = 0.05;
     p.force = 0;
+    p.refine_loss = RECTCAL_LOSS_HUBER;
+    p.weak_rel_sigma = 0.01;
+    p.redundant_rel = 0.03;
+    p.flat_ratio = 4.0;
+    p.flat_min_px = 0.15;
     p.on_round = NULL;
     p.on_round_ctx = NULL;
     return p;
@@ -139,6 +147,7 @@ size_t rectcal_calib_size(int max_views, int max_points_per_side)
     s += ALIGN_UP((size_t)max_views * sizeof(double));
     s += ALIGN_UP(rectcal_lsolve_work_size(max_views));
     s += ALIGN_UP(rectcal_nm_scratch_size(RECTCAL_MAX_RADIAL));
+    s += ALIGN_UP(rectcal_refine_work_size(max_views));
     return s;
 }
 
@@ -168,6 +177,9 @@ rectcal_calib_t *rectcal_calib_init(void *mem, size_t size, int max_views,
     p += c->lwork_size;
     c->nm_scratch = p;
     c->nm_size = ALIGN_UP(rectcal_nm_scratch_size(RECTCAL_MAX_RADIAL));
+    p += c->nm_size;
+    c->rwork = p;
+    c->rwork_size = ALIGN_UP(rectcal_refine_work_size(max_views));
     c->max_views = max_views;
     c->max_pts = max_points_per_side;
     c->magic = CALIB_MAGIC;
@@ -467,6 +479,12 @@ static rectcal_status_t check_params(const rectcal_calib_params_t *p)
         if ((p->fix_k & (1u << i)) && !isfinite(p->k[i]))
             return RECTCAL_ERR_NONFINITE;
     if (p->fix_k & ~(RECTCAL_FIX_K1 | RECTCAL_FIX_K2))
+        return RECTCAL_ERR_ARGUMENT;
+    if (p->method == RECTCAL_METHOD_REFINED &&
+        (p->refine_max_iterations < 1 || !(p->refine_loss_px >= 0.0) ||
+         !isfinite(p->refine_loss_px) || (unsigned)p->refine_loss >= RECTCAL_LOSS_COUNT ||
+         !(p->max_rel_sigma_f > 0.0) || !(p->weak_rel_sigma > 0.0) ||
+         !(p->redundant_rel >= 0.0) || !(p->flat_ratio > 0.0) || !(p->flat_min_px >= 0.0)))
         return RECTCAL_ERR_ARGUMENT;
     return RECTCAL_OK;
 }
@@ -840,6 +858,105 @@ static void fill_candidate(rectcal_candidate_t *out, const cand_t *cd, int n_rad
     out->relabelled = cd->sol.mask;
 }
 
+/* The result (status RECTCAL_OK) of one candidate of the paper's method. */
+static void fill_from_candidate(rectcal_calib_t *c, rectcal_result_t *result, const cand_t *cd)
+{
+    const rectcal_calib_params_t *p = c->prm;
+    memset(result, 0, sizeof(*result));
+    result->status = RECTCAL_OK;
+    result->bad_view = result->bad_side = -1;
+    result->method = RECTCAL_METHOD_PAPER; /* the refinement says REFINED once it has run */
+    result->cam = cam_of(&cd->sol);
+    result->lambda = sqrt(cd->sol.Lam);
+    result->lambda_estimated = !p->pixel_ratio_known;
+    result->dist = dist_of(cd->k, p->n_radial);
+    result->C = cd->sol.C;
+    result->aspect = aspect_of(cd->sol.C);
+    result->iterations = cd->rounds;
+    result->stop_reason = cd->stop;
+    result->refine_iterations = 0;
+    fill_views(c, result, cd);
+}
+
+/*
+ * RECTCAL_METHOD_REFINED: the joint refinement of the preferred candidate
+ * into result. With several candidates (the two-view ambiguity, METHOD.md
+ * §5) each is refined first, and those whose refined residual sum of
+ * squares exceeds the best one's by more than ten standard deviations of
+ * a chi-square with the residuals' degrees of freedom (plus (1e-3 px)^2
+ * per point, so that noise-free rounding never decides; the rule of
+ * pick_score) are ruled out: the maximum-likelihood fit of every
+ * parameter tells the labellings apart where the straightness alone
+ * could only order them. result->rejected_candidates counts them. When
+ * one remains the result is it (RECTCAL_OK, or UNDERDETERMINED); when
+ * several do, RECTCAL_AMBIGUOUS with each refined candidate (the
+ * underdetermination test is then left to the caller's pick).
+ */
+static rectcal_status_t refine_candidates(rectcal_calib_t *c, rectcal_result_t *result,
+                                          cand_t *cands, int nsol, int width, int height)
+{
+    const rectcal_calib_params_t *p = c->prm;
+    rectcal_calib_params_t forced = *p;
+    rectcal_candidate_t ref[RECTCAL_LSOLVE_MAX_SOLS];
+    double ss[RECTCAL_LSOLVE_MAX_SOLS], best_ss = HUGE_VAL, dof = 0.0;
+    int refined[RECTCAL_LSOLVE_MAX_SOLS], i, nalive = 0, first = -1, rejected = 0;
+    rectcal_status_t st;
+
+    forced.force = 1;
+    for (i = 0; i < nsol; i++)
+        nalive += cands[i].alive;
+    if (nalive > 1) {
+        for (i = 0; i < nsol; i++) {
+            refined[i] = 0;
+            if (!cands[i].alive)
+                continue;
+            fill_from_candidate(c, result, &cands[i]);
+            st = rectcal_refine_run(result, c->views, c->n_views, width, height, &forced, c->rwork,
+                                    c->rwork_size);
+            if (st != RECTCAL_OK)
+                return st;
+            memset(&ref[i], 0, sizeof(ref[i]));
+            ref[i].cam = result->cam;
+            ref[i].dist = result->dist;
+            ref[i].lambda = result->lambda;
+            ref[i].aspect = result->aspect;
+            ref[i].rms_px = result->rms_px;
+            ref[i].relabelled = cands[i].sol.mask;
+            refined[i] = result->method == RECTCAL_METHOD_REFINED;
+            ss[i] = result->rms_px * result->rms_px * c->n_points;
+            if (refined[i] && ss[i] < best_ss) {
+                best_ss = ss[i];
+                dof = c->n_points - result->n_params;
+            }
+        }
+        for (i = 0; i < nsol; i++)
+            if (cands[i].alive && refined[i] && dof > 0.0 &&
+                ss[i] > best_ss * (1.0 + 10.0 * sqrt(2.0 / dof)) + 1e-6 * c->n_points) {
+                cands[i].alive = 0;
+                rejected++;
+                nalive--;
+            }
+    }
+    for (i = 0; i < nsol && first < 0; i++)
+        if (cands[i].alive)
+            first = i;
+    if (first < 0)
+        return RECTCAL_ERR_NO_ROOT; /* not reached: the best candidate is never rejected */
+    fill_from_candidate(c, result, &cands[first]);
+    st = rectcal_refine_run(result, c->views, c->n_views, width, height,
+                            nalive > 1 ? &forced : p, c->rwork, c->rwork_size);
+    if (st != RECTCAL_OK)
+        return st;
+    result->rejected_candidates = rejected;
+    if (nalive > 1) {
+        result->status = RECTCAL_AMBIGUOUS;
+        for (i = 0; i < nsol; i++)
+            if (cands[i].alive)
+                result->candidates[result->n_candidates++] = ref[i];
+    }
+    return result->status;
+}
+
 rectcal_status_t rectcal_calib_solve(rectcal_calib_t *calib, rectcal_result_t *result,
                                      const rectcal_view_t *views, int n_views, int width,
                                      int height, const rectcal_calib_params_t *params)
@@ -956,30 +1073,81 @@ rectcal_status_t rectcal_calib_solve(rectcal_calib_t *calib, rectcal_result_t *r
         return cands[0].status;
     }
 
-    memset(result, 0, sizeof(*result));
-    result->status = nalive > 1 ? RECTCAL_AMBIGUOUS : RECTCAL_OK;
-    result->bad_view = result->bad_side = -1;
-    /* RECTCAL_METHOD_REFINED runs the paper's method only until the joint
-     * refinement (issue 4) exists; the result says what was run. */
-    result->method = RECTCAL_METHOD_PAPER;
-    result->cam = cam_of(&cands[best].sol);
-    result->lambda = sqrt(cands[best].sol.Lam);
-    result->lambda_estimated = !p->pixel_ratio_known;
-    result->dist = dist_of(cands[best].k, p->n_radial);
-    result->C = cands[best].sol.C;
-    result->aspect = aspect_of(cands[best].sol.C);
-    result->iterations = cands[best].rounds;
-    result->stop_reason = cands[best].stop;
-    result->refine_iterations = 0;
-    fill_views(calib, result, &cands[best]);
-    if (nalive > 1)
-        for (i = 0; i < nsol; i++) /* every candidate, the preferred one first */
-            if (cands[i].alive)
-                fill_candidate(&result->candidates[result->n_candidates++], &cands[i],
-                               p->n_radial);
+    if (p->method == RECTCAL_METHOD_REFINED) {
+        /* The joint refinement (refine.h) from the paper's result. */
+        st = refine_candidates(calib, result, cands, nsol, width, height);
+        if (st != RECTCAL_OK && st != RECTCAL_AMBIGUOUS) {
+            if (st != RECTCAL_ERR_UNDERDETERMINED)
+                fail_result(result, st, -1, -1);
+            return st;
+        }
+    } else {
+        fill_from_candidate(calib, result, &cands[best]);
+        result->status = nalive > 1 ? RECTCAL_AMBIGUOUS : RECTCAL_OK;
+        if (nalive > 1)
+            for (i = 0; i < nsol; i++) /* every candidate, the preferred one first */
+                if (cands[i].alive)
+                    fill_candidate(&result->candidates[result->n_candidates++], &cands[i],
+                                   p->n_radial);
+    }
     if (!all_finite(result)) {
         fail_result(result, RECTCAL_ERR_NOT_CONVERGED, -1, -1);
         return RECTCAL_ERR_NOT_CONVERGED;
     }
     return result->status;
+}
+
+rectcal_status_t rectcal_calib_check_view(rectcal_calib_t *calib, rectcal_view_result_t *out,
+                                          const rectcal_view_t *view,
+                                          const rectcal_result_t *calibration, int width,
+                                          int height, const rectcal_calib_params_t *params)
+{
+    rectcal_calib_params_t defaults = rectcal_calib_params_default();
+    const rectcal_calib_params_t *p = params ? params : &defaults;
+    const rectcal_result_t *cal = calibration;
+    rectcal_view_result_t best, vr;
+    double best_cost = HUGE_VAL, cost;
+    int bv = -1, bs = -1, rot, s;
+    rectcal_status_t st;
+
+    if (!calib || calib->magic != CALIB_MAGIC || !out || !view || !cal || width <= 0 ||
+        height <= 0 || cal->status != RECTCAL_OK || !(cal->cam.fx > 0.0) ||
+        !(cal->cam.fy > 0.0) || !(cal->aspect > 0.0))
+        return RECTCAL_ERR_ARGUMENT;
+    st = check_params(p);
+    if (st == RECTCAL_OK)
+        st = check_points(calib, view, 1, &bv, &bs);
+    if (st == RECTCAL_OK)
+        st = check_views(view, 1, &bv, &bs);
+    if (st != RECTCAL_OK)
+        return st;
+    calib->views = view;
+    calib->n_views = 1;
+    calib->prm = p;
+    st = estimate_vertices(calib, &cal->cam, &cal->dist, &bv, &bs);
+    if (st != RECTCAL_OK)
+        return st;
+    /* Both labellings (a shift by one vertex is another rectangle unless
+     * the aspect is 1); the better fit is the view's. */
+    for (rot = 0; rot < 2; rot++) {
+        rectcal_pose_t pose;
+        double q[4][2], tilt;
+        for (s = 0; s < 4; s++) {
+            q[s][0] = calib->quad[0][(s + rot) & 3][0];
+            q[s][1] = calib->quad[0][(s + rot) & 3][1];
+        }
+        if (rectcal_pose_from_quad(&pose, &tilt, (const double(*)[2])q, &cal->cam,
+                                   cal->aspect) != RECTCAL_OK)
+            continue;
+        if (rectcal_refine_view_pose(&vr, &cost, view, rot, &pose, cal, p, calib->rwork,
+                                     calib->rwork_size) == RECTCAL_OK &&
+            cost < best_cost) {
+            best_cost = cost;
+            best = vr;
+        }
+    }
+    if (best_cost == HUGE_VAL)
+        return RECTCAL_ERR_DEGENERATE_QUAD;
+    *out = best;
+    return RECTCAL_OK;
 }

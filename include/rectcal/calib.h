@@ -19,6 +19,7 @@
 
 #include "rectcal/core.h"
 #include "rectcal/nm.h"
+#include "rectcal/refine.h"
 
 #ifdef __cplusplus
 extern "C" {
@@ -29,9 +30,12 @@ extern "C" {
 
 typedef enum {
     RECTCAL_METHOD_PAPER = 0, /* the paper's alternation only (METHOD.md §7) */
-    RECTCAL_METHOD_REFINED    /* paper, then the joint refinement. Until the
-                               * refinement exists this runs the paper's method
-                               * alone and the result's method says PAPER. */
+    RECTCAL_METHOD_REFINED    /* paper, then the joint refinement (lib/refine.c):
+                               * Levenberg-Marquardt on every parameter and pose,
+                               * the maximum-likelihood fit for isotropic pixel
+                               * noise, with sigmas and diagnostics. The result's
+                               * method says PAPER when the refinement could not
+                               * start (a view without a pose). */
 } rectcal_method_t;
 
 /* Why the paper's alternation stopped (JSON "stop_reason"). */
@@ -104,11 +108,27 @@ typedef struct {
     unsigned fix_k;          /* RECTCAL_FIX_K1 | RECTCAL_FIX_K2: use k below */
     double k[RECTCAL_MAX_RADIAL];
 
-    /* Joint refinement (RECTCAL_METHOD_REFINED). */
-    int refine_max_iterations; /* Levenberg-Marquardt iterations; 50 */
-    double refine_loss_px;     /* robust loss scale in px (0: plain least squares); 0 */
-    double max_rel_sigma_f;    /* refuse (RECTCAL_ERR_UNDERDETERMINED) above this; 0.05 */
-    int force;                 /* 1: report a calibration even when underdetermined */
+    /* Joint refinement (RECTCAL_METHOD_REFINED, lib/refine.c). */
+    int refine_max_iterations; /* Levenberg-Marquardt steps tried; 50 */
+    double refine_loss_px;     /* robust loss scale c in px (0: plain least squares); 0.
+                                * About 2-3 times the noise: residuals well below c
+                                * count as in least squares */
+    double max_rel_sigma_f;    /* refuse (RECTCAL_ERR_UNDERDETERMINED) when sigma(f)/f
+                                * exceeds this; 0.05 (5%: a calibration that loose is
+                                * worse than a guess from the lens's data sheet) */
+    int force;                 /* 1: report a calibration even when underdetermined
+                                * (with the warning RECTCAL_WARN_FORCED); 0 */
+    rectcal_loss_t refine_loss; /* with refine_loss_px > 0; RECTCAL_LOSS_HUBER */
+    double weak_rel_sigma;     /* a parameter whose relative sigma (rectcal_result_t
+                                * rel_sigma) exceeds this is weak: warning and advice;
+                                * 0.01 */
+    double redundant_rel;      /* a view is redundant when removing it raises no free
+                                * parameter's sigma by more than this fraction; 0.03 */
+    double flat_ratio;         /* a view's residuals are systematic (target not flat)
+                                * when its residual variance exceeds flat_ratio times
+                                * the local noise variance ... ; 4 */
+    double flat_min_px;        /* ... and its rms exceeds this many pixels (a floor for
+                                * noise-free data and correlated edge points); 0.15 */
 
     /* Optional progress callback, called after every round. */
     rectcal_round_fn on_round;
@@ -138,6 +158,15 @@ typedef struct {
     int has_pose;          /* 0 when the pose came out degenerate (pose and tilt 0) */
     rectcal_pose_t pose;   /* in this view's (possibly relabelled) rectangle frame */
     double tilt_deg;       /* angle between the rectangle's normal and the optical axis */
+    /* Added with the joint refinement (0 with RECTCAL_METHOD_PAPER): */
+    int n_points;          /* points of this view (all four sides) */
+    double sigma_gain;     /* what this view adds: the largest sigma(p without the view)
+                            * / sigma(p) - 1 over the free parameters p, at the same
+                            * noise level; 1e6 when without it a parameter is
+                            * undetermined */
+    double excess;         /* residual variance over the local noise variance
+                            * (local_noise_px), with the view's degrees of freedom:
+                            * about 1 for a flat rectangle and a good lens model */
 } rectcal_view_result_t;
 
 typedef struct {
@@ -181,13 +210,39 @@ typedef struct {
     int n_candidates;
     rectcal_candidate_t candidates[RECTCAL_MAX_CANDIDATES];
 
-    int has_sigma;          /* 0 until the refinement (sigma all 0) */
-    rectcal_sigma_t sigma;  /* 1-sigma, 0 for fixed parameters */
-    double noise_px;        /* noise level estimated from the residuals: the
-                             * distorted-image residuals' sum of squares over
+    int has_sigma;          /* 1 after the refinement (method paper: 0, sigma all 0) */
+    rectcal_sigma_t sigma;  /* 1-sigma, 0 for fixed parameters: sqrt of the diagonal of
+                             * noise_px^2 (J^T W J)^-1 at the optimum (lib/refine.c) */
+    double noise_px;        /* noise level estimated from the residuals. Refined: the
+                             * distorted-image residuals' (weighted) sum of squares over
+                             * (points - free parameters, poses included). Paper: over
                              * (points - 2 per side) */
-    double condition;       /* condition number of the scaled normal matrix
-                             * (the refinement's; 0 until it exists) */
+    double condition;       /* refined: condition number of the information matrix of
+                             * the calibration parameters (poses eliminated), scaled to
+                             * unit diagonal; 0 with method paper */
+
+    /* Added with the joint refinement (0 with RECTCAL_METHOD_PAPER). With
+     * RECTCAL_ERR_UNDERDETERMINED these fields, has_sigma, sigma, condition
+     * and n_views are kept (they say why and what would help); the
+     * calibration's own numbers are zero as with every error. */
+    rectcal_refine_stop_t refine_stop;
+    uint32_t warnings;            /* bit 1u << w for each rectcal_warning_t w that applies */
+    /* Relative 1-sigma of each parameter, on one scale (the change of the
+     * image at its corners relative to their distance from the principal
+     * point): fx, fy: sigma/f; u0: sigma/fx, v0: sigma/fy (the optical
+     * axis, radians); k1: sigma r_c^2, k2: sigma r_c^4 with r_c the
+     * normalised radius of the farthest image corner; aspect: sigma/aspect.
+     * 0 for fixed parameters. */
+    double rel_sigma[RECTCAL_PARAM_COUNT];
+    rectcal_param_t weakest;      /* largest rel_sigma (RECTCAL_PARAM_COUNT: none free) */
+    rectcal_advice_t advice;      /* what view would help when weakest is weak */
+    uint32_t redundant_views;     /* bit i: view i is redundant (redundant_rel) */
+    uint32_t inconsistent_views;  /* bit i: view i's residuals are systematic (flat_ratio) */
+    double local_noise_px;        /* noise from the second differences of the residuals
+                                   * along each side: blind to smooth model errors */
+    int n_params;                 /* free parameters of the refinement, poses included */
+    int rejected_candidates;      /* candidates of the paper's method (two-view ambiguity)
+                                   * that the refined fit ruled out (calib.c) */
 } rectcal_result_t;
 
 typedef struct rectcal_calib rectcal_calib_t;
@@ -230,12 +285,32 @@ rectcal_calib_t *rectcal_calib_init(void *mem, size_t size, int max_views,
  *   RECTCAL_ERR_NO_ROOT        no solution with f^2 > 0 in every view and |C| < 1
  *   RECTCAL_ERR_NO_SOLUTION    unknown pixel ratio: the linear solve gives Lam <= 0 or |C| >= 1
  *   RECTCAL_ERR_NOT_CONVERGED  a non-finite number came out (never seen; a safety net)
+ *   RECTCAL_ERR_UNDERDETERMINED refined: sigma(f)/f > max_rel_sigma_f and not force
+ *                              (weakest, advice, rel_sigma, sigma say why; -1/-1)
  * The iteration caps (max_rounds, the Nelder-Mead evaluation cap) are not
  * errors: stop_reason and the on_round reports say when they were hit.
  */
 rectcal_status_t rectcal_calib_solve(rectcal_calib_t *calib, rectcal_result_t *result,
                                      const rectcal_view_t *views, int n_views, int width,
                                      int height, const rectcal_calib_params_t *params);
+
+/*
+ * A held-out view checked against a calibration (a refined or paper
+ * result with status RECTCAL_OK, for frames of width x height): the
+ * view's pose is fitted by the refinement's cost with every calibration
+ * parameter held, in both labellings unless the aspect makes one
+ * impossible, and out gets the better one's pose, tilt, vertices,
+ * relabelled, n_points and rms_px (distorted image). An rms well above
+ * the calibration's noise_px says the calibration does not carry over to
+ * views it was not fitted to. Uses calib's memory (any earlier result
+ * stays valid: it is the caller's). Returns RECTCAL_OK or the view's
+ * error (as rectcal_calib_solve names them for one view; RECTCAL_ERR_
+ * ARGUMENT for a calibration that is not "ok").
+ */
+rectcal_status_t rectcal_calib_check_view(rectcal_calib_t *calib, rectcal_view_result_t *out,
+                                          const rectcal_view_t *view,
+                                          const rectcal_result_t *calibration, int width,
+                                          int height, const rectcal_calib_params_t *params);
 
 #ifdef __cplusplus
 }

@@ -495,6 +495,7 @@ static void section_calib(void)
     for (v = 0; v < 2; v++)
         check(name1("calib.sample", v),
               scene_sample_view(&views[v], calib_pts[v], &s, v, &rng) == RECTCAL_OK, NULL);
+    p.method = RECTCAL_METHOD_PAPER; /* this section is the paper's method */
     p.iterations = 15;
     p.aspect = 0.75;
 
@@ -518,6 +519,29 @@ static void section_calib(void)
     emit("calib.k2", r.dist.k[1], 1e-9);
     emit_int("calib.status", (long)st);
     emit_int("calib.iterations", r.iterations);
+
+    /* The joint refinement (lib/refine.c) from the paper's stop rule, the
+     * aspect unknown: the brief's 1e-6 px and 1e-8 in at most 10 steps
+     * (tests/unit/test_refine.c); host and target agree to 1e-9 relative
+     * (the converged point is the same to rounding; the libms' last bits
+     * move it by less). */
+    p = rectcal_calib_params_default();
+    MEASURE_BEGIN();
+    st = rectcal_calib_solve(c, &r, views, 2, s.width, s.height, &p);
+    measure_end("rectcal_calib_solve.refined");
+    check("calib.refined.status", st == RECTCAL_OK, rectcal_status_name(st));
+    check("calib.refined.method", r.method == RECTCAL_METHOD_REFINED, NULL);
+    check("calib.refined.steps", r.refine_iterations <= 10, NULL);
+    check_near("calib.refined.u0", r.cam.u0, 450.0, 1e-6);
+    check_near("calib.refined.v0", r.cam.v0, 320.0, 1e-6);
+    check_near("calib.refined.fx", r.cam.fx, 600.0, 1e-6);
+    check_near("calib.refined.k1", r.dist.k[0], 0.25, 1e-8);
+    check_near("calib.refined.k2", r.dist.k[1], 0.04, 1e-8);
+    check_near("calib.refined.aspect", r.aspect, 0.75, 1e-9);
+    emit_rel("calib.refined.u0", r.cam.u0, 1e-9);
+    emit_rel("calib.refined.fx", r.cam.fx, 1e-9);
+    emit("calib.refined.k1", r.dist.k[0], 1e-10);
+    emit_int("calib.refined.steps", r.refine_iterations);
 }
 #else
 static void section_calib(void)

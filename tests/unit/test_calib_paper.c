@@ -59,6 +59,7 @@ static rectcal_status_t solve_paper(rectcal_result_t *r, rounds_t *rs, rectcal_i
     s.inverse = inv;
     assert_int_equal(cs_sample(&o, &s, 1), 0);
     assert_non_null(cs_engine(&e, 2, 501));
+    p.method = RECTCAL_METHOD_PAPER; /* these tests are about the paper's method */
     p.iterations = iterations;
     p.aspect = aspect;
     p.on_round = rs ? on_round : NULL;

@@ -1,0 +1,1241 @@
+/*
+ * refine.c: the joint refinement (refine.h): every calibration parameter
+ * and every view's pose at once, by Levenberg-Marquardt on the
+ * maximum-likelihood cost, started from the paper's result; then the
+ * uncertainty of each parameter, the views that add nothing, what view
+ * would help, and whether the target behaves like a flat rectangle.
+ *
+ * ---- The model ------------------------------------------------------------
+ * Parameters: the globals g = (fx, fy, u0, v0, k1, k2, h), h = |BC| / |AB|
+ * = 1 / aspect (fy = fx / lambda when the pixel ratio is known; anything
+ * the user fixed is held), and per view the pose (R, T) of the rectangle
+ * frame of METHOD.md §8: origin A, x along A->B, y along A->D, |AB| = 1, so
+ *     A = (0, 0, 0), B = (1, 0, 0), C = (1, h, 0), D = (0, h, 0),
+ *     X_cam = R X_rect + T.
+ * A side P->Q of the rectangle is seen through the plane spanned by the
+ * camera centre and its two vertices, whose normal is
+ *     m = X_P x X_Q,      X_P = R P + T,  X_Q = R Q + T.
+ * In normalised ideal coordinates (x_i, y_i) = ((u - u0)/fx, (v - v0)/fy)
+ * the side's image is the line m1 x_i + m2 y_i + m3 = 0 (the pinhole
+ * projection of a plane through the centre).
+ *
+ * A measured point p_d = (ud, vd) lies in the distorted image. The
+ * correction (METHOD.md §2) maps it to the ideal image:
+ *     x = (ud - u0)/fx,  y = (vd - v0)/fy,  rho = x^2 + y^2,
+ *     s = 1 + k1 rho + k2 rho^2,   (x_i, y_i) = s (x, y).
+ * So the point's algebraic residual is
+ *     e(p_d) = s (m1 x + m2 y) + m3 = s a + m3,     a = m1 x + m2 y,
+ * zero exactly when the corrected point lies on the side's line.
+ *
+ * ---- The cost ---------------------------------------------------------------
+ * The noise is in the measured points, isotropic and Gaussian with one
+ * sigma in the distorted image (the detector's sub-pixel edge positions).
+ * The maximum-likelihood estimate minimises the sum of squared distances,
+ * in the distorted image, from each point to the side's distorted image
+ * (a curve). To first order that distance is the algebraic residual over
+ * its gradient with respect to the measured point (the smallest
+ * displacement of p_d that makes e vanish, as in Sampson's distance):
+ *     r = e / |grad_pd e|,
+ *     grad_pd e = (G_u / fx, G_v / fy),
+ *     G_u = s m1 + 2 s' a x,   G_v = s m2 + 2 s' a y,   s' = k1 + 2 k2 rho.
+ * The neglected term is of order r^2 times the curvature of the distorted
+ * side (below 1e-6 px for a 1 px residual in every lens rectcal accepts),
+ * and r is exactly zero on the side, so noise-free data are fitted
+ * exactly. r does not depend on the scale of m, nor on the direction in
+ * which a side's points run. The cost is
+ *     E = sum over points of rho_loss(r),
+ * rho_loss(r) = r^2 (least squares), or Huber / Cauchy (rectcal/refine.h)
+ * against outlying points, minimised by iteratively reweighted least
+ * squares: each Gauss-Newton system weighs a residual by
+ * w = rho_loss'(r) / (2 r) at the current estimate (1 for least squares,
+ * min(1, c/|r|) for Huber, 1 / (1 + r^2/c^2) for Cauchy), and a step is
+ * accepted only when it lowers E itself.
+ *
+ * ---- The Jacobian -----------------------------------------------------------
+ * With g_n = |grad_pd e| and for any parameter q,
+ *     dr/dq = (de/dq - r dg_n/dq) / g_n,
+ *     dg_n/dq = (g_u dG_u/dq / fx + g_v dG_v/dq / fy) / g_n  (+ the explicit
+ *               -g_u^2 / (fx g_n) for q = fx, -g_v^2 / (fy g_n) for q = fy),
+ * g_u = G_u / fx, g_v = G_v / fy. The inner derivatives (s'' = 2 k2):
+ *     de/dx = G_u,  de/dy = G_v,
+ *     dG_u/dx = 4 s' m1 x + 4 s'' a x^2 + 2 s' a,
+ *     dG_u/dy = 2 s' m1 y + 4 s'' a x y + 2 s' m2 x,
+ *     dG_v/dx = 2 s' m2 x + 4 s'' a x y + 2 s' m1 y,
+ *     dG_v/dy = 4 s' m2 y + 4 s'' a y^2 + 2 s' a,
+ *     k1: de = rho a,    dG_u = rho m1 + 2 a x,       dG_v = rho m2 + 2 a y,
+ *     k2: de = rho^2 a,  dG_u = rho^2 m1 + 4 rho a x, dG_v = rho^2 m2 + 4 rho a y,
+ *     m1: de = s x,      dG_u = s + 2 s' x^2,         dG_v = 2 s' x y,
+ *     m2: de = s y,      dG_u = 2 s' x y,             dG_v = s + 2 s' y^2,
+ *     m3: de = 1,        dG_u = dG_v = 0,
+ * and the chain through x = (ud - u0)/fx, y = (vd - v0)/fy:
+ *     dx/du0 = -1/fx, dx/dfx = -x/fx, dy/dv0 = -1/fy, dy/dfy = -y/fy.
+ * The side's normal m and the pose: the rotation is perturbed on the left,
+ * R <- exp([omega]x) R, about omega = 0 at every step (so no angle
+ * parameterisation ever reaches a singularity), and
+ *     dm/domega_k = (e_k x R P) x X_Q + X_P x (e_k x R Q),
+ *     dm/dT_k     = e_k x (X_Q - X_P),
+ *     dm/dh       = (R dP/dh) x X_Q + X_P x (R dQ/dh),  dC/dh = dD/dh = (0, 1, 0).
+ * tests/unit/test_refine.c checks every one against central differences.
+ *
+ * ---- The solve ----------------------------------------------------------------
+ * The normal equations (J^T W J + mu diag(J^T W J)) dx = -J^T W r
+ * (Marquardt) have an arrow structure: the globals couple with every view,
+ * the views' poses only with the globals. So they are never formed
+ * densely: per view the 6 x 6 pose block C_i, the globals x pose block
+ * B_i, the view's share A_i of the globals' block, and the gradients. The
+ * poses are eliminated (Schur complement)
+ *     S = sum_i (A_i - B_i C_i^-1 B_i^T),  rhs = b_g - sum_i B_i C_i^-1 b_i,
+ * S dg = rhs is solved by Cholesky after scaling S to unit diagonal, and
+ * each view's step follows as dp_i = C_i^-1 (b_i - B_i^T dg). Memory and
+ * time are linear in the number of views. mu starts at 1e-10 (nearly
+ * Gauss-Newton: the paper's result is close), is divided by 10 after an
+ * accepted step and multiplied by 10 after a rejected one; a step outside
+ * the model's domain (f, h <= 0, a vertex behind the camera, the
+ * correction not monotonic over the points) is rejected.
+ *
+ * ---- The statistics -------------------------------------------------------------
+ * At the optimum, with N points and P free parameters (poses included),
+ *     sigma_noise^2 = sum w r^2 / (N - P),
+ *     Cov(g) = sigma_noise^2 S^-1,  S = sum_i S_i (undamped),
+ * the marginal covariance of the globals (the Schur complement is exactly
+ * the inverse of the globals' block of (J^T W J)^-1). The condition number
+ * is that of S scaled to unit diagonal. A view's contribution is S_i, so
+ * the covariance without view i is sigma_noise^2 (S - S_i)^-1, which says
+ * what the view adds (sigma_gain; redundant below redundant_rel).
+ *
+ * The target test: the noise is estimated a second time, from the second
+ * differences of the residuals along each side (d_j = r_{j+1} - 2 r_j +
+ * r_{j-1}, E d_j^2 = 6 sigma^2 for independent noise), which a smooth
+ * systematic error (a bent side, a rectangle that is not one, a lens the
+ * model cannot follow) barely touches; a view whose residual variance
+ * (over its degrees of freedom) exceeds flat_ratio times that, and whose
+ * rms exceeds flat_min_px, is inconsistent with a flat rectangle.
+ */
+#include <math.h>
+#include <stdint.h>
+#include <string.h>
+
+#include "geom.h"
+#include "linalg.h"
+#include "refine.h"
+#include "rectcal/model.h"
+
+#define NG RECTCAL_REFINE_NG
+#define NP RECTCAL_REFINE_NP
+enum { FX = RECTCAL_PARAM_FX, FY, U0, V0, K1, K2, HH };
+
+#define MU0 1e-10
+#define MU_MAX 1e12
+/* A step is converged when every component is below XTOL times its
+ * parameter's scale (f for fx, fy, u0, v0; 1 for k and rotations; h; |T| + 1). */
+#define XTOL 1e-10
+/* sigma_gain when removing the view leaves the problem singular. */
+#define GAIN_ESSENTIAL 1e6
+/* Views whose tilt axes spread less than this (the resultant length of
+ * their doubled axis angles, weighted by sin(tilt)) share one axis:
+ * 0.64 = cos(2 * 25 deg). */
+#define ONE_AXIS_R 0.64
+/* All views below this tilt are "nearly frontal". */
+#define FRONTAL_DEG 15.0
+
+#define RAD_TO_DEG (180.0 / 3.14159265358979323846)
+
+/* ---- names --------------------------------------------------------------- */
+
+#define NAME2_(e, name) name,
+#define NAME3_(e, name, msg) name,
+#define MSG3_(e, name, msg) msg,
+static const char *const loss_names[] = {RECTCAL_LOSS_LIST(NAME2_)};
+static const char *const param_names[] = {RECTCAL_PARAM_LIST(NAME2_)};
+static const char *const stop_names[] = {RECTCAL_REFINE_STOP_LIST(NAME2_)};
+static const char *const advice_names[] = {RECTCAL_ADVICE_LIST(NAME3_)};
+static const char *const advice_msgs[] = {RECTCAL_ADVICE_LIST(MSG3_)};
+static const char *const warning_names[] = {RECTCAL_WARNING_LIST(NAME3_)};
+static const char *const warning_msgs[] = {RECTCAL_WARNING_LIST(MSG3_)};
+#undef NAME2_
+#undef NAME3_
+#undef MSG3_
+
+const char *rectcal_loss_name(rectcal_loss_t l)
+{
+    return (unsigned)l < (unsigned)RECTCAL_LOSS_COUNT ? loss_names[l] : "unknown";
+}
+
+const char *rectcal_param_name(rectcal_param_t p)
+{
+    return (unsigned)p < (unsigned)RECTCAL_PARAM_COUNT ? param_names[p] : "none";
+}
+
+const char *rectcal_refine_stop_name(rectcal_refine_stop_t s)
+{
+    return (unsigned)s < (unsigned)RECTCAL_REFINE_STOP_COUNT ? stop_names[s] : "unknown";
+}
+
+const char *rectcal_advice_name(rectcal_advice_t a)
+{
+    return (unsigned)a < (unsigned)RECTCAL_ADVICE_COUNT ? advice_names[a] : "unknown";
+}
+
+const char *rectcal_advice_str(rectcal_advice_t a)
+{
+    return (unsigned)a < (unsigned)RECTCAL_ADVICE_COUNT ? advice_msgs[a] : "unknown advice code";
+}
+
+const char *rectcal_warning_name(rectcal_warning_t w)
+{
+    return (unsigned)w < (unsigned)RECTCAL_WARNING_COUNT ? warning_names[w] : "unknown";
+}
+
+const char *rectcal_warning_str(rectcal_warning_t w)
+{
+    return (unsigned)w < (unsigned)RECTCAL_WARNING_COUNT ? warning_msgs[w] : "unknown warning";
+}
+
+/* ---- the workspace ---------------------------------------------------------- */
+
+typedef struct {
+    double R[9], T[3]; /* R_cam_rect, T_cam_rect */
+} vpose_t;
+
+/* One view's share of the normal equations and of the statistics. Blocks
+ * over the free globals use the leading dimension NG (rows j < n_free). */
+typedef struct {
+    double A[NG * NG];  /* J_g^T W J_g */
+    double B[NG * NP];  /* J_g^T W J_p */
+    double C[NP * NP];  /* J_p^T W J_p */
+    double Cf[NP * NP]; /* Cholesky factor of the damped (or undamped) C */
+    double bg[NG];      /* -J_g^T W r */
+    double bp[NP];      /* -J_p^T W r */
+    double dp[NP];      /* the view's step */
+    double cost;        /* sum rho_loss(r) */
+    double ss;          /* sum r^2, px^2 */
+    double ssw;         /* sum w r^2, px^2 */
+    double d2, n_d2;    /* second differences: sum d^2 and their count */
+    double n;           /* points */
+} vblock_t;
+
+#define WS_MAGIC 0x52464e45u
+
+typedef struct {
+    uint32_t magic;
+    int max_views;
+    vblock_t *blk;
+    vpose_t *pose, *trial;
+} ws_t;
+
+#define ALIGN_UP(x) (((x) + sizeof(double) - 1) / sizeof(double) * sizeof(double))
+
+size_t rectcal_refine_work_size(int max_views)
+{
+    if (max_views < 1 || max_views > RECTCAL_MAX_VIEWS)
+        return 0;
+    return sizeof(double) + ALIGN_UP(sizeof(ws_t)) +
+           (size_t)max_views * (ALIGN_UP(sizeof(vblock_t)) + 2 * ALIGN_UP(sizeof(vpose_t)));
+}
+
+static ws_t *ws_place(void *work, size_t size, int n_views)
+{
+    char *p = work;
+    ws_t *w;
+    size_t r;
+    if (!work || n_views < 1 || n_views > RECTCAL_MAX_VIEWS ||
+        size < rectcal_refine_work_size(n_views))
+        return NULL;
+    r = (uintptr_t)p % sizeof(double);
+    if (r)
+        p += sizeof(double) - r;
+    w = (ws_t *)(void *)p;
+    p += ALIGN_UP(sizeof(ws_t));
+    w->magic = WS_MAGIC;
+    w->max_views = n_views;
+    w->blk = (vblock_t *)(void *)p;
+    p += (size_t)n_views * ALIGN_UP(sizeof(vblock_t));
+    w->pose = (vpose_t *)(void *)p;
+    p += (size_t)n_views * ALIGN_UP(sizeof(vpose_t));
+    w->trial = (vpose_t *)(void *)p;
+    return w;
+}
+
+/* ---- the problem --------------------------------------------------------------- */
+
+typedef struct {
+    const rectcal_view_t *views;
+    int n_views;
+    int rot[RECTCAL_MAX_VIEWS]; /* rectangle side s is the view's side (s + rot) & 3 */
+    int n_free;
+    int free_idx[NG];           /* free parameter j is global free_idx[j] */
+    int fy_tied;                /* fy = fx / lambda (the pixel ratio is known) */
+    double lambda;
+    rectcal_loss_t loss;
+    double loss_c;              /* 0: least squares */
+    int poses_free;             /* 0 never happens today; poses are always refined */
+    double n_points;
+} prob_t;
+
+/* ---- small vector helpers ---------------------------------------------------------- */
+
+static void mat3_vec(double out[3], const double R[9], const double v[3])
+{
+    rectcal_la_mat3_vec(out, R, v);
+}
+
+static void cross(double out[3], const double a[3], const double b[3])
+{
+    rectcal_geom_cross3(out, a, b);
+}
+
+void rectcal_refine_rotate(double out[9], const double w[3], const double R[9])
+{
+    double th2 = w[0] * w[0] + w[1] * w[1] + w[2] * w[2], a, b, E[9];
+    /* exp([w]x) = I + a [w]x + b [w]x^2, a = sin t / t, b = (1 - cos t) / t^2;
+     * their Taylor series below 1e-4 rad (error < 1e-17). */
+    if (th2 < 1e-8) {
+        a = 1.0 - th2 / 6.0;
+        b = 0.5 - th2 / 24.0;
+    } else {
+        double th = sqrt(th2);
+        a = sin(th) / th;
+        b = (1.0 - cos(th)) / th2;
+    }
+    E[0] = 1.0 - b * (w[1] * w[1] + w[2] * w[2]);
+    E[1] = -a * w[2] + b * w[0] * w[1];
+    E[2] = a * w[1] + b * w[0] * w[2];
+    E[3] = a * w[2] + b * w[0] * w[1];
+    E[4] = 1.0 - b * (w[0] * w[0] + w[2] * w[2]);
+    E[5] = -a * w[0] + b * w[1] * w[2];
+    E[6] = -a * w[1] + b * w[0] * w[2];
+    E[7] = a * w[0] + b * w[1] * w[2];
+    E[8] = 1.0 - b * (w[0] * w[0] + w[1] * w[1]);
+    rectcal_la_mat3_mul(out, E, R);
+}
+
+/* Rectangle vertex v (0..3 = A..D) in its own frame. */
+static void rect_vertex(double X[3], int v, double h)
+{
+    static const double vx[4] = {0.0, 1.0, 1.0, 0.0}, vy[4] = {0.0, 0.0, 1.0, 1.0};
+    X[0] = vx[v & 3];
+    X[1] = vy[v & 3] * h;
+    X[2] = 0.0;
+}
+
+/*
+ * The normal m = X_P x X_Q of rectangle side rs (P = vertex rs, Q = vertex
+ * rs + 1) and, when dm is not NULL, dm[i][k] = dm_i / d(omega_k, T_k, h)
+ * for k = 0..2 (rotation), 3..5 (translation), 6 (h).
+ */
+static void side_normal(double m[3], double dm[3][NP + 1], const vpose_t *ps, double h, int rs)
+{
+    static const double vy[4] = {0.0, 0.0, 1.0, 1.0};
+    double P[3], Q[3], RP[3], RQ[3], XP[3], XQ[3], d[3], t1[3], t2[3], ek[3], a[3], b[3];
+    int i, k;
+    rect_vertex(P, rs, h);
+    rect_vertex(Q, rs + 1, h);
+    mat3_vec(RP, ps->R, P);
+    mat3_vec(RQ, ps->R, Q);
+    for (i = 0; i < 3; i++) {
+        XP[i] = RP[i] + ps->T[i];
+        XQ[i] = RQ[i] + ps->T[i];
+        d[i] = XQ[i] - XP[i];
+    }
+    cross(m, XP, XQ);
+    if (!dm)
+        return;
+    for (k = 0; k < 3; k++) {
+        ek[0] = ek[1] = ek[2] = 0.0;
+        ek[k] = 1.0;
+        cross(a, ek, RP); /* dX_P / domega_k */
+        cross(b, ek, RQ);
+        cross(t1, a, XQ);
+        cross(t2, XP, b);
+        for (i = 0; i < 3; i++)
+            dm[i][k] = t1[i] + t2[i];
+        cross(t1, ek, d);
+        for (i = 0; i < 3; i++)
+            dm[i][3 + k] = t1[i];
+    }
+    /* dX/dh = R (0, 1, 0) for C and D: column 1 of R. */
+    for (i = 0; i < 3; i++) {
+        a[i] = ps->R[3 * i + 1] * vy[rs & 3];
+        b[i] = ps->R[3 * i + 1] * vy[(rs + 1) & 3];
+    }
+    cross(t1, a, XQ);
+    cross(t2, XP, b);
+    for (i = 0; i < 3; i++)
+        dm[i][6] = t1[i] + t2[i];
+}
+
+/*
+ * One point's residual r (distorted pixels, see the top of the file) and,
+ * when jg is not NULL, dr/dg (jg[NG], the h slot 0: h enters through m)
+ * and dr/dm (jm[3]). Returns 0, or -1 where the gradient of e vanishes.
+ */
+static int point_residual(double *r_out, double jg[NG], double jm[3], const double g[NG],
+                          const double m[3], double ud, double vd)
+{
+    double fx = g[FX], fy = g[FY], k1 = g[K1], k2 = g[K2];
+    double x = (ud - g[U0]) / fx, y = (vd - g[V0]) / fy, rho = x * x + y * y;
+    double s = 1.0 + rho * (k1 + rho * k2), s1 = k1 + 2.0 * k2 * rho, s2 = 2.0 * k2;
+    double a = m[0] * x + m[1] * y, e = s * a + m[2];
+    double Gu = s * m[0] + 2.0 * s1 * a * x, Gv = s * m[1] + 2.0 * s1 * a * y;
+    double gu = Gu / fx, gv = Gv / fy, gn = hypot(gu, gv), r;
+    double Gu_x, Gu_y, Gv_x, Gv_y, g_x, g_y;
+    if (!(gn > 0.0) || !isfinite(gn) || !isfinite(e))
+        return -1;
+    r = e / gn;
+    *r_out = r;
+    if (!jg)
+        return 0;
+    /* dg_n for inner derivatives (dG_u, dG_v); dr from (de, dg_n). */
+#define DGN(dGu, dGv) ((gu * (dGu) / fx + gv * (dGv) / fy) / gn)
+#define DR(de, dg) (((de) - r * (dg)) / gn)
+    Gu_x = 4.0 * s1 * m[0] * x + 4.0 * s2 * a * x * x + 2.0 * s1 * a;
+    Gu_y = 2.0 * s1 * m[0] * y + 4.0 * s2 * a * x * y + 2.0 * s1 * m[1] * x;
+    Gv_x = 2.0 * s1 * m[1] * x + 4.0 * s2 * a * x * y + 2.0 * s1 * m[0] * y;
+    Gv_y = 4.0 * s1 * m[1] * y + 4.0 * s2 * a * y * y + 2.0 * s1 * a;
+    g_x = DGN(Gu_x, Gv_x);
+    g_y = DGN(Gu_y, Gv_y);
+    jg[U0] = -DR(Gu, g_x) / fx;
+    jg[V0] = -DR(Gv, g_y) / fy;
+    jg[FX] = DR(-Gu * x / fx, -g_x * x / fx - gu * gu / (fx * gn));
+    jg[FY] = DR(-Gv * y / fy, -g_y * y / fy - gv * gv / (fy * gn));
+    jg[K1] = DR(rho * a, DGN(rho * m[0] + 2.0 * a * x, rho * m[1] + 2.0 * a * y));
+    jg[K2] = DR(rho * rho * a,
+                DGN(rho * rho * m[0] + 4.0 * rho * a * x, rho * rho * m[1] + 4.0 * rho * a * y));
+    jg[HH] = 0.0;
+    jm[0] = DR(s * x, DGN(s + 2.0 * s1 * x * x, 2.0 * s1 * x * y));
+    jm[1] = DR(s * y, DGN(2.0 * s1 * x * y, s + 2.0 * s1 * y * y));
+    jm[2] = 1.0 / gn;
+#undef DGN
+#undef DR
+    return 0;
+}
+
+int rectcal_refine_point(double *r, double dg[NG], double dpose[NP], const double g[NG],
+                         const double R_cam_rect[9], const double T_cam_rect[3], int side,
+                         double ud, double vd)
+{
+    vpose_t ps;
+    double m[3], dm[3][NP + 1], jm[3];
+    int k;
+    memcpy(ps.R, R_cam_rect, sizeof(ps.R));
+    memcpy(ps.T, T_cam_rect, sizeof(ps.T));
+    side_normal(m, dm, &ps, g[HH], side & 3);
+    if (point_residual(r, dg, jm, g, m, ud, vd) != 0)
+        return -1;
+    dg[HH] = jm[0] * dm[0][6] + jm[1] * dm[1][6] + jm[2] * dm[2][6];
+    for (k = 0; k < NP; k++)
+        dpose[k] = jm[0] * dm[0][k] + jm[1] * dm[1][k] + jm[2] * dm[2][k];
+    return 0;
+}
+
+/* ---- the loss ------------------------------------------------------------------------ */
+
+/* rho_loss(r) and the IRLS weight w = rho_loss'(r) / (2 r). */
+static double loss_of(double *w, const prob_t *pb, double r)
+{
+    double c = pb->loss_c, ar = fabs(r);
+    if (!(c > 0.0)) {
+        *w = 1.0;
+        return r * r;
+    }
+    if (pb->loss == RECTCAL_LOSS_CAUCHY) {
+        double q = r * r / (c * c);
+        *w = 1.0 / (1.0 + q);
+        return c * c * log1p(q);
+    }
+    if (ar <= c) {
+        *w = 1.0;
+        return r * r;
+    }
+    *w = c / ar;
+    return 2.0 * c * ar - c * c;
+}
+
+/* ---- evaluating the cost and the normal equations ------------------------------------------ */
+
+/* The correction stays monotonic along the radius over [0, rho_max]:
+ * d(r s(r^2))/dr = 1 + 3 k1 rho + 5 k2 rho^2 > 0 (model.c). */
+static int monotonic_over(double k1, double k2, double rho_max)
+{
+    double c;
+    if (!(1.0 + rho_max * (3.0 * k1 + 5.0 * k2 * rho_max) > 0.0))
+        return 0;
+    if (k2 > 0.0 && k1 < 0.0) {
+        c = -3.0 * k1 / (10.0 * k2);
+        if (c < rho_max && !(1.0 + c * (3.0 * k1 + 5.0 * k2 * c) > 0.0))
+            return 0;
+    }
+    return 1;
+}
+
+static int globals_valid(const double g[NG])
+{
+    int i;
+    for (i = 0; i < NG; i++)
+        if (!isfinite(g[i]))
+            return 0;
+    return g[FX] > 0.0 && g[FY] > 0.0 && g[HH] > 0.0;
+}
+
+/* Every vertex in front of the camera. */
+static int pose_valid(const vpose_t *ps, double h)
+{
+    double X[3], Y[3];
+    int v;
+    for (v = 0; v < 4; v++) {
+        rect_vertex(X, v, h);
+        mat3_vec(Y, ps->R, X);
+        if (!(Y[2] + ps->T[2] > 0.0))
+            return 0;
+    }
+    return 1;
+}
+
+/*
+ * The cost at (g, poses) into *cost; with blk (one per view) also each
+ * view's blocks and statistics. Returns 0, or -1 outside the domain.
+ */
+static int evaluate(double *cost, const prob_t *pb, const double g[NG], const vpose_t *poses,
+                    vblock_t *blk)
+{
+    double total = 0.0, rho_max = 0.0;
+    int i, s, j, a, b;
+    if (!globals_valid(g))
+        return -1;
+    for (i = 0; i < pb->n_views; i++) {
+        const rectcal_view_t *vw = &pb->views[i];
+        vblock_t *bk = blk ? &blk[i] : NULL;
+        double vcost = 0.0;
+        if (!pose_valid(&poses[i], g[HH]))
+            return -1;
+        if (bk)
+            memset(bk, 0, sizeof(*bk));
+        for (s = 0; s < 4; s++) {
+            int s_in = (s + pb->rot[i]) & 3, n = vw->n[s_in];
+            const double *pts = vw->pts[s_in];
+            double m[3], dm[3][NP + 1], rm1 = 0.0, rm2 = 0.0;
+            side_normal(m, bk ? dm : NULL, &poses[i], g[HH], s);
+            for (j = 0; j < n; j++) {
+                double ud = pts[2 * j], vd = pts[2 * j + 1], r, w, jg[NG], jm[3], jf[NG], jp[NP];
+                double x = (ud - g[U0]) / g[FX], y = (vd - g[V0]) / g[FY], rho = x * x + y * y;
+                if (rho > rho_max)
+                    rho_max = rho;
+                if (point_residual(&r, bk ? jg : NULL, jm, g, m, ud, vd) != 0)
+                    return -1;
+                vcost += loss_of(&w, pb, r);
+                if (!bk)
+                    continue;
+                bk->ss += r * r;
+                bk->ssw += w * r * r;
+                bk->n += 1.0;
+                if (j >= 2) {
+                    double d = r - 2.0 * rm1 + rm2;
+                    bk->d2 += d * d;
+                    bk->n_d2 += 1.0;
+                }
+                rm2 = rm1;
+                rm1 = r;
+                jg[HH] = jm[0] * dm[0][6] + jm[1] * dm[1][6] + jm[2] * dm[2][6];
+                if (pb->fy_tied)
+                    jg[FX] += jg[FY] / pb->lambda;
+                for (a = 0; a < pb->n_free; a++)
+                    jf[a] = jg[pb->free_idx[a]];
+                for (a = 0; a < NP; a++)
+                    jp[a] = jm[0] * dm[0][a] + jm[1] * dm[1][a] + jm[2] * dm[2][a];
+                /* Lower triangles of A and C; B in full. */
+                for (a = 0; a < pb->n_free; a++) {
+                    double wa = w * jf[a];
+                    bk->bg[a] -= wa * r;
+                    for (b = 0; b <= a; b++)
+                        bk->A[a * NG + b] += wa * jf[b];
+                    for (b = 0; b < NP; b++)
+                        bk->B[a * NP + b] += wa * jp[b];
+                }
+                for (a = 0; a < NP; a++) {
+                    double wa = w * jp[a];
+                    bk->bp[a] -= wa * r;
+                    for (b = 0; b <= a; b++)
+                        bk->C[a * NP + b] += wa * jp[b];
+                }
+            }
+        }
+        if (bk) {
+            for (a = 0; a < pb->n_free; a++)
+                for (b = a + 1; b < pb->n_free; b++)
+                    bk->A[a * NG + b] = bk->A[b * NG + a];
+            for (a = 0; a < NP; a++)
+                for (b = a + 1; b < NP; b++)
+                    bk->C[a * NP + b] = bk->C[b * NP + a];
+            bk->cost = vcost;
+        }
+        total += vcost;
+    }
+    if (!monotonic_over(g[K1], g[K2], rho_max) || !isfinite(total))
+        return -1;
+    *cost = total;
+    return 0;
+}
+
+/* ---- the damped step ---------------------------------------------------------------------- */
+
+/* Cholesky of a (n x n, leading dimension ld) scaled to unit diagonal, in
+ * l (n x n packed) with the scales in d. Returns 0 or -1. */
+static int scaled_cholesky(double *l, double *d, const double *a, int ld, int n)
+{
+    int i, j;
+    for (i = 0; i < n; i++) {
+        if (!(a[i * ld + i] > 0.0))
+            return -1;
+        d[i] = sqrt(a[i * ld + i]);
+    }
+    for (i = 0; i < n; i++)
+        for (j = 0; j < n; j++)
+            l[i * n + j] = a[i * ld + j] / (d[i] * d[j]);
+    return rectcal_la_cholesky(l, n);
+}
+
+/* x <- C^-1 x for the view's factor Cf. */
+static void pose_solve(const vblock_t *bk, double *x)
+{
+    rectcal_la_cholesky_solve(bk->Cf, NP, x);
+}
+
+/*
+ * Factors every view's damped pose block and forms the reduced system
+ * S (n_free x n_free, ld NG) and its right side; mu = 0 gives the
+ * undamped information. Returns 0, or -1 when a pose block is singular.
+ */
+static int reduce(double *S, double *rhs, const prob_t *pb, vblock_t *blk, double mu)
+{
+    int i, a, b, k, nf = pb->n_free;
+    for (a = 0; a < nf; a++) {
+        rhs[a] = 0.0;
+        for (b = 0; b < nf; b++)
+            S[a * NG + b] = 0.0;
+    }
+    for (i = 0; i < pb->n_views; i++) {
+        vblock_t *bk = &blk[i];
+        double X[NG * NP];
+        memcpy(bk->Cf, bk->C, sizeof(bk->Cf));
+        for (a = 0; a < NP; a++)
+            bk->Cf[a * NP + a] += mu * (bk->C[a * NP + a] > 0.0 ? bk->C[a * NP + a] : 1.0);
+        if (rectcal_la_cholesky(bk->Cf, NP) != 0)
+            return -1;
+        for (a = 0; a < nf; a++) {
+            memcpy(&X[a * NP], &bk->B[a * NP], sizeof(double) * NP);
+            pose_solve(bk, &X[a * NP]);
+        }
+        for (a = 0; a < nf; a++) {
+            double t = bk->bg[a];
+            for (k = 0; k < NP; k++)
+                t -= X[a * NP + k] * bk->bp[k];
+            rhs[a] += t;
+            for (b = 0; b < nf; b++) {
+                double u = bk->A[a * NG + b];
+                for (k = 0; k < NP; k++)
+                    u -= X[a * NP + k] * bk->B[b * NP + k];
+                S[a * NG + b] += u;
+            }
+        }
+    }
+    for (a = 0; a < nf; a++)
+        S[a * NG + a] += mu * (S[a * NG + a] > 0.0 ? S[a * NG + a] : 1.0);
+    return 0;
+}
+
+/* The damped step: dg (n_free) and every view's dp. Returns 0 or -1. */
+static int damped_step(double *dg, const prob_t *pb, vblock_t *blk, double mu)
+{
+    double S[NG * NG], rhs[NG], L[NG * NG], d[NG];
+    int i, a, k, nf = pb->n_free;
+    if (reduce(S, rhs, pb, blk, mu) != 0)
+        return -1;
+    if (nf > 0) {
+        if (scaled_cholesky(L, d, S, NG, nf) != 0)
+            return -1;
+        for (a = 0; a < nf; a++)
+            dg[a] = rhs[a] / d[a];
+        rectcal_la_cholesky_solve(L, nf, dg);
+        for (a = 0; a < nf; a++)
+            dg[a] /= d[a];
+    }
+    for (i = 0; i < pb->n_views; i++) {
+        vblock_t *bk = &blk[i];
+        for (k = 0; k < NP; k++) {
+            double t = bk->bp[k];
+            for (a = 0; a < nf; a++)
+                t -= bk->B[a * NP + k] * dg[a];
+            bk->dp[k] = t;
+        }
+        pose_solve(bk, bk->dp);
+    }
+    return 0;
+}
+
+/* The trial point g + dg, poses exp(omega) R, T + dT; *small when every
+ * component is below XTOL of its scale. */
+static void apply_step(double *gt, vpose_t *trial, int *small, const prob_t *pb, const double *g,
+                       const vpose_t *poses, const double *dg, const vblock_t *blk)
+{
+    double sc[NG];
+    int i, a;
+    *small = 1;
+    sc[FX] = sc[FY] = sc[U0] = sc[V0] = g[FX];
+    sc[K1] = sc[K2] = 1.0;
+    sc[HH] = g[HH];
+    memcpy(gt, g, sizeof(double) * NG);
+    for (a = 0; a < pb->n_free; a++) {
+        int q = pb->free_idx[a];
+        gt[q] = g[q] + dg[a];
+        if (!(fabs(dg[a]) <= XTOL * sc[q]))
+            *small = 0;
+    }
+    if (pb->fy_tied)
+        gt[FY] = gt[FX] / pb->lambda;
+    for (i = 0; i < pb->n_views; i++) {
+        const double *dp = blk[i].dp;
+        double tn = fabs(poses[i].T[0]) + fabs(poses[i].T[1]) + fabs(poses[i].T[2]) + 1.0;
+        rectcal_refine_rotate(trial[i].R, dp, poses[i].R);
+        for (a = 0; a < 3; a++) {
+            trial[i].T[a] = poses[i].T[a] + dp[3 + a];
+            if (!(fabs(dp[a]) <= XTOL) || !(fabs(dp[3 + a]) <= XTOL * tn))
+                *small = 0;
+        }
+    }
+}
+
+/*
+ * Levenberg-Marquardt from (g, poses); on return they hold the best point
+ * and blk its normal equations and statistics. *iters: steps tried.
+ * Returns the stop reason, or RECTCAL_REFINE_STOP_NONE when the start lies
+ * outside the domain (nothing changed).
+ */
+static rectcal_refine_stop_t lm(int *iters, double *cost_out, const prob_t *pb, double *g,
+                                vpose_t *poses, vpose_t *trial, vblock_t *blk, int max_iter)
+{
+    double mu = MU0, cost, tcost, dg[NG], gt[NG];
+    int it, small;
+    *iters = 0;
+    if (evaluate(&cost, pb, g, poses, blk) != 0)
+        return RECTCAL_REFINE_STOP_NONE;
+    for (it = 0; it < max_iter; it++) {
+        *iters = it + 1;
+        if (damped_step(dg, pb, blk, mu) != 0) {
+            mu *= 10.0;
+            if (mu > MU_MAX)
+                break;
+            continue;
+        }
+        apply_step(gt, trial, &small, pb, g, poses, dg, blk);
+        if (evaluate(&tcost, pb, gt, trial, NULL) == 0 && tcost <= cost) {
+            memcpy(g, gt, sizeof(gt));
+            memcpy(poses, trial, sizeof(vpose_t) * (size_t)pb->n_views);
+            evaluate(&cost, pb, g, poses, blk);
+            mu = mu / 10.0 > MU0 ? mu / 10.0 : MU0;
+            if (small || cost == 0.0) {
+                *cost_out = cost;
+                return RECTCAL_REFINE_STOP_CONVERGED;
+            }
+        } else {
+            if (small) { /* the step is already below the test: this is the optimum */
+                *cost_out = cost;
+                return RECTCAL_REFINE_STOP_CONVERGED;
+            }
+            mu *= 10.0;
+            if (mu > MU_MAX)
+                break;
+        }
+    }
+    /* blk may hold a damped factor of a rejected step: the caller
+     * re-evaluates before the statistics. */
+    *cost_out = cost;
+    return it >= max_iter ? RECTCAL_REFINE_STOP_MAX_ITERATIONS : RECTCAL_REFINE_STOP_NO_PROGRESS;
+}
+
+/* ---- setting the problem up ------------------------------------------------------------------- */
+
+static void globals_of(double g[NG], const rectcal_result_t *r)
+{
+    g[FX] = r->cam.fx;
+    g[FY] = r->cam.fy;
+    g[U0] = r->cam.u0;
+    g[V0] = r->cam.v0;
+    g[K1] = r->dist.n > 0 ? r->dist.k[0] : 0.0;
+    g[K2] = r->dist.n > 1 ? r->dist.k[1] : 0.0;
+    g[HH] = 1.0 / r->aspect;
+}
+
+static void prob_init(prob_t *pb, const rectcal_view_t *views, int n_views,
+                      const rectcal_calib_params_t *p)
+{
+    int i, s;
+    memset(pb, 0, sizeof(*pb));
+    pb->views = views;
+    pb->n_views = n_views;
+    pb->loss = p->refine_loss;
+    pb->loss_c = p->refine_loss_px > 0.0 ? p->refine_loss_px : 0.0;
+    pb->poses_free = 1;
+    for (i = 0; i < n_views; i++)
+        for (s = 0; s < 4; s++)
+            pb->n_points += views[i].n[s];
+}
+
+/* The free globals under the user's knowledge (params). */
+static void free_globals(prob_t *pb, const rectcal_calib_params_t *p)
+{
+    int nf = 0;
+    pb->fy_tied = p->pixel_ratio_known;
+    pb->lambda = p->pixel_ratio;
+    pb->free_idx[nf++] = FX;
+    if (!pb->fy_tied)
+        pb->free_idx[nf++] = FY;
+    if (!p->fix_principal_point) {
+        pb->free_idx[nf++] = U0;
+        pb->free_idx[nf++] = V0;
+    }
+    if (p->n_radial > 0 && !(p->fix_k & RECTCAL_FIX_K1))
+        pb->free_idx[nf++] = K1;
+    if (p->n_radial > 1 && !(p->fix_k & RECTCAL_FIX_K2))
+        pb->free_idx[nf++] = K2;
+    if (!(p->aspect > 0.0))
+        pb->free_idx[nf++] = HH;
+    pb->n_free = nf;
+}
+
+/* ---- the statistics ------------------------------------------------------------------------- */
+
+/* inv = (a)^-1 (n x n, ld NG) through the scaled Cholesky; 0 or -1. */
+static int sym_inverse(double *inv, const double *a, int n)
+{
+    double L[NG * NG], d[NG];
+    int i, j;
+    if (n == 0)
+        return 0;
+    if (scaled_cholesky(L, d, a, NG, n) != 0)
+        return -1;
+    rectcal_la_cholesky_invert(L, n);
+    for (i = 0; i < n; i++)
+        for (j = 0; j < n; j++)
+            inv[i * NG + j] = L[i * n + j] / (d[i] * d[j]);
+    return 0;
+}
+
+/* Condition number of a (n x n, ld NG) scaled to unit diagonal. */
+static double scaled_condition(const double *a, int n)
+{
+    double s[NG * NG], w[NG], d[NG];
+    int i, j;
+    if (n == 0)
+        return 1.0;
+    for (i = 0; i < n; i++) {
+        if (!(a[i * NG + i] > 0.0))
+            return 0.0;
+        d[i] = sqrt(a[i * NG + i]);
+    }
+    for (i = 0; i < n; i++)
+        for (j = 0; j < n; j++)
+            s[i * n + j] = a[i * NG + j] / (d[i] * d[j]);
+    if (rectcal_la_sym_eig(w, NULL, s, n) != 0 || !(w[0] > 0.0))
+        return 0.0;
+    return w[n - 1] / w[0];
+}
+
+/* Each view's undamped contribution S_i to the globals' information. */
+static int view_information(double *Si, const prob_t *pb, vblock_t *bk)
+{
+    double X[NG * NP];
+    int a, b, k, nf = pb->n_free;
+    memcpy(bk->Cf, bk->C, sizeof(bk->Cf));
+    if (rectcal_la_cholesky(bk->Cf, NP) != 0)
+        return -1;
+    for (a = 0; a < nf; a++) {
+        memcpy(&X[a * NP], &bk->B[a * NP], sizeof(double) * NP);
+        pose_solve(bk, &X[a * NP]);
+    }
+    for (a = 0; a < nf; a++)
+        for (b = 0; b < nf; b++) {
+            double u = bk->A[a * NG + b];
+            for (k = 0; k < NP; k++)
+                u -= X[a * NP + k] * bk->B[b * NP + k];
+            Si[a * NG + b] = u;
+        }
+    return 0;
+}
+
+/* Largest normalised radius of the image corners about (u0, v0). */
+static double corner_radius(const double g[NG], int width, int height)
+{
+    double best = 0.0;
+    int c;
+    for (c = 0; c < 4; c++) {
+        double u = (c & 1) ? width - 1 : 0, v = (c & 2) ? height - 1 : 0;
+        double x = (u - g[U0]) / g[FX], y = (v - g[V0]) / g[FY], r = sqrt(x * x + y * y);
+        if (r > best)
+            best = r;
+    }
+    return best;
+}
+
+/* What view would help (rectcal/refine.h), from the weakest parameter and
+ * the views' tilts. */
+static rectcal_advice_t advise(rectcal_param_t weakest, const vpose_t *poses, int n_views)
+{
+    double cx = 0.0, sy = 0.0, wsum = 0.0, max_tilt = 0.0;
+    int i;
+    if (weakest == RECTCAL_PARAM_K1 || weakest == RECTCAL_PARAM_K2)
+        return RECTCAL_ADVICE_COVER_CORNERS;
+    for (i = 0; i < n_views; i++) {
+        /* Normal n = R e_z (column 2); tilt axis e_z x n = (-n_y, n_x, 0). */
+        double nx = poses[i].R[2], ny = poses[i].R[5], nz = poses[i].R[8];
+        double st = hypot(nx, ny), tilt = atan2(st, fabs(nz)) * RAD_TO_DEG, phi;
+        if (tilt > max_tilt)
+            max_tilt = tilt;
+        if (!(st > 0.0))
+            continue;
+        phi = atan2(nx, -ny);
+        cx += st * cos(2.0 * phi);
+        sy += st * sin(2.0 * phi);
+        wsum += st;
+    }
+    if (max_tilt < FRONTAL_DEG)
+        return RECTCAL_ADVICE_MORE_TILT;
+    if (n_views >= 2 && wsum > 0.0 && hypot(cx, sy) / wsum > ONE_AXIS_R) {
+        double axis = 0.5 * atan2(sy, cx); /* the common tilt axis, from the u axis */
+        return fabs(cos(axis)) >= fabs(sin(axis)) ? RECTCAL_ADVICE_TILT_ABOUT_VERTICAL
+                                                  : RECTCAL_ADVICE_TILT_ABOUT_HORIZONTAL;
+    }
+    return RECTCAL_ADVICE_ADD_VIEW;
+}
+
+/* ---- filling the result ------------------------------------------------------------------------- */
+
+static void view_geometry(rectcal_view_result_t *vr, const vpose_t *ps, const double g[NG],
+                          const rectcal_camera_t *cam, const rectcal_distortion_t *dist)
+{
+    int v;
+    memcpy(vr->pose.R_cam_rect, ps->R, sizeof(ps->R));
+    memcpy(vr->pose.T_cam_rect, ps->T, sizeof(ps->T));
+    vr->has_pose = 1;
+    vr->tilt_deg = acos(fabs(ps->R[8]) > 1.0 ? 1.0 : fabs(ps->R[8])) * RAD_TO_DEG;
+    for (v = 0; v < 4; v++) {
+        double X[3], Y[3], u, w;
+        rect_vertex(X, v, g[HH]);
+        mat3_vec(Y, ps->R, X);
+        Y[0] += ps->T[0];
+        Y[1] += ps->T[1];
+        Y[2] += ps->T[2];
+        u = cam->fx * Y[0] / Y[2] + cam->u0;
+        w = cam->fy * Y[1] / Y[2] + cam->v0;
+        /* A vertex the inverse cannot reach stays ideal (as in calib.c). */
+        if (rectcal_distort(&vr->vertices[v][0], &vr->vertices[v][1], cam, dist, u, w,
+                            RECTCAL_INVERSE_NEWTON) != RECTCAL_OK) {
+            vr->vertices[v][0] = u;
+            vr->vertices[v][1] = w;
+        }
+    }
+}
+
+static void cam_dist_of(rectcal_camera_t *cam, rectcal_distortion_t *dist, const double g[NG],
+                        int n_radial)
+{
+    cam->fx = g[FX];
+    cam->fy = g[FY];
+    cam->u0 = g[U0];
+    cam->v0 = g[V0];
+    memset(dist, 0, sizeof(*dist));
+    dist->n = n_radial;
+    if (n_radial > 0)
+        dist->k[0] = g[K1];
+    if (n_radial > 1)
+        dist->k[1] = g[K2];
+}
+
+static void pose_from_result(vpose_t *ps, const rectcal_pose_t *p)
+{
+    memcpy(ps->R, p->R_cam_rect, sizeof(ps->R));
+    memcpy(ps->T, p->T_cam_rect, sizeof(ps->T));
+}
+
+/* An error result that keeps what says why (calib.h): the diagnostics. */
+static void underdetermined(rectcal_result_t *r)
+{
+    int n_views = r->n_views;
+    rectcal_sigma_t sigma = r->sigma;
+    double rel[RECTCAL_PARAM_COUNT], condition = r->condition;
+    int has_sigma = r->has_sigma, iters = r->refine_iterations, n_params = r->n_params;
+    rectcal_refine_stop_t stop = r->refine_stop;
+    uint32_t warnings = r->warnings;
+    rectcal_param_t weakest = r->weakest;
+    rectcal_advice_t advice = r->advice;
+    memcpy(rel, r->rel_sigma, sizeof(rel));
+    memset(r, 0, sizeof(*r));
+    r->status = RECTCAL_ERR_UNDERDETERMINED;
+    r->bad_view = r->bad_side = -1;
+    r->method = RECTCAL_METHOD_REFINED;
+    r->n_views = n_views;
+    r->sigma = sigma;
+    r->has_sigma = has_sigma;
+    r->condition = condition;
+    memcpy(r->rel_sigma, rel, sizeof(rel));
+    r->refine_iterations = iters;
+    r->refine_stop = stop;
+    r->n_params = n_params;
+    r->warnings = warnings;
+    r->weakest = weakest;
+    r->advice = advice;
+}
+
+/*
+ * The statistics at the optimum (top of the file) into r: sigma, noise,
+ * condition, rel_sigma, weakest, advice, each view's sigma_gain and
+ * excess, redundant and inconsistent views, local noise. Returns 0, or -1
+ * when the information matrix is singular (no sigma: has_sigma stays 0).
+ */
+static int statistics(rectcal_result_t *r, const prob_t *pb, const double g[NG],
+                      const vpose_t *poses, vblock_t *blk, int width, int height,
+                      const rectcal_calib_params_t *p)
+{
+    double S0[NG * NG], Si[NG * NG], inv[NG * NG], inv_i[NG * NG], sig[NG];
+    double ssw = 0.0, d2 = 0.0, n_d2 = 0.0, dof, noise2, rc, worst = -1.0, local2;
+    int i, a, b, nf = pb->n_free, singular;
+    double P = nf + (double)NP * pb->n_views;
+
+    for (i = 0; i < pb->n_views; i++) {
+        ssw += blk[i].ssw;
+        d2 += blk[i].d2;
+        n_d2 += blk[i].n_d2;
+    }
+    dof = pb->n_points - P;
+    noise2 = dof > 0.0 ? ssw / dof : 0.0;
+    r->noise_px = sqrt(noise2);
+    r->n_params = (int)P;
+
+    /* Local noise and the target test. */
+    local2 = n_d2 > 0.0 ? d2 / (6.0 * n_d2) : 0.0;
+    r->local_noise_px = sqrt(local2);
+    for (i = 0; i < pb->n_views; i++) {
+        double n = blk[i].n, dof_i = n - NP - nf * n / pb->n_points;
+        double var = dof_i > 0.0 ? blk[i].ssw / dof_i : 0.0;
+        double rms_w = n > 0.0 ? sqrt(blk[i].ssw / n) : 0.0;
+        r->views[i].excess = local2 > 0.0 ? var / local2 : 0.0;
+        if (r->views[i].excess > p->flat_ratio && rms_w > p->flat_min_px)
+            r->inconsistent_views |= 1u << i;
+    }
+    if (r->inconsistent_views)
+        r->warnings |= 1u << RECTCAL_WARN_TARGET_NOT_FLAT;
+
+    /* The globals' information and covariance. */
+    for (a = 0; a < nf; a++)
+        for (b = 0; b < nf; b++)
+            S0[a * NG + b] = 0.0;
+    for (i = 0; i < pb->n_views; i++) {
+        if (view_information(Si, pb, &blk[i]) != 0)
+            return -1;
+        for (a = 0; a < nf; a++)
+            for (b = 0; b < nf; b++)
+                S0[a * NG + b] += Si[a * NG + b];
+    }
+    r->condition = scaled_condition(S0, nf);
+    singular = sym_inverse(inv, S0, nf) != 0;
+    for (a = 0; a < NG; a++)
+        sig[a] = 0.0;
+    if (!singular)
+        for (a = 0; a < nf; a++) {
+            double v = noise2 * inv[a * NG + a];
+            sig[pb->free_idx[a]] = v > 0.0 ? sqrt(v) : 0.0;
+        }
+    if (pb->fy_tied)
+        sig[FY] = sig[FX] / pb->lambda;
+
+    memset(&r->sigma, 0, sizeof(r->sigma));
+    r->sigma.fx = sig[FX];
+    r->sigma.fy = sig[FY];
+    r->sigma.u0 = sig[U0];
+    r->sigma.v0 = sig[V0];
+    r->sigma.k[0] = sig[K1];
+    r->sigma.k[1] = sig[K2];
+    /* aspect = 1/h: sigma_aspect = sigma_h / h^2. lambda = fx/fy. */
+    r->sigma.aspect = sig[HH] / (g[HH] * g[HH]);
+    if (!pb->fy_tied && !singular) {
+        int jx = -1, jy = -1;
+        for (a = 0; a < nf; a++) {
+            if (pb->free_idx[a] == FX)
+                jx = a;
+            if (pb->free_idx[a] == FY)
+                jy = a;
+        }
+        if (jx >= 0 && jy >= 0) {
+            double dx = 1.0 / g[FY], dy = -g[FX] / (g[FY] * g[FY]);
+            double v = noise2 * (dx * dx * inv[jx * NG + jx] + dy * dy * inv[jy * NG + jy] +
+                                 2.0 * dx * dy * inv[jx * NG + jy]);
+            r->sigma.lambda = v > 0.0 ? sqrt(v) : 0.0;
+        }
+    }
+
+    /* Relative sigmas on one scale (calib.h) and the weakest. */
+    rc = corner_radius(g, width, height);
+    r->rel_sigma[RECTCAL_PARAM_FX] = sig[FX] / g[FX];
+    r->rel_sigma[RECTCAL_PARAM_FY] = sig[FY] / g[FY];
+    r->rel_sigma[RECTCAL_PARAM_U0] = sig[U0] / g[FX];
+    r->rel_sigma[RECTCAL_PARAM_V0] = sig[V0] / g[FY];
+    r->rel_sigma[RECTCAL_PARAM_K1] = sig[K1] * rc * rc;
+    r->rel_sigma[RECTCAL_PARAM_K2] = sig[K2] * rc * rc * rc * rc;
+    r->rel_sigma[RECTCAL_PARAM_ASPECT] = sig[HH] / g[HH];
+    r->weakest = RECTCAL_PARAM_COUNT;
+    for (a = 0; a < NG; a++)
+        if (r->rel_sigma[a] > worst && (a != FY || !pb->fy_tied)) {
+            int is_free = 0;
+            for (b = 0; b < nf; b++)
+                if (pb->free_idx[b] == a)
+                    is_free = 1;
+            if (is_free) {
+                worst = r->rel_sigma[a];
+                r->weakest = (rectcal_param_t)a;
+            }
+        }
+
+    /* What each view adds: the covariance without it, (S0 - S_i)^-1. */
+    for (i = 0; i < pb->n_views && !singular; i++) {
+        double gain = 0.0;
+        if (view_information(Si, pb, &blk[i]) != 0)
+            return -1;
+        for (a = 0; a < nf; a++)
+            for (b = 0; b < nf; b++)
+                Si[a * NG + b] = S0[a * NG + b] - Si[a * NG + b];
+        if (nf == 0 || sym_inverse(inv_i, Si, nf) != 0) {
+            gain = nf == 0 ? 0.0 : GAIN_ESSENTIAL;
+        } else {
+            for (a = 0; a < nf; a++) {
+                double q = inv_i[a * NG + a] / inv[a * NG + a], gq;
+                gq = q > 0.0 ? sqrt(q) - 1.0 : GAIN_ESSENTIAL;
+                if (!(gq <= GAIN_ESSENTIAL))
+                    gq = GAIN_ESSENTIAL;
+                if (gq > gain)
+                    gain = gq;
+            }
+        }
+        r->views[i].sigma_gain = gain;
+        if (gain < p->redundant_rel)
+            r->redundant_views |= 1u << i;
+    }
+
+    if (singular) {
+        r->has_sigma = 0;
+        r->advice = advise(r->weakest, poses, pb->n_views);
+        return -1;
+    }
+    r->has_sigma = 1;
+    if (worst > p->weak_rel_sigma) {
+        r->warnings |= 1u << RECTCAL_WARN_WEAK_PARAMETER;
+        r->advice = advise(r->weakest, poses, pb->n_views);
+    } else {
+        r->advice = RECTCAL_ADVICE_NONE;
+    }
+    return 0;
+}
+
+static int all_finite(const double *v, int n)
+{
+    int i;
+    for (i = 0; i < n; i++)
+        if (!isfinite(v[i]))
+            return 0;
+    return 1;
+}
+
+rectcal_status_t rectcal_refine_run(rectcal_result_t *r, const rectcal_view_t *views, int n_views,
+                                    int width, int height, const rectcal_calib_params_t *p,
+                                    void *work, size_t work_size)
+{
+    ws_t *w = ws_place(work, work_size, n_views);
+    prob_t pb;
+    double g[NG], cost, ss = 0.0;
+    rectcal_refine_stop_t stop;
+    rectcal_camera_t cam;
+    rectcal_distortion_t dist;
+    int i, iters, stats_ok;
+
+    if (!w)
+        return RECTCAL_ERR_MEMORY;
+    if (!r || !views || !p || r->status != RECTCAL_OK || r->n_views != n_views)
+        return RECTCAL_ERR_ARGUMENT;
+    prob_init(&pb, views, n_views, p);
+    free_globals(&pb, p);
+    for (i = 0; i < n_views; i++) {
+        if (!r->views[i].has_pose)
+            return RECTCAL_OK; /* nothing to start from: the paper's result stands */
+        pb.rot[i] = r->views[i].relabelled & 1;
+        pose_from_result(&w->pose[i], &r->views[i].pose);
+    }
+    if (!(pb.n_points > pb.n_free + (double)NP * n_views))
+        return RECTCAL_OK; /* no redundancy to fit or to estimate noise from */
+    globals_of(g, r);
+    stop = lm(&iters, &cost, &pb, g, w->pose, w->trial, w->blk, p->refine_max_iterations);
+    if (stop == RECTCAL_REFINE_STOP_NONE || !all_finite(g, NG))
+        return RECTCAL_OK;
+
+    r->method = RECTCAL_METHOD_REFINED;
+    r->refine_iterations = iters;
+    r->refine_stop = stop;
+    r->warnings = 0;
+    r->redundant_views = r->inconsistent_views = 0;
+    if (stop != RECTCAL_REFINE_STOP_CONVERGED)
+        r->warnings |= 1u << RECTCAL_WARN_NOT_CONVERGED;
+    cam_dist_of(&cam, &dist, g, p->n_radial);
+    r->cam = cam;
+    r->dist = dist;
+    r->lambda = g[FX] / g[FY];
+    r->aspect = 1.0 / g[HH];
+    r->C = (1.0 - r->aspect * r->aspect) / (1.0 + r->aspect * r->aspect);
+    for (i = 0; i < n_views; i++) {
+        rectcal_view_result_t *vr = &r->views[i];
+        view_geometry(vr, &w->pose[i], g, &cam, &dist);
+        vr->n_points = (int)w->blk[i].n;
+        vr->rms_px = w->blk[i].n > 0.0 ? sqrt(w->blk[i].ss / w->blk[i].n) : 0.0;
+        ss += w->blk[i].ss;
+    }
+    r->rms_px = sqrt(ss / pb.n_points);
+    stats_ok = statistics(r, &pb, g, w->pose, w->blk, width, height, p) == 0;
+
+    if (!stats_ok || r->rel_sigma[RECTCAL_PARAM_FX] > p->max_rel_sigma_f) {
+        if (!p->force) {
+            underdetermined(r);
+            return RECTCAL_ERR_UNDERDETERMINED;
+        }
+        r->warnings |= 1u << RECTCAL_WARN_FORCED;
+    }
+    return RECTCAL_OK;
+}
+
+rectcal_status_t rectcal_refine_view_pose(rectcal_view_result_t *out, double *cost,
+                                          const rectcal_view_t *view, int rot,
+                                          const rectcal_pose_t *pose,
+                                          const rectcal_result_t *cal,
+                                          const rectcal_calib_params_t *p, void *work,
+                                          size_t work_size)
+{
+    ws_t *w = ws_place(work, work_size, 1);
+    prob_t pb;
+    double g[NG], c;
+    rectcal_camera_t cam;
+    rectcal_distortion_t dist;
+    int iters;
+    if (!w)
+        return RECTCAL_ERR_MEMORY;
+    prob_init(&pb, view, 1, p);
+    pb.n_free = 0; /* the calibration is held */
+    pb.rot[0] = rot & 1;
+    pose_from_result(&w->pose[0], pose);
+    globals_of(g, cal);
+    if (lm(&iters, &c, &pb, g, w->pose, w->trial, w->blk, p->refine_max_iterations) ==
+        RECTCAL_REFINE_STOP_NONE)
+        return RECTCAL_ERR_NO_SOLUTION;
+    memset(out, 0, sizeof(*out));
+    cam_dist_of(&cam, &dist, g, cal->dist.n);
+    view_geometry(out, &w->pose[0], g, &cam, &dist);
+    out->relabelled = rot & 1;
+    out->n_points = (int)w->blk[0].n;
+    out->rms_px = w->blk[0].n > 0.0 ? sqrt(w->blk[0].ss / w->blk[0].n) : 0.0;
+    *cost = w->blk[0].ss;
+    return RECTCAL_OK;
+}
