@@ -37,13 +37,13 @@
 /* The most points per side an engine can be sized for. */
 #define MAX_POINTS_PER_SIDE (1 << 22)
 
-/* Opposite (or adjacent) sides count as parallel when the sine of their
- * angle is within this many standard deviations of the lines' directions
- * (from their own fit residuals) of zero, or below PARALLEL_MIN_SIN: a
- * vanishing point that far out (1e4 times the side separation) carries no
- * usable geometry. */
-#define PARALLEL_SIGMAS 3.0
-#define PARALLEL_MIN_SIN 1e-4
+/* Two sides count as parallel in the image when their lines meet farther
+ * than this many image diagonals from the image centre. A side pair whose
+ * vanishing point is that far out is tilted out of the image plane by
+ * less than about 0.5 degree (for f near the diagonal): no usable geometry,
+ * and beyond what noise does to a truly fronto-parallel view (two lines of
+ * 50 points with 0.3 px noise, 300 px apart, meet ~600 diagonals out). */
+#define PARALLEL_MAX_DIAGONALS 100.0
 
 /* Two candidates whose intrinsics agree this closely after the
  * alternation are one (relative to f, and in C). */
@@ -121,6 +121,7 @@ rectcal_calib_params_t rectcal_calib_params_default(void)
     p.force = 0;
     p.on_round = NULL;
     p.on_round_ctx = NULL;
+    p.pp_inside_image = 1;
     return p;
 }
 
@@ -495,20 +496,23 @@ static rectcal_status_t check_points(const rectcal_calib_t *c, const rectcal_vie
     return RECTCAL_OK;
 }
 
-static int lines_parallel(const rectcal_line_fit_t *a, const rectcal_line_fit_t *b)
+/* Lines a and b parallel: they meet farther than PARALLEL_MAX_DIAGONALS
+ * image diagonals from the centre (cu, cv), or not at all. */
+static int lines_parallel(const double a[3], const double b[3], double cu, double cv, double diag)
 {
-    double sn = rectcal_geom_lines_sin(a->line, b->line);
-    double sg = hypot(rectcal_geom_fit_angle_sigma(a), rectcal_geom_fit_angle_sigma(b));
-    double lim = PARALLEL_SIGMAS * sg;
-    return sn <= (lim > PARALLEL_MIN_SIN ? lim : PARALLEL_MIN_SIN);
+    double u, v;
+    if (!rectcal_geom_meet(&u, &v, a, b))
+        return 1;
+    return !(hypot(u - cu, v - cv) <= PARALLEL_MAX_DIAGONALS * diag);
 }
 
 /* The shape of each view on the raw points: sides that are lines, meet
  * their neighbours, are not parallel to their opposites, and run from
  * their first vertex to their second around a convex quadrilateral. */
-static rectcal_status_t check_views(const rectcal_view_t *views, int n_views, int *bad_view,
-                                    int *bad_side)
+static rectcal_status_t check_views(const rectcal_view_t *views, int n_views, int width,
+                                    int height, int *bad_view, int *bad_side)
 {
+    double cu = 0.5 * (width - 1), cv = 0.5 * (height - 1), diag = hypot(width, height);
     int i, s;
     for (i = 0; i < n_views; i++) {
         rectcal_line_fit_t fit[4];
@@ -521,12 +525,12 @@ static rectcal_status_t check_views(const rectcal_view_t *views, int n_views, in
         }
         for (s = 0; s < 4; s++) {
             *bad_side = (s + 1) & 3;
-            if (lines_parallel(&fit[s], &fit[(s + 1) & 3]))
+            if (lines_parallel(fit[s].line, fit[(s + 1) & 3].line, cu, cv, diag))
                 return RECTCAL_ERR_COLLINEAR;
         }
         for (s = 0; s < 2; s++) {
             *bad_side = s;
-            if (lines_parallel(&fit[s], &fit[s + 2]))
+            if (lines_parallel(fit[s].line, fit[s + 2].line, cu, cv, diag))
                 return RECTCAL_ERR_PARALLEL_SIDES;
         }
         for (s = 0; s < 4; s++) {
@@ -706,6 +710,7 @@ static void alternate(rectcal_calib_t *c, cand_t *cd, int ci)
             return;
         } else if (t >= p->max_rounds) {
             cd->stop = RECTCAL_STOP_MAX_ROUNDS;
+            fail_cand(cd, RECTCAL_ERR_NOT_CONVERGED, -1, -1);
             return;
         }
     }
@@ -879,7 +884,7 @@ rectcal_status_t rectcal_calib_solve(rectcal_calib_t *calib, rectcal_result_t *r
     }
     st = check_points(calib, views, n_views, &bv, &bs);
     if (st == RECTCAL_OK)
-        st = check_views(views, n_views, &bv, &bs);
+        st = check_views(views, n_views, width, height, &bv, &bs);
     if (st != RECTCAL_OK) {
         fail_result(result, st, bv, bs);
         return st;
@@ -907,6 +912,10 @@ rectcal_status_t rectcal_calib_solve(rectcal_calib_t *calib, rectcal_result_t *r
         cands[i].alive = 1;
         report_round(calib, &cands[i], i, 0, 0.0, 0, RECTCAL_NM_STOP_XTOL);
         alternate(calib, &cands[i], i);
+        if (cands[i].alive && p->pp_inside_image && !p->fix_principal_point &&
+            !(cands[i].sol.u0 >= 0.0 && cands[i].sol.u0 <= width - 1 && cands[i].sol.v0 >= 0.0 &&
+              cands[i].sol.v0 <= height - 1))
+            fail_cand(&cands[i], RECTCAL_ERR_NO_ROOT, -1, -1);
         if (cands[i].alive) {
             rectcal_camera_t cam = cam_of(&cands[i].sol);
             rectcal_distortion_t dist = dist_of(cands[i].k, p->n_radial);

@@ -160,3 +160,4 @@ double rectcal_geom_orient(const double p[2], const double q[2], const double r[
 {
     return (q[0] - p[0]) * (r[1] - p[1]) - (q[1] - p[1]) * (r[0] - p[0]);
 }
+

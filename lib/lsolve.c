@@ -226,8 +226,12 @@ static rectcal_status_t polish(ctx_t *c, double *C, double *u0, double *v0, doub
     return RECTCAL_OK;
 }
 
-/* f^2 in every view > 0 (the paper's "inside every circle"): fills sol
- * from (C, u0, v0, Lam) in the geometry frame; returns 1 when valid. */
+/* Validity (METHOD.md §5): |C| < 1, Lam > 0 and f^2 > 0, "inside every
+ * circle", in both views of a two-view solve. With more views (our
+ * generalisation) the mean f^2 of eq. 42 must be positive: a weakly
+ * tilted view's own R_i^2 - |c - M_i|^2 can fall below zero through noise
+ * alone without the least squares being wrong. Fills sol from
+ * (C, u0, v0, Lam) in the geometry frame; returns 1 when valid. */
 static int finish(rectcal_lsol_t *sol, ctx_t *c, double C, double u0, double v0, double Lam,
                   double lambda_known)
 {
@@ -240,10 +244,12 @@ static int finish(rectcal_lsol_t *sol, ctx_t *c, double C, double u0, double v0,
         double k2 = g->t[0] * g->t[0] + Lam * g->t[1] * g->t[1];
         double du = u0 - g->M[0], dv = v0 - g->M[1];
         double f2 = k2 * g->R * g->R - du * du - Lam * dv * dv;
-        if (!(f2 > 0.0))
+        if (!(f2 > 0.0) && c->n <= 2)
             return 0;
         sum += f2;
     }
+    if (!(sum > 0.0))
+        return 0;
     sol->C = C;
     sol->u0 = u0;
     sol->f = sqrt(sum / c->n);

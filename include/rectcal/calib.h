@@ -39,7 +39,9 @@ typedef enum {
     X(RECTCAL_STOP_NO_DISTORTION, "no_distortion") /* n_radial 0 or k fixed: one solve */ \
     X(RECTCAL_STOP_RULE, "stop_rule")              /* eq. 55 fell below xi */          \
     X(RECTCAL_STOP_ITERATIONS, "iterations")       /* the requested rounds were run */ \
-    X(RECTCAL_STOP_MAX_ROUNDS, "max_rounds")       /* the cap was hit first */
+    X(RECTCAL_STOP_MAX_ROUNDS, "max_rounds")       /* the cap was hit first: the result is */ \
+                                                   /* RECTCAL_ERR_NOT_CONVERGED, so this   */ \
+                                                   /* name is seen only in progress logs   */
 
 #define RECTCAL_STOP_ENUM_(e, name) e,
 typedef enum { RECTCAL_STOP_LIST(RECTCAL_STOP_ENUM_) RECTCAL_STOP_COUNT } rectcal_stop_t;
@@ -113,6 +115,13 @@ typedef struct {
     /* Optional progress callback, called after every round. */
     rectcal_round_fn on_round;
     void *on_round_ctx;
+
+    /* Added after the first release of this header: */
+    int pp_inside_image; /* 1: a calibration whose principal point falls outside the
+                          * image ([0, width-1] x [0, height-1]) is no solution (a
+                          * candidate dropped; none left: RECTCAL_ERR_NO_ROOT);
+                          * not applied to a fixed principal point. 0: keep it
+                          * (lenses with shift). 1 */
 } rectcal_calib_params_t;
 
 rectcal_calib_params_t rectcal_calib_params_default(void);
@@ -222,16 +231,21 @@ rectcal_calib_t *rectcal_calib_init(void *mem, size_t size, int max_views,
  *   RECTCAL_ERR_COLLINEAR      a side's points coincide (view/side), or two adjacent
  *                              sides lie on one line (view/the second side)
  *   RECTCAL_ERR_PARALLEL_SIDES opposite sides parallel in the image (view/pair 0 AB-CD,
- *                              1 BC-DA): their angle is below 1e-4 rad or within 3
- *                              sigma of zero, sigma from the sides' own fit residuals
+ *                              1 BC-DA): their lines meet more than 100 image diagonals
+ *                              from the image centre (the pair is tilted out of the image
+ *                              plane by less than ~0.5 degree)
  *   RECTCAL_ERR_DEGENERATE_QUAD not a convex quadrilateral, or a side's points run from
  *                              its second vertex to its first (view/side)
  *   RECTCAL_ERR_IDENTICAL_VIEWS two views with the same vanishing geometry (the later view)
- *   RECTCAL_ERR_NO_ROOT        no solution with f^2 > 0 in every view and |C| < 1
+ *   RECTCAL_ERR_NO_ROOT        no solution with |C| < 1 and f^2 > 0 (in both views of a
+ *                              two-view solve, on average over 3+ views), or (with
+ *                              pp_inside_image) none with its principal point inside the image
  *   RECTCAL_ERR_NO_SOLUTION    unknown pixel ratio: the linear solve gives Lam <= 0 or |C| >= 1
- *   RECTCAL_ERR_NOT_CONVERGED  a non-finite number came out (never seen; a safety net)
- * The iteration caps (max_rounds, the Nelder-Mead evaluation cap) are not
- * errors: stop_reason and the on_round reports say when they were hit.
+ *   RECTCAL_ERR_NOT_CONVERGED  the stop rule (eq. 55) was not met within max_rounds rounds
+ *                              (the alternation oscillates or drifts: its numbers are not
+ *                              a calibration); or a non-finite number came out (a safety net)
+ * The Nelder-Mead evaluation cap is not an error: the round keeps the best k
+ * seen and on_round's nm_stop says so.
  */
 rectcal_status_t rectcal_calib_solve(rectcal_calib_t *calib, rectcal_result_t *result,
                                      const rectcal_view_t *views, int n_views, int width,

@@ -242,6 +242,7 @@ static void two_views_every_root_agrees_with_the_iac(void **state)
         cs_random_scene(&s, &rng, 2, 0);
         assert_int_equal(cs_sample(&o, &s, (uint64_t)k), 0);
         p.n_radial = 0;
+        p.pp_inside_image = 0; /* every root, wherever its principal point */
         st = rectcal_calib_solve(e.calib, &r, o.views, 2, s.width, s.height, &p);
         cs_free(&o);
         assert_true(st == RECTCAL_OK || st == RECTCAL_AMBIGUOUS);
