@@ -11,6 +11,7 @@
 #define RECTCAL_COMMAND_LIST(X) \
     X(render, cmd_render, "render frames and a truth file from a scene file")  \
     X(report, cmd_report, "draw a calibration as an SVG page") \
+    X(solve, cmd_solve, "calibrate from observation files (.obs)")  \
     X(simulate, cmd_simulate, "write observation files from a scene file")  \
     X(undistort, cmd_undistort, "remap a frame to the ideal camera (straight lines)") \
     X(version, cmd_version, "print the version as JSON")

@@ -1,0 +1,48 @@
+#!/bin/sh
+# rectcal solve on real photos: the chessboard rectangles of the bundled
+# sets (tests/data/<set>/<set>-N.obs, the N views reference_calibration.json
+# suggests, made by tools/corners2obs.sh). For boofcv-sony-hx5v-chess (issue
+# 2) the focal length must lie within 3% of the set's reference (opencv-left,
+# the other set issue 2 names, has its own script, solve_real_opencv.sh), OpenCV's calibrateCameraExtended on every corner of every
+# image with fx = fy (reference_calibration.json "k1k2_fx_eq_fy"; the sets'
+# README puts the agreement of independent calibrations at ~1%). Every set's
+# result is printed as a Markdown table row (the README's table comes from
+# here), and every answer must be valid JSON whose exit code matches its
+# status.
+set -eu
+. tests/cli/lib/common.sh
+D=tests/data
+
+echo "| set | views | status | f (px) | reference f (px) | f error | u0, v0 (px) | reference cx, cy (px) |"
+echo "|---|---|---|---|---|---|---|---|"
+for set in opencv-left boofcv-sony-hx5v-chess zhang-msr-1998 udacity-lane-camcal mrpt-stereo-left; do
+    ref=$D/$set/reference_calibration.json
+    fref=$(jq -r .calibrations.k1k2_fx_eq_fy.fx "$ref")
+    cref=$(jq -r '.calibrations.k1k2_fx_eq_fy | "\(.cx) \(.cy)"' "$ref" | awk '{ printf "%.1f, %.1f", $1, $2 }')
+    for n in 2 3; do
+        run solve -q "$D/$set/$set-$n.obs"
+        status=$(jqv .status)
+        case "$status" in
+        ok) want=0 ;;
+        ambiguous) want=3 ;;
+        *) want=4 ;;
+        esac
+        [ "$rc" = "$want" ] || fail "$set-$n: status $status but exit $rc"
+        if [ "$status" = ok ]; then
+            f=$(jqv .fx)
+            err=$(awk -v f="$f" -v r="$fref" 'BEGIN { printf "%+.2f%%", 100 * (f - r) / r }')
+            row="| $set | $n | ok | $(printf %.1f "$f") | $(printf %.1f "$fref") | $err | $(jqv '"\(.u0) \(.v0)"' | awk '{ printf "%.1f, %.1f", $1, $2 }') | $cref |"
+        else
+            row="| $set | $n | $status ($(jqv .message | cut -d: -f1)) | | $(printf %.1f "$fref") | | | $cref |"
+        fi
+        echo "$row"
+        case "$set-$n" in
+        boofcv-sony-hx5v-chess-3)
+            [ "$status" = ok ] || fail "$set, $n views: $status: $(jqv .message)"
+            awk -v f="$f" -v r="$fref" 'BEGIN { d = (f - r) / r; if (d < 0) d = -d; exit !(d <= 0.03) }' ||
+                fail "$set, $n views: f $f is more than 3% from the reference $fref"
+            ;;
+        esac
+    done
+done
+echo "solve_real: $tests runs checked"
