@@ -228,8 +228,10 @@ CROSS_ARM := cortex-m7 cortex-m4
 CROSS_TARGETS := $(CROSS_ARM) $(if $(shell command -v $(CROSS_CC_RV64) 2>/dev/null),riscv64)
 
 FW_DIR := $(BUILD)/firmware
-FW_TEST_SRC := tests/firmware/fw_test.c tools/common/scene.c
-FW_CPPFLAGS := -Iinclude -Itools/common -Itools/firmware -I$(FW_DIR)
+FW_TEST_SRC := tests/firmware/fw_test.c tests/firmware/fw_synth.c tools/common/scene.c
+# The example's camera under qemu: synthetic frames.
+FW_CAMERA_SRC := tests/firmware/synth_camera.c tests/firmware/fw_synth.c tools/common/scene.c
+FW_CPPFLAGS := -Iinclude -Itools/common -Itools/firmware -Itests/firmware -I$(FW_DIR)
 FW_CFLAGS := $(WARN) -Werror -O2 -g -ffp-contract=off
 
 define CROSS_template
@@ -248,7 +250,7 @@ endef
 # startup files and no _sbrk (a malloc anywhere fails to link).
 define FW_template
 $(BUILD)/$(1)/fw_test.elf: $(FW_TEST_SRC) tools/firmware/board_mps2.c $(BUILD)/$(1)/librectcal.a \
-  $(FW_DIR)/fw_have.h $(wildcard tools/firmware/*.ld tools/firmware/*.h)
+  $(FW_DIR)/fw_have.h $(wildcard tools/firmware/*.ld tools/firmware/*.h tests/firmware/*.h)
 	$$(CROSS_CC_$(1)) $$(CROSS_ARCH_$(1)) $$(FW_CPPFLAGS) -DBOARD_NAME='"$(1)"' $$(FW_CFLAGS) \
 	  -ffunction-sections -fdata-sections -nostartfiles -Wl,--gc-sections \
 	  -Ltools/firmware -T $$(FW_BOARD_$(1)).ld -Wl,-Map,$$@.map -o $$@ \
@@ -259,15 +261,16 @@ $(BUILD)/$(1)/example.o: tools/firmware/example_main.c $(wildcard include/rectca
 	$$(CROSS_CC_$(1)) $$(CROSS_ARCH_$(1)) $$(FW_CPPFLAGS) $$(FW_CFLAGS) -ffunction-sections \
 	  -fdata-sections -c $$< -o $$@
 
-# Links once the detector and the solver are in librectcal (fw_have.h).
-$(BUILD)/$(1)/example.elf: $(BUILD)/$(1)/example.o tools/firmware/board_mps2.c \
+# Links once the detector and the solver are in librectcal (fw_have.h),
+# with the synthetic camera for qemu.
+$(BUILD)/$(1)/example.elf: $(BUILD)/$(1)/example.o tools/firmware/board_mps2.c $(FW_CAMERA_SRC) \
   $(BUILD)/$(1)/librectcal.a $(FW_DIR)/fw_have.h
 	@if grep -q 'FW_HAVE_EXAMPLE 1' $(FW_DIR)/fw_have.h; then \
 	  echo "$$(CROSS_CC_$(1)) ... -o $$@"; \
 	  $$(CROSS_CC_$(1)) $$(CROSS_ARCH_$(1)) $$(FW_CPPFLAGS) -DBOARD_NAME='"$(1)"' $$(FW_CFLAGS) \
 	    -nostartfiles -Wl,--gc-sections -Ltools/firmware -T $$(FW_BOARD_$(1)).ld -o $$@ \
-	    $(BUILD)/$(1)/example.o tools/firmware/board_mps2.c $(BUILD)/$(1)/librectcal.a \
-	    -lm -lc -lgcc; \
+	    $(BUILD)/$(1)/example.o tools/firmware/board_mps2.c $(FW_CAMERA_SRC) \
+	    $(BUILD)/$(1)/librectcal.a -lm -lc -lgcc; \
 	else echo "example: $$@ not linked yet: $$$$(grep FW_MISSING $(FW_DIR)/fw_have.h)"; fi
 endef
 
@@ -280,7 +283,8 @@ $(FW_DIR)/fw_have.h: $(BUILD)/cortex-m7/librectcal.a tools/firmware/fw_have.sh
 	sh tools/firmware/fw_have.sh $(CROSS_PREFIX_ARM)nm $< > $@.tmp && mv $@.tmp $@
 
 # The same test natively, to compare the targets' results with.
-$(FW_DIR)/fw_test_host: $(FW_TEST_SRC) tools/firmware/board_host.c $(STATIC_LIB) $(FW_DIR)/fw_have.h
+$(FW_DIR)/fw_test_host: $(FW_TEST_SRC) tools/firmware/board_host.c $(STATIC_LIB) $(FW_DIR)/fw_have.h \
+  $(wildcard tools/firmware/*.h tests/firmware/*.h)
 	$(CC) $(FW_CPPFLAGS) $(CPPFLAGS) -D_POSIX_C_SOURCE=200809L $(FW_CFLAGS) $(SANFLAGS) $(LDFLAGS) \
 	  -o $@ $(FW_TEST_SRC) tools/firmware/board_host.c $(STATIC_LIB) -lm
 

@@ -36,6 +36,7 @@
 
 #include "board.h"
 #include "fw_have.h"
+#include "fw_synth.h"
 #include "rectcal.h"
 #include "scene.h"
 
@@ -307,6 +308,7 @@ static void workspace(const char *name, size_t bytes)
     out_end();
 }
 
+#if !FW_HAVE_CALIB || !FW_HAVE_DETECT
 static void skip(const char *name, const char *reason)
 {
     out_str("skip ");
@@ -315,6 +317,7 @@ static void skip(const char *name, const char *reason)
     out_str(reason);
     out_end();
 }
+#endif
 
 /* Measuring one call of an entry point: paint the stack, start the
  * counter, call, read both. Only the target has the counters. A macro,
@@ -457,8 +460,164 @@ static void section_nm(void)
 
 /* ---- the calibration (calib.h) ------------------------------------------------ */
 
+/* Workspaces for the solver and the detector (8 MiB of the boards' PSRAM). */
+#if FW_HAVE_CALIB || FW_HAVE_DETECT
+static unsigned char arena[8u << 20] BOARD_PSRAM;
+#endif
+
 #if FW_HAVE_CALIB
-#error "write the calibration section"
+
+#define PAPER_POINTS 501
+static double paper_pts[2][4 * PAPER_POINTS * 2]; /* (4 n, 2) pixels per view */
+static rectcal_result_t result;
+
+/* Samples the scene's views (noise-free) into pts, views. */
+static int sample_scene(rectcal_view_t *views, double *pts, size_t per_view, const scene_t *s)
+{
+    scene_rng_t rng;
+    int i;
+    scene_rng_seed(&rng, s->seed);
+    for (i = 0; i < s->n_views; i++)
+        if (scene_sample_view(&views[i], pts + (size_t)i * per_view, s, i, &rng) != RECTCAL_OK)
+            return -1;
+    return 0;
+}
+
+/* Runs one calibration, measured; NULL when the engine cannot be placed. */
+static rectcal_status_t calibrate(const char *what, const rectcal_view_t *views, int n_views,
+                                  int max_points, int width, int height,
+                                  const rectcal_calib_params_t *p)
+{
+    size_t need = rectcal_calib_size(n_views, max_points);
+    rectcal_calib_t *c;
+    rectcal_status_t st;
+    memset(&result, 0, sizeof(result));
+    if (need == 0 || need > sizeof(arena)) {
+        check(what, 0, "workspace-larger-than-the-test-arena");
+        return RECTCAL_ERR_MEMORY;
+    }
+    c = rectcal_calib_init(arena, need, n_views, max_points);
+    if (!c) {
+        check(what, 0, "rectcal_calib_init-failed");
+        return RECTCAL_ERR_MEMORY;
+    }
+    MEASURE_BEGIN();
+    st = rectcal_calib_solve(c, &result, views, n_views, width, height, p);
+    measure_end(what);
+    return st;
+}
+
+/* The calibration as values the host must share: intrinsics and aspect
+ * within tol_px / tol_rel, k within tol_k. */
+static void emit_result(const char *prefix, double tol_px, double tol_k, double tol_rel)
+{
+    static char nm[64];
+    size_t n = strlen(prefix);
+    int i;
+    static const char *const keys[] = {".fx", ".fy", ".u0", ".v0"};
+    const double vals[4] = {result.cam.fx, result.cam.fy, result.cam.u0, result.cam.v0};
+    if (n + 8 > sizeof(nm))
+        return;
+    for (i = 0; i < 4; i++) {
+        memcpy(nm, prefix, n);
+        strcpy(nm + n, keys[i]);
+        emit(nm, vals[i], tol_px);
+    }
+    memcpy(nm, prefix, n);
+    strcpy(nm + n, ".aspect");
+    emit_rel(nm, result.aspect, tol_rel);
+    for (i = 0; i < result.dist.n && i < RECTCAL_MAX_RADIAL; i++) {
+        memcpy(nm, prefix, n);
+        strcpy(nm + n, ".k");
+        emit(name1(nm, i + 1), result.dist.k[i], tol_k);
+    }
+    memcpy(nm, prefix, n);
+    strcpy(nm + n, ".status");
+    emit_int(nm, (long)result.status);
+    memcpy(nm, prefix, n);
+    strcpy(nm + n, ".iterations");
+    emit_int(nm, result.iterations);
+}
+
+/*
+ * The paper's simulation (METHOD.md §9: two views, 501 points per side,
+ * f = 600, (u0, v0) = (450, 320), k = (0.25, 0.04), |AB|/|BC| = 6/8).
+ *  - linear: the same scene without distortion, n_radial 0, the paper's
+ *    method: one linear solve (METHOD.md §5), recovered to 1e-9 relative
+ *    as on the host (issue 2); host and target to 1e-12 relative.
+ *  - paper15: with distortion, 15 rounds of the alternation (§7): the
+ *    paper's accuracy (eq. 68: |du0|, |dv0| <= 2e-3 px, |df| <= 3e-4 px,
+ *    |dk1| <= 1e-5, |dk2| <= 3e-5, |dmu| <= 1e-6); host and target within
+ *    the optimiser's tolerance: Nelder-Mead stops at a simplex of 1e-12
+ *    in k, and an ulp of difference in a libm result may move where it
+ *    stops by that much each round, which the alternation carries into
+ *    the intrinsics; 1e-9 in k and 1e-6 px leave three orders of margin.
+ *  - refined: the default method (the paper's, then the joint
+ *    refinement), the same tolerances.
+ */
+static void section_calib(void)
+{
+    rectcal_view_t views[RECTCAL_MAX_VIEWS];
+    rectcal_calib_params_t p;
+    rectcal_status_t st;
+    scene_t s;
+    double mu;
+
+    workspace("rectcal_calib_solve.views=2,points=501", rectcal_calib_size(2, PAPER_POINTS));
+    workspace("rectcal_calib_solve.views=3,points=100", rectcal_calib_size(3, 100));
+    workspace("rectcal_calib_solve.views=3,points=1024", rectcal_calib_size(3, 1024));
+    workspace("rectcal_calib_solve.views=32,points=1024",
+              rectcal_calib_size(RECTCAL_MAX_VIEWS, 1024));
+
+    scene_paper(&s);
+    mu = s.ab / s.bc;
+    s.dist.n = 0;
+    s.dist.k[0] = s.dist.k[1] = 0.0;
+    if (sample_scene(views, &paper_pts[0][0], 4 * PAPER_POINTS * 2, &s) != 0) {
+        check("calib.scene", 0, "scene_sample_view-failed");
+        return;
+    }
+    p = rectcal_calib_params_default();
+    p.method = RECTCAL_METHOD_PAPER;
+    p.n_radial = 0;
+    st = calibrate("rectcal_calib_solve.linear(2x501)", views, 2, PAPER_POINTS, s.width,
+                   s.height, &p);
+    check("calib.linear.status", st == RECTCAL_OK, rectcal_status_name(st));
+    check_near("calib.linear.fx", result.cam.fx, s.cam.fx, 1e-9 * s.cam.fx);
+    check_near("calib.linear.u0", result.cam.u0, s.cam.u0, 1e-9 * s.cam.u0);
+    check_near("calib.linear.v0", result.cam.v0, s.cam.v0, 1e-9 * s.cam.v0);
+    check_near("calib.linear.aspect", result.aspect, mu, 1e-9 * mu);
+    emit_result("calib.linear", 1e-12 * s.cam.fx, 1e-12, 1e-12);
+
+    scene_paper(&s);
+    if (sample_scene(views, &paper_pts[0][0], 4 * PAPER_POINTS * 2, &s) != 0) {
+        check("calib.scene", 0, "scene_sample_view-failed");
+        return;
+    }
+    p = rectcal_calib_params_default();
+    p.method = RECTCAL_METHOD_PAPER;
+    p.iterations = 15;
+    st = calibrate("rectcal_calib_solve.paper15(2x501)", views, 2, PAPER_POINTS, s.width,
+                   s.height, &p);
+    check("calib.paper15.status", st == RECTCAL_OK, rectcal_status_name(st));
+    check_near("calib.paper15.u0", result.cam.u0, s.cam.u0, 2e-3);
+    check_near("calib.paper15.v0", result.cam.v0, s.cam.v0, 2e-3);
+    check_near("calib.paper15.fx", result.cam.fx, s.cam.fx, 3e-4);
+    check_near("calib.paper15.k1", result.dist.k[0], s.dist.k[0], 1e-5);
+    check_near("calib.paper15.k2", result.dist.k[1], s.dist.k[1], 3e-5);
+    check_near("calib.paper15.aspect", result.aspect, mu, 1e-6);
+    emit_result("calib.paper15", 1e-6, 1e-9, 1e-9);
+
+    p = rectcal_calib_params_default();
+    st = calibrate("rectcal_calib_solve.refined(2x501)", views, 2, PAPER_POINTS, s.width,
+                   s.height, &p);
+    check("calib.refined.status", st == RECTCAL_OK, rectcal_status_name(st));
+    check_near("calib.refined.u0", result.cam.u0, s.cam.u0, 2e-3);
+    check_near("calib.refined.v0", result.cam.v0, s.cam.v0, 2e-3);
+    check_near("calib.refined.fx", result.cam.fx, s.cam.fx, 3e-4);
+    emit_result("calib.refined", 1e-6, 1e-9, 1e-9);
+}
+
 #else
 static void section_calib(void)
 {
@@ -469,7 +628,126 @@ static void section_calib(void)
 /* ---- the detector (detect.h) -------------------------------------------------- */
 
 #if FW_HAVE_DETECT
-#error "write the detection section"
+
+static uint8_t frame[640 * 480] BOARD_PSRAM;
+static uint16_t frame_work[640 * 480] BOARD_PSRAM;
+static double det_pts[3][4][2 * RECTCAL_DETECT_MAX_POINTS_PER_SIDE];
+
+/*
+ * Three rendered 640 x 480 frames of fw_synth.h's scene (k1 = 0.1, tilts
+ * of 35 degrees), made on the target: the frames must be the host's byte
+ * for byte (their hashes). Each is detected; the vertices must be within
+ * 0.1 px of the truth, the detector's accuracy on rendered frames (issue
+ * 3), and at least 50 points per side. Host and target agree to 1e-9 px:
+ * the same operations in the same order, where an ulp of a libm result
+ * moves a sub-pixel fit by ~1e-13 px. Then the three detections are
+ * calibrated (the default method): f within 0.3% and the principal point
+ * within 2 px of the truth (issue 3's end-to-end accuracy).
+ */
+static void section_detect(void)
+{
+    rectcal_view_t views[3];
+    rectcal_detect_params_t dp = rectcal_detect_params_default();
+    size_t need = rectcal_detector_size(640, 480);
+    rectcal_detector_t *det;
+    scene_t s;
+    int v, k, side, found = 0;
+
+    workspace("rectcal_detect.640x480", need);
+    workspace("rectcal_detect.1280x720", rectcal_detector_size(1280, 720));
+    workspace("rectcal_detect.1920x1080", rectcal_detector_size(1920, 1080));
+    if (need == 0 || need > sizeof(arena)) {
+        check("detect.workspace", 0, "larger-than-the-test-arena");
+        return;
+    }
+    det = rectcal_detector_init(arena, need, 640, 480);
+    check("detect.init", det != NULL, NULL);
+    if (!det)
+        return;
+
+    fw_synth_scene(&s);
+    for (v = 0; v < s.n_views; v++) {
+        rectcal_image_t img;
+        rectcal_detection_t d;
+        rectcal_status_t st;
+        double err = 0.0;
+
+        if (fw_synth_render(frame, frame_work, &s, v) != 0) {
+            check(name1("detect.render", v), 0, NULL);
+            continue;
+        }
+        emit_int(name1("detect.frame_hash", v), (long)fw_synth_hash(frame, 640L * 480));
+        img.width = 640;
+        img.height = 480;
+        img.stride = 640;
+        img.step = 1;
+        img.data = frame;
+        memset(&d, 0, sizeof(d));
+        if (v == 0) {
+            MEASURE_BEGIN();
+            st = rectcal_detect(det, &d, &img, &dp);
+            measure_end("rectcal_detect.640x480");
+        } else {
+            st = rectcal_detect(det, &d, &img, &dp);
+        }
+        check(name1("detect.status", v), st == RECTCAL_OK, rectcal_status_name(st));
+        if (st != RECTCAL_OK)
+            continue;
+        /* Each true vertex against the nearest detected one (the detector
+         * labels A..D its own way; the solver settles the labels). */
+        for (k = 0; k < 4; k++) {
+            double P[3], ud, vd, u, vv, best = HUGE_VAL;
+            int j;
+            scene_vertex(P, &s, k);
+            scene_project(&ud, &vd, &u, &vv, &s, v, P);
+            for (j = 0; j < 4; j++) {
+                double dx = d.quad[j][0] - ud, dy = d.quad[j][1] - vd;
+                double e = sqrt(dx * dx + dy * dy);
+                if (e < best)
+                    best = e;
+            }
+            if (best > err)
+                err = best;
+        }
+        check_near(name1("detect.vertex_error_px", v), err, 0.0, 0.1);
+        for (k = 0; k < 4; k++) {
+            emit(name2("detect.quad", v, "u", k), d.quad[k][0], 1e-9);
+            emit(name2("detect.quad", v, "v", k), d.quad[k][1], 1e-9);
+        }
+        for (side = 0; side < 4; side++) {
+            int n = d.view.n[side];
+            check(name2("detect.points", v, "side", side), n >= 50, NULL);
+            emit_int(name2("detect.points", v, "side", side), n);
+            if (n > RECTCAL_DETECT_MAX_POINTS_PER_SIDE)
+                n = RECTCAL_DETECT_MAX_POINTS_PER_SIDE;
+            memcpy(det_pts[found][side], d.view.pts[side], 2 * sizeof(double) * (size_t)n);
+            views[found].pts[side] = det_pts[found][side];
+            views[found].n[side] = n;
+            if (n > 0) {
+                emit(name2("detect.first_point_u", v, "side", side), d.view.pts[side][0], 1e-9);
+                emit(name2("detect.first_point_v", v, "side", side), d.view.pts[side][1], 1e-9);
+            }
+        }
+        found++;
+    }
+
+#if FW_HAVE_CALIB
+    if (found == 3) {
+        rectcal_calib_params_t p = rectcal_calib_params_default();
+        rectcal_status_t st = calibrate("rectcal_calib_solve.detected(3x640x480)", views, 3,
+                                        RECTCAL_DETECT_MAX_POINTS_PER_SIDE, 640, 480, &p);
+        check("detect.calib.status", st == RECTCAL_OK, rectcal_status_name(st));
+        check_near("detect.calib.fx", result.cam.fx, s.cam.fx, 3e-3 * s.cam.fx);
+        check_near("detect.calib.u0", result.cam.u0, s.cam.u0, 2.0);
+        check_near("detect.calib.v0", result.cam.v0, s.cam.v0, 2.0);
+        emit_result("detect.calib", 1e-6, 1e-9, 1e-9);
+    }
+#else
+    (void)views;
+    skip("detect.calib", "rectcal_calib_solve-not-in-librectcal");
+#endif
+}
+
 #else
 static void section_detect(void)
 {

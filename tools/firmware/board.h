@@ -34,6 +34,14 @@ uint32_t board_count_interrupts(void);
 void board_stack_paint(void);
 size_t board_stack_used(void);
 
+/* Big buffers (frames, workspaces) go to the boards' 16 MiB PSRAM; on
+ * the host they are ordinary static arrays. */
+#if defined(__arm__) && !defined(__linux__)
+#define BOARD_PSRAM __attribute__((section(".psram")))
+#else
+#define BOARD_PSRAM
+#endif
+
 /* A name for the target in reports ("cortex-m7", "host"). */
 const char *board_name(void);
 

@@ -17,8 +17,8 @@
 int camera_grab(uint8_t *gray, int width, int height); /* 0: a new frame */
 
 static uint8_t frame[W * H];
-/* Detector and solver workspace; .psram is the boards' external RAM. */
-static unsigned char arena[3u << 20] __attribute__((section(".psram")));
+/* Detector and solver workspace, in the boards' external RAM. */
+static unsigned char arena[3u << 20] BOARD_PSRAM;
 static double pts[VIEWS][4][2 * PTS];
 static rectcal_result_t res;
 
