@@ -22,4 +22,14 @@ fi
 # on the same build directory; build/san holds the SANITIZE=1 build.
 san=""
 case "$BUILD" in */san) san="SANITIZE=1" ;; esac
-MAKEFLAGS= MFLAGS= ${MAKE:-make} --no-print-directory -j2 BUILD="$BUILD" $san cross-check
+log="$BUILD/firmware-make.log"
+mkdir -p "$BUILD"
+MAKEFLAGS= MFLAGS= ${MAKE:-make} --no-print-directory -j2 BUILD="$BUILD" $san cross-check > "$log" 2>&1
+rc=$?
+cat "$log"
+if [ $rc -ne 0 ] && grep -q 'error:' "$log"; then
+    echo "firmware: lib/ must compile warning-free for Cortex-M (-Werror), see above."
+    grep -q 'type-limits' "$log" && echo "firmware: arm-none-eabi makes enums one byte (AAPCS" \
+        "short enums), so 'e >= 0' is always true and warns: test '(unsigned)e < COUNT' instead."
+fi
+exit $rc

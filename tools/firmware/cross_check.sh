@@ -210,6 +210,24 @@ check_qemu() {
         say "$t on $b: ${secs}s, $nchk checks passed on target; $ncmp values compared with the host, $nsame bit-identical, $(grep -c '^compare .* FAIL' "$cmp") outside tolerance"
         grep '^skip ' "$out" | sed "s/^/$t: /" | tee -a "$REPORT"
         ran="$ran $t"
+        # The example firmware, once it links: three synthetic frames in,
+        # a calibration out ("ok" on the console, exit 0).
+        ex="$BUILD/$t/example.elf"
+        if [ -f "$ex" ]; then
+            exout="$BUILD/$t/example.out"
+            rm -f "$exout"
+            timeout "$QEMU_TIMEOUT" "$QEMU_ARM" -M "$b" -display none -serial null -monitor none \
+                -chardev file,id=semi,path="$exout" \
+                -semihosting-config enable=on,target=native,chardev=semi -kernel "$ex" < /dev/null
+            rc=$?
+            if [ $rc -eq 0 ] && grep -qx ok "$exout"; then
+                say "$t: example firmware calibrated from three frames (exit 0, \"ok\")"
+            else
+                fail "$t: example firmware exit $rc, console: $(cat "$exout" 2>/dev/null)"
+            fi
+        else
+            say "$t: example firmware not linked yet (the detector or the solver is missing)"
+        fi
     done
 }
 

@@ -12,14 +12,14 @@
 #define W 640
 #define H 480
 #define VIEWS 3
-#define PTS 100 /* edge points per side */
+#define PTS RECTCAL_DETECT_MAX_POINTS_PER_SIDE /* the most the detector gives */
 
 int camera_grab(uint8_t *gray, int width, int height); /* 0: a new frame */
 
 static uint8_t frame[W * H];
 /* Detector and solver workspace, in the boards' external RAM. */
 static unsigned char arena[3u << 20] BOARD_PSRAM;
-static double pts[VIEWS][4][2 * PTS];
+static double pts[VIEWS][4][2 * PTS] BOARD_PSRAM;
 static rectcal_result_t res;
 
 int main(void)
@@ -39,7 +39,6 @@ int main(void)
     cal = rectcal_calib_init(arena + dn, cn, VIEWS, PTS);
     if (!det || !cal)
         return 1;
-    dp.points_per_side = PTS; /* so every side fits pts[][] */
     while (n < VIEWS && camera_grab(frame, W, H) == 0) {
         rectcal_detection_t d;
         if (rectcal_detect(det, &d, &img, &dp) != RECTCAL_OK)
