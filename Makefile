@@ -54,6 +54,14 @@ GSL_LIBS := $(shell $(PKG_CONFIG) --libs gsl 2>/dev/null || echo -lgsl -lgslcbla
 OPENCV_CFLAGS := $(shell $(PKG_CONFIG) --cflags opencv4 2>/dev/null)
 OPENCV_LIBS := $(shell $(PKG_CONFIG) --libs opencv4 2>/dev/null)
 YAML_LIBS := $(shell $(PKG_CONFIG) --libs yaml-0.1 2>/dev/null || echo -lyaml)
+# libcamera is optional: its C++ shim (daemon/libcamera_shim.cpp) is built
+# when pkg-config finds it, and linked only into programs that use it.
+LIBCAMERA_CFLAGS := $(shell $(PKG_CONFIG) --cflags libcamera 2>/dev/null)
+LIBCAMERA_LIBS := $(shell $(PKG_CONFIG) --libs libcamera 2>/dev/null)
+ifneq ($(LIBCAMERA_LIBS),)
+LIBCAMERA_OBJ := $(BUILD)/obj/daemon/libcamera_shim.o
+LIBCAMERA_LINK := -Wl,--push-state,--as-needed $(LIBCAMERA_LIBS) -lstdc++ -Wl,--pop-state
+endif
 
 # ---- sources --------------------------------------------------------------
 LIB_SRC := $(sort $(wildcard lib/*.c))
@@ -68,7 +76,7 @@ BENCH_SRC := $(sort $(wildcard tools/bench/bench_*.c))
 LIB_OBJ := $(LIB_SRC:%.c=$(BUILD)/obj/%.o)
 COMMON_OBJ := $(COMMON_SRC:%.c=$(BUILD)/obj/%.o)
 TOOL_OBJ := $(TOOL_SRC:%.c=$(BUILD)/obj/%.o)
-DAEMON_OBJ := $(DAEMON_SRC:%.c=$(BUILD)/obj/%.o)
+DAEMON_OBJ := $(DAEMON_SRC:%.c=$(BUILD)/obj/%.o) $(LIBCAMERA_OBJ)
 # Everything of the daemon but main() also goes into an archive the unit
 # tests link, so they can test its modules (config, session, capture...).
 DAEMON_LIB_OBJ := $(filter-out $(BUILD)/obj/daemon/main.o,$(DAEMON_OBJ))
@@ -86,7 +94,7 @@ DAEMON_BIN := $(BUILD)/rectcald
 PC_FILE := $(BUILD)/rectcal.pc
 
 HOST_LIBS := $(COMMON_LIB) $(STATIC_LIB) $(PNG_LIBS) $(JPEG_LIBS) -lm
-TEST_LIBS := $(DAEMON_LIB) $(HOST_LIBS) $(CMOCKA_LIBS) $(GSL_LIBS) $(YAML_LIBS)
+TEST_LIBS := $(DAEMON_LIB) $(HOST_LIBS) $(CMOCKA_LIBS) $(GSL_LIBS) $(YAML_LIBS) $(LIBCAMERA_LINK)
 
 ALL := $(STATIC_LIB) $(SHARED_LIB) $(PC_FILE)
 ifneq ($(TOOL_SRC),)
@@ -111,6 +119,16 @@ $(BUILD)/obj/%.o: %.c
 $(BUILD)/obj/%.o: %.cpp
 	@mkdir -p $(@D)
 	$(CXX) $(HOST_CPPFLAGS) $(OPENCV_CFLAGS) $(CPPFLAGS) $(CXXWARN) $(SANFLAGS) $(CXXFLAGS) $(DEPFLAGS) -c $< -o $@
+
+$(BUILD)/obj/daemon/libcamera_shim.o: daemon/libcamera_shim.cpp
+	@mkdir -p $(@D)
+	$(CXX) $(HOST_CPPFLAGS) -DRECTCAL_HAVE_LIBCAMERA $(LIBCAMERA_CFLAGS) $(CPPFLAGS) $(CXXWARN) \
+	  $(SANFLAGS) $(CXXFLAGS) $(DEPFLAGS) -c $< -o $@
+
+# The C adapter over the shim knows whether the shim is there.
+ifneq ($(LIBCAMERA_OBJ),)
+$(BUILD)/obj/daemon/libcamera.o: HOST_CPPFLAGS += -DRECTCAL_HAVE_LIBCAMERA
+endif
 
 # ---- the library -----------------------------------------------------------
 $(STATIC_LIB): $(LIB_OBJ)
@@ -144,7 +162,7 @@ $(TOOL_BIN): $(TOOL_OBJ) $(COMMON_LIB) $(STATIC_LIB)
 	$(CC) $(SANFLAGS) $(LDFLAGS) -o $@ $(TOOL_OBJ) $(HOST_LIBS)
 
 $(DAEMON_BIN): $(DAEMON_OBJ) $(COMMON_LIB) $(STATIC_LIB)
-	$(CC) $(SANFLAGS) $(LDFLAGS) -o $@ $(DAEMON_OBJ) $(HOST_LIBS)
+	$(CC) $(SANFLAGS) $(LDFLAGS) -o $@ $(DAEMON_OBJ) $(HOST_LIBS) $(LIBCAMERA_LINK)
 
 # ---- tests -----------------------------------------------------------------
 $(BUILD)/tests/%: tests/unit/%.c $(DAEMON_LIB) $(COMMON_LIB) $(STATIC_LIB)
@@ -179,7 +197,7 @@ $(FAKECAM_SO): $(FAKECAM_SRC) tests/fakecam/fakedev.h daemon/capture.h tools/com
 $(CAPSTREAM): tests/fakecam/capstream.c $(DAEMON_LIB) $(COMMON_LIB) $(STATIC_LIB)
 	@mkdir -p $(@D)
 	$(CC) $(HOST_CPPFLAGS) $(CPPFLAGS) $(HOST_CFLAGS) $(CFLAGS) $(DEPFLAGS) $(LDFLAGS) \
-	  -o $@ $< $(DAEMON_LIB) $(HOST_LIBS)
+	  -o $@ $< $(DAEMON_LIB) $(HOST_LIBS) $(LIBCAMERA_LINK)
 
 tests: all $(TEST_BIN) $(CVTEST_BIN) $(FAKECAM_SO) $(CAPSTREAM)
 
@@ -199,7 +217,7 @@ check-slow:
 $(BUILD)/bench_%: tools/bench/bench_%.c $(DAEMON_LIB) $(COMMON_LIB) $(STATIC_LIB)
 	@mkdir -p $(@D)
 	$(CC) $(HOST_CPPFLAGS) $(CPPFLAGS) $(HOST_CFLAGS) $(CFLAGS) $(DEPFLAGS) $(LDFLAGS) \
-	  -o $@ $< $(DAEMON_LIB) $(HOST_LIBS)
+	  -o $@ $< $(DAEMON_LIB) $(HOST_LIBS) $(LIBCAMERA_LINK)
 
 bench: all $(BENCH_BIN)
 	@for b in $(BENCH_BIN); do echo "== $$b"; $$b || exit 1; done

@@ -9,8 +9,9 @@
  *
  * Contract of every entry: 0 or a negative errno, as in capture.h; never
  * throws (the shim catches everything at the ABI), never prints (libcamera's
- * own log goes where LIBCAMERA_LOG_FILE / LIBCAMERA_LOG_LEVELS say; the
- * shim lowers it to warnings unless LIBCAMERA_LOG_LEVELS is set).
+ * own log goes where LIBCAMERA_LOG_FILE / LIBCAMERA_LOG_LEVELS say; unless
+ * LIBCAMERA_LOG_LEVELS is set, the shim sets it to errors only before the
+ * camera manager is first made).
  * "No camera" is a normal outcome: open says -ENODEV and why.
  * Threads: libcamera completes requests on its own thread; the shim hands
  * them over through a queue and an eventfd, so every entry here is called
