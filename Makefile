@@ -54,6 +54,14 @@ GSL_LIBS := $(shell $(PKG_CONFIG) --libs gsl 2>/dev/null || echo -lgsl -lgslcbla
 OPENCV_CFLAGS := $(shell $(PKG_CONFIG) --cflags opencv4 2>/dev/null)
 OPENCV_LIBS := $(shell $(PKG_CONFIG) --libs opencv4 2>/dev/null)
 YAML_LIBS := $(shell $(PKG_CONFIG) --libs yaml-0.1 2>/dev/null || echo -lyaml)
+# libcamera is optional: its C++ shim (daemon/libcamera_shim.cpp) is built
+# when pkg-config finds it, and linked only into programs that use it.
+LIBCAMERA_CFLAGS := $(shell $(PKG_CONFIG) --cflags libcamera 2>/dev/null)
+LIBCAMERA_LIBS := $(shell $(PKG_CONFIG) --libs libcamera 2>/dev/null)
+ifneq ($(LIBCAMERA_LIBS),)
+LIBCAMERA_OBJ := $(BUILD)/obj/daemon/libcamera_shim.o
+LIBCAMERA_LINK := -Wl,--push-state,--as-needed $(LIBCAMERA_LIBS) -lstdc++ -Wl,--pop-state
+endif
 
 # ---- sources --------------------------------------------------------------
 LIB_SRC := $(sort $(wildcard lib/*.c))
@@ -68,7 +76,7 @@ BENCH_SRC := $(sort $(wildcard tools/bench/bench_*.c))
 LIB_OBJ := $(LIB_SRC:%.c=$(BUILD)/obj/%.o)
 COMMON_OBJ := $(COMMON_SRC:%.c=$(BUILD)/obj/%.o)
 TOOL_OBJ := $(TOOL_SRC:%.c=$(BUILD)/obj/%.o)
-DAEMON_OBJ := $(DAEMON_SRC:%.c=$(BUILD)/obj/%.o)
+DAEMON_OBJ := $(DAEMON_SRC:%.c=$(BUILD)/obj/%.o) $(LIBCAMERA_OBJ)
 # Everything of the daemon but main() also goes into an archive the unit
 # tests link, so they can test its modules (config, session, capture...).
 DAEMON_LIB_OBJ := $(filter-out $(BUILD)/obj/daemon/main.o,$(DAEMON_OBJ))
@@ -86,7 +94,7 @@ DAEMON_BIN := $(BUILD)/rectcald
 PC_FILE := $(BUILD)/rectcal.pc
 
 HOST_LIBS := $(COMMON_LIB) $(STATIC_LIB) $(PNG_LIBS) $(JPEG_LIBS) -lm
-TEST_LIBS := $(DAEMON_LIB) $(HOST_LIBS) $(CMOCKA_LIBS) $(GSL_LIBS) $(YAML_LIBS)
+TEST_LIBS := $(DAEMON_LIB) $(HOST_LIBS) $(CMOCKA_LIBS) $(GSL_LIBS) $(YAML_LIBS) $(LIBCAMERA_LINK)
 
 ALL := $(STATIC_LIB) $(SHARED_LIB) $(PC_FILE)
 ifneq ($(TOOL_SRC),)
@@ -111,6 +119,16 @@ $(BUILD)/obj/%.o: %.c
 $(BUILD)/obj/%.o: %.cpp
 	@mkdir -p $(@D)
 	$(CXX) $(HOST_CPPFLAGS) $(OPENCV_CFLAGS) $(CPPFLAGS) $(CXXWARN) $(SANFLAGS) $(CXXFLAGS) $(DEPFLAGS) -c $< -o $@
+
+$(BUILD)/obj/daemon/libcamera_shim.o: daemon/libcamera_shim.cpp
+	@mkdir -p $(@D)
+	$(CXX) $(HOST_CPPFLAGS) -DRECTCAL_HAVE_LIBCAMERA $(LIBCAMERA_CFLAGS) $(CPPFLAGS) $(CXXWARN) \
+	  $(SANFLAGS) $(CXXFLAGS) $(DEPFLAGS) -c $< -o $@
+
+# The C adapter over the shim knows whether the shim is there.
+ifneq ($(LIBCAMERA_OBJ),)
+$(BUILD)/obj/daemon/libcamera.o: HOST_CPPFLAGS += -DRECTCAL_HAVE_LIBCAMERA
+endif
 
 # ---- the library -----------------------------------------------------------
 $(STATIC_LIB): $(LIB_OBJ)
@@ -144,7 +162,7 @@ $(TOOL_BIN): $(TOOL_OBJ) $(COMMON_LIB) $(STATIC_LIB)
 	$(CC) $(SANFLAGS) $(LDFLAGS) -o $@ $(TOOL_OBJ) $(HOST_LIBS)
 
 $(DAEMON_BIN): $(DAEMON_OBJ) $(COMMON_LIB) $(STATIC_LIB)
-	$(CC) $(SANFLAGS) $(LDFLAGS) -o $@ $(DAEMON_OBJ) $(HOST_LIBS)
+	$(CC) $(SANFLAGS) $(LDFLAGS) -o $@ $(DAEMON_OBJ) $(HOST_LIBS) $(LIBCAMERA_LINK)
 
 # ---- tests -----------------------------------------------------------------
 $(BUILD)/tests/%: tests/unit/%.c $(DAEMON_LIB) $(COMMON_LIB) $(STATIC_LIB)
@@ -179,7 +197,7 @@ $(FAKECAM_SO): $(FAKECAM_SRC) tests/fakecam/fakedev.h daemon/capture.h tools/com
 $(CAPSTREAM): tests/fakecam/capstream.c $(DAEMON_LIB) $(COMMON_LIB) $(STATIC_LIB)
 	@mkdir -p $(@D)
 	$(CC) $(HOST_CPPFLAGS) $(CPPFLAGS) $(HOST_CFLAGS) $(CFLAGS) $(DEPFLAGS) $(LDFLAGS) \
-	  -o $@ $< $(DAEMON_LIB) $(HOST_LIBS)
+	  -o $@ $< $(DAEMON_LIB) $(HOST_LIBS) $(LIBCAMERA_LINK)
 
 tests: all $(TEST_BIN) $(CVTEST_BIN) $(FAKECAM_SO) $(CAPSTREAM)
 
@@ -199,7 +217,7 @@ check-slow:
 $(BUILD)/bench_%: tools/bench/bench_%.c $(DAEMON_LIB) $(COMMON_LIB) $(STATIC_LIB)
 	@mkdir -p $(@D)
 	$(CC) $(HOST_CPPFLAGS) $(CPPFLAGS) $(HOST_CFLAGS) $(CFLAGS) $(DEPFLAGS) $(LDFLAGS) \
-	  -o $@ $< $(DAEMON_LIB) $(HOST_LIBS)
+	  -o $@ $< $(DAEMON_LIB) $(HOST_LIBS) $(LIBCAMERA_LINK)
 
 bench: all $(BENCH_BIN)
 	@for b in $(BENCH_BIN); do echo "== $$b"; $$b || exit 1; done
@@ -248,8 +266,10 @@ CROSS_ARM := cortex-m7 cortex-m4
 CROSS_TARGETS := $(CROSS_ARM) $(if $(shell command -v $(CROSS_CC_RV64) 2>/dev/null),riscv64)
 
 FW_DIR := $(BUILD)/firmware
-FW_TEST_SRC := tests/firmware/fw_test.c tools/common/scene.c
-FW_CPPFLAGS := -Iinclude -Itools/common -Itools/firmware -I$(FW_DIR)
+FW_TEST_SRC := tests/firmware/fw_test.c tests/firmware/fw_synth.c tools/common/scene.c
+# The example's camera under qemu: synthetic frames.
+FW_CAMERA_SRC := tests/firmware/synth_camera.c tests/firmware/fw_synth.c tools/common/scene.c
+FW_CPPFLAGS := -Iinclude -Itools/common -Itools/firmware -Itests/firmware -I$(FW_DIR)
 FW_CFLAGS := $(WARN) -Werror -O2 -g -ffp-contract=off
 
 define CROSS_template
@@ -268,7 +288,7 @@ endef
 # startup files and no _sbrk (a malloc anywhere fails to link).
 define FW_template
 $(BUILD)/$(1)/fw_test.elf: $(FW_TEST_SRC) tools/firmware/board_mps2.c $(BUILD)/$(1)/librectcal.a \
-  $(FW_DIR)/fw_have.h $(wildcard tools/firmware/*.ld tools/firmware/*.h)
+  $(FW_DIR)/fw_have.h $(wildcard tools/firmware/*.ld tools/firmware/*.h tests/firmware/*.h)
 	$$(CROSS_CC_$(1)) $$(CROSS_ARCH_$(1)) $$(FW_CPPFLAGS) -DBOARD_NAME='"$(1)"' $$(FW_CFLAGS) \
 	  -ffunction-sections -fdata-sections -nostartfiles -Wl,--gc-sections \
 	  -Ltools/firmware -T $$(FW_BOARD_$(1)).ld -Wl,-Map,$$@.map -o $$@ \
@@ -279,15 +299,16 @@ $(BUILD)/$(1)/example.o: tools/firmware/example_main.c $(wildcard include/rectca
 	$$(CROSS_CC_$(1)) $$(CROSS_ARCH_$(1)) $$(FW_CPPFLAGS) $$(FW_CFLAGS) -ffunction-sections \
 	  -fdata-sections -c $$< -o $$@
 
-# Links once the detector and the solver are in librectcal (fw_have.h).
-$(BUILD)/$(1)/example.elf: $(BUILD)/$(1)/example.o tools/firmware/board_mps2.c \
+# Links once the detector and the solver are in librectcal (fw_have.h),
+# with the synthetic camera for qemu.
+$(BUILD)/$(1)/example.elf: $(BUILD)/$(1)/example.o tools/firmware/board_mps2.c $(FW_CAMERA_SRC) \
   $(BUILD)/$(1)/librectcal.a $(FW_DIR)/fw_have.h
 	@if grep -q 'FW_HAVE_EXAMPLE 1' $(FW_DIR)/fw_have.h; then \
 	  echo "$$(CROSS_CC_$(1)) ... -o $$@"; \
 	  $$(CROSS_CC_$(1)) $$(CROSS_ARCH_$(1)) $$(FW_CPPFLAGS) -DBOARD_NAME='"$(1)"' $$(FW_CFLAGS) \
 	    -nostartfiles -Wl,--gc-sections -Ltools/firmware -T $$(FW_BOARD_$(1)).ld -o $$@ \
-	    $(BUILD)/$(1)/example.o tools/firmware/board_mps2.c $(BUILD)/$(1)/librectcal.a \
-	    -lm -lc -lgcc; \
+	    $(BUILD)/$(1)/example.o tools/firmware/board_mps2.c $(FW_CAMERA_SRC) \
+	    $(BUILD)/$(1)/librectcal.a -lm -lc -lgcc; \
 	else echo "example: $$@ not linked yet: $$$$(grep FW_MISSING $(FW_DIR)/fw_have.h)"; fi
 endef
 
@@ -300,7 +321,8 @@ $(FW_DIR)/fw_have.h: $(BUILD)/cortex-m7/librectcal.a tools/firmware/fw_have.sh
 	sh tools/firmware/fw_have.sh $(CROSS_PREFIX_ARM)nm $< > $@.tmp && mv $@.tmp $@
 
 # The same test natively, to compare the targets' results with.
-$(FW_DIR)/fw_test_host: $(FW_TEST_SRC) tools/firmware/board_host.c $(STATIC_LIB) $(FW_DIR)/fw_have.h
+$(FW_DIR)/fw_test_host: $(FW_TEST_SRC) tools/firmware/board_host.c $(STATIC_LIB) $(FW_DIR)/fw_have.h \
+  $(wildcard tools/firmware/*.h tests/firmware/*.h)
 	$(CC) $(FW_CPPFLAGS) $(CPPFLAGS) -D_POSIX_C_SOURCE=200809L $(FW_CFLAGS) $(SANFLAGS) $(LDFLAGS) \
 	  -o $@ $(FW_TEST_SRC) tools/firmware/board_host.c $(STATIC_LIB) -lm
 

@@ -1,0 +1,32 @@
+#!/bin/sh
+# demo.sh BUILD: `make demo`. Calibrates from a bundled real observation set
+# (three photos by a Sony DSC-HX5V of a chessboard printed on a letter sheet,
+# tests/data/boofcv-sony-hx5v-chess, views frame11..13) and
+# prints the calibration readably (rectcal's stderr summary), the JSON
+# answer, and the reference calibration to compare with. Writes
+# out/boofcv.{yaml,ros.yaml,json}. Needs only the build (no jq).
+set -eu
+BUILD=${1:-build}
+set_dir=tests/data/boofcv-sony-hx5v-chess
+obs=$set_dir/boofcv-sony-hx5v-chess-3.obs
+mkdir -p out
+
+echo "== rectcal solve $obs -o out/boofcv"
+echo "   (3 photos of a printed chessboard; the rectangle through its extreme inner"
+echo "    corners is the target: only the points along its four sides are used)"
+rc=0
+"$BUILD/rectcal" solve "$obs" -o out/boofcv > out/boofcv.answer.json || rc=$?
+echo
+echo "== the JSON answer (stdout)"
+cat out/boofcv.answer.json
+echo
+# The reference: OpenCV calibrateCameraExtended on every corner of all 13
+# images, k1 k2 model with fx = fy ("k1k2_fx_eq_fy" in reference_calibration.json).
+awk -F'[:,]' '
+    /"k1k2_fx_eq_fy": \{/ { on = 1 }
+    on && /"(fx|fy|cx|cy)":/ { gsub(/[ "]/, "", $1); v[$1] = $2 + 0; n++ }
+    on && n == 4 { printf "== reference (OpenCV on all corners of 13 images, fx = fy): f %.2f  cx %.2f  cy %.2f\n", v["fx"], v["cx"], v["cy"]; exit }
+' "$set_dir/reference_calibration.json"
+echo "   the self-calibration above uses only the rectangle's sides in 3 of those images"
+[ "$rc" = 0 ] || { echo "demo: rectcal solve exited $rc" >&2; exit "$rc"; }
+ls -l out/boofcv.yaml out/boofcv.ros.yaml out/boofcv.json
