@@ -12,16 +12,33 @@
  *   3. the linear solve (lsolve.h) from those vertices gives cam_t.
  * Round 0 is step 3 with k = 0 on the raw points.
  *
- * The straightness cost of step 1 is evaluated without touching the
- * points: with cam fixed, a corrected point is p(k) = c + s(k) delta,
- * s(k) = 1 + k1 rho + k2 rho^2, delta = p_d - c, rho = |delta|^2 in
- * normalised units; so in a frame (o, t, n) fitted at the previous k_ref,
+ * The straightness cost (our reading of METHOD.md §7, see below) measures
+ * each point's residual from its side's line in the *distorted* image:
+ * a corrected-image residual b along the line's normal n becomes b / |J^T n|,
+ * J the correction's Jacobian at the point (the smallest distorted-image
+ * displacement that puts the corrected point on the line). Summing the
+ * plain corrected-image b^2, as METHOD.md words it, lets k shrink the
+ * noise with the image: E[sum b^2] carries sum s_i(k)^2 sigma^2, so the
+ * minimum drifts with the noise power (on the paper's scene at +-3 px
+ * uniform noise k1 came out 0.116 instead of 0.25, and the errors grew
+ * with the square of the noise); in the distorted image the noise term is
+ * N sigma^2 whatever k, and the errors grow linearly (tests/slow).
+ *
+ * The cost of step 1 is evaluated without touching the points: with cam
+ * fixed, a corrected point is p(k) = c + s(k) delta, s(k) = 1 + k1 rho +
+ * k2 rho^2, delta = p_d - c, rho = |delta|^2 in normalised units; in a
+ * frame (o, t, n) fitted at the previous k_ref,
  *   a_i(k) = t . (p_i(k_ref) - o) + dk1 rho delta.t + dk2 rho^2 delta.t,
- * likewise b_i along n, with dk = k - k_ref. Every second moment of a side
- * is then a quadratic form in (1, dk1, dk2) whose 3x3 coefficients are
- * summed once per round; one cost evaluation is O(sides), not O(points).
- * Expanding about k_ref (not about k = 0) and in the side's own frame
- * keeps the sums of the small normal offsets free of cancellation.
+ * likewise b_i along n, with dk = k - k_ref: linear in kappa = (1, dk1, dk2).
+ * The weight 1 / |J^T n|^2 is taken to first order in dk,
+ *   w_i(k) = w_i0 (1 - 2 w_i0 j_0 . (dk1 j_1 + dk2 j_2)),
+ * J^T n = j_0 + dk1 j_1 + dk2 j_2 (n held at the frame's), which makes the
+ * cost's gradient exact at dk = 0: the alternation's fixed point k = k_ref
+ * is the minimum of the weighted cost itself. Every weighted moment of a
+ * side is then a cubic form in kappa whose 3x3x3 coefficients are summed
+ * once per round; one evaluation is O(sides), not O(points). Expanding
+ * about k_ref and in the side's own frame keeps the sums of the small
+ * normal offsets free of cancellation.
  */
 #include <math.h>
 #include <stdint.h>
@@ -52,8 +69,12 @@
 typedef struct {
     double o[2], t[2], nrm[2]; /* frame of the side's line at k_ref */
     double n;                  /* points */
-    double sa[3], sb[3];       /* sums of a_p, b_p */
-    double saa[3][3], sab[3][3], sbb[3][3];
+    /* Sums over the side's points of the products of the coefficient
+     * vectors (over kappa = (1, dk1, dk2)) of the weight w, and of the
+     * coordinates a (along the line) and b (along its normal). */
+    double w[3];
+    double wa[3][3], wb[3][3];
+    double waa[3][3][3], wab[3][3][3], wbb[3][3][3];
 } side_exp_t;
 
 typedef struct {
@@ -275,51 +296,96 @@ static rectcal_status_t estimate_vertices(rectcal_calib_t *c, const rectcal_came
     return RECTCAL_OK;
 }
 
+/* The distorted-image weight of a point: 1 / |J^T n|^2, J the correction's
+ * Jacobian at the point, n a line normal (see the file comment):
+ *   J^T n = s n + 2 s' (W delta)(delta . n),  W = diag(1/fx^2, 1/fy^2),
+ * s = 1 + k1 rho + k2 rho^2, s' = k1 + 2 k2 rho. */
+static double point_weight(const rectcal_camera_t *cam, const rectcal_distortion_t *dist,
+                           const double n[2], double ud, double vd)
+{
+    double k1 = dist->n > 0 ? dist->k[0] : 0.0, k2 = dist->n > 1 ? dist->k[1] : 0.0;
+    double du = ud - cam->u0, dv = vd - cam->v0;
+    double wu = du / (cam->fx * cam->fx), wv = dv / (cam->fy * cam->fy);
+    double rho = du * wu + dv * wv, sc = 1.0 + rho * (k1 + rho * k2), sp = k1 + 2.0 * k2 * rho;
+    double dn = du * n[0] + dv * n[1];
+    double ju = sc * n[0] + 2.0 * sp * wu * dn, jv = sc * n[1] + 2.0 * sp * wv * dn;
+    double q = ju * ju + jv * jv;
+    return q > 0.0 ? 1.0 / q : 0.0;
+}
+
 /*
- * Residuals with (cam, dist): one line per whole side in the corrected
- * image. Returns the mean squared orthogonal residual there (px^2);
- * *rms_px gets the rms over all points of the same residuals carried back
- * to the distorted image, and c->view_rms each view's: a corrected-image
- * residual b along the line's normal n is |b| / |J^T n| in the distorted
- * image, J the Jacobian of the correction at the point (the smallest
- * distorted displacement that moves the corrected point onto the line).
+ * One side's line in the corrected image, weighted for distorted-image
+ * residuals: the plain fit gives the normal for the weights, then the
+ * weighted total-least-squares line (weighted centroid, smallest
+ * eigenvector of the weighted scatter). Returns the weighted sum of
+ * squared residuals (px^2 in the distorted image); HUGE_VAL if degenerate.
+ */
+static double fit_side_weighted(rectcal_line_fit_t *fit, const double *pts, int n,
+                                const rectcal_camera_t *cam, const rectcal_distortion_t *dist)
+{
+    rectcal_line_fit_t plain;
+    double sw = 0.0, su = 0.0, sv = 0.0, cu, cv, suu = 0.0, suv = 0.0, svv = 0.0, ss = 0.0, u, v;
+    int j;
+    if (fit_range(&plain, pts, 0, n, cam, dist) != RECTCAL_OK)
+        return HUGE_VAL;
+    for (j = 0; j < n; j++) {
+        double w = point_weight(cam, dist, plain.line, pts[2 * j], pts[2 * j + 1]);
+        rectcal_correct(&u, &v, cam, dist, pts[2 * j], pts[2 * j + 1]);
+        sw += w;
+        su += w * u;
+        sv += w * v;
+    }
+    if (!(sw > 0.0))
+        return HUGE_VAL;
+    cu = su / sw;
+    cv = sv / sw;
+    for (j = 0; j < n; j++) {
+        double w = point_weight(cam, dist, plain.line, pts[2 * j], pts[2 * j + 1]);
+        rectcal_correct(&u, &v, cam, dist, pts[2 * j], pts[2 * j + 1]);
+        suu += w * (u - cu) * (u - cu);
+        suv += w * (u - cu) * (v - cv);
+        svv += w * (v - cv) * (v - cv);
+    }
+    if (rectcal_geom_fit_moments(fit, n, cu, cv, suu, suv, svv) != RECTCAL_OK)
+        return HUGE_VAL;
+    for (j = 0; j < n; j++) {
+        double w = point_weight(cam, dist, plain.line, pts[2 * j], pts[2 * j + 1]), b;
+        rectcal_correct(&u, &v, cam, dist, pts[2 * j], pts[2 * j + 1]);
+        b = fit->line[0] * (u - cu) + fit->line[1] * (v - cv);
+        ss += w * b * b;
+    }
+    fit->ss_res = ss;
+    return ss;
+}
+
+/*
+ * Residuals with (cam, dist), in the distorted image (see the file
+ * comment): the mean squared residual over all points (px^2, the cost
+ * Nelder-Mead minimises), with *rms_px its square root, and c->view_rms
+ * each view's rms.
  */
 static double residuals(rectcal_calib_t *c, double *rms_px, const rectcal_camera_t *cam,
                         const rectcal_distortion_t *dist)
 {
-    double total = 0.0, total_d = 0.0;
-    double k1 = dist->n > 0 ? dist->k[0] : 0.0, k2 = dist->n > 1 ? dist->k[1] : 0.0;
-    int i, s, j;
+    double total = 0.0;
+    int i, s;
     for (i = 0; i < c->n_views; i++) {
         const rectcal_view_t *vw = &c->views[i];
-        double view_d = 0.0, count = 0.0;
+        double view = 0.0, count = 0.0;
         for (s = 0; s < 4; s++) {
             rectcal_line_fit_t fit;
-            if (fit_range(&fit, vw->pts[s], 0, vw->n[s], cam, dist) != RECTCAL_OK)
+            double ss = fit_side_weighted(&fit, vw->pts[s], vw->n[s], cam, dist);
+            if (!isfinite(ss)) {
+                *rms_px = HUGE_VAL;
                 return HUGE_VAL;
-            total += fit.ss_res;
-            for (j = 0; j < vw->n[s]; j++) {
-                double ud = vw->pts[s][2 * j], vd = vw->pts[s][2 * j + 1], u, v, b;
-                double du = ud - cam->u0, dv = vd - cam->v0;
-                double wu = du / (cam->fx * cam->fx), wv = dv / (cam->fy * cam->fy);
-                double rho = du * wu + dv * wv;
-                double sc = 1.0 + rho * (k1 + rho * k2), sp = k1 + 2.0 * k2 * rho;
-                double dn = du * fit.line[0] + dv * fit.line[1], ju, jv, jn;
-                rectcal_correct(&u, &v, cam, dist, ud, vd);
-                b = rectcal_geom_line_dist(fit.line, u, v);
-                /* J^T n = s n + 2 s' (W delta)(delta . n), W = diag(1/fx^2, 1/fy^2) */
-                ju = sc * fit.line[0] + 2.0 * sp * wu * dn;
-                jv = sc * fit.line[1] + 2.0 * sp * wv * dn;
-                jn = hypot(ju, jv);
-                if (jn > 0.0)
-                    view_d += (b / jn) * (b / jn);
-                count += 1.0;
             }
+            view += ss;
+            count += vw->n[s];
         }
-        c->view_rms[i] = sqrt(view_d / count);
-        total_d += view_d;
+        c->view_rms[i] = sqrt(view / count);
+        total += view;
     }
-    *rms_px = sqrt(total_d / c->n_points);
+    *rms_px = sqrt(total / c->n_points);
     return total / c->n_points;
 }
 
@@ -329,7 +395,8 @@ static void build_expansion(rectcal_calib_t *c, const rectcal_camera_t *cam, con
                             int nk)
 {
     rectcal_distortion_t dref = dist_of(k_ref, nk);
-    int i, s, j, p, q;
+    double k1 = nk > 0 ? k_ref[0] : 0.0, k2 = nk > 1 ? k_ref[1] : 0.0;
+    int i, s, j, p, q, r;
     c->rho_max = 0.0;
     for (i = 0; i < c->n_views; i++)
         for (s = 0; s < 4; s++) {
@@ -351,9 +418,10 @@ static void build_expansion(rectcal_calib_t *c, const rectcal_camera_t *cam, con
             e->n = vw->n[s];
             for (j = 0; j < vw->n[s]; j++) {
                 double du = vw->pts[s][2 * j] - cam->u0, dv = vw->pts[s][2 * j + 1] - cam->v0;
-                double xn = du / cam->fx, yn = dv / cam->fy, rho = xn * xn + yn * yn, u, v;
-                double a[3], b[3], dt = du * e->t[0] + dv * e->t[1],
-                                   dn = du * e->nrm[0] + dv * e->nrm[1];
+                double wu = du / (cam->fx * cam->fx), wv = dv / (cam->fy * cam->fy);
+                double rho = du * wu + dv * wv, u, v, a[3], b[3], w[3], jn[3][2], w0, q0;
+                double dt = du * e->t[0] + dv * e->t[1], dn = du * e->nrm[0] + dv * e->nrm[1];
+                double sc = 1.0 + rho * (k1 + rho * k2), sp = k1 + 2.0 * k2 * rho;
                 if (rho > c->rho_max)
                     c->rho_max = rho;
                 rectcal_correct(&u, &v, cam, &dref, vw->pts[s][2 * j], vw->pts[s][2 * j + 1]);
@@ -363,13 +431,29 @@ static void build_expansion(rectcal_calib_t *c, const rectcal_camera_t *cam, con
                 b[1] = rho * dn;
                 a[2] = rho * rho * dt;
                 b[2] = rho * rho * dn;
+                /* J^T n = j_0 + dk1 j_1 + dk2 j_2 (point_weight's formula,
+                 * linear in k), and w to first order in dk. */
+                jn[0][0] = sc * e->nrm[0] + 2.0 * sp * wu * dn;
+                jn[0][1] = sc * e->nrm[1] + 2.0 * sp * wv * dn;
+                jn[1][0] = rho * e->nrm[0] + 2.0 * wu * dn;
+                jn[1][1] = rho * e->nrm[1] + 2.0 * wv * dn;
+                jn[2][0] = rho * rho * e->nrm[0] + 4.0 * rho * wu * dn;
+                jn[2][1] = rho * rho * e->nrm[1] + 4.0 * rho * wv * dn;
+                q0 = jn[0][0] * jn[0][0] + jn[0][1] * jn[0][1];
+                w0 = q0 > 0.0 ? 1.0 / q0 : 0.0;
+                w[0] = w0;
+                w[1] = -2.0 * w0 * w0 * (jn[0][0] * jn[1][0] + jn[0][1] * jn[1][1]);
+                w[2] = -2.0 * w0 * w0 * (jn[0][0] * jn[2][0] + jn[0][1] * jn[2][1]);
                 for (p = 0; p < 3; p++) {
-                    e->sa[p] += a[p];
-                    e->sb[p] += b[p];
+                    e->w[p] += w[p];
                     for (q = 0; q < 3; q++) {
-                        e->saa[p][q] += a[p] * a[q];
-                        e->sab[p][q] += a[p] * b[q];
-                        e->sbb[p][q] += b[p] * b[q];
+                        e->wa[p][q] += w[p] * a[q];
+                        e->wb[p][q] += w[p] * b[q];
+                        for (r = 0; r < 3; r++) {
+                            e->waa[p][q][r] += w[p] * a[q] * a[r];
+                            e->wab[p][q][r] += w[p] * a[q] * b[r];
+                            e->wbb[p][q][r] += w[p] * b[q] * b[r];
+                        }
                     }
                 }
             }
@@ -404,7 +488,7 @@ static double nm_cost(const double *x, void *vctx)
     const nm_ctx_t *m = vctx;
     const rectcal_calib_t *c = m->c;
     double k[RECTCAL_MAX_RADIAL] = {0.0}, w[3], total = 0.0;
-    int i, p, q;
+    int i, p, q, r;
     for (i = 0; i < m->nk; i++)
         k[i] = m->k_fixed[i];
     for (i = 0; i < m->nfree; i++)
@@ -416,24 +500,31 @@ static double nm_cost(const double *x, void *vctx)
     w[2] = m->nk > 1 ? k[1] - m->k_ref[1] : 0.0;
     for (i = 0; i < 4 * c->n_views; i++) {
         const side_exp_t *e = &c->exp[i];
-        double Sa = 0, Sb = 0, Saa = 0, Sab = 0, Sbb = 0, suu, suv, svv, big, det;
+        double M0 = 0, Ma = 0, Mb = 0, Maa = 0, Mab = 0, Mbb = 0, suu, suv, svv, big, det;
         if (!(e->n >= 2.0))
             continue;
         for (p = 0; p < 3; p++) {
-            Sa += w[p] * e->sa[p];
-            Sb += w[p] * e->sb[p];
+            M0 += w[p] * e->w[p];
             for (q = 0; q < 3; q++) {
-                Saa += w[p] * w[q] * e->saa[p][q];
-                Sab += w[p] * w[q] * e->sab[p][q];
-                Sbb += w[p] * w[q] * e->sbb[p][q];
+                double wpq = w[p] * w[q];
+                Ma += wpq * e->wa[p][q];
+                Mb += wpq * e->wb[p][q];
+                for (r = 0; r < 3; r++) {
+                    double wpqr = wpq * w[r];
+                    Maa += wpqr * e->waa[p][q][r];
+                    Mab += wpqr * e->wab[p][q][r];
+                    Mbb += wpqr * e->wbb[p][q][r];
+                }
             }
         }
-        suu = Saa - Sa * Sa / e->n;
-        suv = Sab - Sa * Sb / e->n;
-        svv = Sbb - Sb * Sb / e->n;
-        /* Smaller eigenvalue of the side's scatter = its sum of squared
-         * orthogonal residuals; det / big as in geom.c (suv, svv are small
-         * in the side's own frame, so det does not cancel). */
+        if (!(M0 > 0.0))
+            return HUGE_VAL; /* the first-order weights broke down: too far from k_ref */
+        suu = Maa - Ma * Ma / M0;
+        suv = Mab - Ma * Mb / M0;
+        svv = Mbb - Mb * Mb / M0;
+        /* Smaller eigenvalue of the side's weighted scatter = its weighted
+         * sum of squared orthogonal residuals; det / big as in geom.c
+         * (suv, svv are small in the side's own frame: no cancellation). */
         big = 0.5 * (suu + svv) + hypot(0.5 * (suu - svv), suv);
         det = suu * svv - suv * suv;
         if (big > 0.0 && det > 0.0)

@@ -62,8 +62,12 @@ typedef struct {
     double change; /* the eq. 55 measure against the previous round; 0 at round 0 */
     double cost;   /* straightness cost after the round (mean squared, px^2): the
                     * points corrected with this round's cam and dist, one
-                    * total-least-squares line per side, squared orthogonal
-                    * residuals averaged over all points of all views */
+                    * total-least-squares line per side, each point's residual
+                    * carried back to the distorted image (b / |J^T n|, see
+                    * rectcal_view_result_t.rms_px; the lines weighted to match),
+                    * squared and averaged over all points of all views. This is
+                    * what Nelder-Mead minimises (lib/calib.c says why not the
+                    * corrected-image residuals) */
     /* Added after the first release of this header: */
     int candidate;          /* which candidate this is (two-view ambiguity), 0.. */
     int nm_evals;           /* Nelder-Mead evaluations of this round's k; 0 at round 0 */
@@ -140,7 +144,9 @@ typedef struct {
                             * image: each side's line is fitted to the corrected
                             * points, and a residual b along the line's normal n
                             * is carried back as b / |J^T n|, J the correction's
-                            * Jacobian at the point */
+                            * Jacobian at the point (the smallest displacement in
+                            * the distorted image that puts the corrected point on
+                            * the line); the line fit is weighted by 1 / |J^T n|^2 */
     double vertices[4][2]; /* A..D as estimated (eqs. 53-54 with the final
                             * intrinsics and k), in the labelling used (B, C, D, A
                             * of the input when relabelled), distorted image, pixels */
