@@ -554,7 +554,7 @@ static void emit_result(const char *prefix, double tol_px, double tol_k, double 
  *    in k, and an ulp of difference in a libm result may move where it
  *    stops by that much each round, which the alternation carries into
  *    the intrinsics; 1e-9 in k and 1e-6 px leave three orders of margin.
- *  - refined: the default method (the paper's, then the joint
+ *  - default: the default method (the paper's, then the joint
  *    refinement), the same tolerances (while the library has no
  *    refinement, its default stops by eq. 55, and f is checked to 0.1 px).
  */
@@ -598,6 +598,18 @@ static void section_calib(void)
         check("calib.scene", 0, "scene_sample_view-failed");
         return;
     }
+    /* The inputs themselves: the scene uses sin/cos (scene_rotation) and
+     * Newton's inverse of the distortion, so its points may differ from
+     * the host's in the last bits; a few of them show by how much. */
+    {
+        int v, i;
+        for (v = 0; v < 2; v++)
+            for (i = 0; i < 4; i++) {
+                const double *q = views[v].pts[i] + 2 * (PAPER_POINTS / 2);
+                emit_rel(name2("calib.scene.view", v, "mid_u", i), q[0], 1e-12);
+                emit_rel(name2("calib.scene.view", v, "mid_v", i), q[1], 1e-12);
+            }
+    }
     p = rectcal_calib_params_default();
     p.method = RECTCAL_METHOD_PAPER;
     p.iterations = 15;
@@ -615,21 +627,21 @@ static void section_calib(void)
 
     p = rectcal_calib_params_default();
     p.aspect = mu;
-    st = calibrate("rectcal_calib_solve.refined(2x501)", views, 2, PAPER_POINTS, s.width,
+    st = calibrate("rectcal_calib_solve.default(2x501)", views, 2, PAPER_POINTS, s.width,
                    s.height, &p);
-    check("calib.refined.status", st == RECTCAL_OK, rectcal_status_name(st));
-    emit_int("calib.refined.method", (int64_t)result.method);
+    check("calib.default.status", st == RECTCAL_OK, rectcal_status_name(st));
+    emit_int("calib.default.method", (int64_t)result.method);
     if (result.method == RECTCAL_METHOD_REFINED) {
-        check_near("calib.refined.u0", result.cam.u0, s.cam.u0, 2e-3);
-        check_near("calib.refined.v0", result.cam.v0, s.cam.v0, 2e-3);
-        check_near("calib.refined.fx", result.cam.fx, s.cam.fx, 3e-4);
+        check_near("calib.default.u0", result.cam.u0, s.cam.u0, 2e-3);
+        check_near("calib.default.v0", result.cam.v0, s.cam.v0, 2e-3);
+        check_near("calib.default.fx", result.cam.fx, s.cam.fx, 3e-4);
     } else {
         /* No refinement in the library yet: the paper's method under its
          * stop rule (eq. 55), a few rounds: f within 0.1 px
          * (test_calib_paper.c). */
         check_near("calib.default.fx", result.cam.fx, s.cam.fx, 0.1);
     }
-    emit_result("calib.refined", 1e-6, 1e-9, 1e-9);
+    emit_result("calib.default", 1e-6, 1e-9, 1e-9);
 }
 
 #else

@@ -32,6 +32,10 @@ BUDGET=${CROSS_BUDGET:-tools/firmware/size-budget.txt}
 STEPS=" ${CROSS_CHECK_STEPS:-imports globals size stack qemu} "
 step() { case "$STEPS" in *" $1 "*) return 0 ;; esac; return 1; }
 GROWTH_PERCENT=10
+# The time estimate in the tables: an assumed cycles per instruction of a
+# Cortex-M7 on this code, and its clock (README "Linking into firmware").
+FW_CPI=${FW_CPI:-1.0}
+FW_MHZ=${FW_MHZ:-400}
 FW="$BUILD/firmware"
 mkdir -p "$FW"
 REPORT="$FW/report.txt"
@@ -271,16 +275,18 @@ write_tables() {
             echo " $(awk -v f="$f" '$1 == f { print $3 }' "$FW/stack-cortex-m4.txt") |"
         done
         echo ""
-        echo "Measured on qemu (instructions with -icount shift=0; stack high-water mark by painting, including callbacks and libm):"
+        echo "Measured on qemu (instructions with -icount shift=0; stack high-water mark by painting, including callbacks and libm);"
+        echo "the time is M7 instructions x $FW_CPI cycles per instruction at $FW_MHZ MHz (an assumption, see the README):"
         echo ""
-        echo "| run | M7 instructions | M4 instructions | M7 stack | M4 stack |"
-        echo "|---|---:|---:|---:|---:|"
+        echo "| run | M7 instructions | est. ms, $FW_MHZ MHz M7 | M4 instructions | M7 stack | M4 stack |"
+        echo "|---|---:|---:|---:|---:|---:|"
         for r in $(awk '$1 == "instructions" { print $2 }' "$BUILD/cortex-m7/fw_test.out" 2>/dev/null); do
             i7=$(awk -v r="$r" '$1 == "instructions" && $2 == r { print $3 }' "$BUILD/cortex-m7/fw_test.out")
             i4=$(awk -v r="$r" '$1 == "instructions" && $2 == r { print $3 }' "$BUILD/cortex-m4/fw_test.out" 2>/dev/null)
             s7=$(awk -v r="$r" '$1 == "stack" && $2 == r { print $3 }' "$BUILD/cortex-m7/fw_test.out")
             s4=$(awk -v r="$r" '$1 == "stack" && $2 == r { print $3 }' "$BUILD/cortex-m4/fw_test.out" 2>/dev/null)
-            echo "| $r | $i7 | $i4 | $s7 | $s4 |"
+            ms=$(awk -v i="$i7" -v c="$FW_CPI" -v f="$FW_MHZ" 'BEGIN { printf "%.3g", i * c / (f * 1000) }')
+            echo "| $r | $i7 | $ms | $i4 | $s7 | $s4 |"
         done
         echo ""
         echo "Workspace (bytes, 32-bit target, from the size queries):"
