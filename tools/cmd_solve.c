@@ -443,6 +443,9 @@ int cmd_solve(int argc, char **argv)
         }
     }
 
+    if (!o.quiet && res->method != o.p.method)
+        fprintf(stderr, "rectcal solve: note: method %s was asked for; the library ran %s\n",
+                result_json_method_name(o.p.method), result_json_method_name(res->method));
     result_json_message(message, sizeof(message), res, &info);
     if (!o.quiet || res->status != RECTCAL_OK)
         summary(res, &info, &o, message);

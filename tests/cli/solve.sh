@@ -210,4 +210,17 @@ run solve "$T/per/tilt-left.obs" "$T/copy.obs"
 expect_exit 4
 expect_json '.status == "identical_views" and (.message | test("^view (tilt-left|copy): "))'
 
+[ ! -e "$T/fr.json" ] || fail "stale file"
+run solve -o "$T/fr" "$T/fronto.obs"
+expect_exit 4
+[ ! -e "$T/fr.json" ] && [ ! -e "$T/fr.yaml" ] || fail "a failed solve wrote files"
+
+# ---- exit 2: more views than one call takes (RECTCAL_MAX_VIEWS = 32) --------------------
+for i in $(seq 1 11); do
+    sed "s/^view \(.*\)$/view \1-$i/" "$T/noisy3.obs" > "$T/many-$i.obs"
+done
+run solve "$T"/many-*.obs
+expect_exit 2
+expect_json '.status == "too_large" and .message == "33 views; rectcal takes at most 32 in one call"'
+
 echo "solve: $tests runs checked"
