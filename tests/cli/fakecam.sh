@@ -107,6 +107,24 @@ grep -q "^fakecam: /dev/video0 unplugged after frame 7, back in 200 ms$" "$T/unp
     fail "unplug: no log line for the second unplug"
 grep -q "^fakecam: /dev/video0 replugged$" "$T/unplug.err" || fail "unplug: no replug log line"
 
+# The same through a caller's own poll, ppoll and select on the device
+# descriptor (as the daemon's loop waits): select cannot see POLLERR, so
+# there the backend's DQBUF says ENODEV.
+for w in poll ppoll select; do
+    stream "unplug_$w" FAKECAM_UNPLUG_AFTER=4 FAKECAM_REPLUG_MS=100 -- --wait "$w" --frames 8
+    expect_rc 0
+    summary "good=8 flagged=0 bad=0 eagain=0 reopens=1"
+    [ "$(worst)" = 0 ] || fail "unplug_$w: frames differ from the set"
+done
+has "^enodev: VIDIOC_DQBUF on /dev/video0: No such device$"
+name=unplug_ppoll
+has "^enodev: own wait: POLLERR/POLLHUP$"
+
+# The by-id name is a relative link to the node, as udev makes it.
+[ "$(env LD_PRELOAD="$FAKECAM" FAKECAM_FRAMES="$T/set" readlink "$BYID")" = "../../video0" ] ||
+    fail "readlink $BYID under the fake is not ../../video0"
+tests=$((tests + 1))
+
 stream gone FAKECAM_FPS=0 FAKECAM_UNPLUG_AFTER=2 FAKECAM_REPLUG_MS=-1 -- --frames 10 --reopen-for-ms 300
 expect_rc 4
 summary "good=2 flagged=0 bad=0 eagain=0 reopens=0"

@@ -9,7 +9,12 @@
  *
  *   capstream [--device PATH] [--format GREY|YUYV|NV12|MJPG] [--frames N]
  *             [--timeout-ms MS] [--reopen-for-ms MS] [--expect DIR]
+ *             [--wait backend|poll|ppoll|select]
  *
+ * --wait says how to wait for a frame: the backend's wait() (poll on the
+ * device), or the caller's own poll, ppoll or select on ops->pollfd(), as
+ * a daemon with other descriptors in its loop does (POLLERR/POLLHUP or an
+ * exceptional condition then means the device is gone).
  * Collects N good frames (default 10). With --expect DIR (the recorded set
  * the fake plays), each good frame is matched to the most similar frame of
  * the set and the line says which and the largest pixel difference.
@@ -21,8 +26,11 @@
  *   summary good=G flagged=F bad=C eagain=A reopens=R
  * Exit: 0 done; 1 usage; 3 timeout; 4 the device did not come back; 5 other.
  */
-#define _POSIX_C_SOURCE 200809L
+#define _GNU_SOURCE /* ppoll */
 #include <errno.h>
+#include <poll.h>
+#include <signal.h>
+#include <sys/select.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -147,6 +155,46 @@ static int open_dev(cap_device_t **dev, const cap_config_t *c, int announce)
     return rc;
 }
 
+typedef enum { WAIT_BACKEND, WAIT_POLL, WAIT_PPOLL, WAIT_SELECT } wait_t;
+
+/* Waits on the device descriptor the way a daemon's own loop would:
+ * 0 ready, -ETIMEDOUT, -EINTR, -ENODEV. */
+static int own_wait(cap_device_t *dev, wait_t how, int timeout_ms)
+{
+    int fd = cap_v4l2_ops.pollfd(dev), r;
+    struct pollfd pfd = {fd, POLLIN, 0};
+    if (how == WAIT_SELECT) {
+        fd_set rd, ex;
+        struct timeval tv = {timeout_ms / 1000, (timeout_ms % 1000) * 1000};
+        FD_ZERO(&rd);
+        FD_ZERO(&ex);
+        FD_SET(fd, &rd);
+        FD_SET(fd, &ex);
+        r = select(fd + 1, &rd, NULL, &ex, &tv);
+        if (r < 0)
+            return -errno;
+        if (r == 0)
+            return -ETIMEDOUT;
+        /* select cannot tell POLLERR from POLLIN: dequeue says ENODEV */
+        return 0;
+    }
+    if (how == WAIT_PPOLL) {
+        struct timespec ts = {timeout_ms / 1000, (long)(timeout_ms % 1000) * 1000000L};
+        sigset_t none;
+        sigemptyset(&none);
+        r = ppoll(&pfd, 1, &ts, &none);
+    } else {
+        r = poll(&pfd, 1, timeout_ms);
+    }
+    if (r < 0)
+        return -errno;
+    if (r == 0)
+        return -ETIMEDOUT;
+    if (pfd.revents & (POLLERR | POLLHUP | POLLNVAL))
+        return -ENODEV;
+    return 0;
+}
+
 /* After -ENODEV: close, then reopen with backoff (20 ms doubling to 500 ms). */
 static int reopen(cap_device_t **dev, const cap_config_t *c, int for_ms)
 {
@@ -172,6 +220,7 @@ int main(int argc, char **argv)
     cap_device_t *dev = NULL;
     set_t set = {0, 0, 0, NULL};
     const char *expect = NULL;
+    wait_t how = WAIT_BACKEND;
     int want = 10, timeout_ms = 2000, reopen_for_ms = 3000;
     int good = 0, flagged = 0, bad = 0, eagain = 0, reopens = 0, i, rc = 0;
     uint8_t *scratch;
@@ -195,6 +244,14 @@ int main(int argc, char **argv)
             reopen_for_ms = atoi(v);
         else if (strcmp(argv[i], "--expect") == 0)
             expect = v;
+        else if (strcmp(argv[i], "--wait") == 0 && strcmp(v, "backend") == 0)
+            how = WAIT_BACKEND;
+        else if (strcmp(argv[i], "--wait") == 0 && strcmp(v, "poll") == 0)
+            how = WAIT_POLL;
+        else if (strcmp(argv[i], "--wait") == 0 && strcmp(v, "ppoll") == 0)
+            how = WAIT_PPOLL;
+        else if (strcmp(argv[i], "--wait") == 0 && strcmp(v, "select") == 0)
+            how = WAIT_SELECT;
         else
             goto usage;
         i++;
@@ -210,7 +267,11 @@ int main(int argc, char **argv)
     while (good < want) {
         cap_frame_t fr;
         rectcal_image_t im;
-        rc = cap_v4l2_ops.wait(dev, timeout_ms);
+        const char *lost = NULL; /* why -ENODEV, when our own wait said so */
+        rc = how == WAIT_BACKEND ? cap_v4l2_ops.wait(dev, timeout_ms)
+                                 : own_wait(dev, how, timeout_ms);
+        if (rc == -ENODEV && how != WAIT_BACKEND)
+            lost = "own wait: POLLERR/POLLHUP";
         if (rc == 0)
             rc = cap_v4l2_ops.dequeue(dev, &fr);
         if (rc == -EAGAIN) {
@@ -221,7 +282,7 @@ int main(int argc, char **argv)
         if (rc == -EINTR)
             continue;
         if (rc == -ENODEV) {
-            printf("enodev: %s\n", cap_v4l2_ops.error(dev));
+            printf("enodev: %s\n", lost ? lost : cap_v4l2_ops.error(dev));
             if (reopen(&dev, &c, reopen_for_ms) < 0) {
                 printf("the device did not come back within %d ms\n", reopen_for_ms);
                 rc = 4;
@@ -276,6 +337,7 @@ out:
 
 usage:
     fprintf(stderr, "usage: capstream [--device PATH] [--format GREY|YUYV|NV12|MJPG] "
-                    "[--frames N] [--timeout-ms MS] [--reopen-for-ms MS] [--expect DIR]\n");
+                    "[--frames N] [--timeout-ms MS] [--reopen-for-ms MS] [--expect DIR] "
+                    "[--wait backend|poll|ppoll|select]\n");
     return 1;
 }
