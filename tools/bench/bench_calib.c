@@ -1,0 +1,103 @@
+/*
+ * bench_calib.c: how long one full calibration takes and how much memory
+ * it needs (the README's "Speed" table; `make bench`). A benchmark, not a
+ * test: it prints medians and checks nothing but that each solve succeeds.
+ *
+ * Cases (noise-free, the paper's camera and distortion, METHOD.md §9):
+ *   - the paper's scene: 2 views, 501 points per side, 15 rounds, aspect
+ *     unknown (two candidates are run through the alternation: the result
+ *     is "ambiguous") and aspect known (one);
+ *   - 3 views (the paper's two and (phi, psi, alpha) = (0, 35, 30) deg at
+ *     T = (0, 0, 10)) with the pixel ratio unknown (the four-parameter
+ *     model), 501 points per side, 15 rounds;
+ *   - the same 3 views with the paper's stop rule (eq. 55) instead.
+ * Each is solved RUNS times; the median wall time is printed (CLOCK_MONOTONIC),
+ * with the workspace rectcal_calib_size() asks for.
+ */
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <time.h>
+
+#include "rectcal.h"
+#include "scene.h"
+
+#define RUNS 21
+#define PTS 501
+
+static double now_s(void)
+{
+    struct timespec t;
+    clock_gettime(CLOCK_MONOTONIC, &t);
+    return t.tv_sec + 1e-9 * t.tv_nsec;
+}
+
+static int cmp_double(const void *a, const void *b)
+{
+    double x = *(const double *)a, y = *(const double *)b;
+    return (x > y) - (x < y);
+}
+
+static void bench(const char *name, const scene_t *s, const rectcal_calib_params_t *p,
+                  rectcal_status_t expect)
+{
+    static double pts[3][4 * PTS * 2];
+    rectcal_view_t views[3];
+    scene_rng_t rng;
+    size_t size = rectcal_calib_size(s->n_views, PTS);
+    void *mem = malloc(size);
+    rectcal_calib_t *c = rectcal_calib_init(mem, size, s->n_views, PTS);
+    rectcal_result_t r;
+    double t[RUNS];
+    int i, v;
+
+    scene_rng_seed(&rng, 1);
+    for (v = 0; v < s->n_views; v++)
+        if (!c || scene_sample_view(&views[v], pts[v], s, v, &rng) != RECTCAL_OK) {
+            fprintf(stderr, "bench_calib: %s: cannot set up\n", name);
+            exit(1);
+        }
+    for (i = 0; i < RUNS; i++) {
+        double t0 = now_s();
+        rectcal_status_t st = rectcal_calib_solve(c, &r, views, s->n_views, s->width, s->height, p);
+        t[i] = now_s() - t0;
+        if (st != expect) {
+            fprintf(stderr, "bench_calib: %s: %s\n", name, rectcal_status_name(st));
+            exit(1);
+        }
+    }
+    qsort(t, RUNS, sizeof(t[0]), cmp_double);
+    printf("| %s | %d | %d | %d | %.2f | %zu | %.4f / %.4f / %.5f |\n", name, s->n_views, PTS,
+           r.iterations, 1e3 * t[RUNS / 2], size, r.cam.fx, r.cam.u0, r.dist.k[0]);
+    free(mem);
+}
+
+int main(void)
+{
+    scene_t s2, s3;
+    rectcal_calib_params_t p = rectcal_calib_params_default();
+    scene_paper(&s2);
+    s3 = s2;
+    s3.n_views = 3;
+    s3.angles_deg[2][0] = 0.0;
+    s3.angles_deg[2][1] = 35.0;
+    s3.angles_deg[2][2] = 30.0;
+    s3.T[2][0] = 0.0;
+    s3.T[2][1] = 0.0;
+    s3.T[2][2] = 10.0;
+
+    printf("One full calibration, median of %d runs (make bench):\n\n", RUNS);
+    printf("| case | views | points per side | rounds | median ms | workspace bytes | "
+           "f / u0 / k1 |\n");
+    printf("|---|---:|---:|---:|---:|---:|---|\n");
+    p.iterations = 15;
+    bench("paper scene, aspect unknown (2 candidates)", &s2, &p, RECTCAL_AMBIGUOUS);
+    p.aspect = 0.75;
+    bench("paper scene, aspect known", &s2, &p, RECTCAL_OK);
+    p.aspect = 0.0;
+    p.pixel_ratio_known = 0;
+    bench("3 views, pixel ratio unknown", &s3, &p, RECTCAL_OK);
+    p.iterations = -1;
+    bench("3 views, pixel ratio unknown, stop rule", &s3, &p, RECTCAL_OK);
+    return 0;
+}
