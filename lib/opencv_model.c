@@ -37,7 +37,7 @@
  * The small least-squares problems are solved by Givens rotations one row
  * at a time (linalg.h: QR without storing the matrix, and without squaring
  * its condition as normal equations would), so the fit needs no memory
- * beyond a few small arrays on the stack (about 3 KB).
+ * beyond a few small arrays on the stack (about 5.5 KB in all, opencv.h).
  */
 #include <math.h>
 #include <string.h>

@@ -30,8 +30,10 @@
  * the paper's k range (k1 <= 0.25, k2 <= 0.04). The README has the tables
  * (tools/bench/bench_opencv_fit.c, `make bench`).
  *
- * Nothing here allocates; the fit needs about 3 KB of stack and no
- * other memory. Reentrant.
+ * Nothing here allocates and nothing is kept between calls: the fit needs
+ * about 5.5 KB of stack (arm-none-eabi-gcc -O2 -fstack-usage, Cortex-M4:
+ * rectcal_opencv_fit 1.2 KB + the minimax 2.2 KB + LM 1.7 KB) and takes
+ * a few milliseconds per form on a desktop core. Reentrant.
  */
 #ifndef RECTCAL_OPENCV_H
 #define RECTCAL_OPENCV_H
