@@ -35,6 +35,13 @@ small=$((good_text * 80 / 100))
 printf 'cortex-m7 good.o %d 0 0\ncortex-m7 bad.o 1 0 0\n' "$small" > "$T/budget-small"
 printf 'cortex-m7 good.o %d 0 0\n' "$good_text" > "$T/budget-ok"
 cp "$T/good/cortex-m7/obj/lib/good.o" "$T/bad/cortex-m7/obj/lib/good.o"
+# The checks read the objects of librectcal.a: the good build's directory
+# also holds a stale bad object (as a removed source would leave), which
+# is no part of its library and must not be reported.
+cp "$T/bad/cortex-m7/obj/lib/bad.o" "$T/good/cortex-m7/obj/lib/stale.o"
+(cd "$T/bad/cortex-m7" && arm-none-eabi-ar rcs librectcal.a obj/lib/bad.o obj/lib/good.o) ||
+    fail "ar bad"
+(cd "$T/good/cortex-m7" && arm-none-eabi-ar rcs librectcal.a obj/lib/good.o) || fail "ar good"
 
 run() { # run BUILD BUDGET: cross_check.sh's first three checks
     BUILD="$1" CROSS_BUDGET="$2" CROSS_TARGETS=cortex-m7 CROSS_CHECK_STEPS="imports globals size" \
@@ -53,7 +60,8 @@ echo "ok: imports, globals and growth are each reported and fail"
 run "$T/good" "$T/budget-ok"
 [ $? = 0 ] || fail "cross_check.sh failed a clean object within budget"
 grep -q '^good.o .* +0.0% ok$' "$T/log" || fail "size table should show good.o at budget"
-echo "ok: a clean object within budget passes"
+grep -q 'stale' "$T/log" && fail "a stale object outside librectcal.a was checked"
+echo "ok: a clean object within budget passes; a stale object outside the library is ignored"
 
 # Stack: f -> g -> h (recursive h, an indirect call, sqrt).
 cat > "$T/calls.c" <<'SRC'

@@ -59,10 +59,22 @@ objdir_of() {
     esac
 }
 
+# The objects of a target's librectcal.a (not whatever else lies in the
+# directory: a stale object of a removed source is no part of the library).
+objects_of() {
+    case "$1" in
+    host) a="$BUILD/librectcal.a" ;;
+    *) a="$BUILD/$1/librectcal.a" ;;
+    esac
+    [ -f "$a" ] || return 0
+    d=$(objdir_of "$1")
+    "$(prefix_of "$1")ar" t "$a" | sed "s|^|$d/|"
+}
+
 # Berkeley size lines "object text data bss" for a target.
 sizes() {
     p=$(prefix_of "$1")
-    for o in $(objdir_of "$1")/*.o; do
+    for o in $(objects_of "$1"); do
         "${p}size" -B "$o" | awk -v o="$(basename "$o")" 'NR == 2 { print o, $1, $2, $3 }'
     done
 }
@@ -94,16 +106,16 @@ check_imports() {
     say ""
     say "== 1. imported symbols of the library objects (none may be an allocator, stdio, exit/abort or assert)"
     for t in $CROSS_TARGETS host; do
-        d=$(objdir_of "$t")
-        [ -d "$d" ] || { [ "$t" = host ] && continue; fail "$t: no objects in $d (run make cross)"; continue; }
+        objs=$(objects_of "$t")
+        [ -n "$objs" ] || { [ "$t" = host ] && continue; fail "$t: no librectcal.a (run make cross)"; continue; }
         p=$(prefix_of "$t")
         # Imports of the library as a whole: undefined in one object and
         # defined in none (calls between lib/ files are not imports).
-        "${p}nm" -g --defined-only "$d"/*.o | awk 'NF == 3 { print $3 }' | sort -u > "$FW/defined-$t.txt"
-        all=$(for o in "$d"/*.o; do "${p}nm" -u "$o" | awk '{ print $NF }'; done | sort -u |
+        "${p}nm" -g --defined-only $objs | awk 'NF == 3 { print $3 }' | sort -u > "$FW/defined-$t.txt"
+        all=$(for o in $objs; do "${p}nm" -u "$o" | awk '{ print $NF }'; done | sort -u |
             grep -vxF -f "$FW/defined-$t.txt")
         say "$t: $(echo $all)"
-        for o in "$d"/*.o; do
+        for o in $objs; do
             bad=$("${p}nm" -u "$o" | awk '{ print $NF }' | grep -E "$FORBIDDEN")
             [ -z "$bad" ] || fail "$t: $(basename "$o") imports $(echo $bad): lib/ must not allocate, print, exit or assert"
         done
@@ -165,8 +177,8 @@ check_stack() {
     say "== 4. worst-case stack of each public function (bytes, static call graph; flags: what the sum leaves out)"
     for t in $CROSS_TARGETS; do
         say "-- $t"
-        awk -v public="$PUBLIC" -f tools/firmware/stack_report.awk "$(objdir_of "$t")"/*.ci \
-            > "$FW/stack-$t.txt"
+        awk -v public="$PUBLIC" -f tools/firmware/stack_report.awk \
+            $(objects_of "$t" | sed 's/\.o$/.ci/') > "$FW/stack-$t.txt"
         awk '{ printf "%-34s %6d  %-24s %s\n", $1, $2, $3, $4 }' "$FW/stack-$t.txt" | tee -a "$REPORT"
     done
 }
