@@ -149,7 +149,7 @@ static int parse_k(const char *s, double k[RECTCAL_MAX_RADIAL], int *n)
 
 typedef struct {
     rectcal_calib_params_t p;
-    int fix_pp, have_pp, have_k, n_k;
+    int fix_pp, have_pp, have_k, n_k, method_given;
     double pp[2], k[RECTCAL_MAX_RADIAL];
     const char *prefix;
     int verbose, quiet;
@@ -231,6 +231,7 @@ static int parse_options(options_t *o, int argc, char **argv)
                                        v);
             }
         } else if (strcmp(a, "--method") == 0) {
+            o->method_given = 1;
             if (strcmp(v, result_json_method_name(RECTCAL_METHOD_PAPER)) == 0)
                 o->p.method = RECTCAL_METHOD_PAPER;
             else if (strcmp(v, result_json_method_name(RECTCAL_METHOD_REFINED)) == 0)
@@ -336,8 +337,8 @@ static void summary(const rectcal_result_t *r, const result_json_info_t *info,
     fprintf(stderr, "  residual         rms %.3f px; %d rounds, stopped by %s\n", r->rms_px,
             r->iterations, result_json_stop_name(r->stop_reason));
     for (i = 0; i < r->n_views; i++) {
-        fprintf(stderr, "  view %-12s rms %.3f px", result_json_view_name(num, sizeof(num), info, i),
-                r->views[i].rms_px);
+        fprintf(stderr, "  view %-12s rms %.3f px",
+                result_json_view_name(num, sizeof(num), info, i), r->views[i].rms_px);
         if (r->views[i].has_pose)
             fprintf(stderr, ", tilt %.1f deg", r->views[i].tilt_deg);
         fprintf(stderr, "%s\n", r->views[i].relabelled ? ", relabelled" : "");
@@ -444,8 +445,10 @@ int cmd_solve(int argc, char **argv)
     }
 
     if (!o.quiet && res->method != o.p.method)
-        fprintf(stderr, "rectcal solve: note: method %s was asked for; the library ran %s\n",
-                result_json_method_name(o.p.method), result_json_method_name(res->method));
+        fprintf(stderr, "rectcal solve: note: method %s %s; the library ran %s\n",
+                result_json_method_name(o.p.method),
+                o.method_given ? "was asked for" : "is the default",
+                result_json_method_name(res->method));
     result_json_message(message, sizeof(message), res, &info);
     if (!o.quiet || res->status != RECTCAL_OK)
         summary(res, &info, &o, message);

@@ -1,9 +1,9 @@
 #!/bin/sh
 # rectcal solve on real photos: the chessboard rectangles of the bundled
 # sets (tests/data/<set>/<set>-N.obs, the N views reference_calibration.json
-# suggests, made by tools/corners2obs.sh). For boofcv-sony-hx5v-chess (issue
-# 2) the focal length must lie within 3% of the set's reference (opencv-left,
-# the other set issue 2 names, has its own script, solve_real_opencv.sh), OpenCV's calibrateCameraExtended on every corner of every
+# suggests, made by tools/corners2obs.sh). For opencv-left and
+# boofcv-sony-hx5v-chess with 3 views (issue 2) the focal length must lie
+# within 3% of the set's reference, OpenCV's calibrateCameraExtended on every corner of every
 # image with fx = fy (reference_calibration.json "k1k2_fx_eq_fy"; the sets'
 # README puts the agreement of independent calibrations at ~1%). Every set's
 # result is printed as a Markdown table row (the README's table comes from
@@ -33,11 +33,11 @@ for set in opencv-left boofcv-sony-hx5v-chess zhang-msr-1998 udacity-lane-camcal
             err=$(awk -v f="$f" -v r="$fref" 'BEGIN { printf "%+.2f%%", 100 * (f - r) / r }')
             row="| $set | $n | ok | $(printf %.1f "$f") | $(printf %.1f "$fref") | $err | $(jqv '"\(.u0) \(.v0)"' | awk '{ printf "%.1f, %.1f", $1, $2 }') | $cref |"
         else
-            row="| $set | $n | $status ($(jqv .message | cut -d: -f1)) | | $(printf %.1f "$fref") | | | $cref |"
+            row="| $set | $n | $status$(jqv 'if .view then " (view \(.view))" else "" end') | | $(printf %.1f "$fref") | | | $cref |"
         fi
         echo "$row"
         case "$set-$n" in
-        boofcv-sony-hx5v-chess-3)
+        opencv-left-3 | boofcv-sony-hx5v-chess-3)
             [ "$status" = ok ] || fail "$set, $n views: $status: $(jqv .message)"
             awk -v f="$f" -v r="$fref" 'BEGIN { d = (f - r) / r; if (d < 0) d = -d; exit !(d <= 0.03) }' ||
                 fail "$set, $n views: f $f is more than 3% from the reference $fref"

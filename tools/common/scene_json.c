@@ -238,7 +238,8 @@ static int read_noise(ctx_t *c, const json_value_t *root)
     else if (strcmp(t->string, "gaussian") == 0)
         s->noise = SCENE_NOISE_GAUSSIAN;
     else
-        return fail(c, t->line, "noise.type must be \"none\", \"uniform\" or \"gaussian\"; got \"%.40s\"",
+        return fail(c, t->line,
+                    "noise.type must be \"none\", \"uniform\" or \"gaussian\"; got \"%.40s\"",
                     t->string);
     if (s->noise == SCENE_NOISE_NONE && !json_get(n, "amplitude"))
         return 0;
@@ -258,7 +259,8 @@ static int read_scene(ctx_t *c, const json_value_t *root)
     int nk = 0, i;
 
     if (root->type != JSON_OBJECT)
-        return fail(c, root->line, "a scene file is one JSON object; got %s", type_name(root->type));
+        return fail(c, root->line, "a scene file is one JSON object; got %s",
+                    type_name(root->type));
     if (check_keys(c, root, "the scene", keys) < 0 || read_camera(c, root) < 0)
         return -1;
     if ((v = json_get(root, "k"))) {
