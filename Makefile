@@ -182,7 +182,7 @@ $(BUILD)/slow/%: tests/slow/%.c $(DAEMON_LIB) $(COMMON_LIB) $(STATIC_LIB)
 # The fake camera (tests/fakecam): an LD_PRELOAD interposer with its own
 # PIC build of what it needs (the fake driver, the daemon's format table and
 # replay backend, the image reader), never with sanitizers (a preloaded
-# library cannot come before their runtime; see tests/fakecam/README.md);
+# library cannot come before their runtime: README.md, "The fake camera");
 # capstream streams through the real V4L2 backend under it.
 FAKECAM_SO := $(BUILD)/fakecam.so
 FAKECAM_SRC := tests/fakecam/fakecam.c tests/fakecam/fakedev.c daemon/convert.c daemon/replay.c \

@@ -228,7 +228,7 @@ int main(int argc, char **argv)
     memset(&c, 0, sizeof(c));
     c.path = "/dev/video0";
     c.format = -1;
-    for (i = 1; i < argc; i++) {
+    for (i = 1; i < argc; i += 2) { /* --option value pairs */
         const char *v = i + 1 < argc ? argv[i + 1] : NULL;
         if (!v)
             goto usage;
@@ -254,7 +254,6 @@ int main(int argc, char **argv)
             how = WAIT_SELECT;
         else
             goto usage;
-        i++;
     }
     if (expect && load_set(&set, expect) < 0)
         return 5;
