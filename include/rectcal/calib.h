@@ -43,7 +43,9 @@ typedef enum {
     X(RECTCAL_STOP_NO_DISTORTION, "no_distortion") /* n_radial 0 or k fixed: one solve */ \
     X(RECTCAL_STOP_RULE, "stop_rule")              /* eq. 55 fell below xi */          \
     X(RECTCAL_STOP_ITERATIONS, "iterations")       /* the requested rounds were run */ \
-    X(RECTCAL_STOP_MAX_ROUNDS, "max_rounds")       /* the cap was hit first */
+    X(RECTCAL_STOP_MAX_ROUNDS, "max_rounds")       /* the cap was hit first: the result is */ \
+                                                   /* RECTCAL_ERR_NOT_CONVERGED, so this   */ \
+                                                   /* name is seen only in progress logs   */
 
 #define RECTCAL_STOP_ENUM_(e, name) e,
 typedef enum { RECTCAL_STOP_LIST(RECTCAL_STOP_ENUM_) RECTCAL_STOP_COUNT } rectcal_stop_t;
@@ -64,8 +66,12 @@ typedef struct {
     double change; /* the eq. 55 measure against the previous round; 0 at round 0 */
     double cost;   /* straightness cost after the round (mean squared, px^2): the
                     * points corrected with this round's cam and dist, one
-                    * total-least-squares line per side, squared orthogonal
-                    * residuals averaged over all points of all views */
+                    * total-least-squares line per side, each point's residual
+                    * carried back to the distorted image (b / |J^T n|, see
+                    * rectcal_view_result_t.rms_px; the lines weighted to match),
+                    * squared and averaged over all points of all views. This is
+                    * what Nelder-Mead minimises (lib/calib.c says why not the
+                    * corrected-image residuals) */
     /* Added after the first release of this header: */
     int candidate;          /* which candidate this is (two-view ambiguity), 0.. */
     int nm_evals;           /* Nelder-Mead evaluations of this round's k; 0 at round 0 */
@@ -133,6 +139,13 @@ typedef struct {
     /* Optional progress callback, called after every round. */
     rectcal_round_fn on_round;
     void *on_round_ctx;
+
+    /* Added after the first release of this header: */
+    int pp_inside_image; /* 1: a calibration whose principal point falls outside the
+                          * image ([0, width-1] x [0, height-1]) is no solution (a
+                          * candidate dropped; none left: RECTCAL_ERR_NO_ROOT);
+                          * not applied to a fixed principal point. 0: keep it
+                          * (lenses with shift). 1 */
 } rectcal_calib_params_t;
 
 rectcal_calib_params_t rectcal_calib_params_default(void);
@@ -151,7 +164,9 @@ typedef struct {
                             * image: each side's line is fitted to the corrected
                             * points, and a residual b along the line's normal n
                             * is carried back as b / |J^T n|, J the correction's
-                            * Jacobian at the point */
+                            * Jacobian at the point (the smallest displacement in
+                            * the distorted image that puts the corrected point on
+                            * the line); the line fit is weighted by 1 / |J^T n|^2 */
     double vertices[4][2]; /* A..D as estimated (eqs. 53-54 with the final
                             * intrinsics and k), in the labelling used (B, C, D, A
                             * of the input when relabelled), distorted image, pixels */
@@ -277,18 +292,23 @@ rectcal_calib_t *rectcal_calib_init(void *mem, size_t size, int max_views,
  *   RECTCAL_ERR_COLLINEAR      a side's points coincide (view/side), or two adjacent
  *                              sides lie on one line (view/the second side)
  *   RECTCAL_ERR_PARALLEL_SIDES opposite sides parallel in the image (view/pair 0 AB-CD,
- *                              1 BC-DA): their angle is below 1e-4 rad or within 3
- *                              sigma of zero, sigma from the sides' own fit residuals
+ *                              1 BC-DA): their lines meet more than 100 image diagonals
+ *                              from the image centre (the pair is tilted out of the image
+ *                              plane by less than ~0.5 degree)
  *   RECTCAL_ERR_DEGENERATE_QUAD not a convex quadrilateral, or a side's points run from
  *                              its second vertex to its first (view/side)
  *   RECTCAL_ERR_IDENTICAL_VIEWS two views with the same vanishing geometry (the later view)
- *   RECTCAL_ERR_NO_ROOT        no solution with f^2 > 0 in every view and |C| < 1
+ *   RECTCAL_ERR_NO_ROOT        no solution with |C| < 1 and f^2 > 0 (in both views of a
+ *                              two-view solve, on average over 3+ views), or (with
+ *                              pp_inside_image) none with its principal point inside the image
  *   RECTCAL_ERR_NO_SOLUTION    unknown pixel ratio: the linear solve gives Lam <= 0 or |C| >= 1
- *   RECTCAL_ERR_NOT_CONVERGED  a non-finite number came out (never seen; a safety net)
  *   RECTCAL_ERR_UNDERDETERMINED refined: sigma(f)/f > max_rel_sigma_f and not force
  *                              (weakest, advice, rel_sigma, sigma say why; -1/-1)
- * The iteration caps (max_rounds, the Nelder-Mead evaluation cap) are not
- * errors: stop_reason and the on_round reports say when they were hit.
+ *   RECTCAL_ERR_NOT_CONVERGED  the stop rule (eq. 55) was not met within max_rounds rounds
+ *                              (the alternation oscillates or drifts: its numbers are not
+ *                              a calibration); or a non-finite number came out (a safety net)
+ * The Nelder-Mead evaluation cap is not an error: the round keeps the best k
+ * seen and on_round's nm_stop says so.
  */
 rectcal_status_t rectcal_calib_solve(rectcal_calib_t *calib, rectcal_result_t *result,
                                      const rectcal_view_t *views, int n_views, int width,
