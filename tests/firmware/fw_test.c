@@ -507,12 +507,27 @@ static rectcal_status_t calibrate(const char *what, const rectcal_view_t *views,
     return st;
 }
 
-/* The calibration as values the host must share: intrinsics and aspect
- * within tol_px / tol_rel, k within tol_k. */
-static void emit_result(const char *prefix, double tol_px, double tol_k, double tol_rel)
+/*
+ * The calibration as values the host must share, all within tol_px pixels:
+ * the intrinsics directly; k_i through what it moves: the correction
+ * shifts a point at normalised radius r by k_i r^(2i+1) f pixels, largest
+ * at the image corner farthest from the principal point (r_max), so
+ *   |dk_i| <= tol_px / (f r_max^(2i+1)).
+ * (A tolerance on k itself would not do: along a direction the
+ * straightness cost barely sees, Nelder-Mead's spread rule stops anywhere
+ * within sqrt(1e-15 f / curvature), and an ulp of libm moves where.) The
+ * aspect within tol_rel relative; 0 for tol_px demands the same bits.
+ */
+static void emit_result(const char *prefix, double tol_px, double tol_rel, int width, int height)
 {
     static char nm[64];
     size_t n = strlen(prefix);
+    double du = fabs(result.cam.u0) > fabs(width - 1 - result.cam.u0) ? result.cam.u0
+                                                                        : width - 1 - result.cam.u0;
+    double dv = fabs(result.cam.v0) > fabs(height - 1 - result.cam.v0) ? result.cam.v0
+                                                                         : height - 1 - result.cam.v0;
+    double f = result.cam.fx > 0.0 ? result.cam.fx : 1.0;
+    double r_max = sqrt(du * du + dv * dv) / f, rp = r_max;
     int i;
     static const char *const keys[] = {".fx", ".fy", ".u0", ".v0"};
     const double vals[4] = {result.cam.fx, result.cam.fy, result.cam.u0, result.cam.v0};
@@ -527,9 +542,10 @@ static void emit_result(const char *prefix, double tol_px, double tol_k, double 
     strcpy(nm + n, ".aspect");
     emit_rel(nm, result.aspect, tol_rel);
     for (i = 0; i < result.dist.n && i < RECTCAL_MAX_RADIAL; i++) {
+        rp *= r_max * r_max; /* r_max^(2i+3) for k_(i+1): r^3, r^5 */
         memcpy(nm, prefix, n);
         strcpy(nm + n, ".k");
-        emit(name1(nm, i + 1), result.dist.k[i], tol_k);
+        emit(name1(nm, i + 1), result.dist.k[i], tol_px / (f * (rp > 0.0 ? rp : 1.0)));
     }
     memcpy(nm, prefix, n);
     strcpy(nm + n, ".status");
@@ -550,10 +566,11 @@ static void emit_result(const char *prefix, double tol_px, double tol_k, double 
  *  - paper15: with distortion, 15 rounds of the alternation (§7): the
  *    paper's accuracy (eq. 68: |du0|, |dv0| <= 2e-3 px, |df| <= 3e-4 px,
  *    |dk1| <= 1e-5, |dk2| <= 3e-5, |dmu| <= 1e-6); host and target within
- *    the optimiser's tolerance: Nelder-Mead stops at a simplex of 1e-12
- *    in k, and an ulp of difference in a libm result may move where it
- *    stops by that much each round, which the alternation carries into
- *    the intrinsics; 1e-9 in k and 1e-6 px leave three orders of margin.
+ *    the optimiser's tolerance, 1e-6 px in every parameter (emit_result):
+ *    Nelder-Mead stops at a simplex of 1e-12 in k or at values equal to
+ *    1e-15, and an ulp of difference in a libm result (the solver calls
+ *    hypot and acos) may move where it stops each round, which the
+ *    alternation carries into the intrinsics.
  *  - default: the default method (the paper's, then the joint
  *    refinement), the same tolerances (while the library has no
  *    refinement, its default stops by eq. 55, and f is checked to 0.1 px).
@@ -591,7 +608,7 @@ static void section_calib(void)
     check_near("calib.linear.u0", result.cam.u0, s.cam.u0, 1e-9 * s.cam.u0);
     check_near("calib.linear.v0", result.cam.v0, s.cam.v0, 1e-9 * s.cam.v0);
     check_near("calib.linear.aspect", result.aspect, mu, 1e-9 * mu);
-    emit_result("calib.linear", 1e-12 * s.cam.fx, 1e-12, 1e-12);
+    emit_result("calib.linear", 1e-12 * s.cam.fx, 1e-12, s.width, s.height);
 
     scene_paper(&s);
     if (sample_scene(views, &paper_pts[0][0], 4 * PAPER_POINTS * 2, &s) != 0) {
@@ -623,7 +640,7 @@ static void section_calib(void)
     check_near("calib.paper15.k1", result.dist.k[0], s.dist.k[0], 1e-5);
     check_near("calib.paper15.k2", result.dist.k[1], s.dist.k[1], 3e-5);
     check_near("calib.paper15.aspect", result.aspect, mu, 1e-6);
-    emit_result("calib.paper15", 1e-6, 1e-9, 1e-9);
+    emit_result("calib.paper15", 1e-6, 1e-9, s.width, s.height);
 
     p = rectcal_calib_params_default();
     p.aspect = mu;
@@ -641,7 +658,7 @@ static void section_calib(void)
          * (test_calib_paper.c). */
         check_near("calib.default.fx", result.cam.fx, s.cam.fx, 0.1);
     }
-    emit_result("calib.default", 1e-6, 1e-9, 1e-9);
+    emit_result("calib.default", 1e-6, 1e-9, s.width, s.height);
 }
 
 #else
@@ -766,7 +783,7 @@ static void section_detect(void)
         check_near("detect.calib.fx", result.cam.fx, s.cam.fx, 3e-3 * s.cam.fx);
         check_near("detect.calib.u0", result.cam.u0, s.cam.u0, 2.0);
         check_near("detect.calib.v0", result.cam.v0, s.cam.v0, 2.0);
-        emit_result("detect.calib", 1e-6, 1e-9, 1e-9);
+        emit_result("detect.calib", 1e-6, 1e-9, 640, 480);
     }
 #else
     (void)views;
