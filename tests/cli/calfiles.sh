@@ -47,7 +47,10 @@ expect_json '.status == "size_mismatch" and (.message | test("800x600") and test
 
 # ---- a narrow real lens: plumb_bob --------------------------------------------------
 set_dir=tests/data/boofcv-sony-hx5v-chess
-run solve $set_dir/boofcv-sony-hx5v-chess-3.obs -o "$T/b"
+# One radial term: three views of its 4x6-corner board pin k2 down poorly
+# (the refinement's sigma of k2 is 0.28), and the k2 they allow bends the
+# model like a strong lens's; with k1 alone the fit is plumb_bob's.
+run solve $set_dir/boofcv-sony-hx5v-chess-3.obs --distortion 1 -o "$T/b"
 expect_exit 0
 expect_json '.opencv.chosen == "plumb_bob" and .opencv.plumb_bob.max_px < 0.02'
 grep -q '^distortion_model: "plumb_bob"$' "$T/b.yaml" || fail "b.yaml: not plumb_bob"

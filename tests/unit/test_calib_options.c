@@ -163,6 +163,7 @@ static void rounds_are_counted_as_section_7_says(void **state)
     rectcal_calib_params_t p = rectcal_calib_params_default();
     (void)state;
     scene_paper(&s);
+    p.method = RECTCAL_METHOD_PAPER; /* the rounds' own numbers, unrefined */
     p.aspect = 0.75;
     p.iterations = 0;
     assert_status(solve_scene(&r, &s, &p, 1), RECTCAL_OK);
@@ -177,13 +178,14 @@ static void rounds_are_counted_as_section_7_says(void **state)
     assert_status(solve_scene(&r, &s, &p, 1), RECTCAL_OK);
     assert_int_equal(r.iterations, 0);
     assert_int_equal(r.stop_reason, RECTCAL_STOP_NO_DISTORTION);
-    /* REFINED runs the paper's method until the refinement exists, and
+    /* REFINED runs the paper's rounds, then the joint refinement, and
      * says so. */
     p = rectcal_calib_params_default();
     p.aspect = 0.75;
     p.method = RECTCAL_METHOD_REFINED;
     assert_status(solve_scene(&r, &s, &p, 1), RECTCAL_OK);
-    assert_int_equal(r.method, RECTCAL_METHOD_PAPER);
+    assert_int_equal(r.method, RECTCAL_METHOD_REFINED);
+    assert_true(r.refine_iterations >= 1);
 }
 
 /* Gaussian noise of sigma = 0.5 px on the distorted points: rms_px, the
