@@ -975,6 +975,62 @@ static void fill_from_candidate(rectcal_calib_t *c, rectcal_result_t *result, co
 }
 
 /*
+ * Before the refinement: each view's labelling checked against the
+ * rectangle model. The paper's method decides a view's labelling from the
+ * sign of its C alone (METHOD.md §5), which a view that constrains C
+ * weakly can get wrong; started in the wrong labelling (the rectangle
+ * turned by one vertex: aspect 1/mu where mu was seen), the refinement
+ * would start metres from the data (tens of pixels) and could end in a
+ * false minimum. So the view's pose is fitted in both labellings with the
+ * paper's calibration held (rectcal_refine_view_pose, from the vertices
+ * c->quad that fill_views estimated with it) and the labelling that fits
+ * better is the one refined. For a square (mu = 1) both fit alike and
+ * the choice does not matter.
+ */
+static unsigned relabel_mask(const rectcal_result_t *r)
+{
+    unsigned m = 0;
+    int i;
+    for (i = 0; i < r->n_views; i++)
+        if (r->views[i].relabelled)
+            m |= 1u << i;
+    return m;
+}
+
+static void check_labels(rectcal_calib_t *c, rectcal_result_t *result)
+{
+    int i, rot, s;
+    for (i = 0; i < c->n_views; i++) {
+        rectcal_view_result_t *vr = &result->views[i], best, tv;
+        double best_cost = HUGE_VAL, cost;
+        for (rot = 0; rot < 2; rot++) {
+            rectcal_pose_t pose;
+            double q[4][2], tilt;
+            for (s = 0; s < 4; s++) {
+                q[s][0] = c->quad[i][(s + rot) & 3][0];
+                q[s][1] = c->quad[i][(s + rot) & 3][1];
+            }
+            if (rectcal_pose_from_quad(&pose, &tilt, (const double(*)[2])q, &result->cam,
+                                       result->aspect) != RECTCAL_OK ||
+                rectcal_refine_view_pose(&tv, &cost, &c->views[i], rot, &pose, result, c->prm,
+                                         c->rwork, c->rwork_size) != RECTCAL_OK)
+                continue;
+            if (cost < best_cost) {
+                best_cost = cost;
+                best = tv;
+            }
+        }
+        if (best_cost < HUGE_VAL && best.relabelled != vr->relabelled) {
+            vr->relabelled = best.relabelled;
+            vr->pose = best.pose;
+            vr->has_pose = 1;
+            vr->tilt_deg = best.tilt_deg;
+            memcpy(vr->vertices, best.vertices, sizeof(vr->vertices));
+        }
+    }
+}
+
+/*
  * RECTCAL_METHOD_REFINED: the joint refinement of the preferred candidate
  * into result. With several candidates (the two-view ambiguity, METHOD.md
  * §5) each is refined first, and those whose refined residual sum of
@@ -1007,6 +1063,7 @@ static rectcal_status_t refine_candidates(rectcal_calib_t *c, rectcal_result_t *
             if (!cands[i].alive)
                 continue;
             fill_from_candidate(c, result, &cands[i]);
+            check_labels(c, result);
             st = rectcal_refine_run(result, c->views, c->n_views, width, height, &forced, c->rwork,
                                     c->rwork_size);
             if (st != RECTCAL_OK)
@@ -1017,7 +1074,7 @@ static rectcal_status_t refine_candidates(rectcal_calib_t *c, rectcal_result_t *
             ref[i].lambda = result->lambda;
             ref[i].aspect = result->aspect;
             ref[i].rms_px = result->rms_px;
-            ref[i].relabelled = cands[i].sol.mask;
+            ref[i].relabelled = relabel_mask(result);
             refined[i] = result->method == RECTCAL_METHOD_REFINED;
             ss[i] = result->rms_px * result->rms_px * c->n_points;
             if (refined[i] && ss[i] < best_ss) {
@@ -1039,6 +1096,7 @@ static rectcal_status_t refine_candidates(rectcal_calib_t *c, rectcal_result_t *
     if (first < 0)
         return RECTCAL_ERR_NO_ROOT; /* not reached: the best candidate is never rejected */
     fill_from_candidate(c, result, &cands[first]);
+    check_labels(c, result);
     st = rectcal_refine_run(result, c->views, c->n_views, width, height,
                             nalive > 1 ? &forced : p, c->rwork, c->rwork_size);
     if (st != RECTCAL_OK)

@@ -72,6 +72,15 @@ void result_json_message(char *buf, size_t size, const rectcal_result_t *r,
         snprintf(buf, size, "calibrated from %d views", r->n_views);
         return;
     }
+    if (r->status == RECTCAL_ERR_UNDERDETERMINED && r->method == RECTCAL_METHOD_REFINED &&
+        (unsigned)r->weakest < (unsigned)RECTCAL_PARAM_COUNT) {
+        snprintf(buf, size,
+                 "the views cannot pin the calibration down: f is uncertain by %.2g%% (1 sigma), "
+                 "above the limit; the weakest parameter is %s (relative sigma %.2g); %s",
+                 100.0 * r->rel_sigma[RECTCAL_PARAM_FX], rectcal_param_name(r->weakest),
+                 r->rel_sigma[r->weakest], rectcal_advice_str(r->advice));
+        return;
+    }
     if (r->status == RECTCAL_AMBIGUOUS) {
         snprintf(buf, size, "%d candidate calibrations: %s", r->n_candidates,
                  rectcal_status_str(r->status));
@@ -212,8 +221,20 @@ static void write_view(json_writer_t *w, const rectcal_result_t *r, const result
             json_kv_nums(w, "T_cam_rect", v->pose.T_cam_rect, 3);
             json_end_object(w);
         }
+        if (r->method == RECTCAL_METHOD_REFINED)
+            result_json_write_view_diagnostics(w, r, i);
     }
     json_end_object(w);
+}
+
+void result_json_write_view_diagnostics(json_writer_t *w, const rectcal_result_t *r, int i)
+{
+    const rectcal_view_result_t *v = &r->views[i];
+    json_kv_int(w, "n_points", v->n_points);
+    json_kv_num(w, "sigma_gain", v->sigma_gain);
+    json_kv_bool(w, "redundant", (r->redundant_views >> i) & 1u);
+    json_kv_num(w, "excess", v->excess);
+    json_kv_bool(w, "inconsistent", (r->inconsistent_views >> i) & 1u);
 }
 
 /* views: one per input view, when the result says how many there were */
@@ -304,6 +325,66 @@ static void section_sigma(json_writer_t *w, const rectcal_result_t *r,
     json_kv_num(w, "condition", r->condition);
 }
 
+/* The views named by the bits of mask, as an array of names. */
+static void view_list(json_writer_t *w, const char *key, uint32_t mask, const rectcal_result_t *r,
+                      const result_json_info_t *info)
+{
+    char num[16];
+    int i;
+    json_key(w, key);
+    json_begin_array(w);
+    for (i = 0; i < r->n_views && i < RECTCAL_MAX_VIEWS; i++)
+        if ((mask >> i) & 1u)
+            json_str(w, result_json_view_name(num, sizeof(num), info, i));
+    json_end_array(w);
+}
+
+/* The joint refinement's diagnostics (rectcal/refine.h): with status "ok"
+ * after the refinement, and with "underdetermined" (why, and what view
+ * would help). */
+static void section_refine(json_writer_t *w, const rectcal_result_t *r,
+                           const result_json_info_t *info)
+{
+    int i, under = r->status == RECTCAL_ERR_UNDERDETERMINED;
+    if (r->method != RECTCAL_METHOD_REFINED || (!is_ok(r) && !under))
+        return;
+    json_kv_str(w, "refine_stop_reason", rectcal_refine_stop_name(r->refine_stop));
+    if (under) {
+        json_kv_int(w, "refine_iterations", r->refine_iterations);
+        json_kv_num(w, "condition", r->condition);
+    }
+    json_key(w, "rel_sigma");
+    json_begin_object(w);
+    for (i = 0; i < RECTCAL_PARAM_COUNT; i++)
+        json_kv_num(w, rectcal_param_name((rectcal_param_t)i), r->rel_sigma[i]);
+    json_end_object(w);
+    json_key(w, "weakest");
+    json_begin_object(w);
+    json_kv_str(w, "parameter", rectcal_param_name(r->weakest));
+    if ((unsigned)r->weakest < (unsigned)RECTCAL_PARAM_COUNT)
+        json_kv_num(w, "rel_sigma", r->rel_sigma[r->weakest]);
+    json_kv_str(w, "advice", rectcal_advice_name(r->advice));
+    json_kv_str(w, "message", rectcal_advice_str(r->advice));
+    json_end_object(w);
+    json_key(w, "warnings");
+    json_begin_array(w);
+    for (i = 0; i < RECTCAL_WARNING_COUNT; i++)
+        if ((r->warnings >> i) & 1u) {
+            json_begin_object(w);
+            json_kv_str(w, "code", rectcal_warning_name((rectcal_warning_t)i));
+            json_kv_str(w, "message", rectcal_warning_str((rectcal_warning_t)i));
+            json_end_object(w);
+        }
+    json_end_array(w);
+    if (under)
+        return;
+    json_kv_num(w, "local_noise_px", r->local_noise_px);
+    json_kv_int(w, "n_params", r->n_params);
+    json_kv_int(w, "rejected_candidates", r->rejected_candidates);
+    view_list(w, "redundant_views", r->redundant_views, r, info);
+    view_list(w, "inconsistent_views", r->inconsistent_views, r, info);
+}
+
 /* opencv: the distortion in OpenCV's forms (calfile.h), fitted here so
  * every JSON the tools print or save carries the same numbers. */
 static void section_opencv(json_writer_t *w, const rectcal_result_t *r,
@@ -327,6 +408,7 @@ static void section_opencv(json_writer_t *w, const rectcal_result_t *r,
     X(section_intrinsics)       \
     X(section_iterations)       \
     X(section_sigma)            \
+    X(section_refine)           \
     X(section_opencv)           \
     X(section_views)            \
     X(section_candidates)

@@ -29,6 +29,20 @@
  *                     v0, k [..], aspect, lambda (0 for what was fixed or
  *                     known), noise_px (noise estimated from the residuals),
  *                     condition (of the scaled normal matrix)
+ *   -- with method "refined" (status "ok", or "underdetermined" for the
+ *      first four, with refine_iterations and condition) --
+ *   refine_stop_reason "converged" | "max_iterations" | "no_progress"
+ *   rel_sigma         {fx, fy, u0, v0, k1, k2, aspect}: relative 1-sigma on one
+ *                     scale (calib.h: sigma/f, sigma/f for the principal point,
+ *                     sigma r_c^2 and r_c^4 for k, sigma/aspect)
+ *   weakest           {parameter, rel_sigma, advice (rectcal/refine.h name),
+ *                     message (what view would help)}
+ *   warnings          [{code, message}]: target_not_flat, weak_parameter,
+ *                     forced, refine_not_converged
+ *   local_noise_px    noise from the residuals' second differences along sides
+ *   n_params          free parameters, poses included
+ *   rejected_candidates  paper candidates the refined fit ruled out
+ *   redundant_views, inconsistent_views  [names]
  *   opencv            with status "ok" and an image size: the distortion in
  *                     OpenCV's models (calfile.h): status, chosen (the form
  *                     the .yaml files carry), tolerance_px, meets_tolerance,
@@ -38,7 +52,9 @@
  *   -- always --
  *   views             [{name, and with "ok": relabelled, rms (px), vertices
  *                     [[u, v] x4] A..D, tilt_deg and pose {R_cam_rect (9,
- *                     row-major), T_cam_rect (3, units of |AB|)} once known}]
+ *                     row-major), T_cam_rect (3, units of |AB|)} once known;
+ *                     refined: n_points, sigma_gain, redundant, excess,
+ *                     inconsistent (calib.h, rectcal_view_result_t)}]
  *   -- with "ambiguous" --
  *   candidates        [{fx, fy, u0, v0, lambda, k, aspect, rms, relabelled:
  *                     [names of the views relabelled in this candidate]}]
@@ -84,6 +100,10 @@ const char *result_json_view_name(char *buf, size_t size, const result_json_info
 /* The "message" value for r (see above), into buf. */
 void result_json_message(char *buf, size_t size, const rectcal_result_t *r,
                          const result_json_info_t *info);
+
+/* A refined view's diagnostic keys (n_points, sigma_gain, redundant, excess,
+ * inconsistent) inside its open object. */
+void result_json_write_view_diagnostics(json_writer_t *w, const rectcal_result_t *r, int i);
 
 /* Writes the whole object (begin to end) to w. */
 void result_json_write(json_writer_t *w, const rectcal_result_t *r, const result_json_info_t *info);
