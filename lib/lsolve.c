@@ -801,6 +801,26 @@ static rectcal_status_t worse(rectcal_status_t a, rectcal_status_t b)
                                                                           : RECTCAL_ERR_NO_ROOT;
 }
 
+/* Every labelling of the nfree views from first_free on; the valid
+ * solution of least cost in sols[0]. */
+static void enumerate_masks(rectcal_lsol_t *sols, int *nsol, rectcal_status_t *fail, prob_t *p,
+                            int first_free, int nfree)
+{
+    unsigned m, count = 1u << nfree;
+    rectcal_status_t why;
+    for (m = 0; m < count; m++) {
+        rectcal_lsol_t s;
+        p->c.mask = m << first_free;
+        if (solve_mask(&s, 1, &why, p, NULL) == 1) {
+            if (*nsol == 0 || s.cost < sols[0].cost)
+                sols[0] = s;
+            *nsol = 1;
+        } else {
+            *fail = worse(*fail, why);
+        }
+    }
+}
+
 rectcal_status_t rectcal_lsolve_search(rectcal_lsol_t sols[RECTCAL_LSOLVE_MAX_SOLS], int *nsol,
                                        int *bad_view, int *bad_pair, const rectcal_lprob_t *pb,
                                        void *work, size_t work_size)
@@ -831,40 +851,67 @@ rectcal_status_t rectcal_lsolve_search(rectcal_lsol_t sols[RECTCAL_LSOLVE_MAX_SO
     }
 
     if (nfree <= ENUM_MAX_FREE) {
-        unsigned m, count = 1u << nfree;
-        for (m = 0; m < count; m++) {
-            rectcal_lsol_t s;
-            p.c.mask = m << first_free;
-            if (solve_mask(&s, 1, &why, &p, NULL) == 1) {
-                if (*nsol == 0 || s.cost < sols[0].cost)
+        enumerate_masks(sols, nsol, &fail, &p, first_free, nfree);
+    } else {
+        /* Incremental: the first views enumerated, then each further view
+         * joins with the labelling that fits the views before it best (a
+         * decision made against a solved problem, never against a majority
+         * of unknowns); then one greedy pass over all views (single flips,
+         * and view 0 against all the others) polishes. */
+        rectcal_lprob_t sub = *pb;
+        prob_t q;
+        rectcal_lsol_t s;
+        unsigned all_free = ((n < 32 ? (1u << n) : 0u) - 1u) & ~((1u << first_free) - 1u);
+        int nb = first_free + ENUM_MAX_FREE, j, bv, bp, improved = 1, pass, i;
+        sub.n = nb;
+        if (setup(&q, &bv, &bp, &sub, work, work_size) == RECTCAL_OK)
+            enumerate_masks(sols, nsol, &fail, &q, first_free, ENUM_MAX_FREE);
+        for (j = nb; j < n && *nsol; j++) {
+            unsigned base = sols[0].mask, lab;
+            int have = 0;
+            sub.n = j + 1;
+            if (setup(&q, &bv, &bp, &sub, work, work_size) != RECTCAL_OK)
+                break;
+            for (lab = 0; lab < 2; lab++) {
+                rectcal_lsol_t start = sols[0];
+                q.c.mask = base | (lab << j);
+                start.mask = q.c.mask;
+                /* Warm: from the solution without view j. */
+                if (solve_mask(&s, 1, &why, &q, &start) == 1 && (!have || s.cost < sols[0].cost)) {
                     sols[0] = s;
+                    have = 1;
+                }
+            }
+            if (!have)
+                *nsol = 0; /* fall back to the greedy search from scratch */
+        }
+        /* The full problem (setup() above reused the work memory). */
+        setup(&p, bad_view, bad_pair, pb, work, work_size);
+        if (*nsol == 0) {
+            p.c.mask = 0;
+            if (solve_mask(&s, 1, &why, &p, NULL) == 1) {
+                sols[0] = s;
                 *nsol = 1;
             } else {
                 fail = worse(fail, why);
             }
-        }
-    } else {
-        /* Greedy: flip one view at a time while the cost falls. When most
-         * views disagree with view 0 the least squares fits them, and every
-         * single flip towards view 0 raises the cost: the trap where view 0
-         * is the odd one out. Flipping view 0 (with C unknown: every other
-         * view at once) is therefore a move too. */
-        rectcal_lsol_t s;
-        unsigned all_free = ((n < 32 ? (1u << n) : 0u) - 1u) & ~((1u << first_free) - 1u);
-        int improved = 1, pass, i;
-        p.c.mask = 0;
-        if (solve_mask(&s, 1, &why, &p, NULL) == 1) {
-            sols[0] = s;
-            *nsol = 1;
         } else {
-            fail = worse(fail, why);
+            /* The incremental solutions were of subsets: re-solve on all. */
+            p.c.mask = sols[0].mask;
+            if (solve_mask(&s, 1, &why, &p, &sols[0]) == 1)
+                sols[0] = s;
+            else
+                *nsol = 0;
         }
         for (pass = 0; pass < 4 && improved; pass++) {
             improved = 0;
             for (i = 0; i < n; i++) {
                 unsigned move = i < first_free ? all_free : (1u << i);
+                rectcal_lsol_t start = sols[0];
                 p.c.mask = (*nsol ? sols[0].mask : 0u) ^ move;
-                if (solve_mask(&s, 1, &why, &p, NULL) == 1 && (*nsol == 0 || s.cost < sols[0].cost)) {
+                start.mask = p.c.mask;
+                if (solve_mask(&s, 1, &why, &p, *nsol ? &start : NULL) == 1 &&
+                    (*nsol == 0 || s.cost < sols[0].cost)) {
                     sols[0] = s;
                     *nsol = 1;
                     improved = 1;

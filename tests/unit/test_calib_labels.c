@@ -89,8 +89,8 @@ static void three_views_unknown_ratio_shifted_labels_are_relabelled(void **state
     shifted_view_is_found_and_reported(1, 8200);
 }
 
-/* Seven views: more than the enumeration's 4 free views, so the greedy
- * search decides; two of them shifted. */
+/* Seven views: more than the enumeration's 4 free views, so the
+ * incremental search and the greedy polish decide; two of them shifted. */
 static void many_views_greedy_search_finds_shifted_views(void **state)
 {
     cs_engine_t e;
@@ -106,6 +106,31 @@ static void many_views_greedy_search_finds_shifted_views(void **state)
         cs_random_scene(&s, &rng, 7, 0);
         check_shifted(e.calib, &s, 8300 + k, sh, 2, &p, (1u << 2) | (1u << 5), s.ab / s.bc);
     }
+    cs_engine_free(&e);
+}
+
+/* The most views an engine takes (32), five of them shifted, both pixel
+ * ratio models: the incremental search (views join one at a time with the
+ * labelling that fits those before them) finds them all. */
+static void thirty_two_views_find_every_shifted_view(void **state)
+{
+    cs_engine_t e;
+    scene_rng_t rng;
+    int k, unknown;
+    (void)state;
+    assert_non_null(cs_engine(&e, RECTCAL_MAX_VIEWS, 100));
+    scene_rng_seed(&rng, 8350);
+    for (unknown = 0; unknown < 2; unknown++)
+        for (k = 0; k < 5; k++) {
+            scene_t s;
+            rectcal_calib_params_t p = params(unknown, 0.0);
+            int sh[5] = {1, 4, 9 + k, 17, 31 - k}, i;
+            unsigned mask = 0;
+            cs_random_scene(&s, &rng, RECTCAL_MAX_VIEWS, unknown);
+            for (i = 0; i < 5; i++)
+                mask |= 1u << sh[i];
+            check_shifted(e.calib, &s, 8350 + k, sh, 5, &p, mask, s.ab / s.bc);
+        }
     cs_engine_free(&e);
 }
 
@@ -251,6 +276,7 @@ int main(void)
         cmocka_unit_test(three_views_shifted_labels_are_relabelled),
         cmocka_unit_test(three_views_unknown_ratio_shifted_labels_are_relabelled),
         cmocka_unit_test(many_views_greedy_search_finds_shifted_views),
+        cmocka_unit_test(thirty_two_views_find_every_shifted_view),
         cmocka_unit_test(half_turn_relabelling_is_harmless),
         cmocka_unit_test(reversed_order_is_harmless),
         cmocka_unit_test(two_views_offer_both_labellings),
