@@ -571,9 +571,11 @@ static void emit_result(const char *prefix, double tol_px, double tol_rel, int w
  *    1e-15, and an ulp of difference in a libm result (the solver calls
  *    hypot and acos) may move where it stops each round, which the
  *    alternation carries into the intrinsics.
- *  - default: the default method (the paper's, then the joint
- *    refinement), the same tolerances (while the library has no
- *    refinement, its default stops by eq. 55, and f is checked to 0.1 px).
+ *  - default: the default method (the paper's under its stop rule, then
+ *    the joint refinement, lib/refine.c): 1e-6 px in u0, v0, f and 1e-8
+ *    in k within 10 refinement steps (the brief, as on the host); host
+ *    and target as for paper15 (the refinement converges to the same
+ *    point to rounding).
  */
 static void section_calib(void)
 {
@@ -649,9 +651,15 @@ static void section_calib(void)
     check("calib.default.status", st == RECTCAL_OK, rectcal_status_name(st));
     emit_int("calib.default.method", (int64_t)result.method);
     if (result.method == RECTCAL_METHOD_REFINED) {
-        check_near("calib.default.u0", result.cam.u0, s.cam.u0, 2e-3);
-        check_near("calib.default.v0", result.cam.v0, s.cam.v0, 2e-3);
-        check_near("calib.default.fx", result.cam.fx, s.cam.fx, 3e-4);
+        /* The joint refinement: the brief's 1e-6 px and 1e-8 in k within
+         * 10 steps, as on the host (tests/unit/test_refine.c). */
+        check_near("calib.default.u0", result.cam.u0, s.cam.u0, 1e-6);
+        check_near("calib.default.v0", result.cam.v0, s.cam.v0, 1e-6);
+        check_near("calib.default.fx", result.cam.fx, s.cam.fx, 1e-6);
+        check_near("calib.default.k1", result.dist.k[0], s.dist.k[0], 1e-8);
+        check_near("calib.default.k2", result.dist.k[1], s.dist.k[1], 1e-8);
+        check("calib.default.refine_steps", result.refine_iterations <= 10, NULL);
+        emit_int("calib.default.refine_steps", result.refine_iterations);
     } else {
         /* No refinement in the library yet: the paper's method under its
          * stop rule (eq. 55), a few rounds: f within 0.1 px
