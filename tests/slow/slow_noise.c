@@ -2,7 +2,8 @@
  * slow_noise.c (make check-slow): noise Monte Carlo on the paper's scene
  * (METHOD.md §9, the paper's §5.1.2 and Figs. 11-13): uniform noise of
  * +-0.5 px and +-3 px on both coordinates of every edge point, 100 trials
- * each (fixed seeds), 15 rounds of the alternation, aspect unknown (two
+ * each (fixed seeds), the paper's method (RECTCAL_METHOD_PAPER) with 15
+ * rounds of the alternation, aspect unknown (two
  * views are then a two-labelling problem: the result's fields are the
  * preferred candidate, see calib.h). Prints the rms errors of u0, v0, f,
  * k1, k2 and mu, and requires that they grow linearly with the noise: the
@@ -42,6 +43,7 @@ static void run(stats_t *st, double amplitude, uint64_t seed0)
         s.noise = SCENE_NOISE_UNIFORM;
         s.noise_px = amplitude;
         assert_int_equal(cs_sample(&o, &s, seed0 + (uint64_t)t), 0);
+        p.method = RECTCAL_METHOD_PAPER; /* the paper's method, as its Figs. 11-13 */
         p.iterations = 15;
         status = rectcal_calib_solve(e.calib, &r, o.views, 2, s.width, s.height, &p);
         cs_free(&o);

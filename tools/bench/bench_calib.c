@@ -10,7 +10,9 @@
  *   - 3 views (the paper's two and (phi, psi, alpha) = (0, 35, 30) deg at
  *     T = (0, 0, 10)) with the pixel ratio unknown (the four-parameter
  *     model), 501 points per side, 15 rounds;
- *   - the same 3 views with the paper's stop rule (eq. 55) instead.
+ *   - the same 3 views with the paper's stop rule (eq. 55) instead;
+ *   - the paper's scene with the library's defaults (method refined, stop rule).
+ * The first four run RECTCAL_METHOD_PAPER.
  * Each is solved RUNS times; the median wall time is printed (CLOCK_MONOTONIC),
  * with the workspace rectcal_calib_size() asks for.
  */
@@ -90,6 +92,7 @@ int main(void)
     printf("| case | views | points per side | rounds | median ms | workspace bytes | "
            "f / u0 / k1 |\n");
     printf("|---|---:|---:|---:|---:|---:|---|\n");
+    p.method = RECTCAL_METHOD_PAPER;
     p.iterations = 15;
     bench("paper scene, aspect unknown (2 candidates)", &s2, &p, RECTCAL_AMBIGUOUS);
     p.aspect = 0.75;
@@ -99,5 +102,8 @@ int main(void)
     bench("3 views, pixel ratio unknown", &s3, &p, RECTCAL_OK);
     p.iterations = -1;
     bench("3 views, pixel ratio unknown, stop rule", &s3, &p, RECTCAL_OK);
+    /* The library's default: the paper's method, then the joint refinement. */
+    p = rectcal_calib_params_default();
+    bench("paper scene, defaults (method refined)", &s2, &p, RECTCAL_OK);
     return 0;
 }
