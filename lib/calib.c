@@ -1039,7 +1039,8 @@ static void check_labels(rectcal_calib_t *c, rectcal_result_t *result)
  * per point, so that noise-free rounding never decides; the rule of
  * pick_score) are ruled out: the maximum-likelihood fit of every
  * parameter tells the labellings apart where the straightness alone
- * could only order them. result->rejected_candidates counts them. When
+ * could only order them; so is one whose refined principal point left the
+ * image (pp_inside_image). result->rejected_candidates counts them. When
  * one remains the result is it (RECTCAL_OK, or UNDERDETERMINED); when
  * several do, RECTCAL_AMBIGUOUS with each refined candidate (the
  * underdetermination test is then left to the caller's pick).
@@ -1082,9 +1083,15 @@ static rectcal_status_t refine_candidates(rectcal_calib_t *c, rectcal_result_t *
                 dof = c->n_points - result->n_params;
             }
         }
+        /* As for the paper's candidates, a refined principal point outside
+         * the image rules a candidate out (pp_inside_image). */
         for (i = 0; i < nsol; i++)
-            if (cands[i].alive && refined[i] && dof > 0.0 &&
-                ss[i] > best_ss * (1.0 + 10.0 * sqrt(2.0 / dof)) + 1e-6 * c->n_points) {
+            if (cands[i].alive && refined[i] &&
+                ((dof > 0.0 &&
+                  ss[i] > best_ss * (1.0 + 10.0 * sqrt(2.0 / dof)) + 1e-6 * c->n_points) ||
+                 (p->pp_inside_image && !p->fix_principal_point &&
+                  !(ref[i].cam.u0 >= 0.0 && ref[i].cam.u0 <= width - 1 && ref[i].cam.v0 >= 0.0 &&
+                    ref[i].cam.v0 <= height - 1)))) {
                 cands[i].alive = 0;
                 rejected++;
                 nalive--;
@@ -1094,7 +1101,7 @@ static rectcal_status_t refine_candidates(rectcal_calib_t *c, rectcal_result_t *
         if (cands[i].alive)
             first = i;
     if (first < 0)
-        return RECTCAL_ERR_NO_ROOT; /* not reached: the best candidate is never rejected */
+        return RECTCAL_ERR_NO_ROOT; /* every refined principal point left the image */
     fill_from_candidate(c, result, &cands[first]);
     check_labels(c, result);
     st = rectcal_refine_run(result, c->views, c->n_views, width, height,

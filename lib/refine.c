@@ -876,13 +876,20 @@ static double corner_radius(const double g[NG], int width, int height)
     return best;
 }
 
-/* What view would help (rectcal/refine.h), from the weakest parameter and
- * the views' tilts. */
-static rectcal_advice_t advise(rectcal_param_t weakest, const vpose_t *poses, int n_views)
+/*
+ * What view would help (rectcal/refine.h). The geometry first: when the
+ * focal length or the principal point is weak (geometric), the views'
+ * tilts say why: all below FRONTAL_DEG (nearly frontal), or all about one
+ * axis (their normals' tilt axes e_z x n, as doubled angles weighted by
+ * sin(tilt), have a resultant above ONE_AXIS_R: advise the other axis),
+ * or neither (another view). Otherwise a weak distortion asks for points
+ * nearer the image's corners.
+ */
+static rectcal_advice_t advise(int geometric, const vpose_t *poses, int n_views)
 {
     double cx = 0.0, sy = 0.0, wsum = 0.0, max_tilt = 0.0;
     int i;
-    if (weakest == RECTCAL_PARAM_K1 || weakest == RECTCAL_PARAM_K2)
+    if (!geometric)
         return RECTCAL_ADVICE_COVER_CORNERS;
     for (i = 0; i < n_views; i++) {
         /* Normal n = R e_z (column 2); tilt axis e_z x n = (-n_y, n_x, 0). */
@@ -997,7 +1004,7 @@ static int statistics(rectcal_result_t *r, const prob_t *pb, const double g[NG],
 {
     double S0[NG * NG], Si[NG * NG], inv[NG * NG], inv_i[NG * NG], sig[NG];
     double ssw = 0.0, d2 = 0.0, n_d2 = 0.0, dof, noise2, rc, worst = -1.0, local2;
-    int i, a, b, nf = pb->n_free, singular;
+    int i, a, b, nf = pb->n_free, singular, geometric;
     double P = nf + (double)NP * pb->n_views;
 
     for (i = 0; i < pb->n_views; i++) {
@@ -1081,18 +1088,44 @@ static int statistics(rectcal_result_t *r, const prob_t *pb, const double g[NG],
     r->rel_sigma[RECTCAL_PARAM_K1] = sig[K1] * rc * rc;
     r->rel_sigma[RECTCAL_PARAM_K2] = sig[K2] * rc * rc * rc * rc;
     r->rel_sigma[RECTCAL_PARAM_ASPECT] = sig[HH] / g[HH];
-    r->weakest = RECTCAL_PARAM_COUNT;
-    for (a = 0; a < NG; a++)
-        if (r->rel_sigma[a] > worst && (a != FY || !pb->fy_tied)) {
-            int is_free = 0;
-            for (b = 0; b < nf; b++)
-                if (pb->free_idx[b] == a)
-                    is_free = 1;
-            if (is_free) {
-                worst = r->rel_sigma[a];
-                r->weakest = (rectcal_param_t)a;
-            }
+    /* The distortion as a whole: the sigma of the correction's scale
+     * k1 r_c^2 + k2 r_c^4 at the farthest corner, correlations included
+     * (k1 and k2 are strongly correlated, so each alone looks worse than
+     * what they leave uncertain together). */
+    {
+        double q[NG], v = 0.0;
+        for (a = 0; a < nf; a++) {
+            int gi = pb->free_idx[a];
+            q[a] = gi == K1 ? rc * rc : (gi == K2 ? rc * rc * rc * rc : 0.0);
         }
+        for (a = 0; a < nf && !singular; a++)
+            for (b = 0; b < nf; b++)
+                v += q[a] * q[b] * noise2 * inv[a * NG + b];
+        r->dist_rel_sigma = v > 0.0 ? sqrt(v) : 0.0;
+    }
+    /* The weakest: the largest relative sigma among the free parameters,
+     * with the distortion counted as one (dist_rel_sigma; reported as the
+     * k with the larger share). */
+    r->weakest = RECTCAL_PARAM_COUNT;
+    for (a = 0; a < NG; a++) {
+        int is_free = 0;
+        double rel = r->rel_sigma[a];
+        for (b = 0; b < nf; b++)
+            if (pb->free_idx[b] == a)
+                is_free = 1;
+        if (!is_free || (a == FY && pb->fy_tied))
+            continue;
+        if (a == K1 || a == K2) {
+            int other = a == K1 ? K2 : K1;
+            if (r->rel_sigma[other] > rel || (r->rel_sigma[other] == rel && a == K2))
+                continue; /* the distortion is counted once, as its larger k */
+            rel = r->dist_rel_sigma;
+        }
+        if (rel > worst) {
+            worst = rel;
+            r->weakest = (rectcal_param_t)a;
+        }
+    }
 
     /* What each view adds: the covariance without it, (S0 - S_i)^-1. */
     for (i = 0; i < pb->n_views && !singular; i++) {
@@ -1119,15 +1152,22 @@ static int statistics(rectcal_result_t *r, const prob_t *pb, const double g[NG],
             r->redundant_views |= 1u << i;
     }
 
+    {
+        double geo = r->rel_sigma[RECTCAL_PARAM_FX];
+        for (a = RECTCAL_PARAM_FY; a <= RECTCAL_PARAM_V0; a++)
+            if (r->rel_sigma[a] > geo)
+                geo = r->rel_sigma[a];
+        geometric = singular || geo > p->weak_rel_sigma || !(r->dist_rel_sigma > p->weak_rel_sigma);
+    }
     if (singular) {
         r->has_sigma = 0;
-        r->advice = advise(r->weakest, poses, pb->n_views);
+        r->advice = advise(geometric, poses, pb->n_views);
         return -1;
     }
     r->has_sigma = 1;
     if (worst > p->weak_rel_sigma) {
         r->warnings |= 1u << RECTCAL_WARN_WEAK_PARAMETER;
-        r->advice = advise(r->weakest, poses, pb->n_views);
+        r->advice = advise(geometric, poses, pb->n_views);
     } else {
         r->advice = RECTCAL_ADVICE_NONE;
     }

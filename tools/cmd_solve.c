@@ -23,6 +23,16 @@
  *   --fix k holds every radial term at --k K1[,K2] (terms not given are 0),
  *     or at zero; --fix k1 / --fix k2 hold one term. --k alone implies
  *     --fix k.
+ *   --force reports a calibration the refinement finds underdetermined
+ *     (sigma(f)/f above --max-rel-sigma-f, default 5%: "underdetermined",
+ *     exit 4, without it), with the warning "forced".
+ *   --loss huber|cauchy with --loss-px C (default 0.5 px) is the
+ *     refinement's robust loss against outlying points; none is least
+ *     squares (the default).
+ *   --holdout NAME[,NAME...] keeps those views out of the fit and checks
+ *     them against the calibration (rectcal_calib_check_view): "holdout"
+ *     in the JSON, one entry per view with its rms (px) under the fitted
+ *     calibration (its pose fitted, nothing else), or its error.
  *   -o PREFIX writes PREFIX.yaml (OpenCV), PREFIX.ros.yaml (ROS) and
  *     PREFIX.json (calfile.h, each atomically) only when the status is ok;
  *     a failing write is status "io_error", exit 2, the message naming the
@@ -67,6 +77,15 @@ static void help(void)
         "  --principal-point U,V    pixels; implies --fix principal-point\n"
         "  --fix k|k1|k2            hold the radial terms at --k, or at 0\n"
         "  --k K1[,K2]              the paper's correction model; implies --fix k\n"
+        "  --loss none|huber|cauchy the refinement's loss against outlying points\n"
+        "                           (default none: least squares)\n"
+        "  --loss-px C              the robust loss's scale, px (default 0.5; about 2-3\n"
+        "                           times the noise)\n"
+        "  --max-rel-sigma-f X      refuse a calibration whose sigma(f)/f exceeds X\n"
+        "                           (default 0.05) as \"underdetermined\" (exit 4)\n"
+        "  --force                  report it anyway (warning \"forced\")\n"
+        "  --holdout NAME[,NAME..]  leave these views out of the fit and report their\n"
+        "                           residuals under the calibration (\"holdout\")\n"
         "  -o PREFIX                write PREFIX.yaml (OpenCV), PREFIX.ros.yaml (ROS)\n"
         "                           and PREFIX.json, only when the status is ok\n"
         "  -v, --verbose            one stderr line per round of the alternation\n"
@@ -149,7 +168,8 @@ static int parse_k(const char *s, double k[RECTCAL_MAX_RADIAL], int *n)
 
 typedef struct {
     rectcal_calib_params_t p;
-    int fix_pp, have_pp, have_k, n_k, method_given;
+    int fix_pp, have_pp, have_k, n_k, method_given, loss_given, loss_px_given;
+    const char *holdout; /* --holdout's comma-separated names */
     double pp[2], k[RECTCAL_MAX_RADIAL];
     const char *prefix;
     int verbose, quiet;
@@ -202,6 +222,10 @@ static int parse_options(options_t *o, int argc, char **argv)
             o->quiet = 1;
             continue;
         }
+        if (strcmp(a, "--force") == 0) {
+            o->p.force = 1;
+            continue;
+        }
         if (a[0] != '-' || strcmp(a, "-") == 0) {
             o->files[o->n_files++] = a;
             continue;
@@ -216,6 +240,8 @@ static int parse_options(options_t *o, int argc, char **argv)
               strcmp(a, "--iterations") == 0 || strcmp(a, "--distortion") == 0 ||
               strcmp(a, "--aspect") == 0 || strcmp(a, "--fix") == 0 ||
               strcmp(a, "--principal-point") == 0 || strcmp(a, "--k") == 0 ||
+              strcmp(a, "--loss") == 0 || strcmp(a, "--loss-px") == 0 ||
+              strcmp(a, "--max-rel-sigma-f") == 0 || strcmp(a, "--holdout") == 0 ||
               strcmp(a, "-o") == 0 || strcmp(a, "--output") == 0))
             return cli_usage_error(&cmd, "unknown option '%s'", a);
         if (!(v = cli_value(argc, argv, &i)))
@@ -271,6 +297,31 @@ static int parse_options(options_t *o, int argc, char **argv)
                 return cli_usage_error(&cmd, "--k needs 1 to %d numbers K1[,K2]; got '%s'",
                                        RECTCAL_MAX_RADIAL, v);
             o->have_k = 1;
+        } else if (strcmp(a, "--loss") == 0) {
+            o->loss_given = 1;
+            if (strcmp(v, "none") == 0)
+                o->loss_given = 0;
+            else if (strcmp(v, rectcal_loss_name(RECTCAL_LOSS_HUBER)) == 0)
+                o->p.refine_loss = RECTCAL_LOSS_HUBER;
+            else if (strcmp(v, rectcal_loss_name(RECTCAL_LOSS_CAUCHY)) == 0)
+                o->p.refine_loss = RECTCAL_LOSS_CAUCHY;
+            else
+                return cli_usage_error(&cmd, "--loss is none, huber or cauchy; got '%s'", v);
+        } else if (strcmp(a, "--loss-px") == 0) {
+            if (!cli_parse_double(v, &o->p.refine_loss_px) || !(o->p.refine_loss_px > 0))
+                return cli_usage_error(&cmd, "--loss-px needs the loss's scale in pixels, > 0 "
+                                             "(about 2-3 times the noise); got '%s'",
+                                       v);
+            o->loss_px_given = 1;
+        } else if (strcmp(a, "--max-rel-sigma-f") == 0) {
+            if (!cli_parse_double(v, &o->p.max_rel_sigma_f) || !(o->p.max_rel_sigma_f > 0))
+                return cli_usage_error(&cmd, "--max-rel-sigma-f needs a number > 0 (0.05 is "
+                                             "5%%); got '%s'",
+                                       v);
+        } else if (strcmp(a, "--holdout") == 0) {
+            if (!*v)
+                return cli_usage_error(&cmd, "--holdout needs view names, NAME[,NAME...]");
+            o->holdout = v;
         } else {
             if (!*v)
                 return cli_usage_error(&cmd, "-o needs a PREFIX");
@@ -292,7 +343,82 @@ static int parse_options(options_t *o, int argc, char **argv)
     } else if (o->p.fix_k) {
         o->p.k[0] = o->p.k[1] = 0.0;
     }
+    if (o->loss_px_given && !o->loss_given)
+        return cli_usage_error(&cmd, "--loss-px needs --loss huber or cauchy");
+    if (o->loss_given && !o->loss_px_given)
+        o->p.refine_loss_px = 0.5;
+    if (!o->loss_given)
+        o->p.refine_loss_px = 0.0;
     return -1;
+}
+
+/* ---- held-out views ---------------------------------------------------------- */
+
+typedef struct {
+    int n;
+    int index[RECTCAL_MAX_VIEWS];          /* into the file set */
+    rectcal_status_t status[RECTCAL_MAX_VIEWS];
+    rectcal_view_result_t vr[RECTCAL_MAX_VIEWS];
+    const obs_set_t *set;
+} holdout_t;
+
+/* Marks the views --holdout names (held[i] = 1); 0, or -1 with the
+ * unknown name in *bad. */
+static int parse_holdout(int *held, const char *list, const obs_set_t *set, char *bad,
+                         size_t bad_size)
+{
+    char buf[1024], *tok, *save = NULL;
+    int i;
+    if (strlen(list) >= sizeof(buf)) {
+        snprintf(bad, bad_size, "(a list of %zu bytes)", strlen(list));
+        return -1;
+    }
+    strcpy(buf, list);
+    for (tok = strtok_r(buf, ",", &save); tok; tok = strtok_r(NULL, ",", &save)) {
+        for (i = 0; i < set->n_views; i++)
+            if (strcmp(set->names[i], tok) == 0)
+                break;
+        if (i == set->n_views) {
+            snprintf(bad, bad_size, "%s", tok);
+            return -1;
+        }
+        held[i] = 1;
+    }
+    return 0;
+}
+
+/* "holdout": one entry per held-out view, in the JSON and the files. */
+static void holdout_json(json_writer_t *w, const rectcal_result_t *r,
+                         const result_json_info_t *info)
+{
+    const holdout_t *h = info->extra_ctx;
+    int i;
+    (void)r;
+    if (!h || h->n == 0)
+        return;
+    json_key(w, "holdout");
+    json_begin_array(w);
+    for (i = 0; i < h->n; i++) {
+        const rectcal_view_result_t *v = &h->vr[i];
+        json_begin_object(w);
+        json_kv_str(w, "name", h->set->names[h->index[i]]);
+        json_kv_str(w, "status", rectcal_status_name(h->status[i]));
+        if (h->status[i] == RECTCAL_OK) {
+            json_kv_num(w, "rms", v->rms_px);
+            json_kv_int(w, "n_points", v->n_points);
+            json_kv_bool(w, "relabelled", v->relabelled);
+            json_kv_num(w, "tilt_deg", v->tilt_deg);
+            json_key(w, "pose");
+            json_begin_object(w);
+            json_kv_nums(w, "R_cam_rect", v->pose.R_cam_rect, 9);
+            json_kv_nums(w, "T_cam_rect", v->pose.T_cam_rect, 3);
+            json_end_object(w);
+        } else {
+            json_kv_str(w, "message", rectcal_status_str(h->status[i]));
+        }
+        json_end_object(w);
+    }
+    json_end_array(w);
 }
 
 static void on_round(const rectcal_round_t *r, void *ctx)
@@ -336,13 +462,38 @@ static void summary(const rectcal_result_t *r, const result_json_info_t *info,
             o->p.aspect > 0 ? " (given)" : "");
     fprintf(stderr, "  residual         rms %.3f px; %d rounds, stopped by %s\n", r->rms_px,
             r->iterations, result_json_stop_name(r->stop_reason));
+    if (r->has_sigma) {
+        fprintf(stderr, "  1-sigma          fx %.2f px, u0 %.2f px, v0 %.2f px", r->sigma.fx,
+                r->sigma.u0, r->sigma.v0);
+        for (i = 0; i < r->dist.n; i++)
+            fprintf(stderr, ", k%d %.2g", i + 1, r->sigma.k[i]);
+        fprintf(stderr, "; noise %.3f px (local %.3f px); condition %.3g\n", r->noise_px,
+                r->local_noise_px, r->condition);
+        fprintf(stderr, "  refinement       %d steps, %s\n", r->refine_iterations,
+                rectcal_refine_stop_name(r->refine_stop));
+    }
     for (i = 0; i < r->n_views; i++) {
         fprintf(stderr, "  view %-12s rms %.3f px",
                 result_json_view_name(num, sizeof(num), info, i), r->views[i].rms_px);
         if (r->views[i].has_pose)
             fprintf(stderr, ", tilt %.1f deg", r->views[i].tilt_deg);
+        if (r->method == RECTCAL_METHOD_REFINED) {
+            if ((r->redundant_views >> i) & 1u)
+                fprintf(stderr, ", redundant (adds %.1f%% at most)", 100.0 * r->views[i].sigma_gain);
+            if ((r->inconsistent_views >> i) & 1u)
+                fprintf(stderr, ", INCONSISTENT (residual %.1fx the local noise)",
+                        sqrt(r->views[i].excess));
+        }
         fprintf(stderr, "%s\n", r->views[i].relabelled ? ", relabelled" : "");
     }
+    for (i = 0; i < RECTCAL_WARNING_COUNT; i++)
+        if ((r->warnings >> i) & 1u)
+            fprintf(stderr, "  warning: %s\n", rectcal_warning_str((rectcal_warning_t)i));
+    if (r->method == RECTCAL_METHOD_REFINED && r->advice != RECTCAL_ADVICE_NONE)
+        fprintf(stderr, "  weakest: %s (relative sigma %.2g); %s\n",
+                rectcal_param_name(r->weakest),
+                (unsigned)r->weakest < RECTCAL_PARAM_COUNT ? r->rel_sigma[r->weakest] : 0.0,
+                rectcal_advice_str(r->advice));
 }
 
 int cmd_solve(int argc, char **argv)
@@ -352,6 +503,10 @@ int cmd_solve(int argc, char **argv)
     obs_error_t err;
     rectcal_result_t *res = NULL;
     result_json_info_t info;
+    holdout_t *hold = NULL;
+    rectcal_view_t *fit_views = NULL;
+    const char **fit_names = NULL;
+    int n_fit = 0, *held = NULL;
     void *mem = NULL;
     rectcal_calib_t *calib;
     size_t size;
@@ -386,6 +541,30 @@ int cmd_solve(int argc, char **argv)
                        EXIT_USAGE);
         goto done;
     }
+    /* The views of the fit: all but the held-out ones. */
+    hold = calloc(1, sizeof(*hold));
+    held = calloc((size_t)set.n_views + 1, sizeof(*held));
+    fit_views = calloc((size_t)set.n_views + 1, sizeof(*fit_views));
+    fit_names = calloc((size_t)set.n_views + 1, sizeof(*fit_names));
+    if (!hold || !held || !fit_views || !fit_names) {
+        rc = cli_error(&cmd, "io_error", "out of memory", NULL, 0, EXIT_USAGE);
+        goto done;
+    }
+    hold->set = &set;
+    if (o.holdout && parse_holdout(held, o.holdout, &set, message, sizeof(message)) != 0) {
+        char what[OBS_PATH_MAX + 600];
+        snprintf(what, sizeof(what), "--holdout names view '%s', which no file has", message);
+        rc = cli_usage_error(&cmd, "%s", what);
+        goto done;
+    }
+    for (i = 0; i < set.n_views; i++) {
+        if (held[i]) {
+            hold->index[hold->n++] = i;
+            continue;
+        }
+        fit_views[n_fit] = set.views[i];
+        fit_names[n_fit++] = set.names[i];
+    }
     if (o.fix_pp) {
         o.p.fix_principal_point = 1;
         o.p.u0 = o.have_pp ? o.pp[0] : 0.5 * (set.width - 1);
@@ -408,13 +587,23 @@ int cmd_solve(int argc, char **argv)
                        EXIT_USAGE);
         goto done;
     }
-    rectcal_calib_solve(calib, res, set.views, set.n_views, set.width, set.height, &o.p);
+    rectcal_calib_solve(calib, res, fit_views, n_fit, set.width, set.height, &o.p);
+    for (i = 0; i < hold->n; i++)
+        hold->status[i] = res->status == RECTCAL_OK
+                              ? rectcal_calib_check_view(calib, &hold->vr[i],
+                                                         &set.views[hold->index[i]], res,
+                                                         set.width, set.height, &o.p)
+                              : RECTCAL_ERR_ARGUMENT;
 
     memset(&info, 0, sizeof(info));
     info.width = set.width;
     info.height = set.height;
-    info.view_names = (const char *const *)set.names;
-    info.n_names = set.n_views;
+    info.view_names = fit_names;
+    info.n_names = n_fit;
+    if (hold->n > 0 && res->status == RECTCAL_OK) {
+        info.extra = holdout_json;
+        info.extra_ctx = hold;
+    }
     rc = tool_exit_for_status(res->status);
 
     if (res->status == RECTCAL_OK && o.prefix) {
@@ -452,6 +641,14 @@ int cmd_solve(int argc, char **argv)
     result_json_message(message, sizeof(message), res, &info);
     if (!o.quiet || res->status != RECTCAL_OK)
         summary(res, &info, &o, message);
+    for (i = 0; !o.quiet && res->status == RECTCAL_OK && i < hold->n; i++) {
+        if (hold->status[i] == RECTCAL_OK)
+            fprintf(stderr, "  held out %-8s rms %.3f px under the calibration (noise %.3f px)\n",
+                    set.names[hold->index[i]], hold->vr[i].rms_px, res->noise_px);
+        else
+            fprintf(stderr, "  held out %-8s %s: %s\n", set.names[hold->index[i]],
+                    rectcal_status_name(hold->status[i]), rectcal_status_str(hold->status[i]));
+    }
     json_init(&w, stdout, 1);
     result_json_write(&w, res, &info);
     rc = cli_finish(&w, rc);
@@ -459,6 +656,10 @@ int cmd_solve(int argc, char **argv)
 done:
     free(mem);
     free(res);
+    free(hold);
+    free(held);
+    free(fit_views);
+    free(fit_names);
     free(o.files);
     obs_free(&set);
     return rc;

@@ -249,7 +249,11 @@ typedef struct {
      * normalised radius of the farthest image corner; aspect: sigma/aspect.
      * 0 for fixed parameters. */
     double rel_sigma[RECTCAL_PARAM_COUNT];
-    rectcal_param_t weakest;      /* largest rel_sigma (RECTCAL_PARAM_COUNT: none free) */
+    double dist_rel_sigma;        /* the distortion as a whole: sigma of k1 r_c^2 + k2 r_c^4
+                                   * (their correlation included) */
+    rectcal_param_t weakest;      /* the free parameter with the largest relative sigma,
+                                   * the distortion counted once (dist_rel_sigma, as the k
+                                   * with the larger rel_sigma); RECTCAL_PARAM_COUNT: none */
     rectcal_advice_t advice;      /* what view would help when weakest is weak */
     uint32_t redundant_views;     /* bit i: view i is redundant (redundant_rel) */
     uint32_t inconsistent_views;  /* bit i: view i's residuals are systematic (flat_ratio) */

@@ -196,12 +196,475 @@ static void paper_scene_with_known_aspect_refines_alike(void **state)
     assert_near(r.sigma.aspect, 0.0, 0.0, "sigma of a given aspect");
 }
 
+/* ---- scenes ------------------------------------------------------------------------ */
+
+/* An 800 x 600 camera, f = 700 px, mild barrel distortion (k = 0.1, 0.02),
+ * an A-series sheet (|AB|/|BC| = 1.41), Gaussian noise of noise_px. */
+static void scene_base(scene_t *s, int n_views, double noise_px, int points_per_side)
+{
+    memset(s, 0, sizeof(*s));
+    s->width = 800;
+    s->height = 600;
+    s->cam.fx = s->cam.fy = 700.0;
+    s->cam.u0 = 405.0;
+    s->cam.v0 = 296.0;
+    s->dist.n = 2;
+    s->dist.k[0] = 0.1;
+    s->dist.k[1] = 0.02;
+    s->ab = 1.41;
+    s->bc = 1.0;
+    s->n_views = n_views;
+    s->points_per_side = points_per_side;
+    s->noise = SCENE_NOISE_GAUSSIAN;
+    s->noise_px = noise_px;
+    s->inverse = RECTCAL_INVERSE_NEWTON;
+}
+
+/* View v: in-plane turn phi, the normal tilted by tilt towards the image
+ * direction beta (0: the rectangle turned about the vertical axis, 90:
+ * about the horizontal axis; calib_scenes.h), filling frac of the image
+ * height, centred at (dx, dy) of the image size from the centre. */
+static void scene_view(scene_t *s, int v, double phi, double tilt, double beta, double frac,
+                       double dx, double dy)
+{
+    double th = tilt * CS_DEG, be = beta * CS_DEG, z = s->cam.fx * s->ab / (frac * s->height);
+    s->angles_deg[v][0] = phi;
+    s->angles_deg[v][1] = -asin(sin(th) * cos(be)) / CS_DEG;
+    s->angles_deg[v][2] = atan2(sin(th) * sin(be), cos(th)) / CS_DEG;
+    s->T[v][0] = z * dx * s->width / s->cam.fx;
+    s->T[v][1] = z * dy * s->height / s->cam.fy;
+    s->T[v][2] = z;
+}
+
+/* Four views tilted 30-40 degrees about four different axes. */
+static void scene_four(scene_t *s, double noise_px)
+{
+    scene_base(s, 4, noise_px, 60);
+    scene_view(s, 0, 10, 35, 0, 0.6, 0, 0);
+    scene_view(s, 1, 60, 30, 90, 0.6, 0.05, 0);
+    scene_view(s, 2, 130, 40, 210, 0.6, -0.05, 0.05);
+    scene_view(s, 3, 70, 35, 300, 0.6, 0, 0.05);
+}
+
+static void print_result(const char *what, const rectcal_result_t *r)
+{
+    printf("%-28s %s: f %.3f (sigma %.3f) u0 %.3f (%.3f) v0 %.3f (%.3f) k %.4f %.4f noise %.3f "
+           "px, %d steps %s\n",
+           what, rectcal_status_name(r->status), r->cam.fx, r->sigma.fx, r->cam.u0, r->sigma.u0,
+           r->cam.v0, r->sigma.v0, r->dist.k[0], r->dist.k[1], r->noise_px, r->refine_iterations,
+           rectcal_refine_stop_name(r->refine_stop));
+}
+
+/* |estimate - truth| within n sigma for f, u0, v0, k1. */
+static void check_within_sigmas(const rectcal_result_t *r, const scene_t *s, double n)
+{
+    assert_true(r->has_sigma);
+    assert_near(r->cam.fx, s->cam.fx, n * r->sigma.fx, "f within n sigma");
+    assert_near(r->cam.u0, s->cam.u0, n * r->sigma.u0, "u0 within n sigma");
+    assert_near(r->cam.v0, s->cam.v0, n * r->sigma.v0, "v0 within n sigma");
+    assert_near(r->dist.k[0], s->dist.k[0], n * r->sigma.k[0], "k1 within n sigma");
+}
+
+/* ---- any number of views ---------------------------------------------------------------- */
+
+/*
+ * From the fewest views up to 20 (of RECTCAL_MAX_VIEWS = 32): random views
+ * tilted 20-50 degrees, 0.2 px noise, the aspect unknown (known for two
+ * views, which are otherwise a two-labelling problem). Every run converges,
+ * lands within 4 of its own sigmas of the truth (a 4-sigma miss has odds
+ * of 6e-5 per parameter), and the sigma of f shrinks with the views
+ * (20 views at least 1.5 times tighter than 3; about sqrt(20/3) = 2.6 is
+ * expected).
+ */
+static void any_number_of_views_up_to_20(void **state)
+{
+    static const int counts[] = {2, 3, 5, 10, 20};
+    double sigma3 = 0.0, sigma20 = 0.0;
+    size_t c;
+    (void)state;
+    for (c = 0; c < sizeof(counts) / sizeof(counts[0]); c++) {
+        rectcal_calib_params_t p = rectcal_calib_params_default();
+        rectcal_result_t r;
+        scene_rng_t rng;
+        scene_t s;
+        char what[32];
+        int v, n = counts[c];
+        scene_base(&s, n, 0.2, 60);
+        scene_rng_seed(&rng, 700 + (uint64_t)n);
+        for (v = 0; v < n; v++)
+            cs_random_view(&s, v, &rng, 20.0, 50.0);
+        if (n == 2)
+            p.aspect = s.ab / s.bc;
+        assert_status(solve_scene(&r, &s, 31, &p), RECTCAL_OK);
+        snprintf(what, sizeof(what), "%d views", n);
+        print_result(what, &r);
+        assert_int_equal(r.method, RECTCAL_METHOD_REFINED);
+        assert_int_equal(r.refine_stop, RECTCAL_REFINE_STOP_CONVERGED);
+        assert_int_equal(r.n_views, n);
+        check_within_sigmas(&r, &s, 4.0);
+        assert_rel(r.noise_px, 0.2, 0.1, "noise_px");
+        if (n == 3)
+            sigma3 = r.sigma.fx;
+        if (n == 20)
+            sigma20 = r.sigma.fx;
+    }
+    assert_true(sigma20 < sigma3 / 1.5);
+}
+
+/* ---- the robust loss ---------------------------------------------------------------------- */
+
+/*
+ * Four views, 0.1 px noise, and 5% of the points thrown 5-20 px away in
+ * random directions (a detector that latched onto clutter). Least squares
+ * is dragged by them: f misses by more than 10 px (its own sigma, from the
+ * inflated residuals, is ~17 px). Huber and Cauchy at 0.3 px (three times
+ * the noise) recover it: f within 3 px (Cauchy) and 5 px (Huber: an
+ * outlier still pulls linearly), the principal point within 3 px, and
+ * Cauchy's noise estimate near the true 0.1 px.
+ */
+static void robust_loss_recovers_what_least_squares_does_not(void **state)
+{
+    scene_t s;
+    cs_obs_t o;
+    cs_engine_t e;
+    scene_rng_t rng;
+    int v, side, j, n_out = 0, l;
+    (void)state;
+    scene_four(&s, 0.1);
+    assert_int_equal(cs_sample(&o, &s, 11), 0);
+    scene_rng_seed(&rng, 99);
+    for (v = 0; v < 4; v++)
+        for (side = 0; side < 4; side++)
+            for (j = 0; j < o.views[v].n[side]; j++)
+                if (scene_rng_uniform(&rng) < 0.05) {
+                    double *q = (double *)o.views[v].pts[side] + 2 * j;
+                    double a = cs_uniform(&rng, 0, 2 * CS_PI), m = cs_uniform(&rng, 5, 20);
+                    q[0] += m * cos(a);
+                    q[1] += m * sin(a);
+                    n_out++;
+                }
+    printf("%d of %d points are outliers\n", n_out, 4 * 4 * 60);
+    assert_non_null(cs_engine(&e, 4, 60));
+    for (l = 0; l < 3; l++) {
+        rectcal_calib_params_t p = rectcal_calib_params_default();
+        rectcal_result_t r;
+        static const char *const names[] = {"least squares", "huber 0.3 px", "cauchy 0.3 px"};
+        p.force = 1;
+        if (l > 0) {
+            p.refine_loss_px = 0.3;
+            p.refine_loss = l == 1 ? RECTCAL_LOSS_HUBER : RECTCAL_LOSS_CAUCHY;
+        }
+        assert_status(rectcal_calib_solve(e.calib, &r, o.views, 4, s.width, s.height, &p),
+                      RECTCAL_OK);
+        print_result(names[l], &r);
+        assert_int_equal(r.refine_stop, RECTCAL_REFINE_STOP_CONVERGED);
+        if (l == 0) {
+            assert_true(fabs(r.cam.fx - s.cam.fx) > 10.0);
+        } else {
+            assert_near(r.cam.fx, s.cam.fx, l == 1 ? 5.0 : 3.0, "f under the robust loss");
+            assert_near(r.cam.u0, s.cam.u0, 3.0, "u0 under the robust loss");
+            assert_near(r.cam.v0, s.cam.v0, 3.0, "v0 under the robust loss");
+        }
+        if (l == 2)
+            assert_near(r.noise_px, 0.1, 0.03, "noise under the Cauchy loss");
+    }
+    cs_engine_free(&e);
+    cs_free(&o);
+}
+
+/* ---- uncertainty, degeneracy and advice ------------------------------------------------------ */
+
+/*
+ * Three views tilted only 10 degrees (0.5 px noise): the vanishing points
+ * lie 6 image widths out and f is loose (sigma above 1%, the weak limit)
+ * but below the refusal limit of 5%: "ok" with the weak_parameter warning,
+ * and the advice is more tilt.
+ */
+static void nearly_frontal_views_are_weak_and_ask_for_tilt(void **state)
+{
+    rectcal_calib_params_t p = rectcal_calib_params_default();
+    rectcal_result_t r;
+    scene_t s;
+    (void)state;
+    scene_base(&s, 3, 0.5, 60);
+    scene_view(&s, 0, 10, 10, 0, 0.6, 0, 0);
+    scene_view(&s, 1, 100, 10, 120, 0.6, 0.05, 0);
+    scene_view(&s, 2, 200, 10, 240, 0.6, -0.05, 0.05);
+    assert_status(solve_scene(&r, &s, 1, &p), RECTCAL_OK);
+    print_result("tilted 10 degrees", &r);
+    printf("rel sigma f %.4f, weakest %s, advice %s\n", r.rel_sigma[RECTCAL_PARAM_FX],
+           rectcal_param_name(r.weakest), rectcal_advice_name(r.advice));
+    assert_true(r.rel_sigma[RECTCAL_PARAM_FX] > p.weak_rel_sigma);
+    assert_true(r.rel_sigma[RECTCAL_PARAM_FX] < p.max_rel_sigma_f);
+    assert_true(r.warnings & (1u << RECTCAL_WARN_WEAK_PARAMETER));
+    assert_int_equal(r.advice, RECTCAL_ADVICE_MORE_TILT);
+    check_within_sigmas(&r, &s, 4.0);
+}
+
+/*
+ * Two views tilted about the same axis with the rectangle's sides close to
+ * it (turned 20 degrees in its plane): the views leave f loose along one
+ * direction of the image (the condition number is in the thousands). The
+ * advice names the other axis: horizontal tilt axis -> tilt about the
+ * vertical, and the other way round.
+ */
+static void views_about_one_axis_ask_for_the_other(void **state)
+{
+    int axis;
+    (void)state;
+    for (axis = 0; axis < 2; axis++) {
+        rectcal_calib_params_t p = rectcal_calib_params_default();
+        rectcal_result_t r;
+        scene_t s;
+        /* beta 90/270: normals in the y-z plane, tilted about the horizontal
+         * image axis; beta 0/180: about the vertical axis. */
+        double b0 = axis == 0 ? 90 : 0, ph = axis == 0 ? 20 : 70;
+        scene_base(&s, 2, 0.2, 60);
+        scene_view(&s, 0, ph, 35, b0, 0.6, 0, 0);
+        scene_view(&s, 1, -ph + (axis == 0 ? 0 : 180), 30, b0 + 180, 0.6, 0.05, 0);
+        p.force = 1;
+        assert_status(solve_scene(&r, &s, 1, &p), RECTCAL_OK);
+        print_result(axis == 0 ? "about the horizontal axis" : "about the vertical axis", &r);
+        printf("rel sigma f %.4f, weakest %s, advice %s, condition %.3g\n",
+               r.rel_sigma[RECTCAL_PARAM_FX], rectcal_param_name(r.weakest),
+               rectcal_advice_name(r.advice), r.condition);
+        assert_true(r.warnings & (1u << RECTCAL_WARN_WEAK_PARAMETER));
+        assert_int_equal(r.advice, axis == 0 ? RECTCAL_ADVICE_TILT_ABOUT_VERTICAL
+                                             : RECTCAL_ADVICE_TILT_ABOUT_HORIZONTAL);
+    }
+}
+
+/*
+ * The same, turned 5 degrees in the plane: sigma(f)/f passes 5%
+ * (max_rel_sigma_f), and the calibration is refused as underdetermined,
+ * with the diagnostics kept (weakest f, the advice, the sigmas) and the
+ * calibration's numbers zero; forced, it is reported with the warning
+ * "forced".
+ */
+static void an_underdetermined_calibration_is_refused_unless_forced(void **state)
+{
+    rectcal_calib_params_t p = rectcal_calib_params_default();
+    rectcal_result_t r;
+    scene_t s;
+    (void)state;
+    scene_base(&s, 2, 0.2, 60);
+    scene_view(&s, 0, 5, 35, 90, 0.6, 0, 0);
+    scene_view(&s, 1, -5, 30, 270, 0.6, 0.05, 0);
+    assert_status(solve_scene(&r, &s, 1, &p), RECTCAL_ERR_UNDERDETERMINED);
+    printf("refused: rel sigma f %.4f (limit %.2f), weakest %s, advice %s\n",
+           r.rel_sigma[RECTCAL_PARAM_FX], p.max_rel_sigma_f, rectcal_param_name(r.weakest),
+           rectcal_advice_name(r.advice));
+    assert_int_equal(r.status, RECTCAL_ERR_UNDERDETERMINED);
+    assert_true(r.rel_sigma[RECTCAL_PARAM_FX] > p.max_rel_sigma_f);
+    assert_int_equal(r.weakest, RECTCAL_PARAM_FX);
+    assert_int_equal(r.advice, RECTCAL_ADVICE_TILT_ABOUT_VERTICAL);
+    assert_true(r.has_sigma && r.sigma.fx > 0.0);
+    assert_near(r.cam.fx, 0.0, 0.0, "no focal length with an error");
+    assert_int_equal(r.n_views, 2);
+
+    p.force = 1;
+    assert_status(solve_scene(&r, &s, 1, &p), RECTCAL_OK);
+    print_result("forced", &r);
+    assert_true(r.warnings & (1u << RECTCAL_WARN_FORCED));
+    assert_true(r.warnings & (1u << RECTCAL_WARN_WEAK_PARAMETER));
+    assert_true(r.cam.fx > 0.0);
+
+    /* A looser limit accepts it without force. */
+    p.force = 0;
+    p.max_rel_sigma_f = 2.0 * r.rel_sigma[RECTCAL_PARAM_FX];
+    assert_status(solve_scene(&r, &s, 1, &p), RECTCAL_OK);
+    assert_false(r.warnings & (1u << RECTCAL_WARN_FORCED));
+}
+
+/*
+ * A view is redundant when removing it raises no free parameter's sigma
+ * by more than redundant_rel (3%): what it adds, the rest already know.
+ * With three views each one matters (each raises some sigma by far more);
+ * with twenty random views some are redundant, and those named have
+ * sigma_gain below 3% while the others are above.
+ */
+static void redundant_views_are_named(void **state)
+{
+    rectcal_calib_params_t p = rectcal_calib_params_default();
+    rectcal_result_t r;
+    scene_rng_t rng;
+    scene_t s;
+    int v, named = 0;
+    (void)state;
+    scene_four(&s, 0.2);
+    s.n_views = 3;
+    assert_status(solve_scene(&r, &s, 1, &p), RECTCAL_OK);
+    for (v = 0; v < 3; v++) {
+        printf("3 views: view %d sigma_gain %.3f\n", v, r.views[v].sigma_gain);
+        assert_true(r.views[v].sigma_gain > 0.1);
+    }
+    assert_int_equal(r.redundant_views, 0);
+
+    scene_base(&s, 20, 0.2, 60);
+    scene_rng_seed(&rng, 720);
+    for (v = 0; v < 20; v++)
+        cs_random_view(&s, v, &rng, 20.0, 50.0);
+    assert_status(solve_scene(&r, &s, 31, &p), RECTCAL_OK);
+    for (v = 0; v < 20; v++) {
+        int red = (r.redundant_views >> v) & 1u;
+        printf("20 views: view %2d sigma_gain %.4f%s\n", v, r.views[v].sigma_gain,
+               red ? " redundant" : "");
+        named += red;
+        assert_true(red ? r.views[v].sigma_gain < p.redundant_rel
+                        : r.views[v].sigma_gain >= p.redundant_rel);
+    }
+    assert_true(named >= 1 && named < 20);
+}
+
+/* ---- the target test ----------------------------------------------------------------------------- */
+
+/* Points of view v of s, the rectangle bent (kind 1: a sheet sagging by
+ * amount * |BC| across BC, its sides BC and DA arcs; kind 2: keystoned,
+ * CD shorter than AB by the fraction amount, its sides straight), with the
+ * scene's Gaussian noise. */
+static void sample_bent(double *pts, rectcal_view_t *vw, const scene_t *s, int v, int kind,
+                        double amount, scene_rng_t *rng)
+{
+    int n = s->points_per_side, side, j, i;
+    for (side = 0; side < 4; side++) {
+        double *q = pts + 2 * n * side, a[3], b[3];
+        scene_vertex(a, s, side);
+        scene_vertex(b, s, (side + 1) & 3);
+        for (j = 0; j < n; j++) {
+            double p[3], t = (double)j / (n - 1), ud, vd, u, w;
+            for (i = 0; i < 3; i++)
+                p[i] = a[i] + t * (b[i] - a[i]);
+            if (kind == 1) {
+                double xn = 2.0 * p[0] / s->bc;
+                p[2] += amount * s->bc * (1.0 - xn * xn);
+            } else if (kind == 2) {
+                p[1] *= 1.0 - amount * (p[0] / s->bc + 0.5);
+            }
+            assert_int_equal(scene_project(&ud, &vd, &u, &w, s, v, p), RECTCAL_OK);
+            q[2 * j] = ud + s->noise_px * scene_rng_gauss(rng);
+            q[2 * j + 1] = vd + s->noise_px * scene_rng_gauss(rng);
+        }
+        vw->pts[side] = q;
+        vw->n[side] = n;
+    }
+}
+
+static void solve_bent(rectcal_result_t *r, const scene_t *s, int kind, double amount)
+{
+    static double pts[4][4 * 60 * 2];
+    rectcal_view_t views[4];
+    rectcal_calib_params_t p = rectcal_calib_params_default();
+    scene_rng_t rng;
+    cs_engine_t e;
+    int v;
+    scene_rng_seed(&rng, 5);
+    for (v = 0; v < s->n_views; v++)
+        sample_bent(pts[v], &views[v], s, v, kind, amount, &rng);
+    assert_non_null(cs_engine(&e, s->n_views, s->points_per_side));
+    p.force = 1; /* a keystone biases f a lot; the test is about the warning */
+    assert_status(rectcal_calib_solve(e.calib, r, views, s->n_views, s->width, s->height, &p),
+                  RECTCAL_OK);
+    cs_engine_free(&e);
+    printf("%-10s %.3f: f %.1f, rms %.3f px, local noise %.3f px, excess", kind == 0 ? "flat"
+           : kind == 1 ? "curled" : "keystoned", amount, r->cam.fx, r->rms_px, r->local_noise_px);
+    for (v = 0; v < s->n_views; v++)
+        printf(" %.2f%s", r->views[v].excess, (r->inconsistent_views >> v) & 1u ? "*" : "");
+    printf("\n");
+}
+
+/*
+ * Four views, 0.1 px noise. Flat: every view's residual variance is the
+ * local noise's (excess 1 within its sampling spread, sqrt(2/240) = 9%),
+ * nothing flagged. A sheet sagging by 2% of its width (a curl the eye
+ * would call slight): the residuals are 3.5 times the noise, every view
+ * is flagged. A screen keystoned by 2% (one side 2% shorter, all sides
+ * straight, so no single view shows it): the views disagree about the
+ * rectangle and those that show it most are named.
+ */
+static void a_curled_or_keystoned_target_is_flagged(void **state)
+{
+    rectcal_result_t r;
+    scene_t s;
+    int v;
+    (void)state;
+    scene_four(&s, 0.1);
+    solve_bent(&r, &s, 0, 0.0);
+    assert_int_equal(r.inconsistent_views, 0);
+    assert_false(r.warnings & (1u << RECTCAL_WARN_TARGET_NOT_FLAT));
+    for (v = 0; v < 4; v++)
+        assert_near(r.views[v].excess, 1.0, 0.3, "excess of a flat view");
+    assert_rel(r.local_noise_px, 0.1, 0.1, "local noise");
+
+    solve_bent(&r, &s, 1, 0.02);
+    assert_int_equal(r.inconsistent_views, 0xf);
+    assert_true(r.warnings & (1u << RECTCAL_WARN_TARGET_NOT_FLAT));
+    assert_rel(r.local_noise_px, 0.1, 0.15, "local noise is blind to the curl");
+
+    solve_bent(&r, &s, 2, 0.02);
+    assert_true(r.inconsistent_views != 0);
+    assert_true(r.warnings & (1u << RECTCAL_WARN_TARGET_NOT_FLAT));
+}
+
+/* ---- held-out views ---------------------------------------------------------------------------- */
+
+/*
+ * Calibrated from three views, a fourth view of the same camera fits the
+ * calibration at the noise level (its pose fitted, nothing else); the same
+ * view seen by a camera with a 10% longer focal length does not.
+ */
+static void a_held_out_view_is_checked_against_the_calibration(void **state)
+{
+    rectcal_calib_params_t p = rectcal_calib_params_default();
+    rectcal_result_t r;
+    rectcal_view_result_t vr;
+    scene_t s, other;
+    cs_obs_t o, oo;
+    cs_engine_t e;
+    (void)state;
+    scene_four(&s, 0.2);
+    assert_int_equal(cs_sample(&o, &s, 3), 0);
+    assert_non_null(cs_engine(&e, 4, 60));
+    assert_status(rectcal_calib_solve(e.calib, &r, o.views, 3, s.width, s.height, &p), RECTCAL_OK);
+    assert_status(rectcal_calib_check_view(e.calib, &vr, &o.views[3], &r, s.width, s.height, &p),
+                  RECTCAL_OK);
+    printf("held out, same camera: rms %.3f px (noise %.3f px), tilt %.1f deg\n", vr.rms_px,
+           r.noise_px, vr.tilt_deg);
+    assert_rel(vr.rms_px, 0.2, 0.15, "held-out rms");
+    assert_int_equal(vr.n_points, 240);
+    assert_int_equal(vr.relabelled, 0);
+    assert_near(vr.tilt_deg, 35.0, 1.0, "held-out tilt");
+
+    other = s;
+    other.cam.fx = other.cam.fy = 1.1 * s.cam.fx;
+    assert_int_equal(cs_sample(&oo, &other, 3), 0);
+    assert_status(rectcal_calib_check_view(e.calib, &vr, &oo.views[3], &r, s.width, s.height, &p),
+                  RECTCAL_OK);
+    printf("held out, another camera: rms %.3f px\n", vr.rms_px);
+    assert_true(vr.rms_px > 3.0 * r.noise_px);
+
+    /* Not a calibration: refused. */
+    r.status = RECTCAL_ERR_NO_ROOT;
+    assert_status(rectcal_calib_check_view(e.calib, &vr, &o.views[3], &r, s.width, s.height, &p),
+                  RECTCAL_ERR_ARGUMENT);
+    cs_engine_free(&e);
+    cs_free(&o);
+    cs_free(&oo);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(analytic_derivatives_match_central_differences),
         cmocka_unit_test(paper_scene_refined_to_1e6_px_in_10_steps),
         cmocka_unit_test(paper_scene_with_known_aspect_refines_alike),
+        cmocka_unit_test(any_number_of_views_up_to_20),
+        cmocka_unit_test(robust_loss_recovers_what_least_squares_does_not),
+        cmocka_unit_test(nearly_frontal_views_are_weak_and_ask_for_tilt),
+        cmocka_unit_test(views_about_one_axis_ask_for_the_other),
+        cmocka_unit_test(an_underdetermined_calibration_is_refused_unless_forced),
+        cmocka_unit_test(redundant_views_are_named),
+        cmocka_unit_test(a_curled_or_keystoned_target_is_flagged),
+        cmocka_unit_test(a_held_out_view_is_checked_against_the_calibration),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }
