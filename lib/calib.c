@@ -63,6 +63,11 @@
  * 50 points with 0.3 px noise, 300 px apart, meet ~600 diagonals out). */
 #define PARALLEL_MAX_DIAGONALS 100.0
 
+/* A refined candidate whose fit is worse than the best one's by a log
+ * likelihood ratio above this is ruled out (refine_candidates): odds of
+ * e^50 against it. */
+#define REJECT_LOG_LR 50.0
+
 /* Two candidates whose intrinsics agree this closely after the
  * alternation are one (relative to f, and in C). */
 #define SAME_CANDIDATE_TOL 1e-7
@@ -1033,14 +1038,17 @@ static void check_labels(rectcal_calib_t *c, rectcal_result_t *result)
 /*
  * RECTCAL_METHOD_REFINED: the joint refinement of the preferred candidate
  * into result. With several candidates (the two-view ambiguity, METHOD.md
- * §5) each is refined first, and those whose refined residual sum of
- * squares exceeds the best one's by more than ten standard deviations of
- * a chi-square with the residuals' degrees of freedom (plus (1e-3 px)^2
- * per point, so that noise-free rounding never decides; the rule of
- * pick_score) are ruled out: the maximum-likelihood fit of every
- * parameter tells the labellings apart where the straightness alone
- * could only order them; so is one whose refined principal point left the
- * image (pp_inside_image). result->rejected_candidates counts them. When
+ * §5) each is refined first, and those the data reject are ruled out:
+ * their refined residual sum of squares exceeds the best one's by more
+ * than 2 REJECT_LOG_LR noise variances (the noise estimated from the
+ * best fit), i.e. the likelihood ratio of the two under Gaussian noise is
+ * above e^REJECT_LOG_LR, plus (1e-3 px)^2 per point so that noise-free
+ * rounding never decides. Both candidates are fitted to the same points,
+ * so their difference does not carry the noise's own chi-square spread
+ * (the straightness rule of pick_score must allow for it). The maximum-
+ * likelihood fit of every parameter tells the labellings apart where the
+ * straightness alone could only order them; so is one whose refined
+ * principal point left the image (pp_inside_image). result->rejected_candidates counts them. When
  * one remains the result is it (RECTCAL_OK, or UNDERDETERMINED); when
  * several do, RECTCAL_AMBIGUOUS with each refined candidate (the
  * underdetermination test is then left to the caller's pick).
@@ -1088,7 +1096,7 @@ static rectcal_status_t refine_candidates(rectcal_calib_t *c, rectcal_result_t *
         for (i = 0; i < nsol; i++)
             if (cands[i].alive && refined[i] &&
                 ((dof > 0.0 &&
-                  ss[i] > best_ss * (1.0 + 10.0 * sqrt(2.0 / dof)) + 1e-6 * c->n_points) ||
+                  ss[i] - best_ss > REJECT_LOG_LR * 2.0 * best_ss / dof + 1e-6 * c->n_points) ||
                  (p->pp_inside_image && !p->fix_principal_point &&
                   !(ref[i].cam.u0 >= 0.0 && ref[i].cam.u0 <= width - 1 && ref[i].cam.v0 >= 0.0 &&
                     ref[i].cam.v0 <= height - 1)))) {

@@ -6,7 +6,7 @@
  */
 #include "testutil.h"
 
-#include "calib_scenes.h"
+#include "refine_scenes.h"
 
 #include "../../lib/refine.h"
 
@@ -194,56 +194,6 @@ static void paper_scene_with_known_aspect_refines_alike(void **state)
     assert_near(r.dist.k[1], 0.04, 1e-8, "k2");
     assert_near(r.aspect, 0.75, 0.0, "aspect (given)");
     assert_near(r.sigma.aspect, 0.0, 0.0, "sigma of a given aspect");
-}
-
-/* ---- scenes ------------------------------------------------------------------------ */
-
-/* An 800 x 600 camera, f = 700 px, mild barrel distortion (k = 0.1, 0.02),
- * an A-series sheet (|AB|/|BC| = 1.41), Gaussian noise of noise_px. */
-static void scene_base(scene_t *s, int n_views, double noise_px, int points_per_side)
-{
-    memset(s, 0, sizeof(*s));
-    s->width = 800;
-    s->height = 600;
-    s->cam.fx = s->cam.fy = 700.0;
-    s->cam.u0 = 405.0;
-    s->cam.v0 = 296.0;
-    s->dist.n = 2;
-    s->dist.k[0] = 0.1;
-    s->dist.k[1] = 0.02;
-    s->ab = 1.41;
-    s->bc = 1.0;
-    s->n_views = n_views;
-    s->points_per_side = points_per_side;
-    s->noise = SCENE_NOISE_GAUSSIAN;
-    s->noise_px = noise_px;
-    s->inverse = RECTCAL_INVERSE_NEWTON;
-}
-
-/* View v: in-plane turn phi, the normal tilted by tilt towards the image
- * direction beta (0: the rectangle turned about the vertical axis, 90:
- * about the horizontal axis; calib_scenes.h), filling frac of the image
- * height, centred at (dx, dy) of the image size from the centre. */
-static void scene_view(scene_t *s, int v, double phi, double tilt, double beta, double frac,
-                       double dx, double dy)
-{
-    double th = tilt * CS_DEG, be = beta * CS_DEG, z = s->cam.fx * s->ab / (frac * s->height);
-    s->angles_deg[v][0] = phi;
-    s->angles_deg[v][1] = -asin(sin(th) * cos(be)) / CS_DEG;
-    s->angles_deg[v][2] = atan2(sin(th) * sin(be), cos(th)) / CS_DEG;
-    s->T[v][0] = z * dx * s->width / s->cam.fx;
-    s->T[v][1] = z * dy * s->height / s->cam.fy;
-    s->T[v][2] = z;
-}
-
-/* Four views tilted 30-40 degrees about four different axes. */
-static void scene_four(scene_t *s, double noise_px)
-{
-    scene_base(s, 4, noise_px, 60);
-    scene_view(s, 0, 10, 35, 0, 0.6, 0, 0);
-    scene_view(s, 1, 60, 30, 90, 0.6, 0.05, 0);
-    scene_view(s, 2, 130, 40, 210, 0.6, -0.05, 0.05);
-    scene_view(s, 3, 70, 35, 300, 0.6, 0, 0.05);
 }
 
 static void print_result(const char *what, const rectcal_result_t *r)
