@@ -68,6 +68,7 @@
 #define CLS_UNKNOWN 0
 #define CLS_DARK 1
 #define CLS_BRIGHT 2
+#define CLS_OUTSIDE 3 /* the one-pixel frame around the image */
 #define CLS_MASK 3
 #define CLS_TOP_DONE 0x80
 
@@ -95,7 +96,8 @@ struct rectcal_detector {
     int cap_w, cap_h;      /* working image bounds */
     size_t cap_px, tile_cap, loop_cap;
     uint8_t *dec;          /* decimated working image (d > 1) */
-    uint8_t *cls;          /* classes + top-crack marks */
+    uint8_t *cls;          /* classes + top-crack marks, (ww + 2) x (wh + 2) with a frame of
+                            * CLS_OUTSIDE, so tracing never tests bounds */
     uint8_t *tmin, *tmax, *dmin, *dmax; /* per tile, raw and dilated */
     int32_t *loop;         /* (loop_cap, 2) crack vertices of the loop being read */
 
@@ -144,7 +146,7 @@ static int layout(layout_t *l, int max_w, int max_h)
     l->loop_cap = 6 * ((size_t)l->cap_w + (size_t)l->cap_h) + 64;
     l->off_dec = align_up(sizeof(struct rectcal_detector));
     l->off_cls = l->off_dec + align_up(l->cap_px);
-    l->off_tiles = l->off_cls + align_up(l->cap_px);
+    l->off_tiles = l->off_cls + align_up(((size_t)l->cap_w + 2) * ((size_t)l->cap_h + 2));
     l->off_loop = l->off_tiles + align_up(4 * l->tile_cap);
     l->total = l->off_loop + align_up(2 * sizeof(int32_t) * l->loop_cap) + ALIGN_SLACK;
     return 1;
@@ -362,6 +364,12 @@ static void decimate(uint8_t *dst, int ww, int wh, const rectcal_image_t *src, i
         }
 }
 
+/* Pixel (x, y) of the class image, x in -1..ww, y in -1..wh. */
+static uint8_t *cls_row(const rectcal_detector_t *det, int ww, int y)
+{
+    return det->cls + (ptrdiff_t)(y + 1) * (ww + 2) + 1;
+}
+
 static void classify(rectcal_detector_t *det, const rectcal_image_t *w, int min_contrast)
 {
     int tw = (w->width + TILE - 1) / TILE, th = (w->height + TILE - 1) / TILE;
@@ -374,10 +382,19 @@ static void classify(rectcal_detector_t *det, const rectcal_image_t *w, int min_
         for (tx = 0; tx < tw; tx++) {
             int x1 = (tx + 1) * TILE < w->width ? (tx + 1) * TILE : w->width;
             int lo = mn[tx], hi = mx[tx];
-            for (x = tx * TILE; x < x1; x++) {
-                int v = row[(ptrdiff_t)x * w->step];
-                lo = v < lo ? v : lo;
-                hi = v > hi ? v : hi;
+            if (w->step == 1) { /* the common case, which compilers vectorise */
+                const uint8_t *r = row + tx * TILE;
+                int nx = x1 - tx * TILE;
+                for (x = 0; x < nx; x++) {
+                    lo = r[x] < lo ? r[x] : lo;
+                    hi = r[x] > hi ? r[x] : hi;
+                }
+            } else {
+                for (x = tx * TILE; x < x1; x++) {
+                    int v = row[(ptrdiff_t)x * w->step];
+                    lo = v < lo ? v : lo;
+                    hi = v > hi ? v : hi;
+                }
             }
             mn[tx] = (uint8_t)lo;
             mx[tx] = (uint8_t)hi;
@@ -434,19 +451,25 @@ static void classify(rectcal_detector_t *det, const rectcal_image_t *w, int min_
         }
         for (y = 0; y < w->height; y++) {
             const uint8_t *row = w->data + (ptrdiff_t)y * w->stride;
-            uint8_t *out = det->cls + (size_t)y * w->width;
+            uint8_t *out = cls_row(det, w->width, y);
             const uint8_t *tt = thr + (size_t)(y / TILE) * tw, *td = dist + (size_t)(y / TILE) * tw;
             for (tx = 0; tx < tw; tx++) {
                 int x1 = (tx + 1) * TILE < w->width ? (tx + 1) * TILE : w->width, t2 = 2 * tt[tx];
                 if (td[tx] == 255) {
                     for (x = tx * TILE; x < x1; x++)
                         out[x] = CLS_UNKNOWN;
+                } else if (w->step == 1) {
+                    for (x = tx * TILE; x < x1; x++)
+                        out[x] = (uint8_t)(1 + (2 * row[x] >= t2));
                 } else {
                     for (x = tx * TILE; x < x1; x++)
-                        out[x] = 2 * row[(ptrdiff_t)x * w->step] >= t2 ? CLS_BRIGHT : CLS_DARK;
+                        out[x] = (uint8_t)(1 + (2 * row[(ptrdiff_t)x * w->step] >= t2));
                 }
             }
+            out[-1] = out[w->width] = CLS_OUTSIDE;
         }
+        memset(cls_row(det, w->width, -1) - 1, CLS_OUTSIDE, (size_t)w->width + 2);
+        memset(cls_row(det, w->width, w->height) - 1, CLS_OUTSIDE, (size_t)w->width + 2);
     }
 }
 
@@ -456,22 +479,15 @@ typedef struct {
     int n;             /* vertices stored (the loop closes back to vertex 0) */
     int overflow;      /* longer than the buffer: not kept */
     long long area2;   /* twice the signed area, working px^2; > 0 outer */
-    int minx, miny, maxx, maxy;
     long cracks, edge_cracks, border_cracks; /* left side opposite class / outside */
 } loop_info_t;
 
 /* Moves E, S, W, N (v down); the pixel on the right and on the left of a
- * move starting at crack vertex (i, j) is (i + R_DX, j + R_DY), etc. */
+ * move starting at crack vertex (i, j) is (i + R_DX, j + R_DY), etc. A
+ * crack vertex is named by the pixel below and right of it. */
 static const int MOVE_DX[4] = {1, 0, -1, 0}, MOVE_DY[4] = {0, 1, 0, -1};
 static const int R_DX[4] = {0, -1, -1, 0}, R_DY[4] = {0, 0, -1, -1};
 static const int L_DX[4] = {0, 0, -1, -1}, L_DY[4] = {-1, 0, 0, -1};
-
-static int cls_at(const uint8_t *cls, int ww, int wh, int x, int y)
-{
-    if (x < 0 || y < 0 || x >= ww || y >= wh)
-        return -1;
-    return cls[(size_t)y * ww + x] & CLS_MASK;
-}
 
 /*
  * Traces the loop of class c that starts with the top crack of pixel
@@ -480,45 +496,61 @@ static int cls_at(const uint8_t *cls, int ww, int wh, int x, int y)
  * ahead on the left is c (4-connectivity: diagonal neighbours are not
  * joined), else go straight. Every directed crack has one successor and
  * one predecessor under this rule, so the loops are disjoint cycles.
+ * Twice the area accumulates as sum (i j' - i' j): -j, i, j, -i for a move
+ * E, S, W, N.
  */
 static void trace_loop(rectcal_detector_t *det, loop_info_t *li, int ww, int wh, int x0,
                        int y0, int c)
 {
-    uint8_t *cls = det->cls;
-    int i = x0, j = y0, dir = 0, opp = c == CLS_BRIGHT ? CLS_DARK : CLS_BRIGHT;
-    long steps = 0, max_steps = 4L * ww * wh + 8;
+    const ptrdiff_t S = ww + 2;
+    uint8_t *g = cls_row(det, ww, 0);
+    ptrdiff_t off_r[4], off_l[4], mv[4], p = (ptrdiff_t)y0 * S + x0, p0 = p;
+    int i = x0, j = y0, dir = 0, d, opp = c == CLS_BRIGHT ? CLS_DARK : CLS_BRIGHT;
+    long steps = 0, max_steps = 4L * (ww + 1) * (wh + 1) + 8;
+    size_t cap = det->loop_cap;
+    int32_t *out = det->loop;
+    for (d = 0; d < 4; d++) {
+        off_r[d] = R_DY[d] * S + R_DX[d];
+        off_l[d] = L_DY[d] * S + L_DX[d];
+        mv[d] = MOVE_DY[d] * S + MOVE_DX[d];
+    }
     memset(li, 0, sizeof(*li));
-    li->minx = li->maxx = x0;
-    li->miny = li->maxy = y0;
     do {
-        int ni = i + MOVE_DX[dir], nj = j + MOVE_DY[dir], lc;
-        lc = cls_at(cls, ww, wh, i + L_DX[dir], j + L_DY[dir]);
+        int lc = g[p + off_l[dir]] & CLS_MASK;
         li->cracks++;
-        if (lc < 0)
-            li->border_cracks++;
-        else if (lc == opp)
-            li->edge_cracks++;
-        if (dir == 0)
-            cls[(size_t)j * ww + i] |= CLS_TOP_DONE;
-        li->area2 += (long long)i * nj - (long long)ni * j;
-        i = ni;
-        j = nj;
-        if ((size_t)li->n < det->loop_cap) {
-            det->loop[2 * li->n] = i;
-            det->loop[2 * li->n + 1] = j;
+        li->border_cracks += lc == CLS_OUTSIDE;
+        li->edge_cracks += lc == opp;
+        switch (dir) {
+        case 0:
+            g[p] |= CLS_TOP_DONE;
+            li->area2 -= j;
+            break;
+        case 1:
+            li->area2 += i;
+            break;
+        case 2:
+            li->area2 += j;
+            break;
+        default:
+            li->area2 -= i;
+            break;
+        }
+        p += mv[dir];
+        i += MOVE_DX[dir];
+        j += MOVE_DY[dir];
+        if ((size_t)li->n < cap) {
+            out[2 * li->n] = i;
+            out[2 * li->n + 1] = j;
             li->n++;
         } else {
             li->overflow = 1;
         }
-        li->minx = i < li->minx ? i : li->minx;
-        li->maxx = i > li->maxx ? i : li->maxx;
-        li->miny = j < li->miny ? j : li->miny;
-        li->maxy = j > li->maxy ? j : li->maxy;
-        if (cls_at(cls, ww, wh, i + R_DX[dir], j + R_DY[dir]) != c)
+        if ((g[p + off_r[dir]] & CLS_MASK) != c)
             dir = (dir + 1) & 3;
-        else if (cls_at(cls, ww, wh, i + L_DX[dir], j + L_DY[dir]) == c)
+        else if ((g[p + off_l[dir]] & CLS_MASK) == c)
             dir = (dir + 3) & 3;
-    } while (!(i == x0 && j == y0 && dir == 0) && ++steps < max_steps);
+    } while (!(p == p0 && dir == 0) && ++steps < max_steps);
+    (void)wh;
 }
 
 /* ---- quads from loops ------------------------------------------------------ */
@@ -688,7 +720,7 @@ static int loop_to_quad(cand_t *q, const loopv_t *L, const loop_info_t *li, int 
     m = simplify(idx, L, eps);
     if (m < 3)
         return 0;
-    touches = li->minx <= 0 || li->miny <= 0 || li->maxx >= ww || li->maxy >= wh;
+    touches = li->border_cracks > 0;
 
     /* runs of simplified edges that turn by less than 20 degrees */
     for (k = 0; k < m; k++) {
@@ -1409,16 +1441,29 @@ rectcal_status_t rectcal_detect(rectcal_detector_t *det, rectcal_detection_t *ou
     if (min_area < 64.0)
         min_area = 64.0;
     for (y = 0; y < wh; y++) {
-        const uint8_t *row = det->cls + (size_t)y * ww;
+        const uint8_t *row = cls_row(det, ww, y), *above = row - (ww + 2);
         for (x = 0; x < ww; x++) {
-            int c = row[x] & CLS_MASK;
+            int c;
+            /* A loop starts only where a pixel's class differs from the one
+             * above it: skip eight equal pairs at a time. */
+            while (x + 8 <= ww) {
+                uint64_t a, b;
+                memcpy(&a, row + x, 8);
+                memcpy(&b, above + x, 8);
+                if (((a ^ b) & 0x0303030303030303ull) != 0)
+                    break;
+                x += 8;
+            }
+            if (x >= ww)
+                break;
+            c = row[x] & CLS_MASK;
             loop_info_t li;
             loopv_t L;
             cand_t q;
             int kind;
             double a;
             if (c == CLS_UNKNOWN || (row[x] & CLS_TOP_DONE) ||
-                (y > 0 && (row[x - (ptrdiff_t)ww] & CLS_MASK) == c))
+                (above[x] & CLS_MASK) == c)
                 continue;
             trace_loop(det, &li, ww, wh, x, y, c);
             a = 0.5 * (double)li.area2 * area_scale;
