@@ -424,9 +424,33 @@ static void classify(rectcal_detector_t *det, const rectcal_image_t *w, int min_
      */
     {
         uint8_t *thr = det->tmax, *dist = det->tmin;
-        int pass;
+        int pass, hist[256], n_contrasted = 0, seg_contrast = min_contrast, acc;
+        /*
+         * Which tiles set thresholds: those with min_contrast and at least
+         * 0.4 of the contrast of the strongest edges in view (the 95th
+         * percentile of the contrasted tiles). A wood desk's grain (20-40
+         * levels) then takes the threshold of the sheet's edge (80-100)
+         * instead of its own, which would split it into bright and dark
+         * streaks touching the sheet. A target much fainter than the
+         * strongest clutter in view needs an ROI.
+         */
+        memset(hist, 0, sizeof(hist));
         for (i = 0; i < tw * th; i++) {
-            int ok = det->dmax[i] - det->dmin[i] >= min_contrast;
+            int c = det->dmax[i] - det->dmin[i];
+            if (c >= min_contrast) {
+                hist[c]++;
+                n_contrasted++;
+            }
+        }
+        for (i = 255, acc = 0; i > 0 && n_contrasted > 0; i--) {
+            acc += hist[i];
+            if (acc >= 0.05 * n_contrasted)
+                break;
+        }
+        if (n_contrasted > 0 && (int)(0.4 * i) > seg_contrast)
+            seg_contrast = (int)(0.4 * i);
+        for (i = 0; i < tw * th; i++) {
+            int ok = det->dmax[i] - det->dmin[i] >= seg_contrast;
             thr[i] = (uint8_t)((det->dmin[i] + det->dmax[i] + 1) / 2);
             dist[i] = ok ? 0 : 255;
         }
@@ -937,6 +961,16 @@ static int measure(rectcal_edgefit_t *fit, const rectcal_image_t *img, const sid
                    double min_contrast)
 {
     rectcal_edgefit_query_t q;
+    /* near the image border the patch shrinks to what is inside (an edge
+     * a few pixels from the border is still measured) */
+    int cross_len = f->axis == 0 ? img->height : img->width, room;
+    room = (int)floor(pred - fabs(slope) + 0.5);
+    if (cross_len - 1 - (int)floor(pred + fabs(slope) + 0.5) < room)
+        room = cross_len - 1 - (int)floor(pred + fabs(slope) + 0.5);
+    if (room < half_len)
+        half_len = room;
+    if (half_len < 3)
+        return 0;
     q.axis = f->axis;
     q.t = t;
     q.half_width = 1;
@@ -954,17 +988,19 @@ static int measure(rectcal_edgefit_t *fit, const rectcal_image_t *img, const sid
 /*
  * The edge check: at each boundary sample, a wide fit must find an edge
  * of the side's polarity within a few pixels of the boundary. A side
- * passes with 60% of its samples; the quad with all four. Sets q->blur
- * (median across-edge sigma) and q->contrast.
+ * passes with 60% of its samples; the quad with all four (1). Sets q->blur
+ * (median across-edge sigma) and q->contrast. 2 when a side fails because
+ * its boundary runs within border_margin of the image border (a rectangle
+ * cut, or so nearly cut that its edge cannot be measured), 0 otherwise.
  */
 static int check_edges(cand_t *q, const rectcal_image_t *img, double min_contrast, int dec,
-                       double *scratch)
+                       int border_margin, double *scratch)
 {
     double *sig = scratch, *con = scratch + 4 * SIDE_SAMPLES;
     int k, s, nall = 0;
     for (k = 0; k < 4; k++) {
         side_frame_t f;
-        int tried = 0, hits = 0;
+        int tried = 0, hits = 0, at_border = 0;
         side_frame(&f, q, k);
         for (s = 0; s < q->nsamp[k]; s++) {
             double u = q->samp[k][s][0], v = q->samp[k][s][1];
@@ -972,8 +1008,10 @@ static int check_edges(cand_t *q, const rectcal_image_t *img, double min_contras
             int t = (int)floor(ts + 0.5), h = 8;
             double pred = cs + f.slope * (t - ts);
             rectcal_edgefit_t fit;
-            int ok;
+            int ok, cross_len = f.axis == 0 ? img->height : img->width;
             tried++;
+            if (cs < border_margin + 0.5 || cs > cross_len - 1.5 - border_margin)
+                at_border++;
             ok = measure(&fit, img, &f, t, pred, f.slope, h, 1.0, min_contrast);
             if (ok && fit.sigma > h / 3.0) {
                 /* a wide edge: look again with room for it */
@@ -989,7 +1027,7 @@ static int check_edges(cand_t *q, const rectcal_image_t *img, double min_contras
             }
         }
         if (tried == 0 || hits < 0.6 * tried)
-            return 0;
+            return at_border >= 0.3 * tried ? 2 : 0;
     }
     q->blur = median(sig, nall);
     q->contrast = median(con, nall);
@@ -1513,15 +1551,19 @@ rectcal_status_t rectcal_detect(rectcal_detector_t *det, rectcal_detection_t *ou
     /* the edge check, at full resolution */
     for (i = 0; i < det->ncand; i++) {
         cand_t *q = &det->cand[i];
-        q->valid = check_edges(q, &roi, params->min_contrast, d, det->sortbuf);
+        int r = check_edges(q, &roi, params->min_contrast, d, params->border_margin_px,
+                            det->sortbuf);
+        q->valid = r == 1;
         q->alive = q->valid;
+        if (r == 2 && q->area > det->cut_area)
+            det->cut_area = q->area;
         nvalid += q->valid;
     }
     out->n_candidates = nvalid;
     if (nvalid == 0) {
         if (det->cut_area > 0.0)
             return finish(out, RECTCAL_ERR_CUT_BY_BORDER,
-                          "the only quad-like region reaches the image border");
+                          "the only quad-like region reaches (or nearly reaches) the image border");
         return finish(out, RECTCAL_ERR_NOT_FOUND,
                       det->ncand ? "no quad-shaped region has edges that hold up"
                                  : "no quad-shaped region of the minimum area");
@@ -1690,8 +1732,8 @@ rectcal_status_t rectcal_detect(rectcal_detector_t *det, rectcal_detection_t *ou
         {
             double c = out->score.contrast / (4.0 * params->min_contrast);
             double b = out->score.blur_px > 0.0 ? 1.2 / out->score.blur_px : 1.0;
-            out->score.total = worst_cov * (c < 1.0 ? c : 1.0) *
-                               exp(-out->score.straightness_px / 0.1) * (b < 1.0 ? b : 1.0);
+            double r = out->score.straightness_px / 0.25;
+            out->score.total = worst_cov * (c < 1.0 ? c : 1.0) * (b < 1.0 ? b : 1.0) / (1.0 + r * r);
         }
         for (k = 0; k < 4; k++) {
             double u = out->quad[k][0] - rx, w = out->quad[k][1] - ry;

@@ -20,6 +20,12 @@
  * tests. */
 #define STEP_TOL_PX 1e-3
 #define MAX_ITERATIONS 12
+/* The blur never goes below this: a pixel integrates the image over its
+ * width, so even a perfectly sharp edge is a ramp across one pixel, close
+ * to a Gaussian of sigma 1/sqrt(12) ~ 0.29 px. Sharper fits (JPEG
+ * sharpening, ringing) would leave the crossing undetermined between two
+ * samples. */
+#define SIGMA_MIN_PX 0.3
 #define SQRT1_2 0.70710678118654752440
 #define INV_SQRT_2PI 0.39894228040143267794
 
@@ -186,6 +192,8 @@ rectcal_status_t rectcal_edgefit(rectcal_edgefit_t *out, const rectcal_image_t *
                     trial[i] = th[i] + step[i];
                 if (trial[3] < 0.5 * th[3])
                     trial[3] = 0.5 * th[3];
+                if (trial[3] < SIGMA_MIN_PX)
+                    trial[3] = SIGMA_MIN_PX;
                 if (trial[3] > 2.0 * th[3])
                     trial[3] = 2.0 * th[3];
                 ss_trial = normal_equations(tj, tr, val, pos, n, trial);
@@ -206,7 +214,7 @@ rectcal_status_t rectcal_edgefit(rectcal_edgefit_t *out, const rectcal_image_t *
             }
             if (tries == 8)
                 converged = 1; /* no descent left: a minimum to working precision */
-            if (th[3] < 0.2 || th[3] > q->half_len)
+            if (th[3] > q->half_len)
                 return RECTCAL_ERR_NOT_FOUND;
         }
     }

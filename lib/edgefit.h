@@ -60,7 +60,8 @@ typedef struct {
 /*
  * Fits the model above. RECTCAL_OK with *out filled when the fit
  * converged with the crossing inside the patch (at least 1 px from its
- * ends) and a blur between 0.2 px and the patch half length;
+ * ends) and a blur below the patch half length (sigma is held at 0.3 px
+ * or more: what one pixel's width alone gives);
  * RECTCAL_ERR_ARGUMENT for a query out of range or a patch reaching past
  * the image; RECTCAL_ERR_NOT_FOUND when the pixels hold no such edge (flat
  * patch, no convergence, crossing outside). Callers check the sign and the

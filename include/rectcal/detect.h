@@ -167,8 +167,10 @@ rectcal_detector_t *rectcal_detector_init(void *mem, size_t size, int max_width,
  *   RECTCAL_ERR_BLURRED        found, but its edges are blurred beyond max_blur_px;
  *   RECTCAL_ERR_ARGUMENT       a null pointer, a bad image view or parameter;
  *   RECTCAL_ERR_CAPACITY       the image (or ROI) is larger than the detector was sized for.
- * score.total = coverage * min(1, contrast / (4 min_contrast))
- *               * exp(-straightness_px / 0.1 px) * min(1, 1.2 px / blur_px).
+ * score.total = coverage * min(1, contrast / (4 min_contrast)) * min(1, 1.2 px / blur_px)
+ *               / (1 + (straightness_px / 0.25 px)^2)
+ * (rendered frames at issue 3's conditions score about 0.9, sharp JPEG
+ * photos of a paper sheet 0.6-0.8).
  * Thread safety: one detector per thread; the image is only read.
  */
 rectcal_status_t rectcal_detect(rectcal_detector_t *det, rectcal_detection_t *out,

@@ -1,0 +1,30 @@
+/*
+ * detect_cli.h: the detection options `rectcal detect` and `rectcal
+ * calibrate` share (one parser, one help text).
+ */
+#ifndef RECTCAL_DETECT_CLI_H
+#define RECTCAL_DETECT_CLI_H
+
+#include <stddef.h>
+
+#include "rectcal/detect.h"
+
+#define DETECT_CLI_HELP                                                                          \
+    "  --polarity P      auto | bright (inside brighter: paper on a desk, a lit screen,\n"       \
+    "                    the inner edge of a printed dark frame) | dark; default auto\n"        \
+    "  --min-area F      smallest quad, fraction of the image area; default 0.02\n"             \
+    "  --aspect-range A,B  image aspect accepted (longer / shorter pair of sides); default 1,6\n" \
+    "  --roi X,Y,W,H     search only this region (pixels)\n"                                   \
+    "  --min-contrast G  grey levels across an edge; default 20\n"                             \
+    "  --max-blur S      edge blur sigma (px) above which a frame is 'blurred'; default 2.5\n"  \
+    "  --points N        edge points per side, 8..1024; default 100\n"
+
+/*
+ * Parses the detection option at argv[*i] into p (advancing *i past its
+ * value). Returns 1 when it was one (and valid), 0 when argv[*i] is not a
+ * detection option, -1 when it is one with a bad value (msg says why).
+ */
+int detect_cli_parse_option(rectcal_detect_params_t *p, int argc, char **argv, int *i, char *msg,
+                            size_t msg_size);
+
+#endif /* RECTCAL_DETECT_CLI_H */
