@@ -59,6 +59,7 @@
 #define SIDE_SAMPLES 16  /* contour samples per side for the edge check */
 #define TRACK_HISTORY 8  /* points the local prediction line is fitted to */
 #define MAX_MISSES 5     /* consecutive failed fits that end a side's tracking */
+#define ROUNDING_PX 0.1  /* inward departure (plus 3 sigma) that marks a rounded corner */
 #define PI 3.14159265358979323846
 #define RUN_TURN (20.0 * PI / 180.0) /* simplified edges turning less are one run */
 
@@ -1162,22 +1163,18 @@ static int track_run(const track_t *tr, tpoint_t *out, int cap, const tpoint_t *
              * whole run so far (it bends with distortion but not within a
              * few points), the noise level the local lines' residual
              * frozen after the first points (later it would grow with the
-             * rounding itself): two consecutive points inwards by more
-             * than 0.2 px + 4 sigma end the run.
+             * rounding itself). Two consecutive points inwards by more
+             * than ROUNDING_PX + 3 sigma end the run (noise alone does that
+             * with probability 2e-6 per point), and the points before them
+             * that lean inwards by more than 1.5 sigma go too (at the end):
+             * what is left of the rounding is below a tenth of a pixel.
              */
             if (n >= 8) {
                 poly_t qd;
                 if (quad_from_moments(&qd, st, sc, start->t, tscale) &&
-                    (p.c - poly_eval(&qd, t)) * inward > 0.2 + 4.0 * noise) {
-                    if (++deviating >= 2) {
-                        n--; /* the first deviating point was kept */
-                        /* and those just before it that lean inwards too */
-                        while (n > 0 &&
-                               (out[n - 1].c - poly_eval(&qd, out[n - 1].t)) * inward >
-                                   2.0 * noise + 0.05)
-                            n--;
-                        break;
-                    }
+                    (p.c - poly_eval(&qd, t)) * inward > ROUNDING_PX + 3.0 * noise) {
+                    if (++deviating >= 2)
+                        break; /* this point is not kept; the trim below takes the rest */
                 } else {
                     deviating = 0;
                 }
@@ -1189,7 +1186,7 @@ static int track_run(const track_t *tr, tpoint_t *out, int cap, const tpoint_t *
                 memmove(hist, hist + 1, (TRACK_HISTORY - 1) * sizeof(hist[0]));
                 hist[TRACK_HISTORY - 1] = p;
             }
-            if (n <= 8 && nh >= 4) {
+            if (n <= 16 && nh >= 4) {
                 noise_acc += res_rms;
                 noise = noise_acc / ++noise_n;
             }
@@ -1203,7 +1200,19 @@ static int track_run(const track_t *tr, tpoint_t *out, int cap, const tpoint_t *
             break;
         }
     }
-    return n < 0 ? 0 : n;
+    /* However the run ended (a rounding, the corner, misses), its last
+     * points that lean inwards are the start of a rounding: drop them,
+     * judged against a quadratic through the run without its last six
+     * points (which a rounding may already have pulled). */
+    if (n >= 14) {
+        poly_t qd;
+        int m = n - 6;
+        if (fit_poly(&qd, out, m, 2))
+            while (n > m / 2 && (out[n - 1].c - poly_eval(&qd, out[n - 1].t)) * inward >
+                                    1.5 * noise + 0.02)
+                n--;
+    }
+    return n;
 }
 
 /* Tracks side k of q into det->side_pts[k]; returns the point count. */
@@ -1282,18 +1291,15 @@ static int track_side(rectcal_detector_t *det, const rectcal_image_t *img, const
 
 /*
  * Cleans a tracked side: points whose residual to the side's quadratic is
- * an outlier (over 4 robust sigmas and 0.3 px) go; then, at each end,
- * points that lean inwards (towards the quad: inward = +1 when that is
- * +cross) by more than 1.5 sigma of the side's noise against the quadratic
- * through the middle 80% go, one by one from the end: what is left of a
- * rounded corner, which the tracking's own test (0.2 px) lets through.
- * Returns the new count.
+ * an outlier (over 4 robust sigmas and 0.3 px) go, twice. (An extra trim
+ * of the ends against a quadratic was tried for rounded corners: on sharp
+ * ones its reference's own error trims good points by the dozen; the
+ * tracking's rounding test does the job.) Returns the new count.
  */
-static int prune_side(tpoint_t *pt, int n, double inward, double *scratch)
+static int prune_side(tpoint_t *pt, int n, double *scratch)
 {
-    int pass, i, m, end;
+    int pass, i, m;
     poly_t qd;
-    double sigma;
     for (pass = 0; pass < 2; pass++) {
         double mad, tol;
         if (n < 8 || !fit_poly(&qd, pt, n, 2))
@@ -1309,29 +1315,6 @@ static int prune_side(tpoint_t *pt, int n, double inward, double *scratch)
         if (m == n)
             break;
         n = m;
-    }
-    if (n < 12)
-        return n;
-    for (pass = 0; pass < 2; pass++) {
-        int lo = n / 10, hi = n - n / 10, a = 0, b = n;
-        if (!fit_poly(&qd, pt + lo, hi - lo, 2))
-            return n;
-        for (i = lo; i < hi; i++)
-            scratch[i - lo] = fabs(pt[i].c - poly_eval(&qd, pt[i].t));
-        sigma = 1.4826 * median(scratch, hi - lo);
-        for (end = 0; end < 2; end++) {
-            int lim = n / 5;
-            if (end == 0)
-                while (a < lim && (pt[a].c - poly_eval(&qd, pt[a].t)) * inward > 1.5 * sigma)
-                    a++;
-            else
-                while (n - b < lim && (pt[b - 1].c - poly_eval(&qd, pt[b - 1].t)) * inward > 1.5 * sigma)
-                    b--;
-        }
-        if (a == 0 && b == n)
-            break;
-        memmove(pt, pt + a, (size_t)(b - a) * sizeof(*pt));
-        n = b - a;
     }
     return n;
 }
@@ -1637,11 +1620,7 @@ rectcal_status_t rectcal_detect(rectcal_detector_t *det, rectcal_detection_t *ou
         int all_n = 0;
         for (k = 0; k < 4; k++) {
             det->side_n[k] = track_side(det, &roi, win, k, params, win->blur);
-            side_frame_t f;
-            side_frame(&f, win, k);
-            det->side_n[k] = prune_side(det->side_pts[k], det->side_n[k],
-                                        (f.axis == 0 ? f.n_in[1] : f.n_in[0]) > 0 ? 1.0 : -1.0,
-                                        det->sortbuf);
+            det->side_n[k] = prune_side(det->side_pts[k], det->side_n[k], det->sortbuf);
         }
         for (k = 0; k < 4; k++)
             if (det->side_n[k] < 8)
