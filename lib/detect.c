@@ -59,7 +59,15 @@
 #define SIDE_SAMPLES 16  /* contour samples per side for the edge check */
 #define TRACK_HISTORY 8  /* points the local prediction line is fitted to */
 #define MAX_MISSES 5     /* consecutive failed fits that end a side's tracking */
-#define ROUNDING_PX 0.1  /* inward departure (plus 3 sigma) that marks a rounded corner */
+#define ROUNDING_PX 0.1  /* inward departure that raises a suspicion of a rounded corner */
+#define ROUNDING_CONFIRM_PX 1.0 /* and the departure that confirms it (real paper edges
+                                 * have kinks of 0.5-0.8 px) */
+#define ROUNDING_ZONE 0.25      /* roundings are looked for in this end fraction of a side
+                                  * (mid-side, a real paper edge may have a kink) */
+#define ROUNDING_REF_POINTS 16 /* the reference: a quadratic through this many last points, */
+#define ROUNDING_REF_SPAN_PX 48.0 /* or more, to span this far (4 x ROUNDING_SPAN_PX) */
+#define ROUNDING_SPAN_PX 12.0   /* within this far along the side (a rounding of radius R
+                                 * departs by d^2 / 2R: 1 px after 7 px for R = 25 px) */
 #define PI 3.14159265358979323846
 #define RUN_TURN (20.0 * PI / 180.0) /* simplified edges turning less are one run */
 
@@ -204,7 +212,7 @@ rectcal_detect_params_t rectcal_detect_params_default(void)
     p.max_blur_px = 2.5;
     p.border_margin_px = 3;
     p.points_per_side = 100;
-    p.min_coverage = 0.6;
+    p.min_coverage = 0.5;
     p.nest_area_ratio = 0.3;
     p.multiple_area_ratio = 0.5;
     p.decimate = 0;
@@ -320,31 +328,6 @@ static double poly_slope(const poly_t *p, double t)
     for (k = p->degree; k >= 1; k--)
         v = v * x + k * p->q[k];
     return v / p->ts;
-}
-
-/* The quadratic from running moments st[k] = sum x^k (k = 0..4) and
- * sc[k] = sum x^k c (k = 0..2), x = (t - t0) / ts. 0 when singular. */
-static int quad_from_moments(poly_t *p, const double st[5], const double sc[3], double t0,
-                             double ts)
-{
-    double a[9], r[3];
-    int k, j;
-    for (k = 0; k < 3; k++) {
-        r[k] = sc[k];
-        for (j = 0; j < 3; j++)
-            a[k * 3 + j] = st[k + j];
-    }
-    if (rectcal_la_cholesky(a, 3) != 0)
-        return 0;
-    rectcal_la_cholesky_solve(a, 3, r);
-    p->t0 = t0;
-    p->ts = ts;
-    p->degree = 2;
-    p->q[0] = r[0];
-    p->q[1] = r[1];
-    p->q[2] = r[2];
-    p->q[3] = 0.0;
-    return 1;
 }
 
 /* ---- working image and thresholds ------------------------------------------ */
@@ -1110,19 +1093,42 @@ static int clear_of_corners(const track_t *tr, double t, double c)
  * Walks from the start point in direction dir (+1 towards larger t) and
  * writes accepted points to out (in walking order, the start excluded);
  * returns their count.
+ *
+ * Each step predicts the crossing from a line through the last
+ * TRACK_HISTORY points (a local prediction, so the points follow sides
+ * bent by distortion), fits it there (lib/edgefit.h) and keeps it when it
+ * is within a pixel or so of the prediction, with the side's polarity, a
+ * step height within a factor of two of the start's and a similar blur.
+ *
+ * A rounded corner leaves the side's smooth curve inwards and keeps going;
+ * a real paper edge also wobbles by a few tenths of a pixel, and comes
+ * back. So: the reference is a quadratic through the last
+ * ROUNDING_REF_POINTS points, or more to span ROUNDING_REF_SPAN_PX (it
+ * follows the bend of even a strongly distorted side, which one over the
+ * whole run would not, and is extrapolated a quarter of its span at
+ * most, which keeps its noise near the points'), sigma the local
+ * lines' residual over the first 16 points. A point inwards of it by
+ * more than tau1 = max(ROUNDING_PX, 3 sigma) opens a suspicion, judged
+ * from then on against the quadratic frozen at that moment: past
+ * tau2 = max(ROUNDING_CONFIRM_PX, 6 sigma) within ROUNDING_SPAN_PX it is a
+ * rounding, and the run is cut where the suspicion began, with the points
+ * before it that lean inwards by more than 1.5 sigma; back within tau1 / 2
+ * it was a wobble, still below tau2 after ROUNDING_SPAN_PX the slow bend
+ * of distortion.
+ * Roundings are only looked for in the last ROUNDING_ZONE of the side
+ * (a paper edge cut by hand can have a kink anywhere; a rounding is at a
+ * corner). When the run ends otherwise (at the corner, on misses) during a
+ * suspicion that has gone past 2 tau1, it is cut the same way: a rounding
+ * the corner stop came before.
  */
 static int track_run(const track_t *tr, tpoint_t *out, int cap, const tpoint_t *start, int dir,
                      double start_slope)
 {
     tpoint_t hist[TRACK_HISTORY];
-    int nh = 1, n = 0, misses = 0, deviating = 0, k, noise_n = 0;
-    double t = start->t, inward, noise = 0.05, noise_acc = 0.0;
+    int nh = 1, n = 0, misses = 0, noise_n = 0, suspect = -1, rounding = 0;
+    double t = start->t, inward, noise = 0.05, noise_acc = 0.0, suspect_max = 0.0, suspect_t = 0.0;
     double limit = dir > 0 ? tr->t_end[1] : tr->t_end[0];
-    double tscale = fabs(limit - start->t) > 1.0 ? fabs(limit - start->t) : 1.0;
-    /* moments of the whole run for its quadratic, t relative to the start */
-    double st[5] = {1, 0, 0, 0, 0}, sc[3];
-    sc[0] = start->c;
-    sc[1] = sc[2] = 0.0;
+    poly_t ref = {{0, 0, 0, 0}, 0.0, 1.0, 1};
     hist[0] = *start;
     inward = tr->f.axis == 0 ? tr->f.n_in[1] : tr->f.n_in[0];
     inward = inward > 0 ? 1.0 : -1.0;
@@ -1152,31 +1158,33 @@ static int track_run(const track_t *tr, tpoint_t *out, int cap, const tpoint_t *
             fabs(fit.e - pred) <= tol && fabs(fit.b) > 0.5 * tr->b_ref &&
             fabs(fit.b) < 2.0 * tr->b_ref && fit.sigma < 2.5 * tr->sigma0 + 0.5) {
             tpoint_t p;
-            double x = (t - start->t) / tscale, xk;
+            double tau1 = noise * 3.0 > ROUNDING_PX ? noise * 3.0 : ROUNDING_PX;
+            double tau2 = noise * 6.0 > ROUNDING_CONFIRM_PX ? noise * 6.0 : ROUNDING_CONFIRM_PX;
             p.t = t;
             p.c = fit.e;
             p.sigma = fit.sigma * tr->f.cosphi;
             p.b = fabs(fit.b);
-            /*
-             * A rounded corner leaves the side's smooth curve inwards and
-             * keeps going. The reference is the quadratic through the
-             * whole run so far (it bends with distortion but not within a
-             * few points), the noise level the local lines' residual
-             * frozen after the first points (later it would grow with the
-             * rounding itself). Two consecutive points inwards by more
-             * than ROUNDING_PX + 3 sigma end the run (noise alone does that
-             * with probability 2e-6 per point), and the points before them
-             * that lean inwards by more than 1.5 sigma go too (at the end):
-             * what is left of the rounding is below a tenth of a pixel.
-             */
-            if (n >= 8) {
-                poly_t qd;
-                if (quad_from_moments(&qd, st, sc, start->t, tscale) &&
-                    (p.c - poly_eval(&qd, t)) * inward > ROUNDING_PX + 3.0 * noise) {
-                    if (++deviating >= 2)
-                        break; /* this point is not kept; the trim below takes the rest */
+            if (n >= 10 && fabs(limit - t) < ROUNDING_ZONE * (tr->t_end[1] - tr->t_end[0])) {
+                if (suspect < 0) {
+                    poly_t qd;
+                    int m = ROUNDING_REF_POINTS < n ? ROUNDING_REF_POINTS : n;
+                    while (m < n && fabs(out[n - 1].t - out[n - m].t) < ROUNDING_REF_SPAN_PX)
+                        m++;
+                    if (fit_poly(&qd, out + n - m, m, 2) && (p.c - poly_eval(&qd, t)) * inward > tau1) {
+                        suspect = n;
+                        suspect_t = t;
+                        ref = qd;
+                        suspect_max = (p.c - poly_eval(&qd, t)) * inward;
+                    }
                 } else {
-                    deviating = 0;
+                    double dev = (p.c - poly_eval(&ref, t)) * inward;
+                    suspect_max = dev > suspect_max ? dev : suspect_max;
+                    if (dev > tau2) {
+                        rounding = 1;
+                        break;
+                    }
+                    if (dev < 0.5 * tau1 || fabs(t - suspect_t) > ROUNDING_SPAN_PX)
+                        suspect = -1; /* a wobble, or the slow bend of distortion */
                 }
             }
             out[n++] = p;
@@ -1190,27 +1198,16 @@ static int track_run(const track_t *tr, tpoint_t *out, int cap, const tpoint_t *
                 noise_acc += res_rms;
                 noise = noise_acc / ++noise_n;
             }
-            for (k = 0, xk = 1.0; k < 5; k++, xk *= x) {
-                st[k] += xk;
-                if (k < 3)
-                    sc[k] += xk * p.c;
-            }
             misses = 0;
         } else if (++misses >= MAX_MISSES) {
             break;
         }
     }
-    /* However the run ended (a rounding, the corner, misses), its last
-     * points that lean inwards are the start of a rounding: drop them,
-     * judged against a quadratic through the run without its last six
-     * points (which a rounding may already have pulled). */
-    if (n >= 14) {
-        poly_t qd;
-        int m = n - 6;
-        if (fit_poly(&qd, out, m, 2))
-            while (n > m / 2 && (out[n - 1].c - poly_eval(&qd, out[n - 1].t)) * inward >
-                                    1.5 * noise + 0.02)
-                n--;
+    if (suspect >= 0 && (rounding || suspect_max > 2.0 * (noise * 3.0 > ROUNDING_PX ? noise * 3.0
+                                                                                 : ROUNDING_PX))) {
+        n = suspect;
+        while (n > 0 && (out[n - 1].c - poly_eval(&ref, out[n - 1].t)) * inward > 1.5 * noise + 0.02)
+            n--;
     }
     return n;
 }

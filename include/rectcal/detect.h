@@ -93,7 +93,8 @@ typedef struct {
     int points_per_side;  /* edge points wanted per side, evenly spaced (about; at most one
                            * per pixel), 8..RECTCAL_DETECT_MAX_POINTS_PER_SIDE; 100 */
     double min_coverage;  /* fraction of every side's length its points must span, 0..1;
-                           * 0.6. Below it the quad is not trusted (NOT_FOUND). */
+                           * 0.5. Below it the quad is not trusted (NOT_FOUND). Rendered
+                           * frames give 0.85-0.95; real paper with curled corners 0.6. */
 
     /* Choosing among candidates. */
     double nest_area_ratio;     /* an inner candidate covering at least this fraction of an
