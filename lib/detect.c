@@ -62,8 +62,9 @@
 #define ROUNDING_PX 0.1  /* inward departure that raises a suspicion of a rounded corner */
 #define ROUNDING_CONFIRM_PX 1.0 /* and the departure that confirms it (real paper edges
                                  * have kinks of 0.5-0.8 px) */
-#define ROUNDING_ZONE 0.25      /* roundings are looked for in this end fraction of a side
-                                  * (mid-side, a real paper edge may have a kink) */
+#define ROUNDING_ZONE 0.15      /* roundings are looked for in this end fraction of a side
+                                  * (a radius up to 15% of the side; further in, a real paper
+                                  * edge may have kinks and waves of a pixel) */
 #define ROUNDING_REF_POINTS 16 /* the reference: a quadratic through this many last points, */
 #define ROUNDING_REF_SPAN_PX 48.0 /* or more, to span this far (4 x ROUNDING_SPAN_PX) */
 #define ROUNDING_SPAN_PX 12.0   /* within this far along the side (a rounding of radius R
@@ -115,12 +116,15 @@ struct rectcal_detector {
     double cut_area;       /* largest loop touching the border that looks like part of a quad */
 
     /* tracking scratch for one side, and the reported points */
-    tpoint_t run[2][RECTCAL_DETECT_MAX_POINTS_PER_SIDE];
-    tpoint_t side_pts[4][RECTCAL_DETECT_MAX_POINTS_PER_SIDE];
+    /* point buffers, cap_pts per side: a side has at most one point per
+     * pixel along its axis, so no more than the frame's longer side */
+    int cap_pts;
+    tpoint_t *run[2];
+    tpoint_t *side_pts[4];
     int side_n[4];
     int side_axis[4];
-    double pts[4][2 * RECTCAL_DETECT_MAX_POINTS_PER_SIDE];
-    double sortbuf[4 * RECTCAL_DETECT_MAX_POINTS_PER_SIDE];
+    double *pts[4];        /* (cap_pts, 2) each: the reported points */
+    double *sortbuf;       /* 4 cap_pts + 8 SIDE_SAMPLES: medians */
 };
 
 /* ---- memory ---------------------------------------------------------------- */
@@ -133,9 +137,9 @@ static size_t align_up(size_t n)
 }
 
 typedef struct {
-    int cap_w, cap_h;
+    int cap_w, cap_h, cap_pts;
     size_t cap_px, tile_cap, loop_cap;
-    size_t off_dec, off_cls, off_tiles, off_loop, total;
+    size_t off_dec, off_cls, off_tiles, off_loop, off_pts, total;
 } layout_t;
 
 static int layout(layout_t *l, int max_w, int max_h)
@@ -154,10 +158,25 @@ static int layout(layout_t *l, int max_w, int max_h)
      * Longer loops are traced (for the marks) but not kept. */
     l->loop_cap = 6 * ((size_t)l->cap_w + (size_t)l->cap_h) + 64;
     l->off_dec = align_up(sizeof(struct rectcal_detector));
-    l->off_cls = l->off_dec + align_up(l->cap_px);
+    /* the decimated image exists only for d >= 2: at most half of each
+     * dimension, and within the working bounds */
+    {
+        size_t dw = (size_t)(max_w / 2 < l->cap_w ? max_w / 2 : l->cap_w);
+        size_t dh = (size_t)(max_h / 2 < l->cap_h ? max_h / 2 : l->cap_h);
+        l->off_cls = l->off_dec + align_up(dw * dh + 1);
+    }
     l->off_tiles = l->off_cls + align_up(((size_t)l->cap_w + 2) * ((size_t)l->cap_h + 2));
     l->off_loop = l->off_tiles + align_up(4 * l->tile_cap);
-    l->total = l->off_loop + align_up(2 * sizeof(int32_t) * l->loop_cap) + ALIGN_SLACK;
+    l->cap_pts = max_w > max_h ? max_w : max_h;
+    if (l->cap_pts > RECTCAL_DETECT_MAX_POINTS_PER_SIDE)
+        l->cap_pts = RECTCAL_DETECT_MAX_POINTS_PER_SIDE;
+    if (l->cap_pts < 16)
+        l->cap_pts = 16;
+    l->off_pts = l->off_loop + align_up(2 * sizeof(int32_t) * l->loop_cap);
+    /* run 2, side_pts 4 (tpoint_t), pts 4 x 2 and sortbuf 4 (double) */
+    l->total = l->off_pts + align_up(6 * sizeof(tpoint_t) * (size_t)l->cap_pts) +
+               align_up(12 * sizeof(double) * (size_t)l->cap_pts + 8 * SIDE_SAMPLES * sizeof(double)) +
+               ALIGN_SLACK;
     return 1;
 }
 
@@ -194,6 +213,20 @@ rectcal_detector_t *rectcal_detector_init(void *mem, size_t size, int max_width,
     d->dmin = d->tmax + l.tile_cap;
     d->dmax = d->dmin + l.tile_cap;
     d->loop = (int32_t *)(void *)(base + l.off_loop);
+    d->cap_pts = l.cap_pts;
+    {
+        tpoint_t *tp = (tpoint_t *)(void *)(base + l.off_pts);
+        double *dp = (double *)(void *)(base + l.off_pts +
+                                        align_up(6 * sizeof(tpoint_t) * (size_t)l.cap_pts));
+        int k;
+        for (k = 0; k < 2; k++)
+            d->run[k] = tp + (size_t)k * l.cap_pts;
+        for (k = 0; k < 4; k++)
+            d->side_pts[k] = tp + (size_t)(2 + k) * l.cap_pts;
+        for (k = 0; k < 4; k++)
+            d->pts[k] = dp + (size_t)k * 2 * l.cap_pts;
+        d->sortbuf = dp + (size_t)8 * l.cap_pts;
+    }
     return d;
 }
 
@@ -1125,8 +1158,8 @@ static int track_run(const track_t *tr, tpoint_t *out, int cap, const tpoint_t *
                      double start_slope)
 {
     tpoint_t hist[TRACK_HISTORY];
-    int nh = 1, n = 0, misses = 0, noise_n = 0, suspect = -1, rounding = 0;
-    double t = start->t, inward, noise = 0.05, noise_acc = 0.0, suspect_max = 0.0, suspect_t = 0.0;
+    int nh = 1, n = 0, misses = 0, noise_n = 0, suspect = -1;
+    double t = start->t, inward, noise = 0.05, noise_acc = 0.0, suspect_t = 0.0;
     double limit = dir > 0 ? tr->t_end[1] : tr->t_end[0];
     poly_t ref = {{0, 0, 0, 0}, 0.0, 1.0, 1};
     hist[0] = *start;
@@ -1174,15 +1207,11 @@ static int track_run(const track_t *tr, tpoint_t *out, int cap, const tpoint_t *
                         suspect = n;
                         suspect_t = t;
                         ref = qd;
-                        suspect_max = (p.c - poly_eval(&qd, t)) * inward;
                     }
                 } else {
                     double dev = (p.c - poly_eval(&ref, t)) * inward;
-                    suspect_max = dev > suspect_max ? dev : suspect_max;
-                    if (dev > tau2) {
-                        rounding = 1;
-                        break;
-                    }
+                    if (dev > tau2)
+                        break; /* a rounding: cut below */
                     if (dev < 0.5 * tau1 || fabs(t - suspect_t) > ROUNDING_SPAN_PX)
                         suspect = -1; /* a wobble, or the slow bend of distortion */
                 }
@@ -1203,8 +1232,7 @@ static int track_run(const track_t *tr, tpoint_t *out, int cap, const tpoint_t *
             break;
         }
     }
-    if (suspect >= 0 && (rounding || suspect_max > 2.0 * (noise * 3.0 > ROUNDING_PX ? noise * 3.0
-                                                                                 : ROUNDING_PX))) {
+    if (suspect >= 0) {
         n = suspect;
         while (n > 0 && (out[n - 1].c - poly_eval(&ref, out[n - 1].t)) * inward > 1.5 * noise + 0.02)
             n--;
@@ -1238,7 +1266,9 @@ static int track_side(rectcal_detector_t *det, const rectcal_image_t *img, const
     tq = to_t(&tr.f, q->v[(k + 1) & 3][0], q->v[(k + 1) & 3][1]);
     dirq = tq > tp ? 1 : -1;
     span = fabs(tq - tp);
-    tr.step = (int)floor(span / p->points_per_side + 0.5);
+    /* points_per_side is a maximum (callers size their copies by it): the
+     * span holds at most floor(span / step) + 1 points */
+    tr.step = (int)ceil(span / (p->points_per_side - 1));
     if (tr.step < 1)
         tr.step = 1;
     tr.t_end[0] = tp < tq ? tp : tq;
@@ -1272,16 +1302,19 @@ static int track_side(rectcal_detector_t *det, const rectcal_image_t *img, const
     }
     if (!found)
         return 0;
-    n0 = track_run(&tr, det->run[0], RECTCAL_DETECT_MAX_POINTS_PER_SIDE / 2 - 1, &start,
-                   -dirq, tr.f.slope);
-    n1 = track_run(&tr, det->run[1], RECTCAL_DETECT_MAX_POINTS_PER_SIDE / 2 - 1, &start,
-                   dirq, tr.f.slope);
-    /* in order from v[k] to v[k+1] */
-    for (i = n0 - 1; i >= 0; i--)
-        det->side_pts[k][n++] = det->run[0][i];
-    det->side_pts[k][n++] = start;
-    for (i = 0; i < n1; i++)
-        det->side_pts[k][n++] = det->run[1][i];
+    n0 = track_run(&tr, det->run[0], det->cap_pts, &start, -dirq, tr.f.slope);
+    n1 = track_run(&tr, det->run[1], det->cap_pts, &start, dirq, tr.f.slope);
+    /* in order from v[k] to v[k+1], at most points_per_side of them (and
+     * what the buffers hold) */
+    {
+        int cap = p->points_per_side < det->cap_pts ? p->points_per_side : det->cap_pts;
+        for (i = n0 - 1; i >= 0 && n < cap; i--)
+            det->side_pts[k][n++] = det->run[0][i];
+        if (n < cap)
+            det->side_pts[k][n++] = start;
+        for (i = 0; i < n1 && n < cap; i++)
+            det->side_pts[k][n++] = det->run[1][i];
+    }
     det->side_axis[k] = tr.f.axis;
     return n;
 }

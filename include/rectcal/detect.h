@@ -90,8 +90,9 @@ typedef struct {
     /* Results. */
     int border_margin_px; /* a vertex nearer the image (ROI) border than this, or a region
                            * touching the border, is RECTCAL_ERR_CUT_BY_BORDER; 3 */
-    int points_per_side;  /* edge points wanted per side, evenly spaced (about; at most one
-                           * per pixel), 8..RECTCAL_DETECT_MAX_POINTS_PER_SIDE; 100 */
+    int points_per_side;  /* the most edge points per side (never more: size copies by it),
+                           * evenly spaced at whole pixels, 8..RECTCAL_DETECT_MAX_POINTS_PER_SIDE;
+                           * 100 (a side usually gets 70-95% of it) */
     double min_coverage;  /* fraction of every side's length its points must span, 0..1;
                            * 0.5. Below it the quad is not trusted (NOT_FOUND). Rendered
                            * frames give 0.85-0.95; real paper with curled corners 0.6. */
@@ -148,8 +149,10 @@ typedef struct rectcal_detector rectcal_detector_t;
 /* Bytes a detector needs for frames up to max_width x max_height (with
  * any ROI and the automatic decimation, or an explicit one that keeps the
  * working image within RECTCAL_DETECT_WORK_MAX_SIDE); 0 when the sizes
- * are out of range (1..32767). About 2 bytes per working pixel plus
- * 0.2 MB. */
+ * are out of range (1..32767). About 1.25 bytes per working pixel plus
+ * 0.3 kB per pixel of the longer side plus 50 kB: 0.15 MB for 192x144,
+ * 0.69 MB for 640x480, 1.26 MB for 1280x720 (segmented at 640x360, but a
+ * frame of up to 800 px a side that is not decimated must fit too). */
 size_t rectcal_detector_size(int max_width, int max_height);
 
 /* Places the detector in mem (size bytes, any alignment). NULL when mem

@@ -469,7 +469,112 @@ static void section_calib(void)
 /* ---- the detector (detect.h) -------------------------------------------------- */
 
 #if FW_HAVE_DETECT
-#error "write the detection section"
+/*
+ * A 192x144 frame drawn here (no renderer on the target): a tilted quad at
+ * grey 180 on 70, each pixel's coverage from 8x8 point samples, then a
+ * [1 2 1]/4 blur each way. The detector must find it with every vertex
+ * within 0.15 px of the drawn one (the 8x8 samples quantise an edge's
+ * position to 1/8 px along a row; the blur makes the edges a little over
+ * a pixel wide). Its results are emitted for the host comparison: the
+ * vertices within 1e-6 px (libm's exp differs in the last bit between
+ * newlib and glibc, and the fits iterate), the point counts exactly.
+ */
+#define DW 192
+#define DH 144
+static const double QUAD[4][2] = {{40.3, 30.7}, {150.2, 22.9}, {160.8, 118.4}, {32.5, 110.1}};
+static uint8_t dframe[DW * DH];
+static double dtmp[DW * DH];
+static unsigned char dmem[512u << 10]
+#if defined(__arm__)
+    __attribute__((section(".psram")))
+#endif
+    ;
+
+static int in_quad(double x, double y)
+{
+    int k;
+    for (k = 0; k < 4; k++) {
+        const double *a = QUAD[k], *b = QUAD[(k + 1) & 3];
+        if ((x - a[0]) * (b[1] - a[1]) - (y - a[1]) * (b[0] - a[0]) > 0.0)
+            return 0;
+    }
+    return 1;
+}
+
+/* [1 2 1] / 4 along a line of n samples (stride apart), borders replicated. */
+static void blur121(double *v, int n, int stride)
+{
+    double line[DW > DH ? DW : DH];
+    int i;
+    for (i = 0; i < n; i++)
+        line[i] = v[i * stride];
+    for (i = 0; i < n; i++) {
+        double l = line[i > 0 ? i - 1 : 0], r = line[i < n - 1 ? i + 1 : n - 1];
+        v[i * stride] = 0.25 * (l + 2.0 * line[i] + r);
+    }
+}
+
+static void draw_frame(void)
+{
+    int x, y, i, j;
+    for (y = 0; y < DH; y++)
+        for (x = 0; x < DW; x++) {
+            int c = 0;
+            for (j = 0; j < 8; j++)
+                for (i = 0; i < 8; i++)
+                    c += in_quad(x - 0.4375 + 0.125 * i, y - 0.4375 + 0.125 * j);
+            dtmp[y * DW + x] = 70.0 + 110.0 * c / 64.0;
+        }
+    for (y = 0; y < DH; y++)
+        blur121(dtmp + y * DW, DW, 1);
+    for (x = 0; x < DW; x++)
+        blur121(dtmp + x, DH, DW);
+    for (y = 0; y < DH * DW; y++)
+        dframe[y] = (uint8_t)floor(dtmp[y] + 0.5);
+}
+
+static void section_detect(void)
+{
+    size_t n = rectcal_detector_size(DW, DH);
+    rectcal_detector_t *det;
+    rectcal_detect_params_t p = rectcal_detect_params_default();
+    rectcal_image_t img = {DW, DH, DW, 1, dframe};
+    rectcal_detection_t d;
+    rectcal_status_t st;
+    int k, j;
+
+    workspace("rectcal_detector_size.192x144", n);
+    workspace("rectcal_detector_size.640x480", rectcal_detector_size(640, 480));
+    workspace("rectcal_detector_size.1280x720", rectcal_detector_size(1280, 720));
+    check("detect.workspace_fits", n > 0 && n <= sizeof(dmem), NULL);
+    if (n == 0 || n > sizeof(dmem))
+        return;
+    det = rectcal_detector_init(dmem, n, DW, DH);
+    check("detect.init", det != NULL, NULL);
+    if (!det)
+        return;
+    draw_frame();
+    MEASURE_BEGIN();
+    st = rectcal_detect(det, &d, &img, &p);
+    measure_end("rectcal_detect.192x144");
+    check("detect.status", st == RECTCAL_OK, rectcal_status_name(st));
+    if (st != RECTCAL_OK)
+        return;
+    for (k = 0; k < 4; k++) {
+        /* the detector labels A at the top-left, clockwise: the drawn order */
+        double best = 1e30;
+        for (j = 0; j < 4; j++) {
+            double dx = d.quad[k][0] - QUAD[j][0], dy = d.quad[k][1] - QUAD[j][1];
+            double e = sqrt(dx * dx + dy * dy);
+            best = e < best ? e : best;
+        }
+        check_near(name1("detect.vertex_error", k), best, 0.0, 0.15);
+        emit(name2("detect.quad", k, ".u", -1), d.quad[k][0], 1e-6);
+        emit(name2("detect.quad", k, ".v", -1), d.quad[k][1], 1e-6);
+        emit_int(name1("detect.points", k), d.view.n[k]);
+        check(name1("detect.points_enough", k), d.view.n[k] >= 20, NULL);
+    }
+}
 #else
 static void section_detect(void)
 {

@@ -7,9 +7,7 @@
  *
  * sheet.txt (judged by eye) says in which frames the sheet is fully in
  * view. There the detector must find it: status ok, at least 50 points
- * per side covering at least 60% of it (the detector's own minimum; the
- * sheet's corners are slightly curled, which stops the points short of
- * them: frame01's top edge shows the shadow), the points close to one smooth
+ * per side covering at least 70% of it, the points close to one smooth
  * curve per side (rms to the side's quadratic <= 0.3 px: paper edges and
  * JPEG are rougher than rendered frames), and the quad must be the sheet's:
  * every chessboard corner found by OpenCV (corners.json) lies inside it,
@@ -101,7 +99,7 @@ static void the_sheet_is_found_where_it_is_fully_in_view(void **state)
                    d->score.straightness_px, d->score.blur_px, closest, d->score.total);
             for (k = 0; k < 4; k++) {
                 assert_true(d->view.n[k] >= 50);
-                assert_true(d->side[k].coverage >= 0.6);
+                assert_true(d->side[k].coverage >= 0.7);
                 assert_true(d->side[k].rms_px <= 0.3);
             }
             assert_true(closest >= 10.0);
