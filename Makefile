@@ -54,6 +54,7 @@ GSL_LIBS := $(shell $(PKG_CONFIG) --libs gsl 2>/dev/null || echo -lgsl -lgslcbla
 OPENCV_CFLAGS := $(shell $(PKG_CONFIG) --cflags opencv4 2>/dev/null)
 OPENCV_LIBS := $(shell $(PKG_CONFIG) --libs opencv4 2>/dev/null)
 YAML_LIBS := $(shell $(PKG_CONFIG) --libs yaml-0.1 2>/dev/null || echo -lyaml)
+APRILTAG_LIBS := $(shell $(PKG_CONFIG) --libs apriltag 2>/dev/null || echo -lapriltag)
 
 # ---- sources --------------------------------------------------------------
 LIB_SRC := $(sort $(wildcard lib/*.c))
@@ -64,6 +65,7 @@ TEST_SRC := $(sort $(wildcard tests/unit/test_*.c))
 CVTEST_SRC := $(sort $(wildcard tests/cv/test_*.cpp))
 SLOW_SRC := $(sort $(wildcard tests/slow/slow_*.c))
 BENCH_SRC := $(sort $(wildcard tools/bench/bench_*.c))
+BENCH_CXX_SRC := $(sort $(wildcard tools/bench/bench_*.cpp))
 
 LIB_OBJ := $(LIB_SRC:%.c=$(BUILD)/obj/%.o)
 COMMON_OBJ := $(COMMON_SRC:%.c=$(BUILD)/obj/%.o)
@@ -75,7 +77,7 @@ DAEMON_LIB_OBJ := $(filter-out $(BUILD)/obj/daemon/main.o,$(DAEMON_OBJ))
 TEST_BIN := $(TEST_SRC:tests/unit/%.c=$(BUILD)/tests/%)
 CVTEST_BIN := $(CVTEST_SRC:tests/cv/%.cpp=$(BUILD)/tests/%)
 SLOW_BIN := $(SLOW_SRC:tests/slow/%.c=$(BUILD)/slow/%)
-BENCH_BIN := $(BENCH_SRC:tools/bench/%.c=$(BUILD)/%)
+BENCH_BIN := $(BENCH_SRC:tools/bench/%.c=$(BUILD)/%) $(BENCH_CXX_SRC:tools/bench/%.cpp=$(BUILD)/%)
 
 STATIC_LIB := $(BUILD)/librectcal.a
 SHARED_LIB := $(BUILD)/librectcal.so
@@ -180,6 +182,12 @@ $(BUILD)/bench_%: tools/bench/bench_%.c $(COMMON_LIB) $(STATIC_LIB)
 	@mkdir -p $(@D)
 	$(CC) $(HOST_CPPFLAGS) $(CPPFLAGS) $(HOST_CFLAGS) $(CFLAGS) $(DEPFLAGS) $(LDFLAGS) \
 	  -o $@ $< $(HOST_LIBS)
+
+# C++ benchmarks compare with OpenCV and AprilTag (tools/deps.sh TEST_PKGS).
+$(BUILD)/bench_%: tools/bench/bench_%.cpp $(COMMON_LIB) $(STATIC_LIB)
+	@mkdir -p $(@D)
+	$(CXX) $(HOST_CPPFLAGS) $(OPENCV_CFLAGS) $(CPPFLAGS) $(CXXWARN) $(CXXFLAGS) $(DEPFLAGS) \
+	  $(LDFLAGS) -o $@ $< $(HOST_LIBS) $(OPENCV_LIBS) $(APRILTAG_LIBS)
 
 bench: all $(BENCH_BIN)
 	@for b in $(BENCH_BIN); do echo "== $$b"; $$b || exit 1; done
