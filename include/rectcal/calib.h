@@ -19,6 +19,7 @@
 
 #include "rectcal/core.h"
 #include "rectcal/nm.h"
+#include "rectcal/refine.h"
 
 #ifdef __cplusplus
 extern "C" {
@@ -29,7 +30,12 @@ extern "C" {
 
 typedef enum {
     RECTCAL_METHOD_PAPER = 0, /* the paper's alternation only (METHOD.md §7) */
-    RECTCAL_METHOD_REFINED    /* paper, then the joint refinement */
+    RECTCAL_METHOD_REFINED    /* paper, then the joint refinement (lib/refine.c):
+                               * Levenberg-Marquardt on every parameter and pose,
+                               * the maximum-likelihood fit for isotropic pixel
+                               * noise, with sigmas and diagnostics. The result's
+                               * method says PAPER when the refinement could not
+                               * start (a view without a pose). */
 } rectcal_method_t;
 
 /* Why the paper's alternation stopped (JSON "stop_reason"). */
@@ -37,7 +43,9 @@ typedef enum {
     X(RECTCAL_STOP_NO_DISTORTION, "no_distortion") /* n_radial 0 or k fixed: one solve */ \
     X(RECTCAL_STOP_RULE, "stop_rule")              /* eq. 55 fell below xi */          \
     X(RECTCAL_STOP_ITERATIONS, "iterations")       /* the requested rounds were run */ \
-    X(RECTCAL_STOP_MAX_ROUNDS, "max_rounds")       /* the cap was hit first */
+    X(RECTCAL_STOP_MAX_ROUNDS, "max_rounds")       /* the cap was hit first: the result is */ \
+                                                   /* RECTCAL_ERR_NOT_CONVERGED, so this   */ \
+                                                   /* name is seen only in progress logs   */
 
 #define RECTCAL_STOP_ENUM_(e, name) e,
 typedef enum { RECTCAL_STOP_LIST(RECTCAL_STOP_ENUM_) RECTCAL_STOP_COUNT } rectcal_stop_t;
@@ -56,7 +64,18 @@ typedef struct {
     rectcal_distortion_t dist;
     double aspect;
     double change; /* the eq. 55 measure against the previous round; 0 at round 0 */
-    double cost;   /* straightness cost after the round (mean squared, px^2) */
+    double cost;   /* straightness cost after the round (mean squared, px^2): the
+                    * points corrected with this round's cam and dist, one
+                    * total-least-squares line per side, each point's residual
+                    * carried back to the distorted image (b / |J^T n|, see
+                    * rectcal_view_result_t.rms_px; the lines weighted to match),
+                    * squared and averaged over all points of all views. This is
+                    * what Nelder-Mead minimises (lib/calib.c says why not the
+                    * corrected-image residuals) */
+    /* Added after the first release of this header: */
+    int candidate;          /* which candidate this is (two-view ambiguity), 0.. */
+    int nm_evals;           /* Nelder-Mead evaluations of this round's k; 0 at round 0 */
+    rectcal_nm_stop_t nm_stop; /* why that Nelder-Mead stopped (meaningless at round 0) */
 } rectcal_round_t;
 
 typedef void (*rectcal_round_fn)(const rectcal_round_t *round, void *ctx);
@@ -95,15 +114,38 @@ typedef struct {
     unsigned fix_k;          /* RECTCAL_FIX_K1 | RECTCAL_FIX_K2: use k below */
     double k[RECTCAL_MAX_RADIAL];
 
-    /* Joint refinement (RECTCAL_METHOD_REFINED). */
-    int refine_max_iterations; /* Levenberg-Marquardt iterations; 50 */
-    double refine_loss_px;     /* robust loss scale in px (0: plain least squares); 0 */
-    double max_rel_sigma_f;    /* refuse (RECTCAL_ERR_UNDERDETERMINED) above this; 0.05 */
-    int force;                 /* 1: report a calibration even when underdetermined */
+    /* Joint refinement (RECTCAL_METHOD_REFINED, lib/refine.c). */
+    int refine_max_iterations; /* Levenberg-Marquardt steps tried; 50 */
+    double refine_loss_px;     /* robust loss scale c in px (0: plain least squares); 0.
+                                * About 2-3 times the noise: residuals well below c
+                                * count as in least squares */
+    double max_rel_sigma_f;    /* refuse (RECTCAL_ERR_UNDERDETERMINED) when sigma(f)/f
+                                * exceeds this; 0.05 (5%: a calibration that loose is
+                                * worse than a guess from the lens's data sheet) */
+    int force;                 /* 1: report a calibration even when underdetermined
+                                * (with the warning RECTCAL_WARN_FORCED); 0 */
+    rectcal_loss_t refine_loss; /* with refine_loss_px > 0; RECTCAL_LOSS_HUBER */
+    double weak_rel_sigma;     /* a parameter whose relative sigma (rectcal_result_t
+                                * rel_sigma) exceeds this is weak: warning and advice;
+                                * 0.01 */
+    double redundant_rel;      /* a view is redundant when removing it raises no free
+                                * parameter's sigma by more than this fraction; 0.03 */
+    double flat_ratio;         /* a view's residuals are systematic (target not flat)
+                                * when its residual variance exceeds flat_ratio times
+                                * the local noise variance ... ; 4 */
+    double flat_min_px;        /* ... and its rms exceeds this many pixels (a floor for
+                                * noise-free data and correlated edge points); 0.15 */
 
     /* Optional progress callback, called after every round. */
     rectcal_round_fn on_round;
     void *on_round_ctx;
+
+    /* Added after the first release of this header: */
+    int pp_inside_image; /* 1: a calibration whose principal point falls outside the
+                          * image ([0, width-1] x [0, height-1]) is no solution (a
+                          * candidate dropped; none left: RECTCAL_ERR_NO_ROOT);
+                          * not applied to a fixed principal point. 0: keep it
+                          * (lenses with shift). 1 */
 } rectcal_calib_params_t;
 
 rectcal_calib_params_t rectcal_calib_params_default(void);
@@ -115,13 +157,31 @@ typedef struct {
 } rectcal_sigma_t;
 
 typedef struct {
-    int relabelled;        /* 1: labels shifted by one vertex to agree with view 0:
-                            * this view's A, B, C, D are read as B, C, D, A */
-    double rms_px;         /* rms distance of the points to their sides, distorted image */
-    double vertices[4][2]; /* A..D as estimated, distorted image, pixels */
-    int has_pose;
+    int relabelled;        /* 1: labels shifted by one vertex to agree with view 0
+                            * (or, with a known aspect, with it): this view's
+                            * A, B, C, D are read as B, C, D, A */
+    double rms_px;         /* rms distance of the points to their sides, distorted
+                            * image: each side's line is fitted to the corrected
+                            * points, and a residual b along the line's normal n
+                            * is carried back as b / |J^T n|, J the correction's
+                            * Jacobian at the point (the smallest displacement in
+                            * the distorted image that puts the corrected point on
+                            * the line); the line fit is weighted by 1 / |J^T n|^2 */
+    double vertices[4][2]; /* A..D as estimated (eqs. 53-54 with the final
+                            * intrinsics and k), in the labelling used (B, C, D, A
+                            * of the input when relabelled), distorted image, pixels */
+    int has_pose;          /* 0 when the pose came out degenerate (pose and tilt 0) */
     rectcal_pose_t pose;   /* in this view's (possibly relabelled) rectangle frame */
     double tilt_deg;       /* angle between the rectangle's normal and the optical axis */
+    /* Added with the joint refinement (0 with RECTCAL_METHOD_PAPER): */
+    int n_points;          /* points of this view (all four sides) */
+    double sigma_gain;     /* what this view adds: the largest sigma(p without the view)
+                            * / sigma(p) - 1 over the free parameters p, at the same
+                            * noise level; 1e6 when without it a parameter is
+                            * undetermined */
+    double excess;         /* residual variance over the local noise variance
+                            * (local_noise_px), with the view's degrees of freedom:
+                            * about 1 for a flat rectangle and a good lens model */
 } rectcal_view_result_t;
 
 typedef struct {
@@ -129,7 +189,8 @@ typedef struct {
     rectcal_distortion_t dist;
     double lambda;
     double aspect;        /* |AB| / |BC| in view 0's labelling */
-    double rms_px;        /* straightness residual of this candidate */
+    double rms_px;        /* straightness residual of this candidate (as the
+                           * result's rms_px, distorted image, pixels) */
     unsigned relabelled;  /* bit i: view i relabelled in this candidate */
 } rectcal_candidate_t;
 
@@ -154,13 +215,49 @@ typedef struct {
     int n_views;
     rectcal_view_result_t views[RECTCAL_MAX_VIEWS];
 
-    int n_candidates; /* with RECTCAL_AMBIGUOUS */
+    /* With RECTCAL_AMBIGUOUS: every candidate (2..4), the preferred one
+     * first, and the result's own fields are those of candidates[0]
+     * (for a caller forced to pick). Preference: a candidate whose sides
+     * stay significantly less straight than the best one's comes last
+     * (its residual sum of squares above the best's by more than ten
+     * chi-square standard deviations); then the principal point inside the
+     * image, nearest its centre (METHOD.md §5). 0 with RECTCAL_OK. */
+    int n_candidates;
     rectcal_candidate_t candidates[RECTCAL_MAX_CANDIDATES];
 
-    int has_sigma;
-    rectcal_sigma_t sigma;  /* 1-sigma, 0 for fixed parameters */
-    double noise_px;        /* noise level estimated from the residuals */
-    double condition;       /* condition number of the scaled normal matrix */
+    int has_sigma;          /* 1 after the refinement (method paper: 0, sigma all 0) */
+    rectcal_sigma_t sigma;  /* 1-sigma, 0 for fixed parameters: sqrt of the diagonal of
+                             * noise_px^2 (J^T W J)^-1 at the optimum (lib/refine.c) */
+    double noise_px;        /* noise level estimated from the residuals. Refined: the
+                             * distorted-image residuals' (weighted) sum of squares over
+                             * (points - free parameters, poses included). Paper: over
+                             * (points - 2 per side) */
+    double condition;       /* refined: condition number of the information matrix of
+                             * the calibration parameters (poses eliminated), scaled to
+                             * unit diagonal; 0 with method paper */
+
+    /* Added with the joint refinement (0 with RECTCAL_METHOD_PAPER). With
+     * RECTCAL_ERR_UNDERDETERMINED these fields, has_sigma, sigma, condition
+     * and n_views are kept (they say why and what would help); the
+     * calibration's own numbers are zero as with every error. */
+    rectcal_refine_stop_t refine_stop;
+    uint32_t warnings;            /* bit 1u << w for each rectcal_warning_t w that applies */
+    /* Relative 1-sigma of each parameter, on one scale (the change of the
+     * image at its corners relative to their distance from the principal
+     * point): fx, fy: sigma/f; u0: sigma/fx, v0: sigma/fy (the optical
+     * axis, radians); k1: sigma r_c^2, k2: sigma r_c^4 with r_c the
+     * normalised radius of the farthest image corner; aspect: sigma/aspect.
+     * 0 for fixed parameters. */
+    double rel_sigma[RECTCAL_PARAM_COUNT];
+    rectcal_param_t weakest;      /* largest rel_sigma (RECTCAL_PARAM_COUNT: none free) */
+    rectcal_advice_t advice;      /* what view would help when weakest is weak */
+    uint32_t redundant_views;     /* bit i: view i is redundant (redundant_rel) */
+    uint32_t inconsistent_views;  /* bit i: view i's residuals are systematic (flat_ratio) */
+    double local_noise_px;        /* noise from the second differences of the residuals
+                                   * along each side: blind to smooth model errors */
+    int n_params;                 /* free parameters of the refinement, poses included */
+    int rejected_candidates;      /* candidates of the paper's method (two-view ambiguity)
+                                   * that the refined fit ruled out (calib.c) */
 } rectcal_result_t;
 
 typedef struct rectcal_calib rectcal_calib_t;
@@ -179,11 +276,61 @@ rectcal_calib_t *rectcal_calib_init(void *mem, size_t size, int max_views,
  * frames. Returns result->status: RECTCAL_OK; RECTCAL_AMBIGUOUS with every
  * candidate in result->candidates; or an error with result->bad_view and
  * bad_side naming what it is about. On error no numeric field is
- * meaningful (they are zero, never NaN).
+ * meaningful (they are zero, never NaN); on success none is NaN.
+ *
+ * Views needed: 2 with a known pixel ratio (1 when the principal point is
+ * fixed too), 3 with an unknown one. Two views without a known aspect are
+ * usually RECTCAL_AMBIGUOUS: both labellings of view 1 are candidate
+ * problems (METHOD.md §1, §5) and each can have two roots.
+ *
+ * Errors (bad_view / bad_side):
+ *   RECTCAL_ERR_ARGUMENT       NULL calib/views, size <= 0, a parameter out of range (-1/-1)
+ *   RECTCAL_ERR_CAPACITY       more views or points than the engine was sized for
+ *   RECTCAL_ERR_TOO_FEW_VIEWS  (-1/-1)
+ *   RECTCAL_ERR_TOO_FEW_POINTS a side with < 2 points (view/side)
+ *   RECTCAL_ERR_NONFINITE      a NaN or infinite coordinate (view/side) or parameter (-1/-1)
+ *   RECTCAL_ERR_COLLINEAR      a side's points coincide (view/side), or two adjacent
+ *                              sides lie on one line (view/the second side)
+ *   RECTCAL_ERR_PARALLEL_SIDES opposite sides parallel in the image (view/pair 0 AB-CD,
+ *                              1 BC-DA): their lines meet more than 100 image diagonals
+ *                              from the image centre (the pair is tilted out of the image
+ *                              plane by less than ~0.5 degree)
+ *   RECTCAL_ERR_DEGENERATE_QUAD not a convex quadrilateral, or a side's points run from
+ *                              its second vertex to its first (view/side)
+ *   RECTCAL_ERR_IDENTICAL_VIEWS two views with the same vanishing geometry (the later view)
+ *   RECTCAL_ERR_NO_ROOT        no solution with |C| < 1 and f^2 > 0 (in both views of a
+ *                              two-view solve, on average over 3+ views), or (with
+ *                              pp_inside_image) none with its principal point inside the image
+ *   RECTCAL_ERR_NO_SOLUTION    unknown pixel ratio: the linear solve gives Lam <= 0 or |C| >= 1
+ *   RECTCAL_ERR_UNDERDETERMINED refined: sigma(f)/f > max_rel_sigma_f and not force
+ *                              (weakest, advice, rel_sigma, sigma say why; -1/-1)
+ *   RECTCAL_ERR_NOT_CONVERGED  the stop rule (eq. 55) was not met within max_rounds rounds
+ *                              (the alternation oscillates or drifts: its numbers are not
+ *                              a calibration); or a non-finite number came out (a safety net)
+ * The Nelder-Mead evaluation cap is not an error: the round keeps the best k
+ * seen and on_round's nm_stop says so.
  */
 rectcal_status_t rectcal_calib_solve(rectcal_calib_t *calib, rectcal_result_t *result,
                                      const rectcal_view_t *views, int n_views, int width,
                                      int height, const rectcal_calib_params_t *params);
+
+/*
+ * A held-out view checked against a calibration (a refined or paper
+ * result with status RECTCAL_OK, for frames of width x height): the
+ * view's pose is fitted by the refinement's cost with every calibration
+ * parameter held, in both labellings unless the aspect makes one
+ * impossible, and out gets the better one's pose, tilt, vertices,
+ * relabelled, n_points and rms_px (distorted image). An rms well above
+ * the calibration's noise_px says the calibration does not carry over to
+ * views it was not fitted to. Uses calib's memory (any earlier result
+ * stays valid: it is the caller's). Returns RECTCAL_OK or the view's
+ * error (as rectcal_calib_solve names them for one view; RECTCAL_ERR_
+ * ARGUMENT for a calibration that is not "ok").
+ */
+rectcal_status_t rectcal_calib_check_view(rectcal_calib_t *calib, rectcal_view_result_t *out,
+                                          const rectcal_view_t *view,
+                                          const rectcal_result_t *calibration, int width,
+                                          int height, const rectcal_calib_params_t *params);
 
 #ifdef __cplusplus
 }

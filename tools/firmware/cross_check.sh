@@ -32,6 +32,10 @@ BUDGET=${CROSS_BUDGET:-tools/firmware/size-budget.txt}
 STEPS=" ${CROSS_CHECK_STEPS:-imports globals size stack qemu} "
 step() { case "$STEPS" in *" $1 "*) return 0 ;; esac; return 1; }
 GROWTH_PERCENT=10
+# The time estimate in the tables: an assumed cycles per instruction of a
+# Cortex-M7 on this code, and its clock (README "Linking into firmware").
+FW_CPI=${FW_CPI:-1.0}
+FW_MHZ=${FW_MHZ:-400}
 FW="$BUILD/firmware"
 mkdir -p "$FW"
 REPORT="$FW/report.txt"
@@ -55,10 +59,22 @@ objdir_of() {
     esac
 }
 
+# The objects of a target's librectcal.a (not whatever else lies in the
+# directory: a stale object of a removed source is no part of the library).
+objects_of() {
+    case "$1" in
+    host) a="$BUILD/librectcal.a" ;;
+    *) a="$BUILD/$1/librectcal.a" ;;
+    esac
+    [ -f "$a" ] || return 0
+    d=$(objdir_of "$1")
+    "$(prefix_of "$1")ar" t "$a" | sed "s|^|$d/|"
+}
+
 # Berkeley size lines "object text data bss" for a target.
 sizes() {
     p=$(prefix_of "$1")
-    for o in $(objdir_of "$1")/*.o; do
+    for o in $(objects_of "$1"); do
         "${p}size" -B "$o" | awk -v o="$(basename "$o")" 'NR == 2 { print o, $1, $2, $3 }'
     done
 }
@@ -90,16 +106,16 @@ check_imports() {
     say ""
     say "== 1. imported symbols of the library objects (none may be an allocator, stdio, exit/abort or assert)"
     for t in $CROSS_TARGETS host; do
-        d=$(objdir_of "$t")
-        [ -d "$d" ] || { [ "$t" = host ] && continue; fail "$t: no objects in $d (run make cross)"; continue; }
+        objs=$(objects_of "$t")
+        [ -n "$objs" ] || { [ "$t" = host ] && continue; fail "$t: no librectcal.a (run make cross)"; continue; }
         p=$(prefix_of "$t")
         # Imports of the library as a whole: undefined in one object and
         # defined in none (calls between lib/ files are not imports).
-        "${p}nm" -g --defined-only "$d"/*.o | awk 'NF == 3 { print $3 }' | sort -u > "$FW/defined-$t.txt"
-        all=$(for o in "$d"/*.o; do "${p}nm" -u "$o" | awk '{ print $NF }'; done | sort -u |
+        "${p}nm" -g --defined-only $objs | awk 'NF == 3 { print $3 }' | sort -u > "$FW/defined-$t.txt"
+        all=$(for o in $objs; do "${p}nm" -u "$o" | awk '{ print $NF }'; done | sort -u |
             grep -vxF -f "$FW/defined-$t.txt")
         say "$t: $(echo $all)"
-        for o in "$d"/*.o; do
+        for o in $objs; do
             bad=$("${p}nm" -u "$o" | awk '{ print $NF }' | grep -E "$FORBIDDEN")
             [ -z "$bad" ] || fail "$t: $(basename "$o") imports $(echo $bad): lib/ must not allocate, print, exit or assert"
         done
@@ -161,8 +177,8 @@ check_stack() {
     say "== 4. worst-case stack of each public function (bytes, static call graph; flags: what the sum leaves out)"
     for t in $CROSS_TARGETS; do
         say "-- $t"
-        awk -v public="$PUBLIC" -f tools/firmware/stack_report.awk "$(objdir_of "$t")"/*.ci \
-            > "$FW/stack-$t.txt"
+        awk -v public="$PUBLIC" -f tools/firmware/stack_report.awk \
+            $(objects_of "$t" | sed 's/\.o$/.ci/') > "$FW/stack-$t.txt"
         awk '{ printf "%-34s %6d  %-24s %s\n", $1, $2, $3, $4 }' "$FW/stack-$t.txt" | tee -a "$REPORT"
     done
 }
@@ -210,6 +226,24 @@ check_qemu() {
         say "$t on $b: ${secs}s, $nchk checks passed on target; $ncmp values compared with the host, $nsame bit-identical, $(grep -c '^compare .* FAIL' "$cmp") outside tolerance"
         grep '^skip ' "$out" | sed "s/^/$t: /" | tee -a "$REPORT"
         ran="$ran $t"
+        # The example firmware, once it links: three synthetic frames in,
+        # a calibration out ("ok" on the console, exit 0).
+        ex="$BUILD/$t/example.elf"
+        if [ -f "$ex" ]; then
+            exout="$BUILD/$t/example.out"
+            rm -f "$exout"
+            timeout "$QEMU_TIMEOUT" "$QEMU_ARM" -M "$b" -display none -serial null -monitor none \
+                -chardev file,id=semi,path="$exout" \
+                -semihosting-config enable=on,target=native,chardev=semi -kernel "$ex" < /dev/null
+            rc=$?
+            if [ $rc -eq 0 ] && grep -qx ok "$exout"; then
+                say "$t: example firmware calibrated from three frames (exit 0, \"ok\")"
+            else
+                fail "$t: example firmware exit $rc, console: $(cat "$exout" 2>/dev/null)"
+            fi
+        else
+            say "$t: example firmware not linked yet (the detector or the solver is missing)"
+        fi
     done
 }
 
@@ -253,16 +287,18 @@ write_tables() {
             echo " $(awk -v f="$f" '$1 == f { print $3 }' "$FW/stack-cortex-m4.txt") |"
         done
         echo ""
-        echo "Measured on qemu (instructions with -icount shift=0; stack high-water mark by painting, including callbacks and libm):"
+        echo "Measured on qemu (instructions with -icount shift=0; stack high-water mark by painting, including callbacks and libm);"
+        echo "the time is M7 instructions x $FW_CPI cycles per instruction at $FW_MHZ MHz (an assumption, see the README):"
         echo ""
-        echo "| run | M7 instructions | M4 instructions | M7 stack | M4 stack |"
-        echo "|---|---:|---:|---:|---:|"
+        echo "| run | M7 instructions | est. ms, $FW_MHZ MHz M7 | M4 instructions | M7 stack | M4 stack |"
+        echo "|---|---:|---:|---:|---:|---:|"
         for r in $(awk '$1 == "instructions" { print $2 }' "$BUILD/cortex-m7/fw_test.out" 2>/dev/null); do
             i7=$(awk -v r="$r" '$1 == "instructions" && $2 == r { print $3 }' "$BUILD/cortex-m7/fw_test.out")
             i4=$(awk -v r="$r" '$1 == "instructions" && $2 == r { print $3 }' "$BUILD/cortex-m4/fw_test.out" 2>/dev/null)
             s7=$(awk -v r="$r" '$1 == "stack" && $2 == r { print $3 }' "$BUILD/cortex-m7/fw_test.out")
             s4=$(awk -v r="$r" '$1 == "stack" && $2 == r { print $3 }' "$BUILD/cortex-m4/fw_test.out" 2>/dev/null)
-            echo "| $r | $i7 | $i4 | $s7 | $s4 |"
+            ms=$(awk -v i="$i7" -v c="$FW_CPI" -v f="$FW_MHZ" 'BEGIN { printf "%.3g", i * c / (f * 1000) }')
+            echo "| $r | $i7 | $ms | $i4 | $s7 | $s4 |"
         done
         echo ""
         echo "Workspace (bytes, 32-bit target, from the size queries):"
