@@ -9,6 +9,7 @@
 #define RECTCAL_COMMANDS_H
 
 #define RECTCAL_COMMAND_LIST(X) \
+    X(calibrate, cmd_calibrate, "calibrate from saved frames: detect the rectangle, then solve") \
     X(detect, cmd_detect, "find the rectangle in a frame: quad, edge points, scores") \
     X(render, cmd_render, "render frames and a truth file from a scene file")  \
     X(report, cmd_report, "draw a calibration as an SVG page") \

@@ -1,0 +1,401 @@
+/*
+ * cmd_calibrate.c: `rectcal calibrate IMAGE... [options] [-o PREFIX]`:
+ * finds the rectangle in every frame (rectcal/detect.h, as `rectcal
+ * detect` does), skips and names the frames it cannot use, calibrates
+ * from the rest (rectcal/calib.h, as `rectcal solve` does) and answers
+ * with the same "rectcal-result 1" JSON, plus "frames": what became of
+ * each frame and why. Progress goes to stderr.
+ *
+ * A frame is skipped when it cannot be read, has another size than the
+ * first one used, the rectangle is not found, several are, it is cut by
+ * the border or blurred (the detector's statuses), or it is too frontal:
+ * a pair of opposite sides so close to parallel that the view constrains
+ * nothing (METHOD.md §10). "Too frontal" is judged from the quad: the
+ * pair's meet, at distance d from the image centre, would be seen by a
+ * camera with f equal to the image diagonal at a tilt of
+ * atan(diagonal / d); below --min-tilt (1 degree: d beyond 57 diagonals)
+ * the frame is skipped. The solver refuses views beyond 100 diagonals
+ * itself; the margin keeps one bad view from failing the whole call.
+ *
+ * When three or more frames are used and the solver finds no solution
+ * (no valid root, no solution, not converged, underdetermined), each frame
+ * is left out in turn; the solution with the smallest residual among
+ * those that succeed is the answer, and the frame left out is named
+ * "dropped" with the reason. --no-drop turns this off.
+ *
+ * Labels: the detector names AB the longer pair of sides in the image; the
+ * solver relabels views that disagree (3+ views), or give --aspect.
+ */
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "cli.h"
+#include "commands.h"
+#include "detect_cli.h"
+#include "detect_io.h"
+#include "result_json.h"
+#include "solve_cli.h"
+#include "tool_exit.h"
+
+static const cli_cmd_t cmd = {"calibrate", RESULT_JSON_FORMAT};
+
+static void help(void)
+{
+    printf("usage: rectcal calibrate IMAGE... [options] [-o PREFIX]\n"
+           "\n"
+           "Finds the rectangle (a sheet of paper, a screen, the inner edge of a printed\n"
+           "frame) in each IMAGE (PNG, JPEG, PGM/PPM; all of one size), skips the frames\n"
+           "where it is missing, cut by the border, blurred or too frontal (and says\n"
+           "why), and calibrates from the rest: 2 or more frames (3 or more with\n"
+           "--pixel-ratio unknown). Prints one JSON object (\"rectcal-result 1\", the same\n"
+           "as rectcal solve, with \"frames\" added) on stdout; progress on stderr.\n"
+           "\n"
+           "Detection:\n" DETECT_CLI_HELP
+           "  --min-tilt DEG    skip frames where a pair of opposite sides is this close to\n"
+           "                    parallel (the tilt a camera with f = the image diagonal\n"
+           "                    would need); default 1\n"
+           "  --no-drop         when the solver finds no solution, fail rather than try\n"
+           "                    leaving out each frame in turn\n"
+           "\n"
+           "Calibration:\n" SOLVE_CLI_HELP
+           "  --help                   this text\n"
+           "\n"
+           "Exit status: 0 ok; 2 bad usage, no readable image or too few usable frames;\n"
+           "3 ambiguous (all candidates in the JSON); 4 no solution.\n");
+}
+
+typedef enum { FRAME_USED, FRAME_SKIPPED, FRAME_DROPPED } frame_fate_t;
+
+typedef struct {
+    const char *file;
+    char name[OBS_NAME_MAX];
+    frame_fate_t fate;
+    const char *status;  /* the detector's (or the tool's) status name */
+    char reason[384];
+    int n[4];            /* points per side when detected */
+    detect_io_frame_t *f;
+} frame_t;
+
+typedef struct {
+    frame_t *frames;
+    int n_frames;
+} frames_ctx_t;
+
+static const char *const FATE_NAMES[] = {"used", "skipped", "dropped"};
+
+static void write_frames(json_writer_t *w, const rectcal_result_t *r,
+                         const result_json_info_t *info)
+{
+    const frames_ctx_t *c = info->extra_ctx;
+    int i, k;
+    (void)r;
+    json_key(w, "frames");
+    json_begin_array(w);
+    for (i = 0; i < c->n_frames; i++) {
+        const frame_t *f = &c->frames[i];
+        json_begin_object(w);
+        json_kv_str(w, "file", f->file);
+        json_kv_str(w, "name", f->name);
+        json_kv_str(w, "fate", FATE_NAMES[f->fate]);
+        json_kv_str(w, "status", f->status);
+        if (f->reason[0])
+            json_kv_str(w, "reason", f->reason);
+        if (f->n[0] > 0) {
+            json_key(w, "points");
+            json_begin_array(w);
+            for (k = 0; k < 4; k++)
+                json_int(w, f->n[k]);
+            json_end_array(w);
+        }
+        json_end_object(w);
+    }
+    json_end_array(w);
+}
+
+/* The tilt (degrees) a camera with f = the image diagonal would need to see
+ * the meet of lines a-b and c-d where it is: atan(diagonal / distance to
+ * the image centre); 0 when they are parallel. */
+static double pair_tilt_deg(const double a[2], const double b[2], const double c[2],
+                            const double d[2], int width, int height)
+{
+    double l1[3] = {a[1] - b[1], b[0] - a[0], a[0] * b[1] - a[1] * b[0]};
+    double l2[3] = {c[1] - d[1], d[0] - c[0], c[0] * d[1] - c[1] * d[0]};
+    double x = l1[1] * l2[2] - l1[2] * l2[1], y = l1[2] * l2[0] - l1[0] * l2[2];
+    double w = l1[0] * l2[1] - l1[1] * l2[0], diag = hypot(width, height), dist;
+    if (w == 0.0)
+        return 0.0;
+    dist = hypot(x / w - 0.5 * (width - 1), y / w - 0.5 * (height - 1));
+    return atan2(diag, dist) * 180.0 / 3.14159265358979323846;
+}
+
+/* Solves with the used frames except `leave_out` (-1: none) into res. */
+static rectcal_status_t solve_used(rectcal_result_t *res, frame_t *fr, int n, int leave_out,
+                                   int width, int height, const rectcal_calib_params_t *p,
+                                   const char **names, int *n_names)
+{
+    rectcal_view_t views[RECTCAL_MAX_VIEWS];
+    int i, nv = 0, max_pts = 2, k;
+    size_t size;
+    void *mem;
+    rectcal_calib_t *calib;
+    for (i = 0; i < n; i++) {
+        if (fr[i].fate == FRAME_SKIPPED || i == leave_out || nv >= RECTCAL_MAX_VIEWS)
+            continue;
+        views[nv] = fr[i].f->det.view;
+        names[nv] = fr[i].name;
+        for (k = 0; k < 4; k++)
+            max_pts = views[nv].n[k] > max_pts ? views[nv].n[k] : max_pts;
+        nv++;
+    }
+    *n_names = nv;
+    memset(res, 0, sizeof(*res));
+    size = rectcal_calib_size(nv > 0 ? nv : 1, max_pts);
+    mem = size ? malloc(size) : NULL;
+    calib = mem ? rectcal_calib_init(mem, size, nv > 0 ? nv : 1, max_pts) : NULL;
+    if (!calib) {
+        free(mem);
+        res->status = RECTCAL_ERR_CAPACITY;
+        return res->status;
+    }
+    rectcal_calib_solve(calib, res, views, nv, width, height, p);
+    free(mem);
+    return res->status;
+}
+
+static int no_solution(rectcal_status_t s)
+{
+    return s == RECTCAL_ERR_NO_ROOT || s == RECTCAL_ERR_NO_SOLUTION ||
+           s == RECTCAL_ERR_NOT_CONVERGED || s == RECTCAL_ERR_UNDERDETERMINED;
+}
+
+int cmd_calibrate(int argc, char **argv)
+{
+    rectcal_detect_params_t dp = rectcal_detect_params_default();
+    solve_cli_opts_t so;
+    frame_t *fr = NULL;
+    frames_ctx_t ctx;
+    rectcal_result_t *res = NULL, *trial = NULL;
+    result_json_info_t info;
+    const char *names[RECTCAL_MAX_VIEWS], *trial_names[RECTCAL_MAX_VIEWS];
+    double min_tilt = 1.0;
+    int i, k, r, rc = EXIT_USAGE, n_frames = 0, n_used = 0, width = 0, height = 0, no_drop = 0;
+    int n_names = 0, dropped = -1;
+    char msg[1024], message[2048];
+    json_writer_t w;
+
+    solve_cli_init(&so, "calibrate");
+    fr = calloc((size_t)argc, sizeof(*fr));
+    res = calloc(1, sizeof(*res));
+    trial = calloc(1, sizeof(*trial));
+    if (!fr || !res || !trial) {
+        rc = cli_error(&cmd, "io_error", "out of memory", NULL, 0, EXIT_USAGE);
+        goto done;
+    }
+    for (i = 1; i < argc; i++) {
+        const char *a = argv[i];
+        if (strcmp(a, "--help") == 0 || strcmp(a, "-h") == 0) {
+            help();
+            rc = EXIT_OK;
+            goto done;
+        }
+        if (a[0] != '-') {
+            fr[n_frames++].file = a;
+            continue;
+        }
+        if (strcmp(a, "--no-drop") == 0) {
+            no_drop = 1;
+            continue;
+        }
+        if (strcmp(a, "--min-tilt") == 0) {
+            if (!cli_parse_double(cli_value(argc, argv, &i), &min_tilt) || min_tilt < 0.0 ||
+                min_tilt >= 90.0) {
+                rc = cli_usage_error(&cmd, "--min-tilt needs degrees from 0 to 90");
+                goto done;
+            }
+            continue;
+        }
+        if ((r = detect_cli_parse_option(&dp, argc, argv, &i, msg, sizeof(msg))) == 0)
+            r = solve_cli_parse_option(&so, argc, argv, &i, msg, sizeof(msg));
+        if (r < 0) {
+            rc = cli_usage_error(&cmd, "%s", msg);
+            goto done;
+        }
+        if (r == 0) {
+            rc = cli_usage_error(&cmd, "unknown option '%s'", a);
+            goto done;
+        }
+    }
+    if (n_frames == 0) {
+        rc = cli_usage_error(&cmd, "no image given; usage: rectcal calibrate IMAGE... [options]");
+        goto done;
+    }
+    if (solve_cli_finish(&so, msg, sizeof(msg)) < 0) {
+        rc = cli_usage_error(&cmd, "%s", msg);
+        goto done;
+    }
+
+    /* detect in every frame */
+    for (i = 0; i < n_frames; i++) {
+        frame_t *f = &fr[i];
+        image_status_t st;
+        detect_io_view_name(f->name, f->file);
+        for (k = 0; k < i; k++)
+            if (strcmp(fr[k].name, f->name) == 0) { /* view names must be unique */
+                char num[16];
+                size_t len = strlen(f->name), nl;
+                snprintf(num, sizeof(num), "-%d", (i + 1) % 100000);
+                nl = strlen(num);
+                memcpy(f->name + (len + nl < OBS_NAME_MAX ? len : OBS_NAME_MAX - 1 - nl), num,
+                       nl + 1);
+                break;
+            }
+        f->fate = FRAME_SKIPPED;
+        f->f = malloc(sizeof(*f->f));
+        if (!f->f) {
+            rc = cli_error(&cmd, "io_error", "out of memory", NULL, 0, EXIT_USAGE);
+            goto done;
+        }
+        st = detect_io_frame(f->f, f->file, &dp, f->reason, sizeof(f->reason));
+        if (st != IMAGE_OK) {
+            f->status = image_status_name(st);
+        } else if (width && (f->f->gray.width != width || f->f->gray.height != height)) {
+            f->status = "size_mismatch";
+            snprintf(f->reason, sizeof(f->reason), "%dx%d, the frames before it are %dx%d",
+                     f->f->gray.width, f->f->gray.height, width, height);
+        } else if (f->f->det.status != RECTCAL_OK) {
+            f->status = rectcal_status_name(f->f->det.status);
+            snprintf(f->reason, sizeof(f->reason), "%s (%s)", rectcal_status_str(f->f->det.status),
+                     f->f->det.detail);
+        } else {
+            const double(*q)[2] = (const double(*)[2])f->f->det.quad;
+            double t0 = pair_tilt_deg(q[0], q[1], q[3], q[2], f->f->gray.width, f->f->gray.height);
+            double t1 = pair_tilt_deg(q[1], q[2], q[0], q[3], f->f->gray.width, f->f->gray.height);
+            for (k = 0; k < 4; k++)
+                f->n[k] = f->f->det.view.n[k];
+            f->status = "ok";
+            if (t0 < min_tilt || t1 < min_tilt) {
+                f->status = "too_frontal";
+                snprintf(f->reason, sizeof(f->reason),
+                         "sides %s are nearly parallel in the image (a tilt of about %.2f "
+                         "degrees); tilt the rectangle by 20 degrees or more",
+                         t0 < t1 ? "AB and CD" : "BC and DA", t0 < t1 ? t0 : t1);
+            } else if (n_used >= RECTCAL_MAX_VIEWS) {
+                f->status = "too_many_views";
+                snprintf(f->reason, sizeof(f->reason), "rectcal takes at most %d views",
+                         RECTCAL_MAX_VIEWS);
+            } else {
+                f->fate = FRAME_USED;
+                width = f->f->gray.width;
+                height = f->f->gray.height;
+                n_used++;
+            }
+        }
+        if (!so.quiet) {
+            if (f->fate == FRAME_USED)
+                fprintf(stderr, "rectcal calibrate: %s: found, %d %d %d %d points, score %.2f\n",
+                        f->file, f->n[0], f->n[1], f->n[2], f->n[3], f->f->det.score.total);
+            else
+                fprintf(stderr, "rectcal calibrate: %s: skipped: %s%s%s\n", f->file, f->status,
+                        f->reason[0] ? ": " : "", f->reason);
+        }
+        if (f->fate != FRAME_USED) {
+            detect_io_frame_free(f->f);
+            free(f->f);
+            f->f = NULL;
+        }
+    }
+    ctx.frames = fr;
+    ctx.n_frames = n_frames;
+    memset(&info, 0, sizeof(info));
+    info.width = width;
+    info.height = height;
+    info.extra = write_frames;
+    info.extra_ctx = &ctx;
+    if (n_used < 2) {
+        snprintf(message, sizeof(message),
+                 "%d usable frame%s of %d; 2 or more are needed (3 with --pixel-ratio unknown): "
+                 "see \"frames\" for why the others were skipped",
+                 n_used, n_used == 1 ? "" : "s", n_frames);
+        res->status = RECTCAL_ERR_TOO_FEW_VIEWS;
+        info.message = message;
+        if (!so.quiet)
+            fprintf(stderr, "rectcal calibrate: %s\n", message);
+        json_init(&w, stdout, 1);
+        result_json_write(&w, res, &info);
+        rc = cli_finish(&w, EXIT_USAGE);
+        goto done;
+    }
+
+    /* solve; when that finds nothing, without each frame in turn */
+    solve_cli_apply(&so, width, height);
+    if (!so.quiet)
+        fprintf(stderr, "rectcal calibrate: solving with %d of %d frames\n", n_used, n_frames);
+    solve_used(res, fr, n_frames, -1, width, height, &so.p, names, &n_names);
+    if (no_solution(res->status) && n_used >= 3 && !no_drop) {
+        rectcal_status_t first = res->status;
+        double best_rms = HUGE_VAL;
+        if (!so.quiet)
+            fprintf(stderr, "rectcal calibrate: %s with all %d; trying without each frame\n",
+                    rectcal_status_name(first), n_used);
+        for (i = 0; i < n_frames; i++) {
+            int nt;
+            if (fr[i].fate != FRAME_USED)
+                continue;
+            if (solve_used(trial, fr, n_frames, i, width, height, &so.p, trial_names, &nt) ==
+                    RECTCAL_OK &&
+                trial->rms_px < best_rms) {
+                best_rms = trial->rms_px;
+                dropped = i;
+            }
+        }
+        if (dropped >= 0) {
+            solve_used(res, fr, n_frames, dropped, width, height, &so.p, names, &n_names);
+            fr[dropped].fate = FRAME_DROPPED;
+            fr[dropped].status = "ok";
+            snprintf(fr[dropped].reason, sizeof(fr[dropped].reason),
+                     "with it the solver found no solution (%s); without it, the smallest "
+                     "residual of the frames left out in turn",
+                     rectcal_status_name(first));
+            if (!so.quiet)
+                fprintf(stderr, "rectcal calibrate: dropped %s (%s)\n", fr[dropped].file,
+                        fr[dropped].reason);
+        } else {
+            solve_used(res, fr, n_frames, -1, width, height, &so.p, names, &n_names);
+        }
+    }
+    info.view_names = names;
+    info.n_names = n_names;
+    rc = tool_exit_for_status(res->status);
+
+    if (res->status == RECTCAL_OK && so.prefix) {
+        char source[1024];
+        int n = snprintf(source, sizeof(source), "rectcal calibrate");
+        for (i = 0; i < n_frames && n >= 0 && (size_t)n < sizeof(source); i++)
+            if (fr[i].fate == FRAME_USED)
+                n += snprintf(source + n, sizeof(source) - (size_t)n, " %s", fr[i].file);
+        if (solve_cli_write_files(&so, res, &info, width, height, source, message,
+                                  sizeof(message)) < 0) {
+            rc = cli_error(&cmd, "io_error", message, so.prefix, 0, EXIT_USAGE);
+            goto done;
+        }
+    }
+    result_json_message(message, sizeof(message), res, &info);
+    if (!so.quiet || res->status != RECTCAL_OK)
+        solve_cli_summary(res, &info, &so, message);
+    json_init(&w, stdout, 1);
+    result_json_write(&w, res, &info);
+    rc = cli_finish(&w, rc);
+
+done:
+    for (i = 0; fr && i < n_frames; i++)
+        if (fr[i].f) {
+            detect_io_frame_free(fr[i].f);
+            free(fr[i].f);
+        }
+    free(fr);
+    free(res);
+    free(trial);
+    return rc;
+}

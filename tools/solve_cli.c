@@ -1,0 +1,336 @@
+/*
+ * solve_cli.c: the solver's options, summary and calibration files, for
+ * `rectcal solve` and `rectcal calibrate` (solve_cli.h).
+ *
+ * Decisions where DESIGN.md leaves room (documented in --help and README):
+ *   --aspect takes a number, W:H (16:9 is |AB|:|BC| = 16:9) or a paper
+ *     preset. A preset names the rectangle with AB its long side (a4 =
+ *     sqrt 2, letter = 11/8.5, legal = 14/8.5); "-portrait" turns it so AB
+ *     is the short side (a4-portrait = 1/sqrt 2). AB is the side from the
+ *     first vertex to the second in the observation files.
+ *   --fix principal-point holds (u0, v0) at --principal-point U,V, or at
+ *     the image centre ((width - 1)/2, (height - 1)/2) in the pixel
+ *     convention of the files: (0,0) is the centre of the top-left pixel.
+ *     --principal-point alone implies the fix.
+ *   --fix k holds every radial term at --k K1[,K2] (terms not given are 0),
+ *     or at zero; --fix k1 / --fix k2 hold one term. --k alone implies
+ *     --fix k.
+ *   -o PREFIX writes PREFIX.yaml (OpenCV), PREFIX.ros.yaml (ROS) and
+ *     PREFIX.json (calfile.h, each atomically) only when the status is ok.
+ */
+#include "solve_cli.h"
+
+#include <errno.h>
+#include <math.h>
+#include <stdio.h>
+#include <string.h>
+
+#include "calfile.h"
+#include "cli.h"
+
+typedef struct {
+    const char *name;
+    double ratio; /* |AB| / |BC| with AB the long side */
+} preset_t;
+
+/* Paper and screen sizes: ISO 216 A series (1 : sqrt 2), US letter
+ * (8.5 x 11 in), US legal (8.5 x 14 in). */
+static const preset_t presets[] = {
+    {"a3", 1.4142135623730951}, {"a4", 1.4142135623730951}, {"a5", 1.4142135623730951},
+    {"letter", 11.0 / 8.5},     {"legal", 14.0 / 8.5},
+};
+
+/* A number, W:H, or a preset (optionally "-portrait"). */
+static int parse_aspect(const char *s, double *out)
+{
+    double w, h;
+    size_t i, n = strlen(s);
+    const char *colon = strchr(s, ':');
+    for (i = 0; i < sizeof(presets) / sizeof(presets[0]); i++) {
+        size_t k = strlen(presets[i].name);
+        if (strncmp(s, presets[i].name, k) != 0)
+            continue;
+        if (n == k) {
+            *out = presets[i].ratio;
+            return 1;
+        }
+        if (strcmp(s + k, "-portrait") == 0) {
+            *out = 1.0 / presets[i].ratio;
+            return 1;
+        }
+        if (strcmp(s + k, "-landscape") == 0) {
+            *out = presets[i].ratio;
+            return 1;
+        }
+    }
+    if (colon) {
+        char buf[64];
+        if (n >= sizeof(buf))
+            return 0;
+        memcpy(buf, s, (size_t)(colon - s));
+        buf[colon - s] = '\0';
+        if (!cli_parse_double(buf, &w) || !cli_parse_double(colon + 1, &h) || !(w > 0) ||
+            !(h > 0))
+            return 0;
+        *out = w / h;
+        return isfinite(*out) && *out > 0;
+    }
+    return cli_parse_double(s, out) && *out > 0;
+}
+
+/* Comma-separated radial terms, at most RECTCAL_MAX_RADIAL. */
+static int parse_k(const char *s, double k[RECTCAL_MAX_RADIAL], int *n)
+{
+    char buf[128], *p, *comma;
+    if (strlen(s) >= sizeof(buf))
+        return 0;
+    strcpy(buf, s);
+    *n = 0;
+    for (p = buf;; p = comma + 1) {
+        comma = strchr(p, ',');
+        if (comma)
+            *comma = '\0';
+        if (*n >= RECTCAL_MAX_RADIAL || !cli_parse_double(p, &k[*n]))
+            return 0;
+        (*n)++;
+        if (!comma)
+            return 1;
+    }
+}
+
+static int parse_fix(const char *v, solve_cli_opts_t *o)
+{
+    char buf[128], *tok, *save = NULL;
+    if (strlen(v) >= sizeof(buf))
+        return 0;
+    strcpy(buf, v);
+    for (tok = strtok_r(buf, ",", &save); tok; tok = strtok_r(NULL, ",", &save)) {
+        if (strcmp(tok, "principal-point") == 0 || strcmp(tok, "pp") == 0)
+            o->fix_pp = 1;
+        else if (strcmp(tok, "k") == 0)
+            o->p.fix_k |= RECTCAL_FIX_K1 | RECTCAL_FIX_K2;
+        else if (strcmp(tok, "k1") == 0)
+            o->p.fix_k |= RECTCAL_FIX_K1;
+        else if (strcmp(tok, "k2") == 0)
+            o->p.fix_k |= RECTCAL_FIX_K2;
+        else
+            return 0;
+    }
+    return 1;
+}
+
+void solve_cli_init(solve_cli_opts_t *o, const char *cmd_name)
+{
+    memset(o, 0, sizeof(*o));
+    o->p = rectcal_calib_params_default();
+    o->cmd_name = cmd_name;
+}
+
+int solve_cli_parse_option(solve_cli_opts_t *o, int argc, char **argv, int *i, char *msg,
+                           size_t msg_size)
+{
+    const char *a = argv[*i], *v;
+    long n;
+    if (strcmp(a, "-v") == 0 || strcmp(a, "--verbose") == 0) {
+        o->verbose = 1;
+        return 1;
+    }
+    if (strcmp(a, "-q") == 0 || strcmp(a, "--quiet") == 0) {
+        o->quiet = 1;
+        return 1;
+    }
+    /* Every other option takes a value. */
+    if (!(strcmp(a, "--pixel-ratio") == 0 || strcmp(a, "--method") == 0 ||
+          strcmp(a, "--iterations") == 0 || strcmp(a, "--distortion") == 0 ||
+          strcmp(a, "--aspect") == 0 || strcmp(a, "--fix") == 0 ||
+          strcmp(a, "--principal-point") == 0 || strcmp(a, "--k") == 0 || strcmp(a, "-o") == 0 ||
+          strcmp(a, "--output") == 0))
+        return 0;
+    if (!(v = cli_value(argc, argv, i))) {
+        snprintf(msg, msg_size, "%s needs a value", a);
+        return -1;
+    }
+    if (strcmp(a, "--pixel-ratio") == 0) {
+        if (strcmp(v, "unknown") == 0) {
+            o->p.pixel_ratio_known = 0;
+        } else if (cli_parse_double(v, &o->p.pixel_ratio) && o->p.pixel_ratio > 0) {
+            o->p.pixel_ratio_known = 1;
+        } else {
+            snprintf(msg, msg_size,
+                     "--pixel-ratio needs a number > 0 (dy/dx) or 'unknown'; got '%s'", v);
+            return -1;
+        }
+    } else if (strcmp(a, "--method") == 0) {
+        o->method_given = 1;
+        if (strcmp(v, result_json_method_name(RECTCAL_METHOD_PAPER)) == 0)
+            o->p.method = RECTCAL_METHOD_PAPER;
+        else if (strcmp(v, result_json_method_name(RECTCAL_METHOD_REFINED)) == 0)
+            o->p.method = RECTCAL_METHOD_REFINED;
+        else {
+            snprintf(msg, msg_size, "--method is 'paper' or 'refined'; got '%s'", v);
+            return -1;
+        }
+    } else if (strcmp(a, "--iterations") == 0) {
+        if (!cli_parse_int(v, 0, 100000, &n)) {
+            snprintf(msg, msg_size, "--iterations needs an integer from 0 to 100000; got '%s'", v);
+            return -1;
+        }
+        o->p.iterations = (int)n;
+    } else if (strcmp(a, "--distortion") == 0) {
+        if (!cli_parse_int(v, 0, RECTCAL_MAX_RADIAL, &n)) {
+            snprintf(msg, msg_size,
+                     "--distortion needs the number of radial terms, 0 to %d; got '%s'",
+                     RECTCAL_MAX_RADIAL, v);
+            return -1;
+        }
+        o->p.n_radial = (int)n;
+    } else if (strcmp(a, "--aspect") == 0) {
+        if (!parse_aspect(v, &o->p.aspect)) {
+            snprintf(msg, msg_size,
+                     "--aspect needs |AB|/|BC| as a number > 0, W:H, or a4, letter, legal "
+                     "(-portrait); got '%s'",
+                     v);
+            return -1;
+        }
+    } else if (strcmp(a, "--fix") == 0) {
+        if (!parse_fix(v, o)) {
+            snprintf(msg, msg_size,
+                     "--fix takes principal-point, k, k1 or k2 (comma-separated); got '%s'", v);
+            return -1;
+        }
+    } else if (strcmp(a, "--principal-point") == 0) {
+        if (!cli_parse_pair(v, o->pp)) {
+            snprintf(msg, msg_size,
+                     "--principal-point needs U,V in pixels, e.g. 319.5,239.5; got '%s'", v);
+            return -1;
+        }
+        o->have_pp = o->fix_pp = 1;
+    } else if (strcmp(a, "--k") == 0) {
+        if (!parse_k(v, o->k, &o->n_k)) {
+            snprintf(msg, msg_size, "--k needs 1 to %d numbers K1[,K2]; got '%s'",
+                     RECTCAL_MAX_RADIAL, v);
+            return -1;
+        }
+        o->have_k = 1;
+    } else {
+        if (!*v) {
+            snprintf(msg, msg_size, "-o needs a PREFIX");
+            return -1;
+        }
+        o->prefix = v;
+    }
+    return 1;
+}
+
+int solve_cli_finish(solve_cli_opts_t *o, char *msg, size_t msg_size)
+{
+    int i;
+    if (o->have_k) {
+        if (!(o->p.fix_k & (RECTCAL_FIX_K1 | RECTCAL_FIX_K2)))
+            o->p.fix_k = RECTCAL_FIX_K1 | RECTCAL_FIX_K2;
+        if (o->n_k > o->p.n_radial) {
+            snprintf(msg, msg_size, "--k gives %d terms but --distortion is %d", o->n_k,
+                     o->p.n_radial);
+            return -1;
+        }
+        for (i = 0; i < RECTCAL_MAX_RADIAL; i++)
+            o->p.k[i] = i < o->n_k ? o->k[i] : 0.0;
+    } else if (o->p.fix_k) {
+        o->p.k[0] = o->p.k[1] = 0.0;
+    }
+    return 0;
+}
+
+static void on_round(const rectcal_round_t *r, void *ctx)
+{
+    fprintf(stderr,
+            "rectcal %s: round %2d: fx %.6f fy %.6f u0 %.4f v0 %.4f k1 %.3e k2 %.3e aspect "
+            "%.6f change %.2e cost %.3e px^2\n",
+            (const char *)ctx, r->round, r->cam.fx, r->cam.fy, r->cam.u0, r->cam.v0,
+            r->dist.n > 0 ? r->dist.k[0] : 0, r->dist.n > 1 ? r->dist.k[1] : 0, r->aspect,
+            r->change, r->cost);
+}
+
+void solve_cli_apply(solve_cli_opts_t *o, int width, int height)
+{
+    if (o->fix_pp) {
+        o->p.fix_principal_point = 1;
+        o->p.u0 = o->have_pp ? o->pp[0] : 0.5 * (width - 1);
+        o->p.v0 = o->have_pp ? o->pp[1] : 0.5 * (height - 1);
+    }
+    if (o->verbose && !o->quiet) {
+        o->p.on_round = on_round;
+        o->p.on_round_ctx = (void *)o->cmd_name;
+    }
+}
+
+void solve_cli_summary(const rectcal_result_t *r, const result_json_info_t *info,
+                       const solve_cli_opts_t *o, const char *message)
+{
+    int i;
+    char num[16];
+    if (r->status != RECTCAL_OK) {
+        fprintf(stderr, "rectcal %s: %s: %s\n", o->cmd_name, rectcal_status_name(r->status),
+                message);
+        for (i = 0; r->status == RECTCAL_AMBIGUOUS && i < r->n_candidates; i++)
+            fprintf(stderr,
+                    "  candidate %d: fx %.2f fy %.2f u0 %.2f v0 %.2f aspect %.4f rms %.3f px\n",
+                    i + 1, r->candidates[i].cam.fx, r->candidates[i].cam.fy,
+                    r->candidates[i].cam.u0, r->candidates[i].cam.v0, r->candidates[i].aspect,
+                    r->candidates[i].rms_px);
+        return;
+    }
+    fprintf(stderr, "rectcal %s: %s (method %s)\n", o->cmd_name, message,
+            result_json_method_name(r->method));
+    fprintf(stderr, "  focal length     fx %.2f px, fy %.2f px (pixel ratio %.6f, %s)\n",
+            r->cam.fx, r->cam.fy, r->lambda, r->lambda_estimated ? "estimated" : "given");
+    fprintf(stderr, "  principal point  u0 %.2f px, v0 %.2f px%s\n", r->cam.u0, r->cam.v0,
+            o->fix_pp ? " (fixed)" : "");
+    fprintf(stderr, "  distortion      ");
+    if (r->dist.n == 0)
+        fprintf(stderr, " none (--distortion 0)");
+    for (i = 0; i < r->dist.n; i++)
+        fprintf(stderr, " k%d %.6f", i + 1, r->dist.k[i]);
+    fprintf(stderr, "%s (the paper's correction model)\n", o->p.fix_k ? " (fixed)" : "");
+    fprintf(stderr, "  rectangle        |AB|/|BC| %.5f%s\n", r->aspect,
+            o->p.aspect > 0 ? " (given)" : "");
+    fprintf(stderr, "  residual         rms %.3f px; %d rounds, stopped by %s\n", r->rms_px,
+            r->iterations, result_json_stop_name(r->stop_reason));
+    for (i = 0; i < r->n_views; i++) {
+        fprintf(stderr, "  view %-12s rms %.3f px",
+                result_json_view_name(num, sizeof(num), info, i), r->views[i].rms_px);
+        if (r->views[i].has_pose)
+            fprintf(stderr, ", tilt %.1f deg", r->views[i].tilt_deg);
+        fprintf(stderr, "%s\n", r->views[i].relabelled ? ", relabelled" : "");
+    }
+}
+
+int solve_cli_write_files(const solve_cli_opts_t *o, const rectcal_result_t *res,
+                          const result_json_info_t *info, int width, int height,
+                          const char *source, char *msg, size_t msg_size)
+{
+    calfile_meta_t meta;
+    calfile_opencv_t cv;
+    char why[1024];
+    int e;
+    if (res->status != RECTCAL_OK || !o->prefix)
+        return 0;
+    memset(&meta, 0, sizeof(meta));
+    meta.width = width;
+    meta.height = height;
+    meta.source = source;
+    e = calfile_write(o->prefix, res, info, &meta, &cv, why, sizeof(why));
+    if (e < 0) {
+        snprintf(msg, msg_size, "%s; the calibration was not saved%s", why,
+                 e == -EINVAL ? "" : " (check the directory, its permissions and free space)");
+        return -1;
+    }
+    if (!o->quiet) {
+        char line[512];
+        calfile_opencv_summary(line, sizeof(line), &cv);
+        fprintf(stderr, "rectcal %s: wrote %s.yaml, %s.ros.yaml, %s.json\n", o->cmd_name,
+                o->prefix, o->prefix, o->prefix);
+        fprintf(stderr, "rectcal %s: %s\n", o->cmd_name, line);
+    }
+    return 0;
+}

@@ -1,0 +1,76 @@
+/*
+ * solve_cli.h: what `rectcal solve` and `rectcal calibrate` share: the
+ * solver's options (one parser, one help text), the readable summary on
+ * stderr, the progress callback, and writing the calibration files.
+ */
+#ifndef RECTCAL_SOLVE_CLI_H
+#define RECTCAL_SOLVE_CLI_H
+
+#include <stddef.h>
+
+#include "rectcal.h"
+#include "result_json.h"
+
+/* The option lines of both commands' --help. */
+#define SOLVE_CLI_HELP                                                                           \
+    "  --pixel-ratio R|unknown  known lambda = dy/dx (default 1), or estimate it\n"              \
+    "  --method paper|refined   the paper's alternation, or the paper then the\n"                \
+    "                           joint refinement (default: the library's)\n"                     \
+    "  --iterations N           rounds of the alternation after its t = 0 solve\n"              \
+    "                           (default: the paper's stop rule, at most 50)\n"                  \
+    "  --distortion Q           radial terms 0..2 (default 2)\n"                                 \
+    "  --aspect A               known |AB|/|BC|: a number, W:H (e.g. 16:9, 8:5), or\n"          \
+    "                           a4, letter, legal (AB the long side; add -portrait\n"           \
+    "                           when AB is the short side: a4-portrait = 1/sqrt 2)\n"           \
+    "  --fix principal-point    hold (u0, v0) at --principal-point, or at the image\n"          \
+    "                           centre ((w-1)/2, (h-1)/2)\n"                                      \
+    "  --principal-point U,V    pixels; implies --fix principal-point\n"                         \
+    "  --fix k|k1|k2            hold the radial terms at --k, or at 0\n"                         \
+    "  --k K1[,K2]              the paper's correction model; implies --fix k\n"                 \
+    "  -o PREFIX                write PREFIX.yaml (OpenCV), PREFIX.ros.yaml (ROS)\n"             \
+    "                           and PREFIX.json, only when the status is ok\n"                   \
+    "  -v, --verbose            one stderr line per round of the alternation\n"                  \
+    "  -q, --quiet              nothing on stderr but errors\n"
+
+typedef struct {
+    rectcal_calib_params_t p;
+    int fix_pp, have_pp, have_k, n_k, method_given;
+    double pp[2], k[RECTCAL_MAX_RADIAL];
+    const char *prefix;
+    int verbose, quiet;
+    const char *cmd_name; /* "solve", "calibrate": for the stderr lines */
+} solve_cli_opts_t;
+
+void solve_cli_init(solve_cli_opts_t *o, const char *cmd_name);
+
+/*
+ * Parses the solver option at argv[*i] (advancing *i past its value).
+ * Returns 1 when it was one (and valid), 0 when argv[*i] is not a solver
+ * option, -1 when it is one with a bad or missing value (msg says why).
+ */
+int solve_cli_parse_option(solve_cli_opts_t *o, int argc, char **argv, int *i, char *msg,
+                           size_t msg_size);
+
+/* After the last option: ties --k to --fix and --distortion. 0, or -1
+ * with msg. */
+int solve_cli_finish(solve_cli_opts_t *o, char *msg, size_t msg_size);
+
+/* Once the frame size is known: the principal point to hold, if any, and
+ * the progress callback with --verbose. */
+void solve_cli_apply(solve_cli_opts_t *o, int width, int height);
+
+/* The readable summary of a result on stderr. */
+void solve_cli_summary(const rectcal_result_t *r, const result_json_info_t *info,
+                       const solve_cli_opts_t *o, const char *message);
+
+/*
+ * -o PREFIX with status ok: writes PREFIX.yaml, .ros.yaml and .json
+ * (calfile.h) with source as their provenance line, and says so on stderr.
+ * Returns 0 (also when there is nothing to write), or -1 with msg (an
+ * "io_error" for the caller to report about o->prefix).
+ */
+int solve_cli_write_files(const solve_cli_opts_t *o, const rectcal_result_t *res,
+                          const result_json_info_t *info, int width, int height,
+                          const char *source, char *msg, size_t msg_size);
+
+#endif /* RECTCAL_SOLVE_CLI_H */
