@@ -15,6 +15,12 @@
  *   --fix k holds every radial term at --k K1[,K2] (terms not given are 0),
  *     or at zero; --fix k1 / --fix k2 hold one term. --k alone implies
  *     --fix k.
+ *   --force reports a calibration the refinement finds underdetermined
+ *     (sigma(f)/f above --max-rel-sigma-f, default 5%: "underdetermined",
+ *     exit 4, without it), with the warning "forced".
+ *   --loss huber|cauchy with --loss-px C (default 0.5 px) is the
+ *     refinement's robust loss against outlying points; none is least
+ *     squares (the default).
  *   -o PREFIX writes PREFIX.yaml (OpenCV), PREFIX.ros.yaml (ROS) and
  *     PREFIX.json (calfile.h, each atomically) only when the status is ok.
  */
@@ -139,11 +145,17 @@ int solve_cli_parse_option(solve_cli_opts_t *o, int argc, char **argv, int *i, c
         o->quiet = 1;
         return 1;
     }
+    if (strcmp(a, "--force") == 0) {
+        o->p.force = 1;
+        return 1;
+    }
     /* Every other option takes a value. */
     if (!(strcmp(a, "--pixel-ratio") == 0 || strcmp(a, "--method") == 0 ||
           strcmp(a, "--iterations") == 0 || strcmp(a, "--distortion") == 0 ||
           strcmp(a, "--aspect") == 0 || strcmp(a, "--fix") == 0 ||
-          strcmp(a, "--principal-point") == 0 || strcmp(a, "--k") == 0 || strcmp(a, "-o") == 0 ||
+          strcmp(a, "--principal-point") == 0 || strcmp(a, "--k") == 0 ||
+          strcmp(a, "--loss") == 0 || strcmp(a, "--loss-px") == 0 ||
+          strcmp(a, "--max-rel-sigma-f") == 0 || strcmp(a, "-o") == 0 ||
           strcmp(a, "--output") == 0))
         return 0;
     if (!(v = cli_value(argc, argv, i))) {
@@ -212,6 +224,33 @@ int solve_cli_parse_option(solve_cli_opts_t *o, int argc, char **argv, int *i, c
             return -1;
         }
         o->have_k = 1;
+    } else if (strcmp(a, "--loss") == 0) {
+        o->loss_given = 1;
+        if (strcmp(v, "none") == 0)
+            o->loss_given = 0;
+        else if (strcmp(v, rectcal_loss_name(RECTCAL_LOSS_HUBER)) == 0)
+            o->p.refine_loss = RECTCAL_LOSS_HUBER;
+        else if (strcmp(v, rectcal_loss_name(RECTCAL_LOSS_CAUCHY)) == 0)
+            o->p.refine_loss = RECTCAL_LOSS_CAUCHY;
+        else {
+            snprintf(msg, msg_size, "--loss is none, huber or cauchy; got '%s'", v);
+            return -1;
+        }
+    } else if (strcmp(a, "--loss-px") == 0) {
+        if (!cli_parse_double(v, &o->p.refine_loss_px) || !(o->p.refine_loss_px > 0)) {
+            snprintf(msg, msg_size,
+                     "--loss-px needs the loss's scale in pixels, > 0 (about 2-3 times the "
+                     "noise); got '%s'",
+                     v);
+            return -1;
+        }
+        o->loss_px_given = 1;
+    } else if (strcmp(a, "--max-rel-sigma-f") == 0) {
+        if (!cli_parse_double(v, &o->p.max_rel_sigma_f) || !(o->p.max_rel_sigma_f > 0)) {
+            snprintf(msg, msg_size, "--max-rel-sigma-f needs a number > 0 (0.05 is 5%%); got '%s'",
+                     v);
+            return -1;
+        }
     } else {
         if (!*v) {
             snprintf(msg, msg_size, "-o needs a PREFIX");
@@ -238,6 +277,14 @@ int solve_cli_finish(solve_cli_opts_t *o, char *msg, size_t msg_size)
     } else if (o->p.fix_k) {
         o->p.k[0] = o->p.k[1] = 0.0;
     }
+    if (o->loss_px_given && !o->loss_given) {
+        snprintf(msg, msg_size, "--loss-px needs --loss huber or cauchy");
+        return -1;
+    }
+    if (o->loss_given && !o->loss_px_given)
+        o->p.refine_loss_px = 0.5;
+    if (!o->loss_given)
+        o->p.refine_loss_px = 0.0;
     return 0;
 }
 
@@ -296,13 +343,38 @@ void solve_cli_summary(const rectcal_result_t *r, const result_json_info_t *info
             o->p.aspect > 0 ? " (given)" : "");
     fprintf(stderr, "  residual         rms %.3f px; %d rounds, stopped by %s\n", r->rms_px,
             r->iterations, result_json_stop_name(r->stop_reason));
+    if (r->has_sigma) {
+        fprintf(stderr, "  1-sigma          fx %.2f px, u0 %.2f px, v0 %.2f px", r->sigma.fx,
+                r->sigma.u0, r->sigma.v0);
+        for (i = 0; i < r->dist.n; i++)
+            fprintf(stderr, ", k%d %.2g", i + 1, r->sigma.k[i]);
+        fprintf(stderr, "; noise %.3f px (local %.3f px); condition %.3g\n", r->noise_px,
+                r->local_noise_px, r->condition);
+        fprintf(stderr, "  refinement       %d steps, %s\n", r->refine_iterations,
+                rectcal_refine_stop_name(r->refine_stop));
+    }
     for (i = 0; i < r->n_views; i++) {
         fprintf(stderr, "  view %-12s rms %.3f px",
                 result_json_view_name(num, sizeof(num), info, i), r->views[i].rms_px);
         if (r->views[i].has_pose)
             fprintf(stderr, ", tilt %.1f deg", r->views[i].tilt_deg);
+        if (r->method == RECTCAL_METHOD_REFINED) {
+            if ((r->redundant_views >> i) & 1u)
+                fprintf(stderr, ", redundant (adds %.1f%% at most)", 100.0 * r->views[i].sigma_gain);
+            if ((r->inconsistent_views >> i) & 1u)
+                fprintf(stderr, ", INCONSISTENT (residual %.1fx the local noise)",
+                        sqrt(r->views[i].excess));
+        }
         fprintf(stderr, "%s\n", r->views[i].relabelled ? ", relabelled" : "");
     }
+    for (i = 0; i < RECTCAL_WARNING_COUNT; i++)
+        if ((r->warnings >> i) & 1u)
+            fprintf(stderr, "  warning: %s\n", rectcal_warning_str((rectcal_warning_t)i));
+    if (r->method == RECTCAL_METHOD_REFINED && r->advice != RECTCAL_ADVICE_NONE)
+        fprintf(stderr, "  weakest: %s (relative sigma %.2g); %s\n",
+                rectcal_param_name(r->weakest),
+                (unsigned)r->weakest < RECTCAL_PARAM_COUNT ? r->rel_sigma[r->weakest] : 0.0,
+                rectcal_advice_str(r->advice));
 }
 
 int solve_cli_write_files(const solve_cli_opts_t *o, const rectcal_result_t *res,

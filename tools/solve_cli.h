@@ -27,6 +27,13 @@
     "  --principal-point U,V    pixels; implies --fix principal-point\n"                         \
     "  --fix k|k1|k2            hold the radial terms at --k, or at 0\n"                         \
     "  --k K1[,K2]              the paper's correction model; implies --fix k\n"                 \
+    "  --loss none|huber|cauchy the refinement's loss against outlying points\n"                \
+    "                           (default none: least squares)\n"                                 \
+    "  --loss-px C              the robust loss's scale, px (default 0.5; about 2-3\n"           \
+    "                           times the noise)\n"                                              \
+    "  --max-rel-sigma-f X      refuse a calibration whose sigma(f)/f exceeds X\n"               \
+    "                           (default 0.05) as \"underdetermined\" (exit 4)\n"               \
+    "  --force                  report it anyway (warning \"forced\")\n"                       \
     "  -o PREFIX                write PREFIX.yaml (OpenCV), PREFIX.ros.yaml (ROS)\n"             \
     "                           and PREFIX.json, only when the status is ok\n"                   \
     "  -v, --verbose            one stderr line per round of the alternation\n"                  \
@@ -34,7 +41,7 @@
 
 typedef struct {
     rectcal_calib_params_t p;
-    int fix_pp, have_pp, have_k, n_k, method_given;
+    int fix_pp, have_pp, have_k, n_k, method_given, loss_given, loss_px_given;
     double pp[2], k[RECTCAL_MAX_RADIAL];
     const char *prefix;
     int verbose, quiet;
