@@ -1025,7 +1025,7 @@ static void check_labels(rectcal_calib_t *c, rectcal_result_t *result)
                 best = tv;
             }
         }
-        if (best_cost < HUGE_VAL && best.relabelled != vr->relabelled) {
+        if (best_cost < HUGE_VAL && (best.relabelled != vr->relabelled || !vr->has_pose)) {
             vr->relabelled = best.relabelled;
             vr->pose = best.pose;
             vr->has_pose = 1;
@@ -1126,12 +1126,12 @@ static rectcal_status_t refine_candidates(rectcal_calib_t *c, rectcal_result_t *
     return result->status;
 }
 
-rectcal_status_t rectcal_calib_solve(rectcal_calib_t *calib, rectcal_result_t *result,
-                                     const rectcal_view_t *views, int n_views, int width,
-                                     int height, const rectcal_calib_params_t *params)
+/* The paper's method on views (then, with RECTCAL_METHOD_REFINED, the
+ * refinement): rectcal_calib_solve without the joining of views below. */
+static rectcal_status_t solve_views(rectcal_calib_t *calib, rectcal_result_t *result,
+                                    const rectcal_view_t *views, int n_views, int width,
+                                    int height, const rectcal_calib_params_t *p)
 {
-    rectcal_calib_params_t defaults = rectcal_calib_params_default();
-    const rectcal_calib_params_t *p = params ? params : &defaults;
     rectcal_lsol_t sols[RECTCAL_LSOLVE_MAX_SOLS];
     cand_t cands[RECTCAL_LSOLVE_MAX_SOLS];
     rectcal_lprob_t pb;
@@ -1323,4 +1323,143 @@ rectcal_status_t rectcal_calib_check_view(rectcal_calib_t *calib, rectcal_view_r
         return RECTCAL_ERR_DEGENERATE_QUAD;
     *out = best;
     return RECTCAL_OK;
+}
+
+/* ---- views the paper's method cannot use ------------------------------------------ */
+
+/*
+ * How strongly a view shows perspective: for each pair of opposite sides
+ * (lines fitted to the raw points), diag / max(d, diag) with d the
+ * distance of their vanishing point from the image centre (0 at
+ * infinity); 0 for a fronto-parallel view, up to 2.
+ */
+static double perspective_strength(const rectcal_view_t *v, int width, int height)
+{
+    double cu = 0.5 * (width - 1), cv = 0.5 * (height - 1), diag = hypot(width, height), sum = 0.0;
+    rectcal_line_fit_t fit[4];
+    int s;
+    for (s = 0; s < 4; s++)
+        if (rectcal_geom_fit_line(&fit[s], v->pts[s], v->n[s]) != RECTCAL_OK)
+            return 0.0;
+    for (s = 0; s < 2; s++) {
+        double h[3], d;
+        rectcal_geom_cross3(h, fit[s].line, fit[s + 2].line);
+        if (!(fabs(h[2]) > 0.0))
+            continue;
+        d = hypot(h[0] / h[2] - cu, h[1] / h[2] - cv);
+        sum += diag / (d > diag ? d : diag);
+    }
+    return sum;
+}
+
+static int joinable_error(rectcal_status_t st)
+{
+    return st == RECTCAL_ERR_PARALLEL_SIDES || st == RECTCAL_ERR_NO_ROOT ||
+           st == RECTCAL_ERR_NO_SOLUTION || st == RECTCAL_ERR_NOT_CONVERGED ||
+           st == RECTCAL_ERR_IDENTICAL_VIEWS;
+}
+
+/*
+ * RECTCAL_METHOD_REFINED when the paper's method fails on all the views:
+ * a view it cannot use (fronto-parallel: its vanishing points at
+ * infinity; or one that breaks its linear solve, as a nearly frontal view
+ * can without being refused) may still be a good view for the refinement,
+ * which needs no vanishing point. So the paper's method is run again
+ * without the view its error names (or, when it names none, without the
+ * view of least perspective_strength), view by view, while at least its
+ * minimum of views remains; once it succeeds (uniquely) on the rest, the
+ * views left out get their poses from it (both labellings tried, as in
+ * check_labels) and join the refinement of all. result->joined_views
+ * names them. Returns RECTCAL_OK (or UNDERDETERMINED) with the joined
+ * result, or RECTCAL_ERR_NO_SOLUTION when no such subset solves.
+ */
+static rectcal_status_t solve_joined(rectcal_calib_t *c, rectcal_result_t *result,
+                                     const rectcal_view_t *views, int n_views, int width,
+                                     int height, const rectcal_calib_params_t *p, int bad_view)
+{
+    rectcal_view_t sub[RECTCAL_MAX_VIEWS];
+    int idx[RECTCAL_MAX_VIEWS], keep[RECTCAL_MAX_VIEWS], i, m, s, bv = -1, bs = -1;
+    int min_views = !p->pixel_ratio_known ? 3 : (p->fix_principal_point ? 1 : 2);
+    double strength[RECTCAL_MAX_VIEWS];
+    rectcal_calib_params_t pp = *p;
+    uint32_t joined = 0;
+    rectcal_status_t st;
+
+    pp.method = RECTCAL_METHOD_PAPER;
+    for (i = 0; i < n_views; i++) {
+        keep[i] = i != bad_view;
+        strength[i] = perspective_strength(&views[i], width, height);
+    }
+    for (;;) {
+        for (i = m = 0; i < n_views; i++)
+            if (keep[i]) {
+                idx[m] = i;
+                sub[m++] = views[i];
+            }
+        if (m < min_views)
+            return RECTCAL_ERR_NO_SOLUTION;
+        st = solve_views(c, result, sub, m, width, height, &pp);
+        if (st == RECTCAL_OK)
+            break;
+        if (!joinable_error(st))
+            return RECTCAL_ERR_NO_SOLUTION;
+        if (result->bad_view >= 0 && result->bad_view < m) {
+            keep[idx[result->bad_view]] = 0;
+        } else {
+            int w = -1;
+            for (i = 0; i < m; i++)
+                if (w < 0 || strength[idx[i]] < strength[idx[w]])
+                    w = i;
+            keep[idx[w]] = 0;
+        }
+    }
+    /* Back to the input's order; the views left out have no pose yet. */
+    for (i = n_views - 1, m--; i >= 0; i--) {
+        if (m >= 0 && idx[m] == i) {
+            result->views[i] = result->views[m--];
+        } else {
+            memset(&result->views[i], 0, sizeof(result->views[i]));
+            joined |= 1u << i;
+        }
+    }
+    result->n_views = n_views;
+    c->views = views;
+    c->n_views = n_views;
+    c->prm = p;
+    c->n_points = 0.0;
+    for (i = 0; i < n_views; i++)
+        for (s = 0; s < 4; s++)
+            c->n_points += views[i].n[s];
+    if (estimate_vertices(c, &result->cam, &result->dist, &bv, &bs) != RECTCAL_OK)
+        return RECTCAL_ERR_NO_SOLUTION;
+    check_labels(c, result);
+    for (i = 0; i < n_views; i++)
+        if (!result->views[i].has_pose)
+            return RECTCAL_ERR_NO_SOLUTION;
+    st = rectcal_refine_run(result, views, n_views, width, height, p, c->rwork, c->rwork_size);
+    if (st != RECTCAL_OK)
+        return st;
+    if (result->method != RECTCAL_METHOD_REFINED)
+        return RECTCAL_ERR_NO_SOLUTION; /* the joined views were never fitted */
+    result->joined_views = joined;
+    result->warnings |= 1u << RECTCAL_WARN_JOINED;
+    return all_finite(result) ? RECTCAL_OK : RECTCAL_ERR_NO_SOLUTION;
+}
+
+rectcal_status_t rectcal_calib_solve(rectcal_calib_t *calib, rectcal_result_t *result,
+                                     const rectcal_view_t *views, int n_views, int width,
+                                     int height, const rectcal_calib_params_t *params)
+{
+    rectcal_calib_params_t defaults = rectcal_calib_params_default();
+    const rectcal_calib_params_t *p = params ? params : &defaults;
+    rectcal_status_t st = solve_views(calib, result, views, n_views, width, height, p), st2;
+    if (st != RECTCAL_OK && p->method == RECTCAL_METHOD_REFINED && joinable_error(st) &&
+        n_views >= 2 && n_views <= RECTCAL_MAX_VIEWS) {
+        int bv = result->bad_view, bs = result->bad_side;
+        st2 = solve_joined(calib, result, views, n_views, width, height, p, bv);
+        if (st2 == RECTCAL_OK || st2 == RECTCAL_ERR_UNDERDETERMINED)
+            return st2;
+        fail_result(result, st, bv, bs); /* the paper's error on all the views stands */
+    }
+    return st;
 }

@@ -262,6 +262,9 @@ typedef struct {
     int n_params;                 /* free parameters of the refinement, poses included */
     int rejected_candidates;      /* candidates of the paper's method (two-view ambiguity)
                                    * that the refined fit ruled out (calib.c) */
+    uint32_t joined_views;        /* bit i: view i was left out of the paper's method (it
+                                   * could not use it: fronto-parallel, or it broke the
+                                   * linear solve) and joined in the refinement (calib.c) */
 } rectcal_result_t;
 
 typedef struct rectcal_calib rectcal_calib_t;
@@ -286,6 +289,12 @@ rectcal_calib_t *rectcal_calib_init(void *mem, size_t size, int max_views,
  * fixed too), 3 with an unknown one. Two views without a known aspect are
  * usually RECTCAL_AMBIGUOUS: both labellings of view 1 are candidate
  * problems (METHOD.md §1, §5) and each can have two roots.
+ *
+ * With RECTCAL_METHOD_REFINED a view the paper's method cannot use (a
+ * fronto-parallel view: RECTCAL_ERR_PARALLEL_SIDES; or one that makes its
+ * linear solve fail) is left out of it and joined in the refinement, when
+ * the other views solve on their own (result->joined_views); the errors
+ * below are then those of the views as a whole.
  *
  * Errors (bad_view / bad_side):
  *   RECTCAL_ERR_ARGUMENT       NULL calib/views, size <= 0, a parameter out of range (-1/-1)

@@ -124,7 +124,11 @@ const char *rectcal_advice_str(rectcal_advice_t a);
       "forced; do not trust this calibration")                                          \
     X(RECTCAL_WARN_NOT_CONVERGED, "refine_not_converged",                                \
       "the joint refinement stopped before converging; the result is the best point "  \
-      "it reached")
+      "it reached")                                                                     \
+    X(RECTCAL_WARN_JOINED, "joined_views",                                               \
+      "the paper's method could not use some views (nearly fronto-parallel, or they "  \
+      "broke its linear solve); they were left out of it and joined in the "           \
+      "refinement (joined_views)")
 
 #define RECTCAL_WARNING_ENUM_(e, name, msg) e,
 typedef enum { RECTCAL_WARNING_LIST(RECTCAL_WARNING_ENUM_) RECTCAL_WARNING_COUNT } rectcal_warning_t;

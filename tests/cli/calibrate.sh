@@ -53,7 +53,7 @@ expect_json '[.frames[] | select(.status == "cut_by_border") | .name] ==
               "frame11", "frame12"]'
 expect_json '.frames[0].status == "too_frontal" and (.frames[0].reason | test("parallel"))'
 expect_json '[.frames[] | select(.fate != "skipped") | .name] == ["frame02", "frame06", "frame13"]'
-run calibrate $R/frame*.jpg --no-drop
+run calibrate $R/frame*.jpg --no-drop --method paper
 expect_exit 4
 expect_json '.status == "no_valid_root" and (has("fx") | not)'
 

@@ -197,9 +197,13 @@ run solve --pixel-ratio unknown "$T/per/tilt-left.obs" "$T/per/tilt-down.obs"
 expect_exit 2
 expect_json '.status == "too_few_views"'
 
-# ---- exit 4: a fronto-parallel view, named ----------------------------------------------
+# ---- exit 4: a fronto-parallel view, named (the paper's method; the default
+# joins it in the refinement when the other views solve without it) -------------------------
 "$RECTCAL" simulate $S/fronto.json -o "$T/fronto" >/dev/null 2>&1
 run solve "$T/fronto.obs"
+expect_exit 0
+expect_json '.joined_views == ["front"] and ([.warnings[].code] | index("joined_views") != null)'
+run solve "$T/fronto.obs" --method paper
 expect_exit 4
 expect_json '.status == "parallel_sides" and .view == "front" and (has("fx") | not)'
 expect_json '.message | test("^view front: sides (AB and CD|BC and DA) are parallel in the image .*tilt the rectangle")'
@@ -211,7 +215,7 @@ expect_exit 4
 expect_json '.status == "identical_views" and (.message | test("^view (tilt-left|copy): "))'
 
 [ ! -e "$T/fr.json" ] || fail "stale file"
-run solve -o "$T/fr" "$T/fronto.obs"
+run solve -o "$T/fr" --method paper "$T/fronto.obs"
 expect_exit 4
 [ ! -e "$T/fr.json" ] && [ ! -e "$T/fr.yaml" ] || fail "a failed solve wrote files"
 

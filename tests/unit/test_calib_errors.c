@@ -141,6 +141,9 @@ static void fronto_parallel_view_names_view_and_pair(void **state)
         if (k > 0)
             s.angles_deg[1][0] = 0;
         assert_int_equal(cs_sample(&o, &s, 2), 0);
+        /* The paper's method refuses it; the refinement would join it
+         * (test_refine.c a_fronto_parallel_view_is_joined_in_the_refinement). */
+        f->p.method = RECTCAL_METHOD_PAPER;
         assert_status(rectcal_calib_solve(f->e.calib, &f->r, o.views, 3, s.width, s.height, &f->p),
                       RECTCAL_ERR_PARALLEL_SIDES);
         assert_zeroed_error(&f->r, RECTCAL_ERR_PARALLEL_SIDES, 1, pair_of[k]);

@@ -601,6 +601,40 @@ static void a_held_out_view_is_checked_against_the_calibration(void **state)
     cs_free(&oo);
 }
 
+/* ---- views the paper's method cannot use ----------------------------------------------------- */
+
+/*
+ * Three tilted views and one facing the camera squarely (its opposite
+ * sides parallel in the image). The paper's method refuses the set
+ * (parallel_sides, naming the view); the default solves the three
+ * without it, then joins it in the refinement, where a frontal view is
+ * as good as any (its points still constrain the distortion and, through
+ * its pose, the principal point): "ok", the view named in joined_views,
+ * within 4 sigma of the truth.
+ */
+static void a_fronto_parallel_view_is_joined_in_the_refinement(void **state)
+{
+    rectcal_calib_params_t p = rectcal_calib_params_default();
+    rectcal_result_t r;
+    scene_t s;
+    (void)state;
+    scene_four(&s, 0.2);
+    scene_view(&s, 2, 0, 0, 0, 0.6, 0.02, -0.02);
+    p.method = RECTCAL_METHOD_PAPER;
+    assert_status(solve_scene(&r, &s, 1, &p), RECTCAL_ERR_PARALLEL_SIDES);
+    assert_int_equal(r.bad_view, 2);
+    p.method = RECTCAL_METHOD_REFINED;
+    assert_status(solve_scene(&r, &s, 1, &p), RECTCAL_OK);
+    print_result("a frontal view joined", &r);
+    assert_int_equal(r.joined_views, 1u << 2);
+    assert_true(r.warnings & (1u << RECTCAL_WARN_JOINED));
+    assert_int_equal(r.n_views, 4);
+    assert_true(r.views[2].has_pose);
+    assert_near(r.views[2].tilt_deg, 0.0, 1.0, "the joined view's tilt");
+    assert_rel(r.views[2].rms_px, 0.2, 0.15, "the joined view's rms");
+    check_within_sigmas(&r, &s, 4.0);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -615,6 +649,7 @@ int main(void)
         cmocka_unit_test(redundant_views_are_named),
         cmocka_unit_test(a_curled_or_keystoned_target_is_flagged),
         cmocka_unit_test(a_held_out_view_is_checked_against_the_calibration),
+        cmocka_unit_test(a_fronto_parallel_view_is_joined_in_the_refinement),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

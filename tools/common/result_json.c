@@ -383,6 +383,7 @@ static void section_refine(json_writer_t *w, const rectcal_result_t *r,
     json_kv_int(w, "rejected_candidates", r->rejected_candidates);
     view_list(w, "redundant_views", r->redundant_views, r, info);
     view_list(w, "inconsistent_views", r->inconsistent_views, r, info);
+    view_list(w, "joined_views", r->joined_views, r, info);
 }
 
 /* opencv: the distortion in OpenCV's forms (calfile.h), fitted here so

@@ -38,11 +38,12 @@
  *   weakest           {parameter, rel_sigma, advice (rectcal/refine.h name),
  *                     message (what view would help)}
  *   warnings          [{code, message}]: target_not_flat, weak_parameter,
- *                     forced, refine_not_converged
+ *                     forced, refine_not_converged, joined_views
  *   local_noise_px    noise from the residuals' second differences along sides
  *   n_params          free parameters, poses included
  *   rejected_candidates  paper candidates the refined fit ruled out
- *   redundant_views, inconsistent_views  [names]
+ *   redundant_views, inconsistent_views, joined_views  [names] (joined: left
+ *                     out of the paper's method, joined in the refinement)
  *   opencv            with status "ok" and an image size: the distortion in
  *                     OpenCV's models (calfile.h): status, chosen (the form
  *                     the .yaml files carry), tolerance_px, meets_tolerance,
