@@ -434,3 +434,17 @@ void cfg_print(const cfg_t *c, FILE *out)
         fputc('\n', out);
     }
 }
+
+int cfg_control_path(const cfg_t *c, char *buf, size_t size)
+{
+    const char *rt;
+    if (strcmp(c->control_socket, "auto") != 0) {
+        snprintf(buf, size, "%s", c->control_socket);
+        return buf[0] != '\0';
+    }
+    rt = getenv("RUNTIME_DIRECTORY");
+    if (!rt || !*rt)
+        return 0;
+    snprintf(buf, size, "%.*s/control", (int)strcspn(rt, ":"), rt);
+    return 1;
+}

@@ -159,6 +159,11 @@ const char *cfg_key_name(cfg_key_t k);
 const char *cfg_key_doc(cfg_key_t k);
 const char *cfg_key_default(cfg_key_t k);
 
+/* The control socket's path into buf: control_socket itself, or for
+ * "auto" $RUNTIME_DIRECTORY/control (the first directory, when systemd set
+ * it). Returns 1 with a path, 0 when there is none. */
+int cfg_control_path(const cfg_t *c, char *buf, size_t size);
+
 /* Enumerated values by name, for the code that uses them. */
 const char *cfg_choice_name(cfg_key_t k, int value);
 

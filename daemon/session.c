@@ -415,8 +415,12 @@ static void judge(ses_t *s, ses_verdict_t *v, const rectcal_detection_t *det, co
     }
     memcpy(s->normals[s->n_views], g.normal, sizeof(g.normal));
     v->view = s->n_views++;
-    verdict(v, SES_ACCEPTED, "view %d of %d accepted: tilt %.0f deg (blur %.1f px, %s)",
-            s->n_views, s->p.views, g.tilt_deg, det->score.blur_px, name);
+    if (s->n_views <= s->p.views)
+        verdict(v, SES_ACCEPTED, "view %d of %d accepted: tilt %.0f deg (blur %.1f px, %s)",
+                s->n_views, s->p.views, g.tilt_deg, det->score.blur_px, name);
+    else
+        verdict(v, SES_ACCEPTED, "view %d (of up to %d) accepted: tilt %.0f deg (blur %.1f px, "
+                "%s)", s->n_views, s->p.max_views, g.tilt_deg, det->score.blur_px, name);
     solve_if_ready(s, v);
 }
 

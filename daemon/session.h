@@ -15,9 +15,12 @@
  *            nearly parallel in the image and its vanishing point, which
  *            the method needs, is lost in the noise: METHOD.md §10)
  *   novel    the normal is at least min_novelty_deg from every accepted
- *            view's (the vanishing geometry depends only on the
- *            rectangle's orientation, so moving it without turning it adds
- *            nothing to the linear solve)
+ *            view's. Moving the rectangle without turning it adds nothing
+ *            (the vanishing points depend on its orientation only), and
+ *            even spinning it in its plane does not help: views with one
+ *            normal share the vanishing line, and the lines the solver
+ *            intersects for the principal point (l_C and the radical axis,
+ *            METHOD.md §4-5) are then all perpendicular to it: parallel.
  * With `views` views it calibrates (rectcal_calib_solve); it is done when
  * that succeeds and, with a target, the relative sigma of f meets it; else
  * it collects more, up to max_views, solving after each new view.

@@ -15,6 +15,14 @@
 #define EXIT_AMBIGUOUS 3
 #define EXIT_NO_SOLUTION 4
 
+/* rectcald only (rectcald(8) "EXIT STATUS"); 1 is an internal error
+ * (out of memory, a system call that cannot fail did). */
+#define EXIT_INTERNAL 1
+#define EXIT_TIMEOUT 5     /* oneshot: no calibration within --timeout */
+#define EXIT_OUTPUT 6      /* the calibration files could not be written */
+#define EXIT_SOURCE 7      /* the frame source failed for good (replay ended, no backend) */
+#define EXIT_INTERRUPTED 8 /* oneshot: SIGTERM or SIGINT before the files were written */
+
 static inline int tool_exit_for_status(rectcal_status_t s)
 {
     switch (rectcal_status_class(s)) {

@@ -1,0 +1,525 @@
+/*
+ * test_session.c: the daemon's view gating, with detections made up from
+ * synthetic scenes (tools/common/scene.h, no images): tilt is measured
+ * from the quad alone; a view is judged once, when it has held still;
+ * blurred, barely tilted, side-on and repeated views are refused with the
+ * reason and what to do; frames of another size are refused; and with
+ * enough good views the session calibrates, or gives up at max_views.
+ *
+ * The camera: 640x480, f = 600 px, principal point at the frame centre
+ * (so the tilt test's own assumption holds and its numbers are exact),
+ * no distortion. The rectangle is 8 x 6 units at 20 units: about 240 px.
+ */
+#include "testutil.h"
+
+#include <string.h>
+
+#include "config.h"
+#include "scene.h"
+#include "session.h"
+
+#define W 640
+#define H 480
+#define F 600.0
+#define PPS 40 /* points per side */
+#define PI 3.14159265358979323846
+
+static void make_scene(scene_t *s)
+{
+    memset(s, 0, sizeof(*s));
+    s->cam.fx = s->cam.fy = F;
+    s->cam.u0 = (W - 1) / 2.0;
+    s->cam.v0 = (H - 1) / 2.0;
+    s->width = W;
+    s->height = H;
+    s->dist.n = 0;
+    s->ab = 6;
+    s->bc = 8;
+    s->points_per_side = PPS;
+    s->noise = SCENE_NOISE_NONE;
+    s->inverse = RECTCAL_INVERSE_NEWTON;
+}
+
+/* View i: the rectangle turned by spin degrees in its plane, then tilted
+ * by tilt_y degrees about the camera's y axis and tilt degrees about its x
+ * axis (R_cam_world = Rx(-tilt) Ry(-tilt_y) Rz(-spin)), at (tx, ty, 20). */
+static void set_view_xy(scene_t *s, int i, double spin, double tilt, double tilt_y, double tx,
+                        double ty)
+{
+    s->angles_deg[i][0] = spin;
+    s->angles_deg[i][1] = tilt_y;
+    s->angles_deg[i][2] = tilt;
+    s->T[i][0] = tx;
+    s->T[i][1] = ty;
+    s->T[i][2] = 20;
+    if (s->n_views < i + 1)
+        s->n_views = i + 1;
+}
+
+static void set_view(scene_t *s, int i, double spin, double tilt, double tx, double ty)
+{
+    set_view_xy(s, i, spin, tilt, 0, tx, ty);
+}
+
+/* A detection of view i as the detector would report it. */
+static void detect_view(rectcal_detection_t *det, double *pts, const scene_t *s, int i,
+                        double blur_px, uint64_t seed)
+{
+    scene_rng_t rng;
+    int k;
+    memset(det, 0, sizeof(*det));
+    scene_rng_seed(&rng, seed);
+    assert_int_equal(scene_sample_view(&det->view, pts, s, i, &rng), RECTCAL_OK);
+    for (k = 0; k < 4; k++) {
+        double p[3], u, v;
+        scene_vertex(p, s, k);
+        assert_int_equal(scene_project(&det->quad[k][0], &det->quad[k][1], &u, &v, s, i, p),
+                         RECTCAL_OK);
+    }
+    det->status = RECTCAL_OK;
+    det->score.blur_px = blur_px;
+    det->score.total = 0.9;
+    det->n_candidates = 1;
+}
+
+static ses_t *make_session(ses_params_t *p)
+{
+    char err[256] = "";
+    ses_t *s = ses_create(p, W, H, err, sizeof(err));
+    if (!s)
+        fail_msg("ses_create: %s", err);
+    return s;
+}
+
+static void default_params(ses_params_t *p)
+{
+    cfg_t c;
+    cfg_defaults(&c);
+    ses_params_from_cfg(p, &c);
+    p->focal_guess_px = F;
+    p->detect.points_per_side = PPS;
+    p->calib.n_radial = 0;
+}
+
+/* Offers det n times; returns the last verdict's code and copies it. */
+static ses_verdict_code_t offer_n(ses_t *s, const rectcal_detection_t *det, int n,
+                                  ses_verdict_t *last)
+{
+    int i;
+    for (i = 0; i < n; i++)
+        ses_offer(s, last, det, W, H, "test");
+    return last->code;
+}
+
+static void expect_code(const ses_verdict_t *v, ses_verdict_code_t want)
+{
+    if (v->code != want)
+        fail_msg("verdict %s (\"%s\"), expected %s", ses_verdict_name(v->code), v->message,
+                 ses_verdict_name(want));
+    if (v->logged)
+        print_message("log: %s\n", v->message);
+}
+
+static void tilt_is_measured_from_the_quad(void **state)
+{
+    static const double tilts[] = {10, 20, 35, 50};
+    scene_t s;
+    rectcal_detection_t det;
+    double pts[4 * PPS * 2];
+    ses_geometry_t g;
+    size_t i;
+    (void)state;
+    make_scene(&s);
+    for (i = 0; i < sizeof(tilts) / sizeof(tilts[0]); i++) {
+        /* Spun 45 degrees, the tilt axis is a diagonal: both side pairs
+         * leave the image plane by asin(sin(tilt) sin(45 deg)). */
+        double side = asin(sin(tilts[i] * PI / 180) * sqrt(0.5)) * 180 / PI;
+        set_view(&s, 0, 45, tilts[i], 1, -0.5);
+        detect_view(&det, pts, &s, 0, 1, 1);
+        assert_int_equal(ses_quad_geometry(&g, &det.quad[0][0], W, H, F), 0);
+        /* exact camera, exact quad: only rounding remains */
+        assert_near(g.tilt_deg, tilts[i], 1e-9, "tilt, true focal length");
+        assert_near(g.side_tilt_deg[0], side, 1e-9, "AB/CD out of the image plane");
+        assert_near(g.side_tilt_deg[1], side, 1e-9, "BC/DA out of the image plane");
+        /* With the default guess 0.8 x 640 = 512 px (15% short) the
+         * measure is a few degrees off: good enough for a gate. */
+        assert_int_equal(ses_quad_geometry(&g, &det.quad[0][0], W, H, 0.8 * W), 0);
+        assert_near(g.tilt_deg, tilts[i], 0.2 * tilts[i], "tilt, guessed focal length");
+        print_message("tilt %.0f deg: measured %.2f with f guessed 512 px\n", tilts[i],
+                      g.tilt_deg);
+    }
+}
+
+static void a_degenerate_quad_has_no_geometry(void **state)
+{
+    double line[8] = {0, 0, 100, 0, 200, 0, 300, 0}, same[8] = {5, 5, 5, 5, 5, 5, 5, 5};
+    ses_geometry_t g;
+    (void)state;
+    assert_int_equal(ses_quad_geometry(&g, line, W, H, F), -1);
+    assert_int_equal(ses_quad_geometry(&g, same, W, H, F), -1);
+    assert_int_equal(ses_quad_geometry(&g, line, W, H, 0), -1);
+}
+
+static void a_view_is_judged_once_when_it_holds_still(void **state)
+{
+    scene_t s;
+    rectcal_detection_t det;
+    double pts[4 * PPS * 2];
+    ses_params_t p;
+    ses_verdict_t v;
+    ses_t *ses;
+    (void)state;
+    make_scene(&s);
+    set_view(&s, 0, 40, 30, 0, 0);
+    detect_view(&det, pts, &s, 0, 1.0, 1);
+    default_params(&p);
+    ses = make_session(&p);
+    offer_n(ses, &det, p.stable_frames - 1, &v);
+    expect_code(&v, SES_MOVING);
+    assert_false(v.logged);
+    offer_n(ses, &det, 1, &v);
+    expect_code(&v, SES_ACCEPTED);
+    assert_true(v.logged);
+    assert_int_equal(v.view, 0);
+    assert_non_null(strstr(v.message, "view 1 of 3 accepted: tilt 30 deg"));
+    assert_near(v.tilt_deg, 30, 1e-6, "tilt in the verdict");
+    offer_n(ses, &det, 5, &v);
+    expect_code(&v, SES_HELD);
+    assert_false(v.logged);
+    assert_int_equal(ses_n_views(ses), 1);
+    assert_int_equal(ses_state(ses), SES_COLLECTING);
+    ses_destroy(ses);
+}
+
+static void the_same_quad_labelled_from_another_corner_is_still(void **state)
+{
+    scene_t s;
+    rectcal_detection_t det, turned;
+    double pts[4 * PPS * 2];
+    ses_params_t p;
+    ses_verdict_t v;
+    ses_t *ses;
+    int k;
+    (void)state;
+    make_scene(&s);
+    set_view(&s, 0, 40, 30, 0, 0);
+    detect_view(&det, pts, &s, 0, 1.0, 1);
+    turned = det;
+    for (k = 0; k < 4; k++) { /* B, C, D, A: what a detector may start from */
+        turned.quad[k][0] = det.quad[(k + 1) % 4][0];
+        turned.quad[k][1] = det.quad[(k + 1) % 4][1];
+    }
+    default_params(&p);
+    ses = make_session(&p);
+    ses_offer(ses, &v, &det, W, H, "a");
+    ses_offer(ses, &v, &turned, W, H, "b");
+    ses_offer(ses, &v, &det, W, H, "c");
+    expect_code(&v, SES_ACCEPTED);
+    ses_destroy(ses);
+}
+
+static void a_moving_rectangle_is_never_judged(void **state)
+{
+    scene_t s;
+    rectcal_detection_t det;
+    double pts[4 * PPS * 2];
+    ses_params_t p;
+    ses_verdict_t v;
+    ses_t *ses;
+    int i;
+    (void)state;
+    make_scene(&s);
+    default_params(&p);
+    ses = make_session(&p);
+    for (i = 0; i < 30; i++) {
+        /* 0.5 units a frame at 20 units: about 15 px, far above stable_px */
+        set_view(&s, 0, 40, 30, -4 + 0.25 * i, 0);
+        detect_view(&det, pts, &s, 0, 1.0, 1);
+        ses_offer(ses, &v, &det, W, H, "moving");
+        expect_code(&v, SES_MOVING);
+    }
+    ses_destroy(ses);
+}
+
+static void losing_the_rectangle_restarts_the_stillness_count(void **state)
+{
+    scene_t s;
+    rectcal_detection_t det, none;
+    double pts[4 * PPS * 2];
+    ses_params_t p;
+    ses_verdict_t v;
+    ses_t *ses;
+    (void)state;
+    make_scene(&s);
+    set_view(&s, 0, 40, 30, 0, 0);
+    detect_view(&det, pts, &s, 0, 1.0, 1);
+    memset(&none, 0, sizeof(none));
+    none.status = RECTCAL_ERR_CUT_BY_BORDER;
+    default_params(&p);
+    ses = make_session(&p);
+    offer_n(ses, &det, p.stable_frames - 1, &v);
+    ses_offer(ses, &v, &none, W, H, "lost");
+    expect_code(&v, SES_NOT_FOUND);
+    assert_false(v.logged);
+    assert_non_null(strstr(v.message, "cut_by_border"));
+    offer_n(ses, &det, p.stable_frames - 1, &v);
+    expect_code(&v, SES_MOVING);
+    offer_n(ses, &det, 1, &v);
+    expect_code(&v, SES_ACCEPTED);
+    ses_destroy(ses);
+}
+
+static void a_blurred_view_is_refused_once_and_taken_when_focus_settles(void **state)
+{
+    scene_t s;
+    rectcal_detection_t det;
+    double pts[4 * PPS * 2];
+    ses_params_t p;
+    ses_verdict_t v;
+    ses_t *ses;
+    (void)state;
+    make_scene(&s);
+    set_view(&s, 0, 40, 30, 0, 0);
+    default_params(&p);
+    ses = make_session(&p);
+    detect_view(&det, pts, &s, 0, 3.4, 1);
+    offer_n(ses, &det, p.stable_frames, &v);
+    expect_code(&v, SES_BLURRED);
+    assert_true(v.logged);
+    assert_non_null(strstr(v.message, "edge blur 3.4 px > 2.5"));
+    offer_n(ses, &det, 3, &v);
+    expect_code(&v, SES_BLURRED);
+    assert_false(v.logged); /* said once */
+    det.score.blur_px = 1.1; /* the autofocus got there */
+    offer_n(ses, &det, 1, &v);
+    expect_code(&v, SES_ACCEPTED);
+    ses_destroy(ses);
+}
+
+static void a_barely_tilted_view_is_refused_with_advice(void **state)
+{
+    scene_t s;
+    rectcal_detection_t det;
+    double pts[4 * PPS * 2];
+    ses_params_t p;
+    ses_verdict_t v;
+    ses_t *ses;
+    (void)state;
+    make_scene(&s);
+    set_view(&s, 0, 40, 9, 0, 0);
+    detect_view(&det, pts, &s, 0, 1.0, 1);
+    default_params(&p);
+    ses = make_session(&p);
+    offer_n(ses, &det, p.stable_frames, &v);
+    expect_code(&v, SES_LOW_TILT);
+    assert_non_null(strstr(v.message, "tilt 9 deg < 15: tilt the rectangle more"));
+    ses_destroy(ses);
+}
+
+static void a_view_tilted_about_a_side_is_refused(void **state)
+{
+    scene_t s;
+    rectcal_detection_t det;
+    double pts[4 * PPS * 2];
+    ses_params_t p;
+    ses_verdict_t v;
+    ses_t *ses;
+    (void)state;
+    make_scene(&s);
+    /* no spin: the tilt axis is the camera's x, along AD and BC, which stay
+     * parallel to the image plane and so parallel in the image */
+    set_view(&s, 0, 0, 35, 0, 0);
+    detect_view(&det, pts, &s, 0, 1.0, 1);
+    default_params(&p);
+    ses = make_session(&p);
+    offer_n(ses, &det, p.stable_frames, &v);
+    expect_code(&v, SES_SIDES_PARALLEL);
+    assert_non_null(strstr(v.message, "sides BC and DA are nearly parallel"));
+    assert_non_null(strstr(v.message, "tilts about a diagonal"));
+    ses_destroy(ses);
+}
+
+static void a_repeated_orientation_is_refused_even_elsewhere_in_the_frame(void **state)
+{
+    scene_t s;
+    rectcal_detection_t det, none;
+    double pts[4 * PPS * 2];
+    ses_params_t p;
+    ses_verdict_t v;
+    ses_t *ses;
+    (void)state;
+    make_scene(&s);
+    default_params(&p);
+    ses = make_session(&p);
+    memset(&none, 0, sizeof(none));
+    none.status = RECTCAL_ERR_NOT_FOUND;
+    set_view(&s, 0, 40, 30, 0, 0);
+    detect_view(&det, pts, &s, 0, 1.0, 1);
+    offer_n(ses, &det, p.stable_frames, &v);
+    expect_code(&v, SES_ACCEPTED);
+    ses_offer(ses, &v, &none, W, H, "away");
+    /* same orientation, moved 3 units right: about 90 px */
+    set_view(&s, 0, 40, 30, 3, 0);
+    detect_view(&det, pts, &s, 0, 1.0, 1);
+    offer_n(ses, &det, p.stable_frames, &v);
+    expect_code(&v, SES_NOT_NOVEL);
+    assert_non_null(strstr(v.message, "from accepted view 1"));
+    /* turned 20 degrees further: new */
+    ses_offer(ses, &v, &none, W, H, "away");
+    set_view(&s, 0, 40, 50, 3, 0);
+    detect_view(&det, pts, &s, 0, 1.0, 1);
+    offer_n(ses, &det, p.stable_frames, &v);
+    expect_code(&v, SES_ACCEPTED);
+    assert_non_null(strstr(v.message, "view 2 of 3 accepted"));
+    ses_destroy(ses);
+}
+
+static void frames_of_another_size_are_refused_once_per_run(void **state)
+{
+    scene_t s;
+    rectcal_detection_t det;
+    double pts[4 * PPS * 2];
+    ses_params_t p;
+    ses_verdict_t v;
+    ses_t *ses;
+    (void)state;
+    make_scene(&s);
+    set_view(&s, 0, 40, 30, 0, 0);
+    detect_view(&det, pts, &s, 0, 1.0, 1);
+    default_params(&p);
+    ses = make_session(&p);
+    ses_offer(ses, &v, &det, 1280, 720, "big");
+    expect_code(&v, SES_WRONG_SIZE);
+    assert_true(v.logged);
+    assert_non_null(strstr(v.message, "1280x720, but this calibration is for 640x480"));
+    ses_offer(ses, &v, &det, 1280, 720, "big");
+    expect_code(&v, SES_WRONG_SIZE);
+    assert_false(v.logged);
+    offer_n(ses, &det, p.stable_frames, &v);
+    expect_code(&v, SES_ACCEPTED);
+    ses_destroy(ses);
+}
+
+/* Three views tilted about different axes, each a diagonal-ish one. (The
+ * tilt axis matters, not the spin: views whose rectangles share a normal
+ * share a vanishing line and give the solver parallel constraint lines.) */
+static void three_good_views(scene_t *s)
+{
+    make_scene(s);
+    set_view_xy(s, 0, 40, 30, 0, -1, 0.5);
+    set_view_xy(s, 1, -50, 0, 35, 1, -0.5);
+    set_view_xy(s, 2, 120, 25, -25, 0, 1);
+}
+
+static void enough_good_views_give_a_calibration(void **state)
+{
+    scene_t s;
+    rectcal_detection_t det, none;
+    double pts[4 * PPS * 2];
+    ses_params_t p;
+    ses_verdict_t v;
+    ses_t *ses;
+    int i;
+    (void)state;
+    three_good_views(&s);
+    memset(&none, 0, sizeof(none));
+    none.status = RECTCAL_ERR_NOT_FOUND;
+    default_params(&p);
+    ses = make_session(&p);
+    for (i = 0; i < 3; i++) {
+        detect_view(&det, pts, &s, i, 1.0, 1);
+        offer_n(ses, &det, p.stable_frames, &v);
+        expect_code(&v, SES_ACCEPTED);
+        ses_offer(ses, &v, &none, W, H, "between");
+    }
+    assert_int_equal(ses_state(ses), SES_DONE);
+    assert_status(ses_result(ses)->status, RECTCAL_OK);
+    /* noise-free points of an exact pinhole: the solver's own accuracy
+     * (1e-6 px and better in its tests) is far inside 1e-3 px */
+    assert_near(ses_result(ses)->cam.fx, F, 1e-3, "fx");
+    assert_near(ses_result(ses)->cam.u0, s.cam.u0, 1e-3, "u0");
+    assert_string_equal(ses_view_name(ses, 2), "test");
+    ses_offer(ses, &v, &det, W, H, "after");
+    expect_code(&v, SES_IDLE);
+    ses_restart(ses);
+    assert_int_equal(ses_state(ses), SES_COLLECTING);
+    assert_int_equal(ses_n_views(ses), 0);
+    ses_destroy(ses);
+}
+
+static void an_unmet_uncertainty_target_ends_in_failure_at_max_views(void **state)
+{
+    static const double spins[] = {40, -50, 120, 10, -80};
+    static const double tilts[] = {30, 0, 25, -20, 15};
+    static const double tilts_y[] = {0, 35, -25, 25, 30};
+    scene_t s;
+    rectcal_detection_t det, none;
+    double pts[4 * PPS * 2];
+    ses_params_t p;
+    ses_verdict_t v;
+    ses_t *ses;
+    int i;
+    (void)state;
+    make_scene(&s);
+    s.noise = SCENE_NOISE_GAUSSIAN;
+    s.noise_px = 0.3;
+    memset(&none, 0, sizeof(none));
+    none.status = RECTCAL_ERR_NOT_FOUND;
+    default_params(&p);
+    p.max_views = 5;
+    p.target_sigma_f = 1e-9; /* unreachable with 0.3 px of noise */
+    ses = make_session(&p);
+    for (i = 0; i < 5; i++) {
+        set_view_xy(&s, i, spins[i], tilts[i], tilts_y[i], 0, 0);
+        detect_view(&det, pts, &s, i, 1.0, 100 + (uint64_t)i);
+        offer_n(ses, &det, p.stable_frames, &v);
+        expect_code(&v, SES_ACCEPTED);
+        assert_int_equal(v.solved, i + 1 >= p.views);
+        ses_offer(ses, &v, &none, W, H, "between");
+        if (i < 4)
+            assert_int_equal(ses_state(ses), SES_COLLECTING);
+    }
+    assert_int_equal(ses_state(ses), SES_FAILED);
+    assert_status(ses_result(ses)->status, RECTCAL_ERR_UNDERDETERMINED);
+    ses_destroy(ses);
+}
+
+static void parameters_out_of_range_are_refused(void **state)
+{
+    ses_params_t p;
+    char err[256] = "";
+    (void)state;
+    default_params(&p);
+    p.max_views = 2;
+    assert_null(ses_create(&p, W, H, err, sizeof(err)));
+    assert_non_null(strstr(err, "max_views"));
+    default_params(&p);
+    p.target_sigma_f = 0.01;
+    p.calib.method = RECTCAL_METHOD_PAPER;
+    assert_null(ses_create(&p, W, H, err, sizeof(err)));
+    assert_non_null(strstr(err, "needs method = refined"));
+    default_params(&p);
+    assert_null(ses_create(&p, 4, 4, err, sizeof(err)));
+    assert_non_null(strstr(err, "too small"));
+}
+
+int main(void)
+{
+    const struct CMUnitTest tests[] = {
+        cmocka_unit_test(tilt_is_measured_from_the_quad),
+        cmocka_unit_test(a_degenerate_quad_has_no_geometry),
+        cmocka_unit_test(a_view_is_judged_once_when_it_holds_still),
+        cmocka_unit_test(the_same_quad_labelled_from_another_corner_is_still),
+        cmocka_unit_test(a_moving_rectangle_is_never_judged),
+        cmocka_unit_test(losing_the_rectangle_restarts_the_stillness_count),
+        cmocka_unit_test(a_blurred_view_is_refused_once_and_taken_when_focus_settles),
+        cmocka_unit_test(a_barely_tilted_view_is_refused_with_advice),
+        cmocka_unit_test(a_view_tilted_about_a_side_is_refused),
+        cmocka_unit_test(a_repeated_orientation_is_refused_even_elsewhere_in_the_frame),
+        cmocka_unit_test(frames_of_another_size_are_refused_once_per_run),
+        cmocka_unit_test(enough_good_views_give_a_calibration),
+        cmocka_unit_test(an_unmet_uncertainty_target_ends_in_failure_at_max_views),
+        cmocka_unit_test(parameters_out_of_range_are_refused),
+    };
+    return cmocka_run_group_tests(tests, NULL, NULL);
+}
