@@ -6,7 +6,7 @@
 #   make bench           benchmarks (median times, workspace sizes)
 #   make demo            calibrate from a bundled recorded set, no camera needed
 #   make cross           firmware builds of lib/ under build/<target>/
-#   make install         under $(DESTDIR)$(PREFIX)
+#   make install         under $(DESTDIR)$(PREFIX) (SBINDIR, SYSTEMDDIR, SYSCONFDIR... too)
 #   make SANITIZE=1 ...  everything with ASan and UBSan, under build/san/
 #
 # Honours CC, CXX, CFLAGS, CXXFLAGS, CPPFLAGS, LDFLAGS, PREFIX, DESTDIR.
@@ -18,6 +18,8 @@ LIBDIR ?= $(PREFIX)/lib
 INCLUDEDIR ?= $(PREFIX)/include
 MANDIR ?= $(PREFIX)/share/man
 SYSTEMDDIR ?= $(PREFIX)/lib/systemd/system
+SYSUSERSDIR ?= $(PREFIX)/lib/sysusers.d
+SYSCONFDIR ?= $(PREFIX)/etc
 PKG_CONFIG ?= pkg-config
 
 VERSION := 0.1.0
@@ -199,6 +201,24 @@ install: all
 	install -m 0644 include/rectcal.h $(DESTDIR)$(INCLUDEDIR)/rectcal.h
 	install -m 0644 include/rectcal/*.h $(DESTDIR)$(INCLUDEDIR)/rectcal/
 	install -m 0644 $(PC_FILE) $(DESTDIR)$(LIBDIR)/pkgconfig/rectcal.pc
+	install -d $(DESTDIR)$(MANDIR)/man1 $(DESTDIR)$(MANDIR)/man8
+	install -m 0644 tools/rectcal.1 $(DESTDIR)$(MANDIR)/man1/rectcal.1
+	install -m 0644 daemon/rectcald.8 $(DESTDIR)$(MANDIR)/man8/rectcald.8
+ifneq ($(wildcard daemon/main.c),)
+	install -d $(DESTDIR)$(SBINDIR) $(DESTDIR)$(SYSTEMDDIR) $(DESTDIR)$(SYSUSERSDIR) \
+	  $(DESTDIR)$(SYSCONFDIR)
+	install -m 0755 $(DAEMON_BIN) $(DESTDIR)$(SBINDIR)/rectcald
+# the units name /usr/sbin and /etc, as a distribution installs them
+	for u in rectcald.service rectcald-oneshot.service; do \
+	  sed -e 's|/usr/sbin/rectcald|$(SBINDIR)/rectcald|' \
+	      -e 's|/etc/rectcald.conf|$(SYSCONFDIR)/rectcald.conf|' \
+	      daemon/systemd/$$u > $(DESTDIR)$(SYSTEMDDIR)/$$u && \
+	  chmod 0644 $(DESTDIR)$(SYSTEMDDIR)/$$u || exit 1; done
+	install -m 0644 daemon/systemd/rectcald.sysusers $(DESTDIR)$(SYSUSERSDIR)/rectcald.conf
+# an edited config is never overwritten
+	[ -e $(DESTDIR)$(SYSCONFDIR)/rectcald.conf ] || \
+	  install -m 0644 daemon/systemd/rectcald.conf $(DESTDIR)$(SYSCONFDIR)/rectcald.conf
+endif
 
 uninstall:
 	rm -f $(DESTDIR)$(BINDIR)/rectcal
@@ -206,6 +226,12 @@ uninstall:
 	rm -f $(DESTDIR)$(INCLUDEDIR)/rectcal.h
 	rm -rf $(DESTDIR)$(INCLUDEDIR)/rectcal
 	rm -f $(DESTDIR)$(LIBDIR)/pkgconfig/rectcal.pc
+	rm -f $(DESTDIR)$(MANDIR)/man1/rectcal.1 $(DESTDIR)$(MANDIR)/man8/rectcald.8
+	rm -f $(DESTDIR)$(SBINDIR)/rectcald $(DESTDIR)$(SYSUSERSDIR)/rectcald.conf
+	rm -f $(DESTDIR)$(SYSTEMDDIR)/rectcald.service $(DESTDIR)$(SYSTEMDDIR)/rectcald-oneshot.service
+# the config only when unedited
+	! cmp -s daemon/systemd/rectcald.conf $(DESTDIR)$(SYSCONFDIR)/rectcald.conf || \
+	  rm -f $(DESTDIR)$(SYSCONFDIR)/rectcald.conf
 
 clean:
 	rm -rf build

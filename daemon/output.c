@@ -1,10 +1,9 @@
 /*
- * output.c: the calibration files of a finished session (see output.h).
- *
- * PREFIX.json goes through result_json_save (the tool's writer), with the
- * daemon's own keys added by the extra callback: where the frames came
- * from. The OpenCV and ROS YAML files come from tools/common/calfile.h
- * once it is on main; until then only the JSON is written (README says so).
+ * output.c: the calibration files of a finished session (see output.h),
+ * written by calfile_write (tools/common/calfile.h, the tool's writer):
+ * PREFIX.yaml, PREFIX.ros.yaml and PREFIX.json, each atomically. The JSON
+ * gets the daemon's own "capture" key (what the frames came from) through
+ * the extra callback.
  */
 #include "output.h"
 
@@ -12,14 +11,16 @@
 #include <stdio.h>
 #include <string.h>
 
-#include "atomic.h"
+#include "calfile.h"
+#include "dlog.h"
 #include "result_json.h"
 
-static void source_keys(json_writer_t *w, const rectcal_result_t *r, const result_json_info_t *info)
+static void capture_keys(json_writer_t *w, const rectcal_result_t *r,
+                         const result_json_info_t *info)
 {
     const out_meta_t *m = info->extra_ctx;
     (void)r;
-    json_key(w, "source");
+    json_key(w, "capture");
     json_begin_object(w);
     json_kv_str(w, "backend", m->backend);
     json_kv_str(w, "requested", m->source);
@@ -35,38 +36,45 @@ static void source_keys(json_writer_t *w, const rectcal_result_t *r, const resul
         json_kv_str(w, "pixel_format", cap_format_name(m->info->format));
     }
     json_end_object(w);
-    json_kv_str(w, "camera_name", m->camera_name);
-    json_kv_str(w, "writer", "rectcald " RECTCAL_VERSION_STRING);
 }
 
 int out_write(const out_meta_t *m, const ses_t *ses, char *msg, size_t msg_size)
 {
     const char *names[RECTCAL_MAX_VIEWS];
     result_json_info_t info;
-    atomic_step_t failed = ATOMIC_STEP_NONE;
-    char path[4096];
+    calfile_meta_t meta;
+    calfile_opencv_t ocv;
+    char source[400];
     int i, n = ses_n_views(ses), rc;
 
     for (i = 0; i < n; i++)
         names[i] = ses_view_name(ses, i);
     memset(&info, 0, sizeof(info));
-    info.width = ses_width(ses);
-    info.height = ses_height(ses);
     info.view_names = names;
     info.n_names = n;
-    info.extra = source_keys;
+    info.extra = capture_keys;
     info.extra_ctx = (void *)m;
 
-    if ((size_t)snprintf(path, sizeof(path), "%s.json", m->prefix) >= sizeof(path)) {
-        snprintf(msg, msg_size, "cannot write %s.json: the name is too long", m->prefix);
-        return -ENAMETOOLONG;
-    }
-    rc = result_json_save(path, ses_result(ses), &info, &failed);
-    if (rc != 0) {
-        snprintf(msg, msg_size, "cannot write %s: %s: %s", path, atomic_step_name(failed),
-                 strerror(-rc));
+    /* "v4l2 /dev/video0 (HD Webcam)": what the files say they are for */
+    snprintf(source, sizeof(source), "%s %s%s%s%s", m->backend,
+             m->info && m->info->path[0] ? m->info->path : m->source,
+             m->info && m->info->card[0] ? " (" : "", m->info ? m->info->card : "",
+             m->info && m->info->card[0] ? ")" : "");
+    memset(&meta, 0, sizeof(meta));
+    meta.width = ses_width(ses);
+    meta.height = ses_height(ses);
+    meta.camera_name = m->camera_name;
+    meta.source = source;
+    meta.tool = "rectcald " RECTCAL_VERSION_STRING;
+
+    memset(&ocv, 0, sizeof(ocv));
+    rc = calfile_write(m->prefix, ses_result(ses), &info, &meta, &ocv, msg, msg_size);
+    if (rc != 0)
         return rc;
-    }
-    snprintf(msg, msg_size, "%s", path);
+    if (!ocv.meets)
+        dlog(DLOG_WARNING, "the OpenCV form of the distortion (%s) deviates from rectcal's "
+             "model by more than %.3g px somewhere in the frame; PREFIX.json has both forms",
+             rectcal_opencv_form_name(ocv.chosen), ocv.tol_px);
+    snprintf(msg, msg_size, "%s.yaml, %s.ros.yaml, %s.json", m->prefix, m->prefix, m->prefix);
     return 0;
 }

@@ -314,6 +314,46 @@ static void strict_numbers_take_c_decimals_only(void **state)
     assert_int_equal(cnum_long("99999999999999999999999", 0, 100, &l), -1);
 }
 
+/* The sample config (installed as /etc/rectcald.conf) and rectcald(8)
+ * document every key of the table, and the sample reads as the defaults. */
+static void the_sample_config_and_the_man_page_document_every_key(void **state)
+{
+    static const char *docs[] = {"daemon/systemd/rectcald.conf", "daemon/rectcald.8"};
+    char err[512] = "", *text;
+    cfg_t c, d;
+    size_t d_i;
+    int k;
+    (void)state;
+    cfg_defaults(&c);
+    if (cfg_load(&c, docs[0], err, sizeof(err)) != 0)
+        fail_msg("the sample config is refused: %s", err);
+    cfg_defaults(&d);
+    for (k = 0; k < CFG_KEY_COUNT; k++)
+        c.origin[k] = NULL;
+    memset(c.config_path, 0, sizeof(c.config_path));
+    assert_memory_equal(&c, &d, sizeof(c)); /* every line is commented out */
+    for (d_i = 0; d_i < 2; d_i++) {
+        FILE *f = fopen(docs[d_i], "r");
+        size_t len;
+        char want[128];
+        assert_non_null(f);
+        text = calloc(1, 1 << 16);
+        len = fread(text, 1, (1 << 16) - 1, f);
+        fclose(f);
+        text[len] = '\0';
+        for (k = 0; k < CFG_KEY_COUNT; k++) {
+            const char *name = cfg_key_name((cfg_key_t)k);
+            if (d_i == 0)
+                snprintf(want, sizeof(want), "\n# %s = %s\n", name, cfg_key_default((cfg_key_t)k));
+            else
+                snprintf(want, sizeof(want), "%s", name);
+            if (!strstr(text, want))
+                fail_msg("%s does not document %s (looked for \"%s\")", docs[d_i], name, want);
+        }
+        free(text);
+    }
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -327,6 +367,7 @@ int main(void)
         cmocka_unit_test(keys_are_checked_against_each_other),
         cmocka_unit_test(printed_config_reads_back_to_the_same_settings),
         cmocka_unit_test(strict_numbers_take_c_decimals_only),
+        cmocka_unit_test(the_sample_config_and_the_man_page_document_every_key),
     };
     return cmocka_run_group_tests(tests, setup_dir, remove_dir);
 }
