@@ -26,6 +26,7 @@
 #define SUMMARY_EVERY_S 10.0 /* progress line while no view gets judged */
 #define REPLAY_WAIT_MS 100   /* longest a paced replay wait may hold the loop */
 #define STATS_SAMPLES 8192   /* per-frame times kept for the median and p95 */
+#define DRAIN_MAX 64         /* most frames taken from a live device per wakeup */
 
 typedef enum { DEV_CLOSED, DEV_OPEN, DEV_ENDED } dev_state_t;
 
@@ -425,8 +426,9 @@ static void judge_frame(loop_t *L, const cap_frame_t *f)
 static void take_frames(loop_t *L, int live)
 {
     cap_frame_t f, newest;
-    int have = 0, rc;
-    for (;;) {
+    int have = 0, rc, taken;
+    /* Bounded, so a device that always has a frame cannot hold the loop. */
+    for (taken = 0; taken < DRAIN_MAX; taken++) {
         memset(&f, 0, sizeof(f));
         rc = L->ops->dequeue(L->dev, &f);
         if (rc == -EINTR)

@@ -328,6 +328,7 @@ static void solve_if_ready(ses_t *s, ses_verdict_t *v)
     size_t len = strlen(v->message);
     char *tail = v->message + len;
     size_t room = sizeof(v->message) - len;
+    char sigma[64];
     double rel;
 
     if (s->n_views < s->p.views)
@@ -343,14 +344,18 @@ static void solve_if_ready(ses_t *s, ses_verdict_t *v)
             snprintf(tail, room, "; calibrated: f %.1f px, rms %.2f px", r->cam.fx, r->rms_px);
             return;
         }
+        if (!r->has_sigma)
+            snprintf(sigma, sizeof(sigma), "no uncertainty estimate");
+        else
+            snprintf(sigma, sizeof(sigma), "sigma of f %.3g%%", 100 * rel);
         if (s->n_views >= s->p.max_views) {
             s->state = SES_FAILED;
             s->result.status = RECTCAL_ERR_UNDERDETERMINED;
-            snprintf(tail, room, "; sigma of f %.2f%% still above the target %.2f%% with %d "
-                     "views (max_views)", 100 * rel, 100 * s->p.target_sigma_f, s->n_views);
+            snprintf(tail, room, "; %s, target %.3g%%, with %d views (max_views)", sigma,
+                     100 * s->p.target_sigma_f, s->n_views);
             return;
         }
-        snprintf(tail, room, "; sigma of f %.2f%%, target %.2f%%: collecting more", 100 * rel,
+        snprintf(tail, room, "; %s, target %.3g%%: collecting more", sigma,
                  100 * s->p.target_sigma_f);
         return;
     }

@@ -1,0 +1,490 @@
+/*
+ * test_loop.c: rectcald's event loop against a fake frame source (a
+ * cap_ops_t in this file), in-process: a device that goes away is reopened
+ * with doubling waits; EAGAIN, EINTR, frames the driver flags and POLLHUP
+ * are handled; oneshot gives up at its timeout and when a recording ends,
+ * with the exit status and the log line saying why; SIGTERM stops either
+ * mode; the control socket answers while it runs; systemd hears READY,
+ * WATCHDOG and STOPPING.
+ *
+ * The fake's frames are blank (no rectangle) unless a test gives views:
+ * these tests are about the loop, not about calibrating.
+ */
+#include "testutil.h"
+
+#include <errno.h>
+#include <fcntl.h>
+#include <signal.h>
+#include <string.h>
+#include <sys/socket.h>
+#include <sys/un.h>
+#include <sys/wait.h>
+#include <time.h>
+#include <unistd.h>
+
+#include "capture.h"
+#include "config.h"
+#include "ctl.h"
+#include "dlog.h"
+#include "loop.h"
+#include "tool_exit.h"
+
+#define FW 320
+#define FH 240
+#define MAX_OPENS 16
+
+/* ---- the fake source ------------------------------------------------------ */
+
+typedef struct {
+    /* script */
+    int live;            /* 1: a pollable descriptor (a camera); 0: a recording */
+    int n_frames;        /* recording: frames before -ENODATA; live: ignored */
+    int open_failures;   /* the first this many opens fail with -ENOENT */
+    int reopen_failures; /* after a first good open, this many more fail */
+    int enodev_at;       /* dequeue says -ENODEV at this frame (1-based; 0 never), once */
+    int hup_at;          /* the descriptor hangs up after this frame, once */
+    int eagain_every;    /* every Nth dequeue says -EAGAIN ... */
+    int eintr_every;     /* every Nth dequeue says -EINTR */
+    int flag_every;      /* every Nth frame is flagged damaged */
+    int sigterm_at;      /* raise SIGTERM when this frame is taken */
+    int width2, height2; /* after the first reopen: this size (0: same) */
+    /* record */
+    int opens, closes, dequeues, frames, requeues, held;
+    double open_time[MAX_OPENS];
+    int hung;
+    double next_frame_at;
+    int pipe_fd[2];
+    uint8_t pixels[FW * FH * 4];
+    int width, height;
+} fake_t;
+
+static fake_t g_fake;
+struct cap_device {
+    int dummy;
+};
+static struct cap_device g_dev;
+
+static double now_s(void)
+{
+    struct timespec t;
+    clock_gettime(CLOCK_MONOTONIC, &t);
+    return (double)t.tv_sec + t.tv_nsec * 1e-9;
+}
+
+static int fake_open(cap_device_t **dev, cap_info_t *info, const cap_config_t *cfg)
+{
+    fake_t *f = &g_fake;
+    (void)cfg;
+    if (f->opens < MAX_OPENS)
+        f->open_time[f->opens] = now_s();
+    f->opens++;
+    memset(info, 0, sizeof(*info));
+    if (f->opens <= f->open_failures ||
+        (f->opens > 1 && f->opens <= 1 + f->reopen_failures)) {
+        snprintf(info->error, sizeof(info->error), "open /dev/fake: No such file or directory");
+        *dev = NULL;
+        return -ENOENT;
+    }
+    f->width = f->opens > 1 && f->width2 ? f->width2 : FW;
+    f->height = f->opens > 1 && f->height2 ? f->height2 : FH;
+    info->width = f->width;
+    info->height = f->height;
+    info->format = CAP_FMT_GREY;
+    info->bytesperline = (size_t)f->width;
+    snprintf(info->driver, sizeof(info->driver), "fake");
+    snprintf(info->card, sizeof(info->card), "Fake Camera");
+    snprintf(info->path, sizeof(info->path), "/dev/fake");
+    if (f->live) {
+        assert_int_equal(pipe(f->pipe_fd), 0);
+        assert_int_equal(write(f->pipe_fd[1], "x", 1), 1); /* always readable */
+    }
+    f->hung = 0;
+    *dev = &g_dev;
+    return 0;
+}
+
+static int fake_start(cap_device_t *dev) { (void)dev; return 0; }
+static int fake_stop(cap_device_t *dev) { (void)dev; return 0; }
+
+static int fake_pollfd(cap_device_t *dev)
+{
+    (void)dev;
+    return g_fake.live ? g_fake.pipe_fd[0] : -1;
+}
+
+static int fake_wait(cap_device_t *dev, int timeout_ms)
+{
+    (void)dev;
+    (void)timeout_ms;
+    return 0;
+}
+
+static int fake_dequeue(cap_device_t *dev, cap_frame_t *fr)
+{
+    fake_t *f = &g_fake;
+    (void)dev;
+    f->dequeues++;
+    if (f->hung)
+        return -EAGAIN; /* hung up: no more frames; poll says POLLHUP */
+    if (f->eintr_every && f->dequeues % f->eintr_every == 0)
+        return -EINTR;
+    if (f->eagain_every && f->dequeues % f->eagain_every == 0)
+        return -EAGAIN;
+    if (!f->live && f->frames >= f->n_frames)
+        return -ENODATA;
+    if (f->held >= 2)
+        return -EAGAIN; /* every buffer is with the caller */
+    if (f->live) { /* a 200 fps camera: a new frame every 5 ms */
+        double t = now_s();
+        if (t < f->next_frame_at)
+            return -EAGAIN;
+        f->next_frame_at = t + 0.005;
+    }
+    if (f->enodev_at && f->frames + 1 == f->enodev_at) {
+        f->enodev_at = 0;
+        return -ENODEV;
+    }
+    f->frames++;
+    if (f->hup_at && f->frames == f->hup_at) {
+        f->hup_at = 0;
+        close(f->pipe_fd[1]); /* the read end now polls POLLHUP */
+        f->pipe_fd[1] = -1;
+        f->hung = 1;
+    }
+    if (f->sigterm_at && f->frames == f->sigterm_at)
+        raise(SIGTERM);
+    memset(fr, 0, sizeof(*fr));
+    fr->data = f->pixels;
+    fr->width = f->width;
+    fr->height = f->height;
+    fr->bytesperline = (size_t)f->width;
+    fr->bytes = (size_t)f->width * (size_t)f->height;
+    fr->format = CAP_FMT_GREY;
+    fr->sequence = (uint32_t)f->frames;
+    fr->error = f->flag_every && f->frames % f->flag_every == 0;
+    f->held++;
+    return 0;
+}
+
+static int fake_requeue(cap_device_t *dev, const cap_frame_t *fr)
+{
+    (void)dev;
+    (void)fr;
+    g_fake.requeues++;
+    g_fake.held--;
+    return 0;
+}
+
+static void fake_close(cap_device_t *dev)
+{
+    fake_t *f = &g_fake;
+    if (!dev)
+        return;
+    f->closes++;
+    if (f->live) {
+        close(f->pipe_fd[0]);
+        if (f->pipe_fd[1] >= 0)
+            close(f->pipe_fd[1]);
+    }
+    f->held = 0;
+}
+
+static const char *fake_error(const cap_device_t *dev)
+{
+    (void)dev;
+    return "";
+}
+
+static const cap_ops_t fake_ops = {"fake",       fake_open,    fake_start, fake_pollfd,
+                                   fake_wait,    fake_dequeue, fake_requeue, fake_stop,
+                                   fake_close,   fake_error};
+
+/* ---- running the loop ---------------------------------------------------- */
+
+static char *g_log;
+static size_t g_log_len;
+
+static void reset(cfg_t *c)
+{
+    memset(&g_fake, 0, sizeof(g_fake));
+    memset(g_fake.pixels, 128, sizeof(g_fake.pixels));
+    g_fake.pipe_fd[0] = g_fake.pipe_fd[1] = -1;
+    cfg_defaults(c);
+    snprintf(c->output, sizeof(c->output), "/tmp/rectcal-loop-test-never-written");
+    c->control_socket[0] = '\0'; /* "none" */
+    c->oneshot = 1;
+    c->timeout = 1.5;
+    c->reopen_max_s = 1;
+    unsetenv("NOTIFY_SOCKET");
+    unsetenv("WATCHDOG_USEC");
+    unsetenv("WATCHDOG_PID");
+}
+
+static int run_loop(const cfg_t *c)
+{
+    FILE *log;
+    int rc;
+    free(g_log);
+    g_log = NULL;
+    log = open_memstream(&g_log, &g_log_len);
+    dlog_init(log, DLOG_INFO);
+    rc = loop_run(c, &fake_ops);
+    fclose(log);
+    dlog_init(stderr, DLOG_INFO);
+    print_message("--- log (exit %d):\n%s", rc, g_log);
+    return rc;
+}
+
+static void expect_log(const char *phrase)
+{
+    if (!strstr(g_log, phrase))
+        fail_msg("the log lacks \"%s\"", phrase);
+}
+
+/* ---- tests ------------------------------------------------------------------ */
+
+static void oneshot_gives_up_at_its_timeout_saying_why(void **state)
+{
+    cfg_t c;
+    double t0;
+    int rc;
+    (void)state;
+    reset(&c);
+    g_fake.live = 1;
+    c.timeout = 0.5;
+    t0 = now_s();
+    rc = run_loop(&c);
+    assert_int_equal(rc, EXIT_TIMEOUT);
+    assert_near(now_s() - t0, 0.5, 0.3, "seconds until the timeout");
+    expect_log("timeout after 0.5 s: 0 of 3 views accepted (last: not_found");
+    assert_true(g_fake.frames > 10);
+    assert_int_equal(g_fake.requeues, g_fake.frames); /* every buffer went back */
+}
+
+static void a_device_that_never_opens_times_out_naming_the_error(void **state)
+{
+    cfg_t c;
+    (void)state;
+    reset(&c);
+    g_fake.live = 1;
+    g_fake.open_failures = 1000;
+    c.timeout = 0.8;
+    assert_int_equal(run_loop(&c), EXIT_TIMEOUT);
+    expect_log("cannot open fake /dev/video0: open /dev/fake: No such file or directory; "
+               "retrying in 0.25 s");
+    expect_log("never opened (open /dev/fake: No such file or directory)");
+    /* 0, 0.25, 0.75 (then 1.75 is past the timeout) */
+    assert_int_equal(g_fake.opens, 3);
+}
+
+static void an_unplugged_device_is_reopened(void **state)
+{
+    cfg_t c;
+    (void)state;
+    reset(&c);
+    g_fake.live = 1;
+    g_fake.enodev_at = 20;
+    c.timeout = 1.0;
+    assert_int_equal(run_loop(&c), EXIT_TIMEOUT);
+    expect_log("fake /dev/video0 lost: the device went away; reopening in 0.25 s");
+    expect_log("fake reopened /dev/fake: 320x240 GREY (Fake Camera)");
+    assert_int_equal(g_fake.opens, 2);
+    assert_true(g_fake.open_time[1] - g_fake.open_time[0] >= 0.25);
+    assert_true(g_fake.frames > 20);
+    assert_int_equal(g_fake.closes, 2);
+}
+
+static void failed_reopens_wait_longer_each_time_up_to_the_limit(void **state)
+{
+    /* after the hang-up at frame 5: 0.25 s, fail, 0.5 s, fail, 0.6 s (the
+     * cap), back; the upper bounds allow for a loaded machine */
+    static const double waits[3] = {0.25, 0.5, 0.6};
+    cfg_t c;
+    int i;
+    (void)state;
+    reset(&c);
+    g_fake.live = 1;
+    g_fake.hup_at = 5;
+    g_fake.reopen_failures = 2;
+    c.timeout = 2.2;
+    c.reopen_max_s = 0.6;
+    assert_int_equal(run_loop(&c), EXIT_TIMEOUT);
+    expect_log("lost: poll: POLLHUP; reopening in 0.25 s");
+    expect_log("cannot open fake /dev/video0: open /dev/fake: No such file or directory; "
+               "retrying in 0.5 s");
+    expect_log("fake reopened /dev/fake");
+    assert_int_equal(g_fake.opens, 4);
+    for (i = 0; i < 3; i++) {
+        double d = g_fake.open_time[i + 1] - g_fake.open_time[i];
+        if (i > 0 && !(d >= waits[i] && d < waits[i] + 0.2))
+            fail_msg("wait before open %d: %.3f s, expected %.2f s", i + 2, d, waits[i]);
+        print_message("open %d after %.3f s\n", i + 2, d);
+    }
+}
+
+static void eagain_eintr_and_flagged_frames_keep_the_loop_going(void **state)
+{
+    cfg_t c;
+    (void)state;
+    reset(&c);
+    g_fake.live = 1;
+    g_fake.eagain_every = 3;
+    g_fake.eintr_every = 7;
+    g_fake.flag_every = 4;
+    c.timeout = 0.5;
+    assert_int_equal(run_loop(&c), EXIT_TIMEOUT);
+    assert_int_equal(g_fake.opens, 1); /* never taken for a lost device */
+    expect_log("frame 4 flagged as damaged by the driver, skipped (1 so far)");
+    expect_log("flagged as damaged by the driver, skipped (10 so far)");
+    assert_int_equal(g_fake.requeues, g_fake.frames);
+}
+
+static void a_recording_that_ends_early_fails_oneshot_with_status_7(void **state)
+{
+    cfg_t c;
+    (void)state;
+    reset(&c);
+    g_fake.live = 0;
+    g_fake.n_frames = 12;
+    c.timeout = 5;
+    assert_int_equal(run_loop(&c), EXIT_SOURCE);
+    expect_log("the recording ended after 12 frames");
+    expect_log("the recording ended with 0 of 3 views accepted");
+    assert_int_equal(g_fake.frames, 12);
+}
+
+static void sigterm_stops_oneshot_with_status_8_and_continuous_with_0(void **state)
+{
+    cfg_t c;
+    (void)state;
+    reset(&c);
+    g_fake.live = 1;
+    g_fake.sigterm_at = 30;
+    c.timeout = 5;
+    assert_int_equal(run_loop(&c), EXIT_INTERRUPTED);
+    expect_log("stopping on SIGTERM");
+    assert_int_equal(g_fake.frames, 30);
+    assert_int_equal(g_fake.closes, 1);
+
+    reset(&c);
+    g_fake.live = 1;
+    g_fake.sigterm_at = 30;
+    c.oneshot = 0;
+    assert_int_equal(run_loop(&c), EXIT_OK);
+    expect_log("stopping on SIGTERM");
+}
+
+static void a_size_change_before_any_view_starts_over(void **state)
+{
+    cfg_t c;
+    (void)state;
+    reset(&c);
+    g_fake.live = 1;
+    g_fake.enodev_at = 10;
+    g_fake.width2 = 160;
+    g_fake.height2 = 120;
+    c.timeout = 0.8;
+    assert_int_equal(run_loop(&c), EXIT_TIMEOUT);
+    expect_log("frame size changed from 320x240 to 160x120 before any view: starting over");
+}
+
+/* A service manager: a datagram socket that collects what rectcald says. */
+static void systemd_hears_ready_watchdog_and_stopping(void **state)
+{
+    struct sockaddr_un a;
+    char path[64], buf[600], all[4096] = "";
+    int fd, n_watchdog = 0;
+    ssize_t r;
+    cfg_t c;
+    (void)state;
+    reset(&c);
+    snprintf(path, sizeof(path), "/tmp/rectcal-loop-notify-%ld", (long)getpid());
+    unlink(path);
+    fd = socket(AF_UNIX, SOCK_DGRAM, 0);
+    memset(&a, 0, sizeof(a));
+    a.sun_family = AF_UNIX;
+    strcpy(a.sun_path, path);
+    assert_int_equal(bind(fd, (struct sockaddr *)&a, sizeof(a)), 0);
+    setenv("NOTIFY_SOCKET", path, 1);
+    setenv("WATCHDOG_USEC", "200000", 1); /* pings every 0.1 s */
+    g_fake.live = 1;
+    c.timeout = 0.65;
+    assert_int_equal(run_loop(&c), EXIT_TIMEOUT);
+    while ((r = recv(fd, buf, sizeof(buf) - 1, MSG_DONTWAIT)) > 0) {
+        buf[r] = '\0';
+        if (strcmp(buf, "WATCHDOG=1") == 0)
+            n_watchdog++;
+        else if (strlen(all) + (size_t)r + 2 < sizeof(all))
+            strcat(strcat(all, buf), "|");
+    }
+    print_message("notifications: %s (%d watchdog pings)\n", all, n_watchdog);
+    assert_true(strncmp(all, "READY=1\nSTATUS=", 15) == 0 || strstr(all, "READY=1\nSTATUS="));
+    assert_non_null(strstr(all, "STOPPING=1|"));
+    /* 0.65 s at one ping per 0.1 s, the first at start */
+    if (n_watchdog < 5 || n_watchdog > 8)
+        fail_msg("%d watchdog pings in 0.65 s, expected 5 to 8", n_watchdog);
+    close(fd);
+    unlink(path);
+}
+
+static void the_control_socket_answers_while_the_loop_runs(void **state)
+{
+    char sock[64], reply[CTL_REPLY_MAX];
+    int pipefd[2], status;
+    ssize_t r;
+    pid_t pid;
+    cfg_t c;
+    (void)state;
+    reset(&c);
+    snprintf(sock, sizeof(sock), "/tmp/rectcal-loop-ctl-%ld", (long)getpid());
+    snprintf(c.control_socket, sizeof(c.control_socket), "%s", sock);
+    g_fake.live = 1;
+    c.oneshot = 0;
+    assert_int_equal(pipe(pipefd), 0);
+    pid = fork();
+    if (pid == 0) {
+        char out[2 * CTL_REPLY_MAX];
+        int rc1, rc2;
+        struct timespec pause = {0, 300000000};
+        nanosleep(&pause, NULL);
+        rc1 = ctl_request(sock, "status", reply, sizeof(reply), 2000);
+        snprintf(out, sizeof(out), "%d %s\n", rc1, reply);
+        rc2 = ctl_request(sock, "recalibrate", reply, sizeof(reply), 2000);
+        snprintf(out + strlen(out), sizeof(out) - strlen(out), "%d %s\n", rc2, reply);
+        if (write(pipefd[1], out, strlen(out)) < 0)
+            _exit(2);
+        kill(getppid(), SIGTERM);
+        _exit(0);
+    }
+    close(pipefd[1]);
+    assert_int_equal(run_loop(&c), EXIT_OK);
+    assert_int_equal(waitpid(pid, &status, 0), pid);
+    r = read(pipefd[0], reply, sizeof(reply) - 1);
+    close(pipefd[0]);
+    assert_true(r > 0);
+    reply[r] = '\0';
+    print_message("client saw:\n%s", reply);
+    assert_non_null(strstr(reply, "0 ok state=collecting views=0/3"));
+    assert_non_null(strstr(reply, "source=fake size=320x240"));
+    assert_non_null(strstr(reply, "0 ok recalibrating"));
+    expect_log("control socket");
+    expect_log("recalibration requested on the control socket: collecting 3 views");
+    assert_int_equal(access(sock, F_OK), -1); /* removed at exit */
+}
+
+int main(void)
+{
+    const struct CMUnitTest tests[] = {
+        cmocka_unit_test(oneshot_gives_up_at_its_timeout_saying_why),
+        cmocka_unit_test(a_device_that_never_opens_times_out_naming_the_error),
+        cmocka_unit_test(an_unplugged_device_is_reopened),
+        cmocka_unit_test(failed_reopens_wait_longer_each_time_up_to_the_limit),
+        cmocka_unit_test(eagain_eintr_and_flagged_frames_keep_the_loop_going),
+        cmocka_unit_test(a_recording_that_ends_early_fails_oneshot_with_status_7),
+        cmocka_unit_test(sigterm_stops_oneshot_with_status_8_and_continuous_with_0),
+        cmocka_unit_test(a_size_change_before_any_view_starts_over),
+        cmocka_unit_test(systemd_hears_ready_watchdog_and_stopping),
+        cmocka_unit_test(the_control_socket_answers_while_the_loop_runs),
+    };
+    return cmocka_run_group_tests(tests, NULL, NULL);
+}
