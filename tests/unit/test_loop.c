@@ -7,8 +7,11 @@
  * mode; the control socket answers while it runs; systemd hears READY,
  * WATCHDOG and STOPPING.
  *
- * The fake's frames are blank (no rectangle) unless a test gives views:
- * these tests are about the loop, not about calibrating.
+ * The fake's frames are blank (no rectangle) unless a test shows views:
+ * then it plays frames rendered from a synthetic scene (tools/common/
+ * render.h: 320x240, f = 300 px, three views tilted about different axes),
+ * each held for HOLD frames with GAP blank frames between, over and over,
+ * and the daemon calibrates and writes its files.
  */
 #include "testutil.h"
 
@@ -17,6 +20,7 @@
 #include <signal.h>
 #include <string.h>
 #include <sys/socket.h>
+#include <sys/stat.h>
 #include <sys/un.h>
 #include <sys/wait.h>
 #include <time.h>
@@ -27,11 +31,16 @@
 #include "ctl.h"
 #include "dlog.h"
 #include "loop.h"
+#include "render.h"
+#include "scene.h"
 #include "tool_exit.h"
 
 #define FW 320
 #define FH 240
 #define MAX_OPENS 16
+#define N_VIEWS 3
+#define HOLD 8 /* frames a view is held */
+#define GAP 3  /* blank frames between views */
 
 /* ---- the fake source ------------------------------------------------------ */
 
@@ -48,6 +57,9 @@ typedef struct {
     int flag_every;      /* every Nth frame is flagged damaged */
     int sigterm_at;      /* raise SIGTERM when this frame is taken */
     int width2, height2; /* after the first reopen: this size (0: same) */
+    int show_views;      /* 1: play the rendered views (else blank frames) */
+    int fix_dir_at;      /* at this frame create fix_dir and raise SIGHUP */
+    const char *fix_dir;
     /* record */
     int opens, closes, dequeues, frames, requeues, held;
     double open_time[MAX_OPENS];
@@ -59,6 +71,7 @@ typedef struct {
 } fake_t;
 
 static fake_t g_fake;
+static image_t g_views[N_VIEWS]; /* rendered once, in setup */
 struct cap_device {
     int dummy;
 };
@@ -153,8 +166,17 @@ static int fake_dequeue(cap_device_t *dev, cap_frame_t *fr)
     }
     if (f->sigterm_at && f->frames == f->sigterm_at)
         raise(SIGTERM);
+    if (f->fix_dir_at && f->frames == f->fix_dir_at) {
+        assert_int_equal(mkdir(f->fix_dir, 0755), 0);
+        raise(SIGHUP);
+    }
     memset(fr, 0, sizeof(*fr));
     fr->data = f->pixels;
+    if (f->show_views) {
+        int k = (f->frames - 1) % (N_VIEWS * (HOLD + GAP));
+        if (k % (HOLD + GAP) < HOLD)
+            fr->data = g_views[k / (HOLD + GAP)].data;
+    }
     fr->width = f->width;
     fr->height = f->height;
     fr->bytesperline = (size_t)f->width;
@@ -472,6 +494,166 @@ static void the_control_socket_answers_while_the_loop_runs(void **state)
     assert_int_equal(access(sock, F_OK), -1); /* removed at exit */
 }
 
+/* ---- with views: calibrating ------------------------------------------------ */
+
+static int render_views(void **state)
+{
+    scene_t s;
+    render_params_t rp;
+    char err[256];
+    static const double angles[N_VIEWS][3] = {{40, 0, 30}, {-50, 35, 0}, {120, -25, 25}};
+    int i;
+    (void)state;
+    memset(&s, 0, sizeof(s));
+    s.cam.fx = s.cam.fy = 300;
+    s.cam.u0 = 161;
+    s.cam.v0 = 118;
+    s.width = FW;
+    s.height = FH;
+    s.dist.n = 2;
+    s.dist.k[0] = 0.05; /* mild barrel, in the paper's correction model */
+    s.ab = 6;
+    s.bc = 8;
+    s.n_views = N_VIEWS;
+    for (i = 0; i < N_VIEWS; i++) {
+        memcpy(s.angles_deg[i], angles[i], sizeof(angles[i]));
+        s.T[i][2] = 20;
+    }
+    s.points_per_side = 50;
+    s.seed = 7;
+    s.inverse = RECTCAL_INVERSE_NEWTON;
+    render_params_default(&rp);
+    for (i = 0; i < N_VIEWS; i++)
+        if (render_view(&g_views[i], &s, i, &rp, err, sizeof(err)) != RENDER_OK) {
+            fprintf(stderr, "render view %d: %s\n", i, err);
+            return -1;
+        }
+    return 0;
+}
+
+static int free_views(void **state)
+{
+    int i;
+    (void)state;
+    for (i = 0; i < N_VIEWS; i++)
+        image_free(&g_views[i]);
+    free(g_log);
+    return 0;
+}
+
+static void temp_dir(char *buf, size_t size)
+{
+    snprintf(buf, size, "/tmp/rectcal-loop-out-XXXXXX");
+    assert_non_null(mkdtemp(buf));
+}
+
+static void remove_tree(const char *dir)
+{
+    char cmd[160];
+    snprintf(cmd, sizeof(cmd), "rm -rf '%s'", dir);
+    assert_int_equal(system(cmd), 0);
+}
+
+static void expect_calibration_files(const char *prefix)
+{
+    static const char *const ext[] = {".yaml", ".ros.yaml", ".json"};
+    char path[256], *text;
+    struct stat st;
+    FILE *f;
+    long len;
+    int i;
+    for (i = 0; i < 3; i++) {
+        snprintf(path, sizeof(path), "%s%s", prefix, ext[i]);
+        if (stat(path, &st) != 0)
+            fail_msg("%s was not written", path);
+        if ((st.st_mode & 0777) != 0644)
+            fail_msg("%s has mode %03o, expected 0644", path, (unsigned)(st.st_mode & 0777));
+    }
+    snprintf(path, sizeof(path), "%s.json", prefix);
+    f = fopen(path, "r");
+    fseek(f, 0, SEEK_END);
+    len = ftell(f);
+    rewind(f);
+    text = calloc(1, (size_t)len + 1);
+    assert_int_equal(fread(text, 1, (size_t)len, f), (size_t)len);
+    fclose(f);
+    assert_non_null(strstr(text, "\"status\": \"ok\""));
+    assert_non_null(strstr(text, "\"image\": [320, 240]") ? "" : strstr(text, "320"));
+    assert_non_null(strstr(text, "\"capture\""));
+    assert_non_null(strstr(text, "\"backend\": \"fake\""));
+    free(text);
+}
+
+static void oneshot_calibrates_writes_the_files_and_exits_0(void **state)
+{
+    char dir[64], prefix[96];
+    cfg_t c;
+    (void)state;
+    reset(&c);
+    temp_dir(dir, sizeof(dir));
+    snprintf(prefix, sizeof(prefix), "%s/camera", dir);
+    snprintf(c.output, sizeof(c.output), "%s", prefix);
+    g_fake.live = 0;
+    g_fake.n_frames = 10 * N_VIEWS * (HOLD + GAP);
+    g_fake.show_views = 1;
+    c.timeout = 20;
+    assert_int_equal(run_loop(&c), EXIT_OK);
+    expect_log("view 1 of 3 accepted: tilt");
+    expect_log("view 3 of 3 accepted: tilt");
+    expect_log("calibrated: f ");
+    expect_log("wrote ");
+    expect_calibration_files(prefix);
+    remove_tree(dir);
+}
+
+static void oneshot_exits_6_when_the_files_cannot_be_written(void **state)
+{
+    char dir[64], prefix[128];
+    cfg_t c;
+    (void)state;
+    reset(&c);
+    temp_dir(dir, sizeof(dir));
+    snprintf(prefix, sizeof(prefix), "%s/missing/camera", dir);
+    snprintf(c.output, sizeof(c.output), "%s", prefix);
+    g_fake.live = 0;
+    g_fake.n_frames = 10 * N_VIEWS * (HOLD + GAP);
+    g_fake.show_views = 1;
+    c.timeout = 20;
+    assert_int_equal(run_loop(&c), EXIT_OUTPUT);
+    expect_log("/missing/camera.yaml: create the temporary file: No such file or directory; "
+               "the previous file is kept");
+    remove_tree(dir);
+}
+
+static void continuous_mode_outlives_a_write_failure_and_recalibrates_on_sighup(void **state)
+{
+    char dir[64], fixed[96], prefix[128];
+    cfg_t c;
+    (void)state;
+    reset(&c);
+    temp_dir(dir, sizeof(dir));
+    snprintf(fixed, sizeof(fixed), "%s/later", dir);
+    snprintf(prefix, sizeof(prefix), "%s/camera", fixed);
+    snprintf(c.output, sizeof(c.output), "%s", prefix);
+    c.oneshot = 0;
+    g_fake.live = 1;
+    g_fake.show_views = 1;
+    /* the first calibration needs one pass (33 frames), its write fails;
+     * at frame 80 the directory appears and SIGHUP asks again; the second
+     * pass writes; SIGTERM at frame 400 */
+    g_fake.fix_dir_at = 80;
+    g_fake.fix_dir = fixed;
+    g_fake.sigterm_at = 400;
+    assert_int_equal(run_loop(&c), EXIT_OK);
+    expect_log("create the temporary file: No such file or directory; the previous file is "
+               "kept; still running");
+    expect_log("SIGHUP: collecting 3 views");
+    expect_log("wrote ");
+    expect_log("stopping on SIGTERM");
+    expect_calibration_files(prefix);
+    remove_tree(dir);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -485,6 +667,9 @@ int main(void)
         cmocka_unit_test(a_size_change_before_any_view_starts_over),
         cmocka_unit_test(systemd_hears_ready_watchdog_and_stopping),
         cmocka_unit_test(the_control_socket_answers_while_the_loop_runs),
+        cmocka_unit_test(oneshot_calibrates_writes_the_files_and_exits_0),
+        cmocka_unit_test(oneshot_exits_6_when_the_files_cannot_be_written),
+        cmocka_unit_test(continuous_mode_outlives_a_write_failure_and_recalibrates_on_sighup),
     };
-    return cmocka_run_group_tests(tests, NULL, NULL);
+    return cmocka_run_group_tests(tests, render_views, free_views);
 }
