@@ -183,7 +183,14 @@ $(CAPSTREAM): tests/fakecam/capstream.c $(DAEMON_LIB) $(COMMON_LIB) $(STATIC_LIB
 	$(CC) $(HOST_CPPFLAGS) $(CPPFLAGS) $(HOST_CFLAGS) $(CFLAGS) $(DEPFLAGS) $(LDFLAGS) \
 	  -o $@ $< $(DAEMON_LIB) $(HOST_LIBS)
 
-tests: all $(TEST_BIN) $(CVTEST_BIN) $(FAKECAM_SO) $(CAPSTREAM)
+# File-system faults for the daemon's end-to-end tests (tests/fsfault):
+# fsync fails or stalls under a directory; LD_PRELOAD, so no sanitizers.
+FSFAULT_SO := $(BUILD)/fsfault.so
+$(FSFAULT_SO): tests/fsfault/fsfault.c
+	@mkdir -p $(@D)
+	$(CC) $(CPPFLAGS) $(WARN) -fPIC -shared $(CFLAGS) $(LDFLAGS) -o $@ $< -ldl
+
+tests: all $(TEST_BIN) $(CVTEST_BIN) $(FAKECAM_SO) $(CAPSTREAM) $(FSFAULT_SO)
 
 # The dependency check runs first: it installs missing Debian packages as
 # root, or names them and stops.

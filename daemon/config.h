@@ -94,7 +94,7 @@ typedef enum { CFG_SOURCE_V4L2, CFG_SOURCE_LIBCAMERA, CFG_SOURCE_REPLAY } cfg_so
       "rectangle against background: auto, bright-on-dark (paper on a desk), dark-on-bright") \
     X(min_area, DBL, NULL, 0.0001, 1, NULL, "0.02",                                           \
       "smallest rectangle area as a fraction of the frame")                                  \
-    X(points_per_side, INT, NULL, 4, RECTCAL_DETECT_MAX_POINTS_PER_SIDE, NULL, "100",          \
+    X(points_per_side, INT, NULL, 8, RECTCAL_DETECT_MAX_POINTS_PER_SIDE, NULL, "100",          \
       "edge points sampled per side of the rectangle")                                        \
     X(control_socket, STR, NULL, 0, 0, "none", "auto",                                        \
       "control socket path (mode 0600); auto: $RUNTIME_DIRECTORY/control under systemd, "     \

@@ -44,7 +44,7 @@ int out_write(const out_meta_t *m, const ses_t *ses, char *msg, size_t msg_size)
     result_json_info_t info;
     calfile_meta_t meta;
     calfile_opencv_t ocv;
-    char source[400];
+    char source[400], summary[300];
     int i, n = ses_n_views(ses), rc;
 
     for (i = 0; i < n; i++)
@@ -71,10 +71,8 @@ int out_write(const out_meta_t *m, const ses_t *ses, char *msg, size_t msg_size)
     rc = calfile_write(m->prefix, ses_result(ses), &info, &meta, &ocv, msg, msg_size);
     if (rc != 0)
         return rc;
-    if (!ocv.meets)
-        dlog(DLOG_WARNING, "the OpenCV form of the distortion (%s) deviates from rectcal's "
-             "model by more than %.3g px somewhere in the frame; PREFIX.json has both forms",
-             rectcal_opencv_form_name(ocv.chosen), ocv.tol_px);
+    calfile_opencv_summary(summary, sizeof(summary), &ocv);
+    dlog(ocv.meets ? DLOG_INFO : DLOG_WARNING, "%s", summary);
     snprintf(msg, msg_size, "%s.yaml, %s.ros.yaml, %s.json", m->prefix, m->prefix, m->prefix);
     return 0;
 }

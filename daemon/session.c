@@ -202,6 +202,14 @@ static int params_valid(const ses_params_t *p, char *err, size_t err_size)
     return why ? -1 : 0;
 }
 
+/* Points kept per side: the detector aims at points_per_side "about";
+ * room for twice that, and thinning past it (keep_view). */
+static int side_capacity(const ses_params_t *p)
+{
+    int cap = 2 * p->detect.points_per_side;
+    return cap < RECTCAL_DETECT_MAX_POINTS_PER_SIDE ? cap : RECTCAL_DETECT_MAX_POINTS_PER_SIDE;
+}
+
 ses_t *ses_create(const ses_params_t *p, int width, int height, char *err, size_t err_size)
 {
     ses_t *s;
@@ -214,11 +222,11 @@ ses_t *ses_create(const ses_params_t *p, int width, int height, char *err, size_
         return NULL;
     }
     det_size = rectcal_detector_size(width, height);
-    calib_size = rectcal_calib_size(p->max_views, p->detect.points_per_side);
+    calib_size = rectcal_calib_size(p->max_views, side_capacity(p));
     if (det_size == 0 || calib_size == 0) {
         snprintf(err, err_size, "the detector or the solver cannot be sized for %dx%d frames "
                  "and %d views of %d points per side", width, height, p->max_views,
-                 p->detect.points_per_side);
+                 side_capacity(p));
         return NULL;
     }
     s = calloc(1, sizeof(*s));
@@ -230,7 +238,7 @@ ses_t *ses_create(const ses_params_t *p, int width, int height, char *err, size_
     s->width = width;
     s->height = height;
     s->focal_px = p->focal_guess_px > 0 ? p->focal_guess_px : 0.8 * width;
-    s->cap = p->detect.points_per_side;
+    s->cap = side_capacity(p);
     s->det_mem = malloc(det_size);
     s->calib_mem = malloc(calib_size);
     s->pts = malloc(sizeof(double) * 2 * 4 * (size_t)s->cap * (size_t)p->max_views);
@@ -302,19 +310,26 @@ static void verdict(ses_verdict_t *v, ses_verdict_code_t code, const char *fmt, 
     va_end(ap);
 }
 
-/* Copies the detection's points into view slot i. -1 when a side has
- * fewer than 2 or more than cap points. */
+/* Copies the detection's points into view slot i, each side's evenly
+ * thinned to the slot's capacity when the detector gave more (it aims at
+ * points_per_side, "about"). -1 when a side has fewer than 2. */
 static int keep_view(ses_t *s, int i, const rectcal_view_t *src, const char *name)
 {
-    int k;
+    int k, j;
     for (k = 0; k < 4; k++)
-        if (src->n[k] < 2 || src->n[k] > s->cap || !src->pts[k])
+        if (src->n[k] < 2 || !src->pts[k])
             return -1;
     for (k = 0; k < 4; k++) {
         double *dst = s->pts + ((size_t)i * 4 + (size_t)k) * (size_t)s->cap * 2;
-        memcpy(dst, src->pts[k], sizeof(double) * 2 * (size_t)src->n[k]);
+        int n = src->n[k] < s->cap ? src->n[k] : s->cap;
+        for (j = 0; j < n; j++) {
+            /* j-th of n evenly spaced indices from 0 to n_src - 1 */
+            int from = n == src->n[k] ? j : (int)((long)j * (src->n[k] - 1) / (n - 1));
+            dst[2 * j] = src->pts[k][2 * from];
+            dst[2 * j + 1] = src->pts[k][2 * from + 1];
+        }
         s->views[i].pts[k] = dst;
-        s->views[i].n[k] = src->n[k];
+        s->views[i].n[k] = n;
     }
     snprintf(s->names[i], sizeof(s->names[i]), "%s", name ? name : "frame");
     return 0;
@@ -414,8 +429,8 @@ static void judge(ses_t *s, ses_verdict_t *v, const rectcal_detection_t *det, co
         return;
     }
     if (keep_view(s, s->n_views, &det->view, name) != 0) {
-        verdict(v, SES_DEGENERATE, "view rejected: a side has fewer than 2 or more than %d "
-                "edge points (%s)", s->cap, name);
+        verdict(v, SES_DEGENERATE, "view rejected: a side has fewer than 2 edge points (%s)",
+                name);
         return;
     }
     memcpy(s->normals[s->n_views], g.normal, sizeof(g.normal));
