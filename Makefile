@@ -228,7 +228,7 @@ $(BUILD)/bench_%: tools/bench/bench_%.c $(DAEMON_LIB) $(COMMON_LIB) $(STATIC_LIB
 	$(CC) $(HOST_CPPFLAGS) $(CPPFLAGS) $(HOST_CFLAGS) $(CFLAGS) $(DEPFLAGS) $(LDFLAGS) \
 	  -o $@ $< $(DAEMON_LIB) $(HOST_LIBS) $(LIBCAMERA_LINK)
 
-bench: all $(BENCH_BIN)
+bench: all $(BENCH_BIN) $(FAKECAM_SO)
 	@for b in $(BENCH_BIN); do echo "== $$b"; $$b || exit 1; done
 
 demo:

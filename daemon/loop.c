@@ -38,7 +38,8 @@ typedef struct {
     long corrupt;       /* MJPEG that would not decode */
     long unreadable;    /* other conversion failures */
     long reopens;       /* device opened again after a loss */
-    double proc_ms[STATS_SAMPLES]; /* ring of per-frame processing times */
+    double proc_ms[STATS_SAMPLES]; /* ring of per-frame processing times, wall clock */
+    double proc_cpu_ms[STATS_SAMPLES]; /* the same in this thread's CPU time */
     long n_proc;
     double proc_max_ms, proc_sum_ms;
     double cpu0_s, wall0_s;
@@ -56,6 +57,7 @@ typedef struct {
     cap_info_t info;
     dev_state_t dev_state;
     double reopen_at, backoff;
+    long dev_frames; /* taken since the source was (re)opened */
     char last_open_error[200];
     int opened_once;
 
@@ -80,6 +82,13 @@ static double now_s(void)
 {
     struct timespec t;
     clock_gettime(CLOCK_MONOTONIC, &t);
+    return (double)t.tv_sec + t.tv_nsec * 1e-9;
+}
+
+static double thread_cpu_s(void)
+{
+    struct timespec t;
+    clock_gettime(CLOCK_THREAD_CPUTIME_ID, &t);
     return (double)t.tv_sec + t.tv_nsec * 1e-9;
 }
 
@@ -273,6 +282,7 @@ static void open_device(loop_t *L)
         return;
     }
     L->dev_state = DEV_OPEN;
+    L->dev_frames = 0;
     L->last_open_error[0] = '\0';
     if (L->opened_once)
         L->st.reopens++;
@@ -347,7 +357,10 @@ static void recalibrate(loop_t *L, const char *why)
     L->next_summary = now_s() + SUMMARY_EVERY_S;
     L->window_frames = L->window_not_found = 0;
     dlog(DLOG_INFO, "%s: collecting %d views", why, L->cfg->views);
-    if (L->dev_state == DEV_ENDED) { /* a recording plays again from its start */
+    L->last_reason[0] = '\0';
+    /* A recording plays again from its start: the replay's "start over". */
+    if (L->cfg->source == CFG_SOURCE_REPLAY && L->dev_state != DEV_CLOSED) {
+        close_device(L);
         L->dev_state = DEV_CLOSED;
         L->reopen_at = now_s();
     }
@@ -356,8 +369,9 @@ static void recalibrate(loop_t *L, const char *why)
 
 /* ---- frames ---------------------------------------------------------------- */
 
-static void record_time(stats_t *st, double ms)
+static void record_time(stats_t *st, double ms, double cpu_ms)
 {
+    st->proc_cpu_ms[st->n_proc % STATS_SAMPLES] = cpu_ms;
     st->proc_ms[st->n_proc % STATS_SAMPLES] = ms;
     st->n_proc++;
     st->proc_sum_ms += ms;
@@ -370,7 +384,7 @@ static void judge_frame(loop_t *L, const cap_frame_t *f)
     rectcal_image_t img;
     ses_verdict_t v;
     char name[64];
-    double t0;
+    double t0, c0;
     int rc;
 
     if (f->error) {
@@ -383,6 +397,7 @@ static void judge_frame(loop_t *L, const cap_frame_t *f)
     if (!L->ses || ses_state(L->ses) != SES_COLLECTING)
         return;
     t0 = now_s();
+    c0 = thread_cpu_s();
     rc = cap_frame_gray(&img, f, L->scratch, L->scratch_size);
     if (rc != 0) {
         long *count = rc == -EBADMSG ? &L->st.corrupt : &L->st.unreadable;
@@ -399,7 +414,7 @@ static void judge_frame(loop_t *L, const cap_frame_t *f)
         snprintf(name, sizeof(name), "frame %lu", (unsigned long)f->sequence);
     ses_process(L->ses, &v, &img, name);
     L->st.processed++;
-    record_time(&L->st, (now_s() - t0) * 1e3);
+    record_time(&L->st, (now_s() - t0) * 1e3, (thread_cpu_s() - c0) * 1e3);
 
     L->window_frames++;
     if (v.code == SES_NOT_FOUND)
@@ -438,7 +453,7 @@ static void take_frames(loop_t *L, int live)
         if (rc == -ENODATA) {
             if (have)
                 break;
-            dlog(DLOG_INFO, "the recording ended after %ld frames", L->st.frames);
+            dlog(DLOG_INFO, "the recording ended after %ld frames", L->dev_frames);
             close_device(L);
             L->dev_state = DEV_ENDED;
             if (L->ses && ses_state(L->ses) == SES_COLLECTING) {
@@ -467,6 +482,7 @@ static void take_frames(loop_t *L, int live)
             return;
         }
         L->st.frames++;
+        L->dev_frames++;
         if (have) {
             L->st.dropped++;
             if (L->ops->requeue(L->dev, &newest) == -ENODEV) {
@@ -545,6 +561,10 @@ static void log_stats(loop_t *L)
                  "median %.2f ms, p95 %.2f ms, max %.2f ms, mean %.2f ms", sorted[n / 2],
                  sorted[(long)(0.95 * (double)(n - 1))], st->proc_max_ms,
                  st->proc_sum_ms / (double)st->n_proc);
+            memcpy(sorted, st->proc_cpu_ms, sizeof(double) * (size_t)n);
+            qsort(sorted, (size_t)n, sizeof(double), cmp_double);
+            dlog(DLOG_INFO, "stats: the same in CPU time: median %.2f ms, p95 %.2f ms",
+                 sorted[n / 2], sorted[(long)(0.95 * (double)(n - 1))]);
             free(sorted);
         }
     }

@@ -1,0 +1,121 @@
+#!/bin/sh
+# rectcald on the bundled recording (--replay), the real binary: oneshot
+# judges every view once with its reason, calibrates and writes the three
+# files; continuous mode recalibrates on SIGHUP and on the control socket
+# and stops cleanly on SIGTERM; the command line and the config file are
+# checked, with file:line in every error; oneshot says why it gives up
+# (timeout 5, the recording ending 7) and refuses frames of another size.
+set -eu
+. tests/cli/lib/daemon.sh
+
+# ---- oneshot: the views, their reasons, the files -------------------------------
+mkdir "$T/out"
+rcd oneshot --replay "$SET" --oneshot --output "$T/out/camera" --control none
+expect_rc 0
+expect_log oneshot '^rectcald: view 1 of 3 accepted: tilt [0-9]+ deg \(blur [0-9.]+ px, 0003\.jpg\)$'
+expect_log oneshot 'view rejected: tilt 6 deg < 15: tilt the rectangle more.*\(0008\.jpg\)$'
+expect_log oneshot 'view rejected: tilt [0-9]+ deg, but only [0-9.]+ deg from accepted view 1 .*\(0018\.jpg\)$'
+expect_log oneshot '^rectcald: view 3 of 3 accepted: .*calibrated: f [0-9.]+ px'
+expect_log oneshot "^rectcald: wrote $T/out/camera.yaml, $T/out/camera.ros.yaml, $T/out/camera.json$"
+[ "$(grep -c 'view .*accepted\|view rejected' "$T/oneshot.log")" = 5 ] ||
+    fail "expected one line for each of the 5 still views"
+expect_calibration "$T/out/camera"
+# The recording's truth is fx = fy = 600, (322, 237), k1 = 0.1; three noisy
+# rendered views: within 1% and 3 px (the solver's own tests bound its
+# accuracy; this checks that the daemon hands it the right views).
+jq -e '(.fx - 600 | fabs) < 6 and (.u0 - 322 | fabs) < 3 and (.v0 - 237 | fabs) < 3 and
+       .capture.backend == "replay" and ([.views[].name] == ["0003.jpg", "0013.jpg", "0023.jpg"])' \
+    "$T/out/camera.json" >/dev/null || fail "camera.json: $(jq -c '{fx, u0, v0, capture, views: [.views[].name]}' "$T/out/camera.json")"
+
+# ---- continuous: SIGHUP, the control socket, SIGTERM ----------------------------
+CTL="$T/ctl.sock"
+rcd_bg cont --replay "$SET" --output "$T/out/cont" --control "$CTL"
+wait_log cont '^rectcald: wrote '
+[ "$(stat -c %a "$CTL")" = 600 ] || fail "control socket mode $(stat -c %a "$CTL"), expected 600"
+out=$("$RECTCALD" --control "$CTL" --send status) || fail "--send status failed: $out"
+echo "$out" | grep -Eq '^ok state=stopped views=3/3 .*source=replay size=640x480 written=yes fx=[0-9.]+ ' ||
+    fail "status: $out"
+kill -HUP "$pid"
+wait_log cont '^rectcald: SIGHUP: collecting 3 views$'
+wait_log cont 'wrote .*' && [ "$(grep -c '^rectcald: wrote ' "$T/cont.log")" -ge 1 ]
+n=0
+while [ "$(grep -c '^rectcald: wrote ' "$T/cont.log")" -lt 2 ] && [ $n -lt 200 ]; do sleep 0.1; n=$((n + 1)); done
+[ "$(grep -c '^rectcald: wrote ' "$T/cont.log")" = 2 ] || { last=cont; fail "no second calibration after SIGHUP"; }
+out=$("$RECTCALD" --control "$CTL" --send recalibrate) || fail "--send recalibrate: $out"
+[ "$out" = "ok recalibrating" ] || fail "recalibrate: $out"
+n=0
+while [ "$(grep -c '^rectcald: wrote ' "$T/cont.log")" -lt 3 ] && [ $n -lt 200 ]; do sleep 0.1; n=$((n + 1)); done
+[ "$(grep -c '^rectcald: wrote ' "$T/cont.log")" = 3 ] || { last=cont; fail "no third calibration after recalibrate"; }
+rc=0
+"$RECTCALD" --control "$CTL" --send frobnicate >"$T/bad-cmd" || rc=$?
+[ "$rc" = 2 ] && grep -q "^error unknown command 'frobnicate'" "$T/bad-cmd" || fail "unknown command: $(cat "$T/bad-cmd")"
+kill -TERM "$pid"
+wait_exit
+expect_rc 0
+expect_log cont '^rectcald: stopping on SIGTERM$'
+[ ! -e "$CTL" ] || fail "the control socket was left behind"
+expect_calibration "$T/out/cont"
+
+# ---- the command line and the config file ------------------------------------------
+rcd two-sources --replay "$SET" --device /dev/video0
+expect_rc 2
+expect_log two-sources 'choose one frame source'
+rcd bad-option --frobnicate
+expect_rc 2
+rcd stray --oneshot extra
+expect_rc 2
+expect_log stray "unexpected argument 'extra'"
+printf 'views = 3\ntimeout = soon\n' > "$T/bad.conf"
+rcd bad-conf --config "$T/bad.conf" --replay "$SET"
+expect_rc 2
+expect_log bad-conf "^rectcald: $T/bad.conf:2: timeout: 'soon' is not a decimal number"
+printf 'view = 3\n' > "$T/typo.conf"
+rcd typo --config "$T/typo.conf"
+expect_rc 2
+expect_log typo "$T/typo.conf:1: unknown key 'view'"
+rcd bad-flag --replay "$SET" --timeout -1
+expect_rc 2
+expect_log bad-flag "^rectcald: --timeout: timeout: '-1' is not a decimal number"
+rcd no-conf --config "$T/missing.conf"
+expect_rc 2
+expect_log no-conf "missing.conf: cannot read the config file: No such file or directory"
+printf 'source = replay\nreplay = %s\nviews = 4\n' "$SET" > "$T/good.conf"
+rcd print --config "$T/good.conf" --views 5 --print-config
+expect_rc 0
+expect_log print '^views = 5$'
+expect_log print "^# \(set by --views; default 3\)$"
+grep -v '^#' "$T/print.log" | grep -v '^$' > "$T/printed.conf"
+rcd check --config "$T/printed.conf" --check-config
+expect_rc 0
+rcd check-bad --config "$T/good.conf" --set max_views=3 --check-config
+expect_rc 2
+expect_log check-bad 'max_views \(3\) is smaller than views \(4\)'
+rcd help --help
+expect_rc 0
+expect_log help '^  --libcamera\[=ID\]'
+expect_log help '^  target_sigma_f '
+rcd version --version
+expect_rc 0
+expect_log version '^rectcald 0\.1\.0$'
+
+# ---- oneshot gives up, saying why -----------------------------------------------------
+rcd timeout --replay "$SET" --oneshot --output "$T/out/t" --set fps=1 --timeout 1 --control none
+expect_rc 5
+expect_log timeout '^rectcald: error: timeout after 1 s: 0 of 3 views accepted \(last: '
+rcd ended --replay "$SET" --oneshot --output "$T/out/e" --views 4 --control none
+expect_rc 7
+expect_log ended '^rectcald: error: the recording ended with 3 of 4 views accepted'
+rcd nodir --replay "$T/nowhere" --oneshot --control none
+expect_rc 7
+expect_log nodir "cannot open the recording $T/nowhere"
+
+# ---- a frame of another size is refused, the rest goes on -------------------------------
+mkdir "$T/mixed"
+cp "$SET"/*.jpg "$T/mixed/"
+awk 'BEGIN { print "P2"; print "320 240"; print "255"; for (i = 0; i < 320 * 240; i++) print 90 }' \
+    > "$T/mixed/0015a.pgm"
+rcd mixed --replay "$T/mixed" --oneshot --output "$T/out/m" --control none
+expect_rc 0
+expect_log mixed 'warning: frame refused: 320x240, but this calibration is for 640x480 frames'
+expect_calibration "$T/out/m"
+echo "daemon_replay: $tests runs passed"
