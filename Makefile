@@ -142,12 +142,14 @@ $(SHARED_LIB): $(LIB_OBJ)
 	@mkdir -p $(@D)
 	$(CC) -shared -Wl,-soname,librectcal.so.$(SOMAJOR) $(SANFLAGS) $(LDFLAGS) -o $@ $^ -lm
 
+# rectcal.pc's lines; make install writes them again with its own PREFIX.
+PC_LINES = 'prefix=$(PREFIX)' 'libdir=$(LIBDIR)' 'includedir=$(INCLUDEDIR)' '' \
+  'Name: rectcal' 'Description: camera self-calibration from views of a rectangle' \
+  'Version: $(VERSION)' 'Libs: -L$${libdir} -lrectcal' 'Libs.private: -lm' \
+  'Cflags: -I$${includedir}'
 $(PC_FILE): Makefile
 	@mkdir -p $(@D)
-	printf '%s\n' 'prefix=$(PREFIX)' 'libdir=$(LIBDIR)' 'includedir=$(INCLUDEDIR)' '' \
-	  'Name: rectcal' 'Description: camera self-calibration from views of a rectangle' \
-	  'Version: $(VERSION)' 'Libs: -L$${libdir} -lrectcal' 'Libs.private: -lm' \
-	  'Cflags: -I$${includedir}' > $@
+	printf '%s\n' $(PC_LINES) > $@
 
 $(COMMON_LIB): $(COMMON_OBJ)
 	@mkdir -p $(@D)
@@ -359,7 +361,8 @@ install: all
 	ln -sf librectcal.so.$(SOMAJOR) $(DESTDIR)$(LIBDIR)/librectcal.so
 	install -m 0644 include/rectcal.h $(DESTDIR)$(INCLUDEDIR)/rectcal.h
 	install -m 0644 include/rectcal/*.h $(DESTDIR)$(INCLUDEDIR)/rectcal/
-	install -m 0644 $(PC_FILE) $(DESTDIR)$(LIBDIR)/pkgconfig/rectcal.pc
+	printf '%s\n' $(PC_LINES) > $(DESTDIR)$(LIBDIR)/pkgconfig/rectcal.pc
+	chmod 0644 $(DESTDIR)$(LIBDIR)/pkgconfig/rectcal.pc
 	install -d $(DESTDIR)$(MANDIR)/man1 $(DESTDIR)$(MANDIR)/man8
 	install -m 0644 tools/rectcal.1 $(DESTDIR)$(MANDIR)/man1/rectcal.1
 	install -m 0644 daemon/rectcald.8 $(DESTDIR)$(MANDIR)/man8/rectcald.8

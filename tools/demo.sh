@@ -1,5 +1,8 @@
 #!/bin/sh
-# demo.sh BUILD: `make demo`. Calibrates from a bundled real observation set
+# demo.sh BUILD: `make demo`. First the daemon: rectcald in replay mode on
+# the bundled recording (tests/data/rectcald-replay, 24 rendered frames of
+# a sheet held in five poses), writing out/camera.{yaml,ros.yaml,json} and
+# printing what it wrote. Then the tool: calibrates from a bundled real observation set
 # (three photos by a Sony DSC-HX5V of a chessboard printed on a letter sheet,
 # tests/data/boofcv-sony-hx5v-chess, views frame11..13) and
 # prints the calibration readably (rectcal's stderr summary), the JSON
@@ -10,6 +13,21 @@ BUILD=${1:-build}
 set_dir=tests/data/boofcv-sony-hx5v-chess
 obs=$set_dir/boofcv-sony-hx5v-chess-3.obs
 mkdir -p out
+
+echo "== rectcald --replay tests/data/rectcald-replay --oneshot --output out/camera"
+echo "   (24 rendered frames of a sheet held still in five poses, one line per pose;"
+echo "    the truth: f = 600 px, principal point (322, 237), k1 = 0.1)"
+rc=0
+"$BUILD/rectcald" --replay tests/data/rectcald-replay --oneshot --output out/camera \
+    --control none || rc=$?
+[ "$rc" = 0 ] || { echo "demo: rectcald exited $rc" >&2; exit "$rc"; }
+echo
+echo "== what it wrote"
+ls -l out/camera.yaml out/camera.ros.yaml out/camera.json
+echo
+echo "== out/camera.ros.yaml"
+cat out/camera.ros.yaml
+echo
 
 echo "== rectcal solve $obs -o out/boofcv"
 echo "   (3 photos of a printed chessboard; the rectangle through its extreme inner"

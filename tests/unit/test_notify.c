@@ -37,8 +37,10 @@ static void expect_datagram(int fd, const char *want)
 {
     char buf[600];
     ssize_t r = recv(fd, buf, sizeof(buf) - 1, MSG_DONTWAIT);
-    if (r < 0)
+    if (r < 0) {
         fail_msg("no datagram (expected \"%s\"): %s", want, strerror(errno));
+        return;
+    }
     buf[r] = '\0';
     if (strcmp(buf, want) != 0)
         fail_msg("got \"%s\", expected \"%s\"", buf, want);

@@ -1,0 +1,61 @@
+#!/bin/sh
+# make install and make uninstall of the daemon's pieces: rectcald in
+# SBINDIR, the units (with SBINDIR and SYSCONFDIR substituted) that
+# systemd-analyze verify accepts, the sysusers file, the man pages (groff
+# clean), the sample config (never over an edited one), and uninstall
+# removing them (an edited config kept).
+set -eu
+. tests/cli/lib/daemon.sh
+R="$T/root"
+# a make under make check: no jobserver to inherit
+mk() { env -u MAKEFLAGS -u MFLAGS -u MAKELEVEL make --no-print-directory "$@" BUILD="$BUILD"; }
+
+mk install PREFIX="$R/usr" SYSCONFDIR="$R/etc" >"$T/install.log" 2>&1 || { last=install; fail "make install failed"; }
+for f in usr/sbin/rectcald usr/bin/rectcal usr/lib/systemd/system/rectcald.service \
+         usr/lib/systemd/system/rectcald-oneshot.service usr/lib/sysusers.d/rectcald.conf \
+         usr/share/man/man8/rectcald.8 usr/share/man/man1/rectcal.1 etc/rectcald.conf \
+         usr/lib/pkgconfig/rectcal.pc usr/include/rectcal.h; do
+    [ -e "$R/$f" ] || fail "make install did not put $f"
+done
+[ -x "$R/usr/sbin/rectcald" ] || fail "rectcald is not executable"
+grep -qx "prefix=$R/usr" "$R/usr/lib/pkgconfig/rectcal.pc" || fail "rectcal.pc names another prefix"
+[ "$(PKG_CONFIG_PATH="$R/usr/lib/pkgconfig" pkg-config --cflags rectcal | sed "s/ *$//")" = "-I$R/usr/include" ] ||
+    fail "pkg-config --cflags rectcal: $(PKG_CONFIG_PATH="$R/usr/lib/pkgconfig" pkg-config --cflags rectcal)"
+grep -q "^ExecStart=$R/usr/sbin/rectcald --config $R/etc/rectcald.conf$" \
+    "$R/usr/lib/systemd/system/rectcald.service" || fail "rectcald.service: paths not substituted"
+grep -q "^ExecStart=$R/usr/sbin/rectcald --oneshot --config $R/etc/rectcald.conf" \
+    "$R/usr/lib/systemd/system/rectcald-oneshot.service" || fail "rectcald-oneshot.service: paths"
+"$R/usr/sbin/rectcald" --config "$R/etc/rectcald.conf" --check-config >/dev/null ||
+    fail "the installed sample config does not check"
+for m in "$R/usr/share/man/man8/rectcald.8" "$R/usr/share/man/man1/rectcal.1"; do
+    w=$(groff -man -ww -z "$m" 2>&1) || fail "groff failed on $m"
+    [ -z "$w" ] || fail "groff warns on $m: $w"
+done
+if command -v systemd-analyze >/dev/null; then
+    MANPATH="$R/usr/share/man" systemd-analyze verify \
+        "$R/usr/lib/systemd/system/rectcald.service" \
+        "$R/usr/lib/systemd/system/rectcald-oneshot.service" >"$T/verify.log" 2>&1 ||
+        { last=verify; fail "systemd-analyze verify refused the units"; }
+    [ ! -s "$T/verify.log" ] || { last=verify; fail "systemd-analyze verify warns"; }
+else
+    echo "daemon_install: note: no systemd-analyze here; the units were not verified"
+fi
+
+# an edited config survives reinstall and uninstall
+echo "views = 4" >> "$R/etc/rectcald.conf"
+cp "$R/etc/rectcald.conf" "$T/edited.conf"
+mk install PREFIX="$R/usr" SYSCONFDIR="$R/etc" >/dev/null 2>&1 || fail "second make install failed"
+cmp -s "$R/etc/rectcald.conf" "$T/edited.conf" || fail "make install overwrote an edited config"
+mk uninstall PREFIX="$R/usr" SYSCONFDIR="$R/etc" >"$T/uninstall.log" 2>&1 || { last=uninstall; fail "make uninstall failed"; }
+left=$(find "$R" -type f -o -type l | grep -v "^$R/etc/rectcald.conf$" || true)
+[ -z "$left" ] || fail "make uninstall left: $left"
+[ -f "$R/etc/rectcald.conf" ] || fail "make uninstall removed an edited config"
+
+# DESTDIR: the units name the final paths, not the staging directory
+mk install DESTDIR="$T/stage" PREFIX=/usr SYSCONFDIR=/etc >/dev/null 2>&1 || fail "DESTDIR install failed"
+grep -q '^ExecStart=/usr/sbin/rectcald --config /etc/rectcald.conf$' \
+    "$T/stage/usr/lib/systemd/system/rectcald.service" || fail "DESTDIR leaked into the unit"
+mk uninstall DESTDIR="$T/stage" PREFIX=/usr SYSCONFDIR=/etc >/dev/null 2>&1 || fail "DESTDIR uninstall failed"
+left=$(find "$T/stage" -type f -o -type l)
+[ -z "$left" ] || fail "DESTDIR uninstall left: $left"
+echo "daemon_install: passed"
