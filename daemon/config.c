@@ -378,6 +378,12 @@ int cfg_check(const cfg_t *c, char *err, size_t err_size)
         errf(err, err_size, where, 0, "give both width and height, or neither");
         return -1;
     }
+    if (c->target_sigma_f > 0 && c->method == RECTCAL_METHOD_PAPER) {
+        origin_of(c, CFG_KEY_target_sigma_f, where, sizeof(where));
+        errf(err, err_size, where, 0, "target_sigma_f needs method = refined (the paper's "
+             "method gives no uncertainty)");
+        return -1;
+    }
     if (!c->output[0]) {
         origin_of(c, CFG_KEY_output, where, sizeof(where));
         errf(err, err_size, where, 0, "output needs a prefix");

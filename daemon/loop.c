@@ -78,26 +78,14 @@ typedef struct {
     stats_t st;
 } loop_t;
 
-static double now_s(void)
+static double clock_s(clockid_t id)
 {
     struct timespec t;
-    clock_gettime(CLOCK_MONOTONIC, &t);
+    clock_gettime(id, &t);
     return (double)t.tv_sec + t.tv_nsec * 1e-9;
 }
 
-static double thread_cpu_s(void)
-{
-    struct timespec t;
-    clock_gettime(CLOCK_THREAD_CPUTIME_ID, &t);
-    return (double)t.tv_sec + t.tv_nsec * 1e-9;
-}
-
-static double cpu_s(void)
-{
-    struct timespec t;
-    clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &t);
-    return (double)t.tv_sec + t.tv_nsec * 1e-9;
-}
+static double now_s(void) { return clock_s(CLOCK_MONOTONIC); }
 
 static void finish(loop_t *L, int code)
 {
@@ -296,9 +284,13 @@ static void open_device(loop_t *L)
         dlog(DLOG_WARNING, "asked for %dx%d frames; the source gives %dx%d", L->cfg->width,
              L->cfg->height, L->info.width, L->info.height);
     L->opened_once = 1;
-    if (ensure_session(L) != 0 || ensure_scratch(L) != 0) {
-        if (!L->ses || !L->scratch_size)
-            dlog(DLOG_ERROR, "out of memory for %dx%d frames", L->info.width, L->info.height);
+    if (ensure_session(L) != 0) { /* it said why */
+        finish(L, EXIT_INTERNAL);
+        return;
+    }
+    if (ensure_scratch(L) != 0) {
+        dlog(DLOG_ERROR, "out of memory for decoding %dx%d MJPEG frames", L->info.width,
+             L->info.height);
         finish(L, EXIT_INTERNAL);
         return;
     }
@@ -397,7 +389,7 @@ static void judge_frame(loop_t *L, const cap_frame_t *f)
     if (!L->ses || ses_state(L->ses) != SES_COLLECTING)
         return;
     t0 = now_s();
-    c0 = thread_cpu_s();
+    c0 = clock_s(CLOCK_THREAD_CPUTIME_ID);
     rc = cap_frame_gray(&img, f, L->scratch, L->scratch_size);
     if (rc != 0) {
         long *count = rc == -EBADMSG ? &L->st.corrupt : &L->st.unreadable;
@@ -414,7 +406,7 @@ static void judge_frame(loop_t *L, const cap_frame_t *f)
         snprintf(name, sizeof(name), "frame %lu", (unsigned long)f->sequence);
     ses_process(L->ses, &v, &img, name);
     L->st.processed++;
-    record_time(&L->st, (now_s() - t0) * 1e3, (thread_cpu_s() - c0) * 1e3);
+    record_time(&L->st, (now_s() - t0) * 1e3, (clock_s(CLOCK_THREAD_CPUTIME_ID) - c0) * 1e3);
 
     L->window_frames++;
     if (v.code == SES_NOT_FOUND)
@@ -547,7 +539,7 @@ static int cmp_double(const void *a, const void *b)
 static void log_stats(loop_t *L)
 {
     stats_t *st = &L->st;
-    double wall = now_s() - st->wall0_s, cpu = cpu_s() - st->cpu0_s;
+    double wall = now_s() - st->wall0_s, cpu = clock_s(CLOCK_PROCESS_CPUTIME_ID) - st->cpu0_s;
     long n = st->n_proc < STATS_SAMPLES ? st->n_proc : STATS_SAMPLES;
     dlog(DLOG_INFO, "stats: %ld frames dequeued, %ld judged, %ld superseded, %ld flagged, "
          "%ld corrupt, %ld unreadable, %ld reopens", st->frames, st->processed, st->dropped,
@@ -715,7 +707,7 @@ int loop_run(const cfg_t *cfg, const cap_ops_t *ops)
     L->backoff = BACKOFF_FIRST_S;
     L->dev_state = DEV_CLOSED;
     L->st.wall0_s = now_s();
-    L->st.cpu0_s = cpu_s();
+    L->st.cpu0_s = clock_s(CLOCK_PROCESS_CPUTIME_ID);
     L->deadline = L->st.wall0_s + cfg->timeout;
     L->next_summary = L->st.wall0_s + SUMMARY_EVERY_S;
     ctl_none(&L->ctl);

@@ -49,6 +49,11 @@ while [ "$(grep -c '^rectcald: wrote ' "$T/cont.log")" -lt 3 ] && [ $n -lt 200 ]
 rc=0
 "$RECTCALD" --control "$CTL" --send frobnicate >"$T/bad-cmd" || rc=$?
 [ "$rc" = 2 ] && grep -q "^error unknown command 'frobnicate'" "$T/bad-cmd" || fail "unknown command: $(cat "$T/bad-cmd")"
+# a second daemon on the same socket is refused, and the first is left alone
+rcd second --replay "$SET" --output "$T/out/second" --control "$CTL"
+expect_rc 1
+expect_log second "cannot create the control socket $CTL: another rectcald answers on it"
+"$RECTCALD" --control "$CTL" --send status >/dev/null || fail "the first daemon stopped answering"
 kill -TERM "$pid"
 wait_exit
 expect_rc 0
@@ -90,6 +95,25 @@ expect_rc 0
 rcd check-bad --config "$T/good.conf" --set max_views=3 --check-config
 expect_rc 2
 expect_log check-bad 'max_views \(3\) is smaller than views \(4\)'
+rcd set-no-eq --set views
+expect_rc 2
+expect_log set-no-eq '--set views: expected KEY=VALUE'
+rcd many $(i=0; while [ $i -lt 70 ]; do printf -- '--stats '; i=$((i + 1)); done)
+expect_rc 2
+expect_log many 'too many options'
+rcd send-away --control "$T/nobody.sock" --send status
+expect_rc 1
+expect_log send-away "--send: $T/nobody.sock: No such file or directory"
+rcd send-none --control none --send status
+expect_rc 2
+expect_log send-none 'control_socket is none'
+touch "$T/not-a-socket"
+rcd ctl-file --replay "$SET" --control "$T/not-a-socket" --oneshot
+expect_rc 1
+expect_log ctl-file 'something that is not a socket is in the way'
+rcd paper-target --replay "$SET" --set method=paper --set target_sigma_f=0.01 --check-config
+expect_rc 2
+expect_log paper-target 'target_sigma_f needs method = refined'
 rcd help --help
 expect_rc 0
 expect_log help '^  --libcamera\[=ID\]'
@@ -108,6 +132,14 @@ expect_log ended '^rectcald: error: the recording ended with 3 of 4 views accept
 rcd nodir --replay "$T/nowhere" --oneshot --control none
 expect_rc 7
 expect_log nodir "cannot open the recording $T/nowhere"
+# libcamera: this machine has no camera (a container); oneshot waits, then
+# says so. A build without libcamera refuses at once with status 7.
+rcd libcamera --libcamera --oneshot --timeout 1 --control none --output "$T/out/lc"
+case $rc in
+5) expect_log libcamera 'timeout after 1 s: libcamera first camera never opened' ;;
+7) expect_log libcamera 'built without libcamera' ;;
+*) fail "libcamera: exit $rc, expected 5 (no camera) or 7 (not built)" ;;
+esac
 
 # ---- a frame of another size is refused, the rest goes on -------------------------------
 mkdir "$T/mixed"

@@ -235,6 +235,12 @@ static void keys_are_checked_against_each_other(void **state)
     assert_non_null(strstr(err, "unknown pixel ratio needs views = 3"));
 
     cfg_defaults(&c);
+    assert_int_equal(cfg_set(&c, "target_sigma_f", "0.01", "x.conf", 5, err, sizeof(err)), 0);
+    assert_int_equal(cfg_set(&c, "method", "paper", "x.conf", 6, err, sizeof(err)), 0);
+    assert_int_equal(cfg_check(&c, err, sizeof(err)), -1);
+    assert_non_null(strstr(err, "x.conf:5: target_sigma_f needs method = refined"));
+
+    cfg_defaults(&c);
     assert_int_equal(cfg_set(&c, "width", "640", "x.conf", 2, err, sizeof(err)), 0);
     assert_int_equal(cfg_check(&c, err, sizeof(err)), -1);
     assert_non_null(strstr(err, "x.conf:2: give both width and height"));

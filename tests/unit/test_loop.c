@@ -58,6 +58,13 @@ typedef struct {
     int sigterm_at;      /* raise SIGTERM when this frame is taken */
     int width2, height2; /* after the first reopen: this size (0: same) */
     int show_views;      /* 1: play the rendered views (else blank frames) */
+    int start_fails;     /* the first start fails with -EIO, "VIDIOC_STREAMON: ..." */
+    int eproto_at;       /* dequeue says -EPROTO at this frame, once */
+    int eio_every;       /* every Nth dequeue says -EIO (one bad frame, carry on) */
+    int short_at;        /* this frame's bytes are too few for its geometry */
+    int requeue_enodev_at; /* requeue of this frame says -ENODEV */
+    int tiny;            /* frames of 4x4 pixels: no session can be made for them */
+    char error[80];      /* what ops->error says */
     int fix_dir_at;      /* at this frame create fix_dir and raise SIGHUP */
     const char *fix_dir;
     /* record */
@@ -98,8 +105,8 @@ static int fake_open(cap_device_t **dev, cap_info_t *info, const cap_config_t *c
         *dev = NULL;
         return -ENOENT;
     }
-    f->width = f->opens > 1 && f->width2 ? f->width2 : FW;
-    f->height = f->opens > 1 && f->height2 ? f->height2 : FH;
+    f->width = f->tiny ? 4 : f->opens > 1 && f->width2 ? f->width2 : FW;
+    f->height = f->tiny ? 4 : f->opens > 1 && f->height2 ? f->height2 : FH;
     info->width = f->width;
     info->height = f->height;
     info->format = CAP_FMT_GREY;
@@ -116,7 +123,16 @@ static int fake_open(cap_device_t **dev, cap_info_t *info, const cap_config_t *c
     return 0;
 }
 
-static int fake_start(cap_device_t *dev) { (void)dev; return 0; }
+static int fake_start(cap_device_t *dev)
+{
+    (void)dev;
+    if (g_fake.start_fails) {
+        g_fake.start_fails--;
+        snprintf(g_fake.error, sizeof(g_fake.error), "VIDIOC_STREAMON on /dev/fake: I/O error");
+        return -EIO;
+    }
+    return 0;
+}
 static int fake_stop(cap_device_t *dev) { (void)dev; return 0; }
 
 static int fake_pollfd(cap_device_t *dev)
@@ -145,6 +161,13 @@ static int fake_dequeue(cap_device_t *dev, cap_frame_t *fr)
         return -EAGAIN;
     if (!f->live && f->frames >= f->n_frames)
         return -ENODATA;
+    if (f->eio_every && f->dequeues % f->eio_every == 0)
+        return -EIO;
+    if (f->eproto_at && f->frames + 1 == f->eproto_at) {
+        f->eproto_at = 0;
+        snprintf(f->error, sizeof(f->error), "VIDIOC_DQBUF on /dev/fake: index 9 of 4 buffers");
+        return -EPROTO;
+    }
     if (f->held >= 2)
         return -EAGAIN; /* every buffer is with the caller */
     if (f->live) { /* a 200 fps camera: a new frame every 5 ms */
@@ -184,6 +207,8 @@ static int fake_dequeue(cap_device_t *dev, cap_frame_t *fr)
     fr->format = CAP_FMT_GREY;
     fr->sequence = (uint32_t)f->frames;
     fr->error = f->flag_every && f->frames % f->flag_every == 0;
+    if (f->short_at == f->frames)
+        fr->bytes = 100;
     f->held++;
     return 0;
 }
@@ -191,9 +216,12 @@ static int fake_dequeue(cap_device_t *dev, cap_frame_t *fr)
 static int fake_requeue(cap_device_t *dev, const cap_frame_t *fr)
 {
     (void)dev;
-    (void)fr;
     g_fake.requeues++;
     g_fake.held--;
+    if (g_fake.requeue_enodev_at && (int)fr->sequence == g_fake.requeue_enodev_at) {
+        g_fake.requeue_enodev_at = 0;
+        return -ENODEV;
+    }
     return 0;
 }
 
@@ -214,7 +242,7 @@ static void fake_close(cap_device_t *dev)
 static const char *fake_error(const cap_device_t *dev)
 {
     (void)dev;
-    return "";
+    return g_fake.error;
 }
 
 static const cap_ops_t fake_ops = {"fake",       fake_open,    fake_start, fake_pollfd,
@@ -494,6 +522,73 @@ static void the_control_socket_answers_while_the_loop_runs(void **state)
     assert_int_equal(access(sock, F_OK), -1); /* removed at exit */
 }
 
+static void every_capture_error_path_ends_where_it_should(void **state)
+{
+    cfg_t c;
+    (void)state;
+    /* start fails: closed and reopened */
+    reset(&c);
+    g_fake.live = 1;
+    g_fake.start_fails = 1;
+    c.timeout = 0.6;
+    assert_int_equal(run_loop(&c), EXIT_TIMEOUT);
+    expect_log("cannot open fake /dev/video0: VIDIOC_STREAMON on /dev/fake: I/O error; "
+               "retrying in 0.25 s");
+    expect_log("fake opened /dev/fake");
+    assert_int_equal(g_fake.opens, 2);
+    assert_int_equal(g_fake.closes, 2);
+
+    /* a driver breaking the protocol: the device is closed and reopened */
+    reset(&c);
+    g_fake.live = 1;
+    g_fake.eproto_at = 5;
+    c.timeout = 0.6;
+    assert_int_equal(run_loop(&c), EXIT_TIMEOUT);
+    expect_log("lost: VIDIOC_DQBUF on /dev/fake: index 9 of 4 buffers; reopening in 0.25 s");
+    assert_int_equal(g_fake.opens, 2);
+
+    /* a requeue that finds the device gone */
+    reset(&c);
+    g_fake.live = 1;
+    g_fake.requeue_enodev_at = 6;
+    c.timeout = 0.6;
+    assert_int_equal(run_loop(&c), EXIT_TIMEOUT);
+    expect_log("lost: the device went away; reopening in 0.25 s");
+    assert_int_equal(g_fake.opens, 2);
+
+    /* EIO on one dequeue, a frame too short for its geometry: carry on */
+    reset(&c);
+    g_fake.live = 1;
+    g_fake.eio_every = 4;
+    g_fake.short_at = 3;
+    c.timeout = 0.5;
+    assert_int_equal(run_loop(&c), EXIT_TIMEOUT);
+    expect_log("frame 3 skipped: Invalid argument (1 so far)");
+    assert_int_equal(g_fake.opens, 1);
+}
+
+static void frames_no_session_can_take_end_the_run(void **state)
+{
+    cfg_t c;
+    (void)state;
+    reset(&c);
+    g_fake.live = 1;
+    g_fake.tiny = 1;
+    assert_int_equal(run_loop(&c), EXIT_INTERNAL);
+    expect_log("cannot set up the session for 4x4 frames: frame size 4x4 is too small");
+}
+
+static void a_malformed_notify_socket_is_an_internal_error(void **state)
+{
+    cfg_t c;
+    (void)state;
+    reset(&c);
+    setenv("NOTIFY_SOCKET", "relative/path", 1);
+    assert_int_equal(run_loop(&c), EXIT_INTERNAL);
+    expect_log("NOTIFY_SOCKET or WATCHDOG_USEC is malformed");
+    unsetenv("NOTIFY_SOCKET");
+}
+
 /* ---- with views: calibrating ------------------------------------------------ */
 
 static int render_views(void **state)
@@ -625,6 +720,22 @@ static void oneshot_exits_6_when_the_files_cannot_be_written(void **state)
     remove_tree(dir);
 }
 
+static void oneshot_fails_with_4_when_max_views_do_not_meet_the_target(void **state)
+{
+    cfg_t c;
+    (void)state;
+    reset(&c);
+    g_fake.live = 0;
+    g_fake.n_frames = 10 * N_VIEWS * (HOLD + GAP);
+    g_fake.show_views = 1;
+    c.timeout = 20;
+    c.max_views = 3;
+    c.target_sigma_f = 1e-9; /* far below what 3 noisy views give */
+    assert_int_equal(run_loop(&c), EXIT_NO_SOLUTION);
+    expect_log("with 3 views (max_views)");
+    expect_log("calibration failed: the views cannot pin the calibration down");
+}
+
 static void continuous_mode_outlives_a_write_failure_and_recalibrates_on_sighup(void **state)
 {
     char dir[64], fixed[96], prefix[128];
@@ -667,7 +778,11 @@ int main(void)
         cmocka_unit_test(a_size_change_before_any_view_starts_over),
         cmocka_unit_test(systemd_hears_ready_watchdog_and_stopping),
         cmocka_unit_test(the_control_socket_answers_while_the_loop_runs),
+        cmocka_unit_test(every_capture_error_path_ends_where_it_should),
+        cmocka_unit_test(frames_no_session_can_take_end_the_run),
+        cmocka_unit_test(a_malformed_notify_socket_is_an_internal_error),
         cmocka_unit_test(oneshot_calibrates_writes_the_files_and_exits_0),
+        cmocka_unit_test(oneshot_fails_with_4_when_max_views_do_not_meet_the_target),
         cmocka_unit_test(oneshot_exits_6_when_the_files_cannot_be_written),
         cmocka_unit_test(continuous_mode_outlives_a_write_failure_and_recalibrates_on_sighup),
     };
