@@ -41,6 +41,8 @@ wait_log cont 'wrote .*' && [ "$(grep -c '^rectcald: wrote ' "$T/cont.log")" -ge
 n=0
 while [ "$(grep -c '^rectcald: wrote ' "$T/cont.log")" -lt 2 ] && [ $n -lt 200 ]; do sleep 0.1; n=$((n + 1)); done
 [ "$(grep -c '^rectcald: wrote ' "$T/cont.log")" = 2 ] || { last=cont; fail "no second calibration after SIGHUP"; }
+out=$("$RECTCALD" --control "$CTL" --send help) || fail "--send help: $out"
+[ "$out" = "ok commands: status recalibrate help" ] || fail "help: $out"
 out=$("$RECTCALD" --control "$CTL" --send recalibrate) || fail "--send recalibrate: $out"
 [ "$out" = "ok recalibrating" ] || fail "recalibrate: $out"
 n=0

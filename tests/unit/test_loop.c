@@ -64,6 +64,8 @@ typedef struct {
     int short_at;        /* this frame's bytes are too few for its geometry */
     int requeue_enodev_at; /* requeue of this frame says -ENODEV */
     int tiny;            /* frames of 4x4 pixels: no session can be made for them */
+    int unpaced;         /* live: a new frame whenever one is asked for */
+    int sighup_at;       /* raise SIGHUP when this frame is taken */
     char error[80];      /* what ops->error says */
     int fix_dir_at;      /* at this frame create fix_dir and raise SIGHUP */
     const char *fix_dir;
@@ -170,7 +172,7 @@ static int fake_dequeue(cap_device_t *dev, cap_frame_t *fr)
     }
     if (f->held >= 2)
         return -EAGAIN; /* every buffer is with the caller */
-    if (f->live) { /* a 200 fps camera: a new frame every 5 ms */
+    if (f->live && !f->unpaced) { /* a 200 fps camera: a new frame every 5 ms */
         double t = now_s();
         if (t < f->next_frame_at)
             return -EAGAIN;
@@ -189,6 +191,8 @@ static int fake_dequeue(cap_device_t *dev, cap_frame_t *fr)
     }
     if (f->sigterm_at && f->frames == f->sigterm_at)
         raise(SIGTERM);
+    if (f->sighup_at && f->frames == f->sighup_at)
+        raise(SIGHUP);
     if (f->fix_dir_at && f->frames == f->fix_dir_at) {
         assert_int_equal(mkdir(f->fix_dir, 0755), 0);
         raise(SIGHUP);
@@ -701,6 +705,79 @@ static void oneshot_calibrates_writes_the_files_and_exits_0(void **state)
     remove_tree(dir);
 }
 
+static void a_size_change_after_a_view_refuses_the_new_frames(void **state)
+{
+    cfg_t c;
+    (void)state;
+    reset(&c);
+    g_fake.live = 1;
+    g_fake.show_views = 1;
+    g_fake.enodev_at = 12; /* after view 1 (frame 3) */
+    g_fake.width2 = 160;
+    g_fake.height2 = 120;
+    c.timeout = 1.0;
+    assert_int_equal(run_loop(&c), EXIT_TIMEOUT);
+    expect_log("view 1 of 3 accepted");
+    expect_log("the source now delivers 160x120 frames, but this calibration is for 320x240: "
+               "its frames will be refused");
+    expect_log("warning: frame refused: 160x120, but this calibration is for 320x240 frames");
+}
+
+static void without_calibrate_on_start_it_waits_for_sighup(void **state)
+{
+    cfg_t c;
+    const char *hup, *view;
+    (void)state;
+    reset(&c);
+    c.oneshot = 0;
+    c.calibrate_on_start = 0;
+    g_fake.live = 1;
+    g_fake.show_views = 1;
+    g_fake.sighup_at = 40;
+    g_fake.sigterm_at = 200;
+    assert_int_equal(run_loop(&c), EXIT_OK);
+    hup = strstr(g_log, "SIGHUP: collecting 3 views");
+    view = strstr(g_log, "view 1 of 3 accepted");
+    assert_non_null(hup);
+    assert_non_null(view);
+    assert_true(view > hup); /* nothing was judged before */
+}
+
+static void continuous_mode_starts_over_after_a_failed_calibration(void **state)
+{
+    cfg_t c;
+    (void)state;
+    reset(&c);
+    c.oneshot = 0;
+    c.max_views = 3;
+    c.target_sigma_f = 1e-9;
+    g_fake.live = 1;
+    g_fake.show_views = 1;
+    g_fake.sigterm_at = 120;
+    assert_int_equal(run_loop(&c), EXIT_OK);
+    expect_log("warning: calibration failed: the views cannot pin the calibration down");
+    expect_log("; starting over");
+}
+
+static void a_fast_camera_is_drained_and_the_stats_say_so(void **state)
+{
+    cfg_t c;
+    (void)state;
+    reset(&c);
+    g_fake.live = 1;
+    g_fake.unpaced = 1;
+    c.stats = 1;
+    c.timeout = 0.4;
+    assert_int_equal(run_loop(&c), EXIT_TIMEOUT);
+    expect_log("stats: ");
+    expect_log(" judged, ");
+    expect_log("stats: per judged frame (gray view, detection, gating, solves): median ");
+    expect_log("stats: the same in CPU time: median ");
+    expect_log("stats: CPU per dequeued frame ");
+    assert_null(strstr(g_log, " 0 superseded")); /* older frames were dropped unjudged */
+    assert_int_equal(g_fake.requeues, g_fake.frames);
+}
+
 static void oneshot_exits_6_when_the_files_cannot_be_written(void **state)
 {
     char dir[64], prefix[128];
@@ -784,6 +861,10 @@ int main(void)
         cmocka_unit_test(oneshot_calibrates_writes_the_files_and_exits_0),
         cmocka_unit_test(oneshot_fails_with_4_when_max_views_do_not_meet_the_target),
         cmocka_unit_test(oneshot_exits_6_when_the_files_cannot_be_written),
+        cmocka_unit_test(a_size_change_after_a_view_refuses_the_new_frames),
+        cmocka_unit_test(without_calibrate_on_start_it_waits_for_sighup),
+        cmocka_unit_test(continuous_mode_starts_over_after_a_failed_calibration),
+        cmocka_unit_test(a_fast_camera_is_drained_and_the_stats_say_so),
         cmocka_unit_test(continuous_mode_outlives_a_write_failure_and_recalibrates_on_sighup),
     };
     return cmocka_run_group_tests(tests, render_views, free_views);
