@@ -484,6 +484,71 @@ static void an_unmet_uncertainty_target_ends_in_failure_at_max_views(void **stat
     ses_destroy(ses);
 }
 
+/* Feeds views 0..n-1 of s (each still for stable_frames frames, then lost). */
+static void feed_views(ses_t *ses, const ses_params_t *p, const scene_t *s, int n,
+                       double rel_sigma[])
+{
+    rectcal_detection_t det, none;
+    double pts[4 * PPS * 2];
+    ses_verdict_t v;
+    int i;
+    memset(&none, 0, sizeof(none));
+    none.status = RECTCAL_ERR_NOT_FOUND;
+    for (i = 0; i < n && ses_state(ses) == SES_COLLECTING; i++) {
+        detect_view(&det, pts, s, i, 1.0, 100 + (uint64_t)i);
+        offer_n(ses, &det, p->stable_frames, &v);
+        expect_code(&v, SES_ACCEPTED);
+        if (rel_sigma) {
+            const rectcal_result_t *r = ses_result(ses);
+            rel_sigma[i] = v.solved && r->has_sigma ? r->sigma.fx / r->cam.fx : -1;
+        }
+        ses_offer(ses, &v, &none, W, H, "between");
+    }
+}
+
+static void an_uncertainty_target_stops_collecting_once_met(void **state)
+{
+    static const double spins[] = {40, -50, 120, 10, -80};
+    static const double tilts[] = {30, 0, 25, -20, 15};
+    static const double tilts_y[] = {0, 35, -25, 25, 30};
+    double rel[5];
+    scene_t s;
+    ses_params_t p;
+    ses_t *ses;
+    int i;
+    (void)state;
+    make_scene(&s);
+    s.noise = SCENE_NOISE_GAUSSIAN;
+    s.noise_px = 0.3;
+    for (i = 0; i < 5; i++)
+        set_view_xy(&s, i, spins[i], tilts[i], tilts_y[i], 0, 0);
+    /* first, what sigma the solver gives after 3 and 4 of these views */
+    default_params(&p);
+    p.max_views = 5;
+    p.target_sigma_f = 1e-12;
+    ses = make_session(&p);
+    feed_views(ses, &p, &s, 5, rel);
+    ses_destroy(ses);
+    print_message("relative sigma of f after 3, 4, 5 views: %.3g %.3g %.3g\n", rel[2], rel[3],
+                  rel[4]);
+    if (!(rel[2] > 0 && rel[3] > 0 && rel[3] < rel[2]))
+        skip(); /* the solver gives no sigma, or it does not shrink: nothing to test */
+    /* a target between them: done at the fourth view, not before, not after */
+    p.target_sigma_f = 0.5 * (rel[2] + rel[3]);
+    ses = make_session(&p);
+    feed_views(ses, &p, &s, 5, NULL);
+    assert_int_equal(ses_state(ses), SES_DONE);
+    assert_int_equal(ses_n_views(ses), 4);
+    ses_destroy(ses);
+    /* one already met: done at `views` */
+    p.target_sigma_f = 2 * rel[2];
+    ses = make_session(&p);
+    feed_views(ses, &p, &s, 5, NULL);
+    assert_int_equal(ses_state(ses), SES_DONE);
+    assert_int_equal(ses_n_views(ses), 3);
+    ses_destroy(ses);
+}
+
 static void parameters_out_of_range_are_refused(void **state)
 {
     ses_params_t p;
@@ -519,6 +584,7 @@ int main(void)
         cmocka_unit_test(frames_of_another_size_are_refused_once_per_run),
         cmocka_unit_test(enough_good_views_give_a_calibration),
         cmocka_unit_test(an_unmet_uncertainty_target_ends_in_failure_at_max_views),
+        cmocka_unit_test(an_uncertainty_target_stops_collecting_once_met),
         cmocka_unit_test(parameters_out_of_range_are_refused),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
