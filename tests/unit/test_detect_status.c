@@ -17,15 +17,25 @@ static const rectcal_detect_params_t *defaults(void)
     return &p;
 }
 
+/* Detects with a detector of its own; the points are copied out of its
+ * memory (which goes with it) into static storage, valid until the next
+ * call. */
 static rectcal_status_t detect_image(rectcal_detection_t *d, const image_t *img,
                                      const rectcal_detect_params_t *p)
 {
+    static double pts[4][2 * RECTCAL_DETECT_MAX_POINTS_PER_SIDE];
     void *mem;
     rectcal_detector_t *det = dt_detector(&mem, img->width, img->height);
     rectcal_image_t view = image_view(img);
     rectcal_status_t st;
+    int k;
     assert_non_null(det);
     st = rectcal_detect(det, d, &view, p);
+    for (k = 0; k < 4; k++) {
+        if (d->view.n[k] > 0)
+            memcpy(pts[k], d->view.pts[k], sizeof(double) * 2 * d->view.n[k]);
+        d->view.pts[k] = pts[k];
+    }
     free(mem);
     return st;
 }
