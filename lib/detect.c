@@ -92,6 +92,7 @@ typedef struct {
     int valid;           /* passed the edge check */
     double blur, contrast; /* medians over the edge check's fits */
     int alive;           /* still in the running during the choice */
+    double nest_area;    /* standing for a nest: the area of its outermost candidate */
 } cand_t;
 
 typedef struct {
@@ -1426,65 +1427,157 @@ static rectcal_status_t finish(rectcal_detection_t *out, rectcal_status_t s, con
     return s;
 }
 
-rectcal_status_t rectcal_detect(rectcal_detector_t *det, rectcal_detection_t *out,
-                                const rectcal_image_t *image,
-                                const rectcal_detect_params_t *params)
+
+/*
+ * The winner measured: each side tracked (track_side) and cleaned
+ * (prune_side), the vertices from the points (refine_vertex), the labels
+ * (AB the longer image pair, A nearer the top-left), the points and the
+ * scores written to out (frame coordinates: the ROI's origin added), and
+ * the last checks: a vertex within the border margin, too much blur, too
+ * little coverage. Returns the status.
+ */
+static rectcal_status_t measure_winner(rectcal_detector_t *det, rectcal_detection_t *out,
+                                       const cand_t *win, const rectcal_image_t *roi, int rx,
+                                       int ry, const rectcal_detect_params_t *params)
 {
-    rectcal_image_t roi, work;
-    int rx, ry, rw, rh, d, ww, wh, x, y, k, i, best = -1, nvalid = 0;
+    int k, i, rw = roi->width, rh = roi->height;
+    double v[4][2];
+    int shift, okv = 1;
+    double worst_cov = 1.0, all_rms = 0.0;
+    int all_n = 0;
+    for (k = 0; k < 4; k++) {
+        det->side_n[k] = track_side(det, roi, win, k, params, win->blur);
+        det->side_n[k] = prune_side(det->side_pts[k], det->side_n[k], det->sortbuf);
+    }
+    for (k = 0; k < 4; k++)
+        if (det->side_n[k] < 8)
+            return finish(out, RECTCAL_ERR_NOT_FOUND, "a side of the chosen quad could not be followed");
+    for (k = 0; k < 4; k++)
+        if (!refine_vertex(v[k], det, (k + 3) & 3, k, win->v[k])) {
+            okv = 0;
+            v[k][0] = win->v[k][0];
+            v[k][1] = win->v[k][1];
+        }
+    if (!okv)
+        return finish(out, RECTCAL_ERR_NOT_FOUND, "the sides' points do not meet at the corners");
+
+    /* labels: AB the longer image pair, A nearer the top-left */
+    {
+        double p0 = sqrt(sq(v[1][0] - v[0][0]) + sq(v[1][1] - v[0][1])) +
+                    sqrt(sq(v[3][0] - v[2][0]) + sq(v[3][1] - v[2][1]));
+        double p1 = sqrt(sq(v[2][0] - v[1][0]) + sq(v[2][1] - v[1][1])) +
+                    sqrt(sq(v[0][0] - v[3][0]) + sq(v[0][1] - v[3][1]));
+        int a0 = p0 >= p1 ? 0 : 1, a1 = a0 + 2;
+        double s0 = v[a0][0] + v[a0][1], s1 = v[a1][0] + v[a1][1];
+        shift = (s0 < s1 || (s0 == s1 && v[a0][1] <= v[a1][1])) ? a0 : a1;
+    }
+    for (k = 0; k < 4; k++) {
+        int src = (shift + k) & 3, n = det->side_n[src], j;
+        rectcal_detect_side_t *sd = &out->side[k];
+        poly_t qd;
+        double *tmp = det->sortbuf, chord[3], sag = 0.0, rms = 0.0, cosphi;
+        const double *pa = v[src], *pb = v[(src + 1) & 3];
+        double len = sqrt(sq(pb[0] - pa[0]) + sq(pb[1] - pa[1]));
+        double u0, v0, u1, v1;
+        side_frame_t f;
+        side_frame(&f, win, src);
+        cosphi = f.cosphi;
+        out->quad[k][0] = v[src][0] + rx;
+        out->quad[k][1] = v[src][1] + ry;
+        for (j = 0; j < n; j++) {
+            double u, w;
+            side_uv(det, src, j, &u, &w);
+            det->pts[k][2 * j] = u + rx;
+            det->pts[k][2 * j + 1] = w + ry;
+        }
+        out->view.pts[k] = det->pts[k];
+        out->view.n[k] = n;
+        sd->n = n;
+        side_uv(det, src, 0, &u0, &v0);
+        side_uv(det, src, n - 1, &u1, &v1);
+        sd->coverage = len > 0.0 ? sqrt(sq(u1 - u0) + sq(v1 - v0)) / len : 0.0;
+        if (sd->coverage > 1.0)
+            sd->coverage = 1.0;
+        worst_cov = sd->coverage < worst_cov ? sd->coverage : worst_cov;
+        if (fit_poly(&qd, det->side_pts[src], n, 2))
+            for (j = 0; j < n; j++)
+                rms += sq((det->side_pts[src][j].c - poly_eval(&qd, det->side_pts[src][j].t)) *
+                          cosphi);
+        all_rms += rms;
+        all_n += n;
+        sd->rms_px = sqrt(rms / n);
+        rectcal_geom_line_through(chord, pa[0], pa[1], pb[0], pb[1]);
+        for (j = 0; j < n; j++) {
+            double dd = fabs(rectcal_geom_line_dist(chord, det->pts[k][2 * j] - rx,
+                                                    det->pts[k][2 * j + 1] - ry));
+            sag = dd > sag ? dd : sag;
+        }
+        sd->sagitta_px = sag;
+        for (j = 0; j < n; j++)
+            tmp[j] = det->side_pts[src][j].b;
+        sd->contrast = median(tmp, n);
+        for (j = 0; j < n; j++)
+            tmp[j] = det->side_pts[src][j].sigma;
+        sd->blur_px = median(tmp, n);
+    }
+    {
+        double *tmp = det->sortbuf;
+        int m = 0, j;
+        for (k = 0; k < 4; k++)
+            for (j = 0; j < det->side_n[k]; j++)
+                tmp[m++] = det->side_pts[k][j].b;
+        out->score.contrast = median(tmp, m);
+        m = 0;
+        for (k = 0; k < 4; k++)
+            for (j = 0; j < det->side_n[k]; j++)
+                tmp[m++] = det->side_pts[k][j].sigma;
+        out->score.blur_px = median(tmp, m);
+    }
+    out->score.coverage = worst_cov;
+    out->score.straightness_px = sqrt(all_rms / (all_n > 0 ? all_n : 1));
+    {
+        double c = out->score.contrast / (4.0 * params->min_contrast);
+        double b = out->score.blur_px > 0.0 ? 1.2 / out->score.blur_px : 1.0;
+        double r = out->score.straightness_px / 0.25;
+        out->score.total = worst_cov * (c < 1.0 ? c : 1.0) * (b < 1.0 ? b : 1.0) / (1.0 + r * r);
+    }
+    for (k = 0; k < 4; k++) {
+        double u = out->quad[k][0] - rx, w = out->quad[k][1] - ry;
+        double m = params->border_margin_px;
+        if (u < m - 0.5 || w < m - 0.5 || u > rw - 0.5 - m || w > rh - 0.5 - m) {
+            for (i = 0; i < 4; i++)
+                out->view.n[i] = 0;
+            return finish(out, RECTCAL_ERR_CUT_BY_BORDER,
+                          "a vertex lies within border_margin_px of the image border");
+        }
+    }
+    if (out->score.blur_px > params->max_blur_px) {
+        for (i = 0; i < 4; i++)
+            out->view.n[i] = 0;
+        return finish(out, RECTCAL_ERR_BLURRED, "the edges are wider than max_blur_px");
+    }
+    if (worst_cov < params->min_coverage) {
+        for (i = 0; i < 4; i++)
+            out->view.n[i] = 0;
+        return finish(out, RECTCAL_ERR_NOT_FOUND,
+                      "the points cover too little of a side (occluded or ragged edge)");
+    }
+    return finish(out, RECTCAL_OK, "found");
+}
+
+
+
+/*
+ * Traces every loop of the class image once and keeps the quads among the
+ * outer ones of the minimum area (det->cand, the largest MAX_CAND) and the
+ * area of the largest region that reaches the border like part of a quad
+ * (det->cut_area).
+ */
+static void find_quads(rectcal_detector_t *det, int ww, int wh, int d, int rw, int rh,
+                       const rectcal_detect_params_t *params)
+{
+    int x, y, i;
     double min_area, area_scale;
-    cand_t *win;
-
-    if (!out)
-        return RECTCAL_ERR_ARGUMENT;
-    clear_result(out);
-    if (!det || det->magic != DETECT_MAGIC || !image || !params || !image->data ||
-        image->width < 1 || image->height < 1 || image->step < 1 ||
-        image->stride < (ptrdiff_t)(image->width - 1) * image->step + 1 || !params_ok(params))
-        return finish(out, RECTCAL_ERR_ARGUMENT, "null pointer, bad image view or parameter");
-    if (image->width > det->max_w || image->height > det->max_h)
-        return finish(out, RECTCAL_ERR_CAPACITY, "image larger than the detector was sized for");
-    rx = params->roi_x;
-    ry = params->roi_y;
-    rw = params->roi_w > 0 && params->roi_h > 0 ? params->roi_w : image->width;
-    rh = params->roi_w > 0 && params->roi_h > 0 ? params->roi_h : image->height;
-    if (params->roi_w == 0 || params->roi_h == 0)
-        rx = ry = 0;
-    if (rx < 0 || ry < 0 || rw < 1 || rh < 1 || rx > image->width - rw ||
-        ry > image->height - rh)
-        return finish(out, RECTCAL_ERR_ARGUMENT, "region of interest outside the image");
-    roi = *image;
-    roi.data = image->data + (ptrdiff_t)ry * image->stride + (ptrdiff_t)rx * image->step;
-    roi.width = rw;
-    roi.height = rh;
-
-    d = params->decimate;
-    if (d == 0) {
-        int side = rw > rh ? rw : rh;
-        d = (side + RECTCAL_DETECT_WORK_MAX_SIDE - 1) / RECTCAL_DETECT_WORK_MAX_SIDE;
-        d = d < 1 ? 1 : d;
-    }
-    ww = rw / d;
-    wh = rh / d;
-    out->decimation = d;
-    if (ww > det->cap_w || wh > det->cap_h)
-        return finish(out, RECTCAL_ERR_CAPACITY,
-                      "working image larger than the detector was sized for; decimate more");
-    if (ww < 16 || wh < 16)
-        return finish(out, RECTCAL_ERR_NOT_FOUND, "image (or ROI) too small to search");
-    if (d == 1) {
-        work = roi;
-    } else {
-        decimate(det->dec, ww, wh, &roi, d);
-        work.width = ww;
-        work.height = wh;
-        work.stride = ww;
-        work.step = 1;
-        work.data = det->dec;
-    }
-    classify(det, &work, (int)ceil(params->min_contrast));
-
-    /* every loop once; keep the quads */
     det->ncand = 0;
     det->cut_area = 0.0;
     area_scale = (double)d * d;
@@ -1561,6 +1654,124 @@ rectcal_status_t rectcal_detect(rectcal_detector_t *det, rectcal_detection_t *ou
         }
     }
 
+}
+
+/*
+ * The choice among the candidates that passed the edge check. Nesting:
+ * for each outermost candidate, the innermost candidate inside it that
+ * covers at least nest_area_ratio of it stands for it (the inner edge of a
+ * printed frame, a screen in its bezel); smaller ones inside are content.
+ * Then the largest nest wins, by its outer extent (a frame's inner edge
+ * must not lose to a smaller separate sheet because it is smaller than
+ * its frame), and *multiple says whether another nest comes within
+ * multiple_area_ratio of it. Returns the winner's index, or -1.
+ */
+static int choose(rectcal_detector_t *det, const rectcal_detect_params_t *params, int *multiple)
+{
+    int i, best = -1, second = -1, nalive = 0;
+    double area_best = 0.0, area_second = 0.0;
+    for (i = 0; i < det->ncand; i++)
+        det->cand[i].alive = 0;
+    for (i = 0; i < det->ncand; i++) {
+        const cand_t *o = &det->cand[i];
+        int j, top = 1, inner = i;
+        if (!o->valid)
+            continue;
+        for (j = 0; j < det->ncand && top; j++)
+            if (j != i && det->cand[j].valid && contains(&det->cand[j], o))
+                top = 0;
+        if (!top)
+            continue;
+        for (j = 0; j < det->ncand; j++) {
+            const cand_t *c = &det->cand[j];
+            if (j != i && c->valid && contains(o, c) &&
+                c->area >= params->nest_area_ratio * o->area && c->area < det->cand[inner].area)
+                inner = j;
+        }
+        det->cand[inner].alive = 2; /* stands for its nest */
+        det->cand[inner].nest_area = o->area;
+    }
+    for (i = 0; i < det->ncand; i++) {
+        double a = det->cand[i].nest_area;
+        if (det->cand[i].alive != 2)
+            continue;
+        nalive++;
+        if (a > area_best) {
+            second = best;
+            area_second = area_best;
+            best = i;
+            area_best = a;
+        } else if (a > area_second) {
+            second = i;
+            area_second = a;
+        }
+    }
+    *multiple = best >= 0 && nalive > 1 && second >= 0 &&
+                area_second >= params->multiple_area_ratio * area_best;
+    return best;
+}
+
+
+
+rectcal_status_t rectcal_detect(rectcal_detector_t *det, rectcal_detection_t *out,
+                                const rectcal_image_t *image,
+                                const rectcal_detect_params_t *params)
+{
+    rectcal_image_t roi, work;
+    int rx, ry, rw, rh, d, ww, wh, k, i, best, multiple = 0, nvalid = 0;
+    cand_t *win;
+
+    if (!out)
+        return RECTCAL_ERR_ARGUMENT;
+    clear_result(out);
+    if (!det || det->magic != DETECT_MAGIC || !image || !params || !image->data ||
+        image->width < 1 || image->height < 1 || image->step < 1 ||
+        image->stride < (ptrdiff_t)(image->width - 1) * image->step + 1 || !params_ok(params))
+        return finish(out, RECTCAL_ERR_ARGUMENT, "null pointer, bad image view or parameter");
+    if (image->width > det->max_w || image->height > det->max_h)
+        return finish(out, RECTCAL_ERR_CAPACITY, "image larger than the detector was sized for");
+    rx = params->roi_x;
+    ry = params->roi_y;
+    rw = params->roi_w > 0 && params->roi_h > 0 ? params->roi_w : image->width;
+    rh = params->roi_w > 0 && params->roi_h > 0 ? params->roi_h : image->height;
+    if (params->roi_w == 0 || params->roi_h == 0)
+        rx = ry = 0;
+    if (rx < 0 || ry < 0 || rw < 1 || rh < 1 || rx > image->width - rw ||
+        ry > image->height - rh)
+        return finish(out, RECTCAL_ERR_ARGUMENT, "region of interest outside the image");
+    roi = *image;
+    roi.data = image->data + (ptrdiff_t)ry * image->stride + (ptrdiff_t)rx * image->step;
+    roi.width = rw;
+    roi.height = rh;
+
+    d = params->decimate;
+    if (d == 0) {
+        int side = rw > rh ? rw : rh;
+        d = (side + RECTCAL_DETECT_WORK_MAX_SIDE - 1) / RECTCAL_DETECT_WORK_MAX_SIDE;
+        d = d < 1 ? 1 : d;
+    }
+    ww = rw / d;
+    wh = rh / d;
+    out->decimation = d;
+    if (ww > det->cap_w || wh > det->cap_h)
+        return finish(out, RECTCAL_ERR_CAPACITY,
+                      "working image larger than the detector was sized for; decimate more");
+    if (ww < 16 || wh < 16)
+        return finish(out, RECTCAL_ERR_NOT_FOUND, "image (or ROI) too small to search");
+    if (d == 1) {
+        work = roi;
+    } else {
+        decimate(det->dec, ww, wh, &roi, d);
+        work.width = ww;
+        work.height = wh;
+        work.stride = ww;
+        work.step = 1;
+        work.data = det->dec;
+    }
+    classify(det, &work, (int)ceil(params->min_contrast));
+
+    find_quads(det, ww, wh, d, rw, rh, params);
+
     /* the edge check, at full resolution */
     for (i = 0; i < det->ncand; i++) {
         cand_t *q = &det->cand[i];
@@ -1582,189 +1793,22 @@ rectcal_status_t rectcal_detect(rectcal_detector_t *det, rectcal_detection_t *ou
                                  : "no quad-shaped region of the minimum area");
     }
 
-    /* nesting: for each outermost candidate, the innermost candidate inside
-     * it that covers at least nest_area_ratio of it stands for it */
-    for (i = 0; i < det->ncand; i++)
-        det->cand[i].alive = 0;
-    for (i = 0; i < det->ncand; i++) {
-        const cand_t *o = &det->cand[i];
-        int j, top = 1, inner = i;
-        if (!o->valid)
-            continue;
-        for (j = 0; j < det->ncand && top; j++)
-            if (j != i && det->cand[j].valid && contains(&det->cand[j], o))
-                top = 0;
-        if (!top)
-            continue;
-        for (j = 0; j < det->ncand; j++) {
-            const cand_t *c = &det->cand[j];
-            if (j != i && c->valid && contains(o, c) &&
-                c->area >= params->nest_area_ratio * o->area && c->area < det->cand[inner].area)
-                inner = j;
-        }
-        det->cand[inner].alive = 2; /* stands for its nest */
+    best = choose(det, params, &multiple);
+    if (best < 0)
+        return finish(out, RECTCAL_ERR_NOT_FOUND, "no candidate survived the nesting rule");
+    win = &det->cand[best];
+    for (k = 0; k < 4; k++) {
+        out->quad[k][0] = win->v[k][0] + rx;
+        out->quad[k][1] = win->v[k][1] + ry;
     }
-    {
-        int second = -1, nalive = 0;
-        double area_best = 0.0, area_second = 0.0;
-        /* compare nests by their outer extent: a frame's inner edge must
-         * not lose to a smaller separate sheet because its own area is
-         * smaller than its frame's */
-        for (i = 0; i < det->ncand; i++) {
-            if (det->cand[i].alive != 2)
-                continue;
-            nalive++;
-            if (det->cand[i].area > area_best) {
-                second = best;
-                area_second = area_best;
-                best = i;
-                area_best = det->cand[i].area;
-            } else if (det->cand[i].area > area_second) {
-                second = i;
-                area_second = det->cand[i].area;
-            }
-        }
-        if (best < 0)
-            return finish(out, RECTCAL_ERR_NOT_FOUND, "no candidate survived the nesting rule");
-        win = &det->cand[best];
-        for (k = 0; k < 4; k++) {
-            out->quad[k][0] = win->v[k][0] + rx;
-            out->quad[k][1] = win->v[k][1] + ry;
-        }
-        out->bright_inside = win->bright_inside;
-        if (nalive > 1 && second >= 0 && area_second >= params->multiple_area_ratio * area_best)
-            return finish(out, RECTCAL_ERR_MULTIPLE,
-                          "two or more separate rectangles of similar size");
-    }
+    out->bright_inside = win->bright_inside;
+    if (multiple)
+        return finish(out, RECTCAL_ERR_MULTIPLE, "two or more separate rectangles of similar size");
     if (win->blur > params->max_blur_px) {
         out->score.blur_px = win->blur;
         out->score.contrast = win->contrast;
         return finish(out, RECTCAL_ERR_BLURRED, "the edges are wider than max_blur_px");
     }
 
-    /* track the winner's sides, then the vertices from the points */
-    {
-        double v[4][2];
-        int shift, okv = 1;
-        double worst_cov = 1.0, all_rms = 0.0;
-        int all_n = 0;
-        for (k = 0; k < 4; k++) {
-            det->side_n[k] = track_side(det, &roi, win, k, params, win->blur);
-            det->side_n[k] = prune_side(det->side_pts[k], det->side_n[k], det->sortbuf);
-        }
-        for (k = 0; k < 4; k++)
-            if (det->side_n[k] < 8)
-                return finish(out, RECTCAL_ERR_NOT_FOUND, "a side of the chosen quad could not be followed");
-        for (k = 0; k < 4; k++)
-            if (!refine_vertex(v[k], det, (k + 3) & 3, k, win->v[k])) {
-                okv = 0;
-                v[k][0] = win->v[k][0];
-                v[k][1] = win->v[k][1];
-            }
-        if (!okv)
-            return finish(out, RECTCAL_ERR_NOT_FOUND, "the sides' points do not meet at the corners");
-
-        /* labels: AB the longer image pair, A nearer the top-left */
-        {
-            double p0 = sqrt(sq(v[1][0] - v[0][0]) + sq(v[1][1] - v[0][1])) +
-                        sqrt(sq(v[3][0] - v[2][0]) + sq(v[3][1] - v[2][1]));
-            double p1 = sqrt(sq(v[2][0] - v[1][0]) + sq(v[2][1] - v[1][1])) +
-                        sqrt(sq(v[0][0] - v[3][0]) + sq(v[0][1] - v[3][1]));
-            int a0 = p0 >= p1 ? 0 : 1, a1 = a0 + 2;
-            double s0 = v[a0][0] + v[a0][1], s1 = v[a1][0] + v[a1][1];
-            shift = (s0 < s1 || (s0 == s1 && v[a0][1] <= v[a1][1])) ? a0 : a1;
-        }
-        for (k = 0; k < 4; k++) {
-            int src = (shift + k) & 3, n = det->side_n[src], j;
-            rectcal_detect_side_t *sd = &out->side[k];
-            poly_t qd;
-            double *tmp = det->sortbuf, chord[3], sag = 0.0, rms = 0.0, cosphi;
-            const double *pa = v[src], *pb = v[(src + 1) & 3];
-            double len = sqrt(sq(pb[0] - pa[0]) + sq(pb[1] - pa[1]));
-            double u0, v0, u1, v1;
-            side_frame_t f;
-            side_frame(&f, win, src);
-            cosphi = f.cosphi;
-            out->quad[k][0] = v[src][0] + rx;
-            out->quad[k][1] = v[src][1] + ry;
-            for (j = 0; j < n; j++) {
-                double u, w;
-                side_uv(det, src, j, &u, &w);
-                det->pts[k][2 * j] = u + rx;
-                det->pts[k][2 * j + 1] = w + ry;
-            }
-            out->view.pts[k] = det->pts[k];
-            out->view.n[k] = n;
-            sd->n = n;
-            side_uv(det, src, 0, &u0, &v0);
-            side_uv(det, src, n - 1, &u1, &v1);
-            sd->coverage = len > 0.0 ? sqrt(sq(u1 - u0) + sq(v1 - v0)) / len : 0.0;
-            if (sd->coverage > 1.0)
-                sd->coverage = 1.0;
-            worst_cov = sd->coverage < worst_cov ? sd->coverage : worst_cov;
-            if (fit_poly(&qd, det->side_pts[src], n, 2))
-                for (j = 0; j < n; j++)
-                    rms += sq((det->side_pts[src][j].c - poly_eval(&qd, det->side_pts[src][j].t)) *
-                              cosphi);
-            all_rms += rms;
-            all_n += n;
-            sd->rms_px = sqrt(rms / n);
-            rectcal_geom_line_through(chord, pa[0], pa[1], pb[0], pb[1]);
-            for (j = 0; j < n; j++) {
-                double dd = fabs(rectcal_geom_line_dist(chord, det->pts[k][2 * j] - rx,
-                                                        det->pts[k][2 * j + 1] - ry));
-                sag = dd > sag ? dd : sag;
-            }
-            sd->sagitta_px = sag;
-            for (j = 0; j < n; j++)
-                tmp[j] = det->side_pts[src][j].b;
-            sd->contrast = median(tmp, n);
-            for (j = 0; j < n; j++)
-                tmp[j] = det->side_pts[src][j].sigma;
-            sd->blur_px = median(tmp, n);
-        }
-        {
-            double *tmp = det->sortbuf;
-            int m = 0, j;
-            for (k = 0; k < 4; k++)
-                for (j = 0; j < det->side_n[k]; j++)
-                    tmp[m++] = det->side_pts[k][j].b;
-            out->score.contrast = median(tmp, m);
-            m = 0;
-            for (k = 0; k < 4; k++)
-                for (j = 0; j < det->side_n[k]; j++)
-                    tmp[m++] = det->side_pts[k][j].sigma;
-            out->score.blur_px = median(tmp, m);
-        }
-        out->score.coverage = worst_cov;
-        out->score.straightness_px = sqrt(all_rms / (all_n > 0 ? all_n : 1));
-        {
-            double c = out->score.contrast / (4.0 * params->min_contrast);
-            double b = out->score.blur_px > 0.0 ? 1.2 / out->score.blur_px : 1.0;
-            double r = out->score.straightness_px / 0.25;
-            out->score.total = worst_cov * (c < 1.0 ? c : 1.0) * (b < 1.0 ? b : 1.0) / (1.0 + r * r);
-        }
-        for (k = 0; k < 4; k++) {
-            double u = out->quad[k][0] - rx, w = out->quad[k][1] - ry;
-            double m = params->border_margin_px;
-            if (u < m - 0.5 || w < m - 0.5 || u > rw - 0.5 - m || w > rh - 0.5 - m) {
-                for (i = 0; i < 4; i++)
-                    out->view.n[i] = 0;
-                return finish(out, RECTCAL_ERR_CUT_BY_BORDER,
-                              "a vertex lies within border_margin_px of the image border");
-            }
-        }
-        if (out->score.blur_px > params->max_blur_px) {
-            for (i = 0; i < 4; i++)
-                out->view.n[i] = 0;
-            return finish(out, RECTCAL_ERR_BLURRED, "the edges are wider than max_blur_px");
-        }
-        if (worst_cov < params->min_coverage) {
-            for (i = 0; i < 4; i++)
-                out->view.n[i] = 0;
-            return finish(out, RECTCAL_ERR_NOT_FOUND,
-                          "the points cover too little of a side (occluded or ragged edge)");
-        }
-    }
-    return finish(out, RECTCAL_OK, "found");
+    return measure_winner(det, out, win, &roi, rx, ry, params);
 }
