@@ -1,0 +1,871 @@
+/*
+ * test_loop.c: rectcald's event loop against a fake frame source (a
+ * cap_ops_t in this file), in-process: a device that goes away is reopened
+ * with doubling waits; EAGAIN, EINTR, frames the driver flags and POLLHUP
+ * are handled; oneshot gives up at its timeout and when a recording ends,
+ * with the exit status and the log line saying why; SIGTERM stops either
+ * mode; the control socket answers while it runs; systemd hears READY,
+ * WATCHDOG and STOPPING.
+ *
+ * The fake's frames are blank (no rectangle) unless a test shows views:
+ * then it plays frames rendered from a synthetic scene (tools/common/
+ * render.h: 320x240, f = 300 px, three views tilted about different axes),
+ * each held for HOLD frames with GAP blank frames between, over and over,
+ * and the daemon calibrates and writes its files.
+ */
+#include "testutil.h"
+
+#include <errno.h>
+#include <fcntl.h>
+#include <signal.h>
+#include <string.h>
+#include <sys/socket.h>
+#include <sys/stat.h>
+#include <sys/un.h>
+#include <sys/wait.h>
+#include <time.h>
+#include <unistd.h>
+
+#include "capture.h"
+#include "config.h"
+#include "ctl.h"
+#include "dlog.h"
+#include "loop.h"
+#include "render.h"
+#include "scene.h"
+#include "tool_exit.h"
+
+#define FW 320
+#define FH 240
+#define MAX_OPENS 16
+#define N_VIEWS 3
+#define HOLD 8 /* frames a view is held */
+#define GAP 3  /* blank frames between views */
+
+/* ---- the fake source ------------------------------------------------------ */
+
+typedef struct {
+    /* script */
+    int live;            /* 1: a pollable descriptor (a camera); 0: a recording */
+    int n_frames;        /* recording: frames before -ENODATA; live: ignored */
+    int open_failures;   /* the first this many opens fail with -ENOENT */
+    int reopen_failures; /* after a first good open, this many more fail */
+    int enodev_at;       /* dequeue says -ENODEV at this frame (1-based; 0 never), once */
+    int hup_at;          /* the descriptor hangs up after this frame, once */
+    int eagain_every;    /* every Nth dequeue says -EAGAIN ... */
+    int eintr_every;     /* every Nth dequeue says -EINTR */
+    int flag_every;      /* every Nth frame is flagged damaged */
+    int sigterm_at;      /* raise SIGTERM when this frame is taken */
+    int width2, height2; /* after the first reopen: this size (0: same) */
+    int show_views;      /* 1: play the rendered views (else blank frames) */
+    int start_fails;     /* the first start fails with -EIO, "VIDIOC_STREAMON: ..." */
+    int eproto_at;       /* dequeue says -EPROTO at this frame, once */
+    int eio_every;       /* every Nth dequeue says -EIO (one bad frame, carry on) */
+    int short_at;        /* this frame's bytes are too few for its geometry */
+    int requeue_enodev_at; /* requeue of this frame says -ENODEV */
+    int tiny;            /* frames of 4x4 pixels: no session can be made for them */
+    int unpaced;         /* live: a new frame whenever one is asked for */
+    int sighup_at;       /* raise SIGHUP when this frame is taken */
+    char error[80];      /* what ops->error says */
+    int fix_dir_at;      /* at this frame create fix_dir and raise SIGHUP */
+    const char *fix_dir;
+    /* record */
+    int opens, closes, dequeues, frames, requeues, held;
+    double open_time[MAX_OPENS];
+    int hung;
+    double next_frame_at;
+    int pipe_fd[2];
+    uint8_t pixels[FW * FH * 4];
+    int width, height;
+} fake_t;
+
+static fake_t g_fake;
+static image_t g_views[N_VIEWS]; /* rendered once, in setup */
+struct cap_device {
+    int dummy;
+};
+static struct cap_device g_dev;
+
+static double now_s(void)
+{
+    struct timespec t;
+    clock_gettime(CLOCK_MONOTONIC, &t);
+    return (double)t.tv_sec + t.tv_nsec * 1e-9;
+}
+
+static int fake_open(cap_device_t **dev, cap_info_t *info, const cap_config_t *cfg)
+{
+    fake_t *f = &g_fake;
+    (void)cfg;
+    if (f->opens < MAX_OPENS)
+        f->open_time[f->opens] = now_s();
+    f->opens++;
+    memset(info, 0, sizeof(*info));
+    if (f->opens <= f->open_failures ||
+        (f->opens > 1 && f->opens <= 1 + f->reopen_failures)) {
+        snprintf(info->error, sizeof(info->error), "open /dev/fake: No such file or directory");
+        *dev = NULL;
+        return -ENOENT;
+    }
+    f->width = f->tiny ? 4 : f->opens > 1 && f->width2 ? f->width2 : FW;
+    f->height = f->tiny ? 4 : f->opens > 1 && f->height2 ? f->height2 : FH;
+    info->width = f->width;
+    info->height = f->height;
+    info->format = CAP_FMT_GREY;
+    info->bytesperline = (size_t)f->width;
+    snprintf(info->driver, sizeof(info->driver), "fake");
+    snprintf(info->card, sizeof(info->card), "Fake Camera");
+    snprintf(info->path, sizeof(info->path), "/dev/fake");
+    if (f->live) {
+        assert_int_equal(pipe(f->pipe_fd), 0);
+        assert_int_equal(write(f->pipe_fd[1], "x", 1), 1); /* always readable */
+    }
+    f->hung = 0;
+    *dev = &g_dev;
+    return 0;
+}
+
+static int fake_start(cap_device_t *dev)
+{
+    (void)dev;
+    if (g_fake.start_fails) {
+        g_fake.start_fails--;
+        snprintf(g_fake.error, sizeof(g_fake.error), "VIDIOC_STREAMON on /dev/fake: I/O error");
+        return -EIO;
+    }
+    return 0;
+}
+static int fake_stop(cap_device_t *dev) { (void)dev; return 0; }
+
+static int fake_pollfd(cap_device_t *dev)
+{
+    (void)dev;
+    return g_fake.live ? g_fake.pipe_fd[0] : -1;
+}
+
+static int fake_wait(cap_device_t *dev, int timeout_ms)
+{
+    (void)dev;
+    (void)timeout_ms;
+    return 0;
+}
+
+static int fake_dequeue(cap_device_t *dev, cap_frame_t *fr)
+{
+    fake_t *f = &g_fake;
+    (void)dev;
+    f->dequeues++;
+    if (f->hung)
+        return -EAGAIN; /* hung up: no more frames; poll says POLLHUP */
+    if (f->eintr_every && f->dequeues % f->eintr_every == 0)
+        return -EINTR;
+    if (f->eagain_every && f->dequeues % f->eagain_every == 0)
+        return -EAGAIN;
+    if (!f->live && f->frames >= f->n_frames)
+        return -ENODATA;
+    if (f->eio_every && f->dequeues % f->eio_every == 0)
+        return -EIO;
+    if (f->eproto_at && f->frames + 1 == f->eproto_at) {
+        f->eproto_at = 0;
+        snprintf(f->error, sizeof(f->error), "VIDIOC_DQBUF on /dev/fake: index 9 of 4 buffers");
+        return -EPROTO;
+    }
+    if (f->held >= 2)
+        return -EAGAIN; /* every buffer is with the caller */
+    if (f->live && !f->unpaced) { /* a 200 fps camera: a new frame every 5 ms */
+        double t = now_s();
+        if (t < f->next_frame_at)
+            return -EAGAIN;
+        f->next_frame_at = t + 0.005;
+    }
+    if (f->enodev_at && f->frames + 1 == f->enodev_at) {
+        f->enodev_at = 0;
+        return -ENODEV;
+    }
+    f->frames++;
+    if (f->hup_at && f->frames == f->hup_at) {
+        f->hup_at = 0;
+        close(f->pipe_fd[1]); /* the read end now polls POLLHUP */
+        f->pipe_fd[1] = -1;
+        f->hung = 1;
+    }
+    if (f->sigterm_at && f->frames == f->sigterm_at)
+        raise(SIGTERM);
+    if (f->sighup_at && f->frames == f->sighup_at)
+        raise(SIGHUP);
+    if (f->fix_dir_at && f->frames == f->fix_dir_at) {
+        assert_int_equal(mkdir(f->fix_dir, 0755), 0);
+        raise(SIGHUP);
+    }
+    memset(fr, 0, sizeof(*fr));
+    fr->data = f->pixels;
+    if (f->show_views) {
+        int k = (f->frames - 1) % (N_VIEWS * (HOLD + GAP));
+        if (k % (HOLD + GAP) < HOLD)
+            fr->data = g_views[k / (HOLD + GAP)].data;
+    }
+    fr->width = f->width;
+    fr->height = f->height;
+    fr->bytesperline = (size_t)f->width;
+    fr->bytes = (size_t)f->width * (size_t)f->height;
+    fr->format = CAP_FMT_GREY;
+    fr->sequence = (uint32_t)f->frames;
+    fr->error = f->flag_every && f->frames % f->flag_every == 0;
+    if (f->short_at == f->frames)
+        fr->bytes = 100;
+    f->held++;
+    return 0;
+}
+
+static int fake_requeue(cap_device_t *dev, const cap_frame_t *fr)
+{
+    (void)dev;
+    g_fake.requeues++;
+    g_fake.held--;
+    if (g_fake.requeue_enodev_at && (int)fr->sequence == g_fake.requeue_enodev_at) {
+        g_fake.requeue_enodev_at = 0;
+        return -ENODEV;
+    }
+    return 0;
+}
+
+static void fake_close(cap_device_t *dev)
+{
+    fake_t *f = &g_fake;
+    if (!dev)
+        return;
+    f->closes++;
+    if (f->live) {
+        close(f->pipe_fd[0]);
+        if (f->pipe_fd[1] >= 0)
+            close(f->pipe_fd[1]);
+    }
+    f->held = 0;
+}
+
+static const char *fake_error(const cap_device_t *dev)
+{
+    (void)dev;
+    return g_fake.error;
+}
+
+static const cap_ops_t fake_ops = {"fake",       fake_open,    fake_start, fake_pollfd,
+                                   fake_wait,    fake_dequeue, fake_requeue, fake_stop,
+                                   fake_close,   fake_error};
+
+/* ---- running the loop ---------------------------------------------------- */
+
+static char *g_log;
+static size_t g_log_len;
+
+static void reset(cfg_t *c)
+{
+    memset(&g_fake, 0, sizeof(g_fake));
+    memset(g_fake.pixels, 128, sizeof(g_fake.pixels));
+    g_fake.pipe_fd[0] = g_fake.pipe_fd[1] = -1;
+    cfg_defaults(c);
+    snprintf(c->output, sizeof(c->output), "/tmp/rectcal-loop-test-never-written");
+    c->control_socket[0] = '\0'; /* "none" */
+    c->oneshot = 1;
+    c->timeout = 1.5;
+    c->reopen_max_s = 1;
+    unsetenv("NOTIFY_SOCKET");
+    unsetenv("WATCHDOG_USEC");
+    unsetenv("WATCHDOG_PID");
+}
+
+static int run_loop(const cfg_t *c)
+{
+    FILE *log;
+    int rc;
+    free(g_log);
+    g_log = NULL;
+    log = open_memstream(&g_log, &g_log_len);
+    dlog_init(log, DLOG_INFO);
+    rc = loop_run(c, &fake_ops);
+    fclose(log);
+    dlog_init(stderr, DLOG_INFO);
+    print_message("--- log (exit %d):\n%s", rc, g_log);
+    return rc;
+}
+
+static void expect_log(const char *phrase)
+{
+    if (!strstr(g_log, phrase))
+        fail_msg("the log lacks \"%s\"", phrase);
+}
+
+/* ---- tests ------------------------------------------------------------------ */
+
+static void oneshot_gives_up_at_its_timeout_saying_why(void **state)
+{
+    cfg_t c;
+    double t0;
+    int rc;
+    (void)state;
+    reset(&c);
+    g_fake.live = 1;
+    c.timeout = 0.5;
+    t0 = now_s();
+    rc = run_loop(&c);
+    assert_int_equal(rc, EXIT_TIMEOUT);
+    assert_near(now_s() - t0, 0.5, 0.3, "seconds until the timeout");
+    expect_log("timeout after 0.5 s: 0 of 3 views accepted (last: not_found");
+    assert_true(g_fake.frames > 10);
+    assert_int_equal(g_fake.requeues, g_fake.frames); /* every buffer went back */
+}
+
+static void a_device_that_never_opens_times_out_naming_the_error(void **state)
+{
+    cfg_t c;
+    (void)state;
+    reset(&c);
+    g_fake.live = 1;
+    g_fake.open_failures = 1000;
+    c.timeout = 0.8;
+    assert_int_equal(run_loop(&c), EXIT_TIMEOUT);
+    expect_log("cannot open fake /dev/video0: open /dev/fake: No such file or directory; "
+               "retrying in 0.25 s");
+    expect_log("never opened (open /dev/fake: No such file or directory)");
+    /* 0, 0.25, 0.75 (then 1.75 is past the timeout) */
+    assert_int_equal(g_fake.opens, 3);
+}
+
+static void an_unplugged_device_is_reopened(void **state)
+{
+    cfg_t c;
+    (void)state;
+    reset(&c);
+    g_fake.live = 1;
+    g_fake.enodev_at = 20;
+    c.timeout = 1.0;
+    assert_int_equal(run_loop(&c), EXIT_TIMEOUT);
+    expect_log("fake /dev/video0 lost: the device went away; reopening in 0.25 s");
+    expect_log("fake reopened /dev/fake: 320x240 GREY (Fake Camera)");
+    assert_int_equal(g_fake.opens, 2);
+    assert_true(g_fake.open_time[1] - g_fake.open_time[0] >= 0.25);
+    assert_true(g_fake.frames > 20);
+    assert_int_equal(g_fake.closes, 2);
+}
+
+static void failed_reopens_wait_longer_each_time_up_to_the_limit(void **state)
+{
+    /* after the hang-up at frame 5: 0.25 s, fail, 0.5 s, fail, 0.6 s (the
+     * cap), back; the upper bounds allow for a loaded machine */
+    static const double waits[3] = {0.25, 0.5, 0.6};
+    cfg_t c;
+    int i;
+    (void)state;
+    reset(&c);
+    g_fake.live = 1;
+    g_fake.hup_at = 5;
+    g_fake.reopen_failures = 2;
+    c.timeout = 2.2;
+    c.reopen_max_s = 0.6;
+    assert_int_equal(run_loop(&c), EXIT_TIMEOUT);
+    expect_log("lost: poll: POLLHUP; reopening in 0.25 s");
+    expect_log("cannot open fake /dev/video0: open /dev/fake: No such file or directory; "
+               "retrying in 0.5 s");
+    expect_log("fake reopened /dev/fake");
+    assert_int_equal(g_fake.opens, 4);
+    for (i = 0; i < 3; i++) {
+        double d = g_fake.open_time[i + 1] - g_fake.open_time[i];
+        if (i > 0 && !(d >= waits[i] && d < waits[i] + 0.2))
+            fail_msg("wait before open %d: %.3f s, expected %.2f s", i + 2, d, waits[i]);
+        print_message("open %d after %.3f s\n", i + 2, d);
+    }
+}
+
+static void eagain_eintr_and_flagged_frames_keep_the_loop_going(void **state)
+{
+    cfg_t c;
+    (void)state;
+    reset(&c);
+    g_fake.live = 1;
+    g_fake.eagain_every = 3;
+    g_fake.eintr_every = 7;
+    g_fake.flag_every = 4;
+    c.timeout = 0.5;
+    assert_int_equal(run_loop(&c), EXIT_TIMEOUT);
+    assert_int_equal(g_fake.opens, 1); /* never taken for a lost device */
+    expect_log("frame 4 flagged as damaged by the driver, skipped (1 so far)");
+    expect_log("flagged as damaged by the driver, skipped (10 so far)");
+    assert_int_equal(g_fake.requeues, g_fake.frames);
+}
+
+static void a_recording_that_ends_early_fails_oneshot_with_status_7(void **state)
+{
+    cfg_t c;
+    (void)state;
+    reset(&c);
+    g_fake.live = 0;
+    g_fake.n_frames = 12;
+    c.timeout = 5;
+    assert_int_equal(run_loop(&c), EXIT_SOURCE);
+    expect_log("the recording ended after 12 frames");
+    expect_log("the recording ended with 0 of 3 views accepted");
+    assert_int_equal(g_fake.frames, 12);
+}
+
+static void sigterm_stops_oneshot_with_status_8_and_continuous_with_0(void **state)
+{
+    cfg_t c;
+    (void)state;
+    reset(&c);
+    g_fake.live = 1;
+    g_fake.sigterm_at = 30;
+    c.timeout = 5;
+    assert_int_equal(run_loop(&c), EXIT_INTERRUPTED);
+    expect_log("stopping on SIGTERM");
+    assert_int_equal(g_fake.frames, 30);
+    assert_int_equal(g_fake.closes, 1);
+
+    reset(&c);
+    g_fake.live = 1;
+    g_fake.sigterm_at = 30;
+    c.oneshot = 0;
+    assert_int_equal(run_loop(&c), EXIT_OK);
+    expect_log("stopping on SIGTERM");
+}
+
+static void a_size_change_before_any_view_starts_over(void **state)
+{
+    cfg_t c;
+    (void)state;
+    reset(&c);
+    g_fake.live = 1;
+    g_fake.enodev_at = 10;
+    g_fake.width2 = 160;
+    g_fake.height2 = 120;
+    c.timeout = 0.8;
+    assert_int_equal(run_loop(&c), EXIT_TIMEOUT);
+    expect_log("frame size changed from 320x240 to 160x120 before any view: starting over");
+}
+
+/* A service manager: a datagram socket that collects what rectcald says. */
+static void systemd_hears_ready_watchdog_and_stopping(void **state)
+{
+    struct sockaddr_un a;
+    char path[64], buf[600], all[4096] = "";
+    int fd, n_watchdog = 0;
+    ssize_t r;
+    cfg_t c;
+    (void)state;
+    reset(&c);
+    snprintf(path, sizeof(path), "/tmp/rectcal-loop-notify-%ld", (long)getpid());
+    unlink(path);
+    fd = socket(AF_UNIX, SOCK_DGRAM, 0);
+    memset(&a, 0, sizeof(a));
+    a.sun_family = AF_UNIX;
+    strcpy(a.sun_path, path);
+    assert_int_equal(bind(fd, (struct sockaddr *)&a, sizeof(a)), 0);
+    setenv("NOTIFY_SOCKET", path, 1);
+    setenv("WATCHDOG_USEC", "200000", 1); /* pings every 0.1 s */
+    g_fake.live = 1;
+    c.timeout = 0.65;
+    assert_int_equal(run_loop(&c), EXIT_TIMEOUT);
+    while ((r = recv(fd, buf, sizeof(buf) - 1, MSG_DONTWAIT)) > 0) {
+        buf[r] = '\0';
+        if (strcmp(buf, "WATCHDOG=1") == 0)
+            n_watchdog++;
+        else if (strlen(all) + (size_t)r + 2 < sizeof(all))
+            strcat(strcat(all, buf), "|");
+    }
+    print_message("notifications: %s (%d watchdog pings)\n", all, n_watchdog);
+    assert_true(strncmp(all, "READY=1\nSTATUS=", 15) == 0 || strstr(all, "READY=1\nSTATUS="));
+    assert_non_null(strstr(all, "STOPPING=1|"));
+    /* 0.65 s at one ping per 0.1 s, the first at start */
+    if (n_watchdog < 5 || n_watchdog > 8)
+        fail_msg("%d watchdog pings in 0.65 s, expected 5 to 8", n_watchdog);
+    close(fd);
+    unlink(path);
+}
+
+static void the_control_socket_answers_while_the_loop_runs(void **state)
+{
+    char sock[64], reply[CTL_REPLY_MAX];
+    int pipefd[2], status;
+    ssize_t r;
+    pid_t pid;
+    cfg_t c;
+    (void)state;
+    reset(&c);
+    snprintf(sock, sizeof(sock), "/tmp/rectcal-loop-ctl-%ld", (long)getpid());
+    snprintf(c.control_socket, sizeof(c.control_socket), "%s", sock);
+    g_fake.live = 1;
+    c.oneshot = 0;
+    assert_int_equal(pipe(pipefd), 0);
+    pid = fork();
+    if (pid == 0) {
+        char out[2 * CTL_REPLY_MAX];
+        int rc1, rc2;
+        struct timespec pause = {0, 300000000};
+        nanosleep(&pause, NULL);
+        rc1 = ctl_request(sock, "status", reply, sizeof(reply), 2000);
+        snprintf(out, sizeof(out), "%d %s\n", rc1, reply);
+        rc2 = ctl_request(sock, "recalibrate", reply, sizeof(reply), 2000);
+        snprintf(out + strlen(out), sizeof(out) - strlen(out), "%d %s\n", rc2, reply);
+        if (write(pipefd[1], out, strlen(out)) < 0)
+            _exit(2);
+        kill(getppid(), SIGTERM);
+        _exit(0);
+    }
+    close(pipefd[1]);
+    assert_int_equal(run_loop(&c), EXIT_OK);
+    assert_int_equal(waitpid(pid, &status, 0), pid);
+    r = read(pipefd[0], reply, sizeof(reply) - 1);
+    close(pipefd[0]);
+    assert_true(r > 0);
+    reply[r] = '\0';
+    print_message("client saw:\n%s", reply);
+    assert_non_null(strstr(reply, "0 ok state=collecting views=0/3"));
+    assert_non_null(strstr(reply, "source=fake size=320x240"));
+    assert_non_null(strstr(reply, "0 ok recalibrating"));
+    expect_log("control socket");
+    expect_log("recalibration requested on the control socket: collecting 3 views");
+    assert_int_equal(access(sock, F_OK), -1); /* removed at exit */
+}
+
+static void every_capture_error_path_ends_where_it_should(void **state)
+{
+    cfg_t c;
+    (void)state;
+    /* start fails: closed and reopened */
+    reset(&c);
+    g_fake.live = 1;
+    g_fake.start_fails = 1;
+    c.timeout = 0.6;
+    assert_int_equal(run_loop(&c), EXIT_TIMEOUT);
+    expect_log("cannot open fake /dev/video0: VIDIOC_STREAMON on /dev/fake: I/O error; "
+               "retrying in 0.25 s");
+    expect_log("fake opened /dev/fake");
+    assert_int_equal(g_fake.opens, 2);
+    assert_int_equal(g_fake.closes, 2);
+
+    /* a driver breaking the protocol: the device is closed and reopened */
+    reset(&c);
+    g_fake.live = 1;
+    g_fake.eproto_at = 5;
+    c.timeout = 0.6;
+    assert_int_equal(run_loop(&c), EXIT_TIMEOUT);
+    expect_log("lost: VIDIOC_DQBUF on /dev/fake: index 9 of 4 buffers; reopening in 0.25 s");
+    assert_int_equal(g_fake.opens, 2);
+
+    /* a requeue that finds the device gone */
+    reset(&c);
+    g_fake.live = 1;
+    g_fake.requeue_enodev_at = 6;
+    c.timeout = 0.6;
+    assert_int_equal(run_loop(&c), EXIT_TIMEOUT);
+    expect_log("lost: the device went away; reopening in 0.25 s");
+    assert_int_equal(g_fake.opens, 2);
+
+    /* EIO on one dequeue, a frame too short for its geometry: carry on */
+    reset(&c);
+    g_fake.live = 1;
+    g_fake.eio_every = 4;
+    g_fake.short_at = 3;
+    c.timeout = 0.5;
+    assert_int_equal(run_loop(&c), EXIT_TIMEOUT);
+    expect_log("frame 3 skipped: Invalid argument (1 so far)");
+    assert_int_equal(g_fake.opens, 1);
+}
+
+static void frames_no_session_can_take_end_the_run(void **state)
+{
+    cfg_t c;
+    (void)state;
+    reset(&c);
+    g_fake.live = 1;
+    g_fake.tiny = 1;
+    assert_int_equal(run_loop(&c), EXIT_INTERNAL);
+    expect_log("cannot set up the session for 4x4 frames: frame size 4x4 is too small");
+}
+
+static void a_malformed_notify_socket_is_an_internal_error(void **state)
+{
+    cfg_t c;
+    (void)state;
+    reset(&c);
+    setenv("NOTIFY_SOCKET", "relative/path", 1);
+    assert_int_equal(run_loop(&c), EXIT_INTERNAL);
+    expect_log("NOTIFY_SOCKET or WATCHDOG_USEC is malformed");
+    unsetenv("NOTIFY_SOCKET");
+}
+
+/* ---- with views: calibrating ------------------------------------------------ */
+
+static int render_views(void **state)
+{
+    scene_t s;
+    render_params_t rp;
+    char err[256];
+    static const double angles[N_VIEWS][3] = {{40, 0, 30}, {-50, 35, 0}, {120, -25, 25}};
+    int i;
+    (void)state;
+    memset(&s, 0, sizeof(s));
+    s.cam.fx = s.cam.fy = 300;
+    s.cam.u0 = 161;
+    s.cam.v0 = 118;
+    s.width = FW;
+    s.height = FH;
+    s.dist.n = 2;
+    s.dist.k[0] = 0.05; /* mild barrel, in the paper's correction model */
+    s.ab = 6;
+    s.bc = 8;
+    s.n_views = N_VIEWS;
+    for (i = 0; i < N_VIEWS; i++) {
+        memcpy(s.angles_deg[i], angles[i], sizeof(angles[i]));
+        s.T[i][2] = 20;
+    }
+    s.points_per_side = 50;
+    s.seed = 7;
+    s.inverse = RECTCAL_INVERSE_NEWTON;
+    render_params_default(&rp);
+    for (i = 0; i < N_VIEWS; i++)
+        if (render_view(&g_views[i], &s, i, &rp, err, sizeof(err)) != RENDER_OK) {
+            fprintf(stderr, "render view %d: %s\n", i, err);
+            return -1;
+        }
+    return 0;
+}
+
+static int free_views(void **state)
+{
+    int i;
+    (void)state;
+    for (i = 0; i < N_VIEWS; i++)
+        image_free(&g_views[i]);
+    free(g_log);
+    return 0;
+}
+
+static void temp_dir(char *buf, size_t size)
+{
+    snprintf(buf, size, "/tmp/rectcal-loop-out-XXXXXX");
+    assert_non_null(mkdtemp(buf));
+}
+
+static void remove_tree(const char *dir)
+{
+    char cmd[160];
+    snprintf(cmd, sizeof(cmd), "rm -rf '%s'", dir);
+    assert_int_equal(system(cmd), 0);
+}
+
+static void expect_calibration_files(const char *prefix)
+{
+    static const char *const ext[] = {".yaml", ".ros.yaml", ".json"};
+    char path[256], *text;
+    struct stat st;
+    FILE *f;
+    long len;
+    int i;
+    for (i = 0; i < 3; i++) {
+        snprintf(path, sizeof(path), "%s%s", prefix, ext[i]);
+        if (stat(path, &st) != 0)
+            fail_msg("%s was not written", path);
+        if ((st.st_mode & 0777) != 0644)
+            fail_msg("%s has mode %03o, expected 0644", path, (unsigned)(st.st_mode & 0777));
+    }
+    snprintf(path, sizeof(path), "%s.json", prefix);
+    f = fopen(path, "r");
+    fseek(f, 0, SEEK_END);
+    len = ftell(f);
+    rewind(f);
+    text = calloc(1, (size_t)len + 1);
+    assert_int_equal(fread(text, 1, (size_t)len, f), (size_t)len);
+    fclose(f);
+    assert_non_null(strstr(text, "\"status\": \"ok\""));
+    assert_non_null(strstr(text, "\"image\": [320, 240]") ? "" : strstr(text, "320"));
+    assert_non_null(strstr(text, "\"capture\""));
+    assert_non_null(strstr(text, "\"backend\": \"fake\""));
+    free(text);
+}
+
+static void oneshot_calibrates_writes_the_files_and_exits_0(void **state)
+{
+    char dir[64], prefix[96];
+    cfg_t c;
+    (void)state;
+    reset(&c);
+    temp_dir(dir, sizeof(dir));
+    snprintf(prefix, sizeof(prefix), "%s/camera", dir);
+    snprintf(c.output, sizeof(c.output), "%s", prefix);
+    g_fake.live = 0;
+    g_fake.n_frames = 10 * N_VIEWS * (HOLD + GAP);
+    g_fake.show_views = 1;
+    c.timeout = 20;
+    assert_int_equal(run_loop(&c), EXIT_OK);
+    expect_log("view 1 of 3 accepted: tilt");
+    expect_log("view 3 of 3 accepted: tilt");
+    expect_log("calibrated: f ");
+    expect_log("wrote ");
+    expect_calibration_files(prefix);
+    remove_tree(dir);
+}
+
+static void a_size_change_after_a_view_refuses_the_new_frames(void **state)
+{
+    cfg_t c;
+    (void)state;
+    reset(&c);
+    g_fake.live = 1;
+    g_fake.show_views = 1;
+    g_fake.enodev_at = 12; /* after view 1 (frame 3) */
+    g_fake.width2 = 160;
+    g_fake.height2 = 120;
+    c.timeout = 1.0;
+    assert_int_equal(run_loop(&c), EXIT_TIMEOUT);
+    expect_log("view 1 of 3 accepted");
+    expect_log("the source now delivers 160x120 frames, but this calibration is for 320x240: "
+               "its frames will be refused");
+    expect_log("warning: frame refused: 160x120, but this calibration is for 320x240 frames");
+}
+
+static void without_calibrate_on_start_it_waits_for_sighup(void **state)
+{
+    cfg_t c;
+    const char *hup, *view;
+    (void)state;
+    reset(&c);
+    c.oneshot = 0;
+    c.calibrate_on_start = 0;
+    g_fake.live = 1;
+    g_fake.show_views = 1;
+    g_fake.sighup_at = 40;
+    g_fake.sigterm_at = 200;
+    assert_int_equal(run_loop(&c), EXIT_OK);
+    hup = strstr(g_log, "SIGHUP: collecting 3 views");
+    view = strstr(g_log, "view 1 of 3 accepted");
+    assert_non_null(hup);
+    assert_non_null(view);
+    assert_true(view > hup); /* nothing was judged before */
+}
+
+static void continuous_mode_starts_over_after_a_failed_calibration(void **state)
+{
+    cfg_t c;
+    (void)state;
+    reset(&c);
+    c.oneshot = 0;
+    c.max_views = 3;
+    c.target_sigma_f = 1e-9;
+    g_fake.live = 1;
+    g_fake.show_views = 1;
+    g_fake.sigterm_at = 120;
+    assert_int_equal(run_loop(&c), EXIT_OK);
+    expect_log("warning: calibration failed: the views cannot pin the calibration down");
+    expect_log("; starting over");
+}
+
+static void a_fast_camera_is_drained_and_the_stats_say_so(void **state)
+{
+    cfg_t c;
+    (void)state;
+    reset(&c);
+    g_fake.live = 1;
+    g_fake.unpaced = 1;
+    c.stats = 1;
+    c.timeout = 0.4;
+    assert_int_equal(run_loop(&c), EXIT_TIMEOUT);
+    expect_log("stats: ");
+    expect_log(" judged, ");
+    expect_log("stats: per judged frame (gray view, detection, gating, solves): median ");
+    expect_log("stats: the same in CPU time: median ");
+    expect_log("stats: CPU per dequeued frame ");
+    assert_null(strstr(g_log, " 0 superseded")); /* older frames were dropped unjudged */
+    assert_int_equal(g_fake.requeues, g_fake.frames);
+}
+
+static void oneshot_exits_6_when_the_files_cannot_be_written(void **state)
+{
+    char dir[64], prefix[128];
+    cfg_t c;
+    (void)state;
+    reset(&c);
+    temp_dir(dir, sizeof(dir));
+    snprintf(prefix, sizeof(prefix), "%s/missing/camera", dir);
+    snprintf(c.output, sizeof(c.output), "%s", prefix);
+    g_fake.live = 0;
+    g_fake.n_frames = 10 * N_VIEWS * (HOLD + GAP);
+    g_fake.show_views = 1;
+    c.timeout = 20;
+    assert_int_equal(run_loop(&c), EXIT_OUTPUT);
+    expect_log("/missing/camera.yaml: create the temporary file: No such file or directory; "
+               "the previous file is kept");
+    remove_tree(dir);
+}
+
+static void oneshot_fails_with_4_when_max_views_do_not_meet_the_target(void **state)
+{
+    cfg_t c;
+    (void)state;
+    reset(&c);
+    g_fake.live = 0;
+    g_fake.n_frames = 10 * N_VIEWS * (HOLD + GAP);
+    g_fake.show_views = 1;
+    c.timeout = 20;
+    c.max_views = 3;
+    c.target_sigma_f = 1e-9; /* far below what 3 noisy views give */
+    assert_int_equal(run_loop(&c), EXIT_NO_SOLUTION);
+    expect_log("with 3 views (max_views)");
+    expect_log("calibration failed: the views cannot pin the calibration down");
+}
+
+static void continuous_mode_outlives_a_write_failure_and_recalibrates_on_sighup(void **state)
+{
+    char dir[64], fixed[96], prefix[128];
+    cfg_t c;
+    (void)state;
+    reset(&c);
+    temp_dir(dir, sizeof(dir));
+    snprintf(fixed, sizeof(fixed), "%s/later", dir);
+    snprintf(prefix, sizeof(prefix), "%s/camera", fixed);
+    snprintf(c.output, sizeof(c.output), "%s", prefix);
+    c.oneshot = 0;
+    g_fake.live = 1;
+    g_fake.show_views = 1;
+    /* the first calibration needs one pass (33 frames), its write fails;
+     * at frame 80 the directory appears and SIGHUP asks again; the second
+     * pass writes; SIGTERM at frame 400 */
+    g_fake.fix_dir_at = 80;
+    g_fake.fix_dir = fixed;
+    g_fake.sigterm_at = 400;
+    assert_int_equal(run_loop(&c), EXIT_OK);
+    expect_log("create the temporary file: No such file or directory; the previous file is "
+               "kept; still running");
+    expect_log("SIGHUP: collecting 3 views");
+    expect_log("wrote ");
+    expect_log("stopping on SIGTERM");
+    expect_calibration_files(prefix);
+    remove_tree(dir);
+}
+
+int main(void)
+{
+    const struct CMUnitTest tests[] = {
+        cmocka_unit_test(oneshot_gives_up_at_its_timeout_saying_why),
+        cmocka_unit_test(a_device_that_never_opens_times_out_naming_the_error),
+        cmocka_unit_test(an_unplugged_device_is_reopened),
+        cmocka_unit_test(failed_reopens_wait_longer_each_time_up_to_the_limit),
+        cmocka_unit_test(eagain_eintr_and_flagged_frames_keep_the_loop_going),
+        cmocka_unit_test(a_recording_that_ends_early_fails_oneshot_with_status_7),
+        cmocka_unit_test(sigterm_stops_oneshot_with_status_8_and_continuous_with_0),
+        cmocka_unit_test(a_size_change_before_any_view_starts_over),
+        cmocka_unit_test(systemd_hears_ready_watchdog_and_stopping),
+        cmocka_unit_test(the_control_socket_answers_while_the_loop_runs),
+        cmocka_unit_test(every_capture_error_path_ends_where_it_should),
+        cmocka_unit_test(frames_no_session_can_take_end_the_run),
+        cmocka_unit_test(a_malformed_notify_socket_is_an_internal_error),
+        cmocka_unit_test(oneshot_calibrates_writes_the_files_and_exits_0),
+        cmocka_unit_test(oneshot_fails_with_4_when_max_views_do_not_meet_the_target),
+        cmocka_unit_test(oneshot_exits_6_when_the_files_cannot_be_written),
+        cmocka_unit_test(a_size_change_after_a_view_refuses_the_new_frames),
+        cmocka_unit_test(without_calibrate_on_start_it_waits_for_sighup),
+        cmocka_unit_test(continuous_mode_starts_over_after_a_failed_calibration),
+        cmocka_unit_test(a_fast_camera_is_drained_and_the_stats_say_so),
+        cmocka_unit_test(continuous_mode_outlives_a_write_failure_and_recalibrates_on_sighup),
+    };
+    return cmocka_run_group_tests(tests, render_views, free_views);
+}
