@@ -7,7 +7,7 @@
 #   make demo            calibrate from a bundled recorded set, no camera needed
 #   make cross           firmware builds of lib/ under build/<target>/
 #   make cross-check     imports, size budget, stack, firmware test under qemu
-#   make install         under $(DESTDIR)$(PREFIX)
+#   make install         under $(DESTDIR)$(PREFIX) (SBINDIR, SYSTEMDDIR, SYSCONFDIR... too)
 #   make SANITIZE=1 ...  everything with ASan and UBSan, under build/san/
 #
 # Honours CC, CXX, CFLAGS, CXXFLAGS, CPPFLAGS, LDFLAGS, PREFIX, DESTDIR.
@@ -19,6 +19,8 @@ LIBDIR ?= $(PREFIX)/lib
 INCLUDEDIR ?= $(PREFIX)/include
 MANDIR ?= $(PREFIX)/share/man
 SYSTEMDDIR ?= $(PREFIX)/lib/systemd/system
+SYSUSERSDIR ?= $(PREFIX)/lib/sysusers.d
+SYSCONFDIR ?= $(PREFIX)/etc
 PKG_CONFIG ?= pkg-config
 
 VERSION := 0.1.0
@@ -142,12 +144,14 @@ $(SHARED_LIB): $(LIB_OBJ)
 	@mkdir -p $(@D)
 	$(CC) -shared -Wl,-soname,librectcal.so.$(SOMAJOR) $(SANFLAGS) $(LDFLAGS) -o $@ $^ -lm
 
+# rectcal.pc's lines; make install writes them again with its own PREFIX.
+PC_LINES = 'prefix=$(PREFIX)' 'libdir=$(LIBDIR)' 'includedir=$(INCLUDEDIR)' '' \
+  'Name: rectcal' 'Description: camera self-calibration from views of a rectangle' \
+  'Version: $(VERSION)' 'Libs: -L$${libdir} -lrectcal' 'Libs.private: -lm' \
+  'Cflags: -I$${includedir}'
 $(PC_FILE): Makefile
 	@mkdir -p $(@D)
-	printf '%s\n' 'prefix=$(PREFIX)' 'libdir=$(LIBDIR)' 'includedir=$(INCLUDEDIR)' '' \
-	  'Name: rectcal' 'Description: camera self-calibration from views of a rectangle' \
-	  'Version: $(VERSION)' 'Libs: -L$${libdir} -lrectcal' 'Libs.private: -lm' \
-	  'Cflags: -I$${includedir}' > $@
+	printf '%s\n' $(PC_LINES) > $@
 
 $(COMMON_LIB): $(COMMON_OBJ)
 	@mkdir -p $(@D)
@@ -201,7 +205,14 @@ $(CAPSTREAM): tests/fakecam/capstream.c $(DAEMON_LIB) $(COMMON_LIB) $(STATIC_LIB
 	$(CC) $(HOST_CPPFLAGS) $(CPPFLAGS) $(HOST_CFLAGS) $(CFLAGS) $(DEPFLAGS) $(LDFLAGS) \
 	  -o $@ $< $(DAEMON_LIB) $(HOST_LIBS) $(LIBCAMERA_LINK)
 
-tests: all $(TEST_BIN) $(CVTEST_BIN) $(FAKECAM_SO) $(CAPSTREAM)
+# File-system faults for the daemon's end-to-end tests (tests/fsfault):
+# fsync fails or stalls under a directory; LD_PRELOAD, so no sanitizers.
+FSFAULT_SO := $(BUILD)/fsfault.so
+$(FSFAULT_SO): tests/fsfault/fsfault.c
+	@mkdir -p $(@D)
+	$(CC) $(CPPFLAGS) $(WARN) -fPIC -shared $(CFLAGS) $(LDFLAGS) -o $@ $< -ldl
+
+tests: all $(TEST_BIN) $(CVTEST_BIN) $(FAKECAM_SO) $(CAPSTREAM) $(FSFAULT_SO)
 
 # The dependency check runs first: it installs missing Debian packages as
 # root, or names them and stops.
@@ -227,7 +238,7 @@ $(BUILD)/bench_%: tools/bench/bench_%.cpp $(COMMON_LIB) $(STATIC_LIB)
 	$(CXX) $(HOST_CPPFLAGS) $(OPENCV_CFLAGS) $(CPPFLAGS) $(CXXWARN) $(CXXFLAGS) $(DEPFLAGS) \
 	  $(LDFLAGS) -o $@ $< $(HOST_LIBS) $(OPENCV_LIBS) $(APRILTAG_LIBS)
 
-bench: all $(BENCH_BIN)
+bench: all $(BENCH_BIN) $(FAKECAM_SO)
 	@for b in $(BENCH_BIN); do echo "== $$b"; $$b || exit 1; done
 
 demo:
@@ -358,7 +369,26 @@ install: all
 	ln -sf librectcal.so.$(SOMAJOR) $(DESTDIR)$(LIBDIR)/librectcal.so
 	install -m 0644 include/rectcal.h $(DESTDIR)$(INCLUDEDIR)/rectcal.h
 	install -m 0644 include/rectcal/*.h $(DESTDIR)$(INCLUDEDIR)/rectcal/
-	install -m 0644 $(PC_FILE) $(DESTDIR)$(LIBDIR)/pkgconfig/rectcal.pc
+	printf '%s\n' $(PC_LINES) > $(DESTDIR)$(LIBDIR)/pkgconfig/rectcal.pc
+	chmod 0644 $(DESTDIR)$(LIBDIR)/pkgconfig/rectcal.pc
+	install -d $(DESTDIR)$(MANDIR)/man1 $(DESTDIR)$(MANDIR)/man8
+	install -m 0644 tools/rectcal.1 $(DESTDIR)$(MANDIR)/man1/rectcal.1
+	install -m 0644 daemon/rectcald.8 $(DESTDIR)$(MANDIR)/man8/rectcald.8
+ifneq ($(wildcard daemon/main.c),)
+	install -d $(DESTDIR)$(SBINDIR) $(DESTDIR)$(SYSTEMDDIR) $(DESTDIR)$(SYSUSERSDIR) \
+	  $(DESTDIR)$(SYSCONFDIR)
+	install -m 0755 $(DAEMON_BIN) $(DESTDIR)$(SBINDIR)/rectcald
+# the units name /usr/sbin and /etc, as a distribution installs them
+	for u in rectcald.service rectcald-oneshot.service; do \
+	  sed -e 's|/usr/sbin/rectcald|$(SBINDIR)/rectcald|' \
+	      -e 's|/etc/rectcald.conf|$(SYSCONFDIR)/rectcald.conf|' \
+	      daemon/systemd/$$u > $(DESTDIR)$(SYSTEMDDIR)/$$u && \
+	  chmod 0644 $(DESTDIR)$(SYSTEMDDIR)/$$u || exit 1; done
+	install -m 0644 daemon/systemd/rectcald.sysusers $(DESTDIR)$(SYSUSERSDIR)/rectcald.conf
+# an edited config is never overwritten
+	[ -e $(DESTDIR)$(SYSCONFDIR)/rectcald.conf ] || \
+	  install -m 0644 daemon/systemd/rectcald.conf $(DESTDIR)$(SYSCONFDIR)/rectcald.conf
+endif
 
 uninstall:
 	rm -f $(DESTDIR)$(BINDIR)/rectcal
@@ -366,6 +396,12 @@ uninstall:
 	rm -f $(DESTDIR)$(INCLUDEDIR)/rectcal.h
 	rm -rf $(DESTDIR)$(INCLUDEDIR)/rectcal
 	rm -f $(DESTDIR)$(LIBDIR)/pkgconfig/rectcal.pc
+	rm -f $(DESTDIR)$(MANDIR)/man1/rectcal.1 $(DESTDIR)$(MANDIR)/man8/rectcald.8
+	rm -f $(DESTDIR)$(SBINDIR)/rectcald $(DESTDIR)$(SYSUSERSDIR)/rectcald.conf
+	rm -f $(DESTDIR)$(SYSTEMDDIR)/rectcald.service $(DESTDIR)$(SYSTEMDDIR)/rectcald-oneshot.service
+# the config only when unedited
+	! cmp -s daemon/systemd/rectcald.conf $(DESTDIR)$(SYSCONFDIR)/rectcald.conf || \
+	  rm -f $(DESTDIR)$(SYSCONFDIR)/rectcald.conf
 
 clean:
 	rm -rf build

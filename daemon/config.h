@@ -94,7 +94,7 @@ typedef enum { CFG_SOURCE_V4L2, CFG_SOURCE_LIBCAMERA, CFG_SOURCE_REPLAY } cfg_so
       "rectangle against background: auto, bright-on-dark (paper on a desk), dark-on-bright") \
     X(min_area, DBL, NULL, 0.0001, 1, NULL, "0.02",                                           \
       "smallest rectangle area as a fraction of the frame")                                  \
-    X(points_per_side, INT, NULL, 4, RECTCAL_DETECT_MAX_POINTS_PER_SIDE, NULL, "100",          \
+    X(points_per_side, INT, NULL, 8, RECTCAL_DETECT_MAX_POINTS_PER_SIDE, NULL, "100",          \
       "edge points sampled per side of the rectangle")                                        \
     X(control_socket, STR, NULL, 0, 0, "none", "auto",                                        \
       "control socket path (mode 0600); auto: $RUNTIME_DIRECTORY/control under systemd, "     \
@@ -158,6 +158,11 @@ void cfg_print(const cfg_t *c, FILE *out);
 const char *cfg_key_name(cfg_key_t k);
 const char *cfg_key_doc(cfg_key_t k);
 const char *cfg_key_default(cfg_key_t k);
+
+/* The control socket's path into buf: control_socket itself, or for
+ * "auto" $RUNTIME_DIRECTORY/control (the first directory, when systemd set
+ * it). Returns 1 with a path, 0 when there is none. */
+int cfg_control_path(const cfg_t *c, char *buf, size_t size);
 
 /* Enumerated values by name, for the code that uses them. */
 const char *cfg_choice_name(cfg_key_t k, int value);
