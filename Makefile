@@ -259,10 +259,10 @@ CROSS_CC_M4 ?= $(CROSS_PREFIX_ARM)gcc
 CROSS_CC_RV64 ?= $(CROSS_PREFIX_RV64)gcc
 CROSS_CFLAGS ?= -O2 -g
 QEMU_ARM ?= qemu-system-arm
-# Debian's riscv64-unknown-elf-gcc ships no C library: lib/ is compiled
-# against newlib's target-neutral headers and links with -nostdlib; the
-# libm and string symbols it imports (listed by cross-check) come from the
-# integrator's C library (e.g. picolibc).
+# Debian's riscv64-unknown-elf-gcc ships no C library or libm: lib/ is
+# compiled against newlib's target-neutral headers and archived, not linked;
+# cross-check lists the libm and string symbols it imports, which the
+# integrator's C library provides (e.g. Debian's picolibc-riscv64-unknown-elf).
 RV64_SYSINC ?= /usr/include/newlib
 
 CROSS_ARCH_cortex-m7 := -mcpu=cortex-m7 -mfpu=fpv5-d16 -mfloat-abi=hard -mthumb
