@@ -283,6 +283,9 @@ static rectcal_status_t estimate_vertices(rectcal_calib_t *c, const rectcal_came
  * residual b along the line's normal n is |b| / |J^T n| in the distorted
  * image, J the Jacobian of the correction at the point (the smallest
  * distorted displacement that moves the corrected point onto the line).
+ * When a side's corrected points admit no line (they coincide: a
+ * correction that folds the image onto itself), every output is HUGE_VAL,
+ * never left as it was.
  */
 static double residuals(rectcal_calib_t *c, double *rms_px, const rectcal_camera_t *cam,
                         const rectcal_distortion_t *dist)
@@ -295,8 +298,12 @@ static double residuals(rectcal_calib_t *c, double *rms_px, const rectcal_camera
         double view_d = 0.0, count = 0.0;
         for (s = 0; s < 4; s++) {
             rectcal_line_fit_t fit;
-            if (fit_range(&fit, vw->pts[s], 0, vw->n[s], cam, dist) != RECTCAL_OK)
+            if (fit_range(&fit, vw->pts[s], 0, vw->n[s], cam, dist) != RECTCAL_OK) {
+                *rms_px = HUGE_VAL;
+                for (i = 0; i < c->n_views; i++)
+                    c->view_rms[i] = HUGE_VAL;
                 return HUGE_VAL;
+            }
             total += fit.ss_res;
             for (j = 0; j < vw->n[s]; j++) {
                 double ud = vw->pts[s][2 * j], vd = vw->pts[s][2 * j + 1], u, v, b;
@@ -919,7 +926,10 @@ rectcal_status_t rectcal_calib_solve(rectcal_calib_t *calib, rectcal_result_t *r
         if (cands[i].alive) {
             rectcal_camera_t cam = cam_of(&cands[i].sol);
             rectcal_distortion_t dist = dist_of(cands[i].k, p->n_radial);
-            residuals(calib, &cands[i].rms_px, &cam, &dist);
+            /* A k that folds a side's points onto one point is outside the
+             * model's invertible domain: no calibration. */
+            if (!isfinite(residuals(calib, &cands[i].rms_px, &cam, &dist)))
+                fail_cand(&cands[i], RECTCAL_ERR_DISTORTION_DOMAIN, -1, -1);
         }
     }
     /* One candidate per distinct calibration. */
