@@ -117,6 +117,28 @@ static int parse_bool(const char *v, int *out)
     return -1;
 }
 
+/* Why a string value could not be written to a config file and read
+ * back the same (cfg_print, then cfg_load), or NULL when it can: the file
+ * holds no line break or other control character (tab aside), trims
+ * blanks at either end of a value, and reads '#' at its start or after a
+ * blank as a comment. Values read from a file always pass; values from the
+ * command line may not. */
+static const char *unwritable_why(const char *v)
+{
+    size_t n = strlen(v), i;
+    for (i = 0; i < n; i++)
+        if (((unsigned char)v[i] < 0x20 && v[i] != '\t') || v[i] == 0x7f)
+            return "holds a line break or another control character, which a config file "
+                   "cannot hold; remove it";
+    if (v[0] == ' ' || v[0] == '\t' || v[n - 1] == ' ' || v[n - 1] == '\t')
+        return "starts or ends with a blank, which a config file trims; remove it";
+    for (i = 0; i < n; i++)
+        if (v[i] == '#' && (i == 0 || v[i - 1] == ' ' || v[i - 1] == '\t'))
+            return "has a '#' at its start or after a blank, where a config file starts a "
+                   "comment; remove the '#' or the blank before it";
+    return NULL;
+}
+
 /* Parses value into the key's field of c, or says why not. */
 static int set_value(cfg_t *c, const key_desc_t *d, const char *value, char *why, size_t why_size)
 {
@@ -140,6 +162,10 @@ static int set_value(cfg_t *c, const key_desc_t *d, const char *value, char *why
         }
         if (strlen(value) >= d->size) {
             snprintf(why, why_size, "%s is longer than %zu bytes", d->name, d->size - 1);
+            return -1;
+        }
+        if (unwritable_why(value)) {
+            snprintf(why, why_size, "%s: the value %s", d->name, unwritable_why(value));
             return -1;
         }
         memcpy(field, value, strlen(value) + 1);
