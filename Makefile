@@ -9,6 +9,11 @@
 #   make cross-check     imports, size budget, stack, firmware test under qemu
 #   make install         under $(DESTDIR)$(PREFIX)
 #   make SANITIZE=1 ...  everything with ASan and UBSan, under build/san/
+#   make check-valgrind  the unit tests under valgrind (errors and leaks fail)
+#   make fuzz            libFuzzer harnesses (clang) under build/fuzz/
+#   make fuzz-run        each harness for FUZZ_SECONDS (60) on its corpus
+#   make coverage        the suite with gcov under build/cov/, then the report
+#                        of status codes and error paths no test reaches
 #
 # Honours CC, CXX, CFLAGS, CXXFLAGS, CPPFLAGS, LDFLAGS, PREFIX, DESTDIR.
 
@@ -72,6 +77,15 @@ TEST_SRC := $(sort $(wildcard tests/unit/test_*.c))
 CVTEST_SRC := $(sort $(wildcard tests/cv/test_*.cpp))
 SLOW_SRC := $(sort $(wildcard tests/slow/slow_*.c))
 BENCH_SRC := $(sort $(wildcard tools/bench/bench_*.c))
+# Fuzz harnesses (see "fuzzing" below); the detector's once it is in lib/.
+FUZZ_DIR := build/fuzz
+FUZZ_SRC := $(sort $(wildcard tests/fuzz/fuzz_*.c))
+ifeq ($(wildcard lib/detect*.c),)
+FUZZ_SRC := $(filter-out tests/fuzz/fuzz_detect.c,$(FUZZ_SRC))
+endif
+FUZZ_NAMES := $(FUZZ_SRC:tests/fuzz/%.c=%)
+FUZZ_BIN := $(FUZZ_NAMES:%=$(FUZZ_DIR)/%)
+FUZZ_REPLAY_BIN := $(FUZZ_NAMES:%=$(BUILD)/replay/%)
 
 LIB_OBJ := $(LIB_SRC:%.c=$(BUILD)/obj/%.o)
 COMMON_OBJ := $(COMMON_SRC:%.c=$(BUILD)/obj/%.o)
@@ -105,6 +119,7 @@ ALL += $(DAEMON_BIN)
 endif
 
 .PHONY: all check check-slow bench demo cross cross-check size-budget install uninstall clean tests
+.PHONY: check-valgrind fuzz fuzz-run fuzz-merge coverage
 all: $(ALL)
 
 # ---- compile rules ---------------------------------------------------------
@@ -199,19 +214,113 @@ $(CAPSTREAM): tests/fakecam/capstream.c $(DAEMON_LIB) $(COMMON_LIB) $(STATIC_LIB
 	$(CC) $(HOST_CPPFLAGS) $(CPPFLAGS) $(HOST_CFLAGS) $(CFLAGS) $(DEPFLAGS) $(LDFLAGS) \
 	  -o $@ $< $(DAEMON_LIB) $(HOST_LIBS) $(LIBCAMERA_LINK)
 
-tests: all $(TEST_BIN) $(CVTEST_BIN) $(FAKECAM_SO) $(CAPSTREAM)
+# The fuzz harnesses without libFuzzer (tests/fuzz/replay.c), built like
+# the unit tests: tests/cli/fuzz_corpus.sh runs every committed input.
+$(BUILD)/replay/fuzz_%: tests/fuzz/fuzz_%.c tests/fuzz/replay.c tests/fuzz/fuzz.h $(DAEMON_LIB) \
+  $(COMMON_LIB) $(STATIC_LIB)
+	@mkdir -p $(@D)
+	$(CC) $(HOST_CPPFLAGS) -Itests/fuzz -Idaemon $(CPPFLAGS) $(HOST_CFLAGS) $(CFLAGS) $(DEPFLAGS) \
+	  $(LDFLAGS) -o $@ $< tests/fuzz/replay.c $(DAEMON_LIB) $(HOST_LIBS) $(LIBCAMERA_LINK)
+
+tests: all $(TEST_BIN) $(CVTEST_BIN) $(FAKECAM_SO) $(CAPSTREAM) $(FUZZ_REPLAY_BIN)
 
 # The dependency check runs first: it installs missing Debian packages as
 # root, or names them and stops.
+# With SANITIZE=1 every process of the suite, the rectcal and rectcald
+# processes the CLI scripts start included, writes its ASan/LSan/UBSan
+# report into $(BUILD)/sanitizer-logs/, and any report fails the check:
+# a script expecting "some non-zero exit" cannot mistake one for a pass.
+SAN_LOGS := $(CURDIR)/$(BUILD)/sanitizer-logs
+ifeq ($(SANITIZE),1)
+SAN_ENV := ASAN_OPTIONS="log_path=$(SAN_LOGS)/asan$${ASAN_OPTIONS:+:$$ASAN_OPTIONS}" \
+  UBSAN_OPTIONS="log_path=$(SAN_LOGS)/ubsan:print_stacktrace=1$${UBSAN_OPTIONS:+:$$UBSAN_OPTIONS}"
+endif
+
 check:
 	@sh tools/deps.sh test
 	@$(MAKE) --no-print-directory tests
-	BUILD=$(BUILD) sh tests/run.sh $(BUILD)/tests tests/cli
+	@rm -rf $(SAN_LOGS) && mkdir -p $(SAN_LOGS)
+	BUILD=$(BUILD) $(SAN_ENV) sh tests/run.sh $(BUILD)/tests tests/cli; rc=$$?; \
+	  if [ -n "$$(ls $(SAN_LOGS))" ]; then \
+	    echo "check: sanitizer reports (a process crashed, leaked or hit undefined behaviour):"; \
+	    for f in $(SAN_LOGS)/*; do echo "== $$f"; head -n 30 "$$f"; done; exit 1; fi; exit $$rc
 
 check-slow:
 	@sh tools/deps.sh test
 	@$(MAKE) --no-print-directory all $(SLOW_BIN)
 	BUILD=$(BUILD) sh tests/run.sh $(BUILD)/slow
+
+# The unit tests under valgrind (tests/valgrind.supp says what is
+# suppressed and why). Not with SANITIZE=1: the two do not mix.
+VALGRIND ?= valgrind
+VALGRIND_FLAGS := --error-exitcode=99 --leak-check=full --show-leak-kinds=definite,indirect,possible \
+  --errors-for-leak-kinds=definite,indirect,possible --suppressions=tests/valgrind.supp \
+  --gen-suppressions=all --num-callers=30
+check-valgrind:
+	@sh tools/deps.sh reliability
+	@[ "$(SANITIZE)" != 1 ] || { echo "check-valgrind: not with SANITIZE=1" >&2; exit 2; }
+	@command -v $(VALGRIND) >/dev/null || { echo "check-valgrind: no valgrind (sh tools/deps.sh all)" >&2; exit 1; }
+	@$(MAKE) --no-print-directory $(TEST_BIN) $(CVTEST_BIN)
+	BUILD=$(BUILD) RECTCAL_TEST_WRAPPER="$(VALGRIND) $(VALGRIND_FLAGS)" RECTCAL_TEST_LOGS=valgrind \
+	  sh tests/run.sh $(BUILD)/tests
+
+# ---- fuzzing ---------------------------------------------------------------
+# libFuzzer harnesses (tests/fuzz/fuzz_*.c, tests/fuzz/README.md) built with
+# clang, ASan and UBSan under build/fuzz/, from their own instrumented
+# objects of lib/, tools/common/ and the daemon's parsers. The detector's
+# harness joins once lib/detect*.c exists. make fuzz-run runs each harness
+# for FUZZ_SECONDS on its committed corpus plus build/fuzz/corpus/<name>
+# (new inputs go there, never into tests/); a crash leaves its input in
+# build/fuzz/artifacts/ and fails.
+FUZZ_CC ?= clang
+FUZZ_CFLAGS ?= -O1 -g
+FUZZ_SECONDS ?= 60
+FUZZ_SAN := -fsanitize=address,undefined -fno-sanitize-recover=undefined -fno-omit-frame-pointer
+FUZZ_OBJ := $(LIB_SRC:%.c=$(FUZZ_DIR)/obj/%.o) $(COMMON_SRC:%.c=$(FUZZ_DIR)/obj/%.o) \
+  $(patsubst %,$(FUZZ_DIR)/obj/daemon/%.o,config convert dlog)
+
+$(FUZZ_DIR)/obj/lib/%.o: lib/%.c
+	@mkdir -p $(@D)
+	$(FUZZ_CC) $(LIB_CPPFLAGS) $(WARN) -ffp-contract=off $(FUZZ_SAN) -fsanitize=fuzzer-no-link \
+	  $(FUZZ_CFLAGS) $(DEPFLAGS) -c $< -o $@
+
+$(FUZZ_DIR)/obj/%.o: %.c
+	@mkdir -p $(@D)
+	$(FUZZ_CC) $(HOST_CPPFLAGS) $(WARN) $(FUZZ_SAN) -fsanitize=fuzzer-no-link $(FUZZ_CFLAGS) \
+	  $(DEPFLAGS) -c $< -o $@
+
+$(FUZZ_DIR)/librectcal-fuzz.a: $(FUZZ_OBJ)
+	rm -f $@
+	$(AR) rcs $@ $^
+
+$(FUZZ_DIR)/fuzz_%: tests/fuzz/fuzz_%.c tests/fuzz/fuzz.h $(FUZZ_DIR)/librectcal-fuzz.a
+	$(FUZZ_CC) $(HOST_CPPFLAGS) -Itests/fuzz -Idaemon $(WARN) $(FUZZ_SAN) -fsanitize=fuzzer \
+	  $(FUZZ_CFLAGS) $(DEPFLAGS) -o $@ $< $(FUZZ_DIR)/librectcal-fuzz.a $(PNG_LIBS) $(JPEG_LIBS) -lm
+
+fuzz:
+	@sh tools/deps.sh reliability
+	@command -v $(FUZZ_CC) >/dev/null || { echo "fuzz: no $(FUZZ_CC) (sh tools/deps.sh all)" >&2; exit 1; }
+	@$(MAKE) --no-print-directory $(FUZZ_BIN)
+
+fuzz-run: fuzz
+	FUZZ_DIR=$(FUZZ_DIR) FUZZ_SECONDS=$(FUZZ_SECONDS) sh tests/fuzz/run.sh $(FUZZ_NAMES)
+
+# Folds what fuzz-run found into the committed corpora, minimised (review
+# the new files before committing them).
+fuzz-merge: fuzz
+	FUZZ_DIR=$(FUZZ_DIR) sh tests/fuzz/run.sh --merge $(FUZZ_NAMES)
+
+# ---- coverage ----------------------------------------------------------------
+# The whole suite (make check) built with gcc --coverage under build/cov/,
+# then tools/coverage.sh: line coverage per file, every status code of
+# RECTCAL_STATUS_LIST with the lines that return it and whether a test ran
+# them, and the daemon's error paths that no test reaches.
+COV_DIR := build/cov
+coverage:
+	-@rm -f $$(find $(COV_DIR) -name '*.gcda' 2>/dev/null)
+	-$(MAKE) --no-print-directory BUILD=$(COV_DIR) SANITIZE=0 CFLAGS="-O0 -g --coverage" \
+	  CXXFLAGS="-O0 -g" LDFLAGS="--coverage" check
+	sh tools/coverage.sh $(COV_DIR)
 
 # ---- benchmarks and demo ---------------------------------------------------
 $(BUILD)/bench_%: tools/bench/bench_%.c $(DAEMON_LIB) $(COMMON_LIB) $(STATIC_LIB)

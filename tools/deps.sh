@@ -1,5 +1,5 @@
 #!/bin/sh
-# deps.sh build|test|all: makes sure the Debian packages a make target needs
+# deps.sh build|test|reliability|all: makes sure the Debian packages a make target needs
 # are installed. Missing ones are installed with apt-get when running as
 # root with apt-get available (set RECTCAL_NO_INSTALL=1 to only report);
 # otherwise the exact apt-get command is printed and the script fails.
@@ -7,13 +7,17 @@
 # One list, by purpose, so .ci/run, `make demo` and `make check` agree.
 BUILD_PKGS="gcc g++ make pkg-config libpng-dev libjpeg-dev"
 TEST_PKGS="libcmocka-dev libgsl-dev libopencv-dev libyaml-dev libapriltag-dev jq"
-EXTRA_PKGS="libcamera-dev clang libclang-rt-14-dev valgrind gcc-arm-none-eabi libnewlib-arm-none-eabi libnewlib-dev qemu-system-arm gcc-riscv64-unknown-elf"
+# make fuzz (clang with libFuzzer and the sanitizer runtimes), make
+# check-valgrind; make coverage needs only gcc's gcov.
+RELIABILITY_PKGS="clang libclang-rt-14-dev valgrind"
+EXTRA_PKGS="libcamera-dev gcc-arm-none-eabi libnewlib-arm-none-eabi libnewlib-dev qemu-system-arm gcc-riscv64-unknown-elf"
 
 case "${1:-build}" in
 build) want="$BUILD_PKGS" ;;
 test) want="$BUILD_PKGS $TEST_PKGS" ;;
-all) want="$BUILD_PKGS $TEST_PKGS $EXTRA_PKGS" ;;
-*) echo "usage: $0 build|test|all" >&2; exit 2 ;;
+reliability) want="$BUILD_PKGS $TEST_PKGS $RELIABILITY_PKGS" ;;
+all) want="$BUILD_PKGS $TEST_PKGS $RELIABILITY_PKGS $EXTRA_PKGS" ;;
+*) echo "usage: $0 build|test|reliability|all" >&2; exit 2 ;;
 esac
 
 missing=""
