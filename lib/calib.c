@@ -12,16 +12,33 @@
  *   3. the linear solve (lsolve.h) from those vertices gives cam_t.
  * Round 0 is step 3 with k = 0 on the raw points.
  *
- * The straightness cost of step 1 is evaluated without touching the
- * points: with cam fixed, a corrected point is p(k) = c + s(k) delta,
- * s(k) = 1 + k1 rho + k2 rho^2, delta = p_d - c, rho = |delta|^2 in
- * normalised units; so in a frame (o, t, n) fitted at the previous k_ref,
+ * The straightness cost (our reading of METHOD.md §7, see below) measures
+ * each point's residual from its side's line in the *distorted* image:
+ * a corrected-image residual b along the line's normal n becomes b / |J^T n|,
+ * J the correction's Jacobian at the point (the smallest distorted-image
+ * displacement that puts the corrected point on the line). Summing the
+ * plain corrected-image b^2, as METHOD.md words it, lets k shrink the
+ * noise with the image: E[sum b^2] carries sum s_i(k)^2 sigma^2, so the
+ * minimum drifts with the noise power (on the paper's scene at +-3 px
+ * uniform noise k1 came out 0.116 instead of 0.25, and the errors grew
+ * with the square of the noise); in the distorted image the noise term is
+ * N sigma^2 whatever k, and the errors grow linearly (tests/slow).
+ *
+ * The cost of step 1 is evaluated without touching the points: with cam
+ * fixed, a corrected point is p(k) = c + s(k) delta, s(k) = 1 + k1 rho +
+ * k2 rho^2, delta = p_d - c, rho = |delta|^2 in normalised units; in a
+ * frame (o, t, n) fitted at the previous k_ref,
  *   a_i(k) = t . (p_i(k_ref) - o) + dk1 rho delta.t + dk2 rho^2 delta.t,
- * likewise b_i along n, with dk = k - k_ref. Every second moment of a side
- * is then a quadratic form in (1, dk1, dk2) whose 3x3 coefficients are
- * summed once per round; one cost evaluation is O(sides), not O(points).
- * Expanding about k_ref (not about k = 0) and in the side's own frame
- * keeps the sums of the small normal offsets free of cancellation.
+ * likewise b_i along n, with dk = k - k_ref: linear in kappa = (1, dk1, dk2).
+ * The weight 1 / |J^T n|^2 is taken to first order in dk,
+ *   w_i(k) = w_i0 (1 - 2 w_i0 j_0 . (dk1 j_1 + dk2 j_2)),
+ * J^T n = j_0 + dk1 j_1 + dk2 j_2 (n held at the frame's), which makes the
+ * cost's gradient exact at dk = 0: the alternation's fixed point k = k_ref
+ * is the minimum of the weighted cost itself. Every weighted moment of a
+ * side is then a cubic form in kappa whose 3x3x3 coefficients are summed
+ * once per round; one evaluation is O(sides), not O(points). Expanding
+ * about k_ref and in the side's own frame keeps the sums of the small
+ * normal offsets free of cancellation.
  */
 #include <math.h>
 #include <stdint.h>
@@ -31,6 +48,7 @@
 #include "lsolve.h"
 #include "pose.h"
 #include "rectcal/calib.h"
+#include "refine.h"
 #include "rectcal/model.h"
 
 #define CALIB_MAGIC 0x52434c42u
@@ -45,6 +63,11 @@
  * 50 points with 0.3 px noise, 300 px apart, meet ~600 diagonals out). */
 #define PARALLEL_MAX_DIAGONALS 100.0
 
+/* A refined candidate whose fit is worse than the best one's by a log
+ * likelihood ratio above this is ruled out (refine_candidates): odds of
+ * e^50 against it. */
+#define REJECT_LOG_LR 50.0
+
 /* Two candidates whose intrinsics agree this closely after the
  * alternation are one (relative to f, and in C). */
 #define SAME_CANDIDATE_TOL 1e-7
@@ -52,8 +75,12 @@
 typedef struct {
     double o[2], t[2], nrm[2]; /* frame of the side's line at k_ref */
     double n;                  /* points */
-    double sa[3], sb[3];       /* sums of a_p, b_p */
-    double saa[3][3], sab[3][3], sbb[3][3];
+    /* Sums over the side's points of the products of the coefficient
+     * vectors (over kappa = (1, dk1, dk2)) of the weight w, and of the
+     * coordinates a (along the line) and b (along its normal). */
+    double w[3];
+    double wa[3][3], wb[3][3];
+    double waa[3][3][3], wab[3][3][3], wbb[3][3][3];
 } side_exp_t;
 
 typedef struct {
@@ -77,6 +104,8 @@ struct rectcal_calib {
     size_t lwork_size;
     void *nm_scratch;
     size_t nm_size;
+    void *rwork; /* the joint refinement's (refine.h) */
+    size_t rwork_size;
 
     /* During one solve. */
     const rectcal_view_t *views;
@@ -119,6 +148,11 @@ rectcal_calib_params_t rectcal_calib_params_default(void)
     p.refine_loss_px = 0.0;
     p.max_rel_sigma_f = 0.05;
     p.force = 0;
+    p.refine_loss = RECTCAL_LOSS_HUBER;
+    p.weak_rel_sigma = 0.01;
+    p.redundant_rel = 0.03;
+    p.flat_ratio = 4.0;
+    p.flat_min_px = 0.15;
     p.on_round = NULL;
     p.on_round_ctx = NULL;
     p.pp_inside_image = 1;
@@ -140,6 +174,7 @@ size_t rectcal_calib_size(int max_views, int max_points_per_side)
     s += ALIGN_UP((size_t)max_views * sizeof(double));
     s += ALIGN_UP(rectcal_lsolve_work_size(max_views));
     s += ALIGN_UP(rectcal_nm_scratch_size(RECTCAL_MAX_RADIAL));
+    s += ALIGN_UP(rectcal_refine_work_size(max_views));
     return s;
 }
 
@@ -169,6 +204,9 @@ rectcal_calib_t *rectcal_calib_init(void *mem, size_t size, int max_views,
     p += c->lwork_size;
     c->nm_scratch = p;
     c->nm_size = ALIGN_UP(rectcal_nm_scratch_size(RECTCAL_MAX_RADIAL));
+    p += c->nm_size;
+    c->rwork = p;
+    c->rwork_size = ALIGN_UP(rectcal_refine_work_size(max_views));
     c->max_views = max_views;
     c->max_pts = max_points_per_side;
     c->magic = CALIB_MAGIC;
@@ -275,58 +313,100 @@ static rectcal_status_t estimate_vertices(rectcal_calib_t *c, const rectcal_came
     return RECTCAL_OK;
 }
 
+/* The distorted-image weight of a point: 1 / |J^T n|^2, J the correction's
+ * Jacobian at the point, n a line normal (see the file comment):
+ *   J^T n = s n + 2 s' (W delta)(delta . n),  W = diag(1/fx^2, 1/fy^2),
+ * s = 1 + k1 rho + k2 rho^2, s' = k1 + 2 k2 rho. */
+static double point_weight(const rectcal_camera_t *cam, const rectcal_distortion_t *dist,
+                           const double n[2], double ud, double vd)
+{
+    double k1 = dist->n > 0 ? dist->k[0] : 0.0, k2 = dist->n > 1 ? dist->k[1] : 0.0;
+    double du = ud - cam->u0, dv = vd - cam->v0;
+    double wu = du / (cam->fx * cam->fx), wv = dv / (cam->fy * cam->fy);
+    double rho = du * wu + dv * wv, sc = 1.0 + rho * (k1 + rho * k2), sp = k1 + 2.0 * k2 * rho;
+    double dn = du * n[0] + dv * n[1];
+    double ju = sc * n[0] + 2.0 * sp * wu * dn, jv = sc * n[1] + 2.0 * sp * wv * dn;
+    double q = ju * ju + jv * jv;
+    return q > 0.0 ? 1.0 / q : 0.0;
+}
+
 /*
- * Residuals with (cam, dist): one line per whole side in the corrected
- * image. Returns the mean squared orthogonal residual there (px^2);
- * *rms_px gets the rms over all points of the same residuals carried back
- * to the distorted image, and c->view_rms each view's: a corrected-image
- * residual b along the line's normal n is |b| / |J^T n| in the distorted
- * image, J the Jacobian of the correction at the point (the smallest
- * distorted displacement that moves the corrected point onto the line).
- * When a side's corrected points admit no line (they coincide: a
- * correction that folds the image onto itself), every output is HUGE_VAL,
- * never left as it was.
+ * One side's line in the corrected image, weighted for distorted-image
+ * residuals: the plain fit gives the normal for the weights, then the
+ * weighted total-least-squares line (weighted centroid, smallest
+ * eigenvector of the weighted scatter). Returns the weighted sum of
+ * squared residuals (px^2 in the distorted image); HUGE_VAL if degenerate.
+ */
+static double fit_side_weighted(rectcal_line_fit_t *fit, const double *pts, int n,
+                                const rectcal_camera_t *cam, const rectcal_distortion_t *dist)
+{
+    rectcal_line_fit_t plain;
+    double sw = 0.0, su = 0.0, sv = 0.0, cu, cv, suu = 0.0, suv = 0.0, svv = 0.0, ss = 0.0, u, v;
+    int j;
+    if (fit_range(&plain, pts, 0, n, cam, dist) != RECTCAL_OK)
+        return HUGE_VAL;
+    for (j = 0; j < n; j++) {
+        double w = point_weight(cam, dist, plain.line, pts[2 * j], pts[2 * j + 1]);
+        rectcal_correct(&u, &v, cam, dist, pts[2 * j], pts[2 * j + 1]);
+        sw += w;
+        su += w * u;
+        sv += w * v;
+    }
+    if (!(sw > 0.0))
+        return HUGE_VAL;
+    cu = su / sw;
+    cv = sv / sw;
+    for (j = 0; j < n; j++) {
+        double w = point_weight(cam, dist, plain.line, pts[2 * j], pts[2 * j + 1]);
+        rectcal_correct(&u, &v, cam, dist, pts[2 * j], pts[2 * j + 1]);
+        suu += w * (u - cu) * (u - cu);
+        suv += w * (u - cu) * (v - cv);
+        svv += w * (v - cv) * (v - cv);
+    }
+    if (rectcal_geom_fit_moments(fit, n, cu, cv, suu, suv, svv) != RECTCAL_OK)
+        return HUGE_VAL;
+    for (j = 0; j < n; j++) {
+        double w = point_weight(cam, dist, plain.line, pts[2 * j], pts[2 * j + 1]), b;
+        rectcal_correct(&u, &v, cam, dist, pts[2 * j], pts[2 * j + 1]);
+        b = fit->line[0] * (u - cu) + fit->line[1] * (v - cv);
+        ss += w * b * b;
+    }
+    fit->ss_res = ss;
+    return ss;
+}
+
+/*
+ * Residuals with (cam, dist), in the distorted image (see the file
+ * comment): the mean squared residual over all points (px^2, the cost
+ * Nelder-Mead minimises), with *rms_px its square root, and c->view_rms
+ * each view's rms. When a side's corrected points admit no line (they
+ * coincide: a correction that folds the image onto itself), every output
+ * is HUGE_VAL, never left as it was.
  */
 static double residuals(rectcal_calib_t *c, double *rms_px, const rectcal_camera_t *cam,
                         const rectcal_distortion_t *dist)
 {
-    double total = 0.0, total_d = 0.0;
-    double k1 = dist->n > 0 ? dist->k[0] : 0.0, k2 = dist->n > 1 ? dist->k[1] : 0.0;
-    int i, s, j;
+    double total = 0.0;
+    int i, s;
     for (i = 0; i < c->n_views; i++) {
         const rectcal_view_t *vw = &c->views[i];
-        double view_d = 0.0, count = 0.0;
+        double view = 0.0, count = 0.0;
         for (s = 0; s < 4; s++) {
             rectcal_line_fit_t fit;
-            if (fit_range(&fit, vw->pts[s], 0, vw->n[s], cam, dist) != RECTCAL_OK) {
+            double ss = fit_side_weighted(&fit, vw->pts[s], vw->n[s], cam, dist);
+            if (!isfinite(ss)) {
                 *rms_px = HUGE_VAL;
                 for (i = 0; i < c->n_views; i++)
                     c->view_rms[i] = HUGE_VAL;
                 return HUGE_VAL;
             }
-            total += fit.ss_res;
-            for (j = 0; j < vw->n[s]; j++) {
-                double ud = vw->pts[s][2 * j], vd = vw->pts[s][2 * j + 1], u, v, b;
-                double du = ud - cam->u0, dv = vd - cam->v0;
-                double wu = du / (cam->fx * cam->fx), wv = dv / (cam->fy * cam->fy);
-                double rho = du * wu + dv * wv;
-                double sc = 1.0 + rho * (k1 + rho * k2), sp = k1 + 2.0 * k2 * rho;
-                double dn = du * fit.line[0] + dv * fit.line[1], ju, jv, jn;
-                rectcal_correct(&u, &v, cam, dist, ud, vd);
-                b = rectcal_geom_line_dist(fit.line, u, v);
-                /* J^T n = s n + 2 s' (W delta)(delta . n), W = diag(1/fx^2, 1/fy^2) */
-                ju = sc * fit.line[0] + 2.0 * sp * wu * dn;
-                jv = sc * fit.line[1] + 2.0 * sp * wv * dn;
-                jn = hypot(ju, jv);
-                if (jn > 0.0)
-                    view_d += (b / jn) * (b / jn);
-                count += 1.0;
-            }
+            view += ss;
+            count += vw->n[s];
         }
-        c->view_rms[i] = sqrt(view_d / count);
-        total_d += view_d;
+        c->view_rms[i] = sqrt(view / count);
+        total += view;
     }
-    *rms_px = sqrt(total_d / c->n_points);
+    *rms_px = sqrt(total / c->n_points);
     return total / c->n_points;
 }
 
@@ -336,7 +416,8 @@ static void build_expansion(rectcal_calib_t *c, const rectcal_camera_t *cam, con
                             int nk)
 {
     rectcal_distortion_t dref = dist_of(k_ref, nk);
-    int i, s, j, p, q;
+    double k1 = nk > 0 ? k_ref[0] : 0.0, k2 = nk > 1 ? k_ref[1] : 0.0;
+    int i, s, j, p, q, r;
     c->rho_max = 0.0;
     for (i = 0; i < c->n_views; i++)
         for (s = 0; s < 4; s++) {
@@ -358,9 +439,10 @@ static void build_expansion(rectcal_calib_t *c, const rectcal_camera_t *cam, con
             e->n = vw->n[s];
             for (j = 0; j < vw->n[s]; j++) {
                 double du = vw->pts[s][2 * j] - cam->u0, dv = vw->pts[s][2 * j + 1] - cam->v0;
-                double xn = du / cam->fx, yn = dv / cam->fy, rho = xn * xn + yn * yn, u, v;
-                double a[3], b[3], dt = du * e->t[0] + dv * e->t[1],
-                                   dn = du * e->nrm[0] + dv * e->nrm[1];
+                double wu = du / (cam->fx * cam->fx), wv = dv / (cam->fy * cam->fy);
+                double rho = du * wu + dv * wv, u, v, a[3], b[3], w[3], jn[3][2], w0, q0;
+                double dt = du * e->t[0] + dv * e->t[1], dn = du * e->nrm[0] + dv * e->nrm[1];
+                double sc = 1.0 + rho * (k1 + rho * k2), sp = k1 + 2.0 * k2 * rho;
                 if (rho > c->rho_max)
                     c->rho_max = rho;
                 rectcal_correct(&u, &v, cam, &dref, vw->pts[s][2 * j], vw->pts[s][2 * j + 1]);
@@ -370,13 +452,29 @@ static void build_expansion(rectcal_calib_t *c, const rectcal_camera_t *cam, con
                 b[1] = rho * dn;
                 a[2] = rho * rho * dt;
                 b[2] = rho * rho * dn;
+                /* J^T n = j_0 + dk1 j_1 + dk2 j_2 (point_weight's formula,
+                 * linear in k), and w to first order in dk. */
+                jn[0][0] = sc * e->nrm[0] + 2.0 * sp * wu * dn;
+                jn[0][1] = sc * e->nrm[1] + 2.0 * sp * wv * dn;
+                jn[1][0] = rho * e->nrm[0] + 2.0 * wu * dn;
+                jn[1][1] = rho * e->nrm[1] + 2.0 * wv * dn;
+                jn[2][0] = rho * rho * e->nrm[0] + 4.0 * rho * wu * dn;
+                jn[2][1] = rho * rho * e->nrm[1] + 4.0 * rho * wv * dn;
+                q0 = jn[0][0] * jn[0][0] + jn[0][1] * jn[0][1];
+                w0 = q0 > 0.0 ? 1.0 / q0 : 0.0;
+                w[0] = w0;
+                w[1] = -2.0 * w0 * w0 * (jn[0][0] * jn[1][0] + jn[0][1] * jn[1][1]);
+                w[2] = -2.0 * w0 * w0 * (jn[0][0] * jn[2][0] + jn[0][1] * jn[2][1]);
                 for (p = 0; p < 3; p++) {
-                    e->sa[p] += a[p];
-                    e->sb[p] += b[p];
+                    e->w[p] += w[p];
                     for (q = 0; q < 3; q++) {
-                        e->saa[p][q] += a[p] * a[q];
-                        e->sab[p][q] += a[p] * b[q];
-                        e->sbb[p][q] += b[p] * b[q];
+                        e->wa[p][q] += w[p] * a[q];
+                        e->wb[p][q] += w[p] * b[q];
+                        for (r = 0; r < 3; r++) {
+                            e->waa[p][q][r] += w[p] * a[q] * a[r];
+                            e->wab[p][q][r] += w[p] * a[q] * b[r];
+                            e->wbb[p][q][r] += w[p] * b[q] * b[r];
+                        }
                     }
                 }
             }
@@ -411,7 +509,7 @@ static double nm_cost(const double *x, void *vctx)
     const nm_ctx_t *m = vctx;
     const rectcal_calib_t *c = m->c;
     double k[RECTCAL_MAX_RADIAL] = {0.0}, w[3], total = 0.0;
-    int i, p, q;
+    int i, p, q, r;
     for (i = 0; i < m->nk; i++)
         k[i] = m->k_fixed[i];
     for (i = 0; i < m->nfree; i++)
@@ -423,24 +521,31 @@ static double nm_cost(const double *x, void *vctx)
     w[2] = m->nk > 1 ? k[1] - m->k_ref[1] : 0.0;
     for (i = 0; i < 4 * c->n_views; i++) {
         const side_exp_t *e = &c->exp[i];
-        double Sa = 0, Sb = 0, Saa = 0, Sab = 0, Sbb = 0, suu, suv, svv, big, det;
+        double M0 = 0, Ma = 0, Mb = 0, Maa = 0, Mab = 0, Mbb = 0, suu, suv, svv, big, det;
         if (!(e->n >= 2.0))
             continue;
         for (p = 0; p < 3; p++) {
-            Sa += w[p] * e->sa[p];
-            Sb += w[p] * e->sb[p];
+            M0 += w[p] * e->w[p];
             for (q = 0; q < 3; q++) {
-                Saa += w[p] * w[q] * e->saa[p][q];
-                Sab += w[p] * w[q] * e->sab[p][q];
-                Sbb += w[p] * w[q] * e->sbb[p][q];
+                double wpq = w[p] * w[q];
+                Ma += wpq * e->wa[p][q];
+                Mb += wpq * e->wb[p][q];
+                for (r = 0; r < 3; r++) {
+                    double wpqr = wpq * w[r];
+                    Maa += wpqr * e->waa[p][q][r];
+                    Mab += wpqr * e->wab[p][q][r];
+                    Mbb += wpqr * e->wbb[p][q][r];
+                }
             }
         }
-        suu = Saa - Sa * Sa / e->n;
-        suv = Sab - Sa * Sb / e->n;
-        svv = Sbb - Sb * Sb / e->n;
-        /* Smaller eigenvalue of the side's scatter = its sum of squared
-         * orthogonal residuals; det / big as in geom.c (suv, svv are small
-         * in the side's own frame, so det does not cancel). */
+        if (!(M0 > 0.0))
+            return HUGE_VAL; /* the first-order weights broke down: too far from k_ref */
+        suu = Maa - Ma * Ma / M0;
+        suv = Mab - Ma * Mb / M0;
+        svv = Mbb - Mb * Mb / M0;
+        /* Smaller eigenvalue of the side's weighted scatter = its weighted
+         * sum of squared orthogonal residuals; det / big as in geom.c
+         * (suv, svv are small in the side's own frame: no cancellation). */
         big = 0.5 * (suu + svv) + hypot(0.5 * (suu - svv), suv);
         det = suu * svv - suv * suv;
         if (big > 0.0 && det > 0.0)
@@ -475,6 +580,12 @@ static rectcal_status_t check_params(const rectcal_calib_params_t *p)
         if ((p->fix_k & (1u << i)) && !isfinite(p->k[i]))
             return RECTCAL_ERR_NONFINITE;
     if (p->fix_k & ~(RECTCAL_FIX_K1 | RECTCAL_FIX_K2))
+        return RECTCAL_ERR_ARGUMENT;
+    if (p->method == RECTCAL_METHOD_REFINED &&
+        (p->refine_max_iterations < 1 || !(p->refine_loss_px >= 0.0) ||
+         !isfinite(p->refine_loss_px) || (unsigned)p->refine_loss >= RECTCAL_LOSS_COUNT ||
+         !(p->max_rel_sigma_f > 0.0) || !(p->weak_rel_sigma > 0.0) ||
+         !(p->redundant_rel >= 0.0) || !(p->flat_ratio > 0.0) || !(p->flat_min_px >= 0.0)))
         return RECTCAL_ERR_ARGUMENT;
     return RECTCAL_OK;
 }
@@ -852,6 +963,173 @@ static void fill_candidate(rectcal_candidate_t *out, const cand_t *cd, int n_rad
     out->relabelled = cd->sol.mask;
 }
 
+/* The result (status RECTCAL_OK) of one candidate of the paper's method. */
+static void fill_from_candidate(rectcal_calib_t *c, rectcal_result_t *result, const cand_t *cd)
+{
+    const rectcal_calib_params_t *p = c->prm;
+    memset(result, 0, sizeof(*result));
+    result->status = RECTCAL_OK;
+    result->bad_view = result->bad_side = -1;
+    result->method = RECTCAL_METHOD_PAPER; /* the refinement says REFINED once it has run */
+    result->cam = cam_of(&cd->sol);
+    result->lambda = sqrt(cd->sol.Lam);
+    result->lambda_estimated = !p->pixel_ratio_known;
+    result->dist = dist_of(cd->k, p->n_radial);
+    result->C = cd->sol.C;
+    result->aspect = aspect_of(cd->sol.C);
+    result->iterations = cd->rounds;
+    result->stop_reason = cd->stop;
+    result->refine_iterations = 0;
+    fill_views(c, result, cd);
+}
+
+/*
+ * Before the refinement: each view's labelling checked against the
+ * rectangle model. The paper's method decides a view's labelling from the
+ * sign of its C alone (METHOD.md §5), which a view that constrains C
+ * weakly can get wrong; started in the wrong labelling (the rectangle
+ * turned by one vertex: aspect 1/mu where mu was seen), the refinement
+ * would start metres from the data (tens of pixels) and could end in a
+ * false minimum. So the view's pose is fitted in both labellings with the
+ * paper's calibration held (rectcal_refine_view_pose, from the vertices
+ * c->quad that fill_views estimated with it) and the labelling that fits
+ * better is the one refined. For a square (mu = 1) both fit alike and
+ * the choice does not matter.
+ */
+static unsigned relabel_mask(const rectcal_result_t *r)
+{
+    unsigned m = 0;
+    int i;
+    for (i = 0; i < r->n_views; i++)
+        if (r->views[i].relabelled)
+            m |= 1u << i;
+    return m;
+}
+
+static void check_labels(rectcal_calib_t *c, rectcal_result_t *result)
+{
+    int i, rot, s;
+    for (i = 0; i < c->n_views; i++) {
+        rectcal_view_result_t *vr = &result->views[i], best, tv;
+        double best_cost = HUGE_VAL, cost;
+        for (rot = 0; rot < 2; rot++) {
+            rectcal_pose_t pose;
+            double q[4][2], tilt;
+            for (s = 0; s < 4; s++) {
+                q[s][0] = c->quad[i][(s + rot) & 3][0];
+                q[s][1] = c->quad[i][(s + rot) & 3][1];
+            }
+            if (rectcal_pose_from_quad(&pose, &tilt, (const double(*)[2])q, &result->cam,
+                                       result->aspect) != RECTCAL_OK ||
+                rectcal_refine_view_pose(&tv, &cost, &c->views[i], rot, &pose, result, c->prm,
+                                         c->rwork, c->rwork_size) != RECTCAL_OK)
+                continue;
+            if (cost < best_cost) {
+                best_cost = cost;
+                best = tv;
+            }
+        }
+        if (best_cost < HUGE_VAL && best.relabelled != vr->relabelled) {
+            vr->relabelled = best.relabelled;
+            vr->pose = best.pose;
+            vr->has_pose = 1;
+            vr->tilt_deg = best.tilt_deg;
+            memcpy(vr->vertices, best.vertices, sizeof(vr->vertices));
+        }
+    }
+}
+
+/*
+ * RECTCAL_METHOD_REFINED: the joint refinement of the preferred candidate
+ * into result. With several candidates (the two-view ambiguity, METHOD.md
+ * §5) each is refined first, and those the data reject are ruled out:
+ * their refined residual sum of squares exceeds the best one's by more
+ * than 2 REJECT_LOG_LR noise variances (the noise estimated from the
+ * best fit), i.e. the likelihood ratio of the two under Gaussian noise is
+ * above e^REJECT_LOG_LR, plus (1e-3 px)^2 per point so that noise-free
+ * rounding never decides. Both candidates are fitted to the same points,
+ * so their difference does not carry the noise's own chi-square spread
+ * (the straightness rule of pick_score must allow for it). The maximum-
+ * likelihood fit of every parameter tells the labellings apart where the
+ * straightness alone could only order them; so is one whose refined
+ * principal point left the image (pp_inside_image). result->rejected_candidates counts them. When
+ * one remains the result is it (RECTCAL_OK, or UNDERDETERMINED); when
+ * several do, RECTCAL_AMBIGUOUS with each refined candidate (the
+ * underdetermination test is then left to the caller's pick).
+ */
+static rectcal_status_t refine_candidates(rectcal_calib_t *c, rectcal_result_t *result,
+                                          cand_t *cands, int nsol, int width, int height)
+{
+    const rectcal_calib_params_t *p = c->prm;
+    rectcal_calib_params_t forced = *p;
+    rectcal_candidate_t ref[RECTCAL_LSOLVE_MAX_SOLS];
+    double ss[RECTCAL_LSOLVE_MAX_SOLS], best_ss = HUGE_VAL, dof = 0.0;
+    int refined[RECTCAL_LSOLVE_MAX_SOLS], i, nalive = 0, first = -1, rejected = 0;
+    rectcal_status_t st;
+
+    forced.force = 1;
+    for (i = 0; i < nsol; i++)
+        nalive += cands[i].alive;
+    if (nalive > 1) {
+        for (i = 0; i < nsol; i++) {
+            refined[i] = 0;
+            if (!cands[i].alive)
+                continue;
+            fill_from_candidate(c, result, &cands[i]);
+            check_labels(c, result);
+            st = rectcal_refine_run(result, c->views, c->n_views, width, height, &forced, c->rwork,
+                                    c->rwork_size);
+            if (st != RECTCAL_OK)
+                return st;
+            memset(&ref[i], 0, sizeof(ref[i]));
+            ref[i].cam = result->cam;
+            ref[i].dist = result->dist;
+            ref[i].lambda = result->lambda;
+            ref[i].aspect = result->aspect;
+            ref[i].rms_px = result->rms_px;
+            ref[i].relabelled = relabel_mask(result);
+            refined[i] = result->method == RECTCAL_METHOD_REFINED;
+            ss[i] = result->rms_px * result->rms_px * c->n_points;
+            if (refined[i] && ss[i] < best_ss) {
+                best_ss = ss[i];
+                dof = c->n_points - result->n_params;
+            }
+        }
+        /* As for the paper's candidates, a refined principal point outside
+         * the image rules a candidate out (pp_inside_image). */
+        for (i = 0; i < nsol; i++)
+            if (cands[i].alive && refined[i] &&
+                ((dof > 0.0 &&
+                  ss[i] - best_ss > REJECT_LOG_LR * 2.0 * best_ss / dof + 1e-6 * c->n_points) ||
+                 (p->pp_inside_image && !p->fix_principal_point &&
+                  !(ref[i].cam.u0 >= 0.0 && ref[i].cam.u0 <= width - 1 && ref[i].cam.v0 >= 0.0 &&
+                    ref[i].cam.v0 <= height - 1)))) {
+                cands[i].alive = 0;
+                rejected++;
+                nalive--;
+            }
+    }
+    for (i = 0; i < nsol && first < 0; i++)
+        if (cands[i].alive)
+            first = i;
+    if (first < 0)
+        return RECTCAL_ERR_NO_ROOT; /* every refined principal point left the image */
+    fill_from_candidate(c, result, &cands[first]);
+    check_labels(c, result);
+    st = rectcal_refine_run(result, c->views, c->n_views, width, height,
+                            nalive > 1 ? &forced : p, c->rwork, c->rwork_size);
+    if (st != RECTCAL_OK)
+        return st;
+    result->rejected_candidates = rejected;
+    if (nalive > 1) {
+        result->status = RECTCAL_AMBIGUOUS;
+        for (i = 0; i < nsol; i++)
+            if (cands[i].alive)
+                result->candidates[result->n_candidates++] = ref[i];
+    }
+    return result->status;
+}
+
 rectcal_status_t rectcal_calib_solve(rectcal_calib_t *calib, rectcal_result_t *result,
                                      const rectcal_view_t *views, int n_views, int width,
                                      int height, const rectcal_calib_params_t *params)
@@ -975,30 +1253,81 @@ rectcal_status_t rectcal_calib_solve(rectcal_calib_t *calib, rectcal_result_t *r
         return cands[0].status;
     }
 
-    memset(result, 0, sizeof(*result));
-    result->status = nalive > 1 ? RECTCAL_AMBIGUOUS : RECTCAL_OK;
-    result->bad_view = result->bad_side = -1;
-    /* RECTCAL_METHOD_REFINED runs the paper's method only until the joint
-     * refinement (issue 4) exists; the result says what was run. */
-    result->method = RECTCAL_METHOD_PAPER;
-    result->cam = cam_of(&cands[best].sol);
-    result->lambda = sqrt(cands[best].sol.Lam);
-    result->lambda_estimated = !p->pixel_ratio_known;
-    result->dist = dist_of(cands[best].k, p->n_radial);
-    result->C = cands[best].sol.C;
-    result->aspect = aspect_of(cands[best].sol.C);
-    result->iterations = cands[best].rounds;
-    result->stop_reason = cands[best].stop;
-    result->refine_iterations = 0;
-    fill_views(calib, result, &cands[best]);
-    if (nalive > 1)
-        for (i = 0; i < nsol; i++) /* every candidate, the preferred one first */
-            if (cands[i].alive)
-                fill_candidate(&result->candidates[result->n_candidates++], &cands[i],
-                               p->n_radial);
+    if (p->method == RECTCAL_METHOD_REFINED) {
+        /* The joint refinement (refine.h) from the paper's result. */
+        st = refine_candidates(calib, result, cands, nsol, width, height);
+        if (st != RECTCAL_OK && st != RECTCAL_AMBIGUOUS) {
+            if (st != RECTCAL_ERR_UNDERDETERMINED)
+                fail_result(result, st, -1, -1);
+            return st;
+        }
+    } else {
+        fill_from_candidate(calib, result, &cands[best]);
+        result->status = nalive > 1 ? RECTCAL_AMBIGUOUS : RECTCAL_OK;
+        if (nalive > 1)
+            for (i = 0; i < nsol; i++) /* every candidate, the preferred one first */
+                if (cands[i].alive)
+                    fill_candidate(&result->candidates[result->n_candidates++], &cands[i],
+                                   p->n_radial);
+    }
     if (!all_finite(result)) {
         fail_result(result, RECTCAL_ERR_NOT_CONVERGED, -1, -1);
         return RECTCAL_ERR_NOT_CONVERGED;
     }
     return result->status;
+}
+
+rectcal_status_t rectcal_calib_check_view(rectcal_calib_t *calib, rectcal_view_result_t *out,
+                                          const rectcal_view_t *view,
+                                          const rectcal_result_t *calibration, int width,
+                                          int height, const rectcal_calib_params_t *params)
+{
+    rectcal_calib_params_t defaults = rectcal_calib_params_default();
+    const rectcal_calib_params_t *p = params ? params : &defaults;
+    const rectcal_result_t *cal = calibration;
+    rectcal_view_result_t best, vr;
+    double best_cost = HUGE_VAL, cost;
+    int bv = -1, bs = -1, rot, s;
+    rectcal_status_t st;
+
+    if (!calib || calib->magic != CALIB_MAGIC || !out || !view || !cal || width <= 0 ||
+        height <= 0 || cal->status != RECTCAL_OK || !(cal->cam.fx > 0.0) ||
+        !(cal->cam.fy > 0.0) || !(cal->aspect > 0.0))
+        return RECTCAL_ERR_ARGUMENT;
+    st = check_params(p);
+    if (st == RECTCAL_OK)
+        st = check_points(calib, view, 1, &bv, &bs);
+    if (st == RECTCAL_OK)
+        st = check_views(view, 1, width, height, &bv, &bs);
+    if (st != RECTCAL_OK)
+        return st;
+    calib->views = view;
+    calib->n_views = 1;
+    calib->prm = p;
+    st = estimate_vertices(calib, &cal->cam, &cal->dist, &bv, &bs);
+    if (st != RECTCAL_OK)
+        return st;
+    /* Both labellings (a shift by one vertex is another rectangle unless
+     * the aspect is 1); the better fit is the view's. */
+    for (rot = 0; rot < 2; rot++) {
+        rectcal_pose_t pose;
+        double q[4][2], tilt;
+        for (s = 0; s < 4; s++) {
+            q[s][0] = calib->quad[0][(s + rot) & 3][0];
+            q[s][1] = calib->quad[0][(s + rot) & 3][1];
+        }
+        if (rectcal_pose_from_quad(&pose, &tilt, (const double(*)[2])q, &cal->cam,
+                                   cal->aspect) != RECTCAL_OK)
+            continue;
+        if (rectcal_refine_view_pose(&vr, &cost, view, rot, &pose, cal, p, calib->rwork,
+                                     calib->rwork_size) == RECTCAL_OK &&
+            cost < best_cost) {
+            best_cost = cost;
+            best = vr;
+        }
+    }
+    if (best_cost == HUGE_VAL)
+        return RECTCAL_ERR_DEGENERATE_QUAD;
+    *out = best;
+    return RECTCAL_OK;
 }

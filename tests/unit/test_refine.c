@@ -1,0 +1,620 @@
+/*
+ * test_refine.c: the joint refinement (lib/refine.c) on synthetic scenes:
+ * its analytic Jacobian against central differences, the paper's scene
+ * §5.1.1 to 1e-6 px in a few steps, any number of views up to 20, the
+ * robust loss against gross outliers, and a held-out view.
+ */
+#include "testutil.h"
+
+#include "refine_scenes.h"
+
+#include "../../lib/refine.h"
+
+/* ---- the Jacobian ------------------------------------------------------------ */
+
+/*
+ * Every analytic derivative of one point's residual against a central
+ * difference, at random globals (fx != fy, both k non-zero), random poses
+ * and points up to 3 px off the sides (so the r dg_n/dq term of dr/dq
+ * counts).
+ * Step: 1e-5 relative (1e-5 absolute for k, rotations and T). The central
+ * difference's truncation error (step^2 r''') is near 1e-10 of the
+ * derivative; its rounding error is that of r itself (about 1e-13 px: r
+ * is a difference of terms of the size of |m| before the division by the
+ * gradient) over the step, near 1e-8. Tolerance 1e-6 of the derivative's
+ * scale plus 1e-7 absolute; a wrong term (a factor 2, a sign, a missing
+ * chain factor) misses by orders of magnitude more (derivatives are
+ * 1e-2 to 1e3 px per unit).
+ */
+static void analytic_derivatives_match_central_differences(void **state)
+{
+    scene_rng_t rng;
+    int trial, checked = 0;
+    (void)state;
+    scene_rng_seed(&rng, 2024);
+    for (trial = 0; trial < 200; trial++) {
+        double g[RECTCAL_REFINE_NG], R[9], T[3], w[3], I[9] = {1, 0, 0, 0, 1, 0, 0, 0, 1};
+        double ud, vd, r, dg[RECTCAL_REFINE_NG], dp[RECTCAL_REFINE_NP];
+        int side = (int)(scene_rng_uniform(&rng) * 4) & 3, q;
+        g[0] = cs_uniform(&rng, 400, 1500);
+        g[1] = g[0] * cs_uniform(&rng, 0.8, 1.25);
+        g[2] = cs_uniform(&rng, 300, 400);
+        g[3] = cs_uniform(&rng, 200, 300);
+        g[4] = cs_uniform(&rng, -0.3, 0.3);
+        g[5] = cs_uniform(&rng, -0.1, 0.1);
+        g[6] = cs_uniform(&rng, 0.4, 2.5);
+        w[0] = cs_uniform(&rng, -0.6, 0.6);
+        w[1] = cs_uniform(&rng, -0.6, 0.6);
+        w[2] = cs_uniform(&rng, -3, 3);
+        rectcal_refine_rotate(R, w, I);
+        T[0] = cs_uniform(&rng, -0.5, 0.5);
+        T[1] = cs_uniform(&rng, -0.5, 0.5);
+        T[2] = cs_uniform(&rng, 2, 5);
+        {
+            /* A point of the side, distorted, then moved up to 3 px off it. */
+            static const double vx[4] = {0, 1, 1, 0}, vy[4] = {0, 0, 1, 1};
+            double t = cs_uniform(&rng, 0, 1), X[3], Y[3];
+            rectcal_camera_t cam = {g[0], g[1], g[2], g[3]};
+            rectcal_distortion_t d = {2, {g[4], g[5]}};
+            int i;
+            X[0] = vx[side] + t * (vx[(side + 1) & 3] - vx[side]);
+            X[1] = g[6] * (vy[side] + t * (vy[(side + 1) & 3] - vy[side]));
+            X[2] = 0.0;
+            for (i = 0; i < 3; i++)
+                Y[i] = R[3 * i] * X[0] + R[3 * i + 1] * X[1] + R[3 * i + 2] * X[2] + T[i];
+            if (!(Y[2] > 0.0) ||
+                rectcal_distort(&ud, &vd, &cam, &d, g[0] * Y[0] / Y[2] + g[2],
+                                g[1] * Y[1] / Y[2] + g[3], RECTCAL_INVERSE_NEWTON) != RECTCAL_OK)
+                continue;
+            ud += cs_uniform(&rng, -3, 3);
+            vd += cs_uniform(&rng, -3, 3);
+        }
+        if (rectcal_refine_point(&r, dg, dp, g, R, T, side, ud, vd) != 0)
+            continue;
+        for (q = 0; q < RECTCAL_REFINE_NG + RECTCAL_REFINE_NP; q++) {
+            double rp, rm, jd, jn, scale, tol;
+            double gp[RECTCAL_REFINE_NG], gm[RECTCAL_REFINE_NG], Rp[9], Rm[9], Tp[3], Tm[3];
+            double step, dd1[RECTCAL_REFINE_NG], dd2[RECTCAL_REFINE_NP];
+            memcpy(gp, g, sizeof(g));
+            memcpy(gm, g, sizeof(g));
+            memcpy(Rp, R, sizeof(R));
+            memcpy(Rm, R, sizeof(R));
+            memcpy(Tp, T, sizeof(T));
+            memcpy(Tm, T, sizeof(T));
+            if (q < RECTCAL_REFINE_NG) {
+                step = (q == 4 || q == 5) ? 1e-5 : 1e-5 * fabs(g[q]);
+                gp[q] += step;
+                gm[q] -= step;
+                jd = dg[q];
+            } else if (q < RECTCAL_REFINE_NG + 3) {
+                double om[3] = {0, 0, 0};
+                step = 1e-5;
+                om[q - RECTCAL_REFINE_NG] = step;
+                rectcal_refine_rotate(Rp, om, R);
+                om[q - RECTCAL_REFINE_NG] = -step;
+                rectcal_refine_rotate(Rm, om, R);
+                jd = dp[q - RECTCAL_REFINE_NG];
+            } else {
+                step = 1e-5;
+                Tp[q - RECTCAL_REFINE_NG - 3] += step;
+                Tm[q - RECTCAL_REFINE_NG - 3] -= step;
+                jd = dp[q - RECTCAL_REFINE_NG];
+            }
+            assert_int_equal(rectcal_refine_point(&rp, dd1, dd2, gp, Rp, Tp, side, ud, vd), 0);
+            assert_int_equal(rectcal_refine_point(&rm, dd1, dd2, gm, Rm, Tm, side, ud, vd), 0);
+            jn = (rp - rm) / (2.0 * step);
+            scale = fabs(jn) + fabs(jd);
+            tol = 1e-6 * scale + 1e-7;
+            if (!(fabs(jd - jn) <= tol))
+                fail_msg("trial %d side %d parameter %d: analytic %.12g, central difference "
+                         "%.12g (r = %.6g px)",
+                         trial, side, q, jd, jn, r);
+            checked++;
+        }
+    }
+    printf("%d derivatives checked\n", checked);
+    assert_true(checked > 2000);
+}
+
+/* ---- the paper's scene ------------------------------------------------------------ */
+
+static rectcal_status_t solve_scene(rectcal_result_t *r, const scene_t *s, uint64_t seed,
+                                    const rectcal_calib_params_t *p)
+{
+    cs_obs_t o;
+    cs_engine_t e;
+    rectcal_status_t st;
+    assert_int_equal(cs_sample(&o, s, seed), 0);
+    assert_non_null(cs_engine(&e, s->n_views, s->points_per_side));
+    st = rectcal_calib_solve(e.calib, r, o.views, s->n_views, s->width, s->height, p);
+    cs_engine_free(&e);
+    cs_free(&o);
+    return st;
+}
+
+/*
+ * METHOD.md §9, the paper's two views, its aspect unknown. The paper's
+ * alternation (its stop rule) stops 0.1-0.2 px off; the refinement, from
+ * there, must land within 1e-6 px of u0, v0, f and 1e-8 of k1, k2 in at
+ * most 10 steps (the brief; Gauss-Newton converges quadratically on
+ * noise-free data, so it takes 3-4). Two views without the aspect leave
+ * the paper's method two candidates (its second labelling cannot
+ * straighten the sides); the refined fit rules it out and the answer is
+ * unique.
+ */
+static void paper_scene_refined_to_1e6_px_in_10_steps(void **state)
+{
+    rectcal_result_t r, pr;
+    rectcal_calib_params_t p = rectcal_calib_params_default();
+    scene_t s;
+    (void)state;
+    scene_paper(&s);
+    p.method = RECTCAL_METHOD_PAPER;
+    assert_status(solve_scene(&pr, &s, 1, &p), RECTCAL_AMBIGUOUS);
+    p.method = RECTCAL_METHOD_REFINED;
+    assert_status(solve_scene(&r, &s, 1, &p), RECTCAL_OK);
+    printf("paper (stop rule, %d rounds): u0 %.6f v0 %.6f f %.6f k1 %.9f k2 %.9f\n",
+           pr.iterations, pr.cam.u0, pr.cam.v0, pr.cam.fx, pr.dist.k[0], pr.dist.k[1]);
+    printf("refined (%d steps, %s): u0 %.9f v0 %.9f f %.9f k1 %.12f k2 %.12f mu %.12f\n",
+           r.refine_iterations, rectcal_refine_stop_name(r.refine_stop), r.cam.u0, r.cam.v0,
+           r.cam.fx, r.dist.k[0], r.dist.k[1], r.aspect);
+    assert_int_equal(r.method, RECTCAL_METHOD_REFINED);
+    assert_int_equal(r.refine_stop, RECTCAL_REFINE_STOP_CONVERGED);
+    assert_true(r.refine_iterations <= 10);
+    assert_int_equal(r.rejected_candidates, 1);
+    assert_near(r.cam.u0, 450.0, 1e-6, "u0");
+    assert_near(r.cam.v0, 320.0, 1e-6, "v0");
+    assert_near(r.cam.fx, 600.0, 1e-6, "f");
+    assert_near(r.cam.fy, 600.0, 1e-6, "fy");
+    assert_near(r.dist.k[0], 0.25, 1e-8, "k1");
+    assert_near(r.dist.k[1], 0.04, 1e-8, "k2");
+    assert_near(r.aspect, 0.75, 1e-9, "aspect");
+    assert_true(r.rms_px < 1e-9);
+    /* The paper's own answer was well off: the refinement did the work. */
+    assert_true(fabs(pr.cam.fx - 600.0) > 1e-3);
+}
+
+/* The same with the aspect given (6:8): no candidate to rule out. */
+static void paper_scene_with_known_aspect_refines_alike(void **state)
+{
+    rectcal_result_t r;
+    rectcal_calib_params_t p = rectcal_calib_params_default();
+    scene_t s;
+    (void)state;
+    scene_paper(&s);
+    p.aspect = 0.75;
+    assert_status(solve_scene(&r, &s, 1, &p), RECTCAL_OK);
+    printf("refined (%d steps): u0 %.9f v0 %.9f f %.9f k1 %.12f k2 %.12f\n", r.refine_iterations,
+           r.cam.u0, r.cam.v0, r.cam.fx, r.dist.k[0], r.dist.k[1]);
+    assert_true(r.refine_iterations <= 10);
+    assert_near(r.cam.u0, 450.0, 1e-6, "u0");
+    assert_near(r.cam.v0, 320.0, 1e-6, "v0");
+    assert_near(r.cam.fx, 600.0, 1e-6, "f");
+    assert_near(r.dist.k[0], 0.25, 1e-8, "k1");
+    assert_near(r.dist.k[1], 0.04, 1e-8, "k2");
+    assert_near(r.aspect, 0.75, 0.0, "aspect (given)");
+    assert_near(r.sigma.aspect, 0.0, 0.0, "sigma of a given aspect");
+}
+
+static void print_result(const char *what, const rectcal_result_t *r)
+{
+    printf("%-28s %s: f %.3f (sigma %.3f) u0 %.3f (%.3f) v0 %.3f (%.3f) k %.4f %.4f noise %.3f "
+           "px, %d steps %s\n",
+           what, rectcal_status_name(r->status), r->cam.fx, r->sigma.fx, r->cam.u0, r->sigma.u0,
+           r->cam.v0, r->sigma.v0, r->dist.k[0], r->dist.k[1], r->noise_px, r->refine_iterations,
+           rectcal_refine_stop_name(r->refine_stop));
+}
+
+/* |estimate - truth| within n sigma for f, u0, v0, k1. */
+static void check_within_sigmas(const rectcal_result_t *r, const scene_t *s, double n)
+{
+    assert_true(r->has_sigma);
+    assert_near(r->cam.fx, s->cam.fx, n * r->sigma.fx, "f within n sigma");
+    assert_near(r->cam.u0, s->cam.u0, n * r->sigma.u0, "u0 within n sigma");
+    assert_near(r->cam.v0, s->cam.v0, n * r->sigma.v0, "v0 within n sigma");
+    assert_near(r->dist.k[0], s->dist.k[0], n * r->sigma.k[0], "k1 within n sigma");
+}
+
+/* ---- any number of views ---------------------------------------------------------------- */
+
+/*
+ * From the fewest views up to 20 (of RECTCAL_MAX_VIEWS = 32): random views
+ * tilted 20-50 degrees, 0.2 px noise, the aspect unknown (known for two
+ * views, which are otherwise a two-labelling problem). Every run converges,
+ * lands within 4 of its own sigmas of the truth (a 4-sigma miss has odds
+ * of 6e-5 per parameter), and the sigma of f shrinks with the views
+ * (20 views at least 1.5 times tighter than 3; about sqrt(20/3) = 2.6 is
+ * expected).
+ */
+static void any_number_of_views_up_to_20(void **state)
+{
+    static const int counts[] = {2, 3, 5, 10, 20};
+    double sigma3 = 0.0, sigma20 = 0.0;
+    size_t c;
+    (void)state;
+    for (c = 0; c < sizeof(counts) / sizeof(counts[0]); c++) {
+        rectcal_calib_params_t p = rectcal_calib_params_default();
+        rectcal_result_t r;
+        scene_rng_t rng;
+        scene_t s;
+        char what[32];
+        int v, n = counts[c];
+        scene_base(&s, n, 0.2, 60);
+        scene_rng_seed(&rng, 700 + (uint64_t)n);
+        for (v = 0; v < n; v++)
+            cs_random_view(&s, v, &rng, 20.0, 50.0);
+        if (n == 2)
+            p.aspect = s.ab / s.bc;
+        assert_status(solve_scene(&r, &s, 31, &p), RECTCAL_OK);
+        snprintf(what, sizeof(what), "%d views", n);
+        print_result(what, &r);
+        assert_int_equal(r.method, RECTCAL_METHOD_REFINED);
+        assert_int_equal(r.refine_stop, RECTCAL_REFINE_STOP_CONVERGED);
+        assert_int_equal(r.n_views, n);
+        check_within_sigmas(&r, &s, 4.0);
+        assert_rel(r.noise_px, 0.2, 0.1, "noise_px");
+        if (n == 3)
+            sigma3 = r.sigma.fx;
+        if (n == 20)
+            sigma20 = r.sigma.fx;
+    }
+    assert_true(sigma20 < sigma3 / 1.5);
+}
+
+/* ---- the robust loss ---------------------------------------------------------------------- */
+
+/*
+ * Four views, 0.1 px noise, and 5% of the points thrown 5-20 px away in
+ * random directions (a detector that latched onto clutter). Least squares
+ * is dragged by them: f misses by more than 10 px (its own sigma, from the
+ * inflated residuals, is ~17 px). Huber and Cauchy at 0.3 px (three times
+ * the noise) recover it: f within 3 px (Cauchy) and 5 px (Huber: an
+ * outlier still pulls linearly), the principal point within 3 px, and
+ * Cauchy's noise estimate near the true 0.1 px.
+ */
+static void robust_loss_recovers_what_least_squares_does_not(void **state)
+{
+    scene_t s;
+    cs_obs_t o;
+    cs_engine_t e;
+    scene_rng_t rng;
+    int v, side, j, n_out = 0, l;
+    (void)state;
+    scene_four(&s, 0.1);
+    assert_int_equal(cs_sample(&o, &s, 11), 0);
+    scene_rng_seed(&rng, 99);
+    for (v = 0; v < 4; v++)
+        for (side = 0; side < 4; side++)
+            for (j = 0; j < o.views[v].n[side]; j++)
+                if (scene_rng_uniform(&rng) < 0.05) {
+                    double *q = (double *)o.views[v].pts[side] + 2 * j;
+                    double a = cs_uniform(&rng, 0, 2 * CS_PI), m = cs_uniform(&rng, 5, 20);
+                    q[0] += m * cos(a);
+                    q[1] += m * sin(a);
+                    n_out++;
+                }
+    printf("%d of %d points are outliers\n", n_out, 4 * 4 * 60);
+    assert_non_null(cs_engine(&e, 4, 60));
+    for (l = 0; l < 3; l++) {
+        rectcal_calib_params_t p = rectcal_calib_params_default();
+        rectcal_result_t r;
+        static const char *const names[] = {"least squares", "huber 0.3 px", "cauchy 0.3 px"};
+        p.force = 1;
+        if (l > 0) {
+            p.refine_loss_px = 0.3;
+            p.refine_loss = l == 1 ? RECTCAL_LOSS_HUBER : RECTCAL_LOSS_CAUCHY;
+        }
+        assert_status(rectcal_calib_solve(e.calib, &r, o.views, 4, s.width, s.height, &p),
+                      RECTCAL_OK);
+        print_result(names[l], &r);
+        assert_int_equal(r.refine_stop, RECTCAL_REFINE_STOP_CONVERGED);
+        if (l == 0) {
+            assert_true(fabs(r.cam.fx - s.cam.fx) > 10.0);
+        } else {
+            assert_near(r.cam.fx, s.cam.fx, l == 1 ? 5.0 : 3.0, "f under the robust loss");
+            assert_near(r.cam.u0, s.cam.u0, 3.0, "u0 under the robust loss");
+            assert_near(r.cam.v0, s.cam.v0, 3.0, "v0 under the robust loss");
+        }
+        if (l == 2)
+            assert_near(r.noise_px, 0.1, 0.03, "noise under the Cauchy loss");
+    }
+    cs_engine_free(&e);
+    cs_free(&o);
+}
+
+/* ---- uncertainty, degeneracy and advice ------------------------------------------------------ */
+
+/*
+ * Three views tilted only 10 degrees (0.5 px noise): the vanishing points
+ * lie 6 image widths out and f is loose (sigma above 1%, the weak limit)
+ * but below the refusal limit of 5%: "ok" with the weak_parameter warning,
+ * and the advice is more tilt.
+ */
+static void nearly_frontal_views_are_weak_and_ask_for_tilt(void **state)
+{
+    rectcal_calib_params_t p = rectcal_calib_params_default();
+    rectcal_result_t r;
+    scene_t s;
+    (void)state;
+    scene_base(&s, 3, 0.5, 60);
+    scene_view(&s, 0, 10, 10, 0, 0.6, 0, 0);
+    scene_view(&s, 1, 100, 10, 120, 0.6, 0.05, 0);
+    scene_view(&s, 2, 200, 10, 240, 0.6, -0.05, 0.05);
+    assert_status(solve_scene(&r, &s, 1, &p), RECTCAL_OK);
+    print_result("tilted 10 degrees", &r);
+    printf("rel sigma f %.4f, weakest %s, advice %s\n", r.rel_sigma[RECTCAL_PARAM_FX],
+           rectcal_param_name(r.weakest), rectcal_advice_name(r.advice));
+    assert_true(r.rel_sigma[RECTCAL_PARAM_FX] > p.weak_rel_sigma);
+    assert_true(r.rel_sigma[RECTCAL_PARAM_FX] < p.max_rel_sigma_f);
+    assert_true(r.warnings & (1u << RECTCAL_WARN_WEAK_PARAMETER));
+    assert_int_equal(r.advice, RECTCAL_ADVICE_MORE_TILT);
+    check_within_sigmas(&r, &s, 4.0);
+}
+
+/*
+ * Two views tilted about the same axis with the rectangle's sides close to
+ * it (turned 20 degrees in its plane): the views leave f loose along one
+ * direction of the image (the condition number is in the thousands). The
+ * advice names the other axis: horizontal tilt axis -> tilt about the
+ * vertical, and the other way round.
+ */
+static void views_about_one_axis_ask_for_the_other(void **state)
+{
+    int axis;
+    (void)state;
+    for (axis = 0; axis < 2; axis++) {
+        rectcal_calib_params_t p = rectcal_calib_params_default();
+        rectcal_result_t r;
+        scene_t s;
+        /* beta 90/270: normals in the y-z plane, tilted about the horizontal
+         * image axis; beta 0/180: about the vertical axis. */
+        double b0 = axis == 0 ? 90 : 0, ph = axis == 0 ? 20 : 70;
+        scene_base(&s, 2, 0.2, 60);
+        scene_view(&s, 0, ph, 35, b0, 0.6, 0, 0);
+        scene_view(&s, 1, -ph + (axis == 0 ? 0 : 180), 30, b0 + 180, 0.6, 0.05, 0);
+        p.force = 1;
+        assert_status(solve_scene(&r, &s, 1, &p), RECTCAL_OK);
+        print_result(axis == 0 ? "about the horizontal axis" : "about the vertical axis", &r);
+        printf("rel sigma f %.4f, weakest %s, advice %s, condition %.3g\n",
+               r.rel_sigma[RECTCAL_PARAM_FX], rectcal_param_name(r.weakest),
+               rectcal_advice_name(r.advice), r.condition);
+        assert_true(r.warnings & (1u << RECTCAL_WARN_WEAK_PARAMETER));
+        assert_int_equal(r.advice, axis == 0 ? RECTCAL_ADVICE_TILT_ABOUT_VERTICAL
+                                             : RECTCAL_ADVICE_TILT_ABOUT_HORIZONTAL);
+    }
+}
+
+/*
+ * The same, turned 5 degrees in the plane: sigma(f)/f passes 5%
+ * (max_rel_sigma_f), and the calibration is refused as underdetermined,
+ * with the diagnostics kept (weakest f, the advice, the sigmas) and the
+ * calibration's numbers zero; forced, it is reported with the warning
+ * "forced".
+ */
+static void an_underdetermined_calibration_is_refused_unless_forced(void **state)
+{
+    rectcal_calib_params_t p = rectcal_calib_params_default();
+    rectcal_result_t r;
+    scene_t s;
+    (void)state;
+    scene_base(&s, 2, 0.2, 60);
+    scene_view(&s, 0, 5, 35, 90, 0.6, 0, 0);
+    scene_view(&s, 1, -5, 30, 270, 0.6, 0.05, 0);
+    assert_status(solve_scene(&r, &s, 1, &p), RECTCAL_ERR_UNDERDETERMINED);
+    printf("refused: rel sigma f %.4f (limit %.2f), weakest %s, advice %s\n",
+           r.rel_sigma[RECTCAL_PARAM_FX], p.max_rel_sigma_f, rectcal_param_name(r.weakest),
+           rectcal_advice_name(r.advice));
+    assert_int_equal(r.status, RECTCAL_ERR_UNDERDETERMINED);
+    assert_true(r.rel_sigma[RECTCAL_PARAM_FX] > p.max_rel_sigma_f);
+    assert_int_equal(r.weakest, RECTCAL_PARAM_FX);
+    assert_int_equal(r.advice, RECTCAL_ADVICE_TILT_ABOUT_VERTICAL);
+    assert_true(r.has_sigma && r.sigma.fx > 0.0);
+    assert_near(r.cam.fx, 0.0, 0.0, "no focal length with an error");
+    assert_int_equal(r.n_views, 2);
+
+    p.force = 1;
+    assert_status(solve_scene(&r, &s, 1, &p), RECTCAL_OK);
+    print_result("forced", &r);
+    assert_true(r.warnings & (1u << RECTCAL_WARN_FORCED));
+    assert_true(r.warnings & (1u << RECTCAL_WARN_WEAK_PARAMETER));
+    assert_true(r.cam.fx > 0.0);
+
+    /* A looser limit accepts it without force. */
+    p.force = 0;
+    p.max_rel_sigma_f = 2.0 * r.rel_sigma[RECTCAL_PARAM_FX];
+    assert_status(solve_scene(&r, &s, 1, &p), RECTCAL_OK);
+    assert_false(r.warnings & (1u << RECTCAL_WARN_FORCED));
+}
+
+/*
+ * A view is redundant when removing it raises no free parameter's sigma
+ * by more than redundant_rel (3%): what it adds, the rest already know.
+ * With three views each one matters (each raises some sigma by far more);
+ * with twenty random views some are redundant, and those named have
+ * sigma_gain below 3% while the others are above.
+ */
+static void redundant_views_are_named(void **state)
+{
+    rectcal_calib_params_t p = rectcal_calib_params_default();
+    rectcal_result_t r;
+    scene_rng_t rng;
+    scene_t s;
+    int v, named = 0;
+    (void)state;
+    scene_four(&s, 0.2);
+    s.n_views = 3;
+    assert_status(solve_scene(&r, &s, 1, &p), RECTCAL_OK);
+    for (v = 0; v < 3; v++) {
+        printf("3 views: view %d sigma_gain %.3f\n", v, r.views[v].sigma_gain);
+        assert_true(r.views[v].sigma_gain > 0.1);
+    }
+    assert_int_equal(r.redundant_views, 0);
+
+    scene_base(&s, 20, 0.2, 60);
+    scene_rng_seed(&rng, 720);
+    for (v = 0; v < 20; v++)
+        cs_random_view(&s, v, &rng, 20.0, 50.0);
+    assert_status(solve_scene(&r, &s, 31, &p), RECTCAL_OK);
+    for (v = 0; v < 20; v++) {
+        int red = (r.redundant_views >> v) & 1u;
+        printf("20 views: view %2d sigma_gain %.4f%s\n", v, r.views[v].sigma_gain,
+               red ? " redundant" : "");
+        named += red;
+        assert_true(red ? r.views[v].sigma_gain < p.redundant_rel
+                        : r.views[v].sigma_gain >= p.redundant_rel);
+    }
+    assert_true(named >= 1 && named < 20);
+}
+
+/* ---- the target test ----------------------------------------------------------------------------- */
+
+/* Points of view v of s, the rectangle bent (kind 1: a sheet sagging by
+ * amount * |BC| across BC, its sides BC and DA arcs; kind 2: keystoned,
+ * CD shorter than AB by the fraction amount, its sides straight), with the
+ * scene's Gaussian noise. */
+static void sample_bent(double *pts, rectcal_view_t *vw, const scene_t *s, int v, int kind,
+                        double amount, scene_rng_t *rng)
+{
+    int n = s->points_per_side, side, j, i;
+    for (side = 0; side < 4; side++) {
+        double *q = pts + 2 * n * side, a[3], b[3];
+        scene_vertex(a, s, side);
+        scene_vertex(b, s, (side + 1) & 3);
+        for (j = 0; j < n; j++) {
+            double p[3], t = (double)j / (n - 1), ud, vd, u, w;
+            for (i = 0; i < 3; i++)
+                p[i] = a[i] + t * (b[i] - a[i]);
+            if (kind == 1) {
+                double xn = 2.0 * p[0] / s->bc;
+                p[2] += amount * s->bc * (1.0 - xn * xn);
+            } else if (kind == 2) {
+                p[1] *= 1.0 - amount * (p[0] / s->bc + 0.5);
+            }
+            assert_int_equal(scene_project(&ud, &vd, &u, &w, s, v, p), RECTCAL_OK);
+            q[2 * j] = ud + s->noise_px * scene_rng_gauss(rng);
+            q[2 * j + 1] = vd + s->noise_px * scene_rng_gauss(rng);
+        }
+        vw->pts[side] = q;
+        vw->n[side] = n;
+    }
+}
+
+static void solve_bent(rectcal_result_t *r, const scene_t *s, int kind, double amount)
+{
+    static double pts[4][4 * 60 * 2];
+    rectcal_view_t views[4];
+    rectcal_calib_params_t p = rectcal_calib_params_default();
+    scene_rng_t rng;
+    cs_engine_t e;
+    int v;
+    scene_rng_seed(&rng, 5);
+    for (v = 0; v < s->n_views; v++)
+        sample_bent(pts[v], &views[v], s, v, kind, amount, &rng);
+    assert_non_null(cs_engine(&e, s->n_views, s->points_per_side));
+    p.force = 1; /* a keystone biases f a lot; the test is about the warning */
+    assert_status(rectcal_calib_solve(e.calib, r, views, s->n_views, s->width, s->height, &p),
+                  RECTCAL_OK);
+    cs_engine_free(&e);
+    printf("%-10s %.3f: f %.1f, rms %.3f px, local noise %.3f px, excess", kind == 0 ? "flat"
+           : kind == 1 ? "curled" : "keystoned", amount, r->cam.fx, r->rms_px, r->local_noise_px);
+    for (v = 0; v < s->n_views; v++)
+        printf(" %.2f%s", r->views[v].excess, (r->inconsistent_views >> v) & 1u ? "*" : "");
+    printf("\n");
+}
+
+/*
+ * Four views, 0.1 px noise. Flat: every view's residual variance is the
+ * local noise's (excess 1 within its sampling spread, sqrt(2/240) = 9%),
+ * nothing flagged. A sheet sagging by 2% of its width (a curl the eye
+ * would call slight): the residuals are 3.5 times the noise, every view
+ * is flagged. A screen keystoned by 2% (one side 2% shorter, all sides
+ * straight, so no single view shows it): the views disagree about the
+ * rectangle and those that show it most are named.
+ */
+static void a_curled_or_keystoned_target_is_flagged(void **state)
+{
+    rectcal_result_t r;
+    scene_t s;
+    int v;
+    (void)state;
+    scene_four(&s, 0.1);
+    solve_bent(&r, &s, 0, 0.0);
+    assert_int_equal(r.inconsistent_views, 0);
+    assert_false(r.warnings & (1u << RECTCAL_WARN_TARGET_NOT_FLAT));
+    for (v = 0; v < 4; v++)
+        assert_near(r.views[v].excess, 1.0, 0.3, "excess of a flat view");
+    assert_rel(r.local_noise_px, 0.1, 0.1, "local noise");
+
+    solve_bent(&r, &s, 1, 0.02);
+    assert_int_equal(r.inconsistent_views, 0xf);
+    assert_true(r.warnings & (1u << RECTCAL_WARN_TARGET_NOT_FLAT));
+    assert_rel(r.local_noise_px, 0.1, 0.15, "local noise is blind to the curl");
+
+    solve_bent(&r, &s, 2, 0.02);
+    assert_true(r.inconsistent_views != 0);
+    assert_true(r.warnings & (1u << RECTCAL_WARN_TARGET_NOT_FLAT));
+}
+
+/* ---- held-out views ---------------------------------------------------------------------------- */
+
+/*
+ * Calibrated from three views, a fourth view of the same camera fits the
+ * calibration at the noise level (its pose fitted, nothing else); the same
+ * view seen by a camera with a 10% longer focal length does not.
+ */
+static void a_held_out_view_is_checked_against_the_calibration(void **state)
+{
+    rectcal_calib_params_t p = rectcal_calib_params_default();
+    rectcal_result_t r;
+    rectcal_view_result_t vr;
+    scene_t s, other;
+    cs_obs_t o, oo;
+    cs_engine_t e;
+    (void)state;
+    scene_four(&s, 0.2);
+    assert_int_equal(cs_sample(&o, &s, 3), 0);
+    assert_non_null(cs_engine(&e, 4, 60));
+    assert_status(rectcal_calib_solve(e.calib, &r, o.views, 3, s.width, s.height, &p), RECTCAL_OK);
+    assert_status(rectcal_calib_check_view(e.calib, &vr, &o.views[3], &r, s.width, s.height, &p),
+                  RECTCAL_OK);
+    printf("held out, same camera: rms %.3f px (noise %.3f px), tilt %.1f deg\n", vr.rms_px,
+           r.noise_px, vr.tilt_deg);
+    assert_rel(vr.rms_px, 0.2, 0.15, "held-out rms");
+    assert_int_equal(vr.n_points, 240);
+    assert_int_equal(vr.relabelled, 0);
+    assert_near(vr.tilt_deg, 35.0, 1.0, "held-out tilt");
+
+    other = s;
+    other.cam.fx = other.cam.fy = 1.1 * s.cam.fx;
+    assert_int_equal(cs_sample(&oo, &other, 3), 0);
+    assert_status(rectcal_calib_check_view(e.calib, &vr, &oo.views[3], &r, s.width, s.height, &p),
+                  RECTCAL_OK);
+    printf("held out, another camera: rms %.3f px\n", vr.rms_px);
+    assert_true(vr.rms_px > 3.0 * r.noise_px);
+
+    /* Not a calibration: refused. */
+    r.status = RECTCAL_ERR_NO_ROOT;
+    assert_status(rectcal_calib_check_view(e.calib, &vr, &o.views[3], &r, s.width, s.height, &p),
+                  RECTCAL_ERR_ARGUMENT);
+    cs_engine_free(&e);
+    cs_free(&o);
+    cs_free(&oo);
+}
+
+int main(void)
+{
+    const struct CMUnitTest tests[] = {
+        cmocka_unit_test(analytic_derivatives_match_central_differences),
+        cmocka_unit_test(paper_scene_refined_to_1e6_px_in_10_steps),
+        cmocka_unit_test(paper_scene_with_known_aspect_refines_alike),
+        cmocka_unit_test(any_number_of_views_up_to_20),
+        cmocka_unit_test(robust_loss_recovers_what_least_squares_does_not),
+        cmocka_unit_test(nearly_frontal_views_are_weak_and_ask_for_tilt),
+        cmocka_unit_test(views_about_one_axis_ask_for_the_other),
+        cmocka_unit_test(an_underdetermined_calibration_is_refused_unless_forced),
+        cmocka_unit_test(redundant_views_are_named),
+        cmocka_unit_test(a_curled_or_keystoned_target_is_flagged),
+        cmocka_unit_test(a_held_out_view_is_checked_against_the_calibration),
+    };
+    return cmocka_run_group_tests(tests, NULL, NULL);
+}
