@@ -129,6 +129,13 @@ enum { FX = RECTCAL_PARAM_FX, FY, U0, V0, K1, K2, HH };
 /* A step is converged when every component is below XTOL times its
  * parameter's scale (f for fx, fy, u0, v0; 1 for k and rotations; h; |T| + 1). */
 #define XTOL 1e-10
+/* A step is accepted when it does not raise the cost by more than this
+ * relative amount: near the optimum a Gauss-Newton step's true decrease
+ * falls below the rounding of the cost itself (a step of 1e-9 of the
+ * parameters changes the cost by ~1e-18 of it), and a strict test would
+ * stop there, a few 1e-9 from the optimum, where the gradient (accurate
+ * to ~1e-14) still points on. */
+#define COST_EPS 1e-13
 /* sigma_gain when removing the view leaves the problem singular. */
 #define GAIN_ESSENTIAL 1e6
 /* Views whose tilt axes spread less than this (the resultant length of
@@ -727,7 +734,7 @@ static rectcal_refine_stop_t lm(int *iters, double *cost_out, const prob_t *pb, 
             continue;
         }
         apply_step(gt, trial, &small, pb, g, poses, dg, blk);
-        if (evaluate(&tcost, pb, gt, trial, NULL) == 0 && tcost <= cost) {
+        if (evaluate(&tcost, pb, gt, trial, NULL) == 0 && tcost <= cost * (1.0 + COST_EPS)) {
             memcpy(g, gt, sizeof(gt));
             memcpy(poses, trial, sizeof(vpose_t) * (size_t)pb->n_views);
             evaluate(&cost, pb, g, poses, blk);
