@@ -37,20 +37,32 @@
  * A mirror reverses the quad's orientation (A, B, C, D run the other way
  * round); the aspect |AB|/|BC| and the labels are unchanged by all five.
  *
+ * The solver is run as users run it (the default method: the paper's
+ * alternation, then the joint refinement), and in some families with the
+ * paper's method alone (--method paper), whose own properties differ.
+ *
  * Tolerance: fx, fy, aspect and lambda to 1e-9 relative, u0 and v0 to
  * 1e-9 of the focal length (an angle of 1e-9 rad), k to 1e-9 absolute, on
  * every scene whose answer the data determine that well. Each pair of
  * problems differs only by how the same numbers are rounded (a coordinate
- * W-1-u instead of u, a sum taken in another order), a few ulps; how far
- * that moves the answer is the scene's own conditioning, measured: the
- * scene is solved once more with every coordinate moved by up to 5e-13 px
- * (a few ulps of a coordinate of 1000 px), and the deviation of that answer
- * is the scene's sensitivity. The tolerance is 1e-9, or 100 times the
- * sensitivity where that is larger: an asymmetry of the method would show
- * at the size of the noise (1e-4 and more), far above either.
- *   - The linear solve and its Gauss-Newton polish (no distortion) are
- *     determined to ~1e-14 on most scenes; a few with three views and an
- *     unknown pixel ratio are ill-conditioned (1e-12 px in, 1e-9 out).
+ * W-1-u instead of u, a sum taken in another order, a pose in another
+ * rectangle frame), a few ulps; how far that moves the answer is the
+ * scene's own conditioning, measured: the scene is solved once more with
+ * every coordinate moved by up to 5e-13 px (a few ulps of a coordinate of
+ * 1000 px), and the deviation of that answer is the scene's sensitivity.
+ * The tolerance is 1e-9, or 100 times the sensitivity where that is
+ * larger: an asymmetry of the method would show at the size of the noise
+ * (1e-4 and more), far above either.
+ *   - The refinement (Levenberg-Marquardt on the exact Jacobian, stopped
+ *     when every step is below 1e-10 of its scale) lands twins within
+ *     ~1e-12 of each other. It did not before this test: a step was taken
+ *     only when it lowered the cost, and near the optimum the true
+ *     decrease of a step falls below the rounding of the cost, so it
+ *     stopped a few 1e-9 short, wherever rounding first refused a step
+ *     (lib/refine.c COST_EPS now lets a step through within 1e-13 of the
+ *     cost). Where it runs out of iterations (refine_max_iterations, 50;
+ *     2 of the 70 distorted scenes here, a k1-k2 valley) the answer is not
+ *     an optimum and gets the floor below.
  *   - The paper's alternation minimises the straightness cost over k by
  *     Nelder-Mead, from cost values alone, which locates a minimum only to
  *     about sqrt(machine epsilon) of the cost's scale (its ftol of 1e-15
@@ -60,21 +72,19 @@
  *     either leaves it unchanged or sends it elsewhere in that valley, so
  *     one perturbed solve can miss what a twin shows. Under that method
  *     with distortion the tolerance has a floor of 1e-4 (measured worst
- *     ~1e-5, in k2).
- *   - The joint refinement (issue 4; result.method REFINED) stops on the
- *     gradient and should bring the distorted scenes back to 1e-9.
- *   - One exception, a finding: with an unknown pixel ratio the paper's
- *     §6 solve is not equivariant under a 90-degree turn. It eliminates
- *     along the image's u axis (u0 = A_U + B_U Lam, v0 = A_V / Lam + B_V,
- *     eqs. 43-51) and weighs its rows in raw pixels, so with noise the
- *     turned frame gives another least-squares estimate: 0.3 px of noise
- *     moves f by up to ~1e-3 between the two (mirrors, which keep the
- *     axes, agree to ~1e-12), more where the answer is poor. That case is
- *     measured and printed, not held to a bound, under the paper method:
- *     two estimates from the same noisy data differ by their own spread,
- *     and no bound on that both holds and means anything. The refinement,
- *     whose cost is a distance in pixels, is held to the tolerance above
- *     there too.
+ *     ~1e-5, in k2). Without distortion it is a linear solve polished by
+ *     Gauss-Newton: 1e-9, a few ill-conditioned three-view scenes aside.
+ *   - A finding: with an unknown pixel ratio the paper's §6 solve is not
+ *     equivariant under a 90-degree turn. It eliminates along the image's
+ *     u axis (u0 = A_U + B_U Lam, v0 = A_V / Lam + B_V, eqs. 43-51) and
+ *     weighs its rows in raw pixels, so with noise the turned frame gives
+ *     another least-squares estimate: 0.3 px of noise moves f by up to
+ *     ~1e-3 between the two (mirrors, which keep the axes, agree to
+ *     ~1e-12). Under the paper method that case is measured and printed,
+ *     not held to a bound: two estimates from the same noisy data differ by
+ *     their own spread, and no bound on that both holds and means
+ *     anything. The refinement, whose cost is a distance in pixels, is
+ *     held to the tolerance above there too, and meets it.
  * The alternation runs a fixed 8 rounds here: the stop rule (eq. 55, xi
  * 1e-3) could end two twins a round apart, a difference of the size of xi,
  * not of a symmetry. Where the answer itself went astray (more than 5%
@@ -101,7 +111,8 @@
 #include "calib_scenes.h"
 
 #define TOL 1e-9          /* see the top of the file */
-#define TOL_NM 1e-4       /* floor under the paper's alternation with distortion */
+#define TOL_NM 1e-4       /* floor: the paper's alternation with distortion, or a
+                           * refinement out of iterations (see the top) */
 #define SENS_FACTOR 100.0 /* tolerance = max(TOL, SENS_FACTOR * sensitivity) */
 #define PERTURB_PX 1e-12  /* the sensitivity's perturbation: uniform +-PERTURB_PX / 2 */
 #define N_RANDOM 10
@@ -293,7 +304,7 @@ static double max_dev(const rectcal_result_t *got, const answer_t *want)
 typedef struct {
     const char *what;
     double worst_dev, worst_tol;
-    int compared, failed_alike, boundary, loosened, astray;
+    int compared, failed_alike, boundary, loosened, astray, unconverged;
 } tally_t;
 
 static void tally_init(tally_t *t, const char *what)
@@ -352,9 +363,10 @@ static void compare(tally_t *t, uint64_t seed, const char *how, rectcal_status_t
 static void report(const tally_t *t)
 {
     printf("%s: %d pairs agree, worst deviation %.2g; tolerance 1e-9, larger on %d scenes "
-           "(largest %.2g); %d pairs failed alike, %d scenes on a boundary skipped, %d astray\n",
-           t->what, t->compared, t->worst_dev, t->loosened, t->worst_tol, t->failed_alike,
-           t->boundary, t->astray);
+           "(largest %.2g; %d refinements out of iterations); %d pairs failed alike, %d scenes "
+           "on a boundary skipped, %d astray\n",
+           t->what, t->compared, t->worst_dev, t->loosened, t->worst_tol, t->unconverged,
+           t->failed_alike, t->boundary, t->astray);
     assert_true(t->compared >= 20);
 }
 
@@ -402,6 +414,7 @@ typedef struct {
     int n_views, ratio_unknown, distorted;
     uint64_t seed0;
     const char *what;
+    int paper; /* 1: --method paper; 0: the default */
 } family_t;
 
 /* Distorted: two radial terms, 8 rounds of the alternation (see the top);
@@ -410,6 +423,8 @@ static rectcal_calib_params_t params_for(const family_t *f)
 {
     rectcal_calib_params_t p = rectcal_calib_params_default();
     p.pixel_ratio_known = !f->ratio_unknown;
+    if (f->paper)
+        p.method = RECTCAL_METHOD_PAPER;
     p.n_radial = f->distorted ? 2 : 0;
     if (f->distorted)
         p.iterations = 8;
@@ -489,9 +504,14 @@ static int next_case(case_t *c, scene_rng_t *rng, int k, const family_t *f,
     if (c->st0 == RECTCAL_OK && !c->near_truth)
         t->astray++;
     c->tol = SENS_FACTOR * sens > TOL ? SENS_FACTOR * sens : TOL;
-    if (c->st0 == RECTCAL_OK && c->r0.method == RECTCAL_METHOD_PAPER && c->r0.dist.n > 0 &&
-        c->tol < TOL_NM)
+    if (c->st0 == RECTCAL_OK && c->tol < TOL_NM &&
+        ((c->r0.method == RECTCAL_METHOD_PAPER && c->r0.dist.n > 0) ||
+         (c->r0.method == RECTCAL_METHOD_REFINED &&
+          c->r0.refine_stop != RECTCAL_REFINE_STOP_CONVERGED))) {
         c->tol = TOL_NM;
+        if (c->r0.method == RECTCAL_METHOD_REFINED)
+            t->unconverged++;
+    }
     if (c->tol > TOL)
         t->loosened++;
     if (c->tol > t->worst_tol)
@@ -657,10 +677,12 @@ static void image_transformed(const family_t *f)
 static void views_reordered(void **state)
 {
     static const family_t f[] = {
-        {3, 0, 0, 9100, "reordered: 3 views, no distortion"},
-        {3, 0, 1, 9110, "reordered: 3 views, distortion"},
-        {4, 1, 0, 9200, "reordered: 4 views, unknown ratio, no distortion"},
-        {4, 1, 1, 9210, "reordered: 4 views, unknown ratio, distortion"},
+        {3, 0, 0, 9100, "reordered: 3 views, no distortion", 0},
+        {3, 0, 1, 9110, "reordered: 3 views, distortion", 0},
+        {4, 1, 0, 9200, "reordered: 4 views, unknown ratio, no distortion", 0},
+        {4, 1, 1, 9210, "reordered: 4 views, unknown ratio, distortion", 0},
+        {3, 0, 1, 9110, "reordered, paper method: 3 views, distortion", 1},
+        {4, 1, 0, 9200, "reordered, paper method: 4 views, unknown ratio, no distortion", 1},
     };
     size_t i;
     (void)state;
@@ -671,10 +693,11 @@ static void views_reordered(void **state)
 static void labels_turned_180_degrees_change_nothing(void **state)
 {
     static const family_t f[] = {
-        {3, 0, 0, 9300, "turned 180: 3 views, no distortion"},
-        {3, 0, 1, 9310, "turned 180: 3 views, distortion"},
-        {3, 1, 0, 9400, "turned 180: 3 views, unknown ratio, no distortion"},
-        {3, 1, 1, 9410, "turned 180: 3 views, unknown ratio, distortion"},
+        {3, 0, 0, 9300, "turned 180: 3 views, no distortion", 0},
+        {3, 0, 1, 9310, "turned 180: 3 views, distortion", 0},
+        {3, 1, 0, 9400, "turned 180: 3 views, unknown ratio, no distortion", 0},
+        {3, 1, 1, 9410, "turned 180: 3 views, unknown ratio, distortion", 0},
+        {3, 1, 1, 9410, "turned 180, paper method: 3 views, unknown ratio, distortion", 1},
     };
     size_t i;
     (void)state;
@@ -685,10 +708,11 @@ static void labels_turned_180_degrees_change_nothing(void **state)
 static void labels_shifted_by_one_vertex_are_found_and_reported(void **state)
 {
     static const family_t f[] = {
-        {3, 0, 0, 9500, "shifted by one: 3 views, no distortion"},
-        {3, 0, 1, 9510, "shifted by one: 3 views, distortion"},
-        {4, 1, 0, 9600, "shifted by one: 4 views, unknown ratio, no distortion"},
-        {4, 1, 1, 9610, "shifted by one: 4 views, unknown ratio, distortion"},
+        {3, 0, 0, 9500, "shifted by one: 3 views, no distortion", 0},
+        {3, 0, 1, 9510, "shifted by one: 3 views, distortion", 0},
+        {4, 1, 0, 9600, "shifted by one: 4 views, unknown ratio, no distortion", 0},
+        {4, 1, 1, 9610, "shifted by one: 4 views, unknown ratio, distortion", 0},
+        {3, 0, 1, 9510, "shifted by one, paper method: 3 views, distortion", 1},
     };
     size_t i;
     (void)state;
@@ -699,10 +723,13 @@ static void labels_shifted_by_one_vertex_are_found_and_reported(void **state)
 static void mirrored_or_turned_images_transform_the_intrinsics(void **state)
 {
     static const family_t f[] = {
-        {3, 0, 0, 9700, "image transformed: 3 views, no distortion"},
-        {3, 0, 1, 9710, "image transformed: 3 views, distortion"},
-        {3, 1, 0, 9800, "image transformed: 3 views, unknown ratio, no distortion"},
-        {3, 1, 1, 9810, "image transformed: 3 views, unknown ratio, distortion"},
+        {3, 0, 0, 9700, "image transformed: 3 views, no distortion", 0},
+        {3, 0, 1, 9710, "image transformed: 3 views, distortion", 0},
+        {3, 1, 0, 9800, "image transformed: 3 views, unknown ratio, no distortion", 0},
+        {3, 1, 1, 9810, "image transformed: 3 views, unknown ratio, distortion", 0},
+        {3, 0, 1, 9710, "image transformed, paper method: 3 views, distortion", 1},
+        {3, 1, 0, 9800, "image transformed, paper method: 3 views, unknown ratio, no distortion",
+         1},
     };
     size_t i;
     (void)state;
