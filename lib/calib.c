@@ -1064,7 +1064,7 @@ static rectcal_status_t refine_candidates(rectcal_calib_t *c, rectcal_result_t *
     rectcal_calib_params_t forced = *p;
     rectcal_candidate_t ref[RECTCAL_LSOLVE_MAX_SOLS];
     double ss[RECTCAL_LSOLVE_MAX_SOLS], best_ss = HUGE_VAL, dof = 0.0;
-    int refined[RECTCAL_LSOLVE_MAX_SOLS], i, nalive = 0, first = -1, rejected = 0;
+    int refined[RECTCAL_LSOLVE_MAX_SOLS], i, j, nalive = 0, first = -1, rejected = 0;
     rectcal_status_t st;
 
     forced.force = 1;
@@ -1095,6 +1095,18 @@ static rectcal_status_t refine_candidates(rectcal_calib_t *c, rectcal_result_t *
                 dof = c->n_points - result->n_params;
             }
         }
+        /* Two candidates refined to one minimum are one (the labelling check
+         * can turn a candidate's view into the other's labelling). */
+        for (i = 0; i < nsol; i++)
+            for (j = 0; j < i; j++)
+                if (cands[i].alive && cands[j].alive && refined[i] && refined[j] &&
+                    fabs(ref[i].cam.fx - ref[j].cam.fx) <= 1e-6 * ref[j].cam.fx &&
+                    hypot(ref[i].cam.u0 - ref[j].cam.u0, ref[i].cam.v0 - ref[j].cam.v0) <=
+                        1e-6 * ref[j].cam.fx &&
+                    fabs(ref[i].aspect - ref[j].aspect) <= 1e-6 * ref[j].aspect) {
+                    cands[i].alive = 0;
+                    nalive--;
+                }
         /* As for the paper's candidates, a refined principal point outside
          * the image rules a candidate out (pp_inside_image). */
         for (i = 0; i < nsol; i++)

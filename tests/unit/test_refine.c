@@ -635,6 +635,55 @@ static void a_fronto_parallel_view_is_joined_in_the_refinement(void **state)
     check_within_sigmas(&r, &s, 4.0);
 }
 
+/* ---- what the user knows ------------------------------------------------------------------- */
+
+/*
+ * What the user gives is held exactly and has no sigma: the principal
+ * point, k1 and the aspect given, then only f, k2 and the poses are
+ * refined (n_params = 2 + 6 per view). With the pixel ratio unknown, fx
+ * and fy are refined apart (lambda = fx/fy 0.95 here), both within 4
+ * sigmas, and lambda gets its sigma.
+ */
+static void what_the_user_gives_is_held_and_has_no_sigma(void **state)
+{
+    rectcal_calib_params_t p = rectcal_calib_params_default();
+    rectcal_result_t r;
+    scene_t s;
+    (void)state;
+    scene_four(&s, 0.2);
+    p.fix_principal_point = 1;
+    p.u0 = s.cam.u0;
+    p.v0 = s.cam.v0;
+    p.fix_k = RECTCAL_FIX_K1;
+    p.k[0] = s.dist.k[0];
+    p.aspect = s.ab / s.bc;
+    assert_status(solve_scene(&r, &s, 4, &p), RECTCAL_OK);
+    print_result("u0, v0, k1, aspect given", &r);
+    assert_int_equal(r.n_params, 2 + 6 * 4);
+    assert_near(r.cam.u0, s.cam.u0, 0.0, "u0 as given");
+    assert_near(r.cam.v0, s.cam.v0, 0.0, "v0 as given");
+    assert_near(r.dist.k[0], s.dist.k[0], 0.0, "k1 as given");
+    assert_near(r.aspect, s.ab / s.bc, 0.0, "aspect as given");
+    assert_near(r.sigma.u0 + r.sigma.v0 + r.sigma.k[0] + r.sigma.aspect + r.sigma.lambda, 0.0, 0.0,
+                "no sigma for what is given");
+    assert_true(r.sigma.fx > 0.0 && r.sigma.k[1] > 0.0);
+    assert_near(r.cam.fx, s.cam.fx, 4.0 * r.sigma.fx, "f within 4 sigma");
+
+    p = rectcal_calib_params_default();
+    p.pixel_ratio_known = 0;
+    s.cam.fy = s.cam.fx / 0.95;
+    assert_status(solve_scene(&r, &s, 4, &p), RECTCAL_OK);
+    print_result("pixel ratio unknown", &r);
+    printf("fy %.3f (sigma %.3f), lambda %.6f (sigma %.2g)\n", r.cam.fy, r.sigma.fy, r.lambda,
+           r.sigma.lambda);
+    assert_true(r.lambda_estimated);
+    assert_int_equal(r.n_params, 7 + 6 * 4);
+    check_within_sigmas(&r, &s, 4.0);
+    assert_near(r.cam.fy, s.cam.fy, 4.0 * r.sigma.fy, "fy within 4 sigma");
+    assert_near(r.lambda, 0.95, 4.0 * r.sigma.lambda, "lambda within 4 sigma");
+    assert_true(r.sigma.lambda > 0.0);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -650,6 +699,7 @@ int main(void)
         cmocka_unit_test(a_curled_or_keystoned_target_is_flagged),
         cmocka_unit_test(a_held_out_view_is_checked_against_the_calibration),
         cmocka_unit_test(a_fronto_parallel_view_is_joined_in_the_refinement),
+        cmocka_unit_test(what_the_user_gives_is_held_and_has_no_sigma),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }
