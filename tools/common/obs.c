@@ -13,6 +13,8 @@
 #include <string.h>
 #include <sys/types.h>
 
+#include "cnum.h"
+
 static const char *const side_names[4] = {"AB", "BC", "CD", "DA"};
 
 void obs_init(obs_set_t *set)
@@ -77,48 +79,10 @@ static int is_digit(char c)
     return c >= '0' && c <= '9';
 }
 
-/* The token must match [+-]?(D+(.D*)?|.D+)([eE][+-]?D+)? before strtod
- * sees it: strtod alone would take "nan", "inf", "0x1p3" and, in another
- * locale, "1,5". The tools never call setlocale, so strtod runs in the C
- * locale. */
+/* A strict C-locale decimal (cnum.h): no nan, inf, hex or decimal comma. */
 int obs_parse_number(const char *tok, double *value)
 {
-    const char *p = tok;
-    char *end;
-    int digits = 0;
-    double v;
-    if (*p == '+' || *p == '-')
-        p++;
-    while (is_digit(*p)) {
-        p++;
-        digits++;
-    }
-    if (*p == '.') {
-        p++;
-        while (is_digit(*p)) {
-            p++;
-            digits++;
-        }
-    }
-    if (!digits)
-        return 0;
-    if (*p == 'e' || *p == 'E') {
-        p++;
-        if (*p == '+' || *p == '-')
-            p++;
-        if (!is_digit(*p))
-            return 0;
-        while (is_digit(*p))
-            p++;
-    }
-    if (*p != '\0')
-        return 0;
-    errno = 0;
-    v = strtod(tok, &end);
-    if (*end != '\0' || !isfinite(v))
-        return 0; /* overflow to inf ("1e999") */
-    *value = v;
-    return 1;
+    return cnum_double(tok, value) == 0;
 }
 
 /* A non-negative decimal integer, digits only, at most max. */
