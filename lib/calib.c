@@ -379,7 +379,9 @@ static double fit_side_weighted(rectcal_line_fit_t *fit, const double *pts, int 
  * Residuals with (cam, dist), in the distorted image (see the file
  * comment): the mean squared residual over all points (px^2, the cost
  * Nelder-Mead minimises), with *rms_px its square root, and c->view_rms
- * each view's rms.
+ * each view's rms. When a side's corrected points admit no line (they
+ * coincide: a correction that folds the image onto itself), every output
+ * is HUGE_VAL, never left as it was.
  */
 static double residuals(rectcal_calib_t *c, double *rms_px, const rectcal_camera_t *cam,
                         const rectcal_distortion_t *dist)
@@ -394,6 +396,8 @@ static double residuals(rectcal_calib_t *c, double *rms_px, const rectcal_camera
             double ss = fit_side_weighted(&fit, vw->pts[s], vw->n[s], cam, dist);
             if (!isfinite(ss)) {
                 *rms_px = HUGE_VAL;
+                for (i = 0; i < c->n_views; i++)
+                    c->view_rms[i] = HUGE_VAL;
                 return HUGE_VAL;
             }
             view += ss;
@@ -1200,7 +1204,10 @@ static rectcal_status_t solve_views(rectcal_calib_t *calib, rectcal_result_t *re
         if (cands[i].alive) {
             rectcal_camera_t cam = cam_of(&cands[i].sol);
             rectcal_distortion_t dist = dist_of(cands[i].k, p->n_radial);
-            residuals(calib, &cands[i].rms_px, &cam, &dist);
+            /* A k that folds a side's points onto one point is outside the
+             * model's invertible domain: no calibration. */
+            if (!isfinite(residuals(calib, &cands[i].rms_px, &cam, &dist)))
+                fail_cand(&cands[i], RECTCAL_ERR_DISTORTION_DOMAIN, -1, -1);
         }
     }
     /* One candidate per distinct calibration. */
