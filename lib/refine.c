@@ -275,7 +275,6 @@ typedef struct {
     double lambda;
     rectcal_loss_t loss;
     double loss_c;              /* 0: least squares */
-    int poses_free;             /* 0 never happens today; poses are always refined */
     double n_points;
 } prob_t;
 
@@ -781,7 +780,6 @@ static void prob_init(prob_t *pb, const rectcal_view_t *views, int n_views,
     pb->n_views = n_views;
     pb->loss = p->refine_loss;
     pb->loss_c = p->refine_loss_px > 0.0 ? p->refine_loss_px : 0.0;
-    pb->poses_free = 1;
     for (i = 0; i < n_views; i++)
         for (s = 0; s < 4; s++)
             pb->n_points += views[i].n[s];
