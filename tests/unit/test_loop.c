@@ -264,7 +264,8 @@ static void reset(cfg_t *c)
     memset(g_fake.pixels, 128, sizeof(g_fake.pixels));
     g_fake.pipe_fd[0] = g_fake.pipe_fd[1] = -1;
     cfg_defaults(c);
-    snprintf(c->output, sizeof(c->output), "/tmp/rectcal-loop-test-never-written");
+    /* a test that calibrates names its own directory; by default a write fails */
+    snprintf(c->output, sizeof(c->output), "/nonexistent/rectcal-loop-test/camera");
     c->control_socket[0] = '\0'; /* "none" */
     c->oneshot = 1;
     c->timeout = 1.5;
@@ -725,10 +726,13 @@ static void a_size_change_after_a_view_refuses_the_new_frames(void **state)
 
 static void without_calibrate_on_start_it_waits_for_sighup(void **state)
 {
+    char dir[64];
     cfg_t c;
     const char *hup, *view;
     (void)state;
     reset(&c);
+    temp_dir(dir, sizeof(dir));
+    snprintf(c.output, sizeof(c.output), "%s/camera", dir);
     c.oneshot = 0;
     c.calibrate_on_start = 0;
     g_fake.live = 1;
@@ -741,6 +745,8 @@ static void without_calibrate_on_start_it_waits_for_sighup(void **state)
     assert_non_null(hup);
     assert_non_null(view);
     assert_true(view > hup); /* nothing was judged before */
+    expect_calibration_files(c.output);
+    remove_tree(dir);
 }
 
 static void continuous_mode_starts_over_after_a_failed_calibration(void **state)
