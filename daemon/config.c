@@ -13,11 +13,12 @@
 #include <sys/stat.h>
 #include <sys/types.h>
 
+#include "aspect.h"
 #include "capture.h"
 #include "cnum.h"
 #include "dlog.h"
 
-typedef enum { KIND_STR, KIND_INT, KIND_DBL, KIND_BOOL, KIND_ENUM } kind_t;
+typedef enum { KIND_STR, KIND_INT, KIND_DBL, KIND_ASPECT, KIND_BOOL, KIND_ENUM } kind_t;
 
 typedef struct {
     const char *name;
@@ -191,6 +192,19 @@ static int set_value(cfg_t *c, const key_desc_t *d, const char *value, char *why
         if (cnum_double(value, &x) != 0 || x < d->lo || x > d->hi) {
             snprintf(why, why_size, "%s: '%s' is not a decimal number from %g to %g%s%s", d->name,
                      value, d->lo, d->hi, d->zero_word ? " or " : "",
+                     d->zero_word ? d->zero_word : "");
+            return -1;
+        }
+        *(double *)(void *)field = x;
+        return 0;
+    case KIND_ASPECT:
+        if (is_zero) {
+            *(double *)(void *)field = 0;
+            return 0;
+        }
+        if (aspect_parse(value, &x) != 0 || x < d->lo || x > d->hi) {
+            snprintf(why, why_size, "%s: '%s' is not |AB|/|BC| from %g to %g as " ASPECT_FORMS
+                     "%s%s", d->name, value, d->lo, d->hi, d->zero_word ? ", or " : "",
                      d->zero_word ? d->zero_word : "");
             return -1;
         }
@@ -435,6 +449,7 @@ static void print_value(const cfg_t *c, const key_desc_t *d, FILE *out)
             fprintf(out, "%d", iv);
         break;
     case KIND_DBL:
+    case KIND_ASPECT: /* printed as its number, which reads back the same */
         dv = *(const double *)(const void *)field;
         if (dv == 0 && d->zero_word)
             fputs(d->zero_word, out);

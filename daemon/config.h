@@ -24,8 +24,10 @@ typedef enum { CFG_SOURCE_V4L2, CFG_SOURCE_LIBCAMERA, CFG_SOURCE_REPLAY } cfg_so
 
 /*
  * The keys. X(key, kind, choices, min, max, zero_word, default, doc)
- *   kind:      STR, INT, DBL, BOOL or ENUM (with a choices table below)
- *   min, max:  range of INT and DBL values (inclusive)
+ *   kind:      STR, INT, DBL, BOOL, ENUM (with a choices table below) or
+ *              ASPECT (a DBL also written as W:H or a paper preset,
+ *              tools/common/aspect.h, as `rectcal solve --aspect` takes it)
+ *   min, max:  range of INT, DBL and ASPECT values (inclusive)
  *   zero_word: a word that stands for 0 (or the empty string), e.g.
  *              "auto"; NULL when none
  *   default:   as it would be written in the file
@@ -86,8 +88,9 @@ typedef enum { CFG_SOURCE_V4L2, CFG_SOURCE_LIBCAMERA, CFG_SOURCE_REPLAY } cfg_so
     X(distortion, INT, NULL, 0, RECTCAL_MAX_RADIAL, NULL, "2", "radial terms to estimate")     \
     X(method, ENUM, methods, 0, 0, NULL, "refined",                                           \
       "paper: the paper's alternation only; refined: then the joint refinement")              \
-    X(aspect, DBL, NULL, 0.01, 100, "unknown", "unknown",                                     \
-      "the rectangle's |AB|/|BC| when known (1.41421 for A4 landscape); unknown")             \
+    X(aspect, ASPECT, NULL, 0.01, 100, "unknown", "unknown",                                  \
+      "the rectangle's |AB|/|BC| when known: a number, W:H (16:9), or a4, letter, legal "     \
+      "(AB the long side; add -portrait when it is the short one); unknown")                  \
     X(force, BOOL, NULL, 0, 0, NULL, "no",                                                    \
       "yes: write a calibration even when the solver finds it underdetermined")              \
     X(polarity, ENUM, polarities, 0, 0, NULL, "auto",                                         \
@@ -111,6 +114,8 @@ typedef enum { CFG_SOURCE_V4L2, CFG_SOURCE_LIBCAMERA, CFG_SOURCE_REPLAY } cfg_so
 #define CFG_FIELD_DIM_INT_
 #define CFG_FIELD_DBL_ double
 #define CFG_FIELD_DIM_DBL_
+#define CFG_FIELD_ASPECT_ double
+#define CFG_FIELD_DIM_ASPECT_
 #define CFG_FIELD_BOOL_ int
 #define CFG_FIELD_DIM_BOOL_
 #define CFG_FIELD_ENUM_ int

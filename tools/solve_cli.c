@@ -4,10 +4,8 @@
  *
  * Decisions where DESIGN.md leaves room (documented in --help and README):
  *   --aspect takes a number, W:H (16:9 is |AB|:|BC| = 16:9) or a paper
- *     preset. A preset names the rectangle with AB its long side (a4 =
- *     sqrt 2, letter = 11/8.5, legal = 14/8.5); "-portrait" turns it so AB
- *     is the short side (a4-portrait = 1/sqrt 2). AB is the side from the
- *     first vertex to the second in the observation files.
+ *     preset (a4, letter, legal, -portrait): tools/common/aspect.h, the
+ *     parser rectcald's aspect key uses too.
  *   --fix principal-point holds (u0, v0) at --principal-point U,V, or at
  *     the image centre ((width - 1)/2, (height - 1)/2) in the pixel
  *     convention of the files: (0,0) is the centre of the top-left pixel.
@@ -31,58 +29,9 @@
 #include <stdio.h>
 #include <string.h>
 
+#include "aspect.h"
 #include "calfile.h"
 #include "cli.h"
-
-typedef struct {
-    const char *name;
-    double ratio; /* |AB| / |BC| with AB the long side */
-} preset_t;
-
-/* Paper and screen sizes: ISO 216 A series (1 : sqrt 2), US letter
- * (8.5 x 11 in), US legal (8.5 x 14 in). */
-static const preset_t presets[] = {
-    {"a3", 1.4142135623730951}, {"a4", 1.4142135623730951}, {"a5", 1.4142135623730951},
-    {"letter", 11.0 / 8.5},     {"legal", 14.0 / 8.5},
-};
-
-/* A number, W:H, or a preset (optionally "-portrait"). */
-static int parse_aspect(const char *s, double *out)
-{
-    double w, h;
-    size_t i, n = strlen(s);
-    const char *colon = strchr(s, ':');
-    for (i = 0; i < sizeof(presets) / sizeof(presets[0]); i++) {
-        size_t k = strlen(presets[i].name);
-        if (strncmp(s, presets[i].name, k) != 0)
-            continue;
-        if (n == k) {
-            *out = presets[i].ratio;
-            return 1;
-        }
-        if (strcmp(s + k, "-portrait") == 0) {
-            *out = 1.0 / presets[i].ratio;
-            return 1;
-        }
-        if (strcmp(s + k, "-landscape") == 0) {
-            *out = presets[i].ratio;
-            return 1;
-        }
-    }
-    if (colon) {
-        char buf[64];
-        if (n >= sizeof(buf))
-            return 0;
-        memcpy(buf, s, (size_t)(colon - s));
-        buf[colon - s] = '\0';
-        if (!cli_parse_double(buf, &w) || !cli_parse_double(colon + 1, &h) || !(w > 0) ||
-            !(h > 0))
-            return 0;
-        *out = w / h;
-        return isfinite(*out) && *out > 0;
-    }
-    return cli_parse_double(s, out) && *out > 0;
-}
 
 /* Comma-separated radial terms, at most RECTCAL_MAX_RADIAL. */
 static int parse_k(const char *s, double k[RECTCAL_MAX_RADIAL], int *n)
@@ -197,11 +146,8 @@ int solve_cli_parse_option(solve_cli_opts_t *o, int argc, char **argv, int *i, c
         }
         o->p.n_radial = (int)n;
     } else if (strcmp(a, "--aspect") == 0) {
-        if (!parse_aspect(v, &o->p.aspect)) {
-            snprintf(msg, msg_size,
-                     "--aspect needs |AB|/|BC| as a number > 0, W:H, or a4, letter, legal "
-                     "(-portrait); got '%s'",
-                     v);
+        if (aspect_parse(v, &o->p.aspect) != 0) {
+            snprintf(msg, msg_size, "--aspect needs |AB|/|BC| as " ASPECT_FORMS "; got '%s'", v);
             return -1;
         }
     } else if (strcmp(a, "--fix") == 0) {

@@ -49,6 +49,7 @@ static void check_same(const cfg_t *a, const cfg_t *b)
 #define SAME_STR_(key) FUZZ_CHECK(strcmp(a->key, b->key) == 0);
 #define SAME_INT_(key) FUZZ_CHECK(a->key == b->key);
 #define SAME_DBL_(key) FUZZ_CHECK(memcmp(&a->key, &b->key, sizeof(double)) == 0 || a->key == b->key);
+#define SAME_ASPECT_(key) SAME_DBL_(key)
 #define SAME_BOOL_(key) SAME_INT_(key)
 #define SAME_ENUM_(key) SAME_INT_(key)
 #define SAME_(key, kind, choices, lo, hi, zero, def, doc) SAME_##kind##_(key)
@@ -57,6 +58,7 @@ static void check_same(const cfg_t *a, const cfg_t *b)
 #undef SAME_STR_
 #undef SAME_INT_
 #undef SAME_DBL_
+#undef SAME_ASPECT_
 #undef SAME_BOOL_
 #undef SAME_ENUM_
 }

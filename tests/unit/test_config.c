@@ -320,6 +320,52 @@ static void strict_numbers_take_c_decimals_only(void **state)
     assert_int_equal(cnum_long("99999999999999999999999", 0, 100, &l), -1);
 }
 
+/* aspect takes what `rectcal solve --aspect` takes (one parser,
+ * tools/common/aspect.h): a preset in a file or on the command line, and
+ * --print-config writes it as the number, which reads back the same. */
+static void the_aspect_key_takes_the_presets_of_rectcal_solve(void **state)
+{
+    static const struct {
+        const char *value;
+        double want;
+    } good[] = {{"a4", 1.4142135623730951}, {"a4-portrait", 1.0 / 1.4142135623730951},
+                {"letter", 11.0 / 8.5},     {"16:9", 16.0 / 9.0},
+                {"1.5", 1.5},               {"unknown", 0}};
+    static const char text[] = "aspect = letter-portrait\n";
+    const char *path = write_file("aspect.conf", text, sizeof(text) - 1);
+    char *buf = NULL, err[512] = "";
+    size_t len = 0, i;
+    cfg_t c, back;
+    FILE *f;
+    (void)state;
+    for (i = 0; i < sizeof(good) / sizeof(good[0]); i++) {
+        cfg_defaults(&c);
+        if (cfg_set(&c, "aspect", good[i].value, "--set", 0, err, sizeof(err)) != 0)
+            fail_msg("aspect = %s refused: %s", good[i].value, err);
+        assert_near(c.aspect, good[i].want, 0, good[i].value);
+    }
+    cfg_defaults(&c);
+    assert_int_equal(cfg_set(&c, "aspect", "a4-sideways", "x.conf", 3, err, sizeof(err)), -1);
+    if (!strstr(err, "x.conf:3: aspect: 'a4-sideways' is not |AB|/|BC|") || !strstr(err, "16:9"))
+        fail_msg("message \"%s\" does not name the line and the forms", err);
+    assert_int_equal(cfg_set(&c, "aspect", "1000:1", "x.conf", 4, err, sizeof(err)), -1);
+    assert_non_null(strstr(err, "from 0.01 to 100"));
+
+    cfg_defaults(&c);
+    if (cfg_load(&c, path, err, sizeof(err)) != 0)
+        fail_msg("refused: %s", err);
+    assert_near(c.aspect, 1.0 / (11.0 / 8.5), 0, "letter-portrait from a file");
+    f = open_memstream(&buf, &len);
+    cfg_print(&c, f);
+    fclose(f);
+    path = write_file("aspect-printed.conf", buf, len);
+    cfg_defaults(&back);
+    if (cfg_load(&back, path, err, sizeof(err)) != 0)
+        fail_msg("printed config refused: %s", err);
+    assert_near(back.aspect, 1.0 / (11.0 / 8.5), 0, "letter-portrait after --print-config");
+    free(buf);
+}
+
 /* The sample config (installed as /etc/rectcald.conf) and rectcald(8)
  * document every key of the table, and the sample reads as the defaults. */
 static void the_sample_config_and_the_man_page_document_every_key(void **state)
@@ -373,6 +419,7 @@ int main(void)
         cmocka_unit_test(keys_are_checked_against_each_other),
         cmocka_unit_test(printed_config_reads_back_to_the_same_settings),
         cmocka_unit_test(strict_numbers_take_c_decimals_only),
+        cmocka_unit_test(the_aspect_key_takes_the_presets_of_rectcal_solve),
         cmocka_unit_test(the_sample_config_and_the_man_page_document_every_key),
     };
     return cmocka_run_group_tests(tests, setup_dir, remove_dir);
