@@ -20,7 +20,7 @@
 
 #define CTL_MAX_CLIENTS 4
 #define CTL_LINE_MAX 256 /* longest command line, newline included */
-#define CTL_REPLY_MAX 512
+#define CTL_REPLY_MAX 1536 /* a status reply, the library's advice included */
 
 typedef struct {
     int fd; /* -1: free slot */

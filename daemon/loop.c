@@ -70,7 +70,7 @@ typedef struct {
     double next_ping, ping_every;
     double next_summary;
     long window_frames, window_not_found;
-    char last_reason[320];
+    char last_reason[SES_MESSAGE_MAX];
     char files[600];     /* what the last write produced, or why it failed */
     int written;         /* files written at least once */
 
@@ -117,6 +117,8 @@ static const char *source_path(const cfg_t *c)
 static void status_line(const loop_t *L, char *buf, size_t size)
 {
     const cfg_t *c = L->cfg;
+    char advice[SES_MESSAGE_MAX];
+    int n;
     if (L->dev_state == DEV_CLOSED && !L->ses) {
         snprintf(buf, size, "waiting for %.150s%s%.200s", source_path(c),
                  L->last_open_error[0] ? ": " : "", L->last_open_error);
@@ -128,8 +130,14 @@ static void status_line(const loop_t *L, char *buf, size_t size)
     }
     switch (ses_state(L->ses)) {
     case SES_COLLECTING:
-        snprintf(buf, size, "collecting: %d of %d views accepted%s", ses_n_views(L->ses),
-                 c->views, L->dev_state == DEV_OPEN ? "" : " (device away, reopening)");
+        n = snprintf(buf, size, "collecting: %d of %d views accepted%s", ses_n_views(L->ses),
+                     c->views,
+                     L->dev_state == DEV_OPEN    ? ""
+                     : L->dev_state == DEV_ENDED ? " (the recording ended)"
+                                                 : " (device away, reopening)");
+        /* Collecting on after a solve that could not pin f down: what would help. */
+        if (n > 0 && (size_t)n < size && ses_advice(L->ses, advice, sizeof(advice), NULL))
+            snprintf(buf + n, size - (size_t)n, "; %s", advice);
         break;
     case SES_DONE:
     case SES_STOPPED:
@@ -141,15 +149,20 @@ static void status_line(const loop_t *L, char *buf, size_t size)
             snprintf(buf, size, "idle: waiting for SIGHUP or recalibrate");
         break;
     case SES_FAILED:
-        snprintf(buf, size, "calibration failed: %s",
-                 rectcal_status_name(ses_result(L->ses)->status));
+        if (ses_advice(L->ses, advice, sizeof(advice), NULL))
+            snprintf(buf, size, "calibration failed: %s", advice);
+        else
+            snprintf(buf, size, "calibration failed: %s",
+                     rectcal_status_name(ses_result(L->ses)->status));
         break;
     }
 }
 
+#define STATUS_MAX (SES_MESSAGE_MAX + 400) /* a status line, advice included */
+
 static void report_status(loop_t *L)
 {
-    char buf[400];
+    char buf[STATUS_MAX];
     status_line(L, buf, sizeof(buf));
     notify_status(&L->ntf, "%s", buf);
 }
@@ -502,17 +515,23 @@ static int control(const char *cmd, char *reply, size_t size, void *ctx)
 {
     loop_t *L = ctx;
     if (strcmp(cmd, "status") == 0) {
-        char line[400], fx[40] = "";
+        char line[STATUS_MAX], fx[40] = "", advice[SES_MESSAGE_MAX], weak[64] = "";
         const rectcal_result_t *r = L->ses ? ses_result(L->ses) : NULL;
+        rectcal_advice_t a;
         if (r && ses_state(L->ses) != SES_COLLECTING && r->status == RECTCAL_OK)
             snprintf(fx, sizeof(fx), " fx=%.2f fy=%.2f", r->cam.fx, r->cam.fy);
+        /* the words are in status; advice= and weakest= are for programs */
+        if (L->ses && ses_advice(L->ses, advice, sizeof(advice), &a))
+            snprintf(weak, sizeof(weak), " weakest=%s advice=%s", rectcal_param_name(r->weakest),
+                     rectcal_advice_name(a));
         status_line(L, line, sizeof(line));
         snprintf(reply, size,
-                 "state=%s views=%d/%d frames=%ld judged=%ld source=%s size=%dx%d written=%s%s "
+                 "state=%s views=%d/%d frames=%ld judged=%ld source=%s size=%dx%d written=%s%s%s "
                  "status=\"%s\"",
                  L->ses ? ses_state_name(ses_state(L->ses)) : "waiting",
                  L->ses ? ses_n_views(L->ses) : 0, L->cfg->views, L->st.frames, L->st.processed,
-                 L->ops->name, L->info.width, L->info.height, L->written ? "yes" : "no", fx, line);
+                 L->ops->name, L->info.width, L->info.height, L->written ? "yes" : "no", fx, weak,
+                 line);
         return 0;
     }
     if (strcmp(cmd, "recalibrate") == 0) {
@@ -745,7 +764,7 @@ int loop_run(const cfg_t *cfg, const cap_ops_t *ops)
          source_path(cfg), cfg->output);
     open_device(L);
     if (!L->done) {
-        char line[400];
+        char line[STATUS_MAX];
         status_line(L, line, sizeof(line));
         notify_ready(&L->ntf, line);
         run(L);

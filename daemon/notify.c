@@ -102,7 +102,7 @@ int notify_send(notify_t *n, const char *text)
 
 int notify_ready(notify_t *n, const char *status)
 {
-    char buf[512];
+    char buf[1536];
     snprintf(buf, sizeof(buf), "READY=1\nSTATUS=%s", status ? status : "ready");
     return notify_send(n, buf);
 }
@@ -113,7 +113,7 @@ int notify_watchdog(notify_t *n) { return notify_send(n, "WATCHDOG=1"); }
 
 int notify_status(notify_t *n, const char *fmt, ...)
 {
-    char buf[512];
+    char buf[1536];
     va_list ap;
     int k;
     if (n->fd < 0)

@@ -292,6 +292,53 @@ const rectcal_view_t *ses_views(const ses_t *s) { return s->views; }
 const char *ses_view_name(const ses_t *s, int i) { return s->names[i]; }
 const rectcal_result_t *ses_result(const ses_t *s) { return &s->result; }
 
+/* sigma(f)/f of a result with sigmas: from the calibration while it has
+ * its numbers, else (an error keeps only the diagnostics) the library's
+ * rel_sigma, which is the same ratio. */
+static double rel_sigma_f(const rectcal_result_t *r)
+{
+    if (!r->has_sigma)
+        return 0;
+    return r->cam.fx > 0 ? r->sigma.fx / r->cam.fx : r->rel_sigma[RECTCAL_PARAM_FX];
+}
+
+int ses_advice(const ses_t *s, char *buf, size_t size, rectcal_advice_t *advice)
+{
+    const rectcal_result_t *r = &s->result;
+    rectcal_advice_t a = RECTCAL_ADVICE_NONE;
+    char head[96];
+    double rel = rel_sigma_f(r);
+    int known = r->method == RECTCAL_METHOD_REFINED && r->has_sigma &&
+                (unsigned)r->weakest < (unsigned)RECTCAL_PARAM_COUNT;
+    int short_of_target = r->status == RECTCAL_OK && s->state == SES_COLLECTING &&
+                          s->p.target_sigma_f > 0 && known && rel > s->p.target_sigma_f;
+    if (size)
+        buf[0] = '\0';
+    if (advice)
+        *advice = RECTCAL_ADVICE_NONE;
+    if (r->status != RECTCAL_ERR_UNDERDETERMINED && !short_of_target)
+        return 0;
+    if (!known) {
+        snprintf(buf, size, "calibration underdetermined: the uncertainty of f is not known");
+        return 1;
+    }
+    a = r->advice;
+    if (short_of_target)
+        snprintf(head, sizeof(head), "f uncertain by %.2g%%, target %.2g%%", 100.0 * rel,
+                 100.0 * s->p.target_sigma_f);
+    else
+        snprintf(head, sizeof(head), "calibration underdetermined: f uncertain by %.2g%%",
+                 100.0 * rel);
+    if (a == RECTCAL_ADVICE_NONE)
+        snprintf(buf, size, "%s (weakest: %s)", head, rectcal_param_name(r->weakest));
+    else
+        snprintf(buf, size, "%s (weakest: %s); %s", head, rectcal_param_name(r->weakest),
+                 rectcal_advice_str(a));
+    if (advice)
+        *advice = a;
+    return 1;
+}
+
 /* ---- judging ------------------------------------------------------------ */
 
 static void verdict(ses_verdict_t *v, ses_verdict_code_t code, const char *fmt, ...)
@@ -343,7 +390,7 @@ static void solve_if_ready(ses_t *s, ses_verdict_t *v)
     size_t len = strlen(v->message);
     char *tail = v->message + len;
     size_t room = sizeof(v->message) - len;
-    char sigma[64];
+    char sigma[64], advice[SES_MESSAGE_MAX];
     double rel;
 
     if (s->n_views < s->p.views)
@@ -353,7 +400,7 @@ static void solve_if_ready(ses_t *s, ses_verdict_t *v)
     v->solved = 1;
     v->solve = r->status;
     if (r->status == RECTCAL_OK) {
-        rel = r->has_sigma && r->cam.fx > 0 ? r->sigma.fx / r->cam.fx : 0;
+        rel = rel_sigma_f(r);
         if (s->p.target_sigma_f <= 0 || (r->has_sigma && rel <= s->p.target_sigma_f)) {
             s->state = SES_DONE;
             snprintf(tail, room, "; calibrated: f %.1f px, rms %.2f px", r->cam.fx, r->rms_px);
@@ -370,18 +417,28 @@ static void solve_if_ready(ses_t *s, ses_verdict_t *v)
                      100 * s->p.target_sigma_f, s->n_views);
             return;
         }
-        snprintf(tail, room, "; %s, target %.3g%%: collecting more", sigma,
-                 100 * s->p.target_sigma_f);
+        if (ses_advice(s, advice, sizeof(advice), NULL))
+            snprintf(tail, room, "; %s: collecting more", advice);
+        else
+            snprintf(tail, room, "; %s, target %.3g%%: collecting more", sigma,
+                     100 * s->p.target_sigma_f);
         return;
     }
     if (s->n_views >= s->p.max_views) {
         s->state = SES_FAILED;
-        snprintf(tail, room, "; calibration failed with %d views (max_views): %s: %s",
-                 s->n_views, rectcal_status_name(r->status), rectcal_status_str(r->status));
+        if (ses_advice(s, advice, sizeof(advice), NULL))
+            snprintf(tail, room, "; calibration failed with %d views (max_views): %s",
+                     s->n_views, advice);
+        else
+            snprintf(tail, room, "; calibration failed with %d views (max_views): %s: %s",
+                     s->n_views, rectcal_status_name(r->status), rectcal_status_str(r->status));
         return;
     }
-    snprintf(tail, room, "; calibration not yet possible (%s): collecting more, up to %d",
-             rectcal_status_name(r->status), s->p.max_views);
+    if (ses_advice(s, advice, sizeof(advice), NULL))
+        snprintf(tail, room, "; %s: collecting more, up to %d", advice, s->p.max_views);
+    else
+        snprintf(tail, room, "; calibration not yet possible (%s): collecting more, up to %d",
+                 rectcal_status_name(r->status), s->p.max_views);
 }
 
 /* Judges a view that has been still for stable_frames frames. */

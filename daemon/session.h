@@ -82,6 +82,8 @@ typedef enum {
 
 const char *ses_state_name(ses_state_t s);
 
+#define SES_MESSAGE_MAX 640 /* a verdict's message, the library's advice included */
+
 typedef struct {
     ses_verdict_code_t code;
     int logged;                   /* 1: log message at info level */
@@ -90,7 +92,7 @@ typedef struct {
     int view;                     /* accepted: its index from 0; else -1 */
     int solved;                   /* 1: a solve ran after this view */
     rectcal_status_t solve;       /* its status */
-    char message[320];            /* "view 2 of 3 accepted: tilt 31 deg" */
+    char message[SES_MESSAGE_MAX]; /* "view 2 of 3 accepted: tilt 31 deg" */
 } ses_verdict_t;
 
 /* What the tilt and novelty tests look at, from the quad alone. */
@@ -145,5 +147,20 @@ const rectcal_view_t *ses_views(const ses_t *s);
 const char *ses_view_name(const ses_t *s, int i);
 /* The last solve's result (DONE: the calibration; FAILED: why). */
 const rectcal_result_t *ses_result(const ses_t *s);
+
+/*
+ * What the views lack when the last solve was underdetermined
+ * (RECTCAL_ERR_UNDERDETERMINED: the refinement's sigma of f above
+ * max_rel_sigma_f; or target_sigma_f still missed at max_views): f's
+ * uncertainty and the library's weakest parameter and advice
+ * (rectcal/refine.h) as one sentence for the log, STATUS= and the control
+ * socket, e.g. "calibration underdetermined: f uncertain by 9.5% (weakest:
+ * fx); every view is tilted about the same, nearly horizontal axis: add a
+ * view tilted about the vertical axis (...)". Returns 1 with it in buf and
+ * the advice in *advice (may be NULL; RECTCAL_ADVICE_NONE when the library
+ * has none), or 0 with buf "" when the last solve (since ses_restart) was
+ * not underdetermined.
+ */
+int ses_advice(const ses_t *s, char *buf, size_t size, rectcal_advice_t *advice);
 
 #endif /* RECTCALD_SESSION_H */

@@ -15,6 +15,7 @@
 #include <string.h>
 
 #include "config.h"
+#include "refine_scenes.h"
 #include "scene.h"
 #include "session.h"
 
@@ -549,6 +550,79 @@ static void an_uncertainty_target_stops_collecting_once_met(void **state)
     ses_destroy(ses);
 }
 
+/* The refinement tests' one-axis pair (tests/unit/refine_scenes.h, as in
+ * test_refine's an_underdetermined_calibration_is_refused_unless_forced):
+ * two views of an 800x600 camera tilted about the same horizontal axis,
+ * their sides turned 5 degrees from it. f is known to ~10% only, above
+ * the 5% limit: the session collects on and says what the library
+ * advises; a third view tilted about the vertical axis, as advised,
+ * completes the calibration. */
+static void an_underdetermined_calibration_collects_on_with_the_advice(void **state)
+{
+    scene_t s;
+    rectcal_detection_t det, none;
+    double pts[4 * 60 * 2];
+    ses_params_t p;
+    ses_verdict_t v;
+    char advice[SES_MESSAGE_MAX];
+    rectcal_advice_t a = RECTCAL_ADVICE_COUNT;
+    char err[256] = "";
+    ses_t *ses;
+    int i;
+    (void)state;
+    scene_base(&s, 3, 0.2, 60);
+    scene_view(&s, 0, 5, 35, 90, 0.6, 0, 0);
+    scene_view(&s, 1, -5, 30, 270, 0.6, 0.05, 0);
+    scene_view(&s, 2, 5, 35, 0, 0.6, 0, 0); /* about the vertical axis */
+    memset(&none, 0, sizeof(none));
+    none.status = RECTCAL_ERR_NOT_FOUND;
+    default_params(&p);
+    p.views = 2;
+    p.focal_guess_px = s.cam.fx;
+    p.min_side_tilt_deg = 2; /* the pair's sides leave the image plane by ~3 degrees */
+    p.detect.points_per_side = 60;
+    p.calib.n_radial = 2;
+    ses = ses_create(&p, s.width, s.height, err, sizeof(err));
+    if (!ses)
+        fail_msg("ses_create: %s", err);
+    assert_int_equal(ses_advice(ses, advice, sizeof(advice), &a), 0);
+    assert_string_equal(advice, "");
+    for (i = 0; i < 2; i++) {
+        detect_view(&det, pts, &s, i, 1.0, 200 + (uint64_t)i);
+        ses_offer(ses, &v, &none, s.width, s.height, "between");
+        ses_offer(ses, &v, &det, s.width, s.height, i ? "up" : "down");
+        while (v.code == SES_MOVING)
+            ses_offer(ses, &v, &det, s.width, s.height, i ? "up" : "down");
+        expect_code(&v, SES_ACCEPTED);
+    }
+    print_message("after 2 views: %s, relative sigma of f %.3g\n",
+                  rectcal_status_name(ses_result(ses)->status),
+                  ses_result(ses)->rel_sigma[RECTCAL_PARAM_FX]);
+    assert_status(ses_result(ses)->status, RECTCAL_ERR_UNDERDETERMINED);
+    assert_int_equal(ses_state(ses), SES_COLLECTING);
+    assert_int_equal(ses_advice(ses, advice, sizeof(advice), &a), 1);
+    print_message("advice: %s\n", advice);
+    assert_int_equal(a, RECTCAL_ADVICE_TILT_ABOUT_VERTICAL);
+    assert_non_null(strstr(advice, "calibration underdetermined: f uncertain by "));
+    assert_non_null(strstr(advice, "(weakest: fx); "));
+    assert_non_null(strstr(advice, rectcal_advice_str(RECTCAL_ADVICE_TILT_ABOUT_VERTICAL)));
+    /* and the log line of the view that led to it says the same */
+    if (!strstr(v.message, advice))
+        fail_msg("the verdict \"%s\" lacks the advice", v.message);
+    assert_non_null(strstr(v.message, ": collecting more, up to 8"));
+
+    detect_view(&det, pts, &s, 2, 1.0, 202);
+    ses_offer(ses, &v, &none, s.width, s.height, "between");
+    do
+        ses_offer(ses, &v, &det, s.width, s.height, "side");
+    while (v.code == SES_MOVING);
+    expect_code(&v, SES_ACCEPTED);
+    assert_int_equal(ses_state(ses), SES_DONE);
+    assert_status(ses_result(ses)->status, RECTCAL_OK);
+    assert_int_equal(ses_advice(ses, advice, sizeof(advice), &a), 0);
+    ses_destroy(ses);
+}
+
 static void parameters_out_of_range_are_refused(void **state)
 {
     ses_params_t p;
@@ -585,6 +659,7 @@ int main(void)
         cmocka_unit_test(enough_good_views_give_a_calibration),
         cmocka_unit_test(an_unmet_uncertainty_target_ends_in_failure_at_max_views),
         cmocka_unit_test(an_uncertainty_target_stops_collecting_once_met),
+        cmocka_unit_test(an_underdetermined_calibration_collects_on_with_the_advice),
         cmocka_unit_test(parameters_out_of_range_are_refused),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
