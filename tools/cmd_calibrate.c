@@ -23,6 +23,10 @@
  * those that succeed is the answer, and the frame left out is named
  * "dropped" with the reason. --no-drop turns this off.
  *
+ * --holdout NAME,... (solve_cli.h) keeps those frames (named after their
+ * files, as in "frames") out of the fit and checks them against the
+ * calibration: fate "held_out", and "holdout" in the JSON as with solve.
+ *
  * Labels: the detector names AB the longer pair of sides in the image; the
  * solver relabels views that disagree (3+ views), or give --aspect.
  */
@@ -66,7 +70,7 @@ static void help(void)
            "3 ambiguous (all candidates in the JSON); 4 no solution.\n");
 }
 
-typedef enum { FRAME_USED, FRAME_SKIPPED, FRAME_DROPPED } frame_fate_t;
+typedef enum { FRAME_USED, FRAME_SKIPPED, FRAME_DROPPED, FRAME_HELD_OUT } frame_fate_t;
 
 typedef struct {
     const char *file;
@@ -81,9 +85,10 @@ typedef struct {
 typedef struct {
     frame_t *frames;
     int n_frames;
+    const solve_cli_holdout_t *hold; /* --holdout's views */
 } frames_ctx_t;
 
-static const char *const FATE_NAMES[] = {"used", "skipped", "dropped"};
+static const char *const FATE_NAMES[] = {"used", "skipped", "dropped", "held_out"};
 
 static void write_frames(json_writer_t *w, const rectcal_result_t *r,
                          const result_json_info_t *info)
@@ -112,6 +117,7 @@ static void write_frames(json_writer_t *w, const rectcal_result_t *r,
         json_end_object(w);
     }
     json_end_array(w);
+    solve_cli_holdout_json(w, c->hold);
 }
 
 /* The tilt (degrees) a camera with f = the image diagonal would need to see
@@ -130,37 +136,24 @@ static double pair_tilt_deg(const double a[2], const double b[2], const double c
     return atan2(diag, dist) * 180.0 / 3.14159265358979323846;
 }
 
-/* Solves with the used frames except `leave_out` (-1: none) into res. */
-static rectcal_status_t solve_used(rectcal_result_t *res, frame_t *fr, int n, int leave_out,
-                                   int width, int height, const rectcal_calib_params_t *p,
+/* Solves with the frames in the fit (FRAME_USED) except `leave_out` (-1:
+ * none) into res, with calib (sized for every used frame). */
+static rectcal_status_t solve_used(rectcal_result_t *res, rectcal_calib_t *calib,
+                                   const frame_t *fr, int n, int leave_out, int width,
+                                   int height, const rectcal_calib_params_t *p,
                                    const char **names, int *n_names)
 {
     rectcal_view_t views[RECTCAL_MAX_VIEWS];
-    int i, nv = 0, max_pts = 2, k;
-    size_t size;
-    void *mem;
-    rectcal_calib_t *calib;
+    int i, nv = 0;
     for (i = 0; i < n; i++) {
-        if (fr[i].fate == FRAME_SKIPPED || i == leave_out || nv >= RECTCAL_MAX_VIEWS)
+        if (fr[i].fate != FRAME_USED || i == leave_out || nv >= RECTCAL_MAX_VIEWS)
             continue;
         views[nv] = fr[i].f->det.view;
-        names[nv] = fr[i].name;
-        for (k = 0; k < 4; k++)
-            max_pts = views[nv].n[k] > max_pts ? views[nv].n[k] : max_pts;
-        nv++;
+        names[nv++] = fr[i].name;
     }
     *n_names = nv;
     memset(res, 0, sizeof(*res));
-    size = rectcal_calib_size(nv > 0 ? nv : 1, max_pts);
-    mem = size ? malloc(size) : NULL;
-    calib = mem ? rectcal_calib_init(mem, size, nv > 0 ? nv : 1, max_pts) : NULL;
-    if (!calib) {
-        free(mem);
-        res->status = RECTCAL_ERR_CAPACITY;
-        return res->status;
-    }
     rectcal_calib_solve(calib, res, views, nv, width, height, p);
-    free(mem);
     return res->status;
 }
 
@@ -181,7 +174,14 @@ int cmd_calibrate(int argc, char **argv)
     const char *names[RECTCAL_MAX_VIEWS], *trial_names[RECTCAL_MAX_VIEWS];
     double min_tilt = 1.0;
     int i, k, r, rc = EXIT_USAGE, n_frames = 0, n_used = 0, width = 0, height = 0, no_drop = 0;
-    int n_names = 0, dropped = -1;
+    int n_names = 0, dropped = -1, n_fit = 0, max_pts = 2;
+    int used[RECTCAL_MAX_VIEWS];                  /* frame of each used view */
+    rectcal_view_t used_views[RECTCAL_MAX_VIEWS], fit_views[RECTCAL_MAX_VIEWS];
+    const char *used_names[RECTCAL_MAX_VIEWS], *fit_names[RECTCAL_MAX_VIEWS];
+    solve_cli_holdout_t *hold = NULL;
+    rectcal_calib_t *calib;
+    void *mem = NULL;
+    size_t size;
     char msg[1024], message[2048];
     json_writer_t w;
 
@@ -189,7 +189,8 @@ int cmd_calibrate(int argc, char **argv)
     fr = calloc((size_t)argc, sizeof(*fr));
     res = calloc(1, sizeof(*res));
     trial = calloc(1, sizeof(*trial));
-    if (!fr || !res || !trial) {
+    hold = calloc(1, sizeof(*hold));
+    if (!fr || !res || !trial || !hold) {
         rc = cli_error(&cmd, "io_error", "out of memory", NULL, 0, EXIT_USAGE);
         goto done;
     }
@@ -306,18 +307,42 @@ int cmd_calibrate(int argc, char **argv)
             f->f = NULL;
         }
     }
+
+    /* the frames in use as views; --holdout's among them leave the fit */
+    for (i = 0, k = 0; i < n_frames; i++)
+        if (fr[i].fate == FRAME_USED) {
+            used[k] = i;
+            used_views[k] = fr[i].f->det.view;
+            used_names[k++] = fr[i].name;
+        }
+    if (solve_cli_split_holdout(hold, fit_views, fit_names, &n_fit, &so, used_views, used_names,
+                                n_used, msg, sizeof(msg)) != 0) {
+        rc = cli_usage_error(&cmd, "%s of the frames in use (named after their files, as in "
+                             "\"frames\")", msg);
+        goto done;
+    }
+    for (k = 0; k < hold->n; k++) {
+        frame_t *f = &fr[used[hold->index[k]]];
+        f->fate = FRAME_HELD_OUT;
+        snprintf(f->reason, sizeof(f->reason),
+                 "held out of the fit (--holdout) and checked against the calibration");
+    }
     ctx.frames = fr;
     ctx.n_frames = n_frames;
+    ctx.hold = hold;
     memset(&info, 0, sizeof(info));
     info.width = width;
     info.height = height;
     info.extra = write_frames;
     info.extra_ctx = &ctx;
-    if (n_used < 2) {
+    if (n_fit < 2) {
+        char held[32] = "";
+        if (hold->n)
+            snprintf(held, sizeof(held), ", %d of them held out", hold->n);
         snprintf(message, sizeof(message),
-                 "%d usable frame%s of %d; 2 or more are needed (3 with --pixel-ratio unknown): "
-                 "see \"frames\" for why the others were skipped",
-                 n_used, n_used == 1 ? "" : "s", n_frames);
+                 "%d usable frame%s of %d%s; 2 or more are needed in the fit (3 with "
+                 "--pixel-ratio unknown): see \"frames\" for why the others were skipped",
+                 n_used, n_used == 1 ? "" : "s", n_frames, held);
         res->status = RECTCAL_ERR_TOO_FEW_VIEWS;
         info.message = message;
         if (!so.quiet)
@@ -328,22 +353,41 @@ int cmd_calibrate(int argc, char **argv)
         goto done;
     }
 
+    /* one engine for every solve and check, sized for all frames in use */
+    for (i = 0; i < n_used; i++)
+        for (k = 0; k < 4; k++)
+            max_pts = used_views[i].n[k] > max_pts ? used_views[i].n[k] : max_pts;
+    size = rectcal_calib_size(n_used, max_pts);
+    mem = size ? malloc(size) : NULL;
+    calib = mem ? rectcal_calib_init(mem, size, n_used, max_pts) : NULL;
+    if (!calib) {
+        snprintf(message, sizeof(message),
+                 "cannot set up the solver for %d views of up to %d points per side (%zu "
+                 "bytes); give fewer --points",
+                 n_used, max_pts, size);
+        rc = cli_error(&cmd, rectcal_status_name(RECTCAL_ERR_CAPACITY), message, NULL, 0,
+                       EXIT_USAGE);
+        goto done;
+    }
+
     /* solve; when that finds nothing, without each frame in turn */
     solve_cli_apply(&so, width, height);
     if (!so.quiet)
-        fprintf(stderr, "rectcal calibrate: solving with %d of %d frames\n", n_used, n_frames);
-    solve_used(res, fr, n_frames, -1, width, height, &so.p, names, &n_names);
-    if (no_solution(res->status) && n_used >= 3 && !no_drop) {
+        fprintf(stderr, "rectcal calibrate: solving with %d of %d frames%s\n", n_fit, n_frames,
+                hold->n ? " (the others skipped or held out)" : "");
+    solve_used(res, calib, fr, n_frames, -1, width, height, &so.p, names, &n_names);
+    if (no_solution(res->status) && n_fit >= 3 && !no_drop) {
         rectcal_status_t first = res->status;
         double best_rms = HUGE_VAL;
         if (!so.quiet)
             fprintf(stderr, "rectcal calibrate: %s with all %d; trying without each frame\n",
-                    rectcal_status_name(first), n_used);
+                    rectcal_status_name(first), n_fit);
         for (i = 0; i < n_frames; i++) {
             int nt;
             if (fr[i].fate != FRAME_USED)
                 continue;
-            if (solve_used(trial, fr, n_frames, i, width, height, &so.p, trial_names, &nt) ==
+            if (solve_used(trial, calib, fr, n_frames, i, width, height, &so.p, trial_names,
+                           &nt) ==
                     RECTCAL_OK &&
                 trial->rms_px < best_rms) {
                 best_rms = trial->rms_px;
@@ -351,7 +395,8 @@ int cmd_calibrate(int argc, char **argv)
             }
         }
         if (dropped >= 0) {
-            solve_used(res, fr, n_frames, dropped, width, height, &so.p, names, &n_names);
+            solve_used(res, calib, fr, n_frames, dropped, width, height, &so.p, names,
+                       &n_names);
             fr[dropped].fate = FRAME_DROPPED;
             fr[dropped].status = "ok";
             snprintf(fr[dropped].reason, sizeof(fr[dropped].reason),
@@ -362,9 +407,10 @@ int cmd_calibrate(int argc, char **argv)
                 fprintf(stderr, "rectcal calibrate: dropped %s (%s)\n", fr[dropped].file,
                         fr[dropped].reason);
         } else {
-            solve_used(res, fr, n_frames, -1, width, height, &so.p, names, &n_names);
+            solve_used(res, calib, fr, n_frames, -1, width, height, &so.p, names, &n_names);
         }
     }
+    solve_cli_check_holdout(hold, calib, used_views, res, width, height, &so.p);
     info.view_names = names;
     info.n_names = n_names;
     rc = tool_exit_for_status(res->status);
@@ -384,6 +430,7 @@ int cmd_calibrate(int argc, char **argv)
     result_json_message(message, sizeof(message), res, &info);
     if (!so.quiet || res->status != RECTCAL_OK)
         solve_cli_summary(res, &info, &so, message);
+    solve_cli_holdout_summary(hold, res, &so);
     json_init(&w, stdout, 1);
     result_json_write(&w, res, &info);
     rc = cli_finish(&w, rc);
@@ -397,5 +444,7 @@ done:
     free(fr);
     free(res);
     free(trial);
+    free(hold);
+    free(mem);
     return rc;
 }

@@ -12,12 +12,9 @@
  *
  * The options, the summary and the files are solve_cli.h's (shared with
  * `rectcal calibrate`; the decisions where DESIGN.md leaves room are
- * stated in solve_cli.c). A failing write of -o PREFIX is status
- * "io_error", exit 2, the message naming the file and the step.
- *   --holdout NAME[,NAME...] (solve's own) keeps those views out of the fit
- *     and checks them against the calibration (rectcal_calib_check_view):
- *     "holdout" in the JSON, one entry per view with its rms (px) under
- *     the fitted calibration (its pose fitted, nothing else), or its error.
+ * stated in solve_cli.c, --holdout included). A failing write of -o
+ * PREFIX is status "io_error", exit 2, the message naming the file and the
+ * step.
  */
 #include <errno.h>
 #include <math.h>
@@ -45,8 +42,6 @@ static void help(void)
         "stderr.\n"
         "\n"
         SOLVE_CLI_HELP
-        "  --holdout NAME[,NAME..]  leave these views out of the fit and report their\n"
-        "                           residuals under the calibration (\"holdout\")\n"
         "  --help                   this text\n"
         "\n"
         "Exit status: 0 ok; 2 bad usage or input (the message names file and line);\n"
@@ -55,7 +50,6 @@ static void help(void)
 
 typedef struct {
     solve_cli_opts_t s;
-    const char *holdout; /* --holdout's comma-separated names */
     int n_files;
     const char **files;
 } options_t;
@@ -85,15 +79,6 @@ static int parse_options(options_t *o, int argc, char **argv)
                 o->files[o->n_files++] = argv[i];
             break;
         }
-        if (strcmp(a, "--holdout") == 0) {
-            const char *v = cli_value(argc, argv, &i);
-            if (!v)
-                return cli_usage_error(&cmd, "--holdout needs a value");
-            if (!*v)
-                return cli_usage_error(&cmd, "--holdout needs view names, NAME[,NAME...]");
-            o->holdout = v;
-            continue;
-        }
         r = solve_cli_parse_option(&o->s, argc, argv, &i, msg, sizeof(msg));
         if (r < 0)
             return cli_usage_error(&cmd, "%s", msg);
@@ -108,73 +93,12 @@ static int parse_options(options_t *o, int argc, char **argv)
     return -1;
 }
 
-/* ---- held-out views ---------------------------------------------------------- */
-
-typedef struct {
-    int n;
-    int index[RECTCAL_MAX_VIEWS];          /* into the file set */
-    rectcal_status_t status[RECTCAL_MAX_VIEWS];
-    rectcal_view_result_t vr[RECTCAL_MAX_VIEWS];
-    const obs_set_t *set;
-} holdout_t;
-
-/* Marks the views --holdout names (held[i] = 1); 0, or -1 with the
- * unknown name in *bad. */
-static int parse_holdout(int *held, const char *list, const obs_set_t *set, char *bad,
-                         size_t bad_size)
-{
-    char buf[1024], *tok, *save = NULL;
-    int i;
-    if (strlen(list) >= sizeof(buf)) {
-        snprintf(bad, bad_size, "(a list of %zu bytes)", strlen(list));
-        return -1;
-    }
-    strcpy(buf, list);
-    for (tok = strtok_r(buf, ",", &save); tok; tok = strtok_r(NULL, ",", &save)) {
-        for (i = 0; i < set->n_views; i++)
-            if (strcmp(set->names[i], tok) == 0)
-                break;
-        if (i == set->n_views) {
-            snprintf(bad, bad_size, "%s", tok);
-            return -1;
-        }
-        held[i] = 1;
-    }
-    return 0;
-}
-
-/* "holdout": one entry per held-out view, in the JSON and the files. */
+/* "holdout" in the JSON and the files. */
 static void holdout_json(json_writer_t *w, const rectcal_result_t *r,
                          const result_json_info_t *info)
 {
-    const holdout_t *h = info->extra_ctx;
-    int i;
     (void)r;
-    if (!h || h->n == 0)
-        return;
-    json_key(w, "holdout");
-    json_begin_array(w);
-    for (i = 0; i < h->n; i++) {
-        const rectcal_view_result_t *v = &h->vr[i];
-        json_begin_object(w);
-        json_kv_str(w, "name", h->set->names[h->index[i]]);
-        json_kv_str(w, "status", rectcal_status_name(h->status[i]));
-        if (h->status[i] == RECTCAL_OK) {
-            json_kv_num(w, "rms", v->rms_px);
-            json_kv_int(w, "n_points", v->n_points);
-            json_kv_bool(w, "relabelled", v->relabelled);
-            json_kv_num(w, "tilt_deg", v->tilt_deg);
-            json_key(w, "pose");
-            json_begin_object(w);
-            json_kv_nums(w, "R_cam_rect", v->pose.R_cam_rect, 9);
-            json_kv_nums(w, "T_cam_rect", v->pose.T_cam_rect, 3);
-            json_end_object(w);
-        } else {
-            json_kv_str(w, "message", rectcal_status_str(h->status[i]));
-        }
-        json_end_object(w);
-    }
-    json_end_array(w);
+    solve_cli_holdout_json(w, info->extra_ctx);
 }
 
 int cmd_solve(int argc, char **argv)
@@ -190,10 +114,10 @@ int cmd_solve(int argc, char **argv)
     json_writer_t w;
     char message[OBS_PATH_MAX + 512];
     int i, rc, max_pts;
-    holdout_t *hold = NULL;
+    solve_cli_holdout_t *hold = NULL;
     rectcal_view_t *fit_views = NULL;
     const char **fit_names = NULL;
-    int n_fit = 0, *held = NULL;
+    int n_fit = 0;
 
     memset(&o, 0, sizeof(o));
     obs_init(&set);
@@ -226,27 +150,17 @@ int cmd_solve(int argc, char **argv)
 
     /* The views of the fit: all but the held-out ones. */
     hold = calloc(1, sizeof(*hold));
-    held = calloc((size_t)set.n_views + 1, sizeof(*held));
     fit_views = calloc((size_t)set.n_views + 1, sizeof(*fit_views));
     fit_names = calloc((size_t)set.n_views + 1, sizeof(*fit_names));
-    if (!hold || !held || !fit_views || !fit_names) {
+    if (!hold || !fit_views || !fit_names) {
         rc = cli_error(&cmd, "io_error", "out of memory", NULL, 0, EXIT_USAGE);
         goto done;
     }
-    hold->set = &set;
-    if (o.holdout && parse_holdout(held, o.holdout, &set, message, sizeof(message)) != 0) {
-        char what[OBS_PATH_MAX + 600];
-        snprintf(what, sizeof(what), "--holdout names view '%s', which no file has", message);
-        rc = cli_usage_error(&cmd, "%s", what);
+    if (solve_cli_split_holdout(hold, fit_views, fit_names, &n_fit, &o.s, set.views,
+                                (const char *const *)set.names, set.n_views, message,
+                                sizeof(message)) != 0) {
+        rc = cli_usage_error(&cmd, "%s in the files", message);
         goto done;
-    }
-    for (i = 0; i < set.n_views; i++) {
-        if (held[i]) {
-            hold->index[hold->n++] = i;
-            continue;
-        }
-        fit_views[n_fit] = set.views[i];
-        fit_names[n_fit++] = set.names[i];
     }
 
     max_pts = obs_max_points_per_side(&set);
@@ -264,12 +178,7 @@ int cmd_solve(int argc, char **argv)
         goto done;
     }
     rectcal_calib_solve(calib, res, fit_views, n_fit, set.width, set.height, &o.s.p);
-    for (i = 0; i < hold->n; i++)
-        hold->status[i] = res->status == RECTCAL_OK
-                              ? rectcal_calib_check_view(calib, &hold->vr[i],
-                                                         &set.views[hold->index[i]], res,
-                                                         set.width, set.height, &o.s.p)
-                              : RECTCAL_ERR_ARGUMENT;
+    solve_cli_check_holdout(hold, calib, set.views, res, set.width, set.height, &o.s.p);
 
     memset(&info, 0, sizeof(info));
     info.width = set.width;
@@ -302,21 +211,13 @@ int cmd_solve(int argc, char **argv)
     result_json_message(message, sizeof(message), res, &info);
     if (!o.s.quiet || res->status != RECTCAL_OK)
         solve_cli_summary(res, &info, &o.s, message);
-    for (i = 0; !o.s.quiet && res->status == RECTCAL_OK && i < hold->n; i++) {
-        if (hold->status[i] == RECTCAL_OK)
-            fprintf(stderr, "  held out %-8s rms %.3f px under the calibration (noise %.3f px)\n",
-                    set.names[hold->index[i]], hold->vr[i].rms_px, res->noise_px);
-        else
-            fprintf(stderr, "  held out %-8s %s: %s\n", set.names[hold->index[i]],
-                    rectcal_status_name(hold->status[i]), rectcal_status_str(hold->status[i]));
-    }
+    solve_cli_holdout_summary(hold, res, &o.s);
     json_init(&w, stdout, 1);
     result_json_write(&w, res, &info);
     rc = cli_finish(&w, rc);
 
 done:
     free(hold);
-    free(held);
     free(fit_views);
     free(fit_names);
     free(mem);

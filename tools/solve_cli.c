@@ -19,6 +19,11 @@
  *   --loss huber|cauchy with --loss-px C (default 0.5 px) is the
  *     refinement's robust loss against outlying points; none is least
  *     squares (the default).
+ *   --holdout NAME[,NAME...] keeps those views out of the fit and checks
+ *     them against the calibration (rectcal_calib_check_view): "holdout"
+ *     in the JSON (and PREFIX.json), one entry per view with its rms (px)
+ *     under the fitted calibration (its pose fitted, nothing else), or its
+ *     error. A name no view has is a usage error.
  *   -o PREFIX writes PREFIX.yaml (OpenCV), PREFIX.ros.yaml (ROS) and
  *     PREFIX.json (calfile.h, each atomically) only when the status is ok.
  */
@@ -104,8 +109,8 @@ int solve_cli_parse_option(solve_cli_opts_t *o, int argc, char **argv, int *i, c
           strcmp(a, "--aspect") == 0 || strcmp(a, "--fix") == 0 ||
           strcmp(a, "--principal-point") == 0 || strcmp(a, "--k") == 0 ||
           strcmp(a, "--loss") == 0 || strcmp(a, "--loss-px") == 0 ||
-          strcmp(a, "--max-rel-sigma-f") == 0 || strcmp(a, "-o") == 0 ||
-          strcmp(a, "--output") == 0))
+          strcmp(a, "--max-rel-sigma-f") == 0 || strcmp(a, "--holdout") == 0 ||
+          strcmp(a, "-o") == 0 || strcmp(a, "--output") == 0))
         return 0;
     if (!(v = cli_value(argc, argv, i))) {
         snprintf(msg, msg_size, "%s needs a value", a);
@@ -197,6 +202,12 @@ int solve_cli_parse_option(solve_cli_opts_t *o, int argc, char **argv, int *i, c
                      v);
             return -1;
         }
+    } else if (strcmp(a, "--holdout") == 0) {
+        if (!*v) {
+            snprintf(msg, msg_size, "--holdout needs view names, NAME[,NAME...]");
+            return -1;
+        }
+        o->holdout = v;
     } else {
         if (!*v) {
             snprintf(msg, msg_size, "-o needs a PREFIX");
@@ -321,6 +332,104 @@ void solve_cli_summary(const rectcal_result_t *r, const result_json_info_t *info
                 rectcal_param_name(r->weakest),
                 (unsigned)r->weakest < RECTCAL_PARAM_COUNT ? r->rel_sigma[r->weakest] : 0.0,
                 rectcal_advice_str(r->advice));
+}
+
+/* ---- held-out views ----------------------------------------------------------- */
+
+int solve_cli_split_holdout(solve_cli_holdout_t *h, rectcal_view_t *fit_views,
+                            const char **fit_names, int *n_fit, const solve_cli_opts_t *o,
+                            const rectcal_view_t *views, const char *const *names, int n,
+                            char *msg, size_t msg_size)
+{
+    char buf[1024], *tok, *save = NULL;
+    int i, held[RECTCAL_MAX_VIEWS + 1] = {0};
+    memset(h, 0, sizeof(*h));
+    *n_fit = 0;
+    if (o->holdout) {
+        if (strlen(o->holdout) >= sizeof(buf)) {
+            snprintf(msg, msg_size, "--holdout: a list of %zu bytes is too long",
+                     strlen(o->holdout));
+            return -1;
+        }
+        strcpy(buf, o->holdout);
+        for (tok = strtok_r(buf, ",", &save); tok; tok = strtok_r(NULL, ",", &save)) {
+            for (i = 0; i < n && i < RECTCAL_MAX_VIEWS; i++)
+                if (strcmp(names[i], tok) == 0)
+                    break;
+            if (i == n || i == RECTCAL_MAX_VIEWS) {
+                snprintf(msg, msg_size, "--holdout names '%s', which is none of the %d views", tok,
+                         n);
+                return -1;
+            }
+            held[i] = 1;
+        }
+    }
+    for (i = 0; i < n; i++) {
+        if (i < RECTCAL_MAX_VIEWS && held[i]) {
+            h->index[h->n] = i;
+            h->name[h->n++] = names[i];
+            continue;
+        }
+        fit_views[*n_fit] = views[i];
+        fit_names[(*n_fit)++] = names[i];
+    }
+    return 0;
+}
+
+void solve_cli_check_holdout(solve_cli_holdout_t *h, rectcal_calib_t *calib,
+                             const rectcal_view_t *views, const rectcal_result_t *res,
+                             int width, int height, const rectcal_calib_params_t *p)
+{
+    int i;
+    for (i = 0; i < h->n; i++)
+        h->status[i] = res->status == RECTCAL_OK
+                           ? rectcal_calib_check_view(calib, &h->vr[i], &views[h->index[i]], res,
+                                                      width, height, p)
+                           : RECTCAL_ERR_ARGUMENT;
+}
+
+void solve_cli_holdout_json(json_writer_t *w, const solve_cli_holdout_t *h)
+{
+    int i;
+    if (!h || h->n == 0)
+        return;
+    json_key(w, "holdout");
+    json_begin_array(w);
+    for (i = 0; i < h->n; i++) {
+        const rectcal_view_result_t *v = &h->vr[i];
+        json_begin_object(w);
+        json_kv_str(w, "name", h->name[i]);
+        json_kv_str(w, "status", rectcal_status_name(h->status[i]));
+        if (h->status[i] == RECTCAL_OK) {
+            json_kv_num(w, "rms", v->rms_px);
+            json_kv_int(w, "n_points", v->n_points);
+            json_kv_bool(w, "relabelled", v->relabelled);
+            json_kv_num(w, "tilt_deg", v->tilt_deg);
+            json_key(w, "pose");
+            json_begin_object(w);
+            json_kv_nums(w, "R_cam_rect", v->pose.R_cam_rect, 9);
+            json_kv_nums(w, "T_cam_rect", v->pose.T_cam_rect, 3);
+            json_end_object(w);
+        } else {
+            json_kv_str(w, "message", rectcal_status_str(h->status[i]));
+        }
+        json_end_object(w);
+    }
+    json_end_array(w);
+}
+
+void solve_cli_holdout_summary(const solve_cli_holdout_t *h, const rectcal_result_t *res,
+                               const solve_cli_opts_t *o)
+{
+    int i;
+    for (i = 0; !o->quiet && res->status == RECTCAL_OK && i < h->n; i++) {
+        if (h->status[i] == RECTCAL_OK)
+            fprintf(stderr, "  held out %-8s rms %.3f px under the calibration (noise %.3f px)\n",
+                    h->name[i], h->vr[i].rms_px, res->noise_px);
+        else
+            fprintf(stderr, "  held out %-8s %s: %s\n", h->name[i],
+                    rectcal_status_name(h->status[i]), rectcal_status_str(h->status[i]));
+    }
 }
 
 int solve_cli_write_files(const solve_cli_opts_t *o, const rectcal_result_t *res,

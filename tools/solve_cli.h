@@ -1,7 +1,8 @@
 /*
  * solve_cli.h: what `rectcal solve` and `rectcal calibrate` share: the
- * solver's options (one parser, one help text), the readable summary on
- * stderr, the progress callback, and writing the calibration files.
+ * solver's options (one parser, one help text), the views held out of the
+ * fit (--holdout), the readable summary on stderr, the progress callback,
+ * and writing the calibration files.
  */
 #ifndef RECTCAL_SOLVE_CLI_H
 #define RECTCAL_SOLVE_CLI_H
@@ -34,6 +35,8 @@
     "  --max-rel-sigma-f X      refuse a calibration whose sigma(f)/f exceeds X\n"               \
     "                           (default 0.05) as \"underdetermined\" (exit 4)\n"               \
     "  --force                  report it anyway (warning \"forced\")\n"                       \
+    "  --holdout NAME[,NAME..]  leave these views out of the fit and report their\n"           \
+    "                           residuals under the calibration (\"holdout\")\n"                 \
     "  -o PREFIX                write PREFIX.yaml (OpenCV), PREFIX.ros.yaml (ROS)\n"             \
     "                           and PREFIX.json, only when the status is ok\n"                   \
     "  -v, --verbose            one stderr line per round of the alternation\n"                  \
@@ -44,6 +47,7 @@ typedef struct {
     int fix_pp, have_pp, have_k, n_k, method_given, loss_given, loss_px_given;
     double pp[2], k[RECTCAL_MAX_RADIAL];
     const char *prefix;
+    const char *holdout; /* --holdout's comma-separated view names, or NULL */
     int verbose, quiet;
     const char *cmd_name; /* "solve", "calibrate": for the stderr lines */
 } solve_cli_opts_t;
@@ -69,6 +73,42 @@ void solve_cli_apply(solve_cli_opts_t *o, int width, int height);
 /* The readable summary of a result on stderr. */
 void solve_cli_summary(const rectcal_result_t *r, const result_json_info_t *info,
                        const solve_cli_opts_t *o, const char *message);
+
+/* ---- held-out views (--holdout) ------------------------------------------- */
+
+/* The views --holdout keeps out of the fit, and how each fares under the
+ * calibration (rectcal_calib_check_view: its pose fitted, nothing else). */
+typedef struct {
+    int n;
+    int index[RECTCAL_MAX_VIEWS];            /* into the caller's views */
+    const char *name[RECTCAL_MAX_VIEWS];
+    rectcal_status_t status[RECTCAL_MAX_VIEWS];
+    rectcal_view_result_t vr[RECTCAL_MAX_VIEWS];
+} solve_cli_holdout_t;
+
+/*
+ * Splits the n views (names[i] each) by o->holdout: the held-out ones into
+ * h, the rest, in order, into fit_views / fit_names (room for n) with
+ * *n_fit. Returns 0, or -1 with msg ("--holdout names 'X', which is none
+ * of the 4 views") for the caller to complete (" in the files").
+ */
+int solve_cli_split_holdout(solve_cli_holdout_t *h, rectcal_view_t *fit_views,
+                            const char **fit_names, int *n_fit, const solve_cli_opts_t *o,
+                            const rectcal_view_t *views, const char *const *names, int n,
+                            char *msg, size_t msg_size);
+
+/* Checks each held-out view against res (an "ok" calibration; else each
+ * gets RECTCAL_ERR_ARGUMENT) with calib, an engine sized for them. */
+void solve_cli_check_holdout(solve_cli_holdout_t *h, rectcal_calib_t *calib,
+                             const rectcal_view_t *views, const rectcal_result_t *res,
+                             int width, int height, const rectcal_calib_params_t *p);
+
+/* "holdout": one entry per held-out view (nothing when there is none). */
+void solve_cli_holdout_json(json_writer_t *w, const solve_cli_holdout_t *h);
+
+/* One stderr line per held-out view (with status ok, unless --quiet). */
+void solve_cli_holdout_summary(const solve_cli_holdout_t *h, const rectcal_result_t *res,
+                               const solve_cli_opts_t *o);
 
 /*
  * -o PREFIX with status ok: writes PREFIX.yaml, .ros.yaml and .json

@@ -27,6 +27,25 @@ for e in yaml ros.yaml json; do [ -s "$T/cam.$e" ] || fail "no $T/cam.$e"; done
 grep -q "rectcal calibrate" "$T/cam.yaml" || fail "cam.yaml does not say where it came from"
 grep -q 'found, ' "$T/err" || fail "no per-frame progress on stderr"
 
+# ---- --holdout (the option rectcal solve has, through tools/solve_cli): frame 04
+# is left out of the fit and checked against the calibration of the other three;
+# the same camera, so its residual is about the fit's noise (0.024 px here; within
+# 2x, as tests/cli/refine.sh holds solve's)
+run calibrate "$T/r/01.png" "$T/r/02.png" "$T/r/03.png" "$T/r/04.png" --holdout 04 -o "$T/held"
+expect_exit 0
+expect_json '.status == "ok" and [.views[].name] == ["01", "02", "03"]'
+expect_json '(.holdout | length) == 1 and .holdout[0].name == "04" and .holdout[0].status == "ok"
+    and .holdout[0].rms < 2 * .noise_px and .holdout[0].n_points > 200'
+expect_json '[.frames[].fate] == ["used", "used", "used", "held_out"]'
+jq -e '.holdout[0].name == "04"' "$T/held.json" >/dev/null || fail "held.json lacks the holdout"
+grep -q 'held out 04 ' "$T/err" || fail "the summary does not show the held-out frame"
+run calibrate "$T/r/01.png" "$T/r/02.png" "$T/r/03.png" --holdout 05
+expect_exit 2
+expect_json '.status == "usage" and (.message | test("05"))'
+run calibrate "$T/r/01.png" "$T/r/02.png" --holdout 02
+expect_exit 2
+expect_json '.status == "too_few_views" and (.message | test("1 of them held out"))'
+
 # ---- a frame it cannot use among them: named, the rest still calibrate
 printf 'P5\n64 48\n255\n' > "$T/small.pgm"
 head -c 3072 /dev/zero >> "$T/small.pgm"
