@@ -1,0 +1,93 @@
+#!/bin/sh
+# Every rectcal subcommand answers bad usage and bad input the way DESIGN.md
+# says: exactly one JSON object on stdout (common.sh's run checks it parses,
+# is one value and holds no NaN), with a "status" and a "message" that says
+# what is wrong, and exit status 2. The commands come from rectcal's own
+# list (the JSON bare `rectcal` answers with), so a new subcommand is
+# covered by the generic cases below from the day it is added; the cases
+# after them reach each command's own error paths (bad values, unreadable
+# or malformed inputs, outputs that cannot be written).
+set -eu
+. tests/cli/lib/common.sh
+
+# bad: the last run exited 2 with one JSON object whose status is not "ok"
+# and whose message is not empty.
+bad() {
+    run "$@"
+    [ "$rc" = 2 ] || fail "rectcal $*: exit $rc, expected 2"
+    jq -e '(.status | type == "string" and . != "ok") and (.message | type == "string" and length > 0)' \
+        "$T/out.json" >/dev/null || fail "rectcal $*: no status and message"
+}
+
+# ---- rectcal itself --------------------------------------------------------------
+bad
+expect_json '.status == "usage" and (.commands | length) >= 8'
+[ -s "$T/err" ] || fail "bare rectcal: no usage on stderr"
+commands=$(jqv '.commands[]')
+bad frobnicate
+expect_json '.status == "usage" and (.message | test("unknown command .frobnicate."))'
+
+# ---- every command: an unknown option, an option without its value, a missing input
+for c in $commands; do
+    bad "$c" --frobnicate
+    expect_json '.status == "usage"'
+    bad "$c" /nonexistent/input --frobnicate
+    case $c in
+    version) bad "$c" extra ;;
+    *)
+        bad "$c"
+        bad "$c" /nonexistent/input
+        bad "$c" /nonexistent/input -o
+        ;;
+    esac
+done
+
+# ---- inputs for the commands' own error paths -------------------------------------
+"$RECTCAL" simulate tests/data/scenes/paper.json -o "$T/paper" >/dev/null 2>&1
+"$RECTCAL" solve "$T/paper.obs" --aspect 0.75 -o "$T/cal" >/dev/null 2>&1
+printf 'P5\n64 48\n255\n' > "$T/gray.pgm"
+head -c 3072 /dev/zero >> "$T/gray.pgm"
+printf '{"camera": ' > "$T/broken.json"
+printf 'not an image\n' > "$T/text.png"
+printf 'rectcal-obs 1\nimage 640 480\nview a\nside AB 2\n1 2\n' > "$T/short.obs"
+[ -s "$T/cal.json" ] || fail "no calibration to test with"
+
+# solve: malformed input, bad values, files that cannot be written
+bad solve "$T/short.obs"
+expect_json '.status == "parse_error" and .line > 0'
+bad solve "$T/paper.obs" --iterations -1
+bad solve "$T/paper.obs" --aspect a4-sideways
+bad solve "$T/paper.obs" --distortion 3
+bad solve "$T/paper.obs" --k 0.1,0.2,0.3
+bad solve "$T/paper.obs" --holdout ""
+bad solve "$T/paper.obs" --aspect 0.75 -o /nonexistent/dir/cal
+expect_json '.status == "io_error"'
+# calibrate: bad values, an image that is not one, too few frames
+bad calibrate "$T/gray.pgm" --points 3
+bad calibrate "$T/gray.pgm" --roi 1,2
+bad calibrate "$T/gray.pgm" --aspect 0
+bad calibrate "$T/text.png" "$T/gray.pgm"
+expect_json '.status == "too_few_views"'
+# detect
+bad detect "$T/text.png"
+bad detect "$T/gray.pgm" --min-contrast 0
+bad detect "$T/gray.pgm" "$T/gray.pgm"
+# render and simulate: a broken scene, bad seeds, an output that cannot be made
+for c in render simulate; do
+    bad "$c" "$T/broken.json"
+    bad "$c" tests/data/scenes/paper.json --seed -1
+    bad "$c" tests/data/scenes/paper.json --seed x
+    bad "$c" tests/data/scenes/paper.json -o /nonexistent/dir/out/
+done
+# report and undistort: a calibration that is not one, outputs that cannot be written
+bad report "$T/cal.json"
+bad report "$T/broken.json" -o "$T/r.svg"
+bad report "$T/paper.obs" -o "$T/r.svg"
+bad report "$T/cal.json" -o /nonexistent/dir/r.svg
+bad undistort "$T/cal.json" "$T/gray.pgm"
+bad undistort "$T/cal.json" "$T/text.png" -o "$T/u.png"
+bad undistort "$T/cal.json" "$T/gray.pgm" -o "$T/u.png" --fill 300
+bad undistort "$T/cal.json" "$T/gray.pgm" -o "$T/u.png" --quality 0
+bad undistort "$T/cal.json" "$T/gray.pgm" -o "$T/u.png"
+expect_json '.message | test("800x600")' # the calibration is for another frame size
+echo "usage_errors: $tests runs, each one JSON object and exit 2"
