@@ -1,5 +1,6 @@
 /*
- * cli.c: shared helpers of the rectcal subcommands (cli.h).
+ * cli.c: shared helpers of the rectcal subcommands (cli.h): the error
+ * answers, strict option values and the argument loop.
  */
 #include "cli.h"
 
@@ -107,4 +108,65 @@ const char *cli_value(int argc, char **argv, int *i)
     if (*i + 1 >= argc)
         return NULL;
     return argv[++*i];
+}
+
+int cli_parse_seed(const char *s, uint64_t *out)
+{
+    double d;
+    if (!cli_parse_double(s, &d) || d < 0 || d > 9007199254740992.0 ||
+        d != (double)(long long)d)
+        return 0;
+    *out = (uint64_t)d;
+    return 1;
+}
+
+int cli_scan(const cli_cmd_t *cmd, cli_args_t *a, int argc, char **argv)
+{
+    char msg[512];
+    int i, k, r, only_pos = 0;
+    a->n_pos = 0;
+    for (i = 1; i < argc; i++) {
+        const char *arg = argv[i];
+        if (only_pos || arg[0] != '-' || arg[1] == '\0') {
+            if (a->n_pos >= a->max_pos)
+                return cli_usage_error(cmd, "'%s': %s; usage: %s", arg, a->max_pos_says,
+                                       a->synopsis);
+            a->pos[a->n_pos++] = arg;
+            continue;
+        }
+        if (strcmp(arg, "--") == 0) {
+            only_pos = 1;
+            continue;
+        }
+        if (strcmp(arg, "--help") == 0 || strcmp(arg, "-h") == 0) {
+            a->help();
+            return EXIT_OK;
+        }
+        for (k = 0; k < a->n_opts; k++)
+            if (strcmp(arg, a->opts[k].name) == 0 ||
+                (a->opts[k].alias && strcmp(arg, a->opts[k].alias) == 0))
+                break;
+        if (k < a->n_opts) {
+            const char *v = cli_value(argc, argv, &i);
+            if (!v || !*v)
+                return cli_usage_error(cmd, "%s needs %s", arg, a->opts[k].what);
+            *a->opts[k].value = v;
+            continue;
+        }
+        r = a->more ? a->more(a->more_ctx, argc, argv, &i, msg, sizeof(msg)) : 0;
+        if (r < 0)
+            return cli_usage_error(cmd, "%s", msg);
+        if (r == 0)
+            return cli_usage_error(cmd, "unknown option '%s'; usage: %s", arg, a->synopsis);
+    }
+    return -1;
+}
+
+int cli_load_scene(const cli_cmd_t *cmd, scene_file_t *sf, const char *path)
+{
+    switch (scene_file_load(sf, path)) {
+    case SCENE_FILE_OK: return -1;
+    case SCENE_FILE_IO: return cli_error(cmd, "io_error", sf->err, path, 0, EXIT_USAGE);
+    default: return cli_error(cmd, "parse_error", sf->err, path, sf->err_line, EXIT_USAGE);
+    }
 }

@@ -6,7 +6,11 @@
 #ifndef RECTCAL_CLI_H
 #define RECTCAL_CLI_H
 
+#include <stddef.h>
+#include <stdint.h>
+
 #include "json.h"
+#include "scene_json.h"
 
 /* A subcommand: its name (for messages) and the "format" its JSON answer
  * carries (RESULT_JSON_FORMAT for those that answer with a calibration
@@ -42,5 +46,54 @@ int cli_parse_pair(const char *s, double out[2]);
 
 /* The value of option argv[*i] (the next argument), or NULL with *i unchanged. */
 const char *cli_value(int argc, char **argv, int *i);
+
+/* A seed: an integer from 0 to 2^53 (what a JSON number holds exactly). */
+int cli_parse_seed(const char *s, uint64_t *out);
+
+/* ---- the argument loop every subcommand shares ------------------------------ */
+
+/* An option that takes a value: its names, where the value goes, and what
+ * it is, for the message when it is missing ("-o needs a directory"). */
+typedef struct {
+    const char *name, *alias; /* "-o", "--output"; alias may be NULL */
+    const char **value;       /* the last one given wins */
+    const char *what;
+} cli_opt_t;
+
+/* A command's further options (its detection or solver options, flags):
+ * returns 1 when argv[*i] was one (*i advanced past its value), 0 when it
+ * is not, -1 when it is one with a bad or missing value (msg says why). */
+typedef int (*cli_more_fn)(void *ctx, int argc, char **argv, int *i, char *msg,
+                           size_t msg_size);
+
+typedef struct {
+    const cli_opt_t *opts;    /* n_opts options with values */
+    int n_opts;
+    cli_more_fn more;         /* NULL: none */
+    void *more_ctx;
+    const char **pos;         /* the positional arguments, room for max_pos */
+    int max_pos;
+    const char *max_pos_says; /* past max_pos: "one image at a time" */
+    int n_pos;                /* out: how many were given */
+    void (*help)(void);       /* --help, -h */
+    const char *synopsis;     /* "rectcal render SCENE [-o DIR] [--seed N]", for messages */
+} cli_args_t;
+
+/*
+ * Reads a subcommand's arguments (argv[0] is its name). --help or -h
+ * prints the help and returns EXIT_OK; an option of opts or of more takes
+ * its value; "-", anything not starting with '-' and everything after
+ * "--" is positional. Returns -1 when all is well, else the exit status
+ * after the usage error was answered (cli_usage_error): an unknown option,
+ * an option without a value or with an empty one, or more positional
+ * arguments than max_pos. How many positional arguments a command needs
+ * is its own check.
+ */
+int cli_scan(const cli_cmd_t *cmd, cli_args_t *a, int argc, char **argv);
+
+/* Loads a scene file (scene_json.h) for render and simulate: -1 when it
+ * loaded, else the exit status after the error (io_error, or parse_error
+ * with the line) was answered. */
+int cli_load_scene(const cli_cmd_t *cmd, scene_file_t *sf, const char *path);
 
 #endif /* RECTCAL_CLI_H */

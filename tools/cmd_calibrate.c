@@ -163,6 +163,35 @@ static int no_solution(rectcal_status_t s)
            s == RECTCAL_ERR_NOT_CONVERGED || s == RECTCAL_ERR_UNDERDETERMINED;
 }
 
+/* calibrate's own options, then the detection and the solver options. */
+typedef struct {
+    rectcal_detect_params_t *dp;
+    solve_cli_opts_t *so;
+    int *no_drop;
+    double *min_tilt;
+} options_t;
+
+static int option(void *ctx, int argc, char **argv, int *i, char *msg, size_t msg_size)
+{
+    options_t *o = ctx;
+    const char *a = argv[*i];
+    int r;
+    if (strcmp(a, "--no-drop") == 0) {
+        *o->no_drop = 1;
+        return 1;
+    }
+    if (strcmp(a, "--min-tilt") == 0) {
+        if (!cli_parse_double(cli_value(argc, argv, i), o->min_tilt) || *o->min_tilt < 0.0 ||
+            *o->min_tilt >= 90.0) {
+            snprintf(msg, msg_size, "--min-tilt needs degrees from 0 to 90");
+            return -1;
+        }
+        return 1;
+    }
+    r = detect_cli_parse_option(o->dp, argc, argv, i, msg, msg_size);
+    return r != 0 ? r : solve_cli_parse_option(o->so, argc, argv, i, msg, msg_size);
+}
+
 int cmd_calibrate(int argc, char **argv)
 {
     rectcal_detect_params_t dp = rectcal_detect_params_default();
@@ -173,12 +202,13 @@ int cmd_calibrate(int argc, char **argv)
     result_json_info_t info;
     const char *names[RECTCAL_MAX_VIEWS], *trial_names[RECTCAL_MAX_VIEWS];
     double min_tilt = 1.0;
-    int i, k, r, rc = EXIT_USAGE, n_frames = 0, n_used = 0, width = 0, height = 0, no_drop = 0;
+    int i, k, rc = EXIT_USAGE, n_frames = 0, n_used = 0, width = 0, height = 0, no_drop = 0;
     int n_names = 0, dropped = -1, n_fit = 0, max_pts = 2;
     int used[RECTCAL_MAX_VIEWS];                  /* frame of each used view */
     rectcal_view_t used_views[RECTCAL_MAX_VIEWS], fit_views[RECTCAL_MAX_VIEWS];
     const char *used_names[RECTCAL_MAX_VIEWS], *fit_names[RECTCAL_MAX_VIEWS];
     solve_cli_holdout_t *hold = NULL;
+    const char **files = NULL;
     rectcal_calib_t *calib;
     void *mem = NULL;
     size_t size;
@@ -194,39 +224,19 @@ int cmd_calibrate(int argc, char **argv)
         rc = cli_error(&cmd, "io_error", "out of memory", NULL, 0, EXIT_USAGE);
         goto done;
     }
-    for (i = 1; i < argc; i++) {
-        const char *a = argv[i];
-        if (strcmp(a, "--help") == 0 || strcmp(a, "-h") == 0) {
-            help();
-            rc = EXIT_OK;
+    files = calloc((size_t)argc, sizeof(*files));
+    if (!files) {
+        rc = cli_error(&cmd, "io_error", "out of memory", NULL, 0, EXIT_USAGE);
+        goto done;
+    }
+    {
+        options_t o = {&dp, &so, &no_drop, &min_tilt};
+        cli_args_t args = {NULL, 0, option, &o, files, argc, NULL, 0, help,
+                           "rectcal calibrate IMAGE... [options] [-o PREFIX]"};
+        if ((rc = cli_scan(&cmd, &args, argc, argv)) >= 0)
             goto done;
-        }
-        if (a[0] != '-') {
-            fr[n_frames++].file = a;
-            continue;
-        }
-        if (strcmp(a, "--no-drop") == 0) {
-            no_drop = 1;
-            continue;
-        }
-        if (strcmp(a, "--min-tilt") == 0) {
-            if (!cli_parse_double(cli_value(argc, argv, &i), &min_tilt) || min_tilt < 0.0 ||
-                min_tilt >= 90.0) {
-                rc = cli_usage_error(&cmd, "--min-tilt needs degrees from 0 to 90");
-                goto done;
-            }
-            continue;
-        }
-        if ((r = detect_cli_parse_option(&dp, argc, argv, &i, msg, sizeof(msg))) == 0)
-            r = solve_cli_parse_option(&so, argc, argv, &i, msg, sizeof(msg));
-        if (r < 0) {
-            rc = cli_usage_error(&cmd, "%s", msg);
-            goto done;
-        }
-        if (r == 0) {
-            rc = cli_usage_error(&cmd, "unknown option '%s'", a);
-            goto done;
-        }
+        for (n_frames = 0; n_frames < args.n_pos; n_frames++)
+            fr[n_frames].file = files[n_frames];
     }
     if (n_frames == 0) {
         rc = cli_usage_error(&cmd, "no image given; usage: rectcal calibrate IMAGE... [options]");
@@ -446,5 +456,6 @@ done:
     free(trial);
     free(hold);
     free(mem);
+    free(files);
     return rc;
 }

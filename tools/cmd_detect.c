@@ -67,8 +67,7 @@ static int write_obs(const char *path, const char *image_path, const detect_io_f
     ctx.image_path = image_path;
     rc = atomic_write_file(path, obs_writer, &ctx, &failed);
     if (rc)
-        snprintf(msg, msg_size, "cannot write %s: %s: %s", path, atomic_step_name(failed),
-                 strerror(-rc));
+        atomic_error_message(msg, msg_size, path, failed, rc);
     return rc;
 }
 
@@ -81,33 +80,17 @@ int cmd_detect(int argc, char **argv)
     image_status_t st;
     json_writer_t w;
     char msg[1024];
-    int i, rc, exit_code;
+    int rc, exit_code;
+    const cli_opt_t opts[] = {{"--overlay", NULL, &overlay_path, "an output image name"},
+                              {"--obs", NULL, &obs_path, "an output file name"}};
+    cli_args_t args = {opts, 2, detect_cli_option, &p, &image_path, 1, "one image at a time", 0, help,
+                       "rectcal detect IMAGE [--overlay OUT.png] [--obs OUT.obs] [options]"};
 
-    for (i = 1; i < argc; i++) {
-        const char *a = argv[i];
-        if (strcmp(a, "--help") == 0 || strcmp(a, "-h") == 0) {
-            help();
-            return EXIT_OK;
-        } else if (strcmp(a, "--overlay") == 0) {
-            if (!(overlay_path = cli_value(argc, argv, &i)) || !*overlay_path)
-                return cli_usage_error(&cmd, "--overlay needs an output image name");
-            if (image_format_from_name(&fmt, overlay_path) != 0)
-                return cli_usage_error(&cmd, "'%s': the overlay must end in .png, .jpg or .pgm",
-                                       overlay_path);
-        } else if (strcmp(a, "--obs") == 0) {
-            if (!(obs_path = cli_value(argc, argv, &i)) || !*obs_path)
-                return cli_usage_error(&cmd, "--obs needs an output file name");
-        } else if ((rc = detect_cli_parse_option(&p, argc, argv, &i, msg, sizeof(msg))) != 0) {
-            if (rc < 0)
-                return cli_usage_error(&cmd, "%s", msg);
-        } else if (a[0] == '-' && a[1]) {
-            return cli_usage_error(&cmd, "unknown option '%s'", a);
-        } else if (!image_path) {
-            image_path = a;
-        } else {
-            return cli_usage_error(&cmd, "one image at a time; '%s' is a second", a);
-        }
-    }
+    if ((rc = cli_scan(&cmd, &args, argc, argv)) >= 0)
+        return rc;
+    if (overlay_path && image_format_from_name(&fmt, overlay_path) != 0)
+        return cli_usage_error(&cmd, "'%s': the overlay must end in .png, .jpg or .pgm",
+                               overlay_path);
     if (!image_path)
         return cli_usage_error(&cmd, "give an image (PNG, JPEG or PGM)");
 

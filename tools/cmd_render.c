@@ -66,50 +66,34 @@ int cmd_render(int argc, char **argv)
     scene_file_t sf;
     render_params_t p;
     json_writer_t w;
-    int i, rc = EXIT_OK, line = 0, seed_given = 0;
+    int i, rc, line = 0;
     uint64_t seed = 0;
     struct stat stt;
 
-    for (i = 1; i < argc; i++) {
-        const char *a = argv[i];
-        if (strcmp(a, "--help") == 0 || strcmp(a, "-h") == 0) {
-            help();
-            return EXIT_OK;
-        } else if (strcmp(a, "-o") == 0 || strcmp(a, "--output") == 0) {
-            if (!(dir = cli_value(argc, argv, &i)) || !*dir)
-                return cli_usage_error(&cmd, "%s needs a directory", a);
-        } else if (strcmp(a, "--seed") == 0) {
-            double d;
-            const char *v = cli_value(argc, argv, &i);
-            if (!cli_parse_double(v, &d) || d < 0 || d > 9007199254740992.0 ||
-                d != (double)(long long)d)
-                return cli_usage_error(&cmd, "--seed needs an integer from 0 to 2^53");
-            seed = (uint64_t)d;
-            seed_given = 1;
-        } else if (a[0] == '-' && a[1]) {
-            return cli_usage_error(&cmd, "unknown option '%s'", a);
-        } else if (!scene_path) {
-            scene_path = a;
-        } else {
-            return cli_usage_error(&cmd, "one scene file only; got '%s' and '%s'", scene_path, a);
-        }
-    }
+    const char *seed_s = NULL;
+    const cli_opt_t opts[] = {{"-o", "--output", &dir, "a directory"},
+                              {"--seed", NULL, &seed_s, "an integer from 0 to 2^53"}};
+    cli_args_t args = {opts, 2, NULL, NULL, &scene_path, 1, "one scene file only", 0, help,
+                       "rectcal render SCENE.json [-o DIR] [--seed N]"};
+
+    if ((rc = cli_scan(&cmd, &args, argc, argv)) >= 0)
+        return rc;
+    rc = EXIT_OK;
+    if (seed_s && !cli_parse_seed(seed_s, &seed))
+        return cli_usage_error(&cmd, "--seed needs an integer from 0 to 2^53; got '%s'", seed_s);
     if (!scene_path)
         return cli_usage_error(&cmd, "no scene file given");
     if (strlen(dir) >= OBS_PATH_MAX)
         return cli_usage_error(&cmd, "the output directory's path is too long");
-
-    switch (scene_file_load(&sf, scene_path)) {
-    case SCENE_FILE_OK: break;
-    case SCENE_FILE_IO: return cli_error(&cmd, "io_error", sf.err, scene_path, 0, EXIT_USAGE);
-    default: return cli_error(&cmd, "parse_error", sf.err, scene_path, sf.err_line, EXIT_USAGE);
-    }
+    if ((rc = cli_load_scene(&cmd, &sf, scene_path)) >= 0)
+        return rc;
+    rc = EXIT_OK;
     if (render_params_from_json(&p, json_get(sf.root, "render"), &sf.scene, scene_path, err,
                                 sizeof(err), &line) != RENDER_OK) {
         rc = cli_error(&cmd, "parse_error", err, scene_path, line, EXIT_USAGE);
         goto free_scene;
     }
-    if (seed_given) {
+    if (seed_s) {
         p.has_seed = 1;
         p.seed = seed;
     }

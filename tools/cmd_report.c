@@ -383,24 +383,13 @@ int cmd_report(int argc, char **argv)
     atomic_step_t step;
     char msg[1024];
     json_writer_t w;
-    int i, rc;
+    int rc;
+    const cli_opt_t opts[] = {{"-o", "--output", &out_path, "an output file (report.svg)"}};
+    cli_args_t args = {opts, 1, NULL, NULL, &in_path, 1, "one calibration file only", 0, help,
+                       "rectcal report CALIB.json -o report.svg"};
 
-    for (i = 1; i < argc; i++) {
-        const char *a = argv[i];
-        if (strcmp(a, "--help") == 0 || strcmp(a, "-h") == 0) {
-            help();
-            return EXIT_OK;
-        } else if (strcmp(a, "-o") == 0 || strcmp(a, "--output") == 0) {
-            if (!(out_path = cli_value(argc, argv, &i)) || !*out_path)
-                return cli_usage_error(&cmd, "%s needs an output file (report.svg)", a);
-        } else if (a[0] == '-' && a[1]) {
-            return cli_usage_error(&cmd, "unknown option '%s'", a);
-        } else if (!in_path) {
-            in_path = a;
-        } else {
-            return cli_usage_error(&cmd, "one calibration file only; '%s' is a second", a);
-        }
-    }
+    if ((rc = cli_scan(&cmd, &args, argc, argv)) >= 0)
+        return rc;
     if (!in_path)
         return cli_usage_error(&cmd, "no calibration file given (PREFIX.json)");
     if (!out_path)
@@ -418,8 +407,7 @@ int cmd_report(int argc, char **argv)
     json_free(root);
     if (rc) {
         char m2[1200];
-        snprintf(m2, sizeof(m2), "cannot write %s: %s: %s", out_path, atomic_step_name(step),
-                 strerror(-rc));
+        atomic_error_message(m2, sizeof(m2), out_path, step, rc);
         return cli_error(&cmd, "io_error", m2, out_path, 0, EXIT_USAGE);
     }
     json_init(&w, stdout, 1);

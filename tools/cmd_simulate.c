@@ -77,8 +77,7 @@ static int write_one(const char *path, obs_job_t *job)
     int r = atomic_write_file(path, write_obs, job, &step);
     if (r < 0) {
         char msg[OBS_PATH_MAX + 256];
-        snprintf(msg, sizeof(msg), "cannot write %s: %s: %s", path, atomic_step_name(step),
-                 strerror(-r));
+        atomic_error_message(msg, sizeof(msg), path, step, r);
         return cli_error(&cmd, "io_error", msg, path, 0, EXIT_USAGE);
     }
     return EXIT_OK;
@@ -94,33 +93,21 @@ int cmd_simulate(int argc, char **argv)
     double *pts = NULL;
     char comment[256], path[OBS_PATH_MAX + OBS_NAME_MAX + 8];
     char **files = NULL;
-    int i, n_files = 0, rc = EXIT_OK, per_view, seed_given = 0;
-    long long seed = 0;
+    int i, n_files = 0, rc, per_view;
+    uint64_t seed = 0;
     json_writer_t w;
 
-    for (i = 1; i < argc; i++) {
-        const char *a = argv[i];
-        if (strcmp(a, "--help") == 0 || strcmp(a, "-h") == 0) {
-            help();
-            return EXIT_OK;
-        } else if (strcmp(a, "-o") == 0 || strcmp(a, "--output") == 0) {
-            if (!(out = cli_value(argc, argv, &i)) || !*out)
-                return cli_usage_error(&cmd, "%s needs a PREFIX or DIR/", a);
-        } else if (strcmp(a, "--seed") == 0) {
-            double d;
-            const char *v = cli_value(argc, argv, &i);
-            if (!cli_parse_double(v, &d) || d < 0 || d > 9007199254740992.0 || d != (long long)d)
-                return cli_usage_error(&cmd, "--seed needs an integer from 0 to 2^53");
-            seed = (long long)d;
-            seed_given = 1;
-        } else if (a[0] == '-' && a[1]) {
-            return cli_usage_error(&cmd, "unknown option '%s'", a);
-        } else if (!scene_path) {
-            scene_path = a;
-        } else {
-            return cli_usage_error(&cmd, "one scene file only; got '%s' and '%s'", scene_path, a);
-        }
-    }
+    const char *seed_s = NULL;
+    const cli_opt_t opts[] = {{"-o", "--output", &out, "a PREFIX or DIR/"},
+                              {"--seed", NULL, &seed_s, "an integer from 0 to 2^53"}};
+    cli_args_t args = {opts, 2, NULL, NULL, &scene_path, 1, "one scene file only", 0, help,
+                       "rectcal simulate SCENE.json -o PREFIX|DIR/ [--seed N]"};
+
+    if ((rc = cli_scan(&cmd, &args, argc, argv)) >= 0)
+        return rc;
+    rc = EXIT_OK;
+    if (seed_s && !cli_parse_seed(seed_s, &seed))
+        return cli_usage_error(&cmd, "--seed needs an integer from 0 to 2^53; got '%s'", seed_s);
     if (!scene_path)
         return cli_usage_error(&cmd, "no scene file given");
     if (!out)
@@ -128,15 +115,12 @@ int cmd_simulate(int argc, char **argv)
                                     "file per view)");
     if (strlen(out) >= OBS_PATH_MAX)
         return cli_usage_error(&cmd, "the output path is too long");
-
-    switch (scene_file_load(&sf, scene_path)) {
-    case SCENE_FILE_OK: break;
-    case SCENE_FILE_IO: return cli_error(&cmd, "io_error", sf.err, scene_path, 0, EXIT_USAGE);
-    default: return cli_error(&cmd, "parse_error", sf.err, scene_path, sf.err_line, EXIT_USAGE);
-    }
+    if ((rc = cli_load_scene(&cmd, &sf, scene_path)) >= 0)
+        return rc;
+    rc = EXIT_OK;
     s = &sf.scene;
-    if (seed_given)
-        s->seed = (uint64_t)seed;
+    if (seed_s)
+        s->seed = seed;
     scene_file_name_ptrs(names, &sf);
 
     pts = malloc((size_t)s->n_views * 8 * (size_t)s->points_per_side * sizeof(*pts));

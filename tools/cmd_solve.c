@@ -59,31 +59,17 @@ typedef struct {
 static int parse_options(options_t *o, int argc, char **argv)
 {
     char msg[512];
-    int i, r;
+    int r;
     solve_cli_init(&o->s, "solve");
     o->files = calloc((size_t)argc, sizeof(*o->files));
     if (!o->files)
         return cli_error(&cmd, "io_error", "out of memory", NULL, 0, EXIT_USAGE);
-    for (i = 1; i < argc; i++) {
-        const char *a = argv[i];
-        if (strcmp(a, "--help") == 0 || strcmp(a, "-h") == 0) {
-            help();
-            return EXIT_OK;
-        }
-        if (a[0] != '-' || strcmp(a, "-") == 0) {
-            o->files[o->n_files++] = a;
-            continue;
-        }
-        if (strcmp(a, "--") == 0) {
-            while (++i < argc)
-                o->files[o->n_files++] = argv[i];
-            break;
-        }
-        r = solve_cli_parse_option(&o->s, argc, argv, &i, msg, sizeof(msg));
-        if (r < 0)
-            return cli_usage_error(&cmd, "%s", msg);
-        if (r == 0)
-            return cli_usage_error(&cmd, "unknown option '%s'", a);
+    {
+        cli_args_t args = {NULL, 0, solve_cli_option, &o->s, o->files, argc, NULL, 0, help,
+                           "rectcal solve [options] FILE.obs..."};
+        if ((r = cli_scan(&cmd, &args, argc, argv)) >= 0)
+            return r;
+        o->n_files = args.n_pos;
     }
     if (o->n_files == 0)
         return cli_usage_error(&cmd, "no observation file given; usage: rectcal solve [options] "

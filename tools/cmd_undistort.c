@@ -52,32 +52,23 @@ int cmd_undistort(int argc, char **argv)
     image_status_t st;
     char msg[1024];
     json_writer_t w;
-    int i, rc;
+    int rc;
+    const char *pos[2] = {NULL, NULL}, *fill_s = NULL, *quality_s = NULL;
+    const cli_opt_t opts[] = {{"-o", "--output", &out_path, "an output image name"},
+                              {"--fill", NULL, &fill_s, "a gray level from 0 to 255"},
+                              {"--quality", NULL, &quality_s, "a JPEG quality from 1 to 100"}};
+    cli_args_t args = {opts, 3, NULL, NULL, pos, 2, "one calibration and one image", 0, help,
+                       "rectcal undistort CALIB.json IMAGE -o OUT [--fill G] [--quality Q]"};
 
-    for (i = 1; i < argc; i++) {
-        const char *a = argv[i];
-        if (strcmp(a, "--help") == 0 || strcmp(a, "-h") == 0) {
-            help();
-            return EXIT_OK;
-        } else if (strcmp(a, "-o") == 0 || strcmp(a, "--output") == 0) {
-            if (!(out_path = cli_value(argc, argv, &i)) || !*out_path)
-                return cli_usage_error(&cmd, "%s needs an output image name", a);
-        } else if (strcmp(a, "--fill") == 0) {
-            if (!cli_parse_int(cli_value(argc, argv, &i), 0, 255, &fill))
-                return cli_usage_error(&cmd, "--fill needs a gray level from 0 to 255");
-        } else if (strcmp(a, "--quality") == 0) {
-            if (!cli_parse_int(cli_value(argc, argv, &i), 1, 100, &quality))
-                return cli_usage_error(&cmd, "--quality needs a JPEG quality from 1 to 100");
-        } else if (a[0] == '-' && a[1]) {
-            return cli_usage_error(&cmd, "unknown option '%s'", a);
-        } else if (!calib_path) {
-            calib_path = a;
-        } else if (!image_path) {
-            image_path = a;
-        } else {
-            return cli_usage_error(&cmd, "one calibration and one image; '%s' is a third", a);
-        }
-    }
+    if ((rc = cli_scan(&cmd, &args, argc, argv)) >= 0)
+        return rc;
+    calib_path = pos[0];
+    image_path = pos[1];
+    if (fill_s && !cli_parse_int(fill_s, 0, 255, &fill))
+        return cli_usage_error(&cmd, "--fill needs a gray level from 0 to 255; got '%s'", fill_s);
+    if (quality_s && !cli_parse_int(quality_s, 1, 100, &quality))
+        return cli_usage_error(&cmd, "--quality needs a JPEG quality from 1 to 100; got '%s'",
+                               quality_s);
     if (!calib_path || !image_path)
         return cli_usage_error(&cmd, "give a calibration (PREFIX.json) and an image");
     if (!out_path)

@@ -99,3 +99,8 @@ int detect_cli_parse_option(rectcal_detect_params_t *p, int argc, char **argv, i
     return 0;
 }
 
+
+int detect_cli_option(void *ctx, int argc, char **argv, int *i, char *msg, size_t msg_size)
+{
+    return detect_cli_parse_option(ctx, argc, argv, i, msg, msg_size);
+}

@@ -27,4 +27,7 @@
 int detect_cli_parse_option(rectcal_detect_params_t *p, int argc, char **argv, int *i, char *msg,
                             size_t msg_size);
 
+/* The same for cli_scan (cli.h): ctx is the rectcal_detect_params_t. */
+int detect_cli_option(void *ctx, int argc, char **argv, int *i, char *msg, size_t msg_size);
+
 #endif /* RECTCAL_DETECT_CLI_H */

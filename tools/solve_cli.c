@@ -218,6 +218,11 @@ int solve_cli_parse_option(solve_cli_opts_t *o, int argc, char **argv, int *i, c
     return 1;
 }
 
+int solve_cli_option(void *ctx, int argc, char **argv, int *i, char *msg, size_t msg_size)
+{
+    return solve_cli_parse_option(ctx, argc, argv, i, msg, msg_size);
+}
+
 int solve_cli_finish(solve_cli_opts_t *o, char *msg, size_t msg_size)
 {
     int i;

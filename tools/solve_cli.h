@@ -62,6 +62,9 @@ void solve_cli_init(solve_cli_opts_t *o, const char *cmd_name);
 int solve_cli_parse_option(solve_cli_opts_t *o, int argc, char **argv, int *i, char *msg,
                            size_t msg_size);
 
+/* The same for cli_scan (cli.h): ctx is the solve_cli_opts_t. */
+int solve_cli_option(void *ctx, int argc, char **argv, int *i, char *msg, size_t msg_size);
+
 /* After the last option: ties --k to --fix and --distortion. 0, or -1
  * with msg. */
 int solve_cli_finish(solve_cli_opts_t *o, char *msg, size_t msg_size);

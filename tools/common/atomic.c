@@ -6,6 +6,7 @@
 
 #include <errno.h>
 #include <fcntl.h>
+#include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 #include <sys/stat.h>
@@ -20,6 +21,12 @@ const char *atomic_step_name(atomic_step_t step)
     if ((int)step < 0 || (int)step >= (int)ATOMIC_STEP_COUNT)
         return "unknown step";
     return step_words[step];
+}
+
+void atomic_error_message(char *buf, size_t size, const char *path, atomic_step_t step, int rc)
+{
+    snprintf(buf, size, "cannot write %s: %s: %s", path, atomic_step_name(step),
+             strerror(rc < 0 ? -rc : rc));
 }
 
 /* ---- the real system calls --------------------------------------------- */

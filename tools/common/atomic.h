@@ -45,6 +45,10 @@ typedef enum { ATOMIC_STEP_LIST(ATOMIC_STEP_ENUM_) ATOMIC_STEP_COUNT } atomic_st
 
 const char *atomic_step_name(atomic_step_t step);
 
+/* The message for a failed write, rc being the -errno a function below
+ * returned: "cannot write PATH: STEP: REASON" into buf. */
+void atomic_error_message(char *buf, size_t size, const char *path, atomic_step_t step, int rc);
+
 /*
  * The caller's writer: writes the whole content to out and returns 0, or
  * a negative errno (-EIO when it has nothing better) to abandon the write.
