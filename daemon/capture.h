@@ -134,6 +134,18 @@ extern const cap_ops_t cap_replay_ops;
 const cap_ops_t *cap_libcamera_ops(void);
 
 /*
+ * For the backends: writes a failed operation's message into err (size
+ * bytes, the device's buffer that ops->error returns) and returns rc, so a
+ * failure path reads `return fail(d, -EPROTO, "VIDIOC_DQBUF on %s: ...")`
+ * with each backend's one-line fail() macro over it.
+ */
+int cap_fail(char *err, size_t size, int rc, const char *fmt, ...)
+#if defined(__GNUC__)
+    __attribute__((format(printf, 4, 5)))
+#endif
+    ;
+
+/*
  * A gray view of a frame with no copy where the format allows it (GREY,
  * YUYV with step 2, NV12's Y plane), or MJPEG decoded into scratch
  * (width * height bytes; the view's stride is then width). Returns 0,

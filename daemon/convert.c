@@ -16,6 +16,8 @@
  * served by a dropped frame than by half an image.
  */
 #include <errno.h>
+#include <stdarg.h>
+#include <stdio.h>
 #include <string.h>
 
 #include "capture.h"
@@ -129,4 +131,13 @@ int cap_frame_gray(rectcal_image_t *image, const cap_frame_t *frame, uint8_t *sc
     image->step = bpp; /* YUYV: Y0 U Y1 V, so Y of pixel x is at 2x */
     image->data = frame->data;
     return 0;
+}
+
+int cap_fail(char *err, size_t size, int rc, const char *fmt, ...)
+{
+    va_list ap;
+    va_start(ap, fmt);
+    vsnprintf(err, size, fmt, ap);
+    va_end(ap);
+    return rc;
 }

@@ -9,7 +9,6 @@
  */
 #include <errno.h>
 #include <poll.h>
-#include <stdarg.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -28,14 +27,8 @@ struct cap_device {
     char err[160];
 };
 
-static int fail(cap_device_t *d, int rc, const char *fmt, ...)
-{
-    va_list ap;
-    va_start(ap, fmt);
-    vsnprintf(d->err, sizeof(d->err), fmt, ap);
-    va_end(ap);
-    return rc;
-}
+/* Records what failed (ops->error) and returns rc (capture.h). */
+#define fail(d, ...) cap_fail((d)->err, sizeof((d)->err), __VA_ARGS__)
 
 /* The shim's message for the last failure, kept as ours. */
 static int shim_fail(cap_device_t *d, int rc)

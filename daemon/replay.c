@@ -18,7 +18,6 @@
 #define _XOPEN_SOURCE 700 /* strdup, nanosleep */
 #include <dirent.h>
 #include <errno.h>
-#include <stdarg.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -46,14 +45,8 @@ struct cap_device {
     char err[320];
 };
 
-static int fail(cap_device_t *d, int rc, const char *fmt, ...)
-{
-    va_list ap;
-    va_start(ap, fmt);
-    vsnprintf(d->err, sizeof(d->err), fmt, ap);
-    va_end(ap);
-    return rc;
-}
+/* Records what failed (ops->error) and returns rc (capture.h). */
+#define fail(d, ...) cap_fail((d)->err, sizeof((d)->err), __VA_ARGS__)
 
 static uint64_t now_us(void)
 {

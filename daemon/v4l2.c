@@ -22,7 +22,6 @@
 #include <errno.h>
 #include <fcntl.h>
 #include <limits.h>
-#include <stdarg.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -111,15 +110,8 @@ struct cap_device {
     char err[160];
 };
 
-/* Records what failed and returns rc (a negative errno). */
-static int fail(cap_device_t *d, int rc, const char *fmt, ...)
-{
-    va_list ap;
-    va_start(ap, fmt);
-    vsnprintf(d->err, sizeof(d->err), fmt, ap);
-    va_end(ap);
-    return rc;
-}
+/* Records what failed (ops->error) and returns rc (capture.h). */
+#define fail(d, ...) cap_fail((d)->err, sizeof((d)->err), __VA_ARGS__)
 
 static int neg_errno(void)
 {

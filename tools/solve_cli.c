@@ -409,12 +409,7 @@ void solve_cli_holdout_json(json_writer_t *w, const solve_cli_holdout_t *h)
             json_kv_num(w, "rms", v->rms_px);
             json_kv_int(w, "n_points", v->n_points);
             json_kv_bool(w, "relabelled", v->relabelled);
-            json_kv_num(w, "tilt_deg", v->tilt_deg);
-            json_key(w, "pose");
-            json_begin_object(w);
-            json_kv_nums(w, "R_cam_rect", v->pose.R_cam_rect, 9);
-            json_kv_nums(w, "T_cam_rect", v->pose.T_cam_rect, 3);
-            json_end_object(w);
+            result_json_write_pose(w, v);
         } else {
             json_kv_str(w, "message", rectcal_status_str(h->status[i]));
         }

@@ -57,15 +57,6 @@ void calfile_format_real(char buf[40], double v)
 
 /* ---- checks ---------------------------------------------------------------- */
 
-static int finite_all(const double *v, int n)
-{
-    int i;
-    for (i = 0; i < n; i++)
-        if (!isfinite(v[i]))
-            return 0;
-    return 1;
-}
-
 int calfile_check_result(const rectcal_result_t *r, const calfile_meta_t *meta, char *msg,
                          size_t msg_size)
 {
@@ -87,7 +78,7 @@ int calfile_check_result(const rectcal_result_t *r, const calfile_meta_t *meta, 
     }
     if (!isfinite(c->fx) || !isfinite(c->fy) || !isfinite(c->u0) || !isfinite(c->v0) ||
         !(c->fx > 0.0) || !(c->fy > 0.0) || r->dist.n < 0 || r->dist.n > RECTCAL_MAX_RADIAL ||
-        !finite_all(r->dist.k, r->dist.n) || !isfinite(r->lambda) || !isfinite(r->aspect)) {
+        !json_all_finite(r->dist.k, r->dist.n) || !isfinite(r->lambda) || !isfinite(r->aspect)) {
         snprintf(msg, msg_size,
                  "the calibration holds a non-finite or non-positive value (fx %g, fy %g, u0 %g, "
                  "v0 %g); no files written",
@@ -309,7 +300,7 @@ int calfile_write_opencv_yaml(FILE *out, const rectcal_result_t *r, const calfil
             sv[4 + i] = s->k[i];
         sv[4 + r->dist.n] = s->aspect;
         sv[5 + r->dist.n] = s->lambda;
-        if (finite_all(sv, 6 + r->dist.n)) {
+        if (json_all_finite(sv, 6 + r->dist.n)) {
             fputs("# one standard deviation of each estimate\nsigma:\n", out);
             for (i = 0; i < 4; i++) {
                 fprintf(out, "   %s: ", names[i]);

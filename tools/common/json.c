@@ -163,12 +163,20 @@ void json_kv_num(json_writer_t *w, const char *key, double v)
     json_double(w, v);
 }
 
-void json_kv_nums(json_writer_t *w, const char *key, const double *v, int n)
+int json_all_finite(const double *v, int n)
 {
     int i;
     for (i = 0; i < n; i++)
         if (!isfinite(v[i]))
-            return;
+            return 0;
+    return 1;
+}
+
+void json_kv_nums(json_writer_t *w, const char *key, const double *v, int n)
+{
+    int i;
+    if (!json_all_finite(v, n))
+        return;
     json_key(w, key);
     json_begin_array(w);
     for (i = 0; i < n; i++)

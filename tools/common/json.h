@@ -47,6 +47,9 @@ void json_kv_bool(json_writer_t *w, const char *key, int v);
 void json_kv_num(json_writer_t *w, const char *key, double v);
 /* An array of n finite numbers; omitted when any is not finite. */
 void json_kv_nums(json_writer_t *w, const char *key, const double *v, int n);
+/* 1 when every one of the n numbers is finite (what the writers above
+ * check before writing a number; also for the YAML writers). */
+int json_all_finite(const double *v, int n);
 /* Ends the document (newline); returns 0, or -1 when the stream failed. */
 int json_finish(json_writer_t *w);
 

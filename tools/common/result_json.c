@@ -177,15 +177,6 @@ static void section_iterations(json_writer_t *w, const rectcal_result_t *r,
         json_kv_int(w, "refine_iterations", r->refine_iterations);
 }
 
-static int all_finite(const double *v, int n)
-{
-    int i;
-    for (i = 0; i < n; i++)
-        if (!isfinite(v[i]))
-            return 0;
-    return 1;
-}
-
 /* [u, v] of finite numbers */
 static void pair(json_writer_t *w, const double p[2])
 {
@@ -206,24 +197,30 @@ static void write_view(json_writer_t *w, const rectcal_result_t *r, const result
     if (is_ok(r)) {
         json_kv_bool(w, "relabelled", v->relabelled);
         json_kv_num(w, "rms", v->rms_px);
-        if (all_finite(&v->vertices[0][0], 8)) {
+        if (json_all_finite(&v->vertices[0][0], 8)) {
             json_key(w, "vertices");
             json_begin_array(w);
             for (j = 0; j < 4; j++)
                 pair(w, v->vertices[j]);
             json_end_array(w);
         }
-        if (v->has_pose && all_finite(v->pose.R_cam_rect, 9) && all_finite(v->pose.T_cam_rect, 3)) {
-            json_kv_num(w, "tilt_deg", v->tilt_deg);
-            json_key(w, "pose");
-            json_begin_object(w);
-            json_kv_nums(w, "R_cam_rect", v->pose.R_cam_rect, 9);
-            json_kv_nums(w, "T_cam_rect", v->pose.T_cam_rect, 3);
-            json_end_object(w);
-        }
+        result_json_write_pose(w, v);
         if (r->method == RECTCAL_METHOD_REFINED)
             result_json_write_view_diagnostics(w, r, i);
     }
+    json_end_object(w);
+}
+
+void result_json_write_pose(json_writer_t *w, const rectcal_view_result_t *v)
+{
+    if (!v->has_pose || !json_all_finite(v->pose.R_cam_rect, 9) ||
+        !json_all_finite(v->pose.T_cam_rect, 3))
+        return;
+    json_kv_num(w, "tilt_deg", v->tilt_deg);
+    json_key(w, "pose");
+    json_begin_object(w);
+    json_kv_nums(w, "R_cam_rect", v->pose.R_cam_rect, 9);
+    json_kv_nums(w, "T_cam_rect", v->pose.T_cam_rect, 3);
     json_end_object(w);
 }
 

@@ -102,6 +102,10 @@ const char *result_json_view_name(char *buf, size_t size, const result_json_info
 void result_json_message(char *buf, size_t size, const rectcal_result_t *r,
                          const result_json_info_t *info);
 
+/* A view's "tilt_deg" and "pose" {R_cam_rect, T_cam_rect} inside its open
+ * object, when it has a finite pose. */
+void result_json_write_pose(json_writer_t *w, const rectcal_view_result_t *v);
+
 /* A refined view's diagnostic keys (n_points, sigma_gain, redundant, excess,
  * inconsistent) inside its open object. */
 void result_json_write_view_diagnostics(json_writer_t *w, const rectcal_result_t *r, int i);
