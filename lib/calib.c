@@ -92,6 +92,11 @@ typedef struct {
     int rounds;
     rectcal_stop_t stop;
     double rms_px;
+    /* Method refined: the alternation's round of least straightness cost
+     * (keep_best), the refinement's start when a later round fails. */
+    int has_best;
+    rectcal_lsol_t best_sol;
+    double best_k[RECTCAL_MAX_RADIAL], best_cost;
 } cand_t;
 
 struct rectcal_calib {
@@ -156,6 +161,7 @@ rectcal_calib_params_t rectcal_calib_params_default(void)
     p.on_round = NULL;
     p.on_round_ctx = NULL;
     p.pp_inside_image = 1;
+    p.start = RECTCAL_START_AUTO;
     return p;
 }
 
@@ -561,6 +567,9 @@ static rectcal_status_t check_params(const rectcal_calib_params_t *p)
     int i;
     if (p->method != RECTCAL_METHOD_PAPER && p->method != RECTCAL_METHOD_REFINED)
         return RECTCAL_ERR_ARGUMENT;
+    if (p->start != RECTCAL_START_AUTO && p->start != RECTCAL_START_ZERO &&
+        p->start != RECTCAL_START_STRAIGHT)
+        return RECTCAL_ERR_ARGUMENT;
     if (p->n_radial < 0 || p->n_radial > RECTCAL_MAX_RADIAL)
         return RECTCAL_ERR_ARGUMENT;
     if (p->pixel_ratio_known && (!isfinite(p->pixel_ratio) || !(p->pixel_ratio > 0.0)))
@@ -742,28 +751,209 @@ static void fail_cand(cand_t *cd, rectcal_status_t st, int bv, int bs)
     cd->bad_side = bs;
 }
 
-/* Rounds t >= 1 for one candidate (METHOD.md §7). */
-static void alternate(rectcal_calib_t *c, cand_t *cd, int ci)
+/*
+ * The distortion step of one round: k = argmin_k straightness(cam, k) by
+ * Nelder-Mead from k (the settings of METHOD.md §7), the terms the user
+ * fixed held at theirs. k is in and out; *rep says how the minimiser
+ * stopped. Returns RECTCAL_OK (the evaluation cap included: the best k
+ * seen is still the round's estimate), or RECTCAL_ERR_DISTORTION_DOMAIN
+ * when no k near the start keeps the correction monotonic, or the
+ * minimiser's own error.
+ */
+static rectcal_status_t fit_k(rectcal_calib_t *c, double *k, rectcal_nm_report_t *rep,
+                              const rectcal_camera_t *cam, unsigned hold)
 {
     const rectcal_calib_params_t *p = c->prm;
+    double x[RECTCAL_MAX_RADIAL];
     nm_ctx_t m;
-    rectcal_lprob_t pb;
-    int nk = p->n_radial, i, t, any_fixed_nonzero = 0;
+    rectcal_status_t st;
+    int i, nk = p->n_radial;
 
     memset(&m, 0, sizeof(m));
+    memset(rep, 0, sizeof(*rep));
     m.c = c;
     m.nk = nk;
     for (i = 0; i < nk; i++) {
         if (p->fix_k & (1u << i)) {
             m.k_fixed[i] = p->k[i];
-            if (p->k[i] != 0.0)
-                any_fixed_nonzero = 1;
+            k[i] = p->k[i];
+        } else if (hold & (1u << i)) {
+            m.k_fixed[i] = k[i];
         } else {
             m.idx[m.nfree++] = i;
         }
     }
+    if (m.nfree == 0)
+        return RECTCAL_OK;
+    for (i = 0; i < nk; i++)
+        m.k_ref[i] = k[i];
+    build_expansion(c, cam, k, nk);
+    for (i = 0; i < m.nfree; i++)
+        x[i] = k[m.idx[i]];
+    st = rectcal_nm_minimize(x, rep, m.nfree, nm_cost, &m, &p->nm, c->nm_scratch, c->nm_size);
+    if (st != RECTCAL_OK && st != RECTCAL_ERR_NOT_CONVERGED)
+        return st == RECTCAL_ERR_NONFINITE ? RECTCAL_ERR_DISTORTION_DOMAIN : st;
+    for (i = 0; i < m.nfree; i++)
+        k[m.idx[i]] = x[i];
+    return RECTCAL_OK;
+}
+
+/*
+ * Distortion first (rectcal_start_t STRAIGHT; our addition, beyond the
+ * paper, whose t = 0 solve takes k = 0). The correction in pixels,
+ *   p = c + (1 + k1 r^2 / f^2 + k2 r^4 / f^4) (p_d - c),   r = |p_d - c|,
+ * bends the sides straight through kappa1 = k1 / f^2 and kappa2 = k2 / f^4
+ * (square pixels) about the distortion centre c; the straightness cost
+ * alone cannot tell f from k, only kappa, and it depends on c weakly (a
+ * centre a few percent of the image off moves kappa by little). So with
+ * provisional intrinsics cam0, the principal point at the image centre
+ * and f0 the image diagonal (any f0 gives the same kappa; the diagonal
+ * keeps the corners' normalised radius near 0.5, as in a normal lens, so
+ * that the Nelder-Mead steps of METHOD.md §7 have their usual scale), k1
+ * minimises the straightness cost of §7 exactly as a round's distortion
+ * step does, from k = 0, with k2 held at 0: on two or three views with 6
+ * to 9 points per side the straightness alone cannot tell k2 from k1
+ * (udacity-lane-camcal's two views gave k2 = 17.8 with k1 = -0.34 where
+ * k1 alone is 0.48, near the 0.46 of the full calibration carried to
+ * f0), and the alternation estimates both from the start. The cost is
+ * expanded about the k it starts from (the file comment), to first order
+ * in the points' weights, so the minimisation is repeated from its own
+ * result until k settles: the first pass of a strong lens moves k1 by
+ * 0.3, where the first-order weights are a few percent off.
+ *
+ * The t = 0 solve then takes the vertices of the points corrected with
+ * (cam0, k) and each solution's k is carried to its own f so that kappa
+ * is kept: k_j (f / f0)^(2j). The alternation of METHOD.md §7 follows
+ * unchanged. The terms the user fixed are held at theirs throughout.
+ */
+#define START_F0_DIAGONALS 1.0
+/* Passes of the distortion-first minimisation; it settles in 3-6. */
+#define START_MAX_PASSES 20
+/* It has settled when no term moved by more than this in a pass (k units;
+ * a start needs far less: the alternation polishes). */
+#define START_KTOL 1e-9
+
+static rectcal_status_t straight_start(rectcal_calib_t *c, double *k, rectcal_camera_t *cam0,
+                                       int width, int height)
+{
+    const rectcal_calib_params_t *p = c->prm;
+    double lambda = p->pixel_ratio_known ? p->pixel_ratio : 1.0;
+    int pass, i;
+
+    cam0->u0 = 0.5 * (width - 1);
+    cam0->v0 = 0.5 * (height - 1);
+    cam0->fx = START_F0_DIAGONALS * hypot(width, height);
+    cam0->fy = cam0->fx / lambda;
+    for (i = 0; i < RECTCAL_MAX_RADIAL; i++)
+        k[i] = 0.0;
+    for (pass = 0; pass < START_MAX_PASSES; pass++) {
+        double prev[RECTCAL_MAX_RADIAL], moved = 0.0;
+        rectcal_nm_report_t rep;
+        rectcal_status_t st;
+        for (i = 0; i < p->n_radial; i++)
+            prev[i] = k[i];
+        st = fit_k(c, k, &rep, cam0, RECTCAL_FIX_K2);
+        if (st != RECTCAL_OK)
+            return st;
+        for (i = 0; i < p->n_radial; i++)
+            if (fabs(k[i] - prev[i]) > moved)
+                moved = fabs(k[i] - prev[i]);
+        if (moved <= START_KTOL)
+            break;
+    }
+    return RECTCAL_OK;
+}
+
+/* The start's k carried from f0 to the solution's f (kappa kept; the fixed
+ * terms are the user's, in the solution's units already). */
+static void start_k_for(double *k_out, const double *k0, const rectcal_camera_t *cam0,
+                        const rectcal_lsol_t *sol, const rectcal_calib_params_t *p)
+{
+    double r = (sol->f / cam0->fx) * (sol->f / cam0->fx), sc = r;
+    int i;
+    for (i = 0; i < RECTCAL_MAX_RADIAL; i++) {
+        k_out[i] = i < p->n_radial ? ((p->fix_k & (1u << i)) ? p->k[i] : k0[i] * sc) : 0.0;
+        sc *= r;
+    }
+}
+
+/*
+ * With method refined the alternation is the refinement's start, and the
+ * start it hands on is its round of least straightness cost (the cost of
+ * METHOD.md §7, over rounds 0..t), not necessarily its last: the rounds
+ * do not lower that cost monotonically. Each round minimises it over k
+ * with the intrinsics held, but the linear solve that follows moves the
+ * principal point from the vertices alone, and with a strong lens it can
+ * move it away (random three-view scenes with k1 r_c^2 = 0.2-0.35 and
+ * 0.1 px noise: the distortion-first round 0 had f within 0.3% and k1
+ * within 1%, the principal point 87 px off; the rounds after it raised
+ * the cost by half and settled nowhere). Our addition: the paper's method
+ * alone (method paper) reports its last round as the paper does.
+ *
+ * A candidate whose alternation failed in a round t >= 1 (no valid root
+ * in that round's linear solve, vertices or k outside the model's domain,
+ * the stop rule not met within max_rounds) lives on in the same way with
+ * method refined (fall_back): its failure says that the paper's
+ * fixed-point iteration could not settle (two views with few points per
+ * side: the roots of the quadratic wander off as k moves, or k2
+ * oscillates), not that the data hold no calibration. It keeps its round
+ * of least straightness cost (a state that passed the linear solve's
+ * validity tests) with stop reason RECTCAL_STOP_FALLBACK; the
+ * refinement's own tests (the likelihood, the principal point inside the
+ * image, the sigma of f) judge it, and the refinement must converge
+ * (refine_candidates): from a start that neither iteration could settle,
+ * a refinement stopped by its iteration cap is no calibration. The paper's
+ * method alone keeps the error.
+ */
+
+/* Remembers cd's current state when its straightness cost is the least
+ * so far (method refined). */
+static void keep_best(rectcal_calib_t *c, cand_t *cd)
+{
+    rectcal_camera_t cam = cam_of(&cd->sol);
+    rectcal_distortion_t dist = dist_of(cd->k, c->prm->n_radial);
+    double rms, cost = residuals(c, &rms, &cam, &dist);
+    if (isfinite(cost) && (!cd->has_best || cost < cd->best_cost)) {
+        cd->has_best = 1;
+        cd->best_cost = cost;
+        cd->best_sol = cd->sol;
+        memcpy(cd->best_k, cd->k, sizeof(cd->best_k));
+    }
+}
+
+/* The remembered state (method refined; without one, the current). */
+static void take_best(cand_t *cd)
+{
+    if (!cd->has_best)
+        return;
+    cd->sol = cd->best_sol;
+    memcpy(cd->k, cd->best_k, sizeof(cd->k));
+}
+
+static void fall_back(cand_t *cd)
+{
+    if (!cd->has_best)
+        return;
+    take_best(cd);
+    cd->alive = 1;
+    cd->stop = RECTCAL_STOP_FALLBACK;
+}
+
+/* Rounds t >= 1 for one candidate (METHOD.md §7). */
+static void alternate(rectcal_calib_t *c, cand_t *cd, int ci)
+{
+    const rectcal_calib_params_t *p = c->prm;
+    rectcal_lprob_t pb;
+    int nk = p->n_radial, i, t, nfree = 0, any_fixed_nonzero = 0;
+
+    for (i = 0; i < nk; i++) {
+        if (!(p->fix_k & (1u << i)))
+            nfree++;
+        else if (p->k[i] != 0.0)
+            any_fixed_nonzero = 1;
+    }
     cd->rounds = 0;
-    if (m.nfree == 0 && !any_fixed_nonzero) {
+    if (nfree == 0 && !any_fixed_nonzero) {
         cd->stop = RECTCAL_STOP_NO_DISTORTION;
         return;
     }
@@ -772,36 +962,26 @@ static void alternate(rectcal_calib_t *c, cand_t *cd, int ci)
         return;
     }
     lprob_of(&pb, c);
+    cd->has_best = 0;
+    if (p->method == RECTCAL_METHOD_REFINED)
+        keep_best(c, cd);
 
     for (t = 1;; t++) {
         rectcal_camera_t cam = cam_of(&cd->sol);
         rectcal_distortion_t dist;
         rectcal_lsol_t next;
-        double knew[RECTCAL_MAX_RADIAL] = {0.0}, x[RECTCAL_MAX_RADIAL], change;
+        double knew[RECTCAL_MAX_RADIAL] = {0.0}, change;
         rectcal_nm_report_t rep;
         int bv = -1, bs = -1;
         rectcal_status_t st;
 
-        memset(&rep, 0, sizeof(rep));
         for (i = 0; i < nk; i++)
-            knew[i] = (p->fix_k & (1u << i)) ? p->k[i] : cd->k[i];
-        if (m.nfree > 0) {
-            for (i = 0; i < nk; i++)
-                m.k_ref[i] = cd->k[i];
-            build_expansion(c, &cam, cd->k, nk);
-            for (i = 0; i < m.nfree; i++)
-                x[i] = cd->k[m.idx[i]];
-            st = rectcal_nm_minimize(x, &rep, m.nfree, nm_cost, &m, &p->nm, c->nm_scratch,
-                                     c->nm_size);
-            /* The evaluation cap leaves the best point seen: still the
-             * round's estimate (reported through nm_stop). */
-            if (st != RECTCAL_OK && st != RECTCAL_ERR_NOT_CONVERGED) {
-                fail_cand(cd, st == RECTCAL_ERR_NONFINITE ? RECTCAL_ERR_DISTORTION_DOMAIN : st,
-                          -1, -1);
-                return;
-            }
-            for (i = 0; i < m.nfree; i++)
-                knew[m.idx[i]] = x[i];
+            knew[i] = cd->k[i];
+        st = fit_k(c, knew, &rep, &cam, 0u);
+        if (st != RECTCAL_OK) {
+            fail_cand(cd, st, -1, -1);
+            fall_back(cd);
+            return;
         }
         dist = dist_of(knew, nk);
         st = estimate_vertices(c, &cam, &dist, &bv, &bs);
@@ -809,6 +989,7 @@ static void alternate(rectcal_calib_t *c, cand_t *cd, int ci)
             st = rectcal_lsolve_track(&next, &bv, &bs, &pb, &cd->sol, c->lwork, c->lwork_size);
         if (st != RECTCAL_OK) {
             fail_cand(cd, st, bv, bs);
+            fall_back(cd);
             return;
         }
         change = change55(&cd->sol, cd->k, &next, knew, nk, p->stop_D);
@@ -817,18 +998,23 @@ static void alternate(rectcal_calib_t *c, cand_t *cd, int ci)
             cd->k[i] = knew[i];
         cd->rounds = t;
         report_round(c, cd, ci, t, change, rep.evals, rep.stop);
+        if (p->method == RECTCAL_METHOD_REFINED)
+            keep_best(c, cd);
 
         if (p->iterations >= 0) {
             if (t >= p->iterations) {
                 cd->stop = RECTCAL_STOP_ITERATIONS;
+                take_best(cd);
                 return;
             }
         } else if (change < p->stop_xi) {
             cd->stop = RECTCAL_STOP_RULE;
+            take_best(cd);
             return;
         } else if (t >= p->max_rounds) {
             cd->stop = RECTCAL_STOP_MAX_ROUNDS;
             fail_cand(cd, RECTCAL_ERR_NOT_CONVERGED, -1, -1);
+            fall_back(cd);
             return;
         }
     }
@@ -1089,6 +1275,12 @@ static rectcal_status_t refine_candidates(rectcal_calib_t *c, rectcal_result_t *
             ref[i].rms_px = result->rms_px;
             ref[i].relabelled = relabel_mask(result);
             refined[i] = result->method == RECTCAL_METHOD_REFINED;
+            if (cands[i].stop == RECTCAL_STOP_FALLBACK &&
+                (!refined[i] || result->refine_stop != RECTCAL_REFINE_STOP_CONVERGED)) {
+                cands[i].alive = 0; /* a failed alternation is only a start */
+                nalive--;
+                continue;
+            }
             ss[i] = result->rms_px * result->rms_px * c->n_points;
             if (refined[i] && ss[i] < best_ss) {
                 best_ss = ss[i];
@@ -1096,14 +1288,17 @@ static rectcal_status_t refine_candidates(rectcal_calib_t *c, rectcal_result_t *
             }
         }
         /* Two candidates refined to one minimum are one (the labelling check
-         * can turn a candidate's view into the other's labelling). */
+         * can turn a candidate's view into the other's labelling; and every
+         * view relabelled is the same problem with the aspect inverted: the
+         * rectangle named from B instead of A). */
         for (i = 0; i < nsol; i++)
             for (j = 0; j < i; j++)
                 if (cands[i].alive && cands[j].alive && refined[i] && refined[j] &&
                     fabs(ref[i].cam.fx - ref[j].cam.fx) <= 1e-6 * ref[j].cam.fx &&
                     hypot(ref[i].cam.u0 - ref[j].cam.u0, ref[i].cam.v0 - ref[j].cam.v0) <=
                         1e-6 * ref[j].cam.fx &&
-                    fabs(ref[i].aspect - ref[j].aspect) <= 1e-6 * ref[j].aspect) {
+                    (fabs(ref[i].aspect - ref[j].aspect) <= 1e-6 * ref[j].aspect ||
+                     fabs(ref[i].aspect * ref[j].aspect - 1.0) <= 1e-6)) {
                     cands[i].alive = 0;
                     nalive--;
                 }
@@ -1124,14 +1319,29 @@ static rectcal_status_t refine_candidates(rectcal_calib_t *c, rectcal_result_t *
     for (i = 0; i < nsol && first < 0; i++)
         if (cands[i].alive)
             first = i;
-    if (first < 0)
-        return RECTCAL_ERR_NO_ROOT; /* every refined principal point left the image */
+    if (first < 0) {
+        /* Every refined principal point left the image, or every candidate
+         * was a failed alternation the refinement could not take up: the
+         * first one's own error. */
+        for (i = 0; i < nsol; i++)
+            if (cands[i].stop == RECTCAL_STOP_FALLBACK && cands[i].status != RECTCAL_OK)
+                return cands[i].status;
+        return RECTCAL_ERR_NO_ROOT;
+    }
     fill_from_candidate(c, result, &cands[first]);
     check_labels(c, result);
     st = rectcal_refine_run(result, c->views, c->n_views, width, height,
                             nalive > 1 ? &forced : p, c->rwork, c->rwork_size);
     if (st != RECTCAL_OK)
         return st;
+    if (cands[first].stop == RECTCAL_STOP_FALLBACK) {
+        /* From a failed alternation only a refinement that converged is a
+         * calibration; otherwise the paper's error stands. */
+        if (result->method != RECTCAL_METHOD_REFINED ||
+            result->refine_stop != RECTCAL_REFINE_STOP_CONVERGED)
+            return cands[first].status;
+        result->warnings |= 1u << RECTCAL_WARN_PAPER_FALLBACK;
+    }
     result->rejected_candidates = rejected;
     if (nalive > 1) {
         result->status = RECTCAL_AMBIGUOUS;
@@ -1140,6 +1350,20 @@ static rectcal_status_t refine_candidates(rectcal_calib_t *c, rectcal_result_t *
                 result->candidates[result->n_candidates++] = ref[i];
     }
     return result->status;
+}
+
+/* Whether round 0 starts from the distortion-first k (rectcal_start_t):
+ * only when some radial term is free to estimate. */
+static int start_straight(const rectcal_calib_params_t *p)
+{
+    rectcal_start_t s = p->start;
+    int i, nfree = 0;
+    if (s == RECTCAL_START_AUTO)
+        s = p->method == RECTCAL_METHOD_REFINED ? RECTCAL_START_STRAIGHT : RECTCAL_START_ZERO;
+    for (i = 0; i < p->n_radial; i++)
+        if (!(p->fix_k & (1u << i)))
+            nfree++;
+    return s == RECTCAL_START_STRAIGHT && nfree > 0;
 }
 
 /* The paper's method on views (then, with RECTCAL_METHOD_REFINED, the
@@ -1152,7 +1376,9 @@ static rectcal_status_t solve_views(rectcal_calib_t *calib, rectcal_result_t *re
     cand_t cands[RECTCAL_LSOLVE_MAX_SOLS];
     rectcal_lprob_t pb;
     rectcal_status_t st;
-    int bv = -1, bs = -1, nsol = 0, i, j, nalive, best;
+    int bv = -1, bs = -1, nsol = 0, i, j, nalive, best, straight;
+    double k0[RECTCAL_MAX_RADIAL] = {0.0};
+    rectcal_camera_t cam0 = {1.0, 1.0, 0.0, 0.0};
 
     if (!result)
         return RECTCAL_ERR_ARGUMENT;
@@ -1190,8 +1416,17 @@ static rectcal_status_t solve_views(rectcal_calib_t *calib, rectcal_result_t *re
     for (i = 0; i < n_views; i++)
         calib->n_points += views[i].n[0] + views[i].n[1] + views[i].n[2] + views[i].n[3];
 
-    /* Round 0: k = 0, vertices from the raw points, the full search. */
-    {
+    /* Round 0: the full search on the vertices of the raw points (k = 0,
+     * the paper's), or of the points corrected with the distortion-first
+     * k (straight_start). */
+    straight = start_straight(p);
+    if (straight) {
+        st = straight_start(calib, k0, &cam0, width, height);
+        if (st == RECTCAL_OK) {
+            rectcal_distortion_t d0 = dist_of(k0, p->n_radial);
+            st = estimate_vertices(calib, &cam0, &d0, &bv, &bs);
+        }
+    } else {
         rectcal_camera_t ident = {1.0, 1.0, 0.0, 0.0};
         rectcal_distortion_t none = dist_of(NULL, 0);
         st = estimate_vertices(calib, &ident, &none, &bv, &bs);
@@ -1207,6 +1442,8 @@ static rectcal_status_t solve_views(rectcal_calib_t *calib, rectcal_result_t *re
         memset(&cands[i], 0, sizeof(cands[i]));
         cands[i].sol = sols[i];
         cands[i].alive = 1;
+        if (straight)
+            start_k_for(cands[i].k, k0, &cam0, &sols[i], p);
         report_round(calib, &cands[i], i, 0, 0.0, 0, RECTCAL_NM_STOP_XTOL);
         alternate(calib, &cands[i], i);
         if (cands[i].alive && p->pp_inside_image && !p->fix_principal_point &&
@@ -1405,6 +1642,8 @@ static rectcal_status_t solve_joined(rectcal_calib_t *c, rectcal_result_t *resul
     rectcal_status_t st;
 
     pp.method = RECTCAL_METHOD_PAPER;
+    if (pp.start == RECTCAL_START_AUTO) /* the refined method's start, kept */
+        pp.start = RECTCAL_START_STRAIGHT;
     for (i = 0; i < n_views; i++) {
         keep[i] = i != bad_view;
         strength[i] = perspective_strength(&views[i], width, height);

@@ -821,6 +821,41 @@ static void enumerate_masks(rectcal_lsol_t *sols, int *nsol, rectcal_status_t *f
     }
 }
 
+/*
+ * The labelling as given, unless another fits significantly better (our
+ * addition: METHOD.md §5 keeps the labelling of least cost). Where C is
+ * near 0 (a rectangle near a square) relabelling a view changes its
+ * constraint by little and the least cost is decided by the noise; a
+ * near-square target relabelled by the noise is then fitted as one whose
+ * views disagree slightly about its aspect, which pulls f by percents
+ * (zhang-msr-1998's three views: +2.3% in f after the refinement). The
+ * input's labels are meant to be consistent (DESIGN.md), so they are kept
+ * when their cost c0 is within an F-test of the least cost c*:
+ *     (c0 - c*) / (c* / dof) <= LABEL_F,
+ * dof the residual lines (n l_C and n (n - 1) / 2 radical axes) less the
+ * unknowns. The residuals are not independent (the radical axes share
+ * views), so the test is a scale, not a probability; LABEL_F = 10 (the
+ * 95th percentile of F(1, 3), the three-view case) keeps the input on
+ * the real sets, where a wrong labelling costs 100 to 10^4 times more.
+ */
+#define LABEL_F 10.0
+
+static void prefer_input_labels(rectcal_lsol_t sols[RECTCAL_LSOLVE_MAX_SOLS], prob_t *p)
+{
+    const rectcal_lprob_t *pb = p->pb;
+    rectcal_lsol_t s;
+    rectcal_status_t why;
+    int n = pb->n, unknowns = (pb->C_known ? 0 : 1) + (pb->pp_known ? 0 : 2) +
+                              (pb->lambda_known ? 0 : 1);
+    double dof = n + 0.5 * n * (n - 1) - unknowns;
+    if (!(dof > 0.0))
+        return;
+    p->c.mask = 0u;
+    if (solve_mask(&s, 1, &why, p, NULL) == 1 &&
+        s.cost - sols[0].cost <= LABEL_F * sols[0].cost / dof)
+        sols[0] = s;
+}
+
 rectcal_status_t rectcal_lsolve_search(rectcal_lsol_t sols[RECTCAL_LSOLVE_MAX_SOLS], int *nsol,
                                        int *bad_view, int *bad_pair, const rectcal_lprob_t *pb,
                                        void *work, size_t work_size)
@@ -919,6 +954,8 @@ rectcal_status_t rectcal_lsolve_search(rectcal_lsol_t sols[RECTCAL_LSOLVE_MAX_SO
             }
         }
     }
+    if (*nsol > 0 && sols[0].mask != 0u)
+        prefer_input_labels(sols, &p);
     return *nsol > 0 ? RECTCAL_OK : fail;
 }
 

@@ -45,7 +45,13 @@ typedef enum {
     X(RECTCAL_STOP_ITERATIONS, "iterations")       /* the requested rounds were run */ \
     X(RECTCAL_STOP_MAX_ROUNDS, "max_rounds")       /* the cap was hit first: the result is */ \
                                                    /* RECTCAL_ERR_NOT_CONVERGED, so this   */ \
-                                                   /* name is seen only in progress logs   */
+                                                   /* name is seen only in progress logs   */ \
+    X(RECTCAL_STOP_FALLBACK, "fallback")           /* method refined: a round failed (no   */ \
+                                                   /* valid root, k out of the domain) or  */ \
+                                                   /* max_rounds was hit; the refinement   */ \
+                                                   /* started from the round of least      */ \
+                                                   /* straightness cost (warning           */ \
+                                                   /* paper_fallback; lib/calib.c)         */
 
 #define RECTCAL_STOP_ENUM_(e, name) e,
 typedef enum { RECTCAL_STOP_LIST(RECTCAL_STOP_ENUM_) RECTCAL_STOP_COUNT } rectcal_stop_t;
@@ -53,13 +59,30 @@ typedef enum { RECTCAL_STOP_LIST(RECTCAL_STOP_ENUM_) RECTCAL_STOP_COUNT } rectca
 
 const char *rectcal_stop_name(rectcal_stop_t s);
 
+/*
+ * How the alternation starts (rectcal_calib_params_t.start). The paper's
+ * t = 0 solve takes the vertices of the uncorrected points (k = 0); with
+ * a strong lens (|k1| r^2 of 0.1 and more at the image corners) the bent
+ * sides move the vertices enough that the linear solve finds no valid
+ * root or a wrong one, and the alternation cannot recover. "Distortion
+ * first" (our addition, lib/calib.c says how and why) estimates k from
+ * the straightness of the sides alone, with provisional intrinsics,
+ * before the t = 0 solve, and starts the paper's alternation there.
+ */
+typedef enum {
+    RECTCAL_START_AUTO = 0, /* STRAIGHT with RECTCAL_METHOD_REFINED, ZERO with PAPER */
+    RECTCAL_START_ZERO,     /* the paper's t = 0: k = 0 (METHOD.md §7) */
+    RECTCAL_START_STRAIGHT  /* distortion first: k from straightness, then t = 0 */
+} rectcal_start_t;
+
 /* Bits of rectcal_calib_params_t.fix_k. */
 #define RECTCAL_FIX_K1 1u
 #define RECTCAL_FIX_K2 2u
 
 /* One round of the alternation, for progress reports and tests. */
 typedef struct {
-    int round; /* 0 is the t = 0 solve with k = 0 */
+    int round; /* 0 is the t = 0 solve (with k = 0, or the distortion-first k:
+                * rectcal_start_t) */
     rectcal_camera_t cam;
     rectcal_distortion_t dist;
     double aspect;
@@ -146,6 +169,7 @@ typedef struct {
                           * candidate dropped; none left: RECTCAL_ERR_NO_ROOT);
                           * not applied to a fixed principal point. 0: keep it
                           * (lenses with shift). 1 */
+    rectcal_start_t start; /* the t = 0 solve's k (rectcal_start_t); RECTCAL_START_AUTO */
 } rectcal_calib_params_t;
 
 rectcal_calib_params_t rectcal_calib_params_default(void);

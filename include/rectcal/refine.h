@@ -128,7 +128,11 @@ const char *rectcal_advice_str(rectcal_advice_t a);
     X(RECTCAL_WARN_JOINED, "joined_views",                                               \
       "the paper's method could not use some views (nearly fronto-parallel, or they "  \
       "broke its linear solve); they were left out of it and joined in the "           \
-      "refinement (joined_views)")
+      "refinement (joined_views)")                                                     \
+    X(RECTCAL_WARN_PAPER_FALLBACK, "paper_fallback",                                     \
+      "the paper's alternation could not finish (a round found no valid root, or it "  \
+      "did not converge); the refinement started from its round of least straightness " \
+      "cost (stop_reason fallback)")
 
 #define RECTCAL_WARNING_ENUM_(e, name, msg) e,
 typedef enum { RECTCAL_WARNING_LIST(RECTCAL_WARNING_ENUM_) RECTCAL_WARNING_COUNT } rectcal_warning_t;
