@@ -68,6 +68,11 @@
  * e^50 against it. */
 #define REJECT_LOG_LR 50.0
 
+/* The refinement's labelling check relabels a view only when the other
+ * labelling fits better by a log likelihood ratio above this (check_labels):
+ * odds of e^10. */
+#define LABEL_LOG_LR 10.0
+
 /* Two candidates whose intrinsics agree this closely after the
  * alternation are one (relative to f, and in C). */
 #define SAME_CANDIDATE_TOL 1e-7
@@ -1179,8 +1184,11 @@ static void fill_from_candidate(rectcal_calib_t *c, rectcal_result_t *result, co
  * false minimum. So the view's pose is fitted in both labellings with the
  * paper's calibration held (rectcal_refine_view_pose, from the vertices
  * c->quad that fill_views estimated with it) and the labelling that fits
- * better is the one refined. For a square (mu = 1) both fit alike and
- * the choice does not matter.
+ * significantly better is the one refined (LABEL_LOG_LR; a wrong labelling
+ * of a rectangle far from square misses by pixels). For a square (mu = 1)
+ * both fit alike and the labels stay as the paper's method left them:
+ * relabelled by the noise, a square's views would disagree slightly
+ * about its aspect, which can pull a weak set's f by percents.
  */
 static unsigned relabel_mask(const rectcal_result_t *r)
 {
@@ -1196,8 +1204,9 @@ static void check_labels(rectcal_calib_t *c, rectcal_result_t *result)
 {
     int i, rot, s;
     for (i = 0; i < c->n_views; i++) {
-        rectcal_view_result_t *vr = &result->views[i], best, tv;
-        double best_cost = HUGE_VAL, cost;
+        rectcal_view_result_t *vr = &result->views[i], tv[2];
+        double cost[2] = {HUGE_VAL, HUGE_VAL}, n, s2;
+        int cur = vr->relabelled & 1, take;
         for (rot = 0; rot < 2; rot++) {
             rectcal_pose_t pose;
             double q[4][2], tilt;
@@ -1207,20 +1216,26 @@ static void check_labels(rectcal_calib_t *c, rectcal_result_t *result)
             }
             if (rectcal_pose_from_quad(&pose, &tilt, (const double(*)[2])q, &result->cam,
                                        result->aspect) != RECTCAL_OK ||
-                rectcal_refine_view_pose(&tv, &cost, &c->views[i], rot, &pose, result, c->prm,
-                                         c->rwork, c->rwork_size) != RECTCAL_OK)
-                continue;
-            if (cost < best_cost) {
-                best_cost = cost;
-                best = tv;
-            }
+                rectcal_refine_view_pose(&tv[rot], &cost[rot], &c->views[i], rot, &pose, result,
+                                         c->prm, c->rwork, c->rwork_size) != RECTCAL_OK)
+                cost[rot] = HUGE_VAL;
         }
-        if (best_cost < HUGE_VAL && (best.relabelled != vr->relabelled || !vr->has_pose)) {
-            vr->relabelled = best.relabelled;
-            vr->pose = best.pose;
+        /* The other labelling only when it fits significantly better (a
+         * log likelihood ratio above LABEL_LOG_LR, the noise from its own
+         * fit); a near-square fits both alike and keeps its labels. */
+        n = c->views[i].n[0] + c->views[i].n[1] + c->views[i].n[2] + c->views[i].n[3];
+        s2 = cost[1 - cur] < HUGE_VAL ? cost[1 - cur] / (n > 7.0 ? n - 6.0 : 1.0) : 0.0;
+        take = -1;
+        if (!vr->has_pose || !(cost[cur] < HUGE_VAL))
+            take = cost[1 - cur] < cost[cur] ? 1 - cur : (cost[cur] < HUGE_VAL ? cur : -1);
+        else if (cost[1 - cur] < cost[cur] - 2.0 * LABEL_LOG_LR * s2 - 1e-6 * n)
+            take = 1 - cur;
+        if (take >= 0 && (take != cur || !vr->has_pose)) {
+            vr->relabelled = tv[take].relabelled;
+            vr->pose = tv[take].pose;
             vr->has_pose = 1;
-            vr->tilt_deg = best.tilt_deg;
-            memcpy(vr->vertices, best.vertices, sizeof(vr->vertices));
+            vr->tilt_deg = tv[take].tilt_deg;
+            memcpy(vr->vertices, tv[take].vertices, sizeof(vr->vertices));
         }
     }
 }

@@ -822,22 +822,35 @@ static void enumerate_masks(rectcal_lsol_t *sols, int *nsol, rectcal_status_t *f
 }
 
 /*
- * The labelling as given, unless another fits significantly better (our
- * addition: METHOD.md §5 keeps the labelling of least cost). Where C is
- * near 0 (a rectangle near a square) relabelling a view changes its
- * constraint by little and the least cost is decided by the noise; a
- * near-square target relabelled by the noise is then fitted as one whose
- * views disagree slightly about its aspect, which pulls f by percents
- * (zhang-msr-1998's three views: +2.3% in f after the refinement). The
- * input's labels are meant to be consistent (DESIGN.md), so they are kept
- * when their cost c0 is within an F-test of the least cost c*:
- *     (c0 - c*) / (c* / dof) <= LABEL_F,
- * dof the residual lines (n l_C and n (n - 1) / 2 radical axes) less the
- * unknowns. The residuals are not independent (the radical axes share
- * views), so the test is a scale, not a probability; LABEL_F = 10 (the
- * 95th percentile of F(1, 3), the three-view case) keeps the input on
- * the real sets, where a wrong labelling costs 100 to 10^4 times more.
+ * The labelling as given, unless the data decide otherwise (our addition:
+ * METHOD.md §5 keeps the labelling of least cost). The input's labels are
+ * meant to be consistent (DESIGN.md); they are kept when either test says
+ * the data have not decided:
+ *
+ *   - |C| <= LABEL_C_SQUARE, a rectangle within about 10% of a square
+ *     (|C| = 0.1 is an aspect of 1.106 or 1/1.106). A labelling decides the sign of each view's C (METHOD.md §1); near 0,
+ *     relabelling a view turns its C into -C, which barely moves its
+ *     constraint, and the least cost goes to the labelling whose signs fit
+ *     the views' errors in C. At t = 0 these are not only noise: the bent
+ *     sides move every view's C by a few hundredths with a sign of its own
+ *     (three views of a square, moderate distortion, 0.2 px noise: the
+ *     least cost 1.1 to 130 times below the given labels' and the views'
+ *     C agreeing at |C| = 0.01-0.04 with the signs flipped, in 14 of 50
+ *     scenes). A square relabelled so is then fitted as a rectangle whose
+ *     views disagree slightly about its aspect, which pulls f by percents
+ *     (zhang-msr-1998's three views: +2.3% after the refinement). Where a
+ *     near-square's given labels are truly inconsistent, the refinement's
+ *     labelling check (calib.c check_labels) sees it in the poses.
+ *   - A cost c0 within an F-test of the least cost c*:
+ *         (c0 - c*) / (c* / dof) <= LABEL_F,
+ *     dof the residual lines (n l_C and n (n - 1) / 2 radical axes) less
+ *     the unknowns. The residuals are not independent (the radical axes
+ *     share views), so the test is a scale, not a probability; LABEL_F =
+ *     10, the 95th percentile of F(1, 3), the three-view case.
+ * On the real sets a wrong labelling costs 100 to 10^4 times more than
+ * the right one, at |C| of 0.25 to 0.5.
  */
+#define LABEL_C_SQUARE 0.1
 #define LABEL_F 10.0
 
 static void prefer_input_labels(rectcal_lsol_t sols[RECTCAL_LSOLVE_MAX_SOLS], prob_t *p)
@@ -848,11 +861,11 @@ static void prefer_input_labels(rectcal_lsol_t sols[RECTCAL_LSOLVE_MAX_SOLS], pr
     int n = pb->n, unknowns = (pb->C_known ? 0 : 1) + (pb->pp_known ? 0 : 2) +
                               (pb->lambda_known ? 0 : 1);
     double dof = n + 0.5 * n * (n - 1) - unknowns;
-    if (!(dof > 0.0))
-        return;
     p->c.mask = 0u;
-    if (solve_mask(&s, 1, &why, p, NULL) == 1 &&
-        s.cost - sols[0].cost <= LABEL_F * sols[0].cost / dof)
+    if (solve_mask(&s, 1, &why, p, NULL) != 1)
+        return;
+    if (fabs(sols[0].C) <= LABEL_C_SQUARE ||
+        (dof > 0.0 && s.cost - sols[0].cost <= LABEL_F * sols[0].cost / dof))
         sols[0] = s;
 }
 
