@@ -39,23 +39,28 @@ expect_json '[.frames[] | select(.fate == "used") | .name] == ["01", "02", "03"]
 
 # ---- the real photos: the sheet is whole in frames 01, 02, 06, 13 (sheet.txt);
 # 01 is too frontal (its long sides are parallel in the image). BoofCV's
-# calibration of this camera: fx 701.0. Measured: 685.6 (-2.2%; the issue asks
-# for 2%: the paper's edges are not straight, 0.06-0.35 px rms after undistortion
-# with BoofCV's own calibration, see README), tolerance here 3%; the aspect
-# 1.2930 against 11/8.5 = 1.2941.
+# calibration of this camera: fx 701.0. Issue 3 asks for f within 2% and the
+# sheet's aspect within 1% of 11/8.5. Measured: 700.95 (-0.01%) and 1.2932 with
+# the default method, the paper's stage on all three frames (no frame dropped
+# or joined); 703.40 (+0.34%) and 1.2964 with --method paper. (Before the
+# distortion-first start and the input-label preference the paper's t = 0 solve
+# found no valid root with the three: method paper failed, calibrate dropped
+# frame 06 and got 685.6, -2.2%.)
 run calibrate $R/frame*.jpg
 expect_exit 0
 expect_json '.status == "ok" and (.frames | length == 13)'
-expect_json '(.fx - 701.0 | fabs) / 701.0 <= 0.03'
+expect_json '(.fx - 701.0 | fabs) / 701.0 <= 0.02'
 expect_json '([(.aspect - 11 / 8.5 | fabs) / (11 / 8.5), (.aspect - 8.5 / 11 | fabs) / (8.5 / 11)] | min) <= 0.01'
 expect_json '[.frames[] | select(.status == "cut_by_border") | .name] ==
              ["frame03", "frame04", "frame05", "frame07", "frame08", "frame09", "frame10",
               "frame11", "frame12"]'
 expect_json '.frames[0].status == "too_frontal" and (.frames[0].reason | test("parallel"))'
-expect_json '[.frames[] | select(.fate != "skipped") | .name] == ["frame02", "frame06", "frame13"]'
+expect_json '[.frames[] | select(.fate == "used") | .name] == ["frame02", "frame06", "frame13"]'
+expect_json '(.joined_views // [] | length) == 0 and .stop_reason == "stop_rule"'
 run calibrate $R/frame*.jpg --no-drop --method paper
-expect_exit 4
-expect_json '.status == "no_valid_root" and (has("fx") | not)'
+expect_exit 0
+expect_json '.status == "ok" and .method == "paper" and (.fx - 701.0 | fabs) / 701.0 <= 0.02'
+expect_json '([(.aspect - 11 / 8.5 | fabs) / (11 / 8.5), (.aspect - 8.5 / 11 | fabs) / (8.5 / 11)] | min) <= 0.01'
 
 # ---- too few frames; errors
 run calibrate $R/frame03.jpg $R/frame04.jpg $R/frame01.jpg

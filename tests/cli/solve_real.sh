@@ -5,7 +5,9 @@
 # boofcv-sony-hx5v-chess with 3 views (issue 2) the focal length must lie
 # within 3% of the set's reference, OpenCV's calibrateCameraExtended on every corner of every
 # image with fx = fy (reference_calibration.json "k1k2_fx_eq_fy"; the sets'
-# README puts the agreement of independent calibrations at ~1%). Every set's
+# README puts the agreement of independent calibrations at ~1%); mrpt's two views
+# to 1% (solved from the alternation's best round) and udacity's two refused
+# (not_converged). Every set's
 # result is printed as a Markdown table row (the README's table comes from
 # here), and every answer must be valid JSON whose exit code matches its
 # status.
@@ -41,6 +43,17 @@ for set in opencv-left boofcv-sony-hx5v-chess zhang-msr-1998 udacity-lane-camcal
             [ "$status" = ok ] || fail "$set, $n views: $status: $(jqv .message)"
             awk -v f="$f" -v r="$fref" 'BEGIN { d = (f - r) / r; if (d < 0) d = -d; exit !(d <= 0.03) }' ||
                 fail "$set, $n views: f $f is more than 3% from the reference $fref"
+            ;;
+        mrpt-stereo-left-2)
+            # the paper's alternation loses its root; the refinement from its best
+            # round meets the all-views tolerance (test_refine_real)
+            [ "$status" = ok ] || fail "$set, $n views: $status: $(jqv .message)"
+            awk -v f="$f" -v r="$fref" 'BEGIN { d = (f - r) / r; if (d < 0) d = -d; exit !(d <= 0.01) }' ||
+                fail "$set, $n views: f $f is more than 1% from the reference $fref"
+            expect_json '.stop_reason == "fallback" and any(.warnings[]; .code == "paper_fallback")'
+            ;;
+        udacity-lane-camcal-2)
+            [ "$status" = not_converged ] || fail "$set, $n views: $status, expected not_converged"
             ;;
         esac
     done

@@ -13,7 +13,8 @@
  * every chessboard corner found by OpenCV (corners.json) lies inside it,
  * at least 10 px from its sides (the board is printed on the sheet with a
  * margin of about a square). In the other frames it must say
- * cut_by_border, never report a quad.
+ * cut_by_border, never report a quad. Then the sheet calibrates the
+ * camera (the_sheet_calibrates_the_camera).
  */
 #include "testutil.h"
 
@@ -121,10 +122,69 @@ static void the_sheet_is_found_where_it_is_fully_in_view(void **state)
     assert_true(n_ok >= 4);
 }
 
+/*
+ * Issue 3's end to end on these photos: the sheet's edge points, as the
+ * detector finds them in frames 02, 06 and 13 (the frames rectcal
+ * calibrate keeps: 01 is too frontal, its long sides meet 213 diagonals
+ * away; the others are cut), calibrate the camera: f within 2% of
+ * BoofCV's intrinsic.yaml (fx 701.01) and the sheet's aspect within 1% of
+ * 11/8.5 or its inverse. The limit is the sheet: curled paper, its sides
+ * 0.06-0.35 px from straight after BoofCV's own undistortion (README).
+ * Both methods, and the paper's stage on all three frames (no view left
+ * out and joined later, no fallback): before the distortion-first start
+ * and the input-label preference (lib/calib.c, lib/lsolve.c) the paper's
+ * t = 0 solve found no valid root with the three, the refined method
+ * joined a frame (f -0.007%) and method paper failed.
+ */
+static void the_sheet_calibrates_the_camera(void **state)
+{
+    static const char *const frames[] = {"frame02.jpg", "frame06.jpg", "frame13.jpg"};
+    static detect_io_frame_t f[3];
+    rectcal_detect_params_t dp = rectcal_detect_params_default();
+    rectcal_view_t views[3];
+    static rectcal_result_t r;
+    size_t size = rectcal_calib_size(3, RECTCAL_DETECT_MAX_POINTS_PER_SIDE);
+    void *mem = malloc(size);
+    rectcal_calib_t *c = rectcal_calib_init(mem, size, 3, RECTCAL_DETECT_MAX_POINTS_PER_SIDE);
+    const double fx_ref = 701.0116882676376, aspect = 11.0 / 8.5;
+    int i, m;
+    (void)state;
+    assert_non_null(c);
+    for (i = 0; i < 3; i++) {
+        char path[512], err[512];
+        snprintf(path, sizeof(path), "%s/" SET "/%s", testdata_dir(), frames[i]);
+        if (detect_io_frame(&f[i], path, &dp, err, sizeof(err)) != IMAGE_OK)
+            fail_msg("%s", err);
+        assert_status(f[i].det.status, RECTCAL_OK);
+        views[i] = f[i].det.view;
+    }
+    for (m = 0; m < 2; m++) {
+        rectcal_calib_params_t p = rectcal_calib_params_default();
+        double ea;
+        p.method = m ? RECTCAL_METHOD_PAPER : RECTCAL_METHOD_REFINED;
+        assert_status(rectcal_calib_solve(c, &r, views, 3, 640, 480, &p), RECTCAL_OK);
+        ea = fmin(fabs(r.aspect - aspect) / aspect, fabs(r.aspect - 1.0 / aspect) * aspect);
+        printf("frames 02, 06, 13, method %s: fx %.2f (intrinsic.yaml %.2f, %+.2f%%), u0 %.1f v0 "
+               "%.1f (308.5, 246.8), aspect %.4f (11/8.5 = %.4f, %.2f%% off), k %.4f %.4f, "
+               "stop %s\n",
+               m ? "paper" : "refined", r.cam.fx, fx_ref, 100.0 * (r.cam.fx / fx_ref - 1.0),
+               r.cam.u0, r.cam.v0, r.aspect, aspect, 100.0 * ea, r.dist.k[0], r.dist.k[1],
+               rectcal_stop_name(r.stop_reason));
+        assert_rel(r.cam.fx, fx_ref, 0.02, "fx against intrinsic.yaml");
+        assert_true(ea <= 0.01);
+        assert_int_equal(r.joined_views, 0);
+        assert_true(r.stop_reason == RECTCAL_STOP_RULE);
+    }
+    for (i = 0; i < 3; i++)
+        detect_io_frame_free(&f[i]);
+    free(mem);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(the_sheet_is_found_where_it_is_fully_in_view),
+        cmocka_unit_test(the_sheet_calibrates_the_camera),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

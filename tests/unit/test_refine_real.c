@@ -19,11 +19,18 @@
  * corners 2 px off (left02's side DA, left13's side BC); the
  *     Cauchy loss at 0.3 px meets both. On its 3 suggested views neither
  *     loss does (f -2.5%, v0 +14 px) and the paper's method is closer:
- *     left02, one of the three, carries those corners, and its residuals
- *     stay systematic after they are down-weighted (the target test flags
- *     it); the same three views simulated from the reference calibration
- *     with 0.1 px noise refine to f 536.97 +- 0.94 (reference 536.46), so
- *     it is the data, not the method. Held here to what it gives.
+ *     left02, one of the three, carries those corners (its side DA's six
+ *     corners step by -11.2, -5.2, -7.9, -8.9, -6.9 px in v where
+ *     perspective steps smoothly), and its residuals stay systematic after
+ *     they are down-weighted (excess 3.3, below the target test's 4);
+ *     without it (rectcal solve --holdout left02) the other two give f
+ *     538.3 (+0.4%) and the principal point within 4 px, and left02 misses
+ *     that calibration by 0.91 px rms. The same three views simulated from
+ *     the reference calibration with 0.1 px noise refine to f 536.97 +-
+ *     0.94 (reference 536.46), so it is the data, not the method. Neither
+ *     Huber nor Cauchy at 0.3 or 0.5 px moves it (-2.4 to -2.5%), and the
+ *     start does not matter (the same minimum from k = 0). Held here to
+ *     what it gives.
  *   - boofcv-sony-hx5v-chess (13, the three nearly frontal ones, tilted
  *     3-6 degrees, joined in the refinement): f +0.37%, v0 -4 px, u0
  *     +6.5 px. The reference's own variants put cx anywhere in 296.5-308.5
@@ -107,12 +114,18 @@ static void solve(run_t *out, const char *set, const char *which, rectcal_method
     out->du = out->r.cam.u0 - ref.u0;
     out->dv = out->r.cam.v0 - ref.v0;
     out->err = (fabs(out->r.cam.fx - ref.fx) + hypot(out->du, out->dv)) / ref.fx;
-    printf("| %s | %s (%d) | %s%s | %s | %.2f (%.2f) | %+.2f%% | %.1f, %.1f (%.1f, %.1f) | %+.1f, "
-           "%+.1f | %.4f | %.3f |\n",
-           set, which, obs.n_views, method == RECTCAL_METHOD_PAPER ? "paper" : "refined",
-           loss_px > 0.0 ? ", cauchy 0.3 px" : "", rectcal_status_name(out->status),
-           out->r.cam.fx, ref.fx, 100.0 * out->df_rel, out->r.cam.u0, out->r.cam.v0, ref.u0,
-           ref.v0, out->du, out->dv, out->err, out->r.rms_px);
+    if (out->status == RECTCAL_OK || out->status == RECTCAL_AMBIGUOUS)
+        printf("| %s | %s (%d) | %s%s | %s | %.2f (%.2f) | %+.2f%% | %.1f, %.1f (%.1f, %.1f) | "
+               "%+.1f, %+.1f | %.4f | %.3f |\n",
+               set, which, obs.n_views, method == RECTCAL_METHOD_PAPER ? "paper" : "refined",
+               loss_px > 0.0 ? ", cauchy 0.3 px" : "", rectcal_status_name(out->status),
+               out->r.cam.fx, ref.fx, 100.0 * out->df_rel, out->r.cam.u0, out->r.cam.v0, ref.u0,
+               ref.v0, out->du, out->dv, out->err, out->r.rms_px);
+    else
+        printf("| %s | %s (%d) | %s%s | %s | (%.2f) | | (%.1f, %.1f) | | | |\n", set, which,
+               obs.n_views, method == RECTCAL_METHOD_PAPER ? "paper" : "refined",
+               loss_px > 0.0 ? ", cauchy 0.3 px" : "", rectcal_status_name(out->status), ref.fx,
+               ref.u0, ref.v0);
     free(mem);
     obs_free(&obs);
 }
@@ -182,11 +195,52 @@ static void three_views_refined_beats_the_paper(void **state)
     }
 }
 
+/*
+ * Two views, the method's minimum, with the defaults (method refined:
+ * the distortion-first start, and the refinement from the alternation's
+ * round of least straightness cost, lib/calib.c). Solved where the data
+ * allow, refused or ambiguous where they do not:
+ *   - mrpt-stereo-left: the paper's alternation loses its root after a few
+ *     rounds (k drifts to 0.6 from 0.37); refined from its best round it
+ *     meets the all-views tolerances (f -0.02%, the principal point within
+ *     2 px; stop reason fallback, warning paper_fallback). Before: no_valid_root.
+ *   - boofcv-sony-hx5v-chess: f +1.7%, the principal point 10 px left of the
+ *     fx = fy reference (whose own variants span 12 px in cx). Held to 2% / 12 px.
+ *   - zhang-msr-1998 (a square): ambiguous, two minima of equal fit
+ *     (f 829.3 and 819.0); the preferred one within 0.5%.
+ *   - opencv-left: left02 is one of its two views (see the top): -4.6%. Held to 6%.
+ *   - udacity-lane-camcal: not_converged. The alternation oscillates (k2
+ *     swings between 1 and 14), and the refinement from its best round stops
+ *     at its iteration cap with k2 = 8 +- 4 and the principal point 74 px
+ *     off: two views of this lens do not determine its distortion.
+ */
+static void two_views_solved_where_the_data_allow(void **state)
+{
+    run_t r;
+    (void)state;
+    header();
+    solve(&r, "mrpt-stereo-left", "2", RECTCAL_METHOD_REFINED, 0.0);
+    check(&r, 0.01, 5.0, 5.0);
+    assert_int_equal(r.r.stop_reason, RECTCAL_STOP_FALLBACK);
+    assert_true(r.r.warnings & (1u << RECTCAL_WARN_PAPER_FALLBACK));
+    solve(&r, "boofcv-sony-hx5v-chess", "2", RECTCAL_METHOD_REFINED, 0.0);
+    check(&r, 0.02, 12.0, 12.0);
+    solve(&r, "zhang-msr-1998", "2", RECTCAL_METHOD_REFINED, 0.0);
+    assert_status(r.status, RECTCAL_AMBIGUOUS);
+    assert_near(r.df_rel, 0.0, 0.005, "zhang two views, preferred candidate");
+    solve(&r, "opencv-left", "2", RECTCAL_METHOD_REFINED, 0.0);
+    assert_status(r.status, RECTCAL_OK);
+    assert_near(r.df_rel, 0.0, 0.06, "opencv-left two views (left02)");
+    solve(&r, "udacity-lane-camcal", "2", RECTCAL_METHOD_REFINED, 0.0);
+    assert_status(r.status, RECTCAL_ERR_NOT_CONVERGED);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(all_views_within_one_percent_and_five_pixels),
         cmocka_unit_test(three_views_refined_beats_the_paper),
+        cmocka_unit_test(two_views_solved_where_the_data_allow),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }
