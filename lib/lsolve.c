@@ -828,17 +828,24 @@ static void enumerate_masks(rectcal_lsol_t *sols, int *nsol, rectcal_status_t *f
  * the data have not decided:
  *
  *   - |C| <= LABEL_C_SQUARE, a rectangle within about 10% of a square
- *     (|C| = 0.1 is an aspect of 1.106 or 1/1.106). A labelling decides the sign of each view's C (METHOD.md §1); near 0,
- *     relabelling a view turns its C into -C, which barely moves its
+ *     (|C| = 0.1 is an aspect of 1.106 or 1/1.106), and a least cost c*
+ *     no more than LABEL_SQUARE_RATIO times below the given labels' c0.
+ *     A labelling decides the sign of each view's C (METHOD.md §1); near
+ *     0, relabelling a view turns its C into -C, which barely moves its
  *     constraint, and the least cost goes to the labelling whose signs fit
  *     the views' errors in C. At t = 0 these are not only noise: the bent
  *     sides move every view's C by a few hundredths with a sign of its own
  *     (three views of a square, moderate distortion, 0.2 px noise: the
- *     least cost 1.1 to 130 times below the given labels' and the views'
- *     C agreeing at |C| = 0.01-0.04 with the signs flipped, in 14 of 50
- *     scenes). A square relabelled so is then fitted as a rectangle whose
- *     views disagree slightly about its aspect, which pulls f by percents
- *     (zhang-msr-1998's three views: +2.3% after the refinement). Where a
+ *     least cost up to 140 times below the given labels', the views' C
+ *     agreeing at |C| = 0.01-0.04 with the signs flipped: 14 of the 150
+ *     views relabelled; LABEL_SQUARE_RATIO = 1000 leaves a margin of 7
+ *     over the 140, and noise-free views labelled inconsistently, whose right
+ *     labelling costs a million times less, are still relabelled). A
+ *     square relabelled so is then fitted as a rectangle whose views
+ *     disagree slightly about its aspect, which pulls f by percents
+ *     (zhang-msr-1998's three views, relabelled so at the distortion-first
+ *     start: +2.3% in f after the refinement, +0.16% with the given
+ *     labels). Where a
  *     near-square's given labels are truly inconsistent, the refinement's
  *     labelling check (calib.c check_labels) sees it in the poses.
  *   - A cost c0 within an F-test of the least cost c*:
@@ -851,6 +858,7 @@ static void enumerate_masks(rectcal_lsol_t *sols, int *nsol, rectcal_status_t *f
  * the right one, at |C| of 0.25 to 0.5.
  */
 #define LABEL_C_SQUARE 0.1
+#define LABEL_SQUARE_RATIO 1e3
 #define LABEL_F 10.0
 
 static void prefer_input_labels(rectcal_lsol_t sols[RECTCAL_LSOLVE_MAX_SOLS], prob_t *p)
@@ -864,7 +872,7 @@ static void prefer_input_labels(rectcal_lsol_t sols[RECTCAL_LSOLVE_MAX_SOLS], pr
     p->c.mask = 0u;
     if (solve_mask(&s, 1, &why, p, NULL) != 1)
         return;
-    if (fabs(sols[0].C) <= LABEL_C_SQUARE ||
+    if ((fabs(sols[0].C) <= LABEL_C_SQUARE && s.cost <= LABEL_SQUARE_RATIO * sols[0].cost) ||
         (dof > 0.0 && s.cost - sols[0].cost <= LABEL_F * sols[0].cost / dof))
         sols[0] = s;
 }

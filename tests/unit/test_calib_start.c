@@ -16,16 +16,17 @@
  * (the refinement reports one: a few scenes' views pin f down to 1.5%
  * only, whatever the start).
  *
- * Measured with the defaults (method refined; distortion-first start):
- *   3 views, strong: 96 of 100 right (the 4 others: 2 parallel_sides,
- *     the bent sides of a view tilted 5-10 degrees about an axis near a
- *     side, whose straight lines meet past 100 diagonals; 1 not_converged;
- *     1 "ok" 4.8% off, flagged target_not_flat); with the paper's k = 0
- *     start (the rest unchanged) 80; on main before this start, the
- *     input-label preference and the refinement's start from the round of
- *     least straightness cost, 67.
- *   2 views, strong: 91 right (k = 0 start: 67; before: 48).
- *   3 views, moderate: 99 right (k = 0: 97; before: 96).
+ * Measured with the defaults (method refined; distortion-first start),
+ * against the same with the paper's k = 0 start (everything else as now),
+ * and against the solver before this start, the input-label preference
+ * and the refinement's start from the round of least straightness cost
+ * (main at 55cda12, the same scenes):
+ *   3 views, strong:   96 right; k = 0: 78; before: 70. The 4 others: 2
+ *     parallel_sides (the bent sides of a view tilted 5-10 degrees about
+ *     an axis near a side: their straight lines meet past 100 diagonals),
+ *     1 not_converged, 1 "ok" 4.8% off and flagged target_not_flat.
+ *   2 views, strong:   91 right; k = 0: 64; before: 58.
+ *   3 views, moderate: 100 right; k = 0: 99; before: 96.
  * Required: at least 93, 87 and 96 (3 to 4 below the measured counts, for
  * the last bits of another compiler's arithmetic flipping a scene or two),
  * and the distortion-first start right in at least as many scenes as
@@ -200,10 +201,14 @@ static void paper_method_keeps_k_zero_at_round_zero(void **state)
 
 /* A rectangle that is a square, three views with noise: every labelling
  * fits about as well (C = 0 is its own negative), so the labels given are
- * kept: no view relabelled by the paper's method, whichever start. Before
- * (the labelling of least consistency cost) the noise relabelled views,
- * and the refinement of a square seen with disagreeing labels drifts: on
- * zhang-msr-1998's three views f moved by 2.3% (test_refine_real). */
+ * kept: no view relabelled by the paper's method. Before (the labelling
+ * of least consistency cost) 48 of these 150 views were relabelled, and
+ * the refinement of a square seen with disagreeing labels can drift:
+ * zhang-msr-1998's three views, relabelled so at the distortion-first
+ * start, refined 2.3% off in f, against 0.16% with the given labels. The
+ * refinement's own labelling check relabels a view only on a likelihood
+ * ratio above e^10 (13 of 150 here, where the paper's aspect came out 2%
+ * and more from 1; before, by the least cost: 65). */
 static void near_square_keeps_the_given_labels(void **state)
 {
     cs_engine_t e;
@@ -245,6 +250,7 @@ static void near_square_keeps_the_given_labels(void **state)
            relabelled_refined);
     assert_true(solved >= 45);
     assert_int_equal(relabelled, 0);
+    assert_int_equal(right, refined);
     cs_engine_free(&e);
 }
 
