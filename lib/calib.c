@@ -905,10 +905,9 @@ static void start_k_for(double *k_out, const double *k0, const rectcal_camera_t 
  * of least straightness cost (a state that passed the linear solve's
  * validity tests) with stop reason RECTCAL_STOP_FALLBACK; the
  * refinement's own tests (the likelihood, the principal point inside the
- * image, the sigma of f) judge it, and the refinement must converge
- * (refine_candidates): from a start that neither iteration could settle,
- * a refinement stopped by its iteration cap is no calibration. The paper's
- * method alone keeps the error.
+ * image, the sigma of f) judge it, and the refinement must converge and
+ * determine f to 1% (fallback_accepted). The paper's method alone keeps
+ * the error.
  */
 
 /* Remembers cd's current state when its straightness cost is the least
@@ -1241,6 +1240,22 @@ static void check_labels(rectcal_calib_t *c, rectcal_result_t *result)
 }
 
 /*
+ * A refinement started from a failed alternation (RECTCAL_STOP_FALLBACK)
+ * is a calibration only when it converged and pins f down to
+ * weak_rel_sigma (1%): the paper's failure already says the views are
+ * weak, and from such a start a refinement that stops at its iteration
+ * cap, or one whose f is uncertain by percents, has found no more than the
+ * alternation did (udacity-lane-camcal's two views with the Huber loss:
+ * converged, sigma(f)/f 3%, the principal point 96 px off at a sigma of
+ * 19 px, k2 = 4.5 +- 1.7).
+ */
+static int fallback_accepted(const rectcal_result_t *r, const rectcal_calib_params_t *p)
+{
+    return r->method == RECTCAL_METHOD_REFINED && r->refine_stop == RECTCAL_REFINE_STOP_CONVERGED &&
+           r->rel_sigma[RECTCAL_PARAM_FX] <= p->weak_rel_sigma;
+}
+
+/*
  * RECTCAL_METHOD_REFINED: the joint refinement of the preferred candidate
  * into result. With several candidates (the two-view ambiguity, METHOD.md
  * §5) each is refined first, and those the data reject are ruled out:
@@ -1290,8 +1305,7 @@ static rectcal_status_t refine_candidates(rectcal_calib_t *c, rectcal_result_t *
             ref[i].rms_px = result->rms_px;
             ref[i].relabelled = relabel_mask(result);
             refined[i] = result->method == RECTCAL_METHOD_REFINED;
-            if (cands[i].stop == RECTCAL_STOP_FALLBACK &&
-                (!refined[i] || result->refine_stop != RECTCAL_REFINE_STOP_CONVERGED)) {
+            if (cands[i].stop == RECTCAL_STOP_FALLBACK && !fallback_accepted(result, p)) {
                 cands[i].alive = 0; /* a failed alternation is only a start */
                 nalive--;
                 continue;
@@ -1350,11 +1364,8 @@ static rectcal_status_t refine_candidates(rectcal_calib_t *c, rectcal_result_t *
     if (st != RECTCAL_OK)
         return st;
     if (cands[first].stop == RECTCAL_STOP_FALLBACK) {
-        /* From a failed alternation only a refinement that converged is a
-         * calibration; otherwise the paper's error stands. */
-        if (result->method != RECTCAL_METHOD_REFINED ||
-            result->refine_stop != RECTCAL_REFINE_STOP_CONVERGED)
-            return cands[first].status;
+        if (!fallback_accepted(result, p))
+            return cands[first].status; /* the paper's error stands */
         result->warnings |= 1u << RECTCAL_WARN_PAPER_FALLBACK;
     }
     result->rejected_candidates = rejected;

@@ -83,7 +83,7 @@ typedef struct {
 
 /* Solves tests/data/<set>/<set>-<which>.obs. */
 static void solve(run_t *out, const char *set, const char *which, rectcal_method_t method,
-                  double loss_px)
+                  rectcal_loss_t loss, double loss_px)
 {
     char path[512];
     obs_set_t obs;
@@ -94,6 +94,9 @@ static void solve(run_t *out, const char *set, const char *which, rectcal_method
     rectcal_calib_t *c;
     ref_t ref = reference(set);
     int maxp;
+    char how[64] = "";
+    if (loss_px > 0.0)
+        snprintf(how, sizeof(how), ", %s %.1f px", rectcal_loss_name(loss), loss_px);
     snprintf(path, sizeof(path), "%s/%s/%s-%s.obs", testdata_dir(), set, set, which);
     obs_init(&obs);
     if (obs_read_file(&obs, path, &err) != OBS_OK)
@@ -106,7 +109,7 @@ static void solve(run_t *out, const char *set, const char *which, rectcal_method
     assert_non_null(c);
     p.method = method;
     if (loss_px > 0.0) {
-        p.refine_loss = RECTCAL_LOSS_CAUCHY;
+        p.refine_loss = loss;
         p.refine_loss_px = loss_px;
     }
     out->status = rectcal_calib_solve(c, &out->r, obs.views, obs.n_views, obs.width, obs.height, &p);
@@ -118,13 +121,13 @@ static void solve(run_t *out, const char *set, const char *which, rectcal_method
         printf("| %s | %s (%d) | %s%s | %s | %.2f (%.2f) | %+.2f%% | %.1f, %.1f (%.1f, %.1f) | "
                "%+.1f, %+.1f | %.4f | %.3f |\n",
                set, which, obs.n_views, method == RECTCAL_METHOD_PAPER ? "paper" : "refined",
-               loss_px > 0.0 ? ", cauchy 0.3 px" : "", rectcal_status_name(out->status),
+               how, rectcal_status_name(out->status),
                out->r.cam.fx, ref.fx, 100.0 * out->df_rel, out->r.cam.u0, out->r.cam.v0, ref.u0,
                ref.v0, out->du, out->dv, out->err, out->r.rms_px);
     else
         printf("| %s | %s (%d) | %s%s | %s | (%.2f) | | (%.1f, %.1f) | | | |\n", set, which,
                obs.n_views, method == RECTCAL_METHOD_PAPER ? "paper" : "refined",
-               loss_px > 0.0 ? ", cauchy 0.3 px" : "", rectcal_status_name(out->status), ref.fx,
+               how, rectcal_status_name(out->status), ref.fx,
                ref.u0, ref.v0);
     free(mem);
     obs_free(&obs);
@@ -151,20 +154,20 @@ static void all_views_within_one_percent_and_five_pixels(void **state)
     run_t r;
     (void)state;
     header();
-    solve(&r, "zhang-msr-1998", "all", RECTCAL_METHOD_REFINED, 0.0);
+    solve(&r, "zhang-msr-1998", "all", RECTCAL_METHOD_REFINED, RECTCAL_LOSS_HUBER, 0.0);
     check(&r, 0.01, 5.0, 5.0);
-    solve(&r, "mrpt-stereo-left", "all", RECTCAL_METHOD_REFINED, 0.0);
+    solve(&r, "mrpt-stereo-left", "all", RECTCAL_METHOD_REFINED, RECTCAL_LOSS_HUBER, 0.0);
     check(&r, 0.01, 5.0, 5.0);
-    solve(&r, "opencv-left", "all", RECTCAL_METHOD_REFINED, 0.3);
+    solve(&r, "opencv-left", "all", RECTCAL_METHOD_REFINED, RECTCAL_LOSS_CAUCHY, 0.3);
     check(&r, 0.01, 5.0, 5.0);
-    solve(&r, "opencv-left", "all", RECTCAL_METHOD_REFINED, 0.0);
+    solve(&r, "opencv-left", "all", RECTCAL_METHOD_REFINED, RECTCAL_LOSS_HUBER, 0.0);
     assert_status(r.status, RECTCAL_OK); /* -2.1%: the outlying corners */
     assert_true(r.r.inconsistent_views != 0);
-    solve(&r, "boofcv-sony-hx5v-chess", "all", RECTCAL_METHOD_REFINED, 0.0);
+    solve(&r, "boofcv-sony-hx5v-chess", "all", RECTCAL_METHOD_REFINED, RECTCAL_LOSS_HUBER, 0.0);
     check(&r, 0.01, 7.0, 5.0); /* u0: the reference's own cx spans 296.5-308.5 */
     assert_int_equal(r.r.n_views, 13);
     assert_true(r.r.joined_views != 0); /* the nearly frontal frames */
-    solve(&r, "udacity-lane-camcal", "all", RECTCAL_METHOD_REFINED, 0.0);
+    solve(&r, "udacity-lane-camcal", "all", RECTCAL_METHOD_REFINED, RECTCAL_LOSS_HUBER, 0.0);
     check(&r, 0.02, 5.0, 5.0); /* f: a lens beyond the two-term model at the edges */
     assert_int_equal(r.r.n_views, 16);
 }
@@ -180,8 +183,8 @@ static void three_views_refined_beats_the_paper(void **state)
     header();
     for (i = 0; i < sizeof(sets) / sizeof(sets[0]); i++) {
         run_t paper, refined;
-        solve(&paper, sets[i], "3", RECTCAL_METHOD_PAPER, 0.0);
-        solve(&refined, sets[i], "3", RECTCAL_METHOD_REFINED, 0.0);
+        solve(&paper, sets[i], "3", RECTCAL_METHOD_PAPER, RECTCAL_LOSS_HUBER, 0.0);
+        solve(&refined, sets[i], "3", RECTCAL_METHOD_REFINED, RECTCAL_LOSS_HUBER, 0.0);
         assert_status(paper.status, RECTCAL_OK);
         assert_status(refined.status, RECTCAL_OK);
         if (strcmp(sets[i], "opencv-left") == 0) {
@@ -219,20 +222,61 @@ static void two_views_solved_where_the_data_allow(void **state)
     run_t r;
     (void)state;
     header();
-    solve(&r, "mrpt-stereo-left", "2", RECTCAL_METHOD_REFINED, 0.0);
+    solve(&r, "mrpt-stereo-left", "2", RECTCAL_METHOD_REFINED, RECTCAL_LOSS_HUBER, 0.0);
     check(&r, 0.01, 5.0, 5.0);
     assert_int_equal(r.r.stop_reason, RECTCAL_STOP_FALLBACK);
     assert_true(r.r.warnings & (1u << RECTCAL_WARN_PAPER_FALLBACK));
-    solve(&r, "boofcv-sony-hx5v-chess", "2", RECTCAL_METHOD_REFINED, 0.0);
+    solve(&r, "boofcv-sony-hx5v-chess", "2", RECTCAL_METHOD_REFINED, RECTCAL_LOSS_HUBER, 0.0);
     check(&r, 0.02, 12.0, 12.0);
-    solve(&r, "zhang-msr-1998", "2", RECTCAL_METHOD_REFINED, 0.0);
+    solve(&r, "zhang-msr-1998", "2", RECTCAL_METHOD_REFINED, RECTCAL_LOSS_HUBER, 0.0);
     assert_status(r.status, RECTCAL_AMBIGUOUS);
     assert_near(r.df_rel, 0.0, 0.005, "zhang two views, preferred candidate");
-    solve(&r, "opencv-left", "2", RECTCAL_METHOD_REFINED, 0.0);
+    solve(&r, "opencv-left", "2", RECTCAL_METHOD_REFINED, RECTCAL_LOSS_HUBER, 0.0);
     assert_status(r.status, RECTCAL_OK);
     assert_near(r.df_rel, 0.0, 0.06, "opencv-left two views (left02)");
-    solve(&r, "udacity-lane-camcal", "2", RECTCAL_METHOD_REFINED, 0.0);
+    solve(&r, "udacity-lane-camcal", "2", RECTCAL_METHOD_REFINED, RECTCAL_LOSS_HUBER, 0.0);
     assert_status(r.status, RECTCAL_ERR_NOT_CONVERGED);
+}
+
+/*
+ * Should a robust loss be the default? The evidence, every set with 2, 3
+ * and all views, least squares against Huber and Cauchy at 0.3 px (about
+ * 3 times the noise of the cleaner sets). Cauchy meets the tolerances on
+ * opencv-left's all views (-0.9% against -2.1%) and moves boofcv's all
+ * views closer (+0.1%), but not opencv-left's three views (-2.5% with
+ * every loss: its inconsistent corners are half of a side, not outliers),
+ * and it costs elsewhere: opencv-left's two views -9.1% against -4.6%,
+ * udacity's all views +2.0% against +1.7%, udacity's three +1.0% against
+ * +0.6%. Huber sits between. So least squares stays the default, and a
+ * robust loss is the user's choice (--loss) for data known to carry
+ * outliers. This test keeps the evidence: it prints the table and fails
+ * if the picture changes (Cauchy better on opencv-left's all views, worse
+ * on its two, no loss within 2% on its three).
+ */
+static void robust_loss_is_no_default_on_this_evidence(void **state)
+{
+    static const char *const sets[] = {"opencv-left", "boofcv-sony-hx5v-chess", "zhang-msr-1998",
+                                       "udacity-lane-camcal", "mrpt-stereo-left"};
+    static const char *const which[] = {"2", "3", "all"};
+    size_t i, w;
+    (void)state;
+    header();
+    for (i = 0; i < sizeof(sets) / sizeof(sets[0]); i++)
+        for (w = 0; w < 3; w++) {
+            run_t ls, hu, ca;
+            solve(&ls, sets[i], which[w], RECTCAL_METHOD_REFINED, RECTCAL_LOSS_HUBER, 0.0);
+            solve(&hu, sets[i], which[w], RECTCAL_METHOD_REFINED, RECTCAL_LOSS_HUBER, 0.3);
+            solve(&ca, sets[i], which[w], RECTCAL_METHOD_REFINED, RECTCAL_LOSS_CAUCHY, 0.3);
+            if (strcmp(sets[i], "opencv-left") != 0)
+                continue;
+            if (strcmp(which[w], "all") == 0 && !(fabs(ca.df_rel) < fabs(ls.df_rel)))
+                fail_msg("opencv-left all views: Cauchy no longer better than least squares");
+            if (strcmp(which[w], "2") == 0 && !(fabs(ca.df_rel) > fabs(ls.df_rel)))
+                fail_msg("opencv-left two views: Cauchy no longer worse than least squares");
+            if (strcmp(which[w], "3") == 0 &&
+                (fabs(ls.df_rel) < 0.02 || fabs(hu.df_rel) < 0.02 || fabs(ca.df_rel) < 0.02))
+                fail_msg("opencv-left three views: a loss now within 2%%: revisit the default");
+        }
 }
 
 int main(void)
@@ -241,6 +285,7 @@ int main(void)
         cmocka_unit_test(all_views_within_one_percent_and_five_pixels),
         cmocka_unit_test(three_views_refined_beats_the_paper),
         cmocka_unit_test(two_views_solved_where_the_data_allow),
+        cmocka_unit_test(robust_loss_is_no_default_on_this_evidence),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }
