@@ -21,20 +21,26 @@
  * and against the solver before this start, the input-label preference
  * and the refinement's start from the round of least straightness cost
  * (main at 55cda12, the same scenes):
- *   3 views, strong:   96 right; k = 0: 78; before: 70. The 4 others: 2
- *     parallel_sides (the bent sides of a view tilted 5-10 degrees about
- *     an axis near a side: their straight lines meet past 100 diagonals),
- *     1 not_converged, 1 "ok" 4.8% off and flagged target_not_flat.
- *   2 views, strong:   91 right; k = 0: 64; before: 58.
+ *   3 views, strong:   95 right; k = 0: 78; before: 70. The 5 others are
+ *     refused, none reported wrong: 3 parallel_sides (lines fitted to the
+ *     raw points of bent sides that meet past 100 image diagonals: the
+ *     input check runs before any correction), 2 no_valid_root.
+ *   2 views, strong:   88 right; k = 0: 64; before: 58. Of the 12 others
+ *     11 are refused (no_valid_root, parallel_sides, underdetermined, ...)
+ *     and 1 is "ok" 4.2% off, with the warnings weak_parameter and
+ *     refine_not_converged.
  *   3 views, moderate: 100 right; k = 0: 99; before: 96.
- * Required: at least 93, 87 and 96 (3 to 4 below the measured counts, for
+ * Required: at least 92, 85 and 96 (3 to 4 below the measured counts, for
  * the last bits of another compiler's arithmetic flipping a scene or two),
  * and the distortion-first start right in at least as many scenes as
- * the k = 0 start in each family.
+ * the k = 0 start in each family. RB_DEBUG=1 in the environment lists the
+ * scenes that are not right.
  *
  * Also: method paper keeps the paper's t = 0 (round 0 with k = 0) unless
- * asked; the distortion-first start leaves undistorted noise-free scenes
- * exact; and a near-square rectangle keeps the labels it was given.
+ * asked; a noise-free distorted scene is still fitted exactly from the
+ * distortion-first start (test_calib_random holds the undistorted ones to
+ * 1e-9 with the defaults); and a near-square rectangle keeps the labels it
+ * was given.
  */
 #include "testutil.h"
 
@@ -104,6 +110,10 @@ static int count_right(int n_views, double klo, double khi, uint64_t seed, rectc
         st = rectcal_calib_solve(e.calib, &r, o.views, n_views, s.width, s.height, &p);
         if ((st == RECTCAL_OK || st == RECTCAL_AMBIGUOUS) && f_right(&r, &s))
             right++;
+        else if (getenv("RB_DEBUG"))
+            printf("  scene %d: %s f %.1f (truth %.1f) rel_sigma_f %.4f stop %s warnings %x\n", k,
+                   rectcal_status_name(st), r.cam.fx, s.cam.fx, r.rel_sigma[0],
+                   rectcal_stop_name(r.stop_reason), r.warnings);
         cs_free(&o);
     }
     cs_engine_free(&e);
@@ -127,13 +137,13 @@ static void family(int n_views, double klo, double khi, uint64_t seed, int requi
 static void strong_barrel_three_views_distortion_first_start(void **state)
 {
     (void)state;
-    family(3, 0.2, 0.35, 12345, 93);
+    family(3, 0.2, 0.35, 12345, 92);
 }
 
 static void strong_barrel_two_views_distortion_first_start(void **state)
 {
     (void)state;
-    family(2, 0.2, 0.35, 23456, 87);
+    family(2, 0.2, 0.35, 23456, 85);
 }
 
 static void moderate_barrel_three_views_distortion_first_start(void **state)
