@@ -522,7 +522,7 @@ static int v4l2_open(cap_device_t **out, cap_info_t *info, const cap_config_t *c
         rc = fail(d, -ENAMETOOLONG, "%s: device name too long", path);
         goto fail_free;
     }
-    snprintf(d->info.path, sizeof(d->info.path), "%s", resolved);
+    memcpy(d->info.path, resolved, strlen(resolved) + 1); /* fits: checked above */
     d->fd = d->sys->open(d->sys->ctx, resolved, O_RDWR | O_NONBLOCK | O_CLOEXEC);
     if (d->fd < 0) {
         rc = fail(d, neg_errno(), "cannot open %s: %s", resolved, strerror(errno));
