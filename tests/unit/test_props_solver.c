@@ -330,7 +330,7 @@ static void compare_k(tally_t *t, uint64_t seed, const char *how, rectcal_status
         t->failed_alike++;
         return;
     }
-    for (i = 0; i < got->n_views; i++)
+    for (i = 0; i < got->n_views && i < RECTCAL_MAX_VIEWS; i++)
         mask |= (unsigned)got->views[i].relabelled << i;
     if (check_mask && mask != want_mask)
         fail_msg("%s, scene %llu, %s: relabelled views 0x%x, expected 0x%x (aspect %.6f)",
