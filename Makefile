@@ -263,19 +263,19 @@ check-slow:
 	@$(MAKE) --no-print-directory all $(SLOW_BIN)
 	BUILD=$(BUILD) sh tests/run.sh $(BUILD)/slow
 
-# The unit tests under valgrind (tests/valgrind.supp says what is
-# suppressed and why). Not with SANITIZE=1: the two do not mix.
+# The unit tests under valgrind (tests/valgrind.sh, two at a time;
+# tests/valgrind.supp says what is suppressed and why). Not with
+# SANITIZE=1: the two do not mix.
 VALGRIND ?= valgrind
 VALGRIND_FLAGS := --error-exitcode=99 --leak-check=full --show-leak-kinds=definite,indirect,possible \
-  --errors-for-leak-kinds=definite,indirect,possible --suppressions=tests/valgrind.supp \
-  --gen-suppressions=all --num-callers=30
+  --errors-for-leak-kinds=definite,indirect,possible --suppressions=$(CURDIR)/tests/valgrind.supp \
+  --gen-suppressions=all --num-callers=30 --child-silent-after-fork=yes
 check-valgrind:
 	@sh tools/deps.sh reliability
 	@[ "$(SANITIZE)" != 1 ] || { echo "check-valgrind: not with SANITIZE=1" >&2; exit 2; }
 	@command -v $(VALGRIND) >/dev/null || { echo "check-valgrind: no valgrind (sh tools/deps.sh all)" >&2; exit 1; }
 	@$(MAKE) --no-print-directory $(TEST_BIN) $(CVTEST_BIN)
-	BUILD=$(BUILD) RECTCAL_TEST_WRAPPER="$(VALGRIND) $(VALGRIND_FLAGS)" RECTCAL_TEST_LOGS=valgrind \
-	  sh tests/run.sh $(BUILD)/tests
+	BUILD=$(BUILD) VALGRIND="$(VALGRIND)" VALGRIND_FLAGS="$(VALGRIND_FLAGS)" sh tests/valgrind.sh $(BUILD)/tests
 
 # ---- fuzzing ---------------------------------------------------------------
 # libFuzzer harnesses (tests/fuzz/fuzz_*.c, tests/fuzz/README.md) built with

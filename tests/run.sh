@@ -4,14 +4,11 @@
 # root. Exit 0 passes, 77 skips (missing hardware or package), anything
 # else fails. Prints one line per test and a summary; exits 1 on failure.
 # BUILD names the build directory the scripts use (default: build).
-# RECTCAL_TEST_WRAPPER runs each test program under a command (make
-# check-valgrind: valgrind with its flags); RECTCAL_TEST_LOGS names the
-# logs ($BUILD/<name>-logs; default test).
 : "${BUILD:=build}"
 export BUILD
 export CMOCKA_MESSAGE_OUTPUT="${CMOCKA_MESSAGE_OUTPUT:-stdout}"
 pass=0 fail=0 skip=0 failed=""
-logdir="$BUILD/${RECTCAL_TEST_LOGS:-test}-logs"
+logdir="$BUILD/test-logs"
 mkdir -p "$logdir"
 for dir in "$@"; do
     [ -d "$dir" ] || continue
@@ -19,7 +16,7 @@ for dir in "$@"; do
         case "$t" in
         *.sh) cmd="sh $t" ;;
         *.d | *.o) continue ;;
-        *) [ -x "$t" ] && [ -f "$t" ] || continue; cmd="${RECTCAL_TEST_WRAPPER:+$RECTCAL_TEST_WRAPPER }$t" ;;
+        *) [ -x "$t" ] && [ -f "$t" ] || continue; cmd="$t" ;;
         esac
         name=$(basename "$t")
         start=$(date +%s)

@@ -56,38 +56,63 @@
 
 typedef int (*child_fn)(void *ctx);
 
-/* Runs fn in a child whose RLIMIT_NOFILE is the descriptors already open,
- * holes filled (so the next socket, pipe or open fails with EMFILE); returns what fn
- * returned (0..255). _exit skips atexit and leak checks, which need
- * descriptors of their own. */
-static int in_child_without_fds(child_fn fn, void *ctx)
+/* Runs fn in a child (without_fds: whose RLIMIT_NOFILE is the descriptors
+ * already open, holes filled, so the next socket, pipe or open fails with
+ * EMFILE);
+ * returns what fn returned (0..255). The child sends that through a pipe
+ * and then dies by SIGKILL: no atexit handler, no leak check of
+ * valgrind's or LeakSanitizer's runs on a process that is only a copy of
+ * the test's. */
+static int run_in_child(child_fn fn, void *ctx, int without_fds)
 {
     pid_t pid;
-    int status;
+    int status, p[2];
+    unsigned char code = 255;
+    assert_int_equal(pipe(p), 0);
     fflush(NULL);
     pid = fork();
     assert_true(pid >= 0);
     if (pid == 0) {
         struct rlimit rl;
-        int fd, top = 0, rc;
-        for (fd = 0; fd < 1024; fd++)
+        int fd, top = 0;
+        close(p[0]);
+        for (fd = 0; without_fds && fd < 1024; fd++)
             if (fcntl(fd, F_GETFD) >= 0)
                 top = fd + 1;
         /* the holes below the highest one too: a new descriptor takes the
          * lowest free number */
         for (fd = 0; fd < top; fd++)
             if (fcntl(fd, F_GETFD) < 0 && open("/dev/null", O_RDONLY) < 0)
-                _exit(202);
-        rl.rlim_cur = rl.rlim_max = (rlim_t)top;
-        if (setrlimit(RLIMIT_NOFILE, &rl) != 0)
-            _exit(200);
-        rc = fn(ctx);
+                code = 202;
+        /* the soft limit only: valgrind refuses a lower hard limit */
+        if (without_fds && getrlimit(RLIMIT_NOFILE, &rl) != 0)
+            code = 203;
+        rl.rlim_cur = (rlim_t)top;
+        if (without_fds && code == 255 && setrlimit(RLIMIT_NOFILE, &rl) != 0)
+            code = 200;
+        if (code == 255)
+            code = (unsigned char)(fn(ctx) & 255);
         fflush(NULL);
-        _exit(rc & 255);
+        if (write(p[1], &code, 1) != 1)
+            code = 0;
+        raise(SIGKILL);
     }
+    close(p[1]);
+    assert_int_equal(read(p[0], &code, 1), 1);
+    close(p[0]);
     assert_int_equal(waitpid(pid, &status, 0), pid);
-    assert_true(WIFEXITED(status));
-    return WEXITSTATUS(status);
+    assert_true(WIFSIGNALED(status) && WTERMSIG(status) == SIGKILL);
+    return code;
+}
+
+static int in_child_without_fds(child_fn fn, void *ctx)
+{
+    return run_in_child(fn, ctx, 1);
+}
+
+static int in_child(child_fn fn, void *ctx)
+{
+    return run_in_child(fn, ctx, 0);
 }
 
 /* ---- V4L2 open --------------------------------------------------------------- */
@@ -513,8 +538,7 @@ static void event_loop_faults_stop_it_with_a_reason(void **state)
 {
     static cfg_t c;
     char err[512], sub[128], out[160];
-    pid_t pid;
-    int status;
+    int rc;
     (void)state;
     snprintf(sub, sizeof(sub), "%s/loop", g_dir);
     assert_int_equal(mkdir(sub, 0755), 0);
@@ -537,16 +561,10 @@ static void event_loop_faults_stop_it_with_a_reason(void **state)
 
     /* 64x48 frames asked for as 320x240: said, then the recording ends */
     snprintf(g_log, sizeof(g_log), "%s/loop.log", g_dir);
-    fflush(NULL);
-    pid = fork();
-    assert_true(pid >= 0);
-    if (pid == 0)
-        _exit(loop_in_child(&c));
-    assert_int_equal(waitpid(pid, &status, 0), pid);
-    assert_true(WIFEXITED(status));
-    printf("rectcald loop: exit %d\n", WEXITSTATUS(status));
+    rc = in_child(loop_in_child, &c);
+    printf("rectcald loop: exit %d\n", rc);
     assert_true(log_has("asked for 320x240 frames; the source gives 64x48"));
-    assert_true(WEXITSTATUS(status) != EXIT_OK);
+    assert_int_equal(rc, EXIT_SOURCE); /* the recording ended without a calibration */
 }
 
 int main(void)

@@ -115,7 +115,13 @@
                            * refinement out of iterations (see the top) */
 #define SENS_FACTOR 100.0 /* tolerance = max(TOL, SENS_FACTOR * sensitivity) */
 #define PERTURB_PX 1e-12  /* the sensitivity's perturbation: uniform +-PERTURB_PX / 2 */
-#define N_RANDOM 10
+/* Random scenes per family: 10, or 3 under valgrind (tests/valgrind.sh
+ * sets RECTCAL_UNDER_VALGRIND; its job there is memory, not statistics,
+ * and the full test would take six minutes under it). */
+static int n_random(void)
+{
+    return getenv("RECTCAL_UNDER_VALGRIND") ? 3 : 10;
+}
 /* An answer off the truth by more than this (relative, f, u0, v0, aspect)
  * went astray: its numbers are still compared, its relabelled views not. */
 #define ASTRAY 0.05
@@ -367,7 +373,7 @@ static void report(const tally_t *t)
            "on a boundary skipped, %d astray\n",
            t->what, t->compared, t->worst_dev, t->loosened, t->worst_tol, t->unconverged,
            t->failed_alike, t->boundary, t->astray);
-    assert_true(t->compared >= 20);
+    assert_true(t->compared >= 2 * n_random());
 }
 
 /* ---- scenes -------------------------------------------------------------- */
@@ -447,7 +453,7 @@ typedef struct {
     int near_truth; /* the answer is within ASTRAY of the truth */
 } case_t;
 
-/* Case k of family f (N_RANDOM random scenes, then the paper's): 0 when
+/* Case k of family f (n_random() random scenes, then the paper's): 0 when
  * there are no more, -1 when the scene lies on a decision boundary. */
 static int next_case(case_t *c, scene_rng_t *rng, int k, const family_t *f,
                      rectcal_calib_t *calib, const rectcal_calib_params_t *p, tally_t *t)
@@ -461,9 +467,9 @@ static int next_case(case_t *c, scene_rng_t *rng, int k, const family_t *f,
     int v, side;
     double sens;
 
-    if (k < N_RANDOM)
+    if (k < n_random())
         random_scene(&s, rng, f->n_views, f->ratio_unknown, f->distorted);
-    else if (k == N_RANDOM && f->n_views == 3)
+    else if (k == n_random() && f->n_views == 3)
         paper_scene(&s, f->distorted);
     else
         return 0;
