@@ -13,7 +13,9 @@
  *   u8   params: bit 0 polarity from the next byte (0..3, 3 out of range),
  *        bit 1 ROI from four i16, bit 2 points_per_side from an i16, bit 3
  *        thresholds (min_area_frac, aspect range, contrast, blur) as raw
- *        doubles, bit 4 border margin from an i8
+ *        doubles, bit 4 border margin from an i8, bit 5 min_coverage,
+ *        nest_area_ratio and multiple_area_ratio as raw doubles, bit 6
+ *        decimation from the next byte (0..7: 5..7 out of range)
  *   then the pixels, row by row (step and padding bytes included), tiled
  *   when the input is shorter than the image: a raw gray frame of the
  *   size given is read as that frame.
@@ -72,6 +74,13 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
     }
     if (pf & 16)
         p.border_margin_px = (int8_t)fuzz_u8(&c);
+    if (pf & 32) {
+        p.min_coverage = fuzz_f64(&c);
+        p.nest_area_ratio = fuzz_f64(&c);
+        p.multiple_area_ratio = fuzz_f64(&c);
+    }
+    if (pf & 64)
+        p.decimate = (int)(fuzz_u8(&c) & 7);
 
     /* The pixels: exactly as many bytes as the view spans. */
     bytes = width > 0 && height > 0
