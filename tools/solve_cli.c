@@ -4,10 +4,8 @@
  *
  * Decisions where DESIGN.md leaves room (documented in --help and README):
  *   --aspect takes a number, W:H (16:9 is |AB|:|BC| = 16:9) or a paper
- *     preset. A preset names the rectangle with AB its long side (a4 =
- *     sqrt 2, letter = 11/8.5, legal = 14/8.5); "-portrait" turns it so AB
- *     is the short side (a4-portrait = 1/sqrt 2). AB is the side from the
- *     first vertex to the second in the observation files.
+ *     preset (a4, letter, legal, -portrait): tools/common/aspect.h, the
+ *     parser rectcald's aspect key uses too.
  *   --fix principal-point holds (u0, v0) at --principal-point U,V, or at
  *     the image centre ((width - 1)/2, (height - 1)/2) in the pixel
  *     convention of the files: (0,0) is the centre of the top-left pixel.
@@ -21,6 +19,11 @@
  *   --loss huber|cauchy with --loss-px C (default 0.5 px) is the
  *     refinement's robust loss against outlying points; none is least
  *     squares (the default).
+ *   --holdout NAME[,NAME...] keeps those views out of the fit and checks
+ *     them against the calibration (rectcal_calib_check_view): "holdout"
+ *     in the JSON (and PREFIX.json), one entry per view with its rms (px)
+ *     under the fitted calibration (its pose fitted, nothing else), or its
+ *     error. A name no view has is a usage error.
  *   -o PREFIX writes PREFIX.yaml (OpenCV), PREFIX.ros.yaml (ROS) and
  *     PREFIX.json (calfile.h, each atomically) only when the status is ok.
  */
@@ -31,58 +34,9 @@
 #include <stdio.h>
 #include <string.h>
 
+#include "aspect.h"
 #include "calfile.h"
 #include "cli.h"
-
-typedef struct {
-    const char *name;
-    double ratio; /* |AB| / |BC| with AB the long side */
-} preset_t;
-
-/* Paper and screen sizes: ISO 216 A series (1 : sqrt 2), US letter
- * (8.5 x 11 in), US legal (8.5 x 14 in). */
-static const preset_t presets[] = {
-    {"a3", 1.4142135623730951}, {"a4", 1.4142135623730951}, {"a5", 1.4142135623730951},
-    {"letter", 11.0 / 8.5},     {"legal", 14.0 / 8.5},
-};
-
-/* A number, W:H, or a preset (optionally "-portrait"). */
-static int parse_aspect(const char *s, double *out)
-{
-    double w, h;
-    size_t i, n = strlen(s);
-    const char *colon = strchr(s, ':');
-    for (i = 0; i < sizeof(presets) / sizeof(presets[0]); i++) {
-        size_t k = strlen(presets[i].name);
-        if (strncmp(s, presets[i].name, k) != 0)
-            continue;
-        if (n == k) {
-            *out = presets[i].ratio;
-            return 1;
-        }
-        if (strcmp(s + k, "-portrait") == 0) {
-            *out = 1.0 / presets[i].ratio;
-            return 1;
-        }
-        if (strcmp(s + k, "-landscape") == 0) {
-            *out = presets[i].ratio;
-            return 1;
-        }
-    }
-    if (colon) {
-        char buf[64];
-        if (n >= sizeof(buf))
-            return 0;
-        memcpy(buf, s, (size_t)(colon - s));
-        buf[colon - s] = '\0';
-        if (!cli_parse_double(buf, &w) || !cli_parse_double(colon + 1, &h) || !(w > 0) ||
-            !(h > 0))
-            return 0;
-        *out = w / h;
-        return isfinite(*out) && *out > 0;
-    }
-    return cli_parse_double(s, out) && *out > 0;
-}
 
 /* Comma-separated radial terms, at most RECTCAL_MAX_RADIAL. */
 static int parse_k(const char *s, double k[RECTCAL_MAX_RADIAL], int *n)
@@ -155,8 +109,8 @@ int solve_cli_parse_option(solve_cli_opts_t *o, int argc, char **argv, int *i, c
           strcmp(a, "--aspect") == 0 || strcmp(a, "--fix") == 0 ||
           strcmp(a, "--principal-point") == 0 || strcmp(a, "--k") == 0 ||
           strcmp(a, "--loss") == 0 || strcmp(a, "--loss-px") == 0 ||
-          strcmp(a, "--max-rel-sigma-f") == 0 || strcmp(a, "-o") == 0 ||
-          strcmp(a, "--output") == 0))
+          strcmp(a, "--max-rel-sigma-f") == 0 || strcmp(a, "--holdout") == 0 ||
+          strcmp(a, "-o") == 0 || strcmp(a, "--output") == 0))
         return 0;
     if (!(v = cli_value(argc, argv, i))) {
         snprintf(msg, msg_size, "%s needs a value", a);
@@ -197,11 +151,8 @@ int solve_cli_parse_option(solve_cli_opts_t *o, int argc, char **argv, int *i, c
         }
         o->p.n_radial = (int)n;
     } else if (strcmp(a, "--aspect") == 0) {
-        if (!parse_aspect(v, &o->p.aspect)) {
-            snprintf(msg, msg_size,
-                     "--aspect needs |AB|/|BC| as a number > 0, W:H, or a4, letter, legal "
-                     "(-portrait); got '%s'",
-                     v);
+        if (aspect_parse(v, &o->p.aspect) != 0) {
+            snprintf(msg, msg_size, "--aspect needs |AB|/|BC| as " ASPECT_FORMS "; got '%s'", v);
             return -1;
         }
     } else if (strcmp(a, "--fix") == 0) {
@@ -251,6 +202,12 @@ int solve_cli_parse_option(solve_cli_opts_t *o, int argc, char **argv, int *i, c
                      v);
             return -1;
         }
+    } else if (strcmp(a, "--holdout") == 0) {
+        if (!*v) {
+            snprintf(msg, msg_size, "--holdout needs view names, NAME[,NAME...]");
+            return -1;
+        }
+        o->holdout = v;
     } else {
         if (!*v) {
             snprintf(msg, msg_size, "-o needs a PREFIX");
@@ -259,6 +216,11 @@ int solve_cli_parse_option(solve_cli_opts_t *o, int argc, char **argv, int *i, c
         o->prefix = v;
     }
     return 1;
+}
+
+int solve_cli_option(void *ctx, int argc, char **argv, int *i, char *msg, size_t msg_size)
+{
+    return solve_cli_parse_option(ctx, argc, argv, i, msg, msg_size);
 }
 
 int solve_cli_finish(solve_cli_opts_t *o, char *msg, size_t msg_size)
@@ -375,6 +337,104 @@ void solve_cli_summary(const rectcal_result_t *r, const result_json_info_t *info
                 rectcal_param_name(r->weakest),
                 (unsigned)r->weakest < RECTCAL_PARAM_COUNT ? r->rel_sigma[r->weakest] : 0.0,
                 rectcal_advice_str(r->advice));
+}
+
+/* ---- held-out views ----------------------------------------------------------- */
+
+int solve_cli_split_holdout(solve_cli_holdout_t *h, rectcal_view_t *fit_views,
+                            const char **fit_names, int *n_fit, const solve_cli_opts_t *o,
+                            const rectcal_view_t *views, const char *const *names, int n,
+                            char *msg, size_t msg_size)
+{
+    char buf[1024], *tok, *save = NULL;
+    int i, held[RECTCAL_MAX_VIEWS + 1] = {0};
+    memset(h, 0, sizeof(*h));
+    *n_fit = 0;
+    if (o->holdout) {
+        if (strlen(o->holdout) >= sizeof(buf)) {
+            snprintf(msg, msg_size, "--holdout: a list of %zu bytes is too long",
+                     strlen(o->holdout));
+            return -1;
+        }
+        strcpy(buf, o->holdout);
+        for (tok = strtok_r(buf, ",", &save); tok; tok = strtok_r(NULL, ",", &save)) {
+            for (i = 0; i < n && i < RECTCAL_MAX_VIEWS; i++)
+                if (strcmp(names[i], tok) == 0)
+                    break;
+            if (i == n || i == RECTCAL_MAX_VIEWS) {
+                snprintf(msg, msg_size, "--holdout names '%s', which is none of the %d views", tok,
+                         n);
+                return -1;
+            }
+            held[i] = 1;
+        }
+    }
+    for (i = 0; i < n; i++) {
+        if (i < RECTCAL_MAX_VIEWS && held[i]) {
+            h->index[h->n] = i;
+            h->name[h->n++] = names[i];
+            continue;
+        }
+        fit_views[*n_fit] = views[i];
+        fit_names[(*n_fit)++] = names[i];
+    }
+    return 0;
+}
+
+void solve_cli_check_holdout(solve_cli_holdout_t *h, rectcal_calib_t *calib,
+                             const rectcal_view_t *views, const rectcal_result_t *res,
+                             int width, int height, const rectcal_calib_params_t *p)
+{
+    int i;
+    for (i = 0; i < h->n; i++)
+        h->status[i] = res->status == RECTCAL_OK
+                           ? rectcal_calib_check_view(calib, &h->vr[i], &views[h->index[i]], res,
+                                                      width, height, p)
+                           : RECTCAL_ERR_ARGUMENT;
+}
+
+void solve_cli_holdout_json(json_writer_t *w, const solve_cli_holdout_t *h)
+{
+    int i;
+    if (!h || h->n == 0)
+        return;
+    json_key(w, "holdout");
+    json_begin_array(w);
+    for (i = 0; i < h->n; i++) {
+        const rectcal_view_result_t *v = &h->vr[i];
+        json_begin_object(w);
+        json_kv_str(w, "name", h->name[i]);
+        json_kv_str(w, "status", rectcal_status_name(h->status[i]));
+        if (h->status[i] == RECTCAL_OK) {
+            json_kv_num(w, "rms", v->rms_px);
+            json_kv_int(w, "n_points", v->n_points);
+            json_kv_bool(w, "relabelled", v->relabelled);
+            json_kv_num(w, "tilt_deg", v->tilt_deg);
+            json_key(w, "pose");
+            json_begin_object(w);
+            json_kv_nums(w, "R_cam_rect", v->pose.R_cam_rect, 9);
+            json_kv_nums(w, "T_cam_rect", v->pose.T_cam_rect, 3);
+            json_end_object(w);
+        } else {
+            json_kv_str(w, "message", rectcal_status_str(h->status[i]));
+        }
+        json_end_object(w);
+    }
+    json_end_array(w);
+}
+
+void solve_cli_holdout_summary(const solve_cli_holdout_t *h, const rectcal_result_t *res,
+                               const solve_cli_opts_t *o)
+{
+    int i;
+    for (i = 0; !o->quiet && res->status == RECTCAL_OK && i < h->n; i++) {
+        if (h->status[i] == RECTCAL_OK)
+            fprintf(stderr, "  held out %-8s rms %.3f px under the calibration (noise %.3f px)\n",
+                    h->name[i], h->vr[i].rms_px, res->noise_px);
+        else
+            fprintf(stderr, "  held out %-8s %s: %s\n", h->name[i],
+                    rectcal_status_name(h->status[i]), rectcal_status_str(h->status[i]));
+    }
 }
 
 int solve_cli_write_files(const solve_cli_opts_t *o, const rectcal_result_t *res,
