@@ -821,6 +821,62 @@ static void enumerate_masks(rectcal_lsol_t *sols, int *nsol, rectcal_status_t *f
     }
 }
 
+/*
+ * The labelling as given, unless the data decide otherwise (our addition:
+ * METHOD.md §5 keeps the labelling of least cost). The input's labels are
+ * meant to be consistent (DESIGN.md); they are kept when either test says
+ * the data have not decided:
+ *
+ *   - |C| <= LABEL_C_SQUARE, a rectangle within about 10% of a square
+ *     (|C| = 0.1 is an aspect of 1.106 or 1/1.106), and a least cost c*
+ *     no more than LABEL_SQUARE_RATIO times below the given labels' c0.
+ *     A labelling decides the sign of each view's C (METHOD.md §1); near
+ *     0, relabelling a view turns its C into -C, which barely moves its
+ *     constraint, and the least cost goes to the labelling whose signs fit
+ *     the views' errors in C. At t = 0 these are not only noise: the bent
+ *     sides move every view's C by a few hundredths with a sign of its own
+ *     (three views of a square, moderate distortion, 0.2 px noise: the
+ *     least cost up to 140 times below the given labels', the views' C
+ *     agreeing at |C| = 0.01-0.04 with the signs flipped: 14 of the 150
+ *     views relabelled; LABEL_SQUARE_RATIO = 1000 leaves a margin of 7
+ *     over the 140, and noise-free views labelled inconsistently, whose right
+ *     labelling costs a million times less, are still relabelled). A
+ *     square relabelled so is then fitted as a rectangle whose views
+ *     disagree slightly about its aspect, which pulls f by percents
+ *     (zhang-msr-1998's three views, relabelled so at the distortion-first
+ *     start: +2.3% in f after the refinement, +0.16% with the given
+ *     labels). Where a
+ *     near-square's given labels are truly inconsistent, the refinement's
+ *     labelling check (calib.c check_labels) sees it in the poses.
+ *   - A cost c0 within an F-test of the least cost c*:
+ *         (c0 - c*) / (c* / dof) <= LABEL_F,
+ *     dof the residual lines (n l_C and n (n - 1) / 2 radical axes) less
+ *     the unknowns. The residuals are not independent (the radical axes
+ *     share views), so the test is a scale, not a probability; LABEL_F =
+ *     10, the 95th percentile of F(1, 3), the three-view case.
+ * On the real sets a wrong labelling costs 100 to 10^4 times more than
+ * the right one, at |C| of 0.25 to 0.5.
+ */
+#define LABEL_C_SQUARE 0.1
+#define LABEL_SQUARE_RATIO 1e3
+#define LABEL_F 10.0
+
+static void prefer_input_labels(rectcal_lsol_t sols[RECTCAL_LSOLVE_MAX_SOLS], prob_t *p)
+{
+    const rectcal_lprob_t *pb = p->pb;
+    rectcal_lsol_t s;
+    rectcal_status_t why;
+    int n = pb->n, unknowns = (pb->C_known ? 0 : 1) + (pb->pp_known ? 0 : 2) +
+                              (pb->lambda_known ? 0 : 1);
+    double dof = n + 0.5 * n * (n - 1) - unknowns;
+    p->c.mask = 0u;
+    if (solve_mask(&s, 1, &why, p, NULL) != 1)
+        return;
+    if ((fabs(sols[0].C) <= LABEL_C_SQUARE && s.cost <= LABEL_SQUARE_RATIO * sols[0].cost) ||
+        (dof > 0.0 && s.cost - sols[0].cost <= LABEL_F * sols[0].cost / dof))
+        sols[0] = s;
+}
+
 rectcal_status_t rectcal_lsolve_search(rectcal_lsol_t sols[RECTCAL_LSOLVE_MAX_SOLS], int *nsol,
                                        int *bad_view, int *bad_pair, const rectcal_lprob_t *pb,
                                        void *work, size_t work_size)
@@ -919,6 +975,8 @@ rectcal_status_t rectcal_lsolve_search(rectcal_lsol_t sols[RECTCAL_LSOLVE_MAX_SO
             }
         }
     }
+    if (*nsol > 0 && sols[0].mask != 0u)
+        prefer_input_labels(sols, &p);
     return *nsol > 0 ? RECTCAL_OK : fail;
 }
 
