@@ -348,6 +348,17 @@ int shim_open(lcs_camera_t **out, cap_info_t *info, const char *id, int width, i
     return -EIO;
 }
 
+/* Reuses a request's buffers and queues it again; 0 or fail()'s code. */
+int requeue_request(lcs_camera_t *c, Request *r)
+{
+    r->reuse(Request::ReuseBuffers);
+    int rc = c->cam->queueRequest(r);
+    if (rc < 0)
+        return fail(c, rc, "queueing a request on camera " + c->cam->id() + ": " +
+                               std::strerror(-rc));
+    return 0;
+}
+
 int shim_start(lcs_camera_t *c)
 {
     try {
@@ -358,12 +369,10 @@ int shim_start(lcs_camera_t *c)
             return fail(c, rc, "starting camera " + c->cam->id() + ": " + std::strerror(-rc));
         c->started = true;
         for (size_t i = 0; i < c->requests.size(); i++) {
-            c->requests[i]->reuse(Request::ReuseBuffers);
             c->lent[i] = false;
-            rc = c->cam->queueRequest(c->requests[i].get());
+            rc = requeue_request(c, c->requests[i].get());
             if (rc < 0)
-                return fail(c, rc, "queueing a request on camera " + c->cam->id() + ": " +
-                                       std::strerror(-rc));
+                return rc;
         }
         return 0;
     } catch (const std::exception &e) {
@@ -418,13 +427,7 @@ int shim_requeue(lcs_camera_t *c, int index)
     if (!c->started)
         return 0;
     try {
-        Request *r = c->requests[(size_t)index].get();
-        r->reuse(Request::ReuseBuffers);
-        int rc = c->cam->queueRequest(r);
-        if (rc < 0)
-            return fail(c, rc, "queueing a request on camera " + c->cam->id() + ": " +
-                                   std::strerror(-rc));
-        return 0;
+        return requeue_request(c, c->requests[(size_t)index].get());
     } catch (const std::exception &e) {
         return fail(c, -EIO, e.what());
     }

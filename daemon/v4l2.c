@@ -258,6 +258,29 @@ static int choose_format(cap_device_t *d, int want, uint32_t *fourcc)
                 d->info.path, *list ? list : "nothing");
 }
 
+/* G_FMT into a cleared fmt of our buffer type. */
+static int get_format(cap_device_t *d, struct v4l2_format *fmt)
+{
+    CLEAR(*fmt);
+    fmt->type = d->type;
+    return XIOCTL(d, VIDIOC_G_FMT, fmt);
+}
+
+/* A cleared v4l2_buffer of our queue (our type, MMAP); multi-planar, with
+ * planes (VIDEO_MAX_PLANES entries, cleared) of which nplanes are in use. */
+static void buffer_init(const cap_device_t *d, struct v4l2_buffer *buf,
+                        struct v4l2_plane *planes, unsigned nplanes)
+{
+    memset(buf, 0, sizeof(*buf));
+    memset(planes, 0, VIDEO_MAX_PLANES * sizeof(*planes));
+    buf->type = d->type;
+    buf->memory = V4L2_MEMORY_MMAP;
+    if (d->mplane) {
+        buf->m.planes = planes;
+        buf->length = nplanes;
+    }
+}
+
 /* S_FMT, then G_FMT: the driver's word on what it does, checked. */
 static int negotiate(cap_device_t *d, const cap_config_t *cfg, uint32_t fourcc)
 {
@@ -267,9 +290,7 @@ static int negotiate(cap_device_t *d, const cap_config_t *cfg, uint32_t fourcc)
     size_t luma, need;
     char name[5];
 
-    CLEAR(fmt);
-    fmt.type = d->type;
-    rc = XIOCTL(d, VIDIOC_G_FMT, &fmt);
+    rc = get_format(d, &fmt);
     if (rc < 0)
         return rc;
     /* Start from the current format so fields we do not set stay sane. */
@@ -300,9 +321,7 @@ static int negotiate(cap_device_t *d, const cap_config_t *cfg, uint32_t fourcc)
     if (rc < 0)
         return rc;
 
-    CLEAR(fmt);
-    fmt.type = d->type;
-    rc = XIOCTL(d, VIDIOC_G_FMT, &fmt);
+    rc = get_format(d, &fmt);
     if (rc < 0)
         return rc;
     if (d->mplane) {
@@ -417,15 +436,8 @@ static int map_buffers(cap_device_t *d, int want)
         size_t length;
         off_t offset;
         void *p;
-        CLEAR(buf);
-        CLEAR(planes);
-        buf.type = d->type;
-        buf.memory = V4L2_MEMORY_MMAP;
+        buffer_init(d, &buf, planes, VIDEO_MAX_PLANES);
         buf.index = i;
-        if (d->mplane) {
-            buf.m.planes = planes;
-            buf.length = VIDEO_MAX_PLANES;
-        }
         rc = XIOCTL(d, VIDIOC_QUERYBUF, &buf);
         if (rc < 0)
             return rc;
@@ -563,15 +575,8 @@ static int queue_buffer(cap_device_t *d, unsigned i)
     struct v4l2_buffer buf;
     struct v4l2_plane planes[VIDEO_MAX_PLANES];
     int rc;
-    CLEAR(buf);
-    CLEAR(planes);
-    buf.type = d->type;
-    buf.memory = V4L2_MEMORY_MMAP;
+    buffer_init(d, &buf, planes, d->nplanes);
     buf.index = i;
-    if (d->mplane) {
-        buf.m.planes = planes;
-        buf.length = d->nplanes;
-    }
     rc = XIOCTL(d, VIDIOC_QBUF, &buf);
     if (rc < 0)
         return rc;
@@ -650,14 +655,7 @@ static int v4l2_dequeue(cap_device_t *d, cap_frame_t *frame)
         return -EINVAL;
     memset(frame, 0, sizeof(*frame));
     frame->index = -1;
-    CLEAR(buf);
-    CLEAR(planes);
-    buf.type = d->type;
-    buf.memory = V4L2_MEMORY_MMAP;
-    if (d->mplane) {
-        buf.m.planes = planes;
-        buf.length = d->nplanes;
-    }
+    buffer_init(d, &buf, planes, d->nplanes);
     rc = XIOCTL(d, VIDIOC_DQBUF, &buf);
     if (rc < 0)
         return rc; /* -EAGAIN: none yet; -ENODEV: gone; -EIO: a driver error */

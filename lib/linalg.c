@@ -10,6 +10,29 @@
 #define JACOBI_MAX_SWEEPS 60
 #define JACOBI_MAX_N 16
 
+/* Columns j and k of the rows x n matrix a become (c a_j - s a_k, s a_j + c a_k):
+ * a Jacobi/Givens rotation applied from the right. */
+static void rotate_cols(double *a, int rows, int n, int j, int k, double c, double s)
+{
+    int i;
+    for (i = 0; i < rows; i++) {
+        double x = a[i * n + j], y = a[i * n + k];
+        a[i * n + j] = c * x - s * y;
+        a[i * n + k] = s * x + c * y;
+    }
+}
+
+/* Swaps columns j and k of the rows x n matrix a. */
+static void swap_cols(double *a, int rows, int n, int j, int k)
+{
+    int i;
+    for (i = 0; i < rows; i++) {
+        double t = a[i * n + j];
+        a[i * n + j] = a[i * n + k];
+        a[i * n + k] = t;
+    }
+}
+
 int rectcal_la_cholesky(double *a, int n)
 {
     int i, j, k;
@@ -227,16 +250,8 @@ int rectcal_la_svd(double *a, double *s, double *v, int m, int n)
                 t = (zeta >= 0.0 ? 1.0 : -1.0) / (fabs(zeta) + sqrt(1.0 + zeta * zeta));
                 c = 1.0 / sqrt(1.0 + t * t);
                 sn = c * t;
-                for (i = 0; i < m; i++) {
-                    double x = a[i * n + j], y = a[i * n + k];
-                    a[i * n + j] = c * x - sn * y;
-                    a[i * n + k] = sn * x + c * y;
-                }
-                for (i = 0; i < n; i++) {
-                    double x = v[i * n + j], y = v[i * n + k];
-                    v[i * n + j] = c * x - sn * y;
-                    v[i * n + k] = sn * x + c * y;
-                }
+                rotate_cols(a, m, n, j, k, c, sn);
+                rotate_cols(v, n, n, j, k, c, sn);
             }
     }
     if (rotated)
@@ -262,16 +277,8 @@ int rectcal_la_svd(double *a, double *s, double *v, int m, int n)
             double t = s[j];
             s[j] = s[best];
             s[best] = t;
-            for (i = 0; i < m; i++) {
-                t = a[i * n + j];
-                a[i * n + j] = a[i * n + best];
-                a[i * n + best] = t;
-            }
-            for (i = 0; i < n; i++) {
-                t = v[i * n + j];
-                v[i * n + j] = v[i * n + best];
-                v[i * n + best] = t;
-            }
+            swap_cols(a, m, n, j, best);
+            swap_cols(v, n, n, j, best);
         }
     }
     return 0;
@@ -311,21 +318,13 @@ int rectcal_la_sym_eig(double *w, double *v, double *a, int n)
                 t = (theta >= 0.0 ? 1.0 : -1.0) / (fabs(theta) + sqrt(1.0 + theta * theta));
                 c = 1.0 / sqrt(1.0 + t * t);
                 s = t * c;
-                for (k = 0; k < n; k++) { /* a <- a J (columns p, q) */
-                    double akp = a[k * n + p], akq = a[k * n + q];
-                    a[k * n + p] = c * akp - s * akq;
-                    a[k * n + q] = s * akp + c * akq;
-                }
+                rotate_cols(a, n, n, p, q, c, s); /* a <- a J (columns p, q) */
                 for (k = 0; k < n; k++) { /* a <- J^T a (rows p, q) */
                     double apk = a[p * n + k], aqk = a[q * n + k];
                     a[p * n + k] = c * apk - s * aqk;
                     a[q * n + k] = s * apk + c * aqk;
                 }
-                for (k = 0; k < n; k++) {
-                    double vkp = vv[k * n + p], vkq = vv[k * n + q];
-                    vv[k * n + p] = c * vkp - s * vkq;
-                    vv[k * n + q] = s * vkp + c * vkq;
-                }
+                rotate_cols(vv, n, n, p, q, c, s);
             }
     }
     if (sweep == JACOBI_MAX_SWEEPS)
@@ -334,7 +333,7 @@ int rectcal_la_sym_eig(double *w, double *v, double *a, int n)
         w[i] = a[i * n + i];
     /* Sort ascending with the vectors. */
     for (i = 0; i < n - 1; i++) {
-        int best = i, k;
+        int best = i;
         for (j = i + 1; j < n; j++)
             if (w[j] < w[best])
                 best = j;
@@ -342,11 +341,7 @@ int rectcal_la_sym_eig(double *w, double *v, double *a, int n)
             double t = w[i];
             w[i] = w[best];
             w[best] = t;
-            for (k = 0; k < n; k++) {
-                t = vv[k * n + i];
-                vv[k * n + i] = vv[k * n + best];
-                vv[k * n + best] = t;
-            }
+            swap_cols(vv, n, n, i, best);
         }
     }
     return 0;

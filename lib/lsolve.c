@@ -138,6 +138,28 @@ static void add_row(rectcal_gn_acc_t *acc, const ctx_t *c, double r, const doubl
     rectcal_gn_acc_add(acc, r, j);
 }
 
+/*
+ * The radical axis of views i and j with the pixel ratio free (eqs. 43-46):
+ *   al u0 + Lam be v0 + ga + Lam de = 0,
+ * raw coefficients (callers normalise by the (al, be) or (al, sqrt(Lam) be)
+ * norm they need).
+ */
+typedef struct {
+    double al, be, ga, de;
+} radical_t;
+
+static radical_t radical_axis(const rectcal_vanish_t *gi, const rectcal_vanish_t *gj)
+{
+    radical_t r;
+    r.al = 2.0 * (gj->M[0] - gi->M[0]);
+    r.be = 2.0 * (gj->M[1] - gi->M[1]);
+    r.ga = gi->M[0] * gi->M[0] - gj->M[0] * gj->M[0] - gi->R * gi->R * gi->t[0] * gi->t[0] +
+           gj->R * gj->R * gj->t[0] * gj->t[0];
+    r.de = gi->M[1] * gi->M[1] - gj->M[1] * gj->M[1] - gi->R * gi->R * gi->t[1] * gi->t[1] +
+           gj->R * gj->R * gj->t[1] * gj->t[1];
+    return r;
+}
+
 static int consistency(rectcal_gn_acc_t *acc, const double *x, void *vctx)
 {
     const ctx_t *c = vctx;
@@ -161,12 +183,8 @@ static int consistency(rectcal_gn_acc_t *acc, const double *x, void *vctx)
     }
     for (i = 0; i < c->n; i++)
         for (j = i + 1; j < c->n; j++) {
-            const rectcal_vanish_t *gi = view_geo(c, i), *gj = view_geo(c, j);
-            double al = 2.0 * (gj->M[0] - gi->M[0]), be = 2.0 * (gj->M[1] - gi->M[1]);
-            double ga = gi->M[0] * gi->M[0] - gj->M[0] * gj->M[0] -
-                        gi->R * gi->R * gi->t[0] * gi->t[0] + gj->R * gj->R * gj->t[0] * gj->t[0];
-            double de = gi->M[1] * gi->M[1] - gj->M[1] * gj->M[1] -
-                        gi->R * gi->R * gi->t[1] * gi->t[1] + gj->R * gj->R * gj->t[1] * gj->t[1];
+            radical_t ra = radical_axis(view_geo(c, i), view_geo(c, j));
+            double al = ra.al, be = ra.be, ga = ra.ga, de = ra.de;
             double nu2 = al * al + Lam * be * be, nu = sqrt(nu2);
             double rad = al * u0 + Lam * be * v0 + ga + Lam * de, gr[4];
             if (!(nu > 0.0))
@@ -400,12 +418,8 @@ static int radical_affine(double *AU, double *BU, double *AV, double *BV, const 
     int i, j;
     for (i = 0; i < c->n; i++)
         for (j = i + 1; j < c->n; j++) {
-            const rectcal_vanish_t *gi = view_geo(c, i), *gj = view_geo(c, j);
-            double al = 2.0 * (gj->M[0] - gi->M[0]), be = 2.0 * (gj->M[1] - gi->M[1]);
-            double ga = gi->M[0] * gi->M[0] - gj->M[0] * gj->M[0] -
-                        gi->R * gi->R * gi->t[0] * gi->t[0] + gj->R * gj->R * gj->t[0] * gj->t[0];
-            double de = gi->M[1] * gi->M[1] - gj->M[1] * gj->M[1] -
-                        gi->R * gi->R * gi->t[1] * gi->t[1] + gj->R * gj->R * gj->t[1] * gj->t[1];
+            radical_t ra = radical_axis(view_geo(c, i), view_geo(c, j));
+            double al = ra.al, be = ra.be, ga = ra.ga, de = ra.de;
             double w = hypot(al, be);
             if (!(w > 0.0))
                 return 0;
@@ -563,12 +577,8 @@ static int lam_from_pp(double *Lam, const ctx_t *c, double u0, double v0)
     int i, j;
     for (i = 0; i < c->n; i++)
         for (j = i + 1; j < c->n; j++) {
-            const rectcal_vanish_t *gi = view_geo(c, i), *gj = view_geo(c, j);
-            double al = 2.0 * (gj->M[0] - gi->M[0]), be = 2.0 * (gj->M[1] - gi->M[1]);
-            double ga = gi->M[0] * gi->M[0] - gj->M[0] * gj->M[0] -
-                        gi->R * gi->R * gi->t[0] * gi->t[0] + gj->R * gj->R * gj->t[0] * gj->t[0];
-            double de = gi->M[1] * gi->M[1] - gj->M[1] * gj->M[1] -
-                        gi->R * gi->R * gi->t[1] * gi->t[1] + gj->R * gj->R * gj->t[1] * gj->t[1];
+            radical_t ra = radical_axis(view_geo(c, i), view_geo(c, j));
+            double al = ra.al, be = ra.be, ga = ra.ga, de = ra.de;
             double w = hypot(al, be), a, b;
             if (!(w > 0.0))
                 continue;

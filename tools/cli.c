@@ -162,6 +162,26 @@ int cli_scan(const cli_cmd_t *cmd, cli_args_t *a, int argc, char **argv)
     return -1;
 }
 
+int cli_scan_scene_args(const cli_cmd_t *cmd, const char **scene_path, const char **out,
+                        const char *out_what, int *seed_given, uint64_t *seed,
+                        void (*help)(void), const char *synopsis, int argc, char **argv)
+{
+    const char *seed_s = NULL;
+    const cli_opt_t opts[] = {{"-o", "--output", out, out_what},
+                              {"--seed", NULL, &seed_s, "an integer from 0 to 2^53"}};
+    cli_args_t args = {opts, 2, NULL, NULL, scene_path, 1, "one scene file only", 0, help,
+                       synopsis};
+    int rc = cli_scan(cmd, &args, argc, argv);
+    if (rc >= 0)
+        return rc;
+    *seed_given = seed_s != NULL;
+    if (seed_s && !cli_parse_seed(seed_s, seed))
+        return cli_usage_error(cmd, "--seed needs an integer from 0 to 2^53; got '%s'", seed_s);
+    if (!*scene_path)
+        return cli_usage_error(cmd, "no scene file given");
+    return -1;
+}
+
 int cli_load_scene(const cli_cmd_t *cmd, scene_file_t *sf, const char *path)
 {
     switch (scene_file_load(sf, path)) {

@@ -91,6 +91,18 @@ typedef struct {
  */
 int cli_scan(const cli_cmd_t *cmd, cli_args_t *a, int argc, char **argv);
 
+/*
+ * The arguments render and simulate share: SCENE.json, -o OUT (what: "a
+ * directory", for the message when its value is missing) and --seed N.
+ * Scans them (cli_scan) and checks the seed and that a scene is named.
+ * Returns -1 when all is well: *scene_path set, *out set when -o was given
+ * (left alone otherwise, so it may hold a default), *seed_given and *seed;
+ * else the exit status after the help or the usage error was answered.
+ */
+int cli_scan_scene_args(const cli_cmd_t *cmd, const char **scene_path, const char **out,
+                        const char *out_what, int *seed_given, uint64_t *seed,
+                        void (*help)(void), const char *synopsis, int argc, char **argv);
+
 /* Loads a scene file (scene_json.h) for render and simulate: -1 when it
  * loaded, else the exit status after the error (io_error, or parse_error
  * with the line) was answered. */

@@ -66,23 +66,14 @@ int cmd_render(int argc, char **argv)
     scene_file_t sf;
     render_params_t p;
     json_writer_t w;
-    int i, rc, line = 0;
+    int i, rc, line = 0, seed_given;
     uint64_t seed = 0;
     struct stat stt;
 
-    const char *seed_s = NULL;
-    const cli_opt_t opts[] = {{"-o", "--output", &dir, "a directory"},
-                              {"--seed", NULL, &seed_s, "an integer from 0 to 2^53"}};
-    cli_args_t args = {opts, 2, NULL, NULL, &scene_path, 1, "one scene file only", 0, help,
-                       "rectcal render SCENE.json [-o DIR] [--seed N]"};
-
-    if ((rc = cli_scan(&cmd, &args, argc, argv)) >= 0)
+    if ((rc = cli_scan_scene_args(&cmd, &scene_path, &dir, "a directory", &seed_given, &seed, help,
+                                  "rectcal render SCENE.json [-o DIR] [--seed N]", argc,
+                                  argv)) >= 0)
         return rc;
-    rc = EXIT_OK;
-    if (seed_s && !cli_parse_seed(seed_s, &seed))
-        return cli_usage_error(&cmd, "--seed needs an integer from 0 to 2^53; got '%s'", seed_s);
-    if (!scene_path)
-        return cli_usage_error(&cmd, "no scene file given");
     if (strlen(dir) >= OBS_PATH_MAX)
         return cli_usage_error(&cmd, "the output directory's path is too long");
     if ((rc = cli_load_scene(&cmd, &sf, scene_path)) >= 0)
@@ -93,7 +84,7 @@ int cmd_render(int argc, char **argv)
         rc = cli_error(&cmd, "parse_error", err, scene_path, line, EXIT_USAGE);
         goto free_scene;
     }
-    if (seed_s) {
+    if (seed_given) {
         p.has_seed = 1;
         p.seed = seed;
     }

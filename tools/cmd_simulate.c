@@ -93,23 +93,14 @@ int cmd_simulate(int argc, char **argv)
     double *pts = NULL;
     char comment[256], path[OBS_PATH_MAX + OBS_NAME_MAX + 8];
     char **files = NULL;
-    int i, n_files = 0, rc, per_view;
+    int i, n_files = 0, rc, per_view, seed_given;
     uint64_t seed = 0;
     json_writer_t w;
 
-    const char *seed_s = NULL;
-    const cli_opt_t opts[] = {{"-o", "--output", &out, "a PREFIX or DIR/"},
-                              {"--seed", NULL, &seed_s, "an integer from 0 to 2^53"}};
-    cli_args_t args = {opts, 2, NULL, NULL, &scene_path, 1, "one scene file only", 0, help,
-                       "rectcal simulate SCENE.json -o PREFIX|DIR/ [--seed N]"};
-
-    if ((rc = cli_scan(&cmd, &args, argc, argv)) >= 0)
+    if ((rc = cli_scan_scene_args(&cmd, &scene_path, &out, "a PREFIX or DIR/", &seed_given, &seed,
+                                  help, "rectcal simulate SCENE.json -o PREFIX|DIR/ [--seed N]",
+                                  argc, argv)) >= 0)
         return rc;
-    rc = EXIT_OK;
-    if (seed_s && !cli_parse_seed(seed_s, &seed))
-        return cli_usage_error(&cmd, "--seed needs an integer from 0 to 2^53; got '%s'", seed_s);
-    if (!scene_path)
-        return cli_usage_error(&cmd, "no scene file given");
     if (!out)
         return cli_usage_error(&cmd, "no output given: -o PREFIX (one file) or -o DIR/ (one "
                                     "file per view)");
@@ -119,7 +110,7 @@ int cmd_simulate(int argc, char **argv)
         return rc;
     rc = EXIT_OK;
     s = &sf.scene;
-    if (seed_s)
+    if (seed_given)
         s->seed = seed;
     scene_file_name_ptrs(names, &sf);
 
