@@ -329,7 +329,7 @@ static void write_files(loop_t *L)
             finish(L, EXIT_OK);
     } else {
         L->written = 0;
-        dlog(DLOG_ERROR, "%s; the previous file is kept%s", L->files,
+        dlog(DLOG_ERROR, "%s%s", L->files, /* says which files are old, which new */
              L->cfg->oneshot ? "" : "; still running (SIGHUP or recalibrate to try again)");
         if (L->cfg->oneshot)
             finish(L, EXIT_OUTPUT);

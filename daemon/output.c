@@ -1,7 +1,7 @@
 /*
  * output.c: the calibration files of a finished session (see output.h),
  * written by calfile_write (tools/common/calfile.h, the tool's writer):
- * PREFIX.yaml, PREFIX.ros.yaml and PREFIX.json, each atomically. The JSON
+ * PREFIX.yaml, PREFIX.ros.yaml and PREFIX.json, atomically as a set. The JSON
  * gets the daemon's own "capture" key (what the frames came from) through
  * the extra callback.
  */

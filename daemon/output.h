@@ -20,10 +20,12 @@ typedef struct {
     const cap_info_t *info;  /* what was opened */
 } out_meta_t;
 
-/* Writes the files for a session that is done (ses_state SES_DONE).
- * Returns 0 with the files' names in msg ("out/camera.json, ..."), or
- * -errno with "cannot write FILE: STEP: REASON" in msg; files not yet
- * written keep their previous content. */
+/* Writes the files for a session that is done (ses_state SES_DONE), as a
+ * set (calfile_write): all three new, or (a failure before the renames)
+ * all three as they were. Returns 0 with the files' names in msg
+ * ("out/camera.json, ..."), or -errno with "cannot write FILE: STEP:
+ * REASON; none of the three files was replaced ..." in msg (calfile.h
+ * lists the rarer outcomes after a rename failed). */
 int out_write(const out_meta_t *m, const ses_t *ses, char *msg, size_t msg_size);
 
 #endif /* RECTCALD_OUTPUT_H */

@@ -448,8 +448,9 @@ int solve_cli_write_files(const solve_cli_opts_t *o, const rectcal_result_t *res
     meta.source = source;
     e = calfile_write(o->prefix, res, info, &meta, &cv, why, sizeof(why));
     if (e < 0) {
-        snprintf(msg, msg_size, "%s; the calibration was not saved%s", why,
-                 e == -EINVAL ? "" : " (check the directory, its permissions and free space)");
+        snprintf(msg, msg_size, "%s%s", why,
+                 e == -EINVAL ? "; the calibration was not saved"
+                              : "; check the directory, its permissions and free space");
         return -1;
     }
     if (!o->quiet) {

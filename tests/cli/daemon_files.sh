@@ -2,7 +2,10 @@
 # rectcald's calibration files under file-system faults, the real binary
 # on the bundled recording: a full disk (ENOSPC) and a read-only one leave
 # the previous files exactly as they were, oneshot exits 6 naming the file,
-# the step and the reason, continuous mode keeps running; SIGTERM during
+# the step and the reason, continuous mode keeps running; the three files
+# are a set: when the second or the third fails (its temporary file's
+# fsync says ENOSPC) after the first was written, none is replaced, never
+# a new camera.yaml next to an old camera.json; SIGTERM during
 # the write lets the write finish (files complete, exit 0); SIGKILL during
 # it leaves the previous files intact.
 #
@@ -45,15 +48,33 @@ env LD_PRELOAD="$FSFAULT" FSFAULT_DIR="$T/out" FSFAULT_ERRNO=ENOSPC \
     >"$T/enospc.log" 2>&1 || rc=$?
 last=enospc
 expect_rc 6
-expect_log enospc "^rectcald: error: cannot write $T/out/camera.yaml: fsync the temporary file: No space left on device; the previous file is kept$"
+expect_log enospc "^rectcald: error: cannot write $T/out/camera.yaml: fsync the temporary file: No space left on device; none of the three files was replaced \(the previous ones are kept\)$"
 same_as_old enospc
+
+# ---- the set: the second or the third file fails after the first was written ----------
+# FSFAULT_MATCH picks one temporary file (".camera.json.XXXXXX"); the ones
+# before it were written and fsynced, and are removed again.
+for which in ros.yaml json; do
+    rc=0
+    env LD_PRELOAD="$FSFAULT" FSFAULT_DIR="$T/out" FSFAULT_ERRNO=ENOSPC FSFAULT_LOG=1 \
+        FSFAULT_MATCH=".camera.$which." \
+        "$RECTCALD" --replay "$SET" --oneshot --output "$T/out/camera" --control none \
+        >"$T/set-$which.log" 2>&1 || rc=$?
+    last=set-$which
+    expect_rc 6
+    # the fault hit that file, and only it
+    expect_log "set-$which" "^fsfault: fsync .*/out/\.camera\.$which\.[A-Za-z0-9]{6}: No space left on device$"
+    [ "$(grep -c '^fsfault: ' "$T/set-$which.log")" = 1 ] || fail "set-$which: more than one fault"
+    expect_log "set-$which" "^rectcald: error: cannot write $T/out/camera\.$which: fsync the temporary file: No space left on device; none of the three files was replaced \(the previous ones are kept\)$"
+    same_as_old "set-$which"
+done
 
 # ---- continuous mode keeps running, and says so -----------------------------------------
 CTL="$T/ctl.sock"
 LD_PRELOAD="$FSFAULT" FSFAULT_DIR="$T/out" FSFAULT_ERRNO=ENOSPC \
     "$RECTCALD" --replay "$SET" --output "$T/out/camera" --control "$CTL" >"$T/cont.log" 2>&1 &
 pid=$!
-wait_log cont 'No space left on device; the previous file is kept; still running'
+wait_log cont 'No space left on device; none of the three files was replaced \(the previous ones are kept\); still running'
 out=$("$RECTCALD" --control "$CTL" --send status) || fail "--send status: $out"
 echo "$out" | grep -q 'written=no .*status="not written: cannot write' || fail "status: $out"
 kill -TERM "$pid"
@@ -143,7 +164,7 @@ NS
     unshare -rm sh "$T/ns.sh" "$T" "$PWD/$RECTCALD" "$PWD/$SET" || fail "the namespace script failed"
     last=tmpfs
     [ "$(cat "$T/tmpfs.rc")" = 6 ] || fail "full tmpfs: exit $(cat "$T/tmpfs.rc"), expected 6"
-    expect_log tmpfs 'cannot write .*/small/camera.yaml: .*: No space left on device; the previous file is kept'
+    expect_log tmpfs 'cannot write .*/small/camera\.(yaml|ros\.yaml|json): .*: No space left on device; none of the three files was replaced'
     [ ! -s "$T/tmpfs.changed" ] || fail "full tmpfs: $(cat "$T/tmpfs.changed")"
     last=rofs
     [ "$(cat "$T/rofs.rc")" = 6 ] || fail "read-only tmpfs: exit $(cat "$T/rofs.rc"), expected 6"

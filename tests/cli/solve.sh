@@ -152,6 +152,26 @@ run solve -o "$T/no/such/dir/cam" "$T/noisy3.obs"
 expect_exit 2
 expect_json '.status == "io_error" and (.message | test("cannot write .*cam.yaml: create the temporary file: No such file or directory"))'
 expect_json 'has("fx") | not'
+# The three files are a set (calfile.h): a full disk when the last one's
+# temporary file is fsynced, after cam.yaml and cam.ros.yaml were written,
+# replaces none of them (build/fsfault.so fails the fsync of .cam.json.*).
+FSFAULT="$PWD/$BUILD/fsfault.so"
+[ -f "$FSFAULT" ] || fail "no $FSFAULT: run make tests"
+for f in cam.yaml cam.ros.yaml cam.json; do
+    printf '# previous\n' >> "$T/o/$f"
+    cp -p "$T/o/$f" "$T/o-$f"
+done
+ASAN_OPTIONS="verify_asan_link_order=0${ASAN_OPTIONS:+:$ASAN_OPTIONS}"
+export ASAN_OPTIONS LD_PRELOAD="$FSFAULT" FSFAULT_DIR="$T/o" FSFAULT_ERRNO=ENOSPC \
+    FSFAULT_MATCH=.cam.json.
+run solve -o "$T/o/cam" "$T/noisy3.obs"
+unset LD_PRELOAD FSFAULT_DIR FSFAULT_ERRNO FSFAULT_MATCH
+expect_exit 2
+expect_json '.status == "io_error" and (.message | test("cannot write .*/o/cam.json: fsync the temporary file: No space left on device; none of the three files was replaced"))'
+for f in cam.yaml cam.ros.yaml cam.json; do
+    cmp -s "$T/o/$f" "$T/o-$f" || fail "a failed set write replaced $f"
+done
+[ "$(ls -A "$T/o" | wc -l)" = 3 ] || fail "temporary files left: $(ls -A "$T/o")"
 
 # ---- exit 2: usage ------------------------------------------------------------------
 for args in "" "--bogus x.obs" "--pixel-ratio 0 x.obs" "--pixel-ratio nan x.obs" \

@@ -15,6 +15,9 @@
  * Environment (read at the first call):
  *   FSFAULT_DIR=DIR        only descriptors of files inside DIR are touched
  *                          (resolved through /proc/self/fd); unset: none
+ *   FSFAULT_MATCH=STR      and of those only the ones whose base name
+ *                          contains STR (".camera.json." picks the JSON's
+ *                          temporary file: a set whose last file fails)
  *   FSFAULT_ERRNO=NAME     fsync of a regular file fails with ENOSPC, EIO,
  *                          EDQUOT or EROFS (the file is left as written)
  *   FSFAULT_DELAY_MS=N     each fsync of a regular file first takes N ms,
@@ -38,6 +41,7 @@
 static struct {
     int loaded;
     char dir[PATH_MAX];
+    char match[256];
     int err;
     long delay_ms;
     int log;
@@ -47,6 +51,7 @@ static void load(void)
 {
     const char *d = getenv("FSFAULT_DIR"), *e = getenv("FSFAULT_ERRNO");
     const char *ms = getenv("FSFAULT_DELAY_MS"), *log = getenv("FSFAULT_LOG");
+    const char *match = getenv("FSFAULT_MATCH");
     if (g.loaded)
         return;
     g.loaded = 1;
@@ -66,6 +71,8 @@ static void load(void)
             _exit(2);
         }
     }
+    if (match)
+        snprintf(g.match, sizeof(g.match), "%s", match);
     g.delay_ms = ms ? strtol(ms, NULL, 10) : 0;
     g.log = log && *log == '1';
 }
@@ -84,7 +91,8 @@ static int touched(int fd, char *path, size_t size)
     if (n <= 0)
         return 0;
     path[n] = '\0';
-    return strncmp(path, g.dir, dl) == 0 && path[dl] == '/';
+    return strncmp(path, g.dir, dl) == 0 && path[dl] == '/' &&
+           (!g.match[0] || strstr(strrchr(path, '/') + 1, g.match) != NULL);
 }
 
 static int fault(int fd, const char *call)

@@ -4,7 +4,10 @@
  * durable system call, a missing or read-only directory) the previous
  * file keeps its exact content, no temporary file is left behind, and the
  * error names the step and the errno. The new file has mode 0644
- * whatever the umask.
+ * whatever the umask. A set of files (the three calibration files) is
+ * replaced together: a failure of the second or third before the renames
+ * leaves all of them old; a failing rename leaves a mixed set that the
+ * result reports exactly; the directory is synced once, after the renames.
  */
 #include "testutil.h"
 
@@ -290,6 +293,171 @@ static void directory_fsync_failure_is_reported_after_the_rename(void **state)
     assert_int_equal(count_entries(f->dir), 1);
 }
 
+
+/* ---- a set of files ------------------------------------------------------ */
+
+static const char *const SET_NAMES[3] = {"camera.yaml", "camera.ros.yaml", "camera.json"};
+
+typedef struct {
+    char path[3][320];
+    atomic_file_t files[3];
+} set_t;
+
+static int fail_writer_call, writer_calls;
+
+static int write_new_counting(FILE *out, void *ctx)
+{
+    (void)ctx;
+    if (++writer_calls == fail_writer_call)
+        return -ENOSPC;
+    fputs(NEW, out);
+    return 0;
+}
+
+static void set_init(set_t *s, const fixture_t *f, const char *old)
+{
+    int i;
+    for (i = 0; i < 3; i++) {
+        snprintf(s->path[i], sizeof(s->path[i]), "%s/%s", f->dir, SET_NAMES[i]);
+        if (old)
+            put_file(s->path[i], old);
+        s->files[i].path = s->path[i];
+        s->files[i].write = write_new_counting;
+        s->files[i].ctx = NULL;
+    }
+    writer_calls = 0;
+    fail_writer_call = 0;
+    fsync_calls = 0;
+    fail_fsync_call = 0;
+}
+
+static int rename_calls, fail_rename_call;
+
+/* Fails the fail_rename_call-th rename with EIO. */
+static int counting_rename(const char *from, const char *to)
+{
+    if (++rename_calls == fail_rename_call) {
+        errno = EIO;
+        return -1;
+    }
+    return rename(from, to);
+}
+
+/* The three files hold a, b, c, and nothing else is in the directory. */
+static void assert_set_is(const set_t *s, const fixture_t *f, const char *a, const char *b,
+                          const char *c)
+{
+    assert_file_is(s->path[0], a);
+    assert_file_is(s->path[1], b);
+    assert_file_is(s->path[2], c);
+    assert_int_equal(count_entries(f->dir), 3);
+}
+
+/* Replaces an old set with the fail_fsync-th fsync and the fail_writer-th
+ * writer failing (0: none). */
+static int write_old_set(set_t *s, const fixture_t *f, atomic_set_fail_t *why, int fail_fsync,
+                         int fail_writer)
+{
+    atomic_sys_t sys = {NULL, counting_fsync, NULL, NULL};
+    set_init(s, f, OLD);
+    fail_fsync_call = fail_fsync;
+    fail_writer_call = fail_writer;
+    return atomic_write_set_sys(s->files, 3, 0644, why, &sys);
+}
+
+static void set_replaces_all_files_and_syncs_the_directory_once(void **state)
+{
+    fixture_t *f = *state;
+    atomic_set_fail_t why;
+    set_t s;
+    assert_int_equal(write_old_set(&s, f, &why, 0, 0), 0);
+    assert_set_is(&s, f, NEW, NEW, NEW);
+    assert_int_equal(why.renamed, 3);
+    assert_int_equal(why.file, -1);
+    /* three temporary files and one directory */
+    print_message("fsync calls: got %d, expected 4\n", fsync_calls);
+    assert_int_equal(fsync_calls, 4);
+}
+
+/* A full disk at the second or the third file's fsync, or a writer that
+ * gives up on the third, comes before any rename: every file stays old. */
+static void set_failure_before_the_renames_keeps_every_old_file(void **state)
+{
+    fixture_t *f = *state;
+    struct {
+        int fail_fsync, fail_writer, file, err;
+        atomic_step_t step;
+    } cases[] = {
+        {2, 0, 1, EIO, ATOMIC_STEP_FSYNC},
+        {3, 0, 2, EIO, ATOMIC_STEP_FSYNC},
+        {0, 3, 2, ENOSPC, ATOMIC_STEP_WRITE},
+    };
+    size_t c;
+    for (c = 0; c < sizeof(cases) / sizeof(cases[0]); c++) {
+        atomic_set_fail_t why;
+        set_t s;
+        int r = write_old_set(&s, f, &why, cases[c].fail_fsync, cases[c].fail_writer);
+        print_message("case %zu: file %d, %s -> %d, renamed %d\n", c, why.file,
+                      atomic_step_name(why.step), r, why.renamed);
+        assert_int_equal(r, -cases[c].err);
+        assert_int_equal(why.file, cases[c].file);
+        assert_int_equal(why.step, cases[c].step);
+        assert_int_equal(why.renamed, 0);
+        assert_set_is(&s, f, OLD, OLD, OLD); /* and no temporary file left */
+    }
+}
+
+/* The second rename fails: the first file is new, the others old, and the
+ * result says exactly that; no temporary file is left. */
+static void set_failing_rename_reports_the_mixed_set(void **state)
+{
+    fixture_t *f = *state;
+    atomic_sys_t sys = {NULL, NULL, NULL, counting_rename};
+    atomic_set_fail_t why;
+    set_t s;
+    set_init(&s, f, OLD);
+    rename_calls = 0;
+    fail_rename_call = 2;
+    assert_int_equal(atomic_write_set_sys(s.files, 3, 0644, &why, &sys), -EIO);
+    assert_int_equal(why.file, 1);
+    assert_int_equal(why.step, ATOMIC_STEP_RENAME);
+    assert_int_equal(why.renamed, 1);
+    assert_set_is(&s, f, NEW, OLD, OLD);
+}
+
+/* The directory's fsync fails after every rename: the set is new. */
+static void set_directory_fsync_failure_comes_after_every_rename(void **state)
+{
+    fixture_t *f = *state;
+    atomic_set_fail_t why;
+    set_t s;
+    assert_int_equal(write_old_set(&s, f, &why, 4, 0), -EIO);
+    assert_int_equal(why.step, ATOMIC_STEP_FSYNC_DIR);
+    assert_int_equal(why.renamed, 3);
+    assert_set_is(&s, f, NEW, NEW, NEW);
+}
+
+/* A set into a missing directory fails at its first file, creating nothing;
+ * an empty or oversized set is refused. */
+static void set_bad_arguments_are_refused(void **state)
+{
+    fixture_t *f = *state;
+    atomic_set_fail_t why;
+    atomic_file_t many[ATOMIC_SET_MAX + 1];
+    set_t s;
+    set_init(&s, f, NULL);
+    assert_int_equal(atomic_write_set(s.files, 0, &why), -EINVAL);
+    assert_int_equal(why.step, ATOMIC_STEP_ARGUMENT);
+    memset(many, 0, sizeof(many));
+    assert_int_equal(atomic_write_set(many, ATOMIC_SET_MAX + 1, &why), -EINVAL);
+    assert_int_equal(why.step, ATOMIC_STEP_ARGUMENT);
+    s.files[1].path = ""; /* the second is bad: the first's temporary file is removed */
+    assert_int_equal(atomic_write_set(s.files, 3, &why), -EINVAL);
+    assert_int_equal(why.file, 1);
+    assert_int_equal(why.step, ATOMIC_STEP_ARGUMENT);
+    assert_int_equal(count_entries(f->dir), 0);
+}
+
 /* ---- real failures -------------------------------------------------------- */
 
 static void missing_directory_fails_at_create(void **state)
@@ -386,6 +554,14 @@ int main(void)
                                         teardown),
         cmocka_unit_test_setup_teardown(read_only_directory_keeps_old_file, setup, teardown),
         cmocka_unit_test_setup_teardown(bad_arguments_are_refused, setup, teardown),
+        cmocka_unit_test_setup_teardown(set_replaces_all_files_and_syncs_the_directory_once, setup,
+                                        teardown),
+        cmocka_unit_test_setup_teardown(set_failure_before_the_renames_keeps_every_old_file,
+                                        setup, teardown),
+        cmocka_unit_test_setup_teardown(set_failing_rename_reports_the_mixed_set, setup, teardown),
+        cmocka_unit_test_setup_teardown(set_directory_fsync_failure_comes_after_every_rename,
+                                        setup, teardown),
+        cmocka_unit_test_setup_teardown(set_bad_arguments_are_refused, setup, teardown),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

@@ -799,7 +799,7 @@ static void oneshot_exits_6_when_the_files_cannot_be_written(void **state)
     c.timeout = 20;
     assert_int_equal(run_loop(&c), EXIT_OUTPUT);
     expect_log("/missing/camera.yaml: create the temporary file: No such file or directory; "
-               "the previous file is kept");
+               "none of the three files was replaced (the previous ones are kept)");
     remove_tree(dir);
 }
 
@@ -839,8 +839,8 @@ static void continuous_mode_outlives_a_write_failure_and_recalibrates_on_sighup(
     g_fake.fix_dir = fixed;
     g_fake.sigterm_at = 400;
     assert_int_equal(run_loop(&c), EXIT_OK);
-    expect_log("create the temporary file: No such file or directory; the previous file is "
-               "kept; still running");
+    expect_log("create the temporary file: No such file or directory; none of the three files "
+               "was replaced (the previous ones are kept); still running");
     expect_log("SIGHUP: collecting 3 views");
     expect_log("wrote ");
     expect_log("stopping on SIGTERM");

@@ -1,6 +1,7 @@
 /*
  * atomic.c: atomic file replacement (atomic.h): temp file in the same
- * directory, write, fsync, rename over the target, fsync the directory.
+ * directory, write, fsync, rename over the target, fsync the directory;
+ * for a set of files, every temporary file first, then the renames.
  */
 #include "atomic.h"
 
@@ -81,18 +82,10 @@ static int make_names(const char *path, char **dir, char **tmpl)
     return 0;
 }
 
-int atomic_write_file_sys(const char *path, unsigned mode, atomic_writer_fn write, void *ctx,
-                          atomic_step_t *failed, const atomic_sys_t *sys_in)
+/* The real calls where sys_in (may be NULL) leaves one NULL. */
+static atomic_sys_t resolve_sys(const atomic_sys_t *sys_in)
 {
     atomic_sys_t sys = {real_fchmod, real_fsync, real_close, real_rename};
-    atomic_step_t step_local;
-    char *dir = NULL, *tmp = NULL;
-    FILE *out = NULL;
-    int fd = -1, dfd = -1, dup_fd, r;
-
-    if (!failed)
-        failed = &step_local;
-    *failed = ATOMIC_STEP_NONE;
     if (sys_in) {
         if (sys_in->fchmod)
             sys.fchmod = sys_in->fchmod;
@@ -103,22 +96,56 @@ int atomic_write_file_sys(const char *path, unsigned mode, atomic_writer_fn writ
         if (sys_in->rename)
             sys.rename = sys_in->rename;
     }
+    return sys;
+}
+
+/* A target and its durable temporary file, between steps 3 and 4. */
+typedef struct {
+    const char *path;
+    char *dir, *tmp; /* heap; tmp exists on disk while staged is 1 */
+    int staged;
+} staged_t;
+
+static void unstage(staged_t *s)
+{
+    if (s->staged)
+        unlink(s->tmp);
+    s->staged = 0;
+    free(s->dir);
+    free(s->tmp);
+    s->dir = s->tmp = NULL;
+}
+
+/* Steps 1-3 (atomic.h): the temporary file written, fchmod'ed, fsynced and
+ * closed, s->staged = 1. On failure nothing is left on disk (s->staged 0,
+ * the names freed) and *failed names the step. */
+static int stage(staged_t *s, const char *path, unsigned mode, atomic_writer_fn write, void *ctx,
+                 atomic_step_t *failed, const atomic_sys_t *sys)
+{
+    FILE *out = NULL;
+    int fd, dup_fd, r;
+
+    s->path = path;
+    s->dir = s->tmp = NULL;
+    s->staged = 0;
     if (!path || !*path || !write) {
         *failed = ATOMIC_STEP_ARGUMENT;
         return -EINVAL;
     }
-    r = make_names(path, &dir, &tmp);
+    r = make_names(path, &s->dir, &s->tmp);
     if (r < 0) {
         *failed = ATOMIC_STEP_ARGUMENT;
+        s->dir = s->tmp = NULL;
         return r;
     }
 
     *failed = ATOMIC_STEP_CREATE;
-    fd = mkstemp(tmp);
+    fd = mkstemp(s->tmp);
     if (fd < 0) {
         r = neg_errno();
         goto free_names; /* nothing was created */
     }
+    s->staged = 1;
     /* The writer gets a stream on a duplicate, so the durable steps below
      * (fchmod, fsync, close) act on our own descriptor through sys. */
     dup_fd = dup(fd);
@@ -153,57 +180,145 @@ int atomic_write_file_sys(const char *path, unsigned mode, atomic_writer_fn writ
     }
 
     *failed = ATOMIC_STEP_CHMOD;
-    if (sys.fchmod(fd, mode) < 0) {
+    if (sys->fchmod(fd, mode) < 0) {
         r = neg_errno();
         goto remove_tmp;
     }
     *failed = ATOMIC_STEP_FSYNC;
-    if (sync_fd(&sys, fd) < 0) {
+    if (sync_fd(sys, fd) < 0) {
         r = neg_errno();
         goto remove_tmp;
     }
     *failed = ATOMIC_STEP_CLOSE;
-    r = sys.close(fd);
+    r = sys->close(fd);
     fd = -1; /* closed (or in an unspecified state) either way: never retry close */
     if (r < 0) {
         r = neg_errno();
         goto remove_tmp;
     }
-
-    *failed = ATOMIC_STEP_RENAME;
-    if (sys.rename(tmp, path) < 0) {
-        r = neg_errno();
-        goto remove_tmp;
-    }
-
-    /* From here on the new file is in place. */
-    *failed = ATOMIC_STEP_OPEN_DIR;
-    do
-        dfd = open(dir, O_RDONLY | O_DIRECTORY | O_CLOEXEC);
-    while (dfd < 0 && errno == EINTR);
-    if (dfd < 0) {
-        r = neg_errno();
-        goto free_names;
-    }
-    *failed = ATOMIC_STEP_FSYNC_DIR;
-    if (sync_fd(&sys, dfd) < 0) {
-        r = neg_errno();
-        close(dfd);
-        goto free_names;
-    }
-    close(dfd);
     *failed = ATOMIC_STEP_NONE;
-    r = 0;
-    goto free_names;
+    return 0;
 
 remove_tmp:
     if (fd >= 0)
         close(fd);
-    unlink(tmp);
 free_names:
-    free(dir);
-    free(tmp);
+    unstage(s);
     return r;
+}
+
+/* Step 4: the temporary file renamed over its target. On failure the
+ * temporary file is removed. The names stay for sync_dir. */
+static int commit(staged_t *s, atomic_step_t *failed, const atomic_sys_t *sys)
+{
+    int r = 0;
+    *failed = ATOMIC_STEP_RENAME;
+    if (sys->rename(s->tmp, s->path) < 0) {
+        r = neg_errno();
+        unlink(s->tmp);
+    } else {
+        *failed = ATOMIC_STEP_NONE;
+    }
+    s->staged = 0;
+    return r;
+}
+
+/* Step 5: fsync of the directory, so the renames in it are durable. */
+static int sync_dir(const char *dir, atomic_step_t *failed, const atomic_sys_t *sys)
+{
+    int dfd;
+    *failed = ATOMIC_STEP_OPEN_DIR;
+    do
+        dfd = open(dir, O_RDONLY | O_DIRECTORY | O_CLOEXEC);
+    while (dfd < 0 && errno == EINTR);
+    if (dfd < 0)
+        return neg_errno();
+    *failed = ATOMIC_STEP_FSYNC_DIR;
+    if (sync_fd(sys, dfd) < 0) {
+        int r = neg_errno();
+        close(dfd);
+        return r;
+    }
+    close(dfd);
+    *failed = ATOMIC_STEP_NONE;
+    return 0;
+}
+
+int atomic_write_file_sys(const char *path, unsigned mode, atomic_writer_fn write, void *ctx,
+                          atomic_step_t *failed, const atomic_sys_t *sys_in)
+{
+    atomic_sys_t sys = resolve_sys(sys_in);
+    atomic_step_t step_local;
+    staged_t s;
+    int r;
+
+    if (!failed)
+        failed = &step_local;
+    *failed = ATOMIC_STEP_NONE;
+    r = stage(&s, path, mode, write, ctx, failed, &sys);
+    if (r < 0)
+        return r;
+    r = commit(&s, failed, &sys);
+    if (r == 0)
+        r = sync_dir(s.dir, failed, &sys); /* from here on the new file is in place */
+    unstage(&s);
+    return r;
+}
+
+int atomic_write_set_sys(const atomic_file_t *files, int n, unsigned mode, atomic_set_fail_t *why,
+                         const atomic_sys_t *sys_in)
+{
+    atomic_sys_t sys = resolve_sys(sys_in);
+    atomic_set_fail_t why_local;
+    staged_t s[ATOMIC_SET_MAX];
+    int i, j, r = 0;
+
+    if (!why)
+        why = &why_local;
+    why->file = -1;
+    why->step = ATOMIC_STEP_NONE;
+    why->renamed = 0;
+    if (!files || n < 1 || n > ATOMIC_SET_MAX) {
+        why->step = ATOMIC_STEP_ARGUMENT;
+        return -EINVAL;
+    }
+    /* 1. every temporary file durable, or none left and no target touched */
+    for (i = 0; i < n; i++) {
+        r = stage(&s[i], files[i].path, mode, files[i].write, files[i].ctx, &why->step, &sys);
+        if (r < 0) {
+            why->file = i;
+            while (i-- > 0)
+                unstage(&s[i]);
+            return r;
+        }
+    }
+    /* 2. the renames, in order; a failing one leaves the files before it new */
+    for (i = 0; i < n; i++) {
+        r = commit(&s[i], &why->step, &sys);
+        if (r < 0) {
+            why->file = i;
+            break;
+        }
+        why->renamed = i + 1;
+    }
+    /* 3. each directory once, when every rename is done */
+    for (i = 0; r == 0 && i < n; i++) {
+        for (j = 0; j < i && strcmp(s[j].dir, s[i].dir) != 0; j++)
+            ;
+        if (j < i)
+            continue;
+        r = sync_dir(s[i].dir, &why->step, &sys);
+        if (r < 0)
+            why->file = i;
+    }
+    for (i = 0; i < n; i++)
+        unstage(&s[i]); /* removes the temporaries a failed rename left */
+    return r;
+}
+
+int atomic_write_set(const atomic_file_t *files, int n, atomic_set_fail_t *why)
+{
+    return atomic_write_set_sys(files, n, 0644, why, NULL);
 }
 
 int atomic_write_file(const char *path, atomic_writer_fn write, void *ctx, atomic_step_t *failed)

@@ -75,6 +75,46 @@ int atomic_write_file(const char *path, atomic_writer_fn write, void *ctx, atomi
 int atomic_write_file_sys(const char *path, unsigned mode, atomic_writer_fn write, void *ctx,
                           atomic_step_t *failed, const atomic_sys_t *sys);
 
+/*
+ * A set of files replaced together (the three calibration files): a reader
+ * must never find a new one next to an old one because a write failed.
+ *   1. steps 1-3 for every file: each temporary file written, fsynced and
+ *      closed (where a full disk, a quota or an I/O error shows);
+ *   2. the renames, in the order given;
+ *   3. an fsync of each directory involved, once.
+ * A failure in phase 1 removes every temporary file and leaves every target
+ * exactly as it was: none is replaced. A rename that fails in phase 2 (the
+ * data is already durable, so only the directory itself can refuse: EIO,
+ * a permission or a file system changed underneath) leaves the files
+ * before it new and the rest old, with no temporary file; why->renamed
+ * says how many are new. A failure in phase 3 comes after every rename:
+ * the set is new and consistent, its durability not guaranteed. A crash
+ * (power loss, SIGKILL) during phase 2, a window of n rename calls, can
+ * also leave a mixed set; during phase 1 it leaves the old set and hidden
+ * temporary files.
+ */
+#define ATOMIC_SET_MAX 8
+
+typedef struct {
+    const char *path;
+    atomic_writer_fn write;
+    void *ctx;
+} atomic_file_t;
+
+typedef struct {
+    int file;           /* index of the file that failed, -1: none (or the arguments) */
+    atomic_step_t step; /* its step */
+    int renamed;        /* files renamed into place, in order: 0 .. n */
+} atomic_set_fail_t;
+
+/* Replace files[0..n-1] (1 <= n <= ATOMIC_SET_MAX) as a set, mode 0644.
+ * Returns 0 or the failing file's -errno, with *why (may be NULL) filled. */
+int atomic_write_set(const atomic_file_t *files, int n, atomic_set_fail_t *why);
+
+/* The same with an explicit mode and a system-call table (tests). */
+int atomic_write_set_sys(const atomic_file_t *files, int n, unsigned mode, atomic_set_fail_t *why,
+                         const atomic_sys_t *sys);
+
 /* Convenience: replace path with len bytes of data. */
 int atomic_write_buffer(const char *path, const void *data, size_t len, atomic_step_t *failed);
 

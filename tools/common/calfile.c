@@ -416,6 +416,38 @@ static int write_json_cb(FILE *out, void *ctx)
     return json_finish(&w) == 0 ? 0 : -EIO;
 }
 
+/* What a failed set write (atomic_write_set) left, in words: which file
+ * and step failed, and whether the previous files are all kept, the set is
+ * mixed, or it is new but perhaps not durable. */
+static void set_failure_message(char *msg, size_t msg_size, const atomic_file_t *files,
+                                const atomic_set_fail_t *why, int rc)
+{
+    const char *failed = files[why->file < 0 ? 0 : why->file].path;
+    if (why->renamed == 0)
+        snprintf(msg, msg_size,
+                 "cannot write %s: %s: %s; none of the three files was replaced (the previous "
+                 "ones are kept)",
+                 failed, atomic_step_name(why->step), strerror(-rc));
+    else if (why->renamed == 1)
+        snprintf(msg, msg_size,
+                 "cannot write %s: %s: %s; a mixed set: %s is new, %s and %s are the previous "
+                 "ones: write again",
+                 failed, atomic_step_name(why->step), strerror(-rc), files[0].path, files[1].path,
+                 files[2].path);
+    else if (why->renamed == 2)
+        snprintf(msg, msg_size,
+                 "cannot write %s: %s: %s; a mixed set: %s and %s are new, %s is the previous "
+                 "one: write again",
+                 failed, atomic_step_name(why->step), strerror(-rc), files[0].path, files[1].path,
+                 files[2].path);
+    else
+        snprintf(msg, msg_size,
+                 "%s, %s and %s are in place, but the last step failed (%s: %s); they may "
+                 "not survive a crash",
+                 files[0].path, files[1].path, files[2].path, atomic_step_name(why->step),
+                 strerror(-rc));
+}
+
 int calfile_write(const char *prefix, const rectcal_result_t *r, const result_json_info_t *info,
                   const calfile_meta_t *meta, calfile_opencv_t *opencv, char *msg,
                   size_t msg_size)
@@ -425,6 +457,8 @@ int calfile_write(const char *prefix, const rectcal_result_t *r, const result_js
     calfile_opencv_t o;
     calfile_meta_t m;
     write_ctx_t ctx;
+    atomic_file_t files[3];
+    atomic_set_fail_t why;
     char date[32], *path;
     size_t plen;
     int i, rc;
@@ -454,22 +488,22 @@ int calfile_write(const char *prefix, const rectcal_result_t *r, const result_js
     ctx.meta = &m;
     ctx.info = info;
     plen = strlen(prefix);
-    path = malloc(plen + 16);
+    path = malloc(3 * (plen + 16));
     if (!path) {
         snprintf(msg, msg_size, "out of memory");
         return -ENOMEM;
     }
     for (i = 0; i < 3; i++) {
-        atomic_step_t step = ATOMIC_STEP_NONE;
-        memcpy(path, prefix, plen);
-        strcpy(path + plen, suffix[i]);
-        rc = atomic_write_file(path, writers[i], &ctx, &step);
-        if (rc) {
-            snprintf(msg, msg_size, "cannot write %s: %s: %s%s", path, atomic_step_name(step),
-                     strerror(-rc), i ? " (the files before it are written)" : "");
-            break;
-        }
+        char *p = path + (size_t)i * (plen + 16);
+        memcpy(p, prefix, plen);
+        strcpy(p + plen, suffix[i]);
+        files[i].path = p;
+        files[i].write = writers[i];
+        files[i].ctx = &ctx;
     }
+    rc = atomic_write_set(files, 3, &why);
+    if (rc)
+        set_failure_message(msg, msg_size, files, &why, rc);
     free(path);
     return rc;
 }

@@ -18,9 +18,11 @@
  * tolerance, else rational_polynomial), the same form in both, with its
  * deviation from the paper model written beside it; the JSON has both.
  *
- * Each file is replaced atomically (atomic.h). The three are written in the
- * order .yaml, .ros.yaml, .json; when one fails the error names it, the
- * ones before it are already new and the ones after it untouched.
+ * The three are replaced as a set (atomic_write_set, atomic.h): every
+ * temporary file is written and fsynced before the first rename, so a full
+ * disk, a quota or an I/O error leaves all three previous files as they
+ * were, never a new .yaml next to an old .json. The renames go in the
+ * order .yaml, .ros.yaml, .json.
  * Nothing is written for a result that is not "ok" (an ambiguous result
  * included) or holds a non-finite number: no file ever contains NaN.
  */
@@ -94,9 +96,20 @@ int calfile_check_result(const rectcal_result_t *r, const calfile_meta_t *meta, 
  * camera_name, source, tool, date. opencv (may be NULL) receives the fits
  * the files carry, for the caller's log line (warn when !opencv->meets).
  * Returns 0; -EINVAL when the result cannot be written (msg says why:
- * not "ok", non-finite, or no OpenCV form); or -errno of the file that
- * failed, msg naming it and the step ("cannot write out/cam.ros.yaml:
- * fsync the temporary file: No space left on device").
+ * not "ok", non-finite, or no OpenCV form; nothing is touched); or -errno
+ * of the file that failed, msg naming it, the step, and what the failure
+ * left:
+ *   before the renames (create, write, flush, chmod, fsync, close):
+ *     "cannot write out/cam.ros.yaml: fsync the temporary file: No space
+ *     left on device; none of the three files was replaced (the previous
+ *     ones are kept)";
+ *   a rename (rare: the directory refused): "...; a mixed set: out/cam.yaml
+ *     is new, out/cam.ros.yaml and out/cam.json are the previous ones:
+ *     write again";
+ *   the directory's fsync, after every rename: "out/cam.yaml, ... are in
+ *     place, but the last step failed (fsync the directory: ...); they may
+ *     not survive a crash".
+ * No temporary file is left behind in any case.
  */
 int calfile_write(const char *prefix, const rectcal_result_t *r, const result_json_info_t *info,
                   const calfile_meta_t *meta, calfile_opencv_t *opencv, char *msg,
