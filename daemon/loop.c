@@ -50,6 +50,7 @@ typedef struct {
     const cap_ops_t *ops;
 
     notify_t ntf;
+    long notify_failures; /* notifications the service manager did not take */
     int sig_fd;
     ctl_t ctl;
 
@@ -114,6 +115,18 @@ static const char *source_path(const cfg_t *c)
 
 /* ---- status, for the service manager and the control socket ---------- */
 
+/* A notification that did not go out (notify_send never waits: a manager
+ * that does not read gets -EAGAIN): said at 1, 10, 100, ... failures. */
+static void notified(loop_t *L, int rc)
+{
+    if (rc == 0)
+        return;
+    L->notify_failures++;
+    if (power_of_ten(L->notify_failures))
+        dlog(DLOG_WARNING, "cannot notify the service manager: %s (%ld so far)", strerror(-rc),
+             L->notify_failures);
+}
+
 static void status_line(const loop_t *L, char *buf, size_t size)
 {
     const cfg_t *c = L->cfg;
@@ -164,7 +177,7 @@ static void report_status(loop_t *L)
 {
     char buf[STATUS_MAX];
     status_line(L, buf, sizeof(buf));
-    notify_status(&L->ntf, "%s", buf);
+    notified(L, notify_status(&L->ntf, "%s", buf));
 }
 
 /* ---- the frame source ---------------------------------------------------- */
@@ -607,7 +620,7 @@ static int poll_timeout_ms(const loop_t *L, double now)
 static void on_timers(loop_t *L, double now)
 {
     if (L->ping_every > 0 && now >= L->next_ping) {
-        notify_watchdog(&L->ntf);
+        notified(L, notify_watchdog(&L->ntf));
         L->next_ping = now + L->ping_every;
     }
     if (L->cfg->oneshot && now >= L->deadline && !L->done) {
@@ -766,11 +779,11 @@ int loop_run(const cfg_t *cfg, const cap_ops_t *ops)
     if (!L->done) {
         char line[STATUS_MAX];
         status_line(L, line, sizeof(line));
-        notify_ready(&L->ntf, line);
+        notified(L, notify_ready(&L->ntf, line));
         run(L);
     }
     code = L->exit_code;
-    notify_stopping(&L->ntf);
+    notified(L, notify_stopping(&L->ntf));
     if (cfg->stats)
         log_stats(L);
 

@@ -92,8 +92,14 @@ int notify_send(notify_t *n, const char *text)
     addr.sun_family = AF_UNIX;
     memcpy(addr.sun_path, n->path, n->path_len);
     alen = (socklen_t)(offsetof(struct sockaddr_un, sun_path) + n->path_len);
+    /* Never blocks: a service manager whose queue is full (a Unix datagram
+     * socket holds net.unix.max_dgram_qlen, 10 by default) would otherwise
+     * stop the loop in sendto, where no timer and no SIGTERM reach it (an
+     * EINTR was retried). The notification is dropped (-EAGAIN); the next
+     * watchdog ping or status goes out when there is room again. */
     do
-        r = sendto(n->fd, text, len, MSG_NOSIGNAL, (const struct sockaddr *)&addr, alen);
+        r = sendto(n->fd, text, len, MSG_NOSIGNAL | MSG_DONTWAIT, (const struct sockaddr *)&addr,
+                   alen);
     while (r < 0 && errno == EINTR);
     if (r < 0)
         return -errno;

@@ -36,7 +36,8 @@ void notify_fini(notify_t *n);
 /* 1 when a service manager listens. */
 int notify_enabled(const notify_t *n);
 
-/* Sends text (one or more "KEY=value" lines) as one datagram: 0 or -errno. */
+/* Sends text (one or more "KEY=value" lines) as one datagram: 0 or -errno.
+ * Never waits: -EAGAIN when the listener's queue is full (it is dropped). */
 int notify_send(notify_t *n, const char *text);
 
 /* Shorthands. notify_status formats like printf into "STATUS=...". */

@@ -12,11 +12,22 @@
  * render.h: 320x240, f = 300 px, three views tilted about different axes),
  * each held for HOLD frames with GAP blank frames between, over and over,
  * and the daemon calibrates and writes its files.
+ *
+ * Time: the machine that runs this is shared and loaded, so a test that
+ * waits for something to happen ends when it has happened (the fake raises
+ * SIGTERM at a frame: live_until_frame), not at a timeout a slow run might
+ * reach first; the timeouts there are safety nets. Where time is what is
+ * tested (timeouts, reopen waits, watchdog pings), a wait is never shorter
+ * than asked (a lower bound scheduling cannot break), the waits the loop
+ * schedules are read from its own log, and upper bounds only catch gross
+ * errors (seconds, not tenths).
  */
+#define _DEFAULT_SOURCE /* SCM_TIMESTAMP */
 #include "testutil.h"
 
 #include <errno.h>
 #include <fcntl.h>
+#include <poll.h>
 #include <signal.h>
 #include <string.h>
 #include <sys/socket.h>
@@ -172,7 +183,15 @@ static int fake_dequeue(cap_device_t *dev, cap_frame_t *fr)
     }
     if (f->held >= 2)
         return -EAGAIN; /* every buffer is with the caller */
-    if (f->live && !f->unpaced) { /* a 200 fps camera: a new frame every 5 ms */
+    /* A 200 fps camera: a new frame every 5 ms, and never a second one
+     * while the loop holds the first (held: taken, not yet requeued). So
+     * the loop judges every frame, and a script's "at frame N" means the
+     * same on a loaded machine, where the loop could otherwise be
+     * preempted for 5 ms between two dequeues and find two (the newer
+     * superseding the older: its flag or its SIGTERM would count late). */
+    if (f->live && !f->unpaced && f->held >= 1)
+        return -EAGAIN;
+    if (f->live && !f->unpaced) {
         double t = now_s();
         if (t < f->next_frame_at)
             return -EAGAIN;
@@ -275,19 +294,35 @@ static void reset(cfg_t *c)
     unsetenv("WATCHDOG_PID");
 }
 
-static int run_loop(const cfg_t *c)
+/* A live camera that stops the run with SIGTERM when frame n is taken:
+ * oneshot then exits EXIT_INTERRUPTED (and continuous EXIT_OK). The
+ * timeout is a safety net only. */
+static void live_until_frame(cfg_t *c, int n)
+{
+    reset(c);
+    g_fake.live = 1;
+    g_fake.sigterm_at = n;
+    c->timeout = 30;
+}
+
+static int run_loop_at(const cfg_t *c, dlog_level_t level)
 {
     FILE *log;
     int rc;
     free(g_log);
     g_log = NULL;
     log = open_memstream(&g_log, &g_log_len);
-    dlog_init(log, DLOG_INFO);
+    dlog_init(log, level);
     rc = loop_run(c, &fake_ops);
     fclose(log);
     dlog_init(stderr, DLOG_INFO);
     print_message("--- log (exit %d):\n%s", rc, g_log);
     return rc;
+}
+
+static int run_loop(const cfg_t *c)
+{
+    return run_loop_at(c, DLOG_INFO);
 }
 
 static void expect_log(const char *phrase)
@@ -310,9 +345,18 @@ static void oneshot_gives_up_at_its_timeout_saying_why(void **state)
     t0 = now_s();
     rc = run_loop(&c);
     assert_int_equal(rc, EXIT_TIMEOUT);
-    assert_near(now_s() - t0, 0.5, 0.3, "seconds until the timeout");
+    /* never early; late only by the scheduling of a loaded machine (2 s
+     * would be a loop sleeping through its deadline, e.g. until the 10 s
+     * progress timer) */
+    t0 = now_s() - t0;
+    print_message("timed out after %.3f s\n", t0);
+    assert_true(t0 >= 0.5);
+    assert_true(t0 < 0.5 + 2.0);
     expect_log("timeout after 0.5 s: 0 of 3 views accepted (last: not_found");
-    assert_true(g_fake.frames > 10);
+    /* it kept taking frames to the end: about 100 at 200 fps, 40 or more
+     * under valgrind; 3 whatever the load */
+    print_message("%d frames taken\n", g_fake.frames);
+    assert_true(g_fake.frames >= 3);
     assert_int_equal(g_fake.requeues, g_fake.frames); /* every buffer went back */
 }
 
@@ -323,57 +367,68 @@ static void a_device_that_never_opens_times_out_naming_the_error(void **state)
     reset(&c);
     g_fake.live = 1;
     g_fake.open_failures = 1000;
-    c.timeout = 0.8;
+    c.timeout = 1.7;
     assert_int_equal(run_loop(&c), EXIT_TIMEOUT);
     expect_log("cannot open fake /dev/video0: open /dev/fake: No such file or directory; "
                "retrying in 0.25 s");
     expect_log("never opened (open /dev/fake: No such file or directory)");
-    /* 0, 0.25, 0.75 (then 1.75 is past the timeout) */
+    /* Opens at 0, 0.25, 0.75 and 1.75 s at the soonest: a fourth before
+     * the 1.7 s timeout would be a wait cut short (exact: waits are never
+     * shorter); the third may be 0.95 s late before it misses the timeout
+     * (a gross error: a lost timer) */
+    print_message("opens at %.3f and %.3f s after the first\n",
+                  g_fake.open_time[1] - g_fake.open_time[0],
+                  g_fake.open_time[2] - g_fake.open_time[0]);
     assert_int_equal(g_fake.opens, 3);
+    assert_true(g_fake.open_time[1] - g_fake.open_time[0] >= 0.25);
+    assert_true(g_fake.open_time[2] - g_fake.open_time[1] >= 0.5);
 }
 
 static void an_unplugged_device_is_reopened(void **state)
 {
     cfg_t c;
     (void)state;
-    reset(&c);
-    g_fake.live = 1;
+    live_until_frame(&c, 25);
     g_fake.enodev_at = 20;
-    c.timeout = 1.0;
-    assert_int_equal(run_loop(&c), EXIT_TIMEOUT);
+    assert_int_equal(run_loop(&c), EXIT_INTERRUPTED);
     expect_log("fake /dev/video0 lost: the device went away; reopening in 0.25 s");
     expect_log("fake reopened /dev/fake: 320x240 GREY (Fake Camera)");
     assert_int_equal(g_fake.opens, 2);
     assert_true(g_fake.open_time[1] - g_fake.open_time[0] >= 0.25);
-    assert_true(g_fake.frames > 20);
+    assert_int_equal(g_fake.frames, 25); /* streaming again after the reopen */
     assert_int_equal(g_fake.closes, 2);
 }
 
 static void failed_reopens_wait_longer_each_time_up_to_the_limit(void **state)
 {
     /* after the hang-up at frame 5: 0.25 s, fail, 0.5 s, fail, 0.6 s (the
-     * cap), back; the upper bounds allow for a loaded machine */
+     * cap, not 1 s), back; SIGTERM 3 frames after. The waits scheduled are
+     * the log's (the repeated open error is logged at debug level); the
+     * waits measured are never shorter, and at most a loaded machine's
+     * scheduling longer (2 s would be a lost timer). */
     static const double waits[3] = {0.25, 0.5, 0.6};
     cfg_t c;
     int i;
     (void)state;
-    reset(&c);
-    g_fake.live = 1;
+    live_until_frame(&c, 8);
     g_fake.hup_at = 5;
     g_fake.reopen_failures = 2;
-    c.timeout = 2.2;
     c.reopen_max_s = 0.6;
-    assert_int_equal(run_loop(&c), EXIT_TIMEOUT);
+    assert_int_equal(run_loop_at(&c, DLOG_DEBUG), EXIT_INTERRUPTED);
     expect_log("lost: poll: POLLHUP; reopening in 0.25 s");
     expect_log("cannot open fake /dev/video0: open /dev/fake: No such file or directory; "
                "retrying in 0.5 s");
+    expect_log("cannot open fake /dev/video0: open /dev/fake: No such file or directory; "
+               "retrying in 0.6 s");
     expect_log("fake reopened /dev/fake");
+    assert_null(strstr(g_log, "retrying in 1 s"));
     assert_int_equal(g_fake.opens, 4);
     for (i = 0; i < 3; i++) {
         double d = g_fake.open_time[i + 1] - g_fake.open_time[i];
-        if (i > 0 && !(d >= waits[i] && d < waits[i] + 0.2))
+        print_message("open %d after %.3f s (scheduled %.2f s after the previous event)\n", i + 2,
+                      d, waits[i]);
+        if (!(d >= waits[i] && d < waits[i] + 2.0))
             fail_msg("wait before open %d: %.3f s, expected %.2f s", i + 2, d, waits[i]);
-        print_message("open %d after %.3f s\n", i + 2, d);
     }
 }
 
@@ -381,13 +436,11 @@ static void eagain_eintr_and_flagged_frames_keep_the_loop_going(void **state)
 {
     cfg_t c;
     (void)state;
-    reset(&c);
-    g_fake.live = 1;
+    live_until_frame(&c, 45);
     g_fake.eagain_every = 3;
     g_fake.eintr_every = 7;
     g_fake.flag_every = 4;
-    c.timeout = 0.5;
-    assert_int_equal(run_loop(&c), EXIT_TIMEOUT);
+    assert_int_equal(run_loop(&c), EXIT_INTERRUPTED);
     assert_int_equal(g_fake.opens, 1); /* never taken for a lost device */
     expect_log("frame 4 flagged as damaged by the driver, skipped (1 so far)");
     expect_log("flagged as damaged by the driver, skipped (10 so far)");
@@ -433,53 +486,221 @@ static void a_size_change_before_any_view_starts_over(void **state)
 {
     cfg_t c;
     (void)state;
-    reset(&c);
-    g_fake.live = 1;
+    live_until_frame(&c, 12);
     g_fake.enodev_at = 10;
     g_fake.width2 = 160;
     g_fake.height2 = 120;
-    c.timeout = 0.8;
-    assert_int_equal(run_loop(&c), EXIT_TIMEOUT);
+    assert_int_equal(run_loop(&c), EXIT_INTERRUPTED);
     expect_log("frame size changed from 320x240 to 160x120 before any view: starting over");
 }
 
-/* A service manager: a datagram socket that collects what rectcald says. */
-static void systemd_hears_ready_watchdog_and_stopping(void **state)
+static double realtime_s(void)
+{
+    struct timespec t;
+    clock_gettime(CLOCK_REALTIME, &t);
+    return (double)t.tv_sec + t.tv_nsec * 1e-9;
+}
+
+static int cmp_double(const void *a, const void *b)
+{
+    double x = *(const double *)a, y = *(const double *)b;
+    return (x > y) - (x < y);
+}
+
+/* A datagram listener bound at path, as systemd's notify socket is. */
+static int notify_listener(const char *path)
 {
     struct sockaddr_un a;
-    char path[64], buf[600], all[4096] = "";
-    int fd, n_watchdog = 0;
-    ssize_t r;
+    int fd = socket(AF_UNIX, SOCK_DGRAM, 0);
+    assert_true(fd >= 0);
+    unlink(path);
+    memset(&a, 0, sizeof(a));
+    a.sun_family = AF_UNIX;
+    snprintf(a.sun_path, sizeof(a.sun_path), "%s", path);
+    assert_int_equal(bind(fd, (struct sockaddr *)&a, sizeof(a)), 0);
+    return fd;
+}
+
+#define END_OF_TEST "END-OF-TEST" /* the test's own last datagram */
+
+typedef struct {
+    double t; /* the kernel's time of arrival (SO_TIMESTAMP, CLOCK_REALTIME) */
+    char text[600];
+} datagram_t;
+
+/* The service manager, in a child process: takes each datagram as it
+ * arrives (the socket queues only net.unix.max_dgram_qlen, 10 by default,
+ * and notify_send drops what does not fit) until END_OF_TEST, and writes
+ * them to out with the kernel's arrival stamps, so that the times are the
+ * sender's, not this reader's scheduling. The poll timeout is a safety net. */
+static void serve_notifications(int fd, int out)
+{
+    int on = 1;
+    if (setsockopt(fd, SOL_SOCKET, SO_TIMESTAMP, &on, sizeof(on)) != 0)
+        _exit(3);
+    for (;;) {
+        union {
+            char buf[CMSG_SPACE(sizeof(struct timeval))];
+            struct cmsghdr align;
+        } ctrl;
+        datagram_t d;
+        struct iovec iov;
+        struct msghdr m;
+        struct cmsghdr *cm;
+        struct pollfd p = {fd, POLLIN, 0};
+        struct timeval tv = {0, 0};
+        ssize_t r;
+        if (poll(&p, 1, 120000) != 1)
+            _exit(4);
+        memset(&d, 0, sizeof(d));
+        iov.iov_base = d.text;
+        iov.iov_len = sizeof(d.text) - 1;
+        memset(&m, 0, sizeof(m));
+        m.msg_iov = &iov;
+        m.msg_iovlen = 1;
+        m.msg_control = ctrl.buf;
+        m.msg_controllen = sizeof(ctrl.buf);
+        r = recvmsg(fd, &m, 0);
+        if (r < 0 && errno == EINTR)
+            continue;
+        if (r < 0)
+            _exit(5);
+        for (cm = CMSG_FIRSTHDR(&m); cm; cm = CMSG_NXTHDR(&m, cm))
+            if (cm->cmsg_level == SOL_SOCKET && cm->cmsg_type == SCM_TIMESTAMP)
+                memcpy(&tv, CMSG_DATA(cm), sizeof(tv));
+        d.t = (double)tv.tv_sec + 1e-6 * (double)tv.tv_usec;
+        if (strcmp(d.text, END_OF_TEST) == 0)
+            _exit(0);
+        if (write(out, &d, sizeof(d)) != (ssize_t)sizeof(d))
+            _exit(6);
+    }
+}
+
+/* systemd hears READY (with a STATUS), WATCHDOG=1 at half of
+ * WATCHDOG_USEC, and STOPPING, from a listener that reads as they come. */
+static void systemd_hears_ready_watchdog_and_stopping(void **state)
+{
+    char path[64], all[4096] = "";
+    datagram_t d;
+    double ping_s[64], gap[64], t0, t1, median;
+    int fd, pipefd[2], status, n_watchdog = 0, n = 0, i;
+    pid_t pid;
     cfg_t c;
     (void)state;
     reset(&c);
     snprintf(path, sizeof(path), "/tmp/rectcal-loop-notify-%ld", (long)getpid());
-    unlink(path);
-    fd = socket(AF_UNIX, SOCK_DGRAM, 0);
-    memset(&a, 0, sizeof(a));
-    a.sun_family = AF_UNIX;
-    strcpy(a.sun_path, path);
-    assert_int_equal(bind(fd, (struct sockaddr *)&a, sizeof(a)), 0);
+    fd = notify_listener(path);
+    assert_int_equal(pipe(pipefd), 0);
+    pid = fork();
+    assert_true(pid >= 0);
+    if (pid == 0) {
+        close(pipefd[0]);
+        serve_notifications(fd, pipefd[1]);
+    }
+    close(pipefd[1]);
     setenv("NOTIFY_SOCKET", path, 1);
     setenv("WATCHDOG_USEC", "200000", 1); /* pings every 0.1 s */
     g_fake.live = 1;
-    c.timeout = 0.65;
+    c.timeout = 1.0;
+    t0 = realtime_s();
     assert_int_equal(run_loop(&c), EXIT_TIMEOUT);
-    while ((r = recv(fd, buf, sizeof(buf) - 1, MSG_DONTWAIT)) > 0) {
-        buf[r] = '\0';
-        if (strcmp(buf, "WATCHDOG=1") == 0)
-            n_watchdog++;
-        else if (strlen(all) + (size_t)r + 2 < sizeof(all))
-            strcat(strcat(all, buf), "|");
+    t1 = realtime_s();
+    /* the loop's last datagram is in the queue before this one */
+    {
+        struct sockaddr_un a;
+        memset(&a, 0, sizeof(a));
+        a.sun_family = AF_UNIX;
+        snprintf(a.sun_path, sizeof(a.sun_path), "%s", path);
+        assert_int_equal(sendto(fd, END_OF_TEST, strlen(END_OF_TEST), 0, (struct sockaddr *)&a,
+                                sizeof(a)),
+                         (ssize_t)strlen(END_OF_TEST));
     }
-    print_message("notifications: %s (%d watchdog pings)\n", all, n_watchdog);
-    assert_true(strncmp(all, "READY=1\nSTATUS=", 15) == 0 || strstr(all, "READY=1\nSTATUS="));
-    assert_non_null(strstr(all, "STOPPING=1|"));
-    /* 0.65 s at one ping per 0.1 s, the first at start */
-    if (n_watchdog < 5 || n_watchdog > 8)
-        fail_msg("%d watchdog pings in 0.65 s, expected 5 to 8", n_watchdog);
+    while (read(pipefd[0], &d, sizeof(d)) == (ssize_t)sizeof(d)) {
+        n++;
+        if (strcmp(d.text, "WATCHDOG=1") == 0) {
+            assert_true(d.t > 0); /* the kernel stamped it */
+            if (n_watchdog < 64)
+                ping_s[n_watchdog] = d.t;
+            n_watchdog++;
+        } else if (strlen(all) + strlen(d.text) + 2 < sizeof(all)) {
+            strcat(strcat(all, d.text), "|");
+        }
+    }
+    close(pipefd[0]);
+    assert_int_equal(waitpid(pid, &status, 0), pid);
+    assert_true(WIFEXITED(status) && WEXITSTATUS(status) == 0);
     close(fd);
     unlink(path);
+    print_message("notifications in %.3f s: %s (%d watchdog pings)\n", t1 - t0, all, n_watchdog);
+    assert_null(strstr(g_log, "cannot notify")); /* nothing was dropped */
+    /* the open's status comes first, then READY with the status after it */
+    assert_non_null(strstr(all, "READY=1\nSTATUS=collecting: 0 of 3 views accepted|"));
+    assert_non_null(strstr(all, "|STOPPING=1|"));
+    /* Exact: the first ping at the start, ping k (from 0) no sooner than
+     * k * 0.1 s after it (the loop schedules each from the time it sent
+     * the last; scheduling can only make one late); 2 ms for the realtime
+     * stamp against the loop's monotonic clock. That also bounds the
+     * count: at most 1 + (t1 - t0) / 0.1. */
+    if (n_watchdog < 1 || n_watchdog > 64)
+        fail_msg("%d watchdog pings in %.3f s, expected about 10", n_watchdog, t1 - t0);
+    for (i = 0; i < n_watchdog; i++)
+        if (ping_s[i] < t0 + 0.1 * i - 0.002)
+            fail_msg("ping %d came %.4f s after the start, sooner than %.1f s", i + 1,
+                     ping_s[i] - t0, 0.1 * i);
+    for (i = 1; i < n_watchdog; i++)
+        gap[i - 1] = ping_s[i] - ping_s[i - 1];
+    qsort(gap, (size_t)(n_watchdog - 1), sizeof(gap[0]), cmp_double);
+    median = n_watchdog > 1 ? gap[(n_watchdog - 1) / 2] : 0;
+    print_message("gaps between pings: median %.4f s, longest %.4f s\n", median,
+                  n_watchdog > 1 ? gap[n_watchdog - 2] : 0);
+    /* Gross errors only: the run lasts at least its 1 s timeout, so 4
+     * pings or fewer means the loop does not ping from its timers; and a
+     * loop pinging at the full WATCHDOG_USEC (0.2 s) instead of half would
+     * have every gap at least 0.2 s, so a median below it tells them
+     * apart whatever the load (half the pings would have to be 0.1 s
+     * late to break it). */
+    if (n_watchdog <= 4)
+        fail_msg("%d watchdog pings in %.3f s, expected about 10", n_watchdog, t1 - t0);
+    if (!(median < 0.2))
+        fail_msg("median gap %.4f s between pings, expected 0.1 s (half of WATCHDOG_USEC)",
+                 median);
+}
+
+static void on_alarm(int signo)
+{
+    static const char msg[] = "test_loop: the loop is stuck (alarm)\n";
+    (void)signo;
+    if (write(2, msg, sizeof(msg) - 1) < 0) {
+    }
+    _exit(1);
+}
+
+/* A service manager that stops reading (hung, or slow) must not stop the
+ * loop: once its queue is full, a notification is dropped and said so,
+ * and the loop goes on to its SIGTERM. It used to wait in sendto for
+ * ever, deaf to SIGTERM; the alarm makes that a failure, not a hang. */
+static void a_service_manager_that_does_not_read_cannot_stop_the_loop(void **state)
+{
+    char path[64];
+    int fd;
+    cfg_t c;
+    (void)state;
+    live_until_frame(&c, 60); /* about 0.3 s */
+    snprintf(path, sizeof(path), "/tmp/rectcal-loop-deaf-%ld", (long)getpid());
+    fd = notify_listener(path);
+    setenv("NOTIFY_SOCKET", path, 1);
+    setenv("WATCHDOG_USEC", "10000", 1); /* a ping every 5 ms: the queue fills */
+    signal(SIGALRM, on_alarm);
+    alarm(120);
+    assert_int_equal(run_loop(&c), EXIT_INTERRUPTED);
+    alarm(0);
+    signal(SIGALRM, SIG_DFL);
+    close(fd);
+    unlink(path);
+    expect_log("stopping on SIGTERM");
+    expect_log("warning: cannot notify the service manager: Resource temporarily unavailable "
+               "(1 so far)");
+    assert_int_equal(g_fake.frames, 60);
 }
 
 static void the_control_socket_answers_while_the_loop_runs(void **state)
@@ -495,25 +716,30 @@ static void the_control_socket_answers_while_the_loop_runs(void **state)
     snprintf(c.control_socket, sizeof(c.control_socket), "%s", sock);
     g_fake.live = 1;
     c.oneshot = 0;
+    unlink(sock);
     assert_int_equal(pipe(pipefd), 0);
     pid = fork();
     if (pid == 0) {
+        /* The client: waits for the socket (the loop makes it once its
+         * signal handlers are in), asks, and stops the loop whatever it
+         * got. The waits are safety nets, for a machine that is slow. */
         char out[2 * CTL_REPLY_MAX];
-        int rc1, rc2;
-        struct timespec pause = {0, 300000000};
-        nanosleep(&pause, NULL);
-        rc1 = ctl_request(sock, "status", reply, sizeof(reply), 2000);
+        int rc1, rc2, i;
+        struct timespec pause = {0, 10000000};
+        for (i = 0; i < 6000 && access(sock, F_OK) != 0; i++)
+            nanosleep(&pause, NULL);
+        rc1 = ctl_request(sock, "status", reply, sizeof(reply), 30000);
         snprintf(out, sizeof(out), "%d %s\n", rc1, reply);
-        rc2 = ctl_request(sock, "recalibrate", reply, sizeof(reply), 2000);
+        rc2 = ctl_request(sock, "recalibrate", reply, sizeof(reply), 30000);
         snprintf(out + strlen(out), sizeof(out) - strlen(out), "%d %s\n", rc2, reply);
-        if (write(pipefd[1], out, strlen(out)) < 0)
-            _exit(2);
+        rc1 = write(pipefd[1], out, strlen(out)) < 0;
         kill(getppid(), SIGTERM);
-        _exit(0);
+        _exit(rc1 ? 2 : 0);
     }
     close(pipefd[1]);
     assert_int_equal(run_loop(&c), EXIT_OK);
     assert_int_equal(waitpid(pid, &status, 0), pid);
+    assert_true(WIFEXITED(status) && WEXITSTATUS(status) == 0);
     r = read(pipefd[0], reply, sizeof(reply) - 1);
     close(pipefd[0]);
     assert_true(r > 0);
@@ -532,11 +758,9 @@ static void every_capture_error_path_ends_where_it_should(void **state)
     cfg_t c;
     (void)state;
     /* start fails: closed and reopened */
-    reset(&c);
-    g_fake.live = 1;
+    live_until_frame(&c, 5);
     g_fake.start_fails = 1;
-    c.timeout = 0.6;
-    assert_int_equal(run_loop(&c), EXIT_TIMEOUT);
+    assert_int_equal(run_loop(&c), EXIT_INTERRUPTED);
     expect_log("cannot open fake /dev/video0: VIDIOC_STREAMON on /dev/fake: I/O error; "
                "retrying in 0.25 s");
     expect_log("fake opened /dev/fake");
@@ -544,30 +768,24 @@ static void every_capture_error_path_ends_where_it_should(void **state)
     assert_int_equal(g_fake.closes, 2);
 
     /* a driver breaking the protocol: the device is closed and reopened */
-    reset(&c);
-    g_fake.live = 1;
+    live_until_frame(&c, 10);
     g_fake.eproto_at = 5;
-    c.timeout = 0.6;
-    assert_int_equal(run_loop(&c), EXIT_TIMEOUT);
+    assert_int_equal(run_loop(&c), EXIT_INTERRUPTED);
     expect_log("lost: VIDIOC_DQBUF on /dev/fake: index 9 of 4 buffers; reopening in 0.25 s");
     assert_int_equal(g_fake.opens, 2);
 
     /* a requeue that finds the device gone */
-    reset(&c);
-    g_fake.live = 1;
+    live_until_frame(&c, 10);
     g_fake.requeue_enodev_at = 6;
-    c.timeout = 0.6;
-    assert_int_equal(run_loop(&c), EXIT_TIMEOUT);
+    assert_int_equal(run_loop(&c), EXIT_INTERRUPTED);
     expect_log("lost: the device went away; reopening in 0.25 s");
     assert_int_equal(g_fake.opens, 2);
 
     /* EIO on one dequeue, a frame too short for its geometry: carry on */
-    reset(&c);
-    g_fake.live = 1;
+    live_until_frame(&c, 10);
     g_fake.eio_every = 4;
     g_fake.short_at = 3;
-    c.timeout = 0.5;
-    assert_int_equal(run_loop(&c), EXIT_TIMEOUT);
+    assert_int_equal(run_loop(&c), EXIT_INTERRUPTED);
     expect_log("frame 3 skipped: Invalid argument (1 so far)");
     assert_int_equal(g_fake.opens, 1);
 }
@@ -710,14 +928,12 @@ static void a_size_change_after_a_view_refuses_the_new_frames(void **state)
 {
     cfg_t c;
     (void)state;
-    reset(&c);
-    g_fake.live = 1;
+    live_until_frame(&c, 15);
     g_fake.show_views = 1;
     g_fake.enodev_at = 12; /* after view 1 (frame 3) */
     g_fake.width2 = 160;
     g_fake.height2 = 120;
-    c.timeout = 1.0;
-    assert_int_equal(run_loop(&c), EXIT_TIMEOUT);
+    assert_int_equal(run_loop(&c), EXIT_INTERRUPTED);
     expect_log("view 1 of 3 accepted");
     expect_log("the source now delivers 160x120 frames, but this calibration is for 320x240: "
                "its frames will be refused");
@@ -769,12 +985,10 @@ static void a_fast_camera_is_drained_and_the_stats_say_so(void **state)
 {
     cfg_t c;
     (void)state;
-    reset(&c);
-    g_fake.live = 1;
+    live_until_frame(&c, 100);
     g_fake.unpaced = 1;
     c.stats = 1;
-    c.timeout = 0.4;
-    assert_int_equal(run_loop(&c), EXIT_TIMEOUT);
+    assert_int_equal(run_loop(&c), EXIT_INTERRUPTED);
     expect_log("stats: ");
     expect_log(" judged, ");
     expect_log("stats: per judged frame (gray view, detection, gating, solves): median ");
@@ -860,6 +1074,7 @@ int main(void)
         cmocka_unit_test(sigterm_stops_oneshot_with_status_8_and_continuous_with_0),
         cmocka_unit_test(a_size_change_before_any_view_starts_over),
         cmocka_unit_test(systemd_hears_ready_watchdog_and_stopping),
+        cmocka_unit_test(a_service_manager_that_does_not_read_cannot_stop_the_loop),
         cmocka_unit_test(the_control_socket_answers_while_the_loop_runs),
         cmocka_unit_test(every_capture_error_path_ends_where_it_should),
         cmocka_unit_test(frames_no_session_can_take_end_the_run),

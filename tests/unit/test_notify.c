@@ -3,11 +3,13 @@
  * a path socket and an abstract one: READY, STATUS, STOPPING and WATCHDOG
  * arrive as the datagrams systemd expects; the watchdog interval is read
  * and ignored when meant for another process; no $NOTIFY_SOCKET means
- * silent success; a malformed one is refused.
+ * silent success; a malformed one is refused; a listener that does not
+ * read cannot make a send wait (the daemon's loop would stop in it).
  */
 #include "testutil.h"
 
 #include <errno.h>
+#include <signal.h>
 #include <stdlib.h>
 #include <string.h>
 #include <sys/socket.h>
@@ -123,6 +125,48 @@ static void a_gone_listener_is_reported(void **state)
     notify_fini(&n);
 }
 
+static void on_alarm(int signo)
+{
+    static const char msg[] = "notify_send blocked on a listener that does not read\n";
+    (void)signo;
+    if (write(2, msg, sizeof(msg) - 1) < 0) {
+    }
+    _exit(1);
+}
+
+/* A Unix datagram socket queues net.unix.max_dgram_qlen datagrams (10 by
+ * default); past that a blocking sendto waits for the reader, for ever if
+ * it never reads, and retrying on EINTR made even SIGTERM powerless. The
+ * sends must come back at once with -EAGAIN instead. The alarm turns the
+ * old behaviour (a hang) into a failure. */
+static void a_listener_that_does_not_read_cannot_make_a_send_wait(void **state)
+{
+    char path[64];
+    notify_t n;
+    int fd, i, rc = 0;
+    (void)state;
+    clear_env();
+    snprintf(path, sizeof(path), "/tmp/rectcal-notify-full-%ld", (long)getpid());
+    unlink(path);
+    fd = listener(path);
+    setenv("NOTIFY_SOCKET", path, 1);
+    assert_int_equal(notify_init(&n), 0);
+    signal(SIGALRM, on_alarm);
+    alarm(60);
+    for (i = 0; i < 100000 && (rc = notify_watchdog(&n)) == 0; i++)
+        ;
+    alarm(0);
+    signal(SIGALRM, SIG_DFL);
+    print_message("the listener's queue was full after %d datagrams\n", i);
+    assert_int_equal(rc, -EAGAIN);
+    assert_true(i >= 1);
+    expect_datagram(fd, "WATCHDOG=1"); /* the ones queued are intact */
+    assert_int_equal(notify_watchdog(&n), 0); /* and there is room again */
+    notify_fini(&n);
+    close(fd);
+    unlink(path);
+}
+
 static void malformed_variables_are_refused(void **state)
 {
     static const char *bad_socket[] = {"run/notify", "x", NULL};
@@ -174,6 +218,7 @@ int main(void)
         cmocka_unit_test(sends_to_an_abstract_socket),
         cmocka_unit_test(without_a_service_manager_every_send_is_a_quiet_no_op),
         cmocka_unit_test(a_gone_listener_is_reported),
+        cmocka_unit_test(a_listener_that_does_not_read_cannot_make_a_send_wait),
         cmocka_unit_test(malformed_variables_are_refused),
         cmocka_unit_test(the_watchdog_interval_is_ours_only_for_our_pid),
     };
