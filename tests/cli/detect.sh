@@ -67,6 +67,21 @@ expect_exit 4
 run detect "$T/r/01.png" --polarity bright --min-area 0.05 --aspect-range 1,3 --min-contrast 30 \
     --max-blur 2
 expect_exit 0
+# --min-area and --aspect-range decide: frame 01's sheet covers 0.258 of the image and
+# its image sides' ratio (mean of the longer pair / mean of the shorter) is 1.40, so
+# bounds on either side of those find it or refuse it (an ignored bound would find it).
+run detect "$T/r/01.png" --min-area 0.2
+expect_exit 0
+run detect "$T/r/01.png" --min-area 0.3
+expect_exit 4
+expect_json '.status == "not_found"'
+run detect "$T/r/01.png" --aspect-range 1.25,1.55
+expect_exit 0
+for range in 1.6,6 1,1.2; do
+    run detect "$T/r/01.png" --aspect-range $range
+    expect_exit 4
+    expect_json '.status == "not_found"'
+done
 
 # ---- errors ---------------------------------------------------------------------------
 run detect
