@@ -160,7 +160,7 @@ static void text_lights_exactly_the_font_pixels(void **state)
 /* Copy-paste errors in a hand-made font show up as two equal glyphs. */
 static void every_glyph_is_distinct(void **state)
 {
-    const char *chars = "0123456789ABCDEFGHIJKLMNOPQRSTUVWXYZ .,:-+=/#%()";
+    const char *chars = "0123456789ABCDEFGHIJKLMNOPQRSTUVWXYZ .,:-+=/#%()_";
     size_t n = strlen(chars), i, j;
     (void)state;
     for (i = 0; i < n; i++) {

@@ -126,6 +126,14 @@ void detect_io_write_json(json_writer_t *w, const rectcal_detection_t *d)
     json_end_object(w);
 }
 
+/* v limited to [lo, hi]; lo when the range is empty (a frame smaller than a label). */
+static int clamp_int(int v, int lo, int hi)
+{
+    if (v > hi)
+        v = hi;
+    return v < lo ? lo : v;
+}
+
 image_status_t detect_io_overlay(image_t *canvas, const rectcal_image_t *gray,
                                  const rectcal_detection_t *d)
 {
@@ -137,6 +145,14 @@ image_status_t detect_io_overlay(image_t *canvas, const rectcal_image_t *gray,
     if (st != IMAGE_OK)
         return st;
     scale = gray->width >= 1000 ? 3 : 2;
+    /* The status line first: where the quad reaches the top left, its lines,
+     * points and labels are drawn over the text, not hidden by it. */
+    if (ok)
+        snprintf(line, sizeof(line), "OK %d %d %d %d POINTS, SCORE %.2f", d->view.n[0], d->view.n[1],
+                 d->view.n[2], d->view.n[3], d->score.total);
+    else
+        snprintf(line, sizeof(line), "%s", rectcal_status_name(d->status));
+    draw_label(canvas, 4, 4, line, scale, DRAW_BLACK, ok ? DRAW_GREEN : DRAW_RED);
     if (has_quad(d)) {
         for (k = 0; k < 4; k++) {
             poly[2 * k] = d->quad[k][0];
@@ -160,15 +176,13 @@ image_status_t detect_io_overlay(image_t *canvas, const rectcal_image_t *gray,
             }
             x = (int)floor(d->quad[k][0] + dx * off - 0.5 * DRAW_GLYPH_W * scale);
             y = (int)floor(d->quad[k][1] + dy * off - 0.5 * DRAW_GLYPH_H * scale);
+            /* a vertex near the border: keep the whole box (text and its
+             * margin of one font pixel) in the frame, so the label stays legible */
+            x = clamp_int(x, scale, gray->width - DRAW_GLYPH_W * scale - scale);
+            y = clamp_int(y, scale, gray->height - DRAW_GLYPH_H * scale - scale);
             draw_label(canvas, x, y, LABELS[k], scale, DRAW_BLACK, ok ? DRAW_GREEN : DRAW_RED);
         }
     }
-    if (ok)
-        snprintf(line, sizeof(line), "OK %d %d %d %d POINTS, SCORE %.2f", d->view.n[0], d->view.n[1],
-                 d->view.n[2], d->view.n[3], d->score.total);
-    else
-        snprintf(line, sizeof(line), "%s", rectcal_status_name(d->status));
-    draw_label(canvas, 4, 4, line, scale, DRAW_BLACK, ok ? DRAW_GREEN : DRAW_RED);
     return IMAGE_OK;
 }
 
