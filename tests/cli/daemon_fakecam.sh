@@ -4,8 +4,10 @@
 # it calibrates from YUYV and from MJPEG, opened by its /dev/v4l/by-id name;
 # survives an unplug and replug mid-stream, EAGAIN bursts, frames the
 # driver flags and corrupt MJPEG frames (each logged); gives up at the
-# timeout when the camera is gone for good or was never there; and stops
-# on SIGTERM while waiting for a device.
+# timeout when the camera is gone for good or was never there; with the
+# output directory full (ENOSPC) keeps the previous files and exits 6; lets
+# a write SIGTERM interrupts finish (exit 0); and stops on SIGTERM while
+# waiting for a device.
 set -eu
 . tests/cli/lib/daemon.sh
 FAKECAM="$PWD/$BUILD/fakecam.so"
@@ -61,6 +63,43 @@ expect_log faults 'warning: frame [0-9]+ flagged as damaged by the driver, skipp
 expect_log faults 'warning: frame [0-9]+ skipped: corrupt or truncated MJPEG data \(1 so far\)'
 grep -q 'lost' "$T/faults.log" && fail "faults: EAGAIN or a bad frame was taken for a lost device"
 expect_calibration "$T/out/faults"
+
+# ---- the output directory full, then SIGTERM during the write ----------------------------
+# build/fsfault.so (tests/fsfault/fsfault.c) after the fake camera: fsync
+# of the temporary files in $T/full fails with ENOSPC, or takes 700 ms.
+FSFAULT="$PWD/$BUILD/fsfault.so"
+[ -f "$FSFAULT" ] || fail "no $FSFAULT: run make tests"
+mkdir "$T/full" "$T/old"
+for ext in yaml ros.yaml json; do
+    { cat "$T/out/yuyv.$ext"; printf '# previous\n'; } > "$T/full/camera.$ext"
+    chmod 0644 "$T/full/camera.$ext"
+    cp -p "$T/full/camera.$ext" "$T/old/camera.$ext"
+done
+cam enospc FAKECAM_FORMATS=YUYV LD_PRELOAD="$FAKECAM:$FSFAULT" FSFAULT_DIR="$T/full" \
+    FSFAULT_ERRNO=ENOSPC -- --device "$BYID" --output "$T/full/camera"
+expect_rc 6
+expect_log enospc "^rectcald: error: cannot write $T/full/camera.yaml: fsync the temporary file: No space left on device; the previous file is kept$"
+for ext in yaml ros.yaml json; do
+    cmp -s "$T/full/camera.$ext" "$T/old/camera.$ext" || fail "enospc: camera.$ext changed"
+done
+[ -z "$(ls -A "$T/full" | grep '^\.')" ] || fail "enospc: temporary files left: $(ls -A "$T/full")"
+
+env LD_PRELOAD="$FAKECAM:$FSFAULT" FAKECAM_FRAMES="$PWD/$SET" FAKECAM_FORMATS=MJPG \
+    FSFAULT_DIR="$T/full" FSFAULT_DELAY_MS=700 FSFAULT_LOG=1 \
+    "$RECTCALD" --oneshot --control none --timeout 30 --device "$BYID" --output "$T/full/camera" \
+    >"$T/termwrite.log" 2>&1 &
+pid=$!
+tests=$((tests + 1))
+wait_log termwrite '^fsfault: fsync .*/full/\.camera\.yaml' 40
+kill -TERM "$pid"
+wait_exit
+last=termwrite
+expect_rc 0
+expect_log termwrite "^rectcald: wrote $T/full/camera.yaml, $T/full/camera.ros.yaml, $T/full/camera.json$"
+expect_calibration "$T/full/camera"
+cmp -s "$T/full/camera.json" "$T/old/camera.json" && fail "termwrite: camera.json is still the old one"
+jq -e '.capture.pixel_format == "MJPG"' "$T/full/camera.json" >/dev/null || fail "termwrite: not this run's file"
+[ -z "$(ls -A "$T/full" | grep '^\.')" ] || fail "termwrite: temporary files left: $(ls -A "$T/full")"
 
 # ---- gone for good: oneshot gives up at its timeout ----------------------------------------
 cam gone FAKECAM_FORMATS=YUYV FAKECAM_UNPLUG_AFTER=5 FAKECAM_REPLUG_MS=-1 -- \

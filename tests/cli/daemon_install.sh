@@ -1,9 +1,11 @@
 #!/bin/sh
-# make install and make uninstall of the daemon's pieces: rectcald in
-# SBINDIR, the units (with SBINDIR and SYSCONFDIR substituted) that
-# systemd-analyze verify accepts, the sysusers file, the man pages (groff
-# clean), the sample config (never over an edited one), and uninstall
-# removing them (an edited config kept).
+# make install and make uninstall: rectcal and rectcald, the static and
+# shared library (with its soname links), the headers, rectcal.pc, the
+# units (Type=notify and Type=oneshot, as the unprivileged user rectcald in
+# group video; SBINDIR and SYSCONFDIR substituted) that systemd-analyze
+# verify accepts, the sysusers file, the man pages (groff clean), the
+# sample config (never over an edited one), and uninstall removing them
+# (an edited config kept).
 set -eu
 . tests/cli/lib/daemon.sh
 R="$T/root"
@@ -18,6 +20,28 @@ for f in usr/sbin/rectcald usr/bin/rectcal usr/lib/systemd/system/rectcald.servi
     [ -e "$R/$f" ] || fail "make install did not put $f"
 done
 [ -x "$R/usr/sbin/rectcald" ] || fail "rectcald is not executable"
+# the library: static, shared with its soname links, every public header
+for f in usr/lib/librectcal.a usr/lib/librectcal.so.0.1.0 usr/lib/librectcal.so.0 usr/lib/librectcal.so; do
+    [ -e "$R/$f" ] || fail "make install did not put $f"
+done
+[ "$(readlink "$R/usr/lib/librectcal.so.0")" = librectcal.so.0.1.0 ] || fail "librectcal.so.0 is not a link to the library"
+for h in include/rectcal/*.h; do
+    cmp -s "$h" "$R/usr/$h" || fail "make install did not put $h"
+done
+# the units: a notify service and a oneshot, both as the unprivileged user
+# rectcald in group video (which sysusers makes)
+U="$R/usr/lib/systemd/system"
+grep -qx 'Type=notify' "$U/rectcald.service" || fail "rectcald.service is not Type=notify"
+grep -qx 'Type=oneshot' "$U/rectcald-oneshot.service" || fail "rectcald-oneshot.service is not Type=oneshot"
+for u in rectcald.service rectcald-oneshot.service; do
+    grep -qx 'User=rectcald' "$U/$u" || fail "$u does not run as User=rectcald"
+    grep -qx 'SupplementaryGroups=video' "$U/$u" || fail "$u does not put rectcald in group video"
+    grep -q '^User=root\|^CapabilityBoundingSet=.\|^AmbientCapabilities=.' "$U/$u" &&
+        fail "$u grants privileges"
+done
+grep -qx 'u rectcald - .*' "$R/usr/lib/sysusers.d/rectcald.conf" &&
+    grep -qx 'm rectcald video' "$R/usr/lib/sysusers.d/rectcald.conf" ||
+    fail "rectcald.sysusers does not make the user rectcald a member of video"
 grep -qx "prefix=$R/usr" "$R/usr/lib/pkgconfig/rectcal.pc" || fail "rectcal.pc names another prefix"
 [ "$(PKG_CONFIG_PATH="$R/usr/lib/pkgconfig" pkg-config --cflags rectcal | sed "s/ *$//")" = "-I$R/usr/include" ] ||
     fail "pkg-config --cflags rectcal: $(PKG_CONFIG_PATH="$R/usr/lib/pkgconfig" pkg-config --cflags rectcal)"
