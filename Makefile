@@ -327,11 +327,12 @@ fuzz-merge: fuzz
 # The whole suite (make check) built with gcc --coverage under build/cov/,
 # then tools/coverage.sh: line coverage per file, every status code of
 # RECTCAL_STATUS_LIST with the lines that return it and whether a test ran
-# them, and the daemon's error paths that no test reaches.
+# them, and the daemon's error paths that no test reaches. RECTCAL_COVERAGE
+# lets a test write the counts of the child processes it kills (test_daemon_faults).
 COV_DIR := build/cov
 coverage:
 	-@rm -f $$(find $(COV_DIR) -name '*.gcda' 2>/dev/null)
-	-$(MAKE) --no-print-directory BUILD=$(COV_DIR) SANITIZE=0 CFLAGS="-O0 -g --coverage" \
+	-$(MAKE) --no-print-directory BUILD=$(COV_DIR) SANITIZE=0 CFLAGS="-O0 -g --coverage -DRECTCAL_COVERAGE" \
 	  CXXFLAGS="-O0 -g" LDFLAGS="--coverage" check
 	sh tools/coverage.sh $(COV_DIR)
 

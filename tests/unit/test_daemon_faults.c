@@ -56,6 +56,21 @@
 
 typedef int (*child_fn)(void *ctx);
 
+/* In the --coverage build of make coverage (which defines RECTCAL_COVERAGE)
+ * the child's counts must be written before it dies by SIGKILL, or
+ * tools/coverage.sh never sees the error paths it ran: libgcov's own entry
+ * points. The child starts from zero counts (the parent writes its own at
+ * exit). */
+#ifdef RECTCAL_COVERAGE
+extern void __gcov_reset(void);
+extern void __gcov_dump(void);
+#define COVERAGE_RESET() __gcov_reset()
+#define COVERAGE_DUMP() __gcov_dump()
+#else
+#define COVERAGE_RESET() ((void)0)
+#define COVERAGE_DUMP() ((void)0)
+#endif
+
 /* Runs fn in a child (without_fds: whose RLIMIT_NOFILE is the descriptors
  * already open, holes filled, so the next socket, pipe or open fails with
  * EMFILE);
@@ -73,8 +88,9 @@ static int run_in_child(child_fn fn, void *ctx, int without_fds)
     pid = fork();
     assert_true(pid >= 0);
     if (pid == 0) {
-        struct rlimit rl;
-        int fd, top = 0;
+        struct rlimit rl = {0, 0}, rl_before;
+        int fd, top = 0, lowered = 0;
+        COVERAGE_RESET();
         close(p[0]);
         for (fd = 0; without_fds && fd < 1024; fd++)
             if (fcntl(fd, F_GETFD) >= 0)
@@ -87,14 +103,23 @@ static int run_in_child(child_fn fn, void *ctx, int without_fds)
         /* the soft limit only: valgrind refuses a lower hard limit */
         if (without_fds && getrlimit(RLIMIT_NOFILE, &rl) != 0)
             code = 203;
+        rl_before = rl;
         rl.rlim_cur = (rlim_t)top;
-        if (without_fds && code == 255 && setrlimit(RLIMIT_NOFILE, &rl) != 0)
-            code = 200;
+        if (without_fds && code == 255) {
+            if (setrlimit(RLIMIT_NOFILE, &rl) != 0)
+                code = 200;
+            else
+                lowered = 1;
+        }
         if (code == 255)
             code = (unsigned char)(fn(ctx) & 255);
         fflush(NULL);
         if (write(p[1], &code, 1) != 1)
             code = 0;
+        /* the dump needs descriptors for the .gcda files */
+        if (lowered)
+            (void)setrlimit(RLIMIT_NOFILE, &rl_before);
+        COVERAGE_DUMP();
         raise(SIGKILL);
     }
     close(p[1]);
