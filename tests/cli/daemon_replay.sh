@@ -86,6 +86,10 @@ expect_log bad-flag "^rectcald: --timeout: timeout: '-1' is not a decimal number
 rcd no-conf --config "$T/missing.conf"
 expect_rc 2
 expect_log no-conf "missing.conf: cannot read the config file: No such file or directory"
+# a config file that opens but cannot be read (/proc/self/mem says EIO at offset 0)
+rcd conf-eio --config /proc/self/mem --check-config
+expect_rc 2
+expect_log conf-eio '^rectcald: /proc/self/mem: read error: Input/output error$'
 printf 'source = replay\nreplay = %s\nviews = 4\n' "$SET" > "$T/good.conf"
 rcd print --config "$T/good.conf" --views 5 --print-config
 expect_rc 0
