@@ -154,10 +154,14 @@ static void tilt_is_measured_from_the_quad(void **state)
 static void a_degenerate_quad_has_no_geometry(void **state)
 {
     double line[8] = {0, 0, 100, 0, 200, 0, 300, 0}, same[8] = {5, 5, 5, 5, 5, 5, 5, 5};
+    double folded[8] = {100, 100, 200, 100, 100, 100, 100, 200};
     ses_geometry_t g;
     (void)state;
     assert_int_equal(ses_quad_geometry(&g, line, W, H, F), -1);
     assert_int_equal(ses_quad_geometry(&g, same, W, H, F), -1);
+    /* A = C: each pair of sides meets, but both in that corner, so the two
+     * vanishing points coincide and give no normal */
+    assert_int_equal(ses_quad_geometry(&g, folded, W, H, F), -1);
     assert_int_equal(ses_quad_geometry(&g, line, W, H, 0), -1);
 }
 
