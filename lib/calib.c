@@ -167,6 +167,7 @@ rectcal_calib_params_t rectcal_calib_params_default(void)
     p.on_round_ctx = NULL;
     p.pp_inside_image = 1;
     p.start = RECTCAL_START_AUTO;
+    p.outlier_sigmas = 5.0;
     return p;
 }
 
@@ -599,7 +600,8 @@ static rectcal_status_t check_params(const rectcal_calib_params_t *p)
         (p->refine_max_iterations < 1 || !(p->refine_loss_px >= 0.0) ||
          !isfinite(p->refine_loss_px) || (unsigned)p->refine_loss >= RECTCAL_LOSS_COUNT ||
          !(p->max_rel_sigma_f > 0.0) || !(p->weak_rel_sigma > 0.0) ||
-         !(p->redundant_rel >= 0.0) || !(p->flat_ratio > 0.0) || !(p->flat_min_px >= 0.0)))
+         !(p->redundant_rel >= 0.0) || !(p->flat_ratio > 0.0) || !(p->flat_min_px >= 0.0) ||
+         !(p->outlier_sigmas >= 0.0) || !isfinite(p->outlier_sigmas)))
         return RECTCAL_ERR_ARGUMENT;
     return RECTCAL_OK;
 }

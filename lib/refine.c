@@ -98,7 +98,16 @@
  *     sigma_noise^2 = sum w r^2 / (N - P),
  *     Cov(g) = sigma_noise^2 S^-1,  S = sum_i S_i (undamped),
  * the marginal covariance of the globals (the Schur complement is exactly
- * the inverse of the globals' block of (J^T W J)^-1). The condition number
+ * the inverse of the globals' block of (J^T W J)^-1). Under a robust loss
+ * the scale is an M-estimator's (Huber 1981, sec. 7.6): with psi = w r
+ * and psi' its derivative,
+ *     Cov(g) = [sum psi^2 / (N - P)] / (mean psi')^2 (J^T J)^-1,
+ * and (J^T J)^-1 ~ mean(w) (J^T W J)^-1, so sigma_noise^2 above becomes
+ *     sum psi^2 / (N - P) * N sum w / (sum psi')^2,
+ * which is sum r^2 / (N - P) for least squares. (The IRLS shortcut,
+ * sum w r^2 / (N - P) with (J^T W J)^-1, is 13% low in sigma for the
+ * Cauchy loss at 2.385 sigma on Gaussian noise.) noise_px stays
+ * sqrt(sum w r^2 / (N - P)). The condition number
  * is that of S scaled to unit diagonal. A view's contribution is S_i, so
  * the covariance without view i is sigma_noise^2 (S - S_i)^-1, which says
  * what the view adds (sigma_gain; redundant below redundant_rel).
@@ -217,6 +226,8 @@ typedef struct {
     double cost;        /* sum rho_loss(r) */
     double ss;          /* sum r^2, px^2 */
     double ssw;         /* sum w r^2, px^2 */
+    double spsi2;       /* sum psi^2, psi = w r = rho_loss'(r) / 2, px^2 */
+    double sdpsi, sh;   /* sum psi'(r) and sum h (the curvature's weight) */
     double d2, n_d2;    /* second differences: sum d^2 and their count */
     double n;           /* points */
 } vblock_t;
@@ -275,6 +286,7 @@ typedef struct {
     double lambda;
     rectcal_loss_t loss;
     double loss_c;              /* 0: least squares */
+    int exact_curv;             /* 1: the curvature weighs by psi', not w (lm_robust) */
     double n_points;
 } prob_t;
 
@@ -436,25 +448,148 @@ int rectcal_refine_point(double *r, double dg[NG], double dpose[NP], const doubl
 
 /* ---- the loss ------------------------------------------------------------------------ */
 
-/* rho_loss(r) and the IRLS weight w = rho_loss'(r) / (2 r). */
-static double loss_of(double *w, const prob_t *pb, double r)
+/* rho_loss(r), the IRLS weight w = rho_loss'(r) / (2 r) and, when dpsi is
+ * not NULL, psi'(r) with psi = w r = rho_loss'(r) / 2 (1 for least
+ * squares; Huber 1 inside c, 0 beyond; Cauchy (1 - q) / (1 + q)^2). */
+static double loss_of(double *w, double *dpsi, const prob_t *pb, double r)
 {
-    double c = pb->loss_c, ar = fabs(r);
+    double c = pb->loss_c, ar = fabs(r), one;
+    if (!dpsi)
+        dpsi = &one;
     if (!(c > 0.0)) {
-        *w = 1.0;
+        *w = *dpsi = 1.0;
         return r * r;
     }
     if (pb->loss == RECTCAL_LOSS_CAUCHY) {
         double q = r * r / (c * c);
         *w = 1.0 / (1.0 + q);
+        *dpsi = (1.0 - q) * *w * *w;
         return c * c * log1p(q);
     }
     if (ar <= c) {
-        *w = 1.0;
+        *w = *dpsi = 1.0;
         return r * r;
     }
     *w = c / ar;
+    *dpsi = 0.0;
     return 2.0 * c * ar - c * c;
+}
+
+/* ---- the automatic robust stage ------------------------------------------------------------ */
+
+/*
+ * After a least-squares fit, an outlier is a point whose residual jumps
+ * away from its neighbours' along the side, measured on a scale the
+ * outliers cannot inflate. The second differences of the residuals along
+ * each side, d_j = r_{j+1} - 2 r_j + r_{j-1} (as for local_noise_px), are
+ * blind to smooth misfits (a lens the model cannot follow at the frame's
+ * edges, a curled sheet: real, but no reason to discount points) and
+ * jump by 2 e at a point displaced by e. Their scale is sigma_d = 1.4826
+ * median |d| (1.4826 = 1 / Phi^-1(3/4) makes a median absolute value
+ * sigma for Gaussian noise; half the values can be outliers before it
+ * breaks, Hampel 1974), and a d beyond outlier_sigmas sigma_d (5: a
+ * Gaussian value lies that far once in 1.7 million; the largest of 10^4
+ * is about 4 sigma) says there is an outlier.
+ *
+ * Then the fit is redone with the Cauchy loss at c = 2.385 sigma_r, the
+ * scale at which its estimate keeps 95% of least squares' efficiency on
+ * Gaussian noise (Holland and Welsch 1977), sigma_r = 1.4826 median |r|
+ * sqrt(N / (N - P)) the residuals' own robust scale (a fit's residuals
+ * are smaller than the noise: their mean square is sigma^2 (N - P) / N, N
+ * points, P free parameters, poses included; with two or three views P
+ * is a quarter of N). sigma_r is taken again from the Cauchy fit (the
+ * outliers no longer bend it, so the inliers' residuals shrink) and the
+ * fit redone until it changes by less than RB_SCALE_TOL (RB_ROUNDS at
+ * most). Cauchy rather than Huber because it is redescending: a corner
+ * 2 px off pulls a least-squares or Huber fit in proportion to its
+ * distance, a Cauchy fit hardly at all; its non-convexity is harmless
+ * from the least-squares optimum, a good start when the outliers are few.
+ *
+ * Not with two views (RB_MIN_VIEWS): at the method's minimum the poses and
+ * the intrinsics are fitted to so few points that down-weighting a few
+ * trades the calibration for them. opencv-left's two views (left02, whose
+ * corners are off by up to 2 px along half a side, and left05): least
+ * squares f -4.6% with sigma 15.5 px; the robust stage down-weights 3
+ * points and gives -8.6% with sigma 3.7 px, an error 12 of its sigmas.
+ *
+ * A median needs no storage: it is the t where the count of values above
+ * t falls to half, found by bisection over [0, max], each step one pass
+ * over the points (RB_MEDIAN_STEPS halvings: 2^-30 of the largest value,
+ * far below the scale's own sampling error ~1/sqrt(N)).
+ */
+#define MAD_TO_SIGMA 1.4826
+#define CAUCHY_EFF95 2.385
+#define RB_MEDIAN_STEPS 30
+#define RB_ROUNDS 8
+#define RB_MIN_VIEWS 3
+#define RB_SCALE_TOL 0.01
+
+/* Over every point at (g, poses), of |r| (diff 0) or of the residuals'
+ * |second differences| along the sides (diff 1): how many exceed t
+ * (*n_above), how many there are (*n_all) and the largest (*v_max).
+ * Returns 0, or -1 where a residual is undefined. */
+static int values_above(double *n_above, double *n_all, double *v_max, const prob_t *pb,
+                        const double g[NG], const vpose_t *poses, int diff, double t)
+{
+    int i, s, j;
+    *n_above = *n_all = *v_max = 0.0;
+    for (i = 0; i < pb->n_views; i++) {
+        const rectcal_view_t *vw = &pb->views[i];
+        for (s = 0; s < 4; s++) {
+            int s_in = (s + pb->rot[i]) & 3;
+            const double *pts = vw->pts[s_in];
+            double m[3], rm1 = 0.0, rm2 = 0.0;
+            side_normal(m, NULL, &poses[i], g[HH], s);
+            for (j = 0; j < vw->n[s_in]; j++) {
+                double r, v;
+                if (point_residual(&r, NULL, NULL, g, m, pts[2 * j], pts[2 * j + 1]) != 0)
+                    return -1;
+                v = fabs(diff ? r - 2.0 * rm1 + rm2 : r);
+                rm2 = rm1;
+                rm1 = r;
+                if (diff && j < 2)
+                    continue;
+                *n_all += 1.0;
+                if (v > t)
+                    *n_above += 1.0;
+                if (v > *v_max)
+                    *v_max = v;
+            }
+        }
+    }
+    return 0;
+}
+
+/* 1.4826 times the median of the values of values_above(diff) into *scale.
+ * Returns 0, or -1 when there are none or a residual is undefined. */
+static int robust_scale(double *scale, const prob_t *pb, const double g[NG],
+                        const vpose_t *poses, int diff)
+{
+    double lo = 0.0, hi, n, n_all, mx;
+    int k;
+    if (values_above(&n, &n_all, &hi, pb, g, poses, diff, HUGE_VAL) != 0 || !(n_all > 0.0))
+        return -1;
+    for (k = 0; k < RB_MEDIAN_STEPS; k++) {
+        double mid = 0.5 * (lo + hi);
+        values_above(&n, &n_all, &mx, pb, g, poses, diff, mid);
+        if (n > 0.5 * n_all)
+            lo = mid;
+        else
+            hi = mid;
+    }
+    *scale = MAD_TO_SIGMA * hi;
+    return 0;
+}
+
+/* sigma_r: the residuals' robust scale with the fit's degrees of freedom. */
+static int residual_scale(double *sigma_r, const prob_t *pb, const double g[NG],
+                          const vpose_t *poses)
+{
+    double dof = pb->n_points - pb->n_free - (double)NP * pb->n_views;
+    if (!(dof > 0.0) || robust_scale(sigma_r, pb, g, poses, 0) != 0)
+        return -1;
+    *sigma_r *= sqrt(pb->n_points / dof);
+    return 0;
 }
 
 /* ---- evaluating the cost and the normal equations ------------------------------------------ */
@@ -522,17 +657,22 @@ static int evaluate(double *cost, const prob_t *pb, const double g[NG], const vp
             double m[3], dm[3][NP + 1], rm1 = 0.0, rm2 = 0.0;
             side_normal(m, bk ? dm : NULL, &poses[i], g[HH], s);
             for (j = 0; j < n; j++) {
-                double ud = pts[2 * j], vd = pts[2 * j + 1], r, w, jg[NG], jm[3], jf[NG], jp[NP];
+                double ud = pts[2 * j], vd = pts[2 * j + 1], r, w, dpsi, h, jg[NG], jm[3];
+                double jf[NG], jp[NP];
                 double x = (ud - g[U0]) / g[FX], y = (vd - g[V0]) / g[FY], rho = x * x + y * y;
                 if (rho > rho_max)
                     rho_max = rho;
                 if (point_residual(&r, bk ? jg : NULL, jm, g, m, ud, vd) != 0)
                     return -1;
-                vcost += loss_of(&w, pb, r);
+                vcost += loss_of(&w, &dpsi, pb, r);
                 if (!bk)
                     continue;
                 bk->ss += r * r;
                 bk->ssw += w * r * r;
+                bk->spsi2 += w * w * r * r;
+                bk->sdpsi += dpsi;
+                h = pb->exact_curv ? dpsi : w;
+                bk->sh += h;
                 bk->n += 1.0;
                 if (j >= 2) {
                     double d = r - 2.0 * rm1 + rm2;
@@ -548,20 +688,21 @@ static int evaluate(double *cost, const prob_t *pb, const double g[NG], const vp
                     jf[a] = jg[pb->free_idx[a]];
                 for (a = 0; a < NP; a++)
                     jp[a] = jm[0] * dm[0][a] + jm[1] * dm[1][a] + jm[2] * dm[2][a];
-                /* Lower triangles of A and C; B in full. */
+                /* Lower triangles of A and C; B in full. The gradient
+                 * weighs by w, the curvature by h (the top of the file). */
                 for (a = 0; a < pb->n_free; a++) {
-                    double wa = w * jf[a];
-                    bk->bg[a] -= wa * r;
+                    double ha = h * jf[a];
+                    bk->bg[a] -= w * jf[a] * r;
                     for (b = 0; b <= a; b++)
-                        bk->A[a * NG + b] += wa * jf[b];
+                        bk->A[a * NG + b] += ha * jf[b];
                     for (b = 0; b < NP; b++)
-                        bk->B[a * NP + b] += wa * jp[b];
+                        bk->B[a * NP + b] += ha * jp[b];
                 }
                 for (a = 0; a < NP; a++) {
-                    double wa = w * jp[a];
-                    bk->bp[a] -= wa * r;
+                    double ha = h * jp[a];
+                    bk->bp[a] -= w * jp[a] * r;
                     for (b = 0; b <= a; b++)
-                        bk->C[a * NP + b] += wa * jp[b];
+                        bk->C[a * NP + b] += ha * jp[b];
                 }
             }
         }
@@ -756,6 +897,37 @@ static rectcal_refine_stop_t lm(int *iters, double *cost_out, const prob_t *pb, 
      * re-evaluates before the statistics. */
     *cost_out = cost;
     return it >= max_iter ? RECTCAL_REFINE_STOP_MAX_ITERATIONS : RECTCAL_REFINE_STOP_NO_PROGRESS;
+}
+
+/*
+ * lm under a robust loss. Iteratively reweighted least squares (the
+ * curvature weighed by w, as the gradient) is safe from afar but, for the
+ * redescending Cauchy loss, only linear near the optimum (opencv-left's
+ * 13 views: 50 steps shrink the step by 0.84 each). So a Cauchy fit is
+ * then polished with the Gauss-Newton curvature of the loss itself, each
+ * point weighed by psi'(r) = (1 - q) / (1 + q)^2 (negative beyond c: the
+ * damping keeps the system definite), which converges in a few steps from
+ * there; a step is still accepted only when it lowers the cost, so the
+ * polish never loses what the first stage found. The blocks are left
+ * weighed by w (positive: the statistics invert them).
+ */
+static rectcal_refine_stop_t lm_robust(int *iters, double *cost_out, prob_t *pb, double *g,
+                                       vpose_t *poses, vpose_t *trial, vblock_t *blk,
+                                       int max_iter)
+{
+    rectcal_refine_stop_t stop = lm(iters, cost_out, pb, g, poses, trial, blk, max_iter), stop2;
+    int it2;
+    if (stop == RECTCAL_REFINE_STOP_NONE || !(pb->loss_c > 0.0) ||
+        pb->loss != RECTCAL_LOSS_CAUCHY)
+        return stop;
+    pb->exact_curv = 1;
+    stop2 = lm(&it2, cost_out, pb, g, poses, trial, blk, max_iter);
+    pb->exact_curv = 0;
+    *iters += it2;
+    if (stop2 == RECTCAL_REFINE_STOP_CONVERGED)
+        stop = stop2;
+    evaluate(cost_out, pb, g, poses, blk);
+    return stop;
 }
 
 /* ---- setting the problem up ------------------------------------------------------------------- */
@@ -1009,6 +1181,7 @@ static int statistics(rectcal_result_t *r, const prob_t *pb, const double g[NG],
 {
     double S0[NG * NG], Si[NG * NG], inv[NG * NG], inv_i[NG * NG], sig[NG];
     double ssw = 0.0, d2 = 0.0, n_d2 = 0.0, dof, noise2, rc, worst = -1.0, local2;
+    double spsi2 = 0.0, sdpsi = 0.0, sh = 0.0, var2;
     int i, a, b, nf = pb->n_free, singular, geometric;
     double P = nf + (double)NP * pb->n_views;
 
@@ -1016,10 +1189,18 @@ static int statistics(rectcal_result_t *r, const prob_t *pb, const double g[NG],
         ssw += blk[i].ssw;
         d2 += blk[i].d2;
         n_d2 += blk[i].n_d2;
+        spsi2 += blk[i].spsi2;
+        sdpsi += blk[i].sdpsi;
+        sh += blk[i].sh;
     }
     dof = pb->n_points - P;
     noise2 = dof > 0.0 ? ssw / dof : 0.0;
     r->noise_px = sqrt(noise2);
+    /* The covariance's scale (top of the file): noise2 for least squares,
+     * the M-estimator's sandwich under a robust loss. */
+    var2 = noise2;
+    if (pb->loss_c > 0.0 && dof > 0.0 && sdpsi > 0.0)
+        var2 = spsi2 / dof * pb->n_points * sh / (sdpsi * sdpsi);
     r->n_params = (int)P;
 
     /* Local noise and the target test. */
@@ -1053,7 +1234,7 @@ static int statistics(rectcal_result_t *r, const prob_t *pb, const double g[NG],
         sig[a] = 0.0;
     if (!singular)
         for (a = 0; a < nf; a++) {
-            double v = noise2 * inv[a * NG + a];
+            double v = var2 * inv[a * NG + a];
             sig[pb->free_idx[a]] = v > 0.0 ? sqrt(v) : 0.0;
         }
     if (pb->fy_tied)
@@ -1078,7 +1259,7 @@ static int statistics(rectcal_result_t *r, const prob_t *pb, const double g[NG],
         }
         if (jx >= 0 && jy >= 0) {
             double dx = 1.0 / g[FY], dy = -g[FX] / (g[FY] * g[FY]);
-            double v = noise2 * (dx * dx * inv[jx * NG + jx] + dy * dy * inv[jy * NG + jy] +
+            double v = var2 * (dx * dx * inv[jx * NG + jx] + dy * dy * inv[jy * NG + jy] +
                                  2.0 * dx * dy * inv[jx * NG + jy]);
             r->sigma.lambda = v > 0.0 ? sqrt(v) : 0.0;
         }
@@ -1105,7 +1286,7 @@ static int statistics(rectcal_result_t *r, const prob_t *pb, const double g[NG],
         }
         for (a = 0; a < nf && !singular; a++)
             for (b = 0; b < nf; b++)
-                v += q[a] * q[b] * noise2 * inv[a * NG + b];
+                v += q[a] * q[b] * var2 * inv[a * NG + b];
         r->dist_rel_sigma = v > 0.0 ? sqrt(v) : 0.0;
     }
     /* The weakest: the largest relative sigma among the free parameters,
@@ -1188,17 +1369,47 @@ static int all_finite(const double *v, int n)
     return 1;
 }
 
+/*
+ * The automatic robust stage from the least-squares optimum (g, poses,
+ * blk) in place: returns 1 when it ran (pb's loss set, *stop, *iters and
+ * *cost updated), 0 when no outlier was found, -1 when its fit left the
+ * domain (nothing usable: the caller keeps the paper's result).
+ */
+static int robust_stage(double *sigma_r, rectcal_refine_stop_t *stop, int *iters, double *cost,
+                        prob_t *pb, double *g, ws_t *w, const rectcal_calib_params_t *p)
+{
+    double sigma_d, n_out, n_all, mx, s_new;
+    int round, it;
+    if (robust_scale(&sigma_d, pb, g, w->pose, 1) != 0 || !(sigma_d > 0.0) ||
+        values_above(&n_out, &n_all, &mx, pb, g, w->pose, 1, p->outlier_sigmas * sigma_d) != 0 ||
+        !(n_out > 0.0) || residual_scale(sigma_r, pb, g, w->pose) != 0 || !(*sigma_r > 0.0))
+        return 0;
+    pb->loss = RECTCAL_LOSS_CAUCHY;
+    for (round = 0; round < RB_ROUNDS; round++) {
+        pb->loss_c = CAUCHY_EFF95 * *sigma_r;
+        *stop = lm_robust(&it, cost, pb, g, w->pose, w->trial, w->blk, p->refine_max_iterations);
+        *iters += it;
+        if (*stop == RECTCAL_REFINE_STOP_NONE || !all_finite(g, NG))
+            return -1;
+        if (residual_scale(&s_new, pb, g, w->pose) != 0 || !(s_new > 0.0) ||
+            fabs(s_new - *sigma_r) <= RB_SCALE_TOL * *sigma_r)
+            break;
+        *sigma_r = s_new;
+    }
+    return 1;
+}
+
 rectcal_status_t rectcal_refine_run(rectcal_result_t *r, const rectcal_view_t *views, int n_views,
                                     int width, int height, const rectcal_calib_params_t *p,
                                     void *work, size_t work_size)
 {
     ws_t *w = ws_place(work, work_size, n_views);
     prob_t pb;
-    double g[NG], cost, ss = 0.0;
+    double g[NG], cost, ss = 0.0, sigma_r, n_out, n_all, v_max;
     rectcal_refine_stop_t stop;
     rectcal_camera_t cam;
     rectcal_distortion_t dist;
-    int i, iters, stats_ok;
+    int i, iters, stats_ok, auto_robust;
 
     if (!w)
         return RECTCAL_ERR_MEMORY;
@@ -1215,9 +1426,18 @@ rectcal_status_t rectcal_refine_run(rectcal_result_t *r, const rectcal_view_t *v
     if (!(pb.n_points > pb.n_free + (double)NP * n_views))
         return RECTCAL_OK; /* no redundancy to fit or to estimate noise from */
     globals_of(g, r);
-    stop = lm(&iters, &cost, &pb, g, w->pose, w->trial, w->blk, p->refine_max_iterations);
+    stop = lm_robust(&iters, &cost, &pb, g, w->pose, w->trial, w->blk, p->refine_max_iterations);
     if (stop == RECTCAL_REFINE_STOP_NONE || !all_finite(g, NG))
         return RECTCAL_OK;
+    sigma_r = 0.0;
+    auto_robust = 0;
+    if (pb.loss_c == 0.0 && p->outlier_sigmas > 0.0 && n_views >= RB_MIN_VIEWS) {
+        auto_robust = robust_stage(&sigma_r, &stop, &iters, &cost, &pb, g, w, p);
+        if (auto_robust < 0)
+            return RECTCAL_OK;
+    }
+    if (!(sigma_r > 0.0))
+        residual_scale(&sigma_r, &pb, g, w->pose);
 
     r->method = RECTCAL_METHOD_REFINED;
     r->refine_iterations = iters;
@@ -1226,6 +1446,16 @@ rectcal_status_t rectcal_refine_run(rectcal_result_t *r, const rectcal_view_t *v
     r->redundant_views = r->inconsistent_views = 0;
     if (stop != RECTCAL_REFINE_STOP_CONVERGED)
         r->warnings |= 1u << RECTCAL_WARN_NOT_CONVERGED;
+    if (auto_robust)
+        r->warnings |= 1u << RECTCAL_WARN_OUTLIERS;
+    r->robust_noise_px = sigma_r;
+    r->robust_loss = pb.loss;
+    r->robust_loss_px = pb.loss_c;
+    r->n_downweighted = 0;
+    if (pb.loss_c > 0.0 &&
+        values_above(&n_out, &n_all, &v_max, &pb, g, w->pose, 0,
+                     pb.loss == RECTCAL_LOSS_CAUCHY ? pb.loss_c : 2.0 * pb.loss_c) == 0)
+        r->n_downweighted = (int)n_out;
     cam_dist_of(&cam, &dist, g, p->n_radial);
     r->cam = cam;
     r->dist = dist;

@@ -17,8 +17,10 @@
  *     (sigma(f)/f above --max-rel-sigma-f, default 5%: "underdetermined",
  *     exit 4, without it), with the warning "forced".
  *   --loss huber|cauchy with --loss-px C (default 0.5 px) is the
- *     refinement's robust loss against outlying points; none is least
- *     squares (the default).
+ *     refinement's robust loss against outlying points. Without --loss the
+ *     refinement is least squares with the library's automatic robust
+ *     stage (outlier_sigmas, --outlier-sigmas K, 0 turns it off);
+ *     --loss none is least squares only.
  *   --holdout NAME[,NAME...] keeps those views out of the fit and checks
  *     them against the calibration (rectcal_calib_check_view): "holdout"
  *     in the JSON (and PREFIX.json), one entry per view with its rms (px)
@@ -109,6 +111,7 @@ int solve_cli_parse_option(solve_cli_opts_t *o, int argc, char **argv, int *i, c
           strcmp(a, "--aspect") == 0 || strcmp(a, "--fix") == 0 ||
           strcmp(a, "--principal-point") == 0 || strcmp(a, "--k") == 0 ||
           strcmp(a, "--loss") == 0 || strcmp(a, "--loss-px") == 0 ||
+          strcmp(a, "--outlier-sigmas") == 0 ||
           strcmp(a, "--max-rel-sigma-f") == 0 || strcmp(a, "--holdout") == 0 ||
           strcmp(a, "-o") == 0 || strcmp(a, "--output") == 0))
         return 0;
@@ -177,8 +180,10 @@ int solve_cli_parse_option(solve_cli_opts_t *o, int argc, char **argv, int *i, c
         o->have_k = 1;
     } else if (strcmp(a, "--loss") == 0) {
         o->loss_given = 1;
-        if (strcmp(v, "none") == 0)
+        if (strcmp(v, "none") == 0) {
             o->loss_given = 0;
+            o->p.outlier_sigmas = 0.0;
+        }
         else if (strcmp(v, rectcal_loss_name(RECTCAL_LOSS_HUBER)) == 0)
             o->p.refine_loss = RECTCAL_LOSS_HUBER;
         else if (strcmp(v, rectcal_loss_name(RECTCAL_LOSS_CAUCHY)) == 0)
@@ -196,6 +201,14 @@ int solve_cli_parse_option(solve_cli_opts_t *o, int argc, char **argv, int *i, c
             return -1;
         }
         o->loss_px_given = 1;
+    } else if (strcmp(a, "--outlier-sigmas") == 0) {
+        if (!cli_parse_double(v, &o->p.outlier_sigmas) || !(o->p.outlier_sigmas >= 0)) {
+            snprintf(msg, msg_size,
+                     "--outlier-sigmas needs a number of robust noise sigmas, >= 0 (5 is the "
+                     "default, 0 turns the automatic robust stage off); got '%s'",
+                     v);
+            return -1;
+        }
     } else if (strcmp(a, "--max-rel-sigma-f") == 0) {
         if (!cli_parse_double(v, &o->p.max_rel_sigma_f) || !(o->p.max_rel_sigma_f > 0)) {
             snprintf(msg, msg_size, "--max-rel-sigma-f needs a number > 0 (0.05 is 5%%); got '%s'",

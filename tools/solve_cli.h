@@ -29,7 +29,11 @@
     "  --fix k|k1|k2            hold the radial terms at --k, or at 0\n"                         \
     "  --k K1[,K2]              the paper's correction model; implies --fix k\n"                 \
     "  --loss none|huber|cauchy the refinement's loss against outlying points\n"                \
-    "                           (default none: least squares)\n"                                 \
+    "                           (default: least squares, redone with Cauchy when a\n"           \
+    "                           point lies beyond --outlier-sigmas; none: least\n"              \
+    "                           squares only)\n"                                                 \
+    "  --outlier-sigmas K       the automatic robust stage's threshold, robust noise\n"          \
+    "                           sigmas (default 5; 0: never)\n"                                  \
     "  --loss-px C              the robust loss's scale, px (default 0.5; about 2-3\n"           \
     "                           times the noise)\n"                                              \
     "  --max-rel-sigma-f X      refuse a calibration whose sigma(f)/f exceeds X\n"               \

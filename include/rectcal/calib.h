@@ -170,6 +170,15 @@ typedef struct {
                           * not applied to a fixed principal point. 0: keep it
                           * (lenses with shift). 1 */
     rectcal_start_t start; /* the t = 0 solve's k (rectcal_start_t); RECTCAL_START_AUTO */
+    double outlier_sigmas; /* the automatic robust stage of the refinement (with
+                            * refine_loss_px = 0 and 3 views or more; lib/refine.c):
+                            * when a point's residual jumps from its neighbours'
+                            * along the side (a second difference of the residuals)
+                            * by more than outlier_sigmas robust sigmas (1.4826 times
+                            * the median), the fit is redone with the Cauchy loss at
+                            * 2.385 robust noise sigmas (result robust_loss_px,
+                            * n_downweighted; warning outliers). 0: never. 5 (a
+                            * Gaussian value lies that far once in 1.7 million) */
 } rectcal_calib_params_t;
 
 rectcal_calib_params_t rectcal_calib_params_default(void);
@@ -289,6 +298,16 @@ typedef struct {
     uint32_t joined_views;        /* bit i: view i was left out of the paper's method (it
                                    * could not use it: fronto-parallel, or it broke the
                                    * linear solve) and joined in the refinement (calib.c) */
+    /* Added after the first release of this header: */
+    double robust_noise_px;       /* the fit's robust noise scale: 1.4826 times the median
+                                   * |residual|, times sqrt(points / (points - n_params))
+                                   * (0 with method paper) */
+    double robust_loss_px;        /* the loss the refined fit used: 0 least squares, else
+                                   * robust_loss at this scale (the user's, or the
+                                   * automatic stage's: warning outliers) */
+    rectcal_loss_t robust_loss;   /* with robust_loss_px > 0 */
+    int n_downweighted;           /* points whose robust weight is below 1/2 (beyond
+                                   * robust_loss_px for Cauchy, 2 robust_loss_px for Huber) */
 } rectcal_result_t;
 
 typedef struct rectcal_calib rectcal_calib_t;

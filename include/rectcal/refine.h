@@ -132,7 +132,12 @@ const char *rectcal_advice_str(rectcal_advice_t a);
     X(RECTCAL_WARN_PAPER_FALLBACK, "paper_fallback",                                     \
       "the paper's alternation could not finish (a round found no valid root, or it "  \
       "did not converge); the refinement started from its round of least straightness " \
-      "cost (stop_reason fallback)")
+      "cost (stop_reason fallback)")                                                     \
+    X(RECTCAL_WARN_OUTLIERS, "outliers",                                                 \
+      "some points jump away from their neighbours along a side (by more than "        \
+      "outlier_sigmas robust sigmas): the least-squares fit was redone with the "       \
+      "Cauchy loss at loss_px, which down-weights them (n_downweighted); check the "    \
+      "corner or edge detection of the views with the largest residuals")
 
 #define RECTCAL_WARNING_ENUM_(e, name, msg) e,
 typedef enum { RECTCAL_WARNING_LIST(RECTCAL_WARNING_ENUM_) RECTCAL_WARNING_COUNT } rectcal_warning_t;

@@ -266,11 +266,15 @@ static void any_number_of_views_up_to_20(void **state)
 /*
  * Four views, 0.1 px noise, and 5% of the points thrown 5-20 px away in
  * random directions (a detector that latched onto clutter). Least squares
- * is dragged by them: f misses by more than 10 px (its own sigma, from the
- * inflated residuals, is ~17 px). Huber and Cauchy at 0.3 px (three times
- * the noise) recover it: f within 3 px (Cauchy) and 5 px (Huber: an
- * outlier still pulls linearly), the principal point within 3 px, and
- * Cauchy's noise estimate near the true 0.1 px.
+ * only (outlier_sigmas 0) is dragged by them: f misses by more than 10 px
+ * (its own sigma, from the inflated residuals, is ~17 px). Huber and
+ * Cauchy at 0.3 px (three times the noise) recover it: f within 3 px
+ * (Cauchy) and 5 px (Huber: an outlier still pulls linearly), the
+ * principal point within 3 px, and Cauchy's noise estimate near the true
+ * 0.1 px. The default (least squares, then the automatic robust stage)
+ * finds the outliers itself: warning outliers, the Cauchy loss at about
+ * 2.4 times the noise, at least the thrown points down-weighted, f within
+ * 3 px and within 3 of its sigmas (measured: 0.2 px, sigma 0.9 px).
  */
 static void robust_loss_recovers_what_least_squares_does_not(void **state)
 {
@@ -295,12 +299,15 @@ static void robust_loss_recovers_what_least_squares_does_not(void **state)
                 }
     printf("%d of %d points are outliers\n", n_out, 4 * 4 * 60);
     assert_non_null(cs_engine(&e, 4, 60));
-    for (l = 0; l < 3; l++) {
+    for (l = 0; l < 4; l++) {
         rectcal_calib_params_t p = rectcal_calib_params_default();
         rectcal_result_t r;
-        static const char *const names[] = {"least squares", "huber 0.3 px", "cauchy 0.3 px"};
+        static const char *const names[] = {"least squares only", "huber 0.3 px",
+                                            "cauchy 0.3 px", "default (automatic)"};
         p.force = 1;
-        if (l > 0) {
+        if (l == 0)
+            p.outlier_sigmas = 0.0;
+        if (l == 1 || l == 2) {
             p.refine_loss_px = 0.3;
             p.refine_loss = l == 1 ? RECTCAL_LOSS_HUBER : RECTCAL_LOSS_CAUCHY;
         }
@@ -310,6 +317,21 @@ static void robust_loss_recovers_what_least_squares_does_not(void **state)
         assert_int_equal(r.refine_stop, RECTCAL_REFINE_STOP_CONVERGED);
         if (l == 0) {
             assert_true(fabs(r.cam.fx - s.cam.fx) > 10.0);
+            assert_false(r.warnings & (1u << RECTCAL_WARN_OUTLIERS));
+            assert_true(r.robust_loss_px == 0.0);
+        } else if (l == 3) {
+            printf("  automatic: %s at %.3f px (robust noise %.3f px), %d points down-weighted\n",
+                   rectcal_loss_name(r.robust_loss), r.robust_loss_px, r.robust_noise_px,
+                   r.n_downweighted);
+            assert_true(r.warnings & (1u << RECTCAL_WARN_OUTLIERS));
+            assert_int_equal(r.robust_loss, RECTCAL_LOSS_CAUCHY);
+            assert_near(r.robust_noise_px, 0.1, 0.02, "robust noise scale");
+            assert_near(r.robust_loss_px, 2.385 * r.robust_noise_px, 1e-12, "Cauchy scale");
+            assert_true(r.n_downweighted >= n_out);
+            assert_near(r.cam.fx, s.cam.fx, 3.0, "f under the automatic stage");
+            assert_near(r.cam.fx, s.cam.fx, 3.0 * r.sigma.fx, "f within 3 sigma");
+            assert_near(r.cam.u0, s.cam.u0, 3.0, "u0 under the automatic stage");
+            assert_near(r.cam.v0, s.cam.v0, 3.0, "v0 under the automatic stage");
         } else {
             assert_near(r.cam.fx, s.cam.fx, l == 1 ? 5.0 : 3.0, "f under the robust loss");
             assert_near(r.cam.u0, s.cam.u0, 3.0, "u0 under the robust loss");

@@ -94,9 +94,11 @@ static void solve(run_t *out, const char *set, const char *which, rectcal_method
     rectcal_calib_t *c;
     ref_t ref = reference(set);
     int maxp;
-    char how[64] = "";
+    char how[64] = "", loss_str[96];
     if (loss_px > 0.0)
         snprintf(how, sizeof(how), ", %s %.1f px", rectcal_loss_name(loss), loss_px);
+    else if (loss_px < 0.0)
+        snprintf(how, sizeof(how), ", least squares only");
     snprintf(path, sizeof(path), "%s/%s/%s-%s.obs", testdata_dir(), set, set, which);
     obs_init(&obs);
     if (obs_read_file(&obs, path, &err) != OBS_OK)
@@ -111,19 +113,28 @@ static void solve(run_t *out, const char *set, const char *which, rectcal_method
     if (loss_px > 0.0) {
         p.refine_loss = loss;
         p.refine_loss_px = loss_px;
+    } else if (loss_px < 0.0) {
+        p.outlier_sigmas = 0.0; /* no automatic robust stage */
     }
     out->status = rectcal_calib_solve(c, &out->r, obs.views, obs.n_views, obs.width, obs.height, &p);
     out->df_rel = (out->r.cam.fx - ref.fx) / ref.fx;
     out->du = out->r.cam.u0 - ref.u0;
     out->dv = out->r.cam.v0 - ref.v0;
     out->err = (fabs(out->r.cam.fx - ref.fx) + hypot(out->du, out->dv)) / ref.fx;
+    if (out->r.robust_loss_px > 0.0)
+        snprintf(loss_str, sizeof(loss_str), "%s %.3f px%s, %d down-weighted",
+                 rectcal_loss_name(out->r.robust_loss), out->r.robust_loss_px,
+                 (out->r.warnings & (1u << RECTCAL_WARN_OUTLIERS)) ? " (automatic)" : "",
+                 out->r.n_downweighted);
+    else
+        snprintf(loss_str, sizeof(loss_str), "least squares");
     if (out->status == RECTCAL_OK || out->status == RECTCAL_AMBIGUOUS)
         printf("| %s | %s (%d) | %s%s | %s | %.2f (%.2f) | %+.2f%% | %.1f, %.1f (%.1f, %.1f) | "
-               "%+.1f, %+.1f | %.4f | %.3f |\n",
+               "%+.1f, %+.1f | %.4f | %.3f | %s |\n",
                set, which, obs.n_views, method == RECTCAL_METHOD_PAPER ? "paper" : "refined",
                how, rectcal_status_name(out->status),
                out->r.cam.fx, ref.fx, 100.0 * out->df_rel, out->r.cam.u0, out->r.cam.v0, ref.u0,
-               ref.v0, out->du, out->dv, out->err, out->r.rms_px);
+               ref.v0, out->du, out->dv, out->err, out->r.rms_px, loss_str);
     else
         printf("| %s | %s (%d) | %s%s | %s | (%.2f) | | (%.1f, %.1f) | | | |\n", set, which,
                obs.n_views, method == RECTCAL_METHOD_PAPER ? "paper" : "refined",
@@ -145,7 +156,7 @@ static void check(const run_t *r, double f_rel, double pp_u, double pp_v)
 static void header(void)
 {
     printf("| set | views | method | status | f (reference) | f error | u0, v0 (reference) | "
-           "du0, dv0 | error | rms px |\n|---|---|---|---|---|---|---|---|---|---|\n");
+           "du0, dv0 | error | rms px | loss |\n|---|---|---|---|---|---|---|---|---|---|---|\n");
 }
 
 /* The brief's tolerances with every usable view (see the top). */
@@ -158,10 +169,15 @@ static void all_views_within_one_percent_and_five_pixels(void **state)
     check(&r, 0.01, 5.0, 5.0);
     solve(&r, "mrpt-stereo-left", "all", RECTCAL_METHOD_REFINED, RECTCAL_LOSS_HUBER, 0.0);
     check(&r, 0.01, 5.0, 5.0);
-    solve(&r, "opencv-left", "all", RECTCAL_METHOD_REFINED, RECTCAL_LOSS_CAUCHY, 0.3);
-    check(&r, 0.01, 5.0, 5.0);
     solve(&r, "opencv-left", "all", RECTCAL_METHOD_REFINED, RECTCAL_LOSS_HUBER, 0.0);
-    assert_status(r.status, RECTCAL_OK); /* -2.1%: the outlying corners */
+    check(&r, 0.01, 5.0, 5.0); /* the automatic robust stage: -0.86% */
+    assert_true(r.r.warnings & (1u << RECTCAL_WARN_OUTLIERS));
+    assert_int_equal(r.r.robust_loss, RECTCAL_LOSS_CAUCHY);
+    assert_int_equal(r.r.refine_stop, RECTCAL_REFINE_STOP_CONVERGED);
+    assert_int_equal(r.r.inconsistent_views, 0);
+    solve(&r, "opencv-left", "all", RECTCAL_METHOD_REFINED, RECTCAL_LOSS_HUBER, -1.0);
+    assert_status(r.status, RECTCAL_OK); /* least squares only: -2.1%, the outlying corners */
+    assert_true(fabs(r.df_rel) > 0.02);
     assert_true(r.r.inconsistent_views != 0);
     solve(&r, "boofcv-sony-hx5v-chess", "all", RECTCAL_METHOD_REFINED, RECTCAL_LOSS_HUBER, 0.0);
     check(&r, 0.01, 7.0, 5.0); /* u0: the reference's own cx spans 296.5-308.5 */
@@ -239,21 +255,27 @@ static void two_views_solved_where_the_data_allow(void **state)
 }
 
 /*
- * Should a robust loss be the default? The evidence, every set with 2, 3
- * and all views, least squares against Huber and Cauchy at 0.3 px (about
- * 3 times the noise of the cleaner sets). Cauchy meets the tolerances on
- * opencv-left's all views (-0.9% against -2.1%) and moves boofcv's all
- * views closer (+0.1%), but not opencv-left's three views (-2.5% with
- * every loss: its inconsistent corners are half of a side, not outliers),
- * and it costs elsewhere: opencv-left's two views -9.1% against -4.6%,
- * udacity's all views +2.0% against +1.7%, udacity's three +1.0% against
- * +0.6%. Huber sits between. So least squares stays the default, and a
- * robust loss is the user's choice (--loss) for data known to carry
- * outliers. This test keeps the evidence: it prints the table and fails
- * if the picture changes (Cauchy better on opencv-left's all views, worse
- * on its two, no loss within 2% on its three).
+ * The automatic robust stage (the default: least squares, then Cauchy at
+ * 2.385 robust noise sigmas when a residual jumps from its neighbours'
+ * along a side by more than 5 robust sigmas; lib/refine.c) against least
+ * squares only and the user's Cauchy at 0.3 px, every set with 2, 3 and
+ * all views. Measured (the README's table):
+ *   - it runs on opencv-left's 3 and 13 views, zhang's 3 and 5 and
+ *     udacity's 16, never with two views (RB_MIN_VIEWS), and nowhere else;
+ *     where it does not run the default is least squares to the bit;
+ *   - opencv-left's 13 views: -0.86% (least squares only -2.11%; Cauchy at
+ *     0.3 px -0.88%), the target test no longer flags left02: its corners
+ *     are down-weighted, not fitted;
+ *   - it costs a little where the residuals have heavy tails but no gross
+ *     outliers: zhang 3 views +0.20% (+0.16%), all +0.12% (+0.08%);
+ *     udacity all +1.77% (+1.74%), and its four views' systematic
+ *     residuals are reported as outliers instead of target_not_flat;
+ *   - opencv-left's 3 views: -2.44% (-2.52%), no loss within 2%: left02's
+ *     bad corners are half a side, which no point-wise loss separates from
+ *     the calibration (the top of the file).
+ * It fails if the picture changes.
  */
-static void robust_loss_is_no_default_on_this_evidence(void **state)
+static void automatic_robust_stage_on_the_evidence(void **state)
 {
     static const char *const sets[] = {"opencv-left", "boofcv-sony-hx5v-chess", "zhang-msr-1998",
                                        "udacity-lane-camcal", "mrpt-stereo-left"};
@@ -263,19 +285,33 @@ static void robust_loss_is_no_default_on_this_evidence(void **state)
     header();
     for (i = 0; i < sizeof(sets) / sizeof(sets[0]); i++)
         for (w = 0; w < 3; w++) {
-            run_t ls, hu, ca;
-            solve(&ls, sets[i], which[w], RECTCAL_METHOD_REFINED, RECTCAL_LOSS_HUBER, 0.0);
-            solve(&hu, sets[i], which[w], RECTCAL_METHOD_REFINED, RECTCAL_LOSS_HUBER, 0.3);
+            run_t ls, au, ca;
+            int ran, expect;
+            solve(&ls, sets[i], which[w], RECTCAL_METHOD_REFINED, RECTCAL_LOSS_HUBER, -1.0);
+            solve(&au, sets[i], which[w], RECTCAL_METHOD_REFINED, RECTCAL_LOSS_HUBER, 0.0);
             solve(&ca, sets[i], which[w], RECTCAL_METHOD_REFINED, RECTCAL_LOSS_CAUCHY, 0.3);
-            if (strcmp(sets[i], "opencv-left") != 0)
+            ran = (au.r.warnings & (1u << RECTCAL_WARN_OUTLIERS)) != 0;
+            expect = (strcmp(sets[i], "opencv-left") == 0 && strcmp(which[w], "2") != 0) ||
+                     (strcmp(sets[i], "zhang-msr-1998") == 0 && strcmp(which[w], "2") != 0) ||
+                     (strcmp(sets[i], "udacity-lane-camcal") == 0 && strcmp(which[w], "all") == 0);
+            if (ran != expect)
+                fail_msg("%s, %s views: the automatic stage %s", sets[i], which[w],
+                         ran ? "ran where it did not" : "did not run where it did");
+            if (!ran && au.status == ls.status && au.r.cam.fx != ls.r.cam.fx)
+                fail_msg("%s, %s views: no outliers, yet not least squares", sets[i], which[w]);
+            if (!ran)
                 continue;
-            if (strcmp(which[w], "all") == 0 && !(fabs(ca.df_rel) < fabs(ls.df_rel)))
-                fail_msg("opencv-left all views: Cauchy no longer better than least squares");
-            if (strcmp(which[w], "2") == 0 && !(fabs(ca.df_rel) > fabs(ls.df_rel)))
-                fail_msg("opencv-left two views: Cauchy no longer worse than least squares");
-            if (strcmp(which[w], "3") == 0 &&
-                (fabs(ls.df_rel) < 0.02 || fabs(hu.df_rel) < 0.02 || fabs(ca.df_rel) < 0.02))
-                fail_msg("opencv-left three views: a loss now within 2%%: revisit the default");
+            assert_int_equal(au.r.robust_loss, RECTCAL_LOSS_CAUCHY);
+            assert_true(au.r.n_downweighted > 0);
+            if (strcmp(sets[i], "opencv-left") == 0 && strcmp(which[w], "all") == 0 &&
+                !(fabs(au.df_rel) < 0.01 && fabs(ls.df_rel) > 0.02))
+                fail_msg("opencv-left all views: automatic %+.2f%%, least squares %+.2f%%",
+                         100.0 * au.df_rel, 100.0 * ls.df_rel);
+            if (strcmp(sets[i], "opencv-left") == 0 && strcmp(which[w], "3") == 0 &&
+                (fabs(ls.df_rel) < 0.02 || fabs(au.df_rel) < 0.02 || fabs(ca.df_rel) < 0.02))
+                fail_msg("opencv-left three views: a loss now within 2%%: revisit the README");
+            if (strcmp(sets[i], "zhang-msr-1998") == 0 && !(fabs(au.df_rel) < 0.005))
+                fail_msg("zhang %s views: automatic %+.2f%%", which[w], 100.0 * au.df_rel);
         }
 }
 
@@ -285,7 +321,7 @@ int main(void)
         cmocka_unit_test(all_views_within_one_percent_and_five_pixels),
         cmocka_unit_test(three_views_refined_beats_the_paper),
         cmocka_unit_test(two_views_solved_where_the_data_allow),
-        cmocka_unit_test(robust_loss_is_no_default_on_this_evidence),
+        cmocka_unit_test(automatic_robust_stage_on_the_evidence),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

@@ -378,6 +378,10 @@ static void section_refine(json_writer_t *w, const rectcal_result_t *r,
     json_kv_num(w, "local_noise_px", r->local_noise_px);
     json_kv_int(w, "n_params", r->n_params);
     json_kv_int(w, "rejected_candidates", r->rejected_candidates);
+    json_kv_num(w, "robust_noise_px", r->robust_noise_px);
+    json_kv_str(w, "loss", r->robust_loss_px > 0.0 ? rectcal_loss_name(r->robust_loss) : "none");
+    json_kv_num(w, "loss_px", r->robust_loss_px);
+    json_kv_int(w, "n_downweighted", r->n_downweighted);
     view_list(w, "redundant_views", r->redundant_views, r, info);
     view_list(w, "inconsistent_views", r->inconsistent_views, r, info);
     view_list(w, "joined_views", r->joined_views, r, info);
