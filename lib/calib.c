@@ -1249,10 +1249,19 @@ static void check_labels(rectcal_calib_t *c, rectcal_result_t *result)
  * cap, or one whose f is uncertain by percents, has found no more than the
  * alternation did (udacity-lane-camcal's two views with the Huber loss:
  * converged, sigma(f)/f 3%, the principal point 96 px off at a sigma of
- * 19 px, k2 = 4.5 +- 1.7).
+ * 19 px, k2 = 4.5 +- 1.7). Nor when its principal point left the image
+ * (pp_inside_image, as for every candidate): four views with 3% of their
+ * points thrown 5-20 px (slow_refine, 1 trial in 200) fail the paper's
+ * method, and the robust refinement from its best round converges to f
+ * 1499 px (truth 700) with v0 at -153, confidently.
  */
-static int fallback_accepted(const rectcal_result_t *r, const rectcal_calib_params_t *p)
+static int fallback_accepted(const rectcal_result_t *r, const rectcal_calib_params_t *p, int width,
+                             int height)
 {
+    if (p->pp_inside_image && !p->fix_principal_point &&
+        !(r->cam.u0 >= 0.0 && r->cam.u0 <= width - 1 && r->cam.v0 >= 0.0 &&
+          r->cam.v0 <= height - 1))
+        return 0;
     return r->method == RECTCAL_METHOD_REFINED && r->refine_stop == RECTCAL_REFINE_STOP_CONVERGED &&
            r->rel_sigma[RECTCAL_PARAM_FX] <= p->weak_rel_sigma;
 }
@@ -1307,7 +1316,7 @@ static rectcal_status_t refine_candidates(rectcal_calib_t *c, rectcal_result_t *
             ref[i].rms_px = result->rms_px;
             ref[i].relabelled = relabel_mask(result);
             refined[i] = result->method == RECTCAL_METHOD_REFINED;
-            if (cands[i].stop == RECTCAL_STOP_FALLBACK && !fallback_accepted(result, p)) {
+            if (cands[i].stop == RECTCAL_STOP_FALLBACK && !fallback_accepted(result, p, width, height)) {
                 cands[i].alive = 0; /* a failed alternation is only a start */
                 nalive--;
                 continue;
@@ -1366,7 +1375,7 @@ static rectcal_status_t refine_candidates(rectcal_calib_t *c, rectcal_result_t *
     if (st != RECTCAL_OK)
         return st;
     if (cands[first].stop == RECTCAL_STOP_FALLBACK) {
-        if (!fallback_accepted(result, p))
+        if (!fallback_accepted(result, p, width, height))
             return cands[first].status; /* the paper's error stands */
         result->warnings |= 1u << RECTCAL_WARN_PAPER_FALLBACK;
     }

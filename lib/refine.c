@@ -505,6 +505,11 @@ static double loss_of(double *w, double *dpsi, const prob_t *pb, double r)
  * distance, a Cauchy fit hardly at all; its non-convexity is harmless
  * from the least-squares optimum, a good start when the outliers are few.
  *
+ * sigma_d is taken no smaller than RB_FLOOR_PX (1e-3 px, far above the
+ * rounding of noise-free data, ~1e-12 px, whose second differences are
+ * no Gaussian and would otherwise "find" outliers of 1e-11 px, and far
+ * below any detector's noise).
+ *
  * Not with two views (RB_MIN_VIEWS): at the method's minimum the poses and
  * the intrinsics are fitted to so few points that down-weighting a few
  * trades the calibration for them. opencv-left's two views (left02, whose
@@ -522,6 +527,7 @@ static double loss_of(double *w, double *dpsi, const prob_t *pb, double r)
 #define RB_MEDIAN_STEPS 30
 #define RB_ROUNDS 8
 #define RB_MIN_VIEWS 3
+#define RB_FLOOR_PX 1e-3
 #define RB_SCALE_TOL 0.01
 
 /* Over every point at (g, poses), of |r| (diff 0) or of the residuals'
@@ -1380,8 +1386,9 @@ static int robust_stage(double *sigma_r, rectcal_refine_stop_t *stop, int *iters
 {
     double sigma_d, n_out, n_all, mx, s_new;
     int round, it;
-    if (robust_scale(&sigma_d, pb, g, w->pose, 1) != 0 || !(sigma_d > 0.0) ||
-        values_above(&n_out, &n_all, &mx, pb, g, w->pose, 1, p->outlier_sigmas * sigma_d) != 0 ||
+    if (robust_scale(&sigma_d, pb, g, w->pose, 1) != 0 ||
+        values_above(&n_out, &n_all, &mx, pb, g, w->pose, 1,
+                     p->outlier_sigmas * (sigma_d > RB_FLOOR_PX ? sigma_d : RB_FLOOR_PX)) != 0 ||
         !(n_out > 0.0) || residual_scale(sigma_r, pb, g, w->pose) != 0 || !(*sigma_r > 0.0))
         return 0;
     pb->loss = RECTCAL_LOSS_CAUCHY;

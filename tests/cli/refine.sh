@@ -60,7 +60,23 @@ expect_json '.status == "usage" and (.message | test("nosuchview"))'
 # ---- the robust loss ----------------------------------------------------------------------
 run solve "$T/n3.obs" --loss cauchy --loss-px 0.8
 expect_exit 0
-expect_json '.status == "ok" and .method == "refined"'
+expect_json '.status == "ok" and .method == "refined" and .loss == "cauchy" and .loss_px == 0.8'
+# the automatic robust stage: noise without outliers leaves least squares alone;
+# opencv-left's corners 2 px off (tests/data, test_refine_real) set it off, and
+# --loss none or --outlier-sigmas 0 turn it off
+run solve "$T/n3.obs"
+expect_json '.loss == "none" and .n_downweighted == 0 and all(.warnings[]; .code != "outliers")'
+OL=tests/data/opencv-left/opencv-left-all.obs
+run solve "$OL"
+expect_exit 0
+expect_json '.loss == "cauchy" and .loss_px > 0 and .n_downweighted > 0 and .robust_noise_px > 0 and any(.warnings[]; .code == "outliers") and .refine_stop_reason == "converged"'
+run solve "$OL" --loss none
+expect_json '.loss == "none" and all(.warnings[]; .code != "outliers")'
+run solve "$OL" --outlier-sigmas 0
+expect_json '.loss == "none" and all(.warnings[]; .code != "outliers")'
+run solve "$T/n3.obs" --outlier-sigmas -1
+expect_exit 2
+expect_json '.status == "usage" and (.message | test("--outlier-sigmas"))'
 run solve "$T/n3.obs" --loss-px 0.8
 expect_exit 2
 expect_json '.status == "usage" and (.message | test("--loss"))'

@@ -18,6 +18,14 @@
  *    1/sqrt(2 * 199) = 5%, so a correct sigma lands inside with room to
  *    spare, and a sigma that ignored the poses' degrees of freedom or the
  *    parameters' correlations would not.
+ * 3. The automatic robust stage (lib/refine.c): it must not run on the
+ *    scenes above (noise without outliers: at most 1% of the trials, a
+ *    Gaussian second difference beyond 5 robust sigmas being a 1 in 1.7
+ *    million event), and with outliers (the four-view scene, Gaussian
+ *    0.3 px, 3% of the points thrown 5-20 px in random directions, as in
+ *    test_refine) it must run in every trial answered (at most 1% refused)
+ *    and its sigmas (the M-estimator's, lib/refine.c's statistics) must
+ *    again predict the spread within [0.75, 1.25].
  * Prints the tables the README quotes.
  */
 #include "testutil.h"
@@ -31,7 +39,7 @@ static const char *const names[NP_] = {"u0 (px)", "v0 (px)", "f (px)", "k1", "k2
 
 typedef struct {
     double sum[NP_], sum2[NP_], sig[NP_];
-    int n, failed;
+    int n, failed, robust; /* robust: trials where the automatic robust stage ran */
 } acc_t;
 
 static void add(acc_t *a, const rectcal_result_t *r, const scene_t *s)
@@ -56,6 +64,8 @@ static void add(acc_t *a, const rectcal_result_t *r, const scene_t *s)
         a->sig[i] += sg[i];
     }
     a->n++;
+    if (r->warnings & (1u << RECTCAL_WARN_OUTLIERS))
+        a->robust++;
 }
 
 static double rms(const acc_t *a, int i)
@@ -74,8 +84,27 @@ static double predicted(const acc_t *a, int i)
     return a->n ? a->sig[i] / a->n : 0.0;
 }
 
-/* Trials of scene s (noise as given in s) by both methods. */
-static void run(acc_t *paper, acc_t *refined, const scene_t *s0, uint64_t seed0)
+/* Throws each point of o with probability frac 5-20 px in a random direction. */
+static void throw_outliers(cs_obs_t *o, int n_views, double frac, uint64_t seed)
+{
+    scene_rng_t rng;
+    int v, side, j;
+    scene_rng_seed(&rng, seed);
+    for (v = 0; v < n_views; v++)
+        for (side = 0; side < 4; side++)
+            for (j = 0; j < o->views[v].n[side]; j++)
+                if (scene_rng_uniform(&rng) < frac) {
+                    double *q = (double *)o->views[v].pts[side] + 2 * j;
+                    double a = cs_uniform(&rng, 0, 2 * CS_PI), m = cs_uniform(&rng, 5, 20);
+                    q[0] += m * cos(a);
+                    q[1] += m * sin(a);
+                }
+}
+
+/* Trials of scene s (noise as given in s) by both methods; with
+ * outlier_frac > 0 that fraction of the points thrown away first. */
+static void run_with(acc_t *paper, acc_t *refined, const scene_t *s0, uint64_t seed0,
+                     double outlier_frac)
 {
     cs_engine_t e;
     int t;
@@ -89,6 +118,8 @@ static void run(acc_t *paper, acc_t *refined, const scene_t *s0, uint64_t seed0)
         rectcal_calib_params_t p = rectcal_calib_params_default();
         rectcal_status_t st;
         assert_int_equal(cs_sample(&o, s0, seed0 + (uint64_t)t), 0);
+        if (outlier_frac > 0.0)
+            throw_outliers(&o, s0->n_views, outlier_frac, 7000 + seed0 + (uint64_t)t);
         if (paper) {
             p.method = RECTCAL_METHOD_PAPER;
             p.iterations = 15;
@@ -102,8 +133,9 @@ static void run(acc_t *paper, acc_t *refined, const scene_t *s0, uint64_t seed0)
         }
         p = rectcal_calib_params_default();
         st = rectcal_calib_solve(e.calib, &r, o.views, s0->n_views, s0->width, s0->height, &p);
-        if (st == RECTCAL_OK && r.has_sigma)
+        if (st == RECTCAL_OK && r.has_sigma) {
             add(refined, &r, s0);
+        }
         else {
             refined->failed++;
             printf("trial %d: refined %s\n", t, rectcal_status_name(st));
@@ -111,6 +143,11 @@ static void run(acc_t *paper, acc_t *refined, const scene_t *s0, uint64_t seed0)
         cs_free(&o);
     }
     cs_engine_free(&e);
+}
+
+static void run(acc_t *paper, acc_t *refined, const scene_t *s0, uint64_t seed0)
+{
+    run_with(paper, refined, s0, seed0, 0.0);
 }
 
 static void check_sigmas(const char *scene, const acc_t *r)
@@ -132,7 +169,7 @@ static void check_sigmas(const char *scene, const acc_t *r)
 
 static void refined_beats_the_paper_and_its_sigmas_are_right(void **state)
 {
-    acc_t pa[2], re[2], four;
+    acc_t pa[2], re[2], four, outl;
     scene_t s;
     int lv, i;
     static const double amp[2] = {0.5, 3.0};
@@ -156,6 +193,11 @@ static void refined_beats_the_paper_and_its_sigmas_are_right(void **state)
 
     scene_four(&s, 0.3);
     run(NULL, &four, &s, 90000);
+    scene_four(&s, 0.3);
+    run_with(NULL, &outl, &s, 95000, 0.03);
+    printf("\nthe automatic robust stage ran in %d + %d (paper's scene), %d (four views) and "
+           "%d (four views with 3%% outliers) of %d trials each\n",
+           re[0].robust, re[1].robust, four.robust, outl.robust, TRIALS);
 
     assert_int_equal(pa[0].failed + pa[1].failed + re[0].failed + re[1].failed + four.failed, 0);
     for (lv = 0; lv < 2; lv++)
@@ -166,6 +208,19 @@ static void refined_beats_the_paper_and_its_sigmas_are_right(void **state)
     check_sigmas("the paper's scene, uniform +-0.5 px", &re[0]);
     check_sigmas("the paper's scene, uniform +-3 px", &re[1]);
     check_sigmas("four views, Gaussian 0.3 px", &four);
+    check_sigmas("four views, Gaussian 0.3 px, 3% outliers (the automatic robust stage)", &outl);
+    if (re[0].robust + re[1].robust > 0 || four.robust > TRIALS / 100)
+        fail_msg("the automatic robust stage ran without outliers: %d, %d, %d trials",
+                 re[0].robust, re[1].robust, four.robust);
+    /* A trial may be refused (1 in 200: the paper's method cannot start with
+     * these outliers, and the refinement from its best round leaves the
+     * image, calib.c fallback_accepted), never answered wrong: the sigmas
+     * above cover every answered trial. */
+    if (outl.robust != outl.n || outl.failed > TRIALS / 100)
+        fail_msg("with outliers the automatic robust stage ran in %d of %d trials (%d refused)",
+                 outl.robust, outl.n, outl.failed);
+    printf("\nrms error with 3%% outliers, automatic robust stage: u0 %.3g px, v0 %.3g px, "
+           "f %.3g px\n", rms(&outl, 0), rms(&outl, 1), rms(&outl, 2));
 }
 
 int main(void)

@@ -344,6 +344,40 @@ static void robust_loss_recovers_what_least_squares_does_not(void **state)
     cs_free(&o);
 }
 
+/*
+ * The automatic robust stage leaves clean data alone: four views without
+ * noise (residuals ~1e-12 px, whose rounding is no Gaussian: RB_FLOOR_PX)
+ * and with Gaussian noise of 0.1 and 0.5 px (at 5 robust sigmas a Gaussian
+ * second difference trips it once in 1.7 million; slow_refine counts 0 in
+ * 600 trials) give the least-squares result to the bit, without the
+ * warning outliers, loss "none".
+ */
+static void automatic_robust_stage_leaves_clean_data_alone(void **state)
+{
+    static const double noise[3] = {0.0, 0.1, 0.5};
+    int i;
+    (void)state;
+    for (i = 0; i < 3; i++) {
+        scene_t s;
+        rectcal_result_t ls, au;
+        rectcal_calib_params_t p = rectcal_calib_params_default();
+        scene_four(&s, noise[i]);
+        p.outlier_sigmas = 0.0;
+        assert_status(solve_scene(&ls, &s, 21, &p), RECTCAL_OK);
+        p.outlier_sigmas = 5.0;
+        assert_status(solve_scene(&au, &s, 21, &p), RECTCAL_OK);
+        printf("noise %.1f px: f %.6f (least squares only %.6f), robust noise %.3g px, loss %s\n",
+               noise[i], au.cam.fx, ls.cam.fx, au.robust_noise_px,
+               au.robust_loss_px > 0.0 ? rectcal_loss_name(au.robust_loss) : "none");
+        assert_false(au.warnings & (1u << RECTCAL_WARN_OUTLIERS));
+        assert_true(au.robust_loss_px == 0.0 && au.n_downweighted == 0);
+        assert_true(au.cam.fx == ls.cam.fx && au.cam.u0 == ls.cam.u0 && au.cam.v0 == ls.cam.v0);
+        assert_true(au.sigma.fx == ls.sigma.fx);
+        if (noise[i] > 0.0)
+            assert_rel(au.robust_noise_px, noise[i], 0.15, "robust noise scale");
+    }
+}
+
 /* ---- uncertainty, degeneracy and advice ------------------------------------------------------ */
 
 /*
@@ -714,6 +748,7 @@ int main(void)
         cmocka_unit_test(paper_scene_with_known_aspect_refines_alike),
         cmocka_unit_test(any_number_of_views_up_to_20),
         cmocka_unit_test(robust_loss_recovers_what_least_squares_does_not),
+        cmocka_unit_test(automatic_robust_stage_leaves_clean_data_alone),
         cmocka_unit_test(nearly_frontal_views_are_weak_and_ask_for_tilt),
         cmocka_unit_test(views_about_one_axis_ask_for_the_other),
         cmocka_unit_test(an_underdetermined_calibration_is_refused_unless_forced),

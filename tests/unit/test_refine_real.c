@@ -15,10 +15,12 @@
  * views. Measured (the README's table comes from this test's output):
  *   - zhang-msr-1998 (5 views), mrpt-stereo-left (4): least squares meets
  *     both, and beats the paper on 3 views.
- *   - opencv-left (13): least squares is dragged -2.1% in f by a few
- * corners 2 px off (left02's side DA, left13's side BC); the
- *     Cauchy loss at 0.3 px meets both. On its 3 suggested views neither
- *     loss does (f -2.5%, v0 +14 px) and the paper's method is closer:
+ *   - opencv-left (13): least squares only is dragged -2.1% in f by a few
+ *     corners 2 px off (left02's side DA, left13's side BC); the default,
+ *     whose automatic robust stage finds them (lib/refine.c) and refits
+ *     with the Cauchy loss at 0.256 px, meets both (-0.86%, the principal
+ *     point within 1 px). On its 3 suggested views no loss does (f -2.4%,
+ *     v0 +14 px) and the paper's method is closer:
  *     left02, one of the three, carries those corners (its side DA's six
  *     corners step by -11.2, -5.2, -7.9, -8.9, -6.9 px in v where
  *     perspective steps smoothly), and its residuals stay systematic after
@@ -37,7 +39,8 @@
  *     (fx = fy: 296.5; fx != fy: 306.8; BoofCV's: 308.5); u0 is held to
  *     7 px against the fx = fy one.
  *   - udacity-lane-camcal (16 of 1280x720): the principal point within
- *     5 px but f +1.7%. The lens bends more at the frame's edges than the
+ *     5 px but f +1.8% (+1.74% least squares only; the automatic stage
+ *     down-weights 42 points at the frame's edges). The lens bends more at the frame's edges than the
  *     paper's two-term correction can follow (fitted to the reference's
  *     OpenCV model over a 700 px radius it is 0.9 px off, 0.03 px within
  *     500 px; the reference itself fits its corners to 0.87 px rms), and
@@ -180,7 +183,7 @@ static void all_views_within_one_percent_and_five_pixels(void **state)
     assert_true(fabs(r.df_rel) > 0.02);
     assert_true(r.r.inconsistent_views != 0);
     solve(&r, "boofcv-sony-hx5v-chess", "all", RECTCAL_METHOD_REFINED, RECTCAL_LOSS_HUBER, 0.0);
-    check(&r, 0.01, 7.0, 5.0); /* u0: the reference's own cx spans 296.5-308.5 */
+    check(&r, 0.01, 7.0, 5.0); /* u0 (+6.4): the reference's own cx spans 296.5-308.5 */
     assert_int_equal(r.r.n_views, 13);
     assert_true(r.r.joined_views != 0); /* the nearly frontal frames */
     solve(&r, "udacity-lane-camcal", "all", RECTCAL_METHOD_REFINED, RECTCAL_LOSS_HUBER, 0.0);
