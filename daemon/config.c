@@ -14,6 +14,7 @@
 #include <sys/types.h>
 
 #include "aspect.h"
+#include "calfile.h"
 #include "capture.h"
 #include "cnum.h"
 #include "dlog.h"
@@ -393,7 +394,7 @@ static void origin_of(const cfg_t *c, cfg_key_t k, char *buf, size_t size)
 
 int cfg_check(const cfg_t *c, char *err, size_t err_size)
 {
-    char where[CFG_STR_MAX + 32];
+    char where[CFG_STR_MAX + 32], why[CFG_STR_MAX * 3 + 160];
     if (c->max_views < c->views) {
         origin_of(c, c->origin[CFG_KEY_max_views] ? CFG_KEY_max_views : CFG_KEY_views, where,
                   sizeof(where));
@@ -427,6 +428,11 @@ int cfg_check(const cfg_t *c, char *err, size_t err_size)
     if (!c->output[0]) {
         origin_of(c, CFG_KEY_output, where, sizeof(where));
         errf(err, err_size, where, 0, "output needs a prefix");
+        return -1;
+    }
+    if (calfile_check_prefix(c->output, why, sizeof(why)) != 0) {
+        origin_of(c, CFG_KEY_output, where, sizeof(where));
+        errf(err, err_size, where, 0, "%s", why);
         return -1;
     }
     return 0;

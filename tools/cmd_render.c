@@ -90,8 +90,12 @@ int cmd_render(int argc, char **argv)
     }
     if (stat(dir, &stt) != 0) {
         if (mkdir(dir, 0777) != 0) {
-            snprintf(err, sizeof(err), "cannot create the output directory %s: %s", dir,
-                     strerror(errno));
+            int e = errno;
+            snprintf(err, sizeof(err), "cannot create the output directory %s: %s%s", dir,
+                     strerror(e),
+                     e == ENOENT ? "; its parent directory must exist (render creates "
+                                       "one level)"
+                                     : "");
             rc = cli_error(&cmd, "io_error", err, dir, 0, EXIT_USAGE);
             goto free_scene;
         }

@@ -35,6 +35,7 @@
 #include <string.h>
 
 #include "aspect.h"
+#include "atomic.h"
 #include "calfile.h"
 #include "cli.h"
 
@@ -213,6 +214,8 @@ int solve_cli_parse_option(solve_cli_opts_t *o, int argc, char **argv, int *i, c
             snprintf(msg, msg_size, "-o needs a PREFIX");
             return -1;
         }
+        if (calfile_check_prefix(v, msg, msg_size) != 0)
+            return -1;
         o->prefix = v;
     }
     return 1;
@@ -448,9 +451,11 @@ int solve_cli_write_files(const solve_cli_opts_t *o, const rectcal_result_t *res
     meta.source = source;
     e = calfile_write(o->prefix, res, info, &meta, &cv, why, sizeof(why));
     if (e < 0) {
-        snprintf(msg, msg_size, "%s%s", why,
-                 e == -EINVAL ? "; the calibration was not saved"
-                              : "; check the directory, its permissions and free space");
+        const char *hint = atomic_hint(e);
+        snprintf(msg, msg_size, "%s; %s", why,
+                 e == -EINVAL ? "the calibration was not saved"
+                 : *hint      ? hint
+                              : "check the directory, its permissions and free space");
         return -1;
     }
     if (!o->quiet) {

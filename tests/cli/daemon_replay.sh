@@ -83,6 +83,9 @@ expect_log typo "$T/typo.conf:1: unknown key 'view'"
 rcd bad-flag --replay "$SET" --timeout -1
 expect_rc 2
 expect_log bad-flag "^rectcald: --timeout: timeout: '-1' is not a decimal number"
+rcd output-dir --replay "$SET" --oneshot --output "$T/out/" --control none
+expect_rc 2
+expect_log output-dir "^rectcald: --output: the output prefix '$T/out/' names a directory; give a file prefix such as $T/out/camera"
 rcd no-conf --config "$T/missing.conf"
 expect_rc 2
 expect_log no-conf "missing.conf: cannot read the config file: No such file or directory"

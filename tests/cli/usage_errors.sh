@@ -62,6 +62,38 @@ bad solve "$T/paper.obs" --k 0.1,0.2,0.3
 bad solve "$T/paper.obs" --holdout ""
 bad solve "$T/paper.obs" --aspect 0.75 -o /nonexistent/dir/cal
 expect_json '.status == "io_error"'
+# -o PREFIX that names a directory would write the hidden DIR/.yaml: refused
+mkdir "$T/outdir"
+for o in "$T/outdir/" "$T/outdir/." ""; do
+    bad solve "$T/paper.obs" --aspect 0.75 -o "$o"
+    expect_json '.status == "usage"'
+done
+expect_json '.message | test("needs a PREFIX")'
+bad solve "$T/paper.obs" --aspect 0.75 -o "$T/outdir/"
+expect_json '.message | test("names a directory; give a file prefix such as .*/outdir/camera")'
+bad calibrate "$T/gray.pgm" "$T/gray.pgm" -o "$T/outdir/"
+expect_json '.status == "usage" and (.message | test("names a directory"))'
+[ -z "$(ls -A "$T/outdir")" ] || fail "-o DIR/ wrote $(ls -A "$T/outdir")"
+# a directory where a file is wanted says so
+bad solve "$T/outdir"
+expect_json '.message | test("is a directory; name the observation file")'
+bad report "$T/outdir" -o "$T/r.svg"
+expect_json '.message | test("is a directory; give the path of a JSON file")'
+# an output in a directory that does not exist says what to do
+bad simulate tests/data/scenes/paper.json -o /nonexistent/dir/x
+expect_json '.message | test("No such file or directory; create the directory first")'
+bad render tests/data/scenes/paper.json -o /nonexistent/dir/out
+expect_json '.message | test("its parent directory must exist")'
+bad solve "$T/paper.obs" --aspect 0.75 -o /nonexistent/dir/cal
+expect_json '.message | test("none of the three files was replaced .*; create the directory first")'
+# a stdout that cannot be written turns success into exit 2, with a word on stderr
+for args in "version" "solve $T/paper.obs --aspect 0.75"; do
+    rc=0
+    # shellcheck disable=SC2086
+    "$RECTCAL" $args >/dev/full 2>"$T/err" || rc=$?
+    [ "$rc" = 2 ] || fail "rectcal $args >/dev/full: exit $rc, expected 2"
+    grep -q "cannot write to stdout" "$T/err" || fail "rectcal $args >/dev/full: $(cat "$T/err")"
+done
 # calibrate: bad values, an image that is not one, too few frames
 bad calibrate "$T/gray.pgm" --points 3
 bad calibrate "$T/gray.pgm" --roi 1,2

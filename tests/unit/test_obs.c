@@ -326,7 +326,8 @@ static void missing_file_is_an_io_error_naming_it(void **state)
                         "/nonexistent/x.obs: cannot open: No such file or directory; check the path");
     assert_int_equal(obs_read_file(&set, "/", &err), OBS_ERR_IO);
     print_message("%s\n", err.message);
-    assert_non_null(strstr(err.message, "read error"));
+    /* a directory opens but does not read: say what to give instead */
+    assert_string_equal(err.message, "/: is a directory; name the observation file(s) (.obs)");
     assert_int_equal(set.n_views, 0);
     obs_free(&set);
 }

@@ -24,10 +24,27 @@ const char *atomic_step_name(atomic_step_t step)
     return step_words[step];
 }
 
+const char *atomic_hint(int rc)
+{
+    switch (rc < 0 ? -rc : rc) {
+    case ENOENT:
+    case ENOTDIR: return "create the directory first, or check the path";
+    case EACCES:
+    case EPERM: return "check the directory's permissions, or write elsewhere";
+    case EROFS: return "the file system is read-only: write elsewhere";
+    case ENOSPC:
+    case EDQUOT: return "free some space, or write elsewhere";
+    case EISDIR: return "the path names a directory: give a file name";
+    case ENAMETOOLONG: return "use a shorter path";
+    default: return "";
+    }
+}
+
 void atomic_error_message(char *buf, size_t size, const char *path, atomic_step_t step, int rc)
 {
-    snprintf(buf, size, "cannot write %s: %s: %s", path, atomic_step_name(step),
-             strerror(rc < 0 ? -rc : rc));
+    const char *hint = atomic_hint(rc);
+    snprintf(buf, size, "cannot write %s: %s: %s%s%s", path, atomic_step_name(step),
+             strerror(rc < 0 ? -rc : rc), *hint ? "; " : "", hint);
 }
 
 /* ---- the real system calls --------------------------------------------- */

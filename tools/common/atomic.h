@@ -45,8 +45,13 @@ typedef enum { ATOMIC_STEP_LIST(ATOMIC_STEP_ENUM_) ATOMIC_STEP_COUNT } atomic_st
 
 const char *atomic_step_name(atomic_step_t step);
 
+/* What to do about a failed write's -errno, for a message ("create the
+ * directory first, or check the path" for -ENOENT, ...); "" when there is
+ * nothing better to say than the reason itself. */
+const char *atomic_hint(int rc);
+
 /* The message for a failed write, rc being the -errno a function below
- * returned: "cannot write PATH: STEP: REASON" into buf. */
+ * returned: "cannot write PATH: STEP: REASON[; HINT]" into buf. */
 void atomic_error_message(char *buf, size_t size, const char *path, atomic_step_t step, int rc);
 
 /*

@@ -416,6 +416,26 @@ static int write_json_cb(FILE *out, void *ctx)
     return json_finish(&w) == 0 ? 0 : -EIO;
 }
 
+int calfile_check_prefix(const char *prefix, char *msg, size_t msg_size)
+{
+    const char *base;
+    if (!prefix || !*prefix) {
+        snprintf(msg, msg_size, "no output prefix given; give one such as out/camera (for "
+                                "out/camera.yaml, out/camera.ros.yaml, out/camera.json)");
+        return -EINVAL;
+    }
+    base = strrchr(prefix, '/');
+    base = base ? base + 1 : prefix;
+    if (!*base || strcmp(base, ".") == 0 || strcmp(base, "..") == 0) {
+        snprintf(msg, msg_size,
+                 "the output prefix '%s' names a directory; give a file prefix such as "
+                 "%s%scamera (for %s%scamera.yaml, .ros.yaml and .json)",
+                 prefix, prefix, *base ? "/" : "", prefix, *base ? "/" : "");
+        return -EINVAL;
+    }
+    return 0;
+}
+
 /* What a failed set write (atomic_write_set) left, in words: which file
  * and step failed, and whether the previous files are all kept, the set is
  * mixed, or it is new but perhaps not durable. */
@@ -463,10 +483,9 @@ int calfile_write(const char *prefix, const rectcal_result_t *r, const result_js
     size_t plen;
     int i, rc;
 
-    if (!prefix || !*prefix) {
-        snprintf(msg, msg_size, "no output prefix given");
-        return -EINVAL;
-    }
+    rc = calfile_check_prefix(prefix, msg, msg_size);
+    if (rc)
+        return rc;
     rc = calfile_check_result(r, meta, msg, msg_size);
     if (rc)
         return rc;

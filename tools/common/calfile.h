@@ -88,6 +88,11 @@ int calfile_write_ros_yaml(FILE *out, const rectcal_result_t *r, const calfile_o
 int calfile_check_result(const rectcal_result_t *r, const calfile_meta_t *meta, char *msg,
                          size_t msg_size);
 
+/* 0 when prefix can name the three files; -EINVAL with msg saying what
+ * to give when it is empty or names a directory ("out/", "out/.", "..":
+ * the files would be the hidden out/.yaml, ...). */
+int calfile_check_prefix(const char *prefix, char *msg, size_t msg_size);
+
 /*
  * Writes PREFIX.yaml, PREFIX.ros.yaml and PREFIX.json (in that order, each
  * atomically) for a width x height calibration (meta). info gives the JSON's

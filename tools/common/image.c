@@ -893,7 +893,7 @@ image_status_t image_write(const char *path, image_format_t fmt, const image_t *
     rc = atomic_write_buffer(path, bytes, len, &step);
     free(bytes);
     if (rc != 0)
-        return fail(IMAGE_ERR_WRITE, err, err_size, path, "%s: %s", atomic_step_name(step),
-                    strerror(-rc));
+        return fail(IMAGE_ERR_WRITE, err, err_size, path, "%s: %s%s%s", atomic_step_name(step),
+                    strerror(-rc), *atomic_hint(rc) ? "; " : "", atomic_hint(rc));
     return IMAGE_OK;
 }

@@ -578,7 +578,11 @@ json_value_t *json_parse_file(const char *path, char *err, size_t err_size)
             break;
     }
     if (ferror(f)) {
-        snprintf(err, err_size, "read error: %s", strerror(errno));
+        int e = errno;
+        if (e == EISDIR)
+            snprintf(err, err_size, "is a directory; give the path of a JSON file");
+        else
+            snprintf(err, err_size, "read error: %s", strerror(e));
         free(buf);
         fclose(f);
         return NULL;

@@ -456,8 +456,14 @@ obs_status_t obs_read_stream(obs_set_t *set, FILE *in, const char *name, obs_err
         if (st != OBS_OK)
             break;
     }
-    if (st == OBS_OK && ferror(in))
-        st = fail(&r, OBS_ERR_IO, r.line, "read error after this line: %s", strerror(errno));
+    if (st == OBS_OK && ferror(in)) {
+        int e = errno;
+        if (e == EISDIR)
+            st = fail(&r, OBS_ERR_IO, 0, "is a directory; name the observation file(s) (.obs)");
+        else
+            st = fail(&r, OBS_ERR_IO, r.line,
+                      r.line ? "read error after this line: %s" : "read error: %s", strerror(e));
+    }
     if (st == OBS_OK)
         st = at_end(&r);
     free(line);

@@ -1276,7 +1276,8 @@ render_status_t render_write_truth(const char *path, const scene_t *s, const ren
     c.files = files;
     rc = atomic_write_file(path, truth_writer, &c, &step);
     if (rc != 0)
-        return fail(RENDER_ERR_WRITE, err, err_size, "%s: %s: %s", path, atomic_step_name(step),
-                    strerror(-rc));
+        return fail(RENDER_ERR_WRITE, err, err_size, "%s: %s: %s%s%s", path,
+                    atomic_step_name(step), strerror(-rc), *atomic_hint(rc) ? "; " : "",
+                    atomic_hint(rc));
     return RENDER_OK;
 }
