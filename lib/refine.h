@@ -21,8 +21,8 @@
 
 /*
  * Bytes of workspace for up to max_views views (any number of points: the
- * refinement never stores per-point data): about 1.5 KB per view (its
- * normal-equation blocks, its pose twice, its statistics), 48 KB for
+ * refinement never stores per-point data): about 1.7 KB per view (its
+ * normal-equation blocks, its pose twice, its statistics), 54 KB for
  * RECTCAL_MAX_VIEWS; 0 when max_views is out of range.
  */
 size_t rectcal_refine_work_size(int max_views);
