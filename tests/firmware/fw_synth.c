@@ -44,21 +44,9 @@ typedef struct {
 
 static int geom_init(synth_geom_t *g, const scene_t *s, int view)
 {
-    double R[9], H[9], det;
-    const rectcal_camera_t *c = &s->cam;
+    double H[9], det;
     int i;
-    scene_rotation(R, s, view);
-    /* H = K [r1 r2 T], K = [fx 0 u0; 0 fy v0; 0 0 1]. */
-    for (i = 0; i < 3; i++) {
-        double r1 = R[3 * i], r2 = R[3 * i + 1], t = s->T[view][i];
-        H[3 * i] = r1;
-        H[3 * i + 1] = r2;
-        H[3 * i + 2] = t;
-    }
-    for (i = 0; i < 3; i++) {
-        H[i] = c->fx * H[i] + c->u0 * H[6 + i];
-        H[3 + i] = c->fy * H[3 + i] + c->v0 * H[6 + i];
-    }
+    scene_homography(H, s, view); /* H = K [r1 r2 T] */
     /* H^-1 = adj(H) / det(H). */
     g->Hinv[0] = H[4] * H[8] - H[5] * H[7];
     g->Hinv[1] = H[2] * H[7] - H[1] * H[8];

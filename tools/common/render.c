@@ -384,26 +384,13 @@ static int invert3(double out[9], const double m[9])
 
 render_status_t render_geom_init(render_geom_t *g, const scene_t *s, int view)
 {
-    double R[9], H[9];
-    const double *T;
-    int i;
+    double H[9];
     if (!g || !s || view < 0 || view >= s->n_views)
         return RENDER_ERR_SCENE;
     memset(g, 0, sizeof(*g));
     g->cam = s->cam;
     g->dist = s->dist;
-    scene_rotation(R, s, view);
-    T = s->T[view];
-    /* H = K [r1 r2 T]: plane (X, Y, 1) -> depth * (u, v, 1), the third row
-     * being the depth, so H^-1 (u, v, 1) = (X, Y, 1) / depth. */
-    for (i = 0; i < 3; i++) {
-        double c0 = R[3 * i], c1 = R[3 * i + 1], t = T[i];
-        double k = i == 0 ? s->cam.fx : i == 1 ? s->cam.fy : 1.0;
-        double o = i == 0 ? s->cam.u0 : i == 1 ? s->cam.v0 : 0.0;
-        H[3 * i] = k * c0 + o * R[6];
-        H[3 * i + 1] = k * c1 + o * R[7];
-        H[3 * i + 2] = k * t + o * T[2];
-    }
+    scene_homography(H, s, view); /* H^-1 (u, v, 1) = (X, Y, 1) / depth */
     if (invert3(g->Hinv, H) != 0)
         return RENDER_ERR_SCENE; /* the plane seen edge-on */
     g->r2_max = monotonic_r2(&s->dist);

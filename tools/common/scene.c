@@ -55,6 +55,21 @@ void scene_rotation(double R[9], const scene_t *s, int view)
             R[3 * i + j] = zyx[3 * j + i];
 }
 
+void scene_homography(double H[9], const scene_t *s, int view)
+{
+    double R[9];
+    const double *T = s->T[view];
+    int i;
+    scene_rotation(R, s, view);
+    for (i = 0; i < 3; i++) {
+        double k = i == 0 ? s->cam.fx : i == 1 ? s->cam.fy : 1.0;
+        double o = i == 0 ? s->cam.u0 : i == 1 ? s->cam.v0 : 0.0;
+        H[3 * i] = k * R[3 * i] + o * R[6];
+        H[3 * i + 1] = k * R[3 * i + 1] + o * R[7];
+        H[3 * i + 2] = k * T[i] + o * T[2];
+    }
+}
+
 void scene_vertex(double p[3], const scene_t *s, int vertex)
 {
     static const double sx[4] = {-1, -1, 1, 1}, sy[4] = {1, -1, -1, 1};

@@ -43,6 +43,12 @@ void scene_paper(scene_t *s);
 /* R_cam_world (row-major) of view i. */
 void scene_rotation(double R[9], const scene_t *s, int view);
 
+/* H = K [r1 r2 T] (row-major) of view i: the rectangle's plane point
+ * (X, Y, 1) maps to depth * (u, v, 1), the third row being the depth, so
+ * H^-1 (u, v, 1) = (X, Y, 1) / depth (K = [fx 0 u0; 0 fy v0; 0 0 1],
+ * r1, r2 the first two columns of R_cam_world). */
+void scene_homography(double H[9], const scene_t *s, int view);
+
 /* World position of vertex 0..3 (A..D). */
 void scene_vertex(double p[3], const scene_t *s, int vertex);
 
