@@ -16,6 +16,8 @@ BYID=/dev/v4l/by-id/usb-rectcal_fakecam-video-index0
 mkdir "$T/out"
 
 # cam NAME [VAR=VALUE...] -- [rectcald options]: oneshot on the fake camera
+# (--timeout 120 is a safety net: a run ends when it has calibrated; the
+# tests of the timeout itself pass their own)
 cam() {
     last=$1; shift
     envs=""
@@ -23,7 +25,7 @@ cam() {
     shift
     rc=0
     env LD_PRELOAD="$FAKECAM" FAKECAM_FRAMES="$PWD/$SET" $envs \
-        "$RECTCALD" --oneshot --control none --timeout 30 "$@" >"$T/$last.log" 2>&1 || rc=$?
+        "$RECTCALD" --oneshot --control none --timeout 120 "$@" >"$T/$last.log" 2>&1 || rc=$?
     tests=$((tests + 1))
 }
 

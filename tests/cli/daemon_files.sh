@@ -105,9 +105,12 @@ expect_log term '^rectcald: stopping on SIGTERM$'
 expect_calibration "$T/out/camera"
 [ -z "$(ls -A "$T/out" | grep '^\.')" ] || fail "SIGTERM: temporary files left: $(ls -A "$T/out")"
 cmp -s "$T/out/camera.json" "$T/old/camera.json" && fail "SIGTERM: camera.json is still the old one"
-# the same in oneshot: the files were written, so exit 0
+# the same in oneshot: the files were written, so exit 0. (Each fsync
+# takes 2 s here: the signal must come before the daemon is done and gone,
+# and wait_log's polling on a loaded machine may take a while to see the
+# line; with 0.7 s a late kill could find no process.)
 cp -p "$T/old/"* "$T/out/"
-LD_PRELOAD="$FSFAULT" FSFAULT_DIR="$T/out" FSFAULT_DELAY_MS=700 FSFAULT_LOG=1 \
+LD_PRELOAD="$FSFAULT" FSFAULT_DIR="$T/out" FSFAULT_DELAY_MS=2000 FSFAULT_LOG=1 \
     "$RECTCALD" --replay "$SET" --oneshot --output "$T/out/camera" --control none \
     >"$T/term1.log" 2>&1 &
 pid=$!

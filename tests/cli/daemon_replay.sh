@@ -37,17 +37,14 @@ echo "$out" | grep -Eq '^ok state=stopped views=3/3 .*source=replay size=640x480
     fail "status: $out"
 kill -HUP "$pid"
 wait_log cont '^rectcald: SIGHUP: collecting 3 views$'
-wait_log cont 'wrote .*' && [ "$(grep -c '^rectcald: wrote ' "$T/cont.log")" -ge 1 ]
-n=0
-while [ "$(grep -c '^rectcald: wrote ' "$T/cont.log")" -lt 2 ] && [ $n -lt 200 ]; do sleep 0.1; n=$((n + 1)); done
-[ "$(grep -c '^rectcald: wrote ' "$T/cont.log")" = 2 ] || { last=cont; fail "no second calibration after SIGHUP"; }
+wait_count cont '^rectcald: wrote ' 2
+[ "$(grep -c '^rectcald: wrote ' "$T/cont.log")" = 2 ] || { last=cont; fail "more than a second calibration after SIGHUP"; }
 out=$("$RECTCALD" --control "$CTL" --send help) || fail "--send help: $out"
 [ "$out" = "ok commands: status recalibrate help" ] || fail "help: $out"
 out=$("$RECTCALD" --control "$CTL" --send recalibrate) || fail "--send recalibrate: $out"
 [ "$out" = "ok recalibrating" ] || fail "recalibrate: $out"
-n=0
-while [ "$(grep -c '^rectcald: wrote ' "$T/cont.log")" -lt 3 ] && [ $n -lt 200 ]; do sleep 0.1; n=$((n + 1)); done
-[ "$(grep -c '^rectcald: wrote ' "$T/cont.log")" = 3 ] || { last=cont; fail "no third calibration after recalibrate"; }
+wait_count cont '^rectcald: wrote ' 3
+[ "$(grep -c '^rectcald: wrote ' "$T/cont.log")" = 3 ] || { last=cont; fail "more than a third calibration after recalibrate"; }
 rc=0
 "$RECTCALD" --control "$CTL" --send frobnicate >"$T/bad-cmd" || rc=$?
 [ "$rc" = 2 ] && grep -q "^error unknown command 'frobnicate'" "$T/bad-cmd" || fail "unknown command: $(cat "$T/bad-cmd")"

@@ -72,8 +72,10 @@ expect_rc 0
 has " MJPG bpl=0 "
 [ "$(worst)" -le 24 ] || fail "mjpeg: worst difference $(worst) > 24"
 
-# At 30 fps (the default) in real time: contiguous sequence numbers.
-stream realtime FAKECAM_FORMATS=YUYV -- --frames 5
+# At 30 fps (the default) in real time: contiguous sequence numbers. With
+# 30 buffers a frame is dropped (a gap) only if this stalls for a second
+# (4 buffers: 0.13 s, which a loaded machine can reach).
+stream realtime FAKECAM_FORMATS=YUYV -- --frames 5 --buffers 30
 expect_rc 0
 has "^frame seq=4 "
 
@@ -93,17 +95,19 @@ expect_rc 0
 summary "good=3 flagged=0 bad=2 eagain=0 reopens=0"
 has "^skip seq=1 convert=EINVAL$"
 
-# Unplugged after 3 and after 7 frames, back 200 ms later each time: the
+# Unplugged after 3 and after 7 frames, back 1 s later each time: the
 # backend says ENODEV, reopening by the by-id name fails (ENOENT) until the
-# node is back, and streaming resumes.
-stream unplug FAKECAM_FPS=0 FAKECAM_UNPLUG_AFTER=3,7 FAKECAM_REPLUG_MS=200 FAKECAM_LOG=1 -- \
+# node is back, and streaming resumes. (The first reopen is tried 20 ms
+# after the loss; the second leaves a loaded machine a second to get there
+# before the node is back, where 200 ms was not always enough.)
+stream unplug FAKECAM_FPS=0 FAKECAM_UNPLUG_AFTER=3,7 FAKECAM_REPLUG_MS=1000 FAKECAM_LOG=1 -- \
     --device "$BYID" --frames 10
 expect_rc 0
 summary "good=10 flagged=0 bad=0 eagain=0 reopens=2"
 has "^enodev: poll on /dev/video0: POLLERR POLLHUP (device unplugged?)$"
 has "^reopen failed: $BYID: No such file or directory$"
 has "^reopened after "
-grep -q "^fakecam: /dev/video0 unplugged after frame 7, back in 200 ms$" "$T/unplug.err" ||
+grep -q "^fakecam: /dev/video0 unplugged after frame 7, back in 1000 ms$" "$T/unplug.err" ||
     fail "unplug: no log line for the second unplug"
 grep -q "^fakecam: /dev/video0 replugged$" "$T/unplug.err" || fail "unplug: no replug log line"
 

@@ -8,9 +8,12 @@
  * skipped and requeued).
  *
  *   capstream [--device PATH] [--format GREY|YUYV|NV12|MJPG] [--frames N]
- *             [--timeout-ms MS] [--reopen-for-ms MS] [--expect DIR]
+ *             [--buffers N] [--timeout-ms MS] [--reopen-for-ms MS] [--expect DIR]
  *             [--wait backend|poll|ppoll|select]
  *
+ * --timeout-ms (default 10000) bounds each wait for a frame, --reopen-for-ms
+ * (default 10000) the reopening of a device that went away; --buffers asks
+ * for that many (default: the backend's).
  * --wait says how to wait for a frame: the backend's wait() (poll on the
  * device), or the caller's own poll, ppoll or select on ops->pollfd(), as
  * a daemon with other descriptors in its loop does (POLLERR/POLLHUP or an
@@ -221,7 +224,9 @@ int main(int argc, char **argv)
     set_t set = {0, 0, 0, NULL};
     const char *expect = NULL;
     wait_t how = WAIT_BACKEND;
-    int want = 10, timeout_ms = 2000, reopen_for_ms = 3000;
+    /* the waits are safety nets (a loaded machine, an ASan build): a test
+     * that wants one to expire passes its own */
+    int want = 10, timeout_ms = 10000, reopen_for_ms = 10000;
     int good = 0, flagged = 0, bad = 0, eagain = 0, reopens = 0, i, rc = 0;
     uint8_t *scratch;
 
@@ -238,6 +243,8 @@ int main(int argc, char **argv)
             ;
         else if (strcmp(argv[i], "--frames") == 0)
             want = atoi(v);
+        else if (strcmp(argv[i], "--buffers") == 0)
+            c.buffers = atoi(v);
         else if (strcmp(argv[i], "--timeout-ms") == 0)
             timeout_ms = atoi(v);
         else if (strcmp(argv[i], "--reopen-for-ms") == 0)
@@ -336,7 +343,8 @@ out:
 
 usage:
     fprintf(stderr, "usage: capstream [--device PATH] [--format GREY|YUYV|NV12|MJPG] "
-                    "[--frames N] [--timeout-ms MS] [--reopen-for-ms MS] [--expect DIR] "
+                    "[--frames N] [--buffers N] [--timeout-ms MS] [--reopen-for-ms MS] "
+                    "[--expect DIR] "
                     "[--wait backend|poll|ppoll|select]\n");
     return 1;
 }

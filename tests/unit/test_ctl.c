@@ -219,10 +219,12 @@ static void the_client_reads_one_reply_and_times_out_on_silence(void **state)
     assert_int_equal(ctl_open(&c, g_path), 0);
     pid = fork();
     if (pid == 0) {
-        int rc = ctl_request(g_path, "recalibrate", reply, sizeof(reply), 5000);
+        int rc = ctl_request(g_path, "recalibrate", reply, sizeof(reply), 60000);
         _exit(rc == 0 && strcmp(reply, "ok recalibrating") == 0 ? 0 : 1);
     }
-    for (i = 0; i < 100 && recal == 0; i++)
+    /* served until the request came (the bounds are safety nets: a
+     * loaded machine, or valgrind, may take seconds to run the child) */
+    for (i = 0; i < 1200 && recal == 0; i++)
         serve(&c, &recal);
     assert_int_equal(waitpid(pid, &status, 0), pid);
     assert_true(WIFEXITED(status) && WEXITSTATUS(status) == 0);

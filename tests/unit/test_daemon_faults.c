@@ -376,18 +376,24 @@ static void replay_faults_are_named(void **state)
     assert_int_equal(cap_replay_ops.start(dev), 0);
     assert_int_equal(cap_replay_ops.wait(dev, 1000), 0);
     assert_int_equal(cap_replay_ops.dequeue(dev, &fr[0]), 0); /* frame 0 is due at once */
-    /* frame 1 is due in 1 s: a signal during the sleep is -EINTR */
+    /* frame 1 is due in 1 s: a signal during the sleep is -EINTR. The
+     * timer repeats every 20 ms, so that a signal falls in the sleep even
+     * when this process is preempted past the first one (a one-shot timer
+     * could fire before the sleep began, and the wait would sleep on to
+     * the frame, or to its timeout). */
     memset(&sa, 0, sizeof(sa));
     sa.sa_handler = on_alarm; /* no SA_RESTART */
     assert_int_equal(sigaction(SIGALRM, &sa, NULL), 0);
     memset(&it, 0, sizeof(it));
-    it.it_value.tv_usec = 50000;
+    it.it_value.tv_usec = 20000;
+    it.it_interval.tv_usec = 20000;
     assert_int_equal(setitimer(ITIMER_REAL, &it, NULL), 0);
     assert_int_equal(cap_replay_ops.wait(dev, 5000), -EINTR);
-    it.it_value.tv_usec = 50000;
-    assert_int_equal(setitimer(ITIMER_REAL, &it, NULL), 0);
     assert_int_equal(cap_replay_ops.wait(dev, 200), -EINTR); /* within the timeout's sleep */
-    assert_int_equal(cap_replay_ops.dequeue(dev, &fr[1]), -EAGAIN); /* not due yet */
+    memset(&it, 0, sizeof(it));
+    assert_int_equal(setitimer(ITIMER_REAL, &it, NULL), 0);
+    /* not due yet: some 50 ms since start; it is late only after 1 s */
+    assert_int_equal(cap_replay_ops.dequeue(dev, &fr[1]), -EAGAIN);
     assert_int_equal(cap_replay_ops.stop(dev), 0);
     cap_replay_ops.close(dev);
 
@@ -550,7 +556,10 @@ static void event_loop_faults_stop_it_with_a_reason(void **state)
     assert_int_equal(cfg_set(&c, "replay", sub, "test", 0, err, sizeof(err)), 0);
     assert_int_equal(cfg_set(&c, "output", out, "test", 0, err, sizeof(err)), 0);
     assert_int_equal(cfg_set(&c, "oneshot", "yes", "test", 0, err, sizeof(err)), 0);
-    assert_int_equal(cfg_set(&c, "timeout", "0.5", "test", 0, err, sizeof(err)), 0);
+    /* a safety net: the two frames end the run long before (under valgrind
+     * on a loaded machine 0.5 s was not always enough, and EXIT_TIMEOUT
+     * would hide the EXIT_SOURCE this checks) */
+    assert_int_equal(cfg_set(&c, "timeout", "60", "test", 0, err, sizeof(err)), 0);
     assert_int_equal(cfg_set(&c, "control_socket", "none", "test", 0, err, sizeof(err)), 0);
     assert_int_equal(cfg_set(&c, "width", "320", "test", 0, err, sizeof(err)), 0);
     assert_int_equal(cfg_set(&c, "height", "240", "test", 0, err, sizeof(err)), 0);

@@ -287,7 +287,7 @@ static void reset(cfg_t *c)
     snprintf(c->output, sizeof(c->output), "/nonexistent/rectcal-loop-test/camera");
     c->control_socket[0] = '\0'; /* "none" */
     c->oneshot = 1;
-    c->timeout = 1.5;
+    c->timeout = 60; /* a safety net; a test of the timeout sets its own */
     c->reopen_max_s = 1;
     unsetenv("NOTIFY_SOCKET");
     unsetenv("WATCHDOG_USEC");
@@ -454,7 +454,7 @@ static void a_recording_that_ends_early_fails_oneshot_with_status_7(void **state
     reset(&c);
     g_fake.live = 0;
     g_fake.n_frames = 12;
-    c.timeout = 5;
+    c.timeout = 60; /* a safety net: the event ends it */
     assert_int_equal(run_loop(&c), EXIT_SOURCE);
     expect_log("the recording ended after 12 frames");
     expect_log("the recording ended with 0 of 3 views accepted");
@@ -468,7 +468,7 @@ static void sigterm_stops_oneshot_with_status_8_and_continuous_with_0(void **sta
     reset(&c);
     g_fake.live = 1;
     g_fake.sigterm_at = 30;
-    c.timeout = 5;
+    c.timeout = 60; /* a safety net: the event ends it */
     assert_int_equal(run_loop(&c), EXIT_INTERRUPTED);
     expect_log("stopping on SIGTERM");
     assert_int_equal(g_fake.frames, 30);
@@ -914,7 +914,7 @@ static void oneshot_calibrates_writes_the_files_and_exits_0(void **state)
     g_fake.live = 0;
     g_fake.n_frames = 10 * N_VIEWS * (HOLD + GAP);
     g_fake.show_views = 1;
-    c.timeout = 20;
+    c.timeout = 300; /* a safety net: the recording ends it */
     assert_int_equal(run_loop(&c), EXIT_OK);
     expect_log("view 1 of 3 accepted: tilt");
     expect_log("view 3 of 3 accepted: tilt");
@@ -1010,7 +1010,7 @@ static void oneshot_exits_6_when_the_files_cannot_be_written(void **state)
     g_fake.live = 0;
     g_fake.n_frames = 10 * N_VIEWS * (HOLD + GAP);
     g_fake.show_views = 1;
-    c.timeout = 20;
+    c.timeout = 300; /* a safety net: the recording ends it */
     assert_int_equal(run_loop(&c), EXIT_OUTPUT);
     expect_log("/missing/camera.yaml: create the temporary file: No such file or directory; "
                "none of the three files was replaced (the previous ones are kept)");
@@ -1025,7 +1025,7 @@ static void oneshot_fails_with_4_when_max_views_do_not_meet_the_target(void **st
     g_fake.live = 0;
     g_fake.n_frames = 10 * N_VIEWS * (HOLD + GAP);
     g_fake.show_views = 1;
-    c.timeout = 20;
+    c.timeout = 300; /* a safety net: the recording ends it */
     c.max_views = 3;
     c.target_sigma_f = 1e-9; /* far below what 3 noisy views give */
     assert_int_equal(run_loop(&c), EXIT_NO_SOLUTION);

@@ -6,8 +6,11 @@
 #   fail MSG                  print MSG and the last run's log, exit 1
 #   rcd NAME ARGS...          run rectcald to the end; log in $T/NAME.log, status in $rc
 #   rcd_bg NAME ARGS...       start it in the background; its pid in $pid
-#   wait_log NAME RE [SEC]    wait (default 20 s) until the log matches RE
+#   wait_log NAME RE [SEC]    wait (default 60 s) until the log matches RE
+#   wait_count NAME RE N [SEC] wait (default 60 s) until N lines of the log match RE
 #   wait_exit [SEC]           wait for the background daemon; its status in $rc
+# The waits end when what they wait for happens; their limits are safety
+# nets for a loaded machine or an ASan build, never what a test measures.
 #   expect_rc N               the last run exited N
 #   expect_log NAME RE        the log matches the extended regexp RE
 #   expect_calibration PREFIX the three files are there, 0644, and say "ok" for 640x480
@@ -52,23 +55,34 @@ rcd_bg() {
 }
 
 wait_log() {
-    n=$(( ${3:-20} * 10 ))
+    n=$(( ${3:-60} * 10 ))
     while [ $n -gt 0 ]; do
         grep -Eq -- "$2" "$T/$1.log" 2>/dev/null && return 0
         sleep 0.1
         n=$((n - 1))
     done
     last=$1
-    fail "no line matching /$2/ in $1.log within ${3:-20} s"
+    fail "no line matching /$2/ in $1.log within ${3:-60} s"
+}
+
+wait_count() {
+    n=$(( ${4:-60} * 10 ))
+    while [ $n -gt 0 ]; do
+        [ "$(grep -Ec -- "$2" "$T/$1.log" 2>/dev/null)" -ge "$3" ] && return 0
+        sleep 0.1
+        n=$((n - 1))
+    done
+    last=$1
+    fail "fewer than $3 lines matching /$2/ in $1.log within ${4:-60} s"
 }
 
 wait_exit() {
-    n=$(( ${1:-20} * 10 ))
+    n=$(( ${1:-60} * 10 ))
     while [ $n -gt 0 ] && kill -0 "$pid" 2>/dev/null; do
         sleep 0.1
         n=$((n - 1))
     done
-    kill -0 "$pid" 2>/dev/null && fail "the daemon did not exit within ${1:-20} s"
+    kill -0 "$pid" 2>/dev/null && fail "the daemon did not exit within ${1:-60} s"
     rc=0
     wait "$pid" || rc=$?
     pid=""
