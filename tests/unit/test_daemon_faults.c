@@ -56,6 +56,21 @@
 
 typedef int (*child_fn)(void *ctx);
 
+/* In the --coverage build of make coverage (which defines RECTCAL_COVERAGE)
+ * the child's counts must be written before it dies by SIGKILL, or
+ * tools/coverage.sh never sees the error paths it ran: libgcov's own entry
+ * points. The child starts from zero counts (the parent writes its own at
+ * exit). */
+#ifdef RECTCAL_COVERAGE
+extern void __gcov_reset(void);
+extern void __gcov_dump(void);
+#define COVERAGE_RESET() __gcov_reset()
+#define COVERAGE_DUMP() __gcov_dump()
+#else
+#define COVERAGE_RESET() ((void)0)
+#define COVERAGE_DUMP() ((void)0)
+#endif
+
 /* Runs fn in a child (without_fds: whose RLIMIT_NOFILE is the descriptors
  * already open, holes filled, so the next socket, pipe or open fails with
  * EMFILE);
@@ -73,8 +88,9 @@ static int run_in_child(child_fn fn, void *ctx, int without_fds)
     pid = fork();
     assert_true(pid >= 0);
     if (pid == 0) {
-        struct rlimit rl;
-        int fd, top = 0;
+        struct rlimit rl = {0, 0}, rl_before;
+        int fd, top = 0, lowered = 0;
+        COVERAGE_RESET();
         close(p[0]);
         for (fd = 0; without_fds && fd < 1024; fd++)
             if (fcntl(fd, F_GETFD) >= 0)
@@ -87,14 +103,23 @@ static int run_in_child(child_fn fn, void *ctx, int without_fds)
         /* the soft limit only: valgrind refuses a lower hard limit */
         if (without_fds && getrlimit(RLIMIT_NOFILE, &rl) != 0)
             code = 203;
+        rl_before = rl;
         rl.rlim_cur = (rlim_t)top;
-        if (without_fds && code == 255 && setrlimit(RLIMIT_NOFILE, &rl) != 0)
-            code = 200;
+        if (without_fds && code == 255) {
+            if (setrlimit(RLIMIT_NOFILE, &rl) != 0)
+                code = 200;
+            else
+                lowered = 1;
+        }
         if (code == 255)
             code = (unsigned char)(fn(ctx) & 255);
         fflush(NULL);
         if (write(p[1], &code, 1) != 1)
             code = 0;
+        /* the dump needs descriptors for the .gcda files */
+        if (lowered)
+            (void)setrlimit(RLIMIT_NOFILE, &rl_before);
+        COVERAGE_DUMP();
         raise(SIGKILL);
     }
     close(p[1]);
@@ -376,18 +401,24 @@ static void replay_faults_are_named(void **state)
     assert_int_equal(cap_replay_ops.start(dev), 0);
     assert_int_equal(cap_replay_ops.wait(dev, 1000), 0);
     assert_int_equal(cap_replay_ops.dequeue(dev, &fr[0]), 0); /* frame 0 is due at once */
-    /* frame 1 is due in 1 s: a signal during the sleep is -EINTR */
+    /* frame 1 is due in 1 s: a signal during the sleep is -EINTR. The
+     * timer repeats every 20 ms, so that a signal falls in the sleep even
+     * when this process is preempted past the first one (a one-shot timer
+     * could fire before the sleep began, and the wait would sleep on to
+     * the frame, or to its timeout). */
     memset(&sa, 0, sizeof(sa));
     sa.sa_handler = on_alarm; /* no SA_RESTART */
     assert_int_equal(sigaction(SIGALRM, &sa, NULL), 0);
     memset(&it, 0, sizeof(it));
-    it.it_value.tv_usec = 50000;
+    it.it_value.tv_usec = 20000;
+    it.it_interval.tv_usec = 20000;
     assert_int_equal(setitimer(ITIMER_REAL, &it, NULL), 0);
     assert_int_equal(cap_replay_ops.wait(dev, 5000), -EINTR);
-    it.it_value.tv_usec = 50000;
-    assert_int_equal(setitimer(ITIMER_REAL, &it, NULL), 0);
     assert_int_equal(cap_replay_ops.wait(dev, 200), -EINTR); /* within the timeout's sleep */
-    assert_int_equal(cap_replay_ops.dequeue(dev, &fr[1]), -EAGAIN); /* not due yet */
+    memset(&it, 0, sizeof(it));
+    assert_int_equal(setitimer(ITIMER_REAL, &it, NULL), 0);
+    /* not due yet: some 50 ms since start; it is late only after 1 s */
+    assert_int_equal(cap_replay_ops.dequeue(dev, &fr[1]), -EAGAIN);
     assert_int_equal(cap_replay_ops.stop(dev), 0);
     cap_replay_ops.close(dev);
 
@@ -550,7 +581,10 @@ static void event_loop_faults_stop_it_with_a_reason(void **state)
     assert_int_equal(cfg_set(&c, "replay", sub, "test", 0, err, sizeof(err)), 0);
     assert_int_equal(cfg_set(&c, "output", out, "test", 0, err, sizeof(err)), 0);
     assert_int_equal(cfg_set(&c, "oneshot", "yes", "test", 0, err, sizeof(err)), 0);
-    assert_int_equal(cfg_set(&c, "timeout", "0.5", "test", 0, err, sizeof(err)), 0);
+    /* a safety net: the two frames end the run long before (under valgrind
+     * on a loaded machine 0.5 s was not always enough, and EXIT_TIMEOUT
+     * would hide the EXIT_SOURCE this checks) */
+    assert_int_equal(cfg_set(&c, "timeout", "60", "test", 0, err, sizeof(err)), 0);
     assert_int_equal(cfg_set(&c, "control_socket", "none", "test", 0, err, sizeof(err)), 0);
     assert_int_equal(cfg_set(&c, "width", "320", "test", 0, err, sizeof(err)), 0);
     assert_int_equal(cfg_set(&c, "height", "240", "test", 0, err, sizeof(err)), 0);
