@@ -4,7 +4,13 @@
 # root. Exit 0 passes, 77 skips (missing hardware or package), anything
 # else fails. Prints one line per test and a summary; exits 1 on failure.
 # BUILD names the build directory the scripts use (default: build).
+# A test still running after TEST_TIMEOUT seconds (default 1800: only a
+# hang gets there; the whole suite takes minutes) is stopped (SIGTERM to
+# its process group, SIGKILL 10 s later: a test that catches SIGTERM
+# cannot hold the suite) and fails, so that a hang names its test instead
+# of stalling CI.
 : "${BUILD:=build}"
+: "${TEST_TIMEOUT:=1800}"
 export BUILD
 export CMOCKA_MESSAGE_OUTPUT="${CMOCKA_MESSAGE_OUTPUT:-stdout}"
 pass=0 fail=0 skip=0 failed=""
@@ -20,8 +26,10 @@ for dir in "$@"; do
         esac
         name=$(basename "$t")
         start=$(date +%s)
-        $cmd >"$logdir/$name.log" 2>&1
+        timeout -k 10 "$TEST_TIMEOUT" $cmd >"$logdir/$name.log" 2>&1
         rc=$?
+        [ $rc -eq 124 ] || [ $rc -eq 137 ] &&
+            echo "run.sh: $name stopped after $TEST_TIMEOUT s (TEST_TIMEOUT): a hang?" >>"$logdir/$name.log"
         secs=$(( $(date +%s) - start ))
         case $rc in
         0) pass=$((pass + 1)); echo "PASS  $name (${secs}s)" ;;

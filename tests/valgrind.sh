@@ -17,14 +17,17 @@ if [ "${1:-}" = --one ]; then
     t=$2
     name=$(basename "$t")
     start=$(date +%s)
+    # TEST_TIMEOUT as in tests/run.sh: a hang fails, named, after 30 min
     # shellcheck disable=SC2086
-    CMOCKA_MESSAGE_OUTPUT=stdout $VALGRIND $VALGRIND_FLAGS "$t" > "$logdir/$name.log" 2>&1
+    CMOCKA_MESSAGE_OUTPUT=stdout timeout -k 10 "${TEST_TIMEOUT:-1800}" $VALGRIND $VALGRIND_FLAGS "$t" \
+        > "$logdir/$name.log" 2>&1
     rc=$?
     secs=$(( $(date +%s) - start ))
     if [ $rc -eq 0 ]; then
         echo "PASS  $name (${secs}s)"
     else
         what="test failed"
+        [ $rc -eq 124 ] || [ $rc -eq 137 ] && what="stopped after ${TEST_TIMEOUT:-1800} s (TEST_TIMEOUT): a hang?"
         [ $rc -eq 99 ] && what="valgrind: $(grep -m1 -E '== (ERROR SUMMARY|[A-Z][a-z]+ (read|write)|.*lost in loss)' "$logdir/$name.log" | sed 's/^==[0-9]*== //')"
         echo "FAIL  $name (exit $rc, ${secs}s): $what"
         grep -E '^==[0-9]+== (Invalid|Conditional|Use of|Mismatched|[0-9,]+ bytes in)' "$logdir/$name.log" |
