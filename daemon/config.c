@@ -40,6 +40,9 @@ static const choice_t methods[] = {
 static const choice_t polarities[] = {{"auto", RECTCAL_POLARITY_AUTO},
                                       {"bright-on-dark", RECTCAL_POLARITY_BRIGHT_ON_DARK},
                                       {"dark-on-bright", RECTCAL_POLARITY_DARK_ON_BRIGHT},
+                                      /* the short forms `rectcal --polarity` takes */
+                                      {"bright", RECTCAL_POLARITY_BRIGHT_ON_DARK},
+                                      {"dark", RECTCAL_POLARITY_DARK_ON_BRIGHT},
                                       {NULL, 0}};
 
 #define LEVEL_CHOICE_(e, name, prio) {name, e},

@@ -19,12 +19,14 @@ int detect_cli_parse_option(rectcal_detect_params_t *p, int argc, char **argv, i
         v = cli_value(argc, argv, i);
         if (v && strcmp(v, "auto") == 0)
             p->polarity = RECTCAL_POLARITY_AUTO;
-        else if (v && strcmp(v, "bright") == 0)
+        else if (v && (strcmp(v, "bright-on-dark") == 0 || strcmp(v, "bright") == 0))
             p->polarity = RECTCAL_POLARITY_BRIGHT_ON_DARK;
-        else if (v && strcmp(v, "dark") == 0)
+        else if (v && (strcmp(v, "dark-on-bright") == 0 || strcmp(v, "dark") == 0))
             p->polarity = RECTCAL_POLARITY_DARK_ON_BRIGHT;
         else {
-            snprintf(msg, msg_size, "--polarity needs auto, bright or dark");
+            /* the names of rectcald's config key `polarity`, and their short forms */
+            snprintf(msg, msg_size,
+                     "--polarity needs auto, bright-on-dark (or bright) or dark-on-bright (or dark)");
             return -1;
         }
         return 1;

@@ -10,8 +10,9 @@
 #include "rectcal/detect.h"
 
 #define DETECT_CLI_HELP                                                                          \
-    "  --polarity P      auto | bright (inside brighter: paper on a desk, a lit screen,\n"       \
-    "                    the inner edge of a printed dark frame) | dark; default auto\n"        \
+    "  --polarity P      auto | bright-on-dark, or bright (inside brighter: paper on a desk,\n"  \
+    "                    a lit screen, the inner edge of a printed dark frame) |\n"             \
+    "                    dark-on-bright, or dark; default auto (rectcald's names too)\n"        \
     "  --min-area F      smallest quad, fraction of the image area; default 0.02\n"             \
     "  --aspect-range A,B  image aspect accepted (longer / shorter pair of sides); default 1,6\n" \
     "  --roi X,Y,W,H     search only this region (pixels)\n"                                   \

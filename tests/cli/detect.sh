@@ -64,6 +64,10 @@ expect_exit 4
 expect_json '.status == "cut_by_border" or .status == "not_found"'
 run detect "$T/r/01.png" --polarity dark
 expect_exit 4
+run detect "$T/r/01.png" --polarity dark-on-bright
+expect_exit 4
+run detect "$T/r/01.png" --polarity bright-on-dark
+expect_exit 0
 run detect "$T/r/01.png" --polarity bright --min-area 0.05 --aspect-range 1,3 --min-contrast 30 \
     --max-blur 2
 expect_exit 0

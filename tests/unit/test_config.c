@@ -117,6 +117,29 @@ static void a_good_file_sets_its_keys_and_remembers_the_lines(void **state)
     assert_int_equal(cfg_check(&c, err, sizeof(err)), 0);
 }
 
+/* rectcald's polarity names are the long ones; the short forms of
+ * `rectcal --polarity` mean the same, and the file prints the long name. */
+static void polarity_takes_the_tools_short_forms(void **state)
+{
+    static const char *const forms[][2] = {{"bright", "bright-on-dark"},
+                                           {"dark", "dark-on-bright"},
+                                           {"bright-on-dark", "bright-on-dark"},
+                                           {"dark-on-bright", "dark-on-bright"}};
+    size_t i;
+    (void)state;
+    for (i = 0; i < sizeof(forms) / sizeof(forms[0]); i++) {
+        char text[64], err[512] = "";
+        const char *path;
+        cfg_t c;
+        int n = snprintf(text, sizeof(text), "polarity = %s\n", forms[i][0]);
+        path = write_file("polarity.conf", text, (size_t)n);
+        cfg_defaults(&c);
+        if (cfg_load(&c, path, err, sizeof(err)) != 0)
+            fail_msg("polarity = %s refused: %s", forms[i][0], err);
+        assert_string_equal(cfg_choice_name(CFG_KEY_polarity, c.polarity), forms[i][1]);
+    }
+}
+
 static void the_command_line_overrides_the_file(void **state)
 {
     static const char text[] = "views = 5\ntimeout = 60\n";
@@ -412,6 +435,7 @@ int main(void)
         cmocka_unit_test(every_default_is_a_value_the_parser_accepts),
         cmocka_unit_test(defaults_are_the_documented_ones),
         cmocka_unit_test(a_good_file_sets_its_keys_and_remembers_the_lines),
+        cmocka_unit_test(polarity_takes_the_tools_short_forms),
         cmocka_unit_test(the_command_line_overrides_the_file),
         cmocka_unit_test(every_bad_line_is_an_error_naming_file_and_line),
         cmocka_unit_test(binary_and_overlong_lines_are_refused),
