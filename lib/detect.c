@@ -115,6 +115,7 @@ struct rectcal_detector {
     cand_t cand[MAX_CAND];
     int ncand;
     double cut_area;       /* largest loop touching the border that looks like part of a quad */
+    int aspect_rejected;   /* quads of the minimum area refused for their side ratio */
 
     /* tracking scratch for one side, and the reported points */
     /* point buffers, cap_pts per side: a side has at most one point per
@@ -1580,6 +1581,7 @@ static void find_quads(rectcal_detector_t *det, int ww, int wh, int d, int rw, i
     double min_area, area_scale;
     det->ncand = 0;
     det->cut_area = 0.0;
+    det->aspect_rejected = 0;
     area_scale = (double)d * d;
     min_area = params->min_area_frac * (double)rw * rh;
     if (min_area < 64.0)
@@ -1636,8 +1638,10 @@ static void find_quads(rectcal_detector_t *det, int ww, int wh, int d, int rw, i
                     double lb = 0.5 * (sqrt(sq(q.v[2][0] - q.v[1][0]) + sq(q.v[2][1] - q.v[1][1])) +
                                        sqrt(sq(q.v[0][0] - q.v[3][0]) + sq(q.v[0][1] - q.v[3][1])));
                     double asp = la > lb ? la / lb : lb / la;
-                    if (asp < params->min_aspect || asp > params->max_aspect)
+                    if (asp < params->min_aspect || asp > params->max_aspect) {
+                        det->aspect_rejected++;
                         continue;
+                    }
                 }
                 if (det->ncand < MAX_CAND) {
                     det->cand[det->ncand++] = q;
@@ -1788,6 +1792,10 @@ rectcal_status_t rectcal_detect(rectcal_detector_t *det, rectcal_detection_t *ou
         if (det->cut_area > 0.0)
             return finish(out, RECTCAL_ERR_CUT_BY_BORDER,
                           "the only quad-like region reaches (or nearly reaches) the image border");
+        if (det->ncand == 0 && det->aspect_rejected > 0)
+            return finish(out, RECTCAL_ERR_NOT_FOUND,
+                          "quad-shaped regions of the minimum area were found, but their side "
+                          "ratio is outside [min_aspect, max_aspect]: widen the aspect range");
         return finish(out, RECTCAL_ERR_NOT_FOUND,
                       det->ncand ? "no quad-shaped region has edges that hold up"
                                  : "no quad-shaped region of the minimum area");

@@ -80,8 +80,14 @@ expect_exit 0
 for range in 1.6,6 1,1.2; do
     run detect "$T/r/01.png" --aspect-range $range
     expect_exit 4
-    expect_json '.status == "not_found"'
+    # the detail names the side ratio as the reason, not the area
+    expect_json '.status == "not_found" and
+                 (.detail | test("found, but their side ratio is outside"))'
 done
+# and the area bound's refusal still names the area
+run detect "$T/r/01.png" --min-area 0.3
+expect_exit 4
+expect_json '.detail == "no quad-shaped region of the minimum area"'
 
 # ---- errors ---------------------------------------------------------------------------
 run detect
