@@ -1292,13 +1292,18 @@ static rectcal_status_t refine_candidates(rectcal_calib_t *c, rectcal_result_t *
     rectcal_candidate_t ref[RECTCAL_LSOLVE_MAX_SOLS];
     double ss[RECTCAL_LSOLVE_MAX_SOLS], best_ss = HUGE_VAL, dof = 0.0;
     int refined[RECTCAL_LSOLVE_MAX_SOLS], i, j, nalive = 0, first = -1, rejected = 0;
+    int last = -1; /* the candidate whose refinement result still holds */
     rectcal_status_t st;
 
     forced.force = 1;
     for (i = 0; i < nsol; i++)
         nalive += cands[i].alive;
     if (nalive > 1) {
-        for (i = 0; i < nsol; i++) {
+        /* Last to first, so that result is left holding the lowest alive
+         * candidate's refinement, which is usually the one chosen below
+         * (the order decides nothing else: ties in ss keep the same
+         * best_ss, and dof is every candidate's). */
+        for (i = nsol - 1; i >= 0; i--) {
             refined[i] = 0;
             if (!cands[i].alive)
                 continue;
@@ -1308,6 +1313,7 @@ static rectcal_status_t refine_candidates(rectcal_calib_t *c, rectcal_result_t *
                                     c->rwork_size);
             if (st != RECTCAL_OK)
                 return st;
+            last = i;
             memset(&ref[i], 0, sizeof(ref[i]));
             ref[i].cam = result->cam;
             ref[i].dist = result->dist;
@@ -1368,12 +1374,22 @@ static rectcal_status_t refine_candidates(rectcal_calib_t *c, rectcal_result_t *
                 return cands[i].status;
         return RECTCAL_ERR_NO_ROOT;
     }
-    fill_from_candidate(c, result, &cands[first]);
-    check_labels(c, result);
-    st = rectcal_refine_run(result, c->views, c->n_views, width, height,
-                            nalive > 1 ? &forced : p, c->rwork, c->rwork_size);
-    if (st != RECTCAL_OK)
-        return st;
+    /* The chosen candidate's refinement is already in result when it was
+     * the last refined above, under the same parameters: forced, which
+     * differs from p only in what an underdetermined fit reports (the
+     * warning RECTCAL_WARN_FORCED, which p's own run would turn into
+     * RECTCAL_ERR_UNDERDETERMINED: then it is run again under p). The
+     * labelling check and the refinement are deterministic, so the run
+     * again would give this very result. */
+    if (!(first == last &&
+          (nalive > 1 || p->force || !(result->warnings & (1u << RECTCAL_WARN_FORCED))))) {
+        fill_from_candidate(c, result, &cands[first]);
+        check_labels(c, result);
+        st = rectcal_refine_run(result, c->views, c->n_views, width, height,
+                                nalive > 1 ? &forced : p, c->rwork, c->rwork_size);
+        if (st != RECTCAL_OK)
+            return st;
+    }
     if (cands[first].stop == RECTCAL_STOP_FALLBACK) {
         if (!fallback_accepted(result, p, width, height))
             return cands[first].status; /* the paper's error stands */
