@@ -385,7 +385,8 @@ static void side_normal(double m[3], double dm[3][NP + 1], const vpose_t *ps, do
 /*
  * One point's residual r (distorted pixels, see the top of the file) and,
  * when jg is not NULL, dr/dg (jg[NG], the h slot 0: h enters through m)
- * and dr/dm (jm[3]). Returns 0, or -1 where the gradient of e vanishes.
+ * and dr/dm (jm[3]; jg only with jm). Returns 0, or -1 where the gradient
+ * of e vanishes.
  */
 static int point_residual(double *r_out, double jg[NG], double jm[3], const double g[NG],
                           const double m[3], double ud, double vd)
@@ -401,11 +402,16 @@ static int point_residual(double *r_out, double jg[NG], double jm[3], const doub
         return -1;
     r = e / gn;
     *r_out = r;
-    if (!jg)
+    if (!jm)
         return 0;
     /* dg_n for inner derivatives (dG_u, dG_v); dr from (de, dg_n). */
 #define DGN(dGu, dGv) ((gu * (dGu) / fx + gv * (dGv) / fy) / gn)
 #define DR(de, dg) (((de) - r * (dg)) / gn)
+    jm[0] = DR(s * x, DGN(s + 2.0 * s1 * x * x, 2.0 * s1 * x * y));
+    jm[1] = DR(s * y, DGN(2.0 * s1 * x * y, s + 2.0 * s1 * y * y));
+    jm[2] = 1.0 / gn;
+    if (!jg)
+        return 0;
     Gu_x = 4.0 * s1 * m[0] * x + 4.0 * s2 * a * x * x + 2.0 * s1 * a;
     Gu_y = 2.0 * s1 * m[0] * y + 4.0 * s2 * a * x * y + 2.0 * s1 * m[1] * x;
     Gv_x = 2.0 * s1 * m[1] * x + 4.0 * s2 * a * x * y + 2.0 * s1 * m[0] * y;
@@ -420,9 +426,6 @@ static int point_residual(double *r_out, double jg[NG], double jm[3], const doub
     jg[K2] = DR(rho * rho * a,
                 DGN(rho * rho * m[0] + 4.0 * rho * a * x, rho * rho * m[1] + 4.0 * rho * a * y));
     jg[HH] = 0.0;
-    jm[0] = DR(s * x, DGN(s + 2.0 * s1 * x * x, 2.0 * s1 * x * y));
-    jm[1] = DR(s * y, DGN(2.0 * s1 * x * y, s + 2.0 * s1 * y * y));
-    jm[2] = 1.0 / gn;
 #undef DGN
 #undef DR
     return 0;
@@ -525,20 +528,26 @@ static double loss_of(double *w, double *dpsi, const prob_t *pb, double r)
 #define MAD_TO_SIGMA 1.4826
 #define CAUCHY_EFF95 2.385
 #define RB_MEDIAN_STEPS 30
+#define RB_LEVELS 5 /* bisection steps per pass over the points */
+#define RB_MAX_THRESHOLDS 31 /* 2^RB_LEVELS - 1 */
 #define RB_ROUNDS 8
 #define RB_MIN_VIEWS 3
 #define RB_FLOOR_PX 1e-3
 #define RB_SCALE_TOL 0.01
 
 /* Over every point at (g, poses), of |r| (diff 0) or of the residuals'
- * |second differences| along the sides (diff 1): how many exceed t
- * (*n_above), how many there are (*n_all) and the largest (*v_max).
- * Returns 0, or -1 where a residual is undefined. */
-static int values_above(double *n_above, double *n_all, double *v_max, const prob_t *pb,
-                        const double g[NG], const vpose_t *poses, int diff, double t)
+ * |second differences| along the sides (diff 1): how many exceed each of
+ * the nt thresholds t (ascending; n_above[k] for t[k]), how many there
+ * are (*n_all) and the largest (*v_max). Returns 0, or -1 where a
+ * residual is undefined. */
+static int values_above(double *n_above, int nt, const double *t, double *n_all, double *v_max,
+                        const prob_t *pb, const double g[NG], const vpose_t *poses, int diff)
 {
-    int i, s, j;
-    *n_above = *n_all = *v_max = 0.0;
+    double hist[RB_MAX_THRESHOLDS + 1];
+    int i, s, j, k;
+    *n_all = *v_max = 0.0;
+    for (k = 0; k <= nt; k++)
+        hist[k] = 0.0;
     for (i = 0; i < pb->n_views; i++) {
         const rectcal_view_t *vw = &pb->views[i];
         for (s = 0; s < 4; s++) {
@@ -548,6 +557,7 @@ static int values_above(double *n_above, double *n_all, double *v_max, const pro
             side_normal(m, NULL, &poses[i], g[HH], s);
             for (j = 0; j < vw->n[s_in]; j++) {
                 double r, v;
+                int lo, hi;
                 if (point_residual(&r, NULL, NULL, g, m, pts[2 * j], pts[2 * j + 1]) != 0)
                     return -1;
                 v = fabs(diff ? r - 2.0 * rm1 + rm2 : r);
@@ -556,32 +566,72 @@ static int values_above(double *n_above, double *n_all, double *v_max, const pro
                 if (diff && j < 2)
                     continue;
                 *n_all += 1.0;
-                if (v > t)
-                    *n_above += 1.0;
+                /* how many thresholds v exceeds (they ascend: a prefix) */
+                lo = 0;
+                hi = nt;
+                while (lo < hi) {
+                    int mid = (lo + hi) / 2;
+                    if (v > t[mid])
+                        lo = mid + 1;
+                    else
+                        hi = mid;
+                }
+                hist[lo] += 1.0;
                 if (v > *v_max)
                     *v_max = v;
             }
         }
     }
+    /* n_above[k]: the values beyond more than k thresholds */
+    for (k = nt - 1; k >= 0; k--) {
+        n_above[k] = hist[k + 1];
+        hist[k] += hist[k + 1];
+    }
     return 0;
 }
 
+/* The thresholds of `levels` bisection steps from [lo, hi] into t, in
+ * order (2^levels - 1, ascending), as the steps would take them: level by
+ * level, in 1-based positions p = 0..2^levels (0 stands for lo,
+ * 2^levels for hi), the node at p with stride q halves [p - q, p + q]. */
+static void bisect_thresholds(double *t, double lo, double hi, int levels)
+{
+    int n = 1 << levels, q, p;
+    for (q = n / 2; q >= 1; q /= 2)
+        for (p = q; p < n; p += 2 * q)
+            t[p - 1] = 0.5 * ((p - q == 0 ? lo : t[p - q - 1]) + (p + q == n ? hi : t[p + q - 1]));
+}
+
 /* 1.4826 times the median of the values of values_above(diff) into *scale.
- * Returns 0, or -1 when there are none or a residual is undefined. */
+ * Returns 0, or -1 when there are none or a residual is undefined. The
+ * bisection's RB_MEDIAN_STEPS steps are taken RB_LEVELS at a time: one
+ * pass counts the values above every threshold the next RB_LEVELS steps
+ * could try, then the steps walk down that tree (the same thresholds and
+ * decisions as one pass per step, in a fifth of the passes). */
 static int robust_scale(double *scale, const prob_t *pb, const double g[NG],
                         const vpose_t *poses, int diff)
 {
-    double lo = 0.0, hi, n, n_all, mx;
+    double lo = 0.0, hi, n, n_all, mx, t[RB_MAX_THRESHOLDS], cnt[RB_MAX_THRESHOLDS];
+    double inf = HUGE_VAL;
     int k;
-    if (values_above(&n, &n_all, &hi, pb, g, poses, diff, HUGE_VAL) != 0 || !(n_all > 0.0))
+    if (values_above(&n, 1, &inf, &n_all, &hi, pb, g, poses, diff) != 0 || !(n_all > 0.0))
         return -1;
-    for (k = 0; k < RB_MEDIAN_STEPS; k++) {
-        double mid = 0.5 * (lo + hi);
-        values_above(&n, &n_all, &mx, pb, g, poses, diff, mid);
-        if (n > 0.5 * n_all)
-            lo = mid;
-        else
-            hi = mid;
+    for (k = 0; k < RB_MEDIAN_STEPS; k += RB_LEVELS) {
+        int levels = RB_MEDIAN_STEPS - k < RB_LEVELS ? RB_MEDIAN_STEPS - k : RB_LEVELS;
+        int base = 0, half = 1 << (levels - 1), l;
+        bisect_thresholds(t, lo, hi, levels);
+        values_above(cnt, (1 << levels) - 1, t, &n_all, &mx, pb, g, poses, diff);
+        /* the subtree of in-order indices [base, base + 2 half - 1) */
+        for (l = 0; l < levels; l++) {
+            double mid = t[base + half - 1];
+            if (cnt[base + half - 1] > 0.5 * n_all) {
+                lo = mid;
+                base += half;
+            } else {
+                hi = mid;
+            }
+            half /= 2;
+        }
     }
     *scale = MAD_TO_SIGMA * hi;
     return 0;
@@ -668,7 +718,8 @@ static int evaluate(double *cost, const prob_t *pb, const double g[NG], const vp
                 double x = (ud - g[U0]) / g[FX], y = (vd - g[V0]) / g[FY], rho = x * x + y * y;
                 if (rho > rho_max)
                     rho_max = rho;
-                if (point_residual(&r, bk ? jg : NULL, jm, g, m, ud, vd) != 0)
+                if (point_residual(&r, bk && pb->n_free > 0 ? jg : NULL, bk ? jm : NULL, g, m,
+                                   ud, vd) != 0)
                     return -1;
                 vcost += loss_of(&w, &dpsi, pb, r);
                 if (!bk)
@@ -687,9 +738,11 @@ static int evaluate(double *cost, const prob_t *pb, const double g[NG], const vp
                 }
                 rm2 = rm1;
                 rm1 = r;
-                jg[HH] = jm[0] * dm[0][6] + jm[1] * dm[1][6] + jm[2] * dm[2][6];
-                if (pb->fy_tied)
-                    jg[FX] += jg[FY] / pb->lambda;
+                if (pb->n_free > 0) { /* (none with the calibration held) */
+                    jg[HH] = jm[0] * dm[0][6] + jm[1] * dm[1][6] + jm[2] * dm[2][6];
+                    if (pb->fy_tied)
+                        jg[FX] += jg[FY] / pb->lambda;
+                }
                 for (a = 0; a < pb->n_free; a++)
                     jf[a] = jg[pb->free_idx[a]];
                 for (a = 0; a < NP; a++)
@@ -863,27 +916,36 @@ static void apply_step(double *gt, vpose_t *trial, int *small, const prob_t *pb,
  * Returns the stop reason, or RECTCAL_REFINE_STOP_NONE when the start lies
  * outside the domain (nothing changed).
  */
-static rectcal_refine_stop_t lm(int *iters, double *cost_out, const prob_t *pb, double *g,
-                                vpose_t *poses, vpose_t *trial, vblock_t *blk, int max_iter)
+static rectcal_refine_stop_t lm_spare(int *iters, double *cost_out, const prob_t *pb, double *g,
+                                      vpose_t *poses, vpose_t *trial, vblock_t **blk,
+                                      vblock_t **spare, int max_iter)
 {
     double mu = MU0, cost, tcost, dg[NG], gt[NG];
     int it, small;
     *iters = 0;
-    if (evaluate(&cost, pb, g, poses, blk) != 0)
+    if (evaluate(&cost, pb, g, poses, *blk) != 0)
         return RECTCAL_REFINE_STOP_NONE;
     for (it = 0; it < max_iter; it++) {
         *iters = it + 1;
-        if (damped_step(dg, pb, blk, mu) != 0) {
+        if (damped_step(dg, pb, *blk, mu) != 0) {
             mu *= 10.0;
             if (mu > MU_MAX)
                 break;
             continue;
         }
-        apply_step(gt, trial, &small, pb, g, poses, dg, blk);
-        if (evaluate(&tcost, pb, gt, trial, NULL) == 0 && tcost <= cost * (1.0 + COST_EPS)) {
+        apply_step(gt, trial, &small, pb, g, poses, dg, *blk);
+        if (evaluate(&tcost, pb, gt, trial, spare ? *spare : NULL) == 0 &&
+            tcost <= cost * (1.0 + COST_EPS)) {
             memcpy(g, gt, sizeof(gt));
             memcpy(poses, trial, sizeof(vpose_t) * (size_t)pb->n_views);
-            evaluate(&cost, pb, g, poses, blk);
+            if (spare) { /* the trial's blocks are the new point's */
+                vblock_t *t = *blk;
+                *blk = *spare;
+                *spare = t;
+                cost = tcost;
+            } else {
+                evaluate(&cost, pb, g, poses, *blk);
+            }
             mu = mu / 10.0 > MU0 ? mu / 10.0 : MU0;
             if (small || cost == 0.0) {
                 *cost_out = cost;
@@ -903,6 +965,14 @@ static rectcal_refine_stop_t lm(int *iters, double *cost_out, const prob_t *pb, 
      * re-evaluates before the statistics. */
     *cost_out = cost;
     return it >= max_iter ? RECTCAL_REFINE_STOP_MAX_ITERATIONS : RECTCAL_REFINE_STOP_NO_PROGRESS;
+}
+
+/* lm without spare blocks: a trial is costed alone, and an accepted one
+ * evaluated again with its blocks. */
+static rectcal_refine_stop_t lm(int *iters, double *cost_out, const prob_t *pb, double *g,
+                                vpose_t *poses, vpose_t *trial, vblock_t *blk, int max_iter)
+{
+    return lm_spare(iters, cost_out, pb, g, poses, trial, &blk, NULL, max_iter);
 }
 
 /*
@@ -1384,11 +1454,11 @@ static int all_finite(const double *v, int n)
 static int robust_stage(double *sigma_r, rectcal_refine_stop_t *stop, int *iters, double *cost,
                         prob_t *pb, double *g, ws_t *w, const rectcal_calib_params_t *p)
 {
-    double sigma_d, n_out, n_all, mx, s_new;
+    double sigma_d, n_out, n_all, mx, s_new, t_out;
     int round, it;
     if (robust_scale(&sigma_d, pb, g, w->pose, 1) != 0 ||
-        values_above(&n_out, &n_all, &mx, pb, g, w->pose, 1,
-                     p->outlier_sigmas * (sigma_d > RB_FLOOR_PX ? sigma_d : RB_FLOOR_PX)) != 0 ||
+        (t_out = p->outlier_sigmas * (sigma_d > RB_FLOOR_PX ? sigma_d : RB_FLOOR_PX),
+         values_above(&n_out, 1, &t_out, &n_all, &mx, pb, g, w->pose, 1)) != 0 ||
         !(n_out > 0.0) || residual_scale(sigma_r, pb, g, w->pose) != 0 || !(*sigma_r > 0.0))
         return 0;
     pb->loss = RECTCAL_LOSS_CAUCHY;
@@ -1412,7 +1482,7 @@ rectcal_status_t rectcal_refine_run(rectcal_result_t *r, const rectcal_view_t *v
 {
     ws_t *w = ws_place(work, work_size, n_views);
     prob_t pb;
-    double g[NG], cost, ss = 0.0, sigma_r, n_out, n_all, v_max;
+    double g[NG], cost, ss = 0.0, sigma_r, n_out, n_all, v_max, t_down;
     rectcal_refine_stop_t stop;
     rectcal_camera_t cam;
     rectcal_distortion_t dist;
@@ -1459,9 +1529,8 @@ rectcal_status_t rectcal_refine_run(rectcal_result_t *r, const rectcal_view_t *v
     r->robust_loss = pb.loss;
     r->robust_loss_px = pb.loss_c;
     r->n_downweighted = 0;
-    if (pb.loss_c > 0.0 &&
-        values_above(&n_out, &n_all, &v_max, &pb, g, w->pose, 0,
-                     pb.loss == RECTCAL_LOSS_CAUCHY ? pb.loss_c : 2.0 * pb.loss_c) == 0)
+    t_down = pb.loss == RECTCAL_LOSS_CAUCHY ? pb.loss_c : 2.0 * pb.loss_c;
+    if (pb.loss_c > 0.0 && values_above(&n_out, 1, &t_down, &n_all, &v_max, &pb, g, w->pose, 0) == 0)
         r->n_downweighted = (int)n_out;
     cam_dist_of(&cam, &dist, g, p->n_radial);
     r->cam = cam;
@@ -1501,6 +1570,7 @@ rectcal_status_t rectcal_refine_view_pose(rectcal_view_result_t *out, double *co
     double g[NG], c;
     rectcal_camera_t cam;
     rectcal_distortion_t dist;
+    vblock_t *blk, *spare;
     int iters;
     if (!w)
         return RECTCAL_ERR_MEMORY;
@@ -1509,15 +1579,21 @@ rectcal_status_t rectcal_refine_view_pose(rectcal_view_result_t *out, double *co
     pb.rot[0] = rot & 1;
     pose_from_result(&w->pose[0], pose);
     globals_of(g, cal);
-    if (lm(&iters, &c, &pb, g, w->pose, w->trial, w->blk, p->refine_max_iterations) ==
-        RECTCAL_REFINE_STOP_NONE)
+    /* A workspace for two views or more has room for a second block after
+     * this one's: the trials are evaluated into it, once (lm_spare). */
+    blk = w->blk;
+    spare = work_size >= rectcal_refine_work_size(2)
+                ? (vblock_t *)(void *)((char *)w->trial + ALIGN_UP(sizeof(vpose_t)))
+                : NULL;
+    if (lm_spare(&iters, &c, &pb, g, w->pose, w->trial, &blk, spare ? &spare : NULL,
+                 p->refine_max_iterations) == RECTCAL_REFINE_STOP_NONE)
         return RECTCAL_ERR_NO_SOLUTION;
     memset(out, 0, sizeof(*out));
     cam_dist_of(&cam, &dist, g, cal->dist.n);
     view_geometry(out, &w->pose[0], g, &cam, &dist);
     out->relabelled = rot & 1;
-    out->n_points = (int)w->blk[0].n;
-    out->rms_px = w->blk[0].n > 0.0 ? sqrt(w->blk[0].ss / w->blk[0].n) : 0.0;
-    *cost = w->blk[0].ss;
+    out->n_points = (int)blk->n;
+    out->rms_px = blk->n > 0.0 ? sqrt(blk->ss / blk->n) : 0.0;
+    *cost = blk->ss;
     return RECTCAL_OK;
 }
