@@ -23,6 +23,22 @@ static inline const char *testdata_dir(void)
     return d ? d : "tests/data";
 }
 
+/* A fresh scratch directory /tmp/rectcal-TAG-XXXXXX in buf; 0, or -1 when
+ * it cannot be made. tu_remove_tree removes it and all below it; 0 on
+ * success. */
+static inline int tu_make_tmpdir(char *buf, size_t size, const char *tag)
+{
+    snprintf(buf, size, "/tmp/rectcal-%s-XXXXXX", tag);
+    return mkdtemp(buf) ? 0 : -1;
+}
+
+static inline int tu_remove_tree(const char *dir)
+{
+    char cmd[192];
+    snprintf(cmd, sizeof(cmd), "rm -rf '%s'", dir);
+    return system(cmd) == 0 ? 0 : -1;
+}
+
 /* |got - expected| <= tol, else fail with both values and the name. */
 #define assert_near(got, expected, tol, what)                                          \
     do {                                                                               \

@@ -18,16 +18,13 @@ static char g_dir[64];
 static int setup_dir(void **state)
 {
     (void)state;
-    snprintf(g_dir, sizeof(g_dir), "/tmp/rectcal-cfg-XXXXXX");
-    return mkdtemp(g_dir) ? 0 : -1;
+    return tu_make_tmpdir(g_dir, sizeof(g_dir), "cfg");
 }
 
 static int remove_dir(void **state)
 {
-    char cmd[128];
     (void)state;
-    snprintf(cmd, sizeof(cmd), "rm -rf '%s'", g_dir);
-    return system(cmd) == 0 ? 0 : -1;
+    return tu_remove_tree(g_dir);
 }
 
 /* Writes text to a file in the test directory; returns its path. */

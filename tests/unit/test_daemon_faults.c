@@ -335,16 +335,13 @@ static void put_pgm(const char *name, int w, int h)
 static int make_dir(void **state)
 {
     (void)state;
-    snprintf(g_dir, sizeof(g_dir), "/tmp/rectcal-faults-XXXXXX");
-    return mkdtemp(g_dir) ? 0 : -1;
+    return tu_make_tmpdir(g_dir, sizeof(g_dir), "faults");
 }
 
 static int remove_dir(void **state)
 {
-    char cmd[128];
     (void)state;
-    snprintf(cmd, sizeof(cmd), "rm -rf '%s'", g_dir);
-    return system(cmd) == 0 ? 0 : -1;
+    return tu_remove_tree(g_dir);
 }
 
 static void on_alarm(int sig)

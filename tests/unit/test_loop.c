@@ -861,15 +861,12 @@ static int free_views(void **state)
 
 static void temp_dir(char *buf, size_t size)
 {
-    snprintf(buf, size, "/tmp/rectcal-loop-out-XXXXXX");
-    assert_non_null(mkdtemp(buf));
+    assert_int_equal(tu_make_tmpdir(buf, size, "loop-out"), 0);
 }
 
 static void remove_tree(const char *dir)
 {
-    char cmd[160];
-    snprintf(cmd, sizeof(cmd), "rm -rf '%s'", dir);
-    assert_int_equal(system(cmd), 0);
+    assert_int_equal(tu_remove_tree(dir), 0);
 }
 
 static void expect_calibration_files(const char *prefix)

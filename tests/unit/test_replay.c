@@ -47,8 +47,7 @@ static void put_bytes(const char *name, const char *bytes)
 static int setup(void **state)
 {
     (void)state;
-    snprintf(dir, sizeof(dir), "/tmp/rectcal-replay-XXXXXX");
-    if (!mkdtemp(dir))
+    if (tu_make_tmpdir(dir, sizeof(dir), "replay") != 0)
         return -1;
     /* Written out of order; played 000 001 002 003 010. */
     put_image("010.png", IMAGE_FORMAT_PNG, 40, 30, 200);
@@ -63,10 +62,8 @@ static int setup(void **state)
 
 static int teardown(void **state)
 {
-    char cmd[128];
     (void)state;
-    snprintf(cmd, sizeof(cmd), "rm -rf '%s'", dir);
-    return system(cmd) == 0 ? 0 : -1;
+    return tu_remove_tree(dir);
 }
 
 static cap_config_t config(const char *path)
