@@ -116,6 +116,8 @@ struct rectcal_calib {
     size_t nm_size;
     void *rwork; /* the joint refinement's (refine.h) */
     size_t rwork_size;
+    rectcal_view_t *sub;     /* [max_views] the views but one (drop_view) */
+    rectcal_result_t *whole; /* the result with every view, while drop_view tries one fewer */
 
     /* During one solve. */
     const rectcal_view_t *views;
@@ -168,6 +170,7 @@ rectcal_calib_params_t rectcal_calib_params_default(void)
     p.pp_inside_image = 1;
     p.start = RECTCAL_START_AUTO;
     p.outlier_sigmas = 5.0;
+    p.drop_view_ratio = 5.0;
     return p;
 }
 
@@ -187,6 +190,8 @@ size_t rectcal_calib_size(int max_views, int max_points_per_side)
     s += ALIGN_UP(rectcal_lsolve_work_size(max_views));
     s += ALIGN_UP(rectcal_nm_scratch_size(RECTCAL_MAX_RADIAL));
     s += ALIGN_UP(rectcal_refine_work_size(max_views));
+    s += ALIGN_UP((size_t)max_views * sizeof(rectcal_view_t));
+    s += ALIGN_UP(sizeof(rectcal_result_t));
     return s;
 }
 
@@ -219,6 +224,10 @@ rectcal_calib_t *rectcal_calib_init(void *mem, size_t size, int max_views,
     p += c->nm_size;
     c->rwork = p;
     c->rwork_size = ALIGN_UP(rectcal_refine_work_size(max_views));
+    p += c->rwork_size;
+    c->sub = (rectcal_view_t *)(void *)p;
+    p += ALIGN_UP((size_t)max_views * sizeof(rectcal_view_t));
+    c->whole = (rectcal_result_t *)(void *)p;
     c->max_views = max_views;
     c->max_pts = max_points_per_side;
     c->magic = CALIB_MAGIC;
@@ -601,7 +610,8 @@ static rectcal_status_t check_params(const rectcal_calib_params_t *p)
          !isfinite(p->refine_loss_px) || (unsigned)p->refine_loss >= RECTCAL_LOSS_COUNT ||
          !(p->max_rel_sigma_f > 0.0) || !(p->weak_rel_sigma > 0.0) ||
          !(p->redundant_rel >= 0.0) || !(p->flat_ratio > 0.0) || !(p->flat_min_px >= 0.0) ||
-         !(p->outlier_sigmas >= 0.0) || !isfinite(p->outlier_sigmas)))
+         !(p->outlier_sigmas >= 0.0) || !isfinite(p->outlier_sigmas) ||
+         !(p->drop_view_ratio >= 0.0) || !isfinite(p->drop_view_ratio)))
         return RECTCAL_ERR_ARGUMENT;
     return RECTCAL_OK;
 }
@@ -1757,6 +1767,140 @@ static rectcal_status_t solve_joined(rectcal_calib_t *c, rectcal_result_t *resul
     return all_finite(result) ? RECTCAL_OK : RECTCAL_ERR_NO_SOLUTION;
 }
 
+/* ---- a view the others disagree with ---------------------------------------------- */
+
+/*
+ * The leave-one-view-out check (drop_view_ratio), after a refinement of 3
+ * views or more that shows evidence of bad points: the automatic robust
+ * stage found some (warning outliers; so not with --loss given, nor with
+ * outlier_sigmas 0). Not when the target test flags a view
+ * (target_not_flat): a target that is not a flat rectangle, or a lens
+ * beyond the model, is wrong in every view, and dropping the view that
+ * shows it most only hides it (test_refine's screen keystoned by 2%,
+ * four views: dropping the one the others miss most leaves three that fit
+ * at the noise with f 3.6% off, and no warning). Elsewhere it does not
+ * run, so a clean calibration is untouched and costs nothing more.
+ *
+ * Each view j is left out in turn: the others are refined from the
+ * optimum of all (rectcal_refine_leave_one_out: a few steps), and j's
+ * pose alone is fitted under their calibration. Its rms there over their
+ * noise, q_j = left_out_rms_px / left_out_noise_px, is about 1 for a view
+ * that agrees with the others (its own noise, plus the others'
+ * calibration error propagated to its points, small beside it). The view
+ * of largest q is dropped when
+ *   q >= drop_view_ratio (5),
+ *   q >= DROP_SEPARATION (3) times every other view's q (it stands out:
+ *     a target that is not flat, or a lens the model cannot follow, shows
+ *     in every view, and no single view is to blame),
+ *   the others' fit converged, passes the target test in every view and
+ *   determines f (sigma(f)/f <= max_rel_sigma_f),
+ * and the others refined again from scratch (the robust stage included)
+ * are a calibration. Measured (README, test_refine_real, test_refine):
+ * synthetic views that agree have q 0.9-1.3; real views with nothing
+ * wrong up to 3.1 (udacity-lane-camcal's 16, where the lens bends beyond
+ * the model at the frame's edges; zhang-msr-1998's 3: 2.9, each pair
+ * alone being weak); opencv-left's left02, corners 2 px off along half a
+ * side, 8.0 among its 3 views (the others 0.95 and 0.65) and 7.9 among
+ * all 13 (left13, with its own bad corners, 3.6: not 3 times less, so
+ * nothing is dropped there and the robust stage's -0.86% stands); a
+ * synthetic view with half a side displaced by 1-3 px, 10 and more.
+ * At most one view is dropped. The dropped view keeps its place in
+ * result->views, checked against the final calibration (its pose fitted,
+ * as rectcal_calib_check_view does for a held-out view).
+ */
+#define DROP_SEPARATION 3.0
+#define DROP_CLEAN 1.25
+
+/* mask with a zero bit inserted at position at (indices of the views but
+ * one back to those of all). */
+static uint32_t insert_bit(uint32_t mask, int at)
+{
+    uint32_t low = mask & ((1u << at) - 1u);
+    return low | ((mask >> at) << (at + 1));
+}
+
+static rectcal_status_t drop_view(rectcal_calib_t *c, rectcal_result_t *result,
+                                  const rectcal_view_t *views, int n_views, int width, int height,
+                                  const rectcal_calib_params_t *p)
+{
+    const uint32_t kept = (1u << RECTCAL_WARN_JOINED) | (1u << RECTCAL_WARN_PAPER_FALLBACK);
+    int min_views = !p->pixel_ratio_known ? 3 : (p->fix_principal_point ? 1 : 2);
+    rectcal_refine_loo_t loo, loo_best;
+    rectcal_result_t *whole = c->whole;
+    rectcal_view_result_t vr;
+    double q_best = -1.0, q_next = 0.0, cost;
+    int j, m, best = -1;
+    rectcal_status_t st;
+
+    if (!(p->drop_view_ratio > 0.0) || p->method != RECTCAL_METHOD_REFINED ||
+        result->status != RECTCAL_OK || result->method != RECTCAL_METHOD_REFINED ||
+        n_views < 3 || n_views - 1 < min_views ||
+        !(result->warnings & (1u << RECTCAL_WARN_OUTLIERS)) ||
+        (result->warnings & (1u << RECTCAL_WARN_TARGET_NOT_FLAT)))
+        return RECTCAL_OK;
+    for (j = 0; j < n_views; j++) {
+        rectcal_view_result_t *v = &result->views[j];
+        double q;
+        st = rectcal_refine_leave_one_out(&loo, result, views, n_views, j, p, c->rwork,
+                                          c->rwork_size);
+        v->left_out_rms_px = v->left_out_noise_px = v->left_out_ratio = 0.0;
+        if (st != RECTCAL_OK || !(loo.noise_px > 0.0))
+            continue; /* the others alone say nothing about j */
+        q = loo.miss_px / loo.noise_px;
+        v->left_out_rms_px = loo.miss_px;
+        v->left_out_noise_px = loo.noise_px;
+        v->left_out_ratio = q;
+        if (q > q_best) {
+            q_next = q_best > q_next ? q_best : q_next;
+            q_best = q;
+            best = j;
+            loo_best = loo;
+        } else if (q > q_next) {
+            q_next = q;
+        }
+    }
+    result->left_out_checked = 1;
+    if (best < 0 || q_best < p->drop_view_ratio || q_best < DROP_SEPARATION * q_next ||
+        !loo_best.converged || loo_best.n_inconsistent > 0 ||
+        !(loo_best.rel_sigma_f <= p->max_rel_sigma_f) ||
+        !(loo_best.noise_px <= DROP_CLEAN * loo_best.robust_px))
+        return RECTCAL_OK;
+
+    /* The others, refined again as a calibration of their own. */
+    *whole = *result;
+    for (j = m = 0; j < n_views; j++)
+        if (j != best) {
+            c->sub[m] = views[j];
+            result->views[m++] = whole->views[j];
+        }
+    result->n_views = m;
+    st = rectcal_refine_run(result, c->sub, m, width, height, p, c->rwork, c->rwork_size);
+    if (st != RECTCAL_OK || result->method != RECTCAL_METHOD_REFINED ||
+        !(result->rel_sigma[RECTCAL_PARAM_FX] <= p->max_rel_sigma_f) ||
+        rectcal_refine_view_pose(&vr, &cost, &views[best], whole->views[best].relabelled & 1,
+                                 &whole->views[best].pose, result, p, c->rwork,
+                                 c->rwork_size) != RECTCAL_OK) {
+        *result = *whole;
+        return RECTCAL_OK;
+    }
+    /* Back to the input's order, the dropped view in its place. */
+    for (j = n_views - 1, m--; j >= 0; j--)
+        if (j != best)
+            result->views[j] = result->views[m--];
+    vr.left_out_rms_px = whole->views[best].left_out_rms_px;
+    vr.left_out_noise_px = whole->views[best].left_out_noise_px;
+    vr.left_out_ratio = whole->views[best].left_out_ratio;
+    result->views[best] = vr;
+    result->n_views = n_views;
+    result->redundant_views = insert_bit(result->redundant_views, best);
+    result->inconsistent_views = insert_bit(result->inconsistent_views, best);
+    result->joined_views = whole->joined_views;
+    result->warnings |= (whole->warnings & kept) | (1u << RECTCAL_WARN_DROPPED_VIEW);
+    result->dropped_views = 1u << best;
+    result->left_out_checked = 1;
+    return RECTCAL_OK;
+}
+
 rectcal_status_t rectcal_calib_solve(rectcal_calib_t *calib, rectcal_result_t *result,
                                      const rectcal_view_t *views, int n_views, int width,
                                      int height, const rectcal_calib_params_t *params)
@@ -1769,8 +1913,11 @@ rectcal_status_t rectcal_calib_solve(rectcal_calib_t *calib, rectcal_result_t *r
         int bv = result->bad_view, bs = result->bad_side;
         st2 = solve_joined(calib, result, views, n_views, width, height, p, bv);
         if (st2 == RECTCAL_OK || st2 == RECTCAL_ERR_UNDERDETERMINED)
-            return st2;
-        fail_result(result, st, bv, bs); /* the paper's error on all the views stands */
+            st = st2;
+        else
+            fail_result(result, st, bv, bs); /* the paper's error on all the views stands */
     }
+    if (st == RECTCAL_OK)
+        st = drop_view(calib, result, views, n_views, width, height, p);
     return st;
 }

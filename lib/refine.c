@@ -239,6 +239,7 @@ typedef struct {
     int max_views;
     vblock_t *blk;
     vpose_t *pose, *trial;
+    rectcal_view_t *sub; /* the views but one (rectcal_refine_leave_one_out) */
 } ws_t;
 
 #define ALIGN_UP(x) (((x) + sizeof(double) - 1) / sizeof(double) * sizeof(double))
@@ -248,7 +249,8 @@ size_t rectcal_refine_work_size(int max_views)
     if (max_views < 1 || max_views > RECTCAL_MAX_VIEWS)
         return 0;
     return sizeof(double) + ALIGN_UP(sizeof(ws_t)) +
-           (size_t)max_views * (ALIGN_UP(sizeof(vblock_t)) + 2 * ALIGN_UP(sizeof(vpose_t)));
+           (size_t)max_views * (ALIGN_UP(sizeof(vblock_t)) + 2 * ALIGN_UP(sizeof(vpose_t))) +
+           ALIGN_UP((size_t)max_views * sizeof(rectcal_view_t));
 }
 
 static ws_t *ws_place(void *work, size_t size, int n_views)
@@ -271,6 +273,8 @@ static ws_t *ws_place(void *work, size_t size, int n_views)
     w->pose = (vpose_t *)(void *)p;
     p += (size_t)n_views * ALIGN_UP(sizeof(vpose_t));
     w->trial = (vpose_t *)(void *)p;
+    p += (size_t)n_views * ALIGN_UP(sizeof(vpose_t));
+    w->sub = (rectcal_view_t *)(void *)p;
     return w;
 }
 
@@ -1245,6 +1249,38 @@ static void underdetermined(rectcal_result_t *r)
     r->advice = advice;
 }
 
+/* The target test of view bk (top of the file): its residual variance over
+ * its degrees of freedom relative to the local noise variance local2 into
+ * *excess; 1 when that exceeds flat_ratio and the rms flat_min_px. */
+static int view_inconsistent(double *excess, const prob_t *pb, const vblock_t *bk, double local2,
+                             const rectcal_calib_params_t *p)
+{
+    double n = bk->n, dof_i = n - NP - pb->n_free * n / pb->n_points;
+    double var = dof_i > 0.0 ? bk->ssw / dof_i : 0.0;
+    double rms_w = n > 0.0 ? sqrt(bk->ssw / n) : 0.0;
+    *excess = local2 > 0.0 ? var / local2 : 0.0;
+    return *excess > p->flat_ratio && rms_w > p->flat_min_px;
+}
+
+/* S0 = sum of the views' S_i, the globals' information (n_free x n_free,
+ * ld NG). Returns 0, or -1 when a pose block is singular. */
+static int total_information(double *S0, const prob_t *pb, vblock_t *blk)
+{
+    double Si[NG * NG];
+    int i, a, b, nf = pb->n_free;
+    for (a = 0; a < nf; a++)
+        for (b = 0; b < nf; b++)
+            S0[a * NG + b] = 0.0;
+    for (i = 0; i < pb->n_views; i++) {
+        if (view_information(Si, pb, &blk[i]) != 0)
+            return -1;
+        for (a = 0; a < nf; a++)
+            for (b = 0; b < nf; b++)
+                S0[a * NG + b] += Si[a * NG + b];
+    }
+    return 0;
+}
+
 /*
  * The statistics at the optimum (top of the file) into r: sigma, noise,
  * condition, rel_sigma, weakest, advice, each view's sigma_gain and
@@ -1282,28 +1318,15 @@ static int statistics(rectcal_result_t *r, const prob_t *pb, const double g[NG],
     /* Local noise and the target test. */
     local2 = n_d2 > 0.0 ? d2 / (6.0 * n_d2) : 0.0;
     r->local_noise_px = sqrt(local2);
-    for (i = 0; i < pb->n_views; i++) {
-        double n = blk[i].n, dof_i = n - NP - nf * n / pb->n_points;
-        double var = dof_i > 0.0 ? blk[i].ssw / dof_i : 0.0;
-        double rms_w = n > 0.0 ? sqrt(blk[i].ssw / n) : 0.0;
-        r->views[i].excess = local2 > 0.0 ? var / local2 : 0.0;
-        if (r->views[i].excess > p->flat_ratio && rms_w > p->flat_min_px)
+    for (i = 0; i < pb->n_views; i++)
+        if (view_inconsistent(&r->views[i].excess, pb, &blk[i], local2, p))
             r->inconsistent_views |= 1u << i;
-    }
     if (r->inconsistent_views)
         r->warnings |= 1u << RECTCAL_WARN_TARGET_NOT_FLAT;
 
     /* The globals' information and covariance. */
-    for (a = 0; a < nf; a++)
-        for (b = 0; b < nf; b++)
-            S0[a * NG + b] = 0.0;
-    for (i = 0; i < pb->n_views; i++) {
-        if (view_information(Si, pb, &blk[i]) != 0)
-            return -1;
-        for (a = 0; a < nf; a++)
-            for (b = 0; b < nf; b++)
-                S0[a * NG + b] += Si[a * NG + b];
-    }
+    if (total_information(S0, pb, blk) != 0)
+        return -1;
     r->condition = scaled_condition(S0, nf);
     singular = sym_inverse(inv, S0, nf) != 0;
     for (a = 0; a < NG; a++)
@@ -1595,5 +1618,114 @@ rectcal_status_t rectcal_refine_view_pose(rectcal_view_result_t *out, double *co
     out->n_points = (int)blk->n;
     out->rms_px = blk->n > 0.0 ? sqrt(blk->ss / blk->n) : 0.0;
     *cost = blk->ss;
+    return RECTCAL_OK;
+}
+
+/* ---- leaving one view out ------------------------------------------------------------------- */
+
+/*
+ * The others' calibration: the refinement of every view but left_out,
+ * started from r's optimum (one view fewer moves it little: a few steps),
+ * under r's loss (least squares, or the loss and scale r's fit used; the
+ * automatic stage's Cauchy loss only for 3 others or more, as the stage
+ * itself), and
+ * its noise (sqrt of sum w r^2 over the degrees of freedom, as noise_px),
+ * sigma(f)/f (the covariance's scale as in statistics()) and target test.
+ * Then left_out's pose alone, every calibration parameter held at the
+ * others' values, by least squares from its pose in r (as
+ * rectcal_calib_check_view, in r's labelling): its rms is how far the
+ * view misses the calibration the others make. calib.c decides from these
+ * whether a view is dropped.
+ */
+rectcal_status_t rectcal_refine_leave_one_out(rectcal_refine_loo_t *out, const rectcal_result_t *r,
+                                              const rectcal_view_t *views, int n_views,
+                                              int left_out, const rectcal_calib_params_t *p,
+                                              void *work, size_t work_size)
+{
+    ws_t *w = ws_place(work, work_size, n_views);
+    prob_t pb, p1;
+    double g[NG], cost, S0[NG * NG], inv[NG * NG], ssw = 0.0, d2 = 0.0, n_d2 = 0.0;
+    double spsi2 = 0.0, sdpsi = 0.0, sh = 0.0, dof, noise2, var2, local2, excess;
+    rectcal_refine_stop_t stop;
+    int i, m, iters;
+
+    if (!w)
+        return RECTCAL_ERR_MEMORY;
+    if (!out || !r || !views || !p || r->status != RECTCAL_OK || r->n_views != n_views ||
+        n_views < 2 || left_out < 0 || left_out >= n_views)
+        return RECTCAL_ERR_ARGUMENT;
+    memset(out, 0, sizeof(*out));
+    for (i = m = 0; i < n_views; i++) {
+        if (!r->views[i].has_pose)
+            return RECTCAL_ERR_ARGUMENT;
+        if (i == left_out)
+            continue;
+        w->sub[m] = views[i];
+        pose_from_result(&w->pose[m], &r->views[i].pose);
+        m++;
+    }
+    prob_init(&pb, w->sub, m, p);
+    free_globals(&pb, p);
+    for (i = m = 0; i < n_views; i++)
+        if (i != left_out)
+            pb.rot[m++] = r->views[i].relabelled & 1;
+    /* r's loss; but the automatic robust stage's only where it would run
+     * (RB_MIN_VIEWS: with two views, down-weighting trades the calibration
+     * for a few points) */
+    if (r->robust_loss_px > 0.0 && (p->refine_loss_px > 0.0 || m >= RB_MIN_VIEWS)) {
+        pb.loss = r->robust_loss;
+        pb.loss_c = r->robust_loss_px;
+    } else {
+        pb.loss_c = 0.0;
+    }
+    if (!(pb.n_points > pb.n_free + (double)NP * m))
+        return RECTCAL_ERR_UNDERDETERMINED;
+    globals_of(g, r);
+    stop = lm_robust(&iters, &cost, &pb, g, w->pose, w->trial, w->blk, p->refine_max_iterations);
+    if (stop == RECTCAL_REFINE_STOP_NONE || !all_finite(g, NG))
+        return RECTCAL_ERR_NO_SOLUTION;
+    out->converged = stop == RECTCAL_REFINE_STOP_CONVERGED;
+    out->fx = g[FX];
+    out->u0 = g[U0];
+    out->v0 = g[V0];
+
+    /* The others' noise, sigma(f) and target test (statistics()). */
+    for (i = 0; i < m; i++) {
+        ssw += w->blk[i].ssw;
+        d2 += w->blk[i].d2;
+        n_d2 += w->blk[i].n_d2;
+        spsi2 += w->blk[i].spsi2;
+        sdpsi += w->blk[i].sdpsi;
+        sh += w->blk[i].sh;
+    }
+    dof = pb.n_points - pb.n_free - (double)NP * m;
+    noise2 = ssw / dof;
+    var2 = noise2;
+    if (pb.loss_c > 0.0 && sdpsi > 0.0)
+        var2 = spsi2 / dof * pb.n_points * sh / (sdpsi * sdpsi);
+    out->noise_px = sqrt(noise2);
+    if (residual_scale(&out->robust_px, &pb, g, w->pose) != 0)
+        out->robust_px = 0.0;
+    local2 = n_d2 > 0.0 ? d2 / (6.0 * n_d2) : 0.0;
+    for (i = 0; i < m; i++)
+        if (view_inconsistent(&excess, &pb, &w->blk[i], local2, p))
+            out->n_inconsistent++;
+    out->rel_sigma_f = GAIN_ESSENTIAL; /* undetermined unless the information says otherwise */
+    if (total_information(S0, &pb, w->blk) == 0 && sym_inverse(inv, S0, pb.n_free) == 0 &&
+        var2 * inv[0] > 0.0) /* free parameter 0 is always fx */
+        out->rel_sigma_f = sqrt(var2 * inv[0]) / g[FX];
+
+    /* The view left out, under the others' calibration and their loss,
+     * measured as noise_px measures theirs (weighted squares). */
+    prob_init(&p1, &views[left_out], 1, p);
+    p1.n_free = 0;
+    p1.rot[0] = r->views[left_out].relabelled & 1;
+    p1.loss = pb.loss;
+    p1.loss_c = pb.loss_c;
+    pose_from_result(&w->pose[0], &r->views[left_out].pose);
+    if (lm_robust(&iters, &cost, &p1, g, w->pose, w->trial, w->blk, p->refine_max_iterations) ==
+        RECTCAL_REFINE_STOP_NONE)
+        return RECTCAL_ERR_NO_SOLUTION;
+    out->miss_px = w->blk[0].n > 0.0 ? sqrt(w->blk[0].ssw / w->blk[0].n) : 0.0;
     return RECTCAL_OK;
 }

@@ -58,6 +58,38 @@ rectcal_status_t rectcal_refine_view_pose(rectcal_view_result_t *out, double *co
                                           size_t work_size);
 
 /*
+ * What leaving one view out says (rectcal_refine_leave_one_out): the
+ * others' calibration (fx, u0, v0: pixels), their fit's noise_px,
+ * sigma(f)/f (1e6 when their information is singular), how many of them
+ * the target test flags and whether their fit converged; and miss_px, the
+ * rms (distorted pixels) of the view left out under their calibration,
+ * its pose fitted and nothing else.
+ */
+typedef struct {
+    double miss_px;
+    double noise_px;
+    double robust_px;
+    double rel_sigma_f;
+    double fx, u0, v0;
+    int n_inconsistent;
+    int converged;
+} rectcal_refine_loo_t;
+
+/*
+ * The views of r (a refined result with status RECTCAL_OK, every view
+ * with a pose) but left_out refined from r's optimum under r's loss, and
+ * left_out checked against that calibration. Returns RECTCAL_OK;
+ * RECTCAL_ERR_UNDERDETERMINED when the others have no redundancy,
+ * RECTCAL_ERR_NO_SOLUTION when a fit leaves the model's domain,
+ * RECTCAL_ERR_ARGUMENT, RECTCAL_ERR_MEMORY (work sized by
+ * rectcal_refine_work_size(n_views)).
+ */
+rectcal_status_t rectcal_refine_leave_one_out(rectcal_refine_loo_t *out, const rectcal_result_t *r,
+                                              const rectcal_view_t *views, int n_views,
+                                              int left_out, const rectcal_calib_params_t *p,
+                                              void *work, size_t work_size);
+
+/*
  * One point's residual (distorted pixels) and its analytic derivatives,
  * exposed for the test that checks them against finite differences.
  *   g:  fx, fy, u0, v0, k1, k2, h (RECTCAL_REFINE_NG)

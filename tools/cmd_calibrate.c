@@ -60,11 +60,10 @@ static void help(void)
            "  --min-tilt DEG    skip frames where a pair of opposite sides is this close to\n"
            "                    parallel (the tilt a camera with f = the image diagonal\n"
            "                    would need); default 1\n"
-           "  --no-drop         when the solver finds no solution, fail rather than try\n"
-           "                    leaving out each frame in turn\n"
            "\n"
-           "Calibration:\n" SOLVE_CLI_HELP
-           "  --help                   this text\n"
+           "Calibration:\n");
+    fputs(SOLVE_CLI_HELP, stdout);
+    printf("  --help                   this text\n"
            "\n"
            "Exit status: 0 ok; 2 bad usage, no readable image or too few usable frames;\n"
            "3 ambiguous (all candidates in the JSON); 4 no solution.\n");
@@ -167,7 +166,6 @@ static int no_solution(rectcal_status_t s)
 typedef struct {
     rectcal_detect_params_t *dp;
     solve_cli_opts_t *so;
-    int *no_drop;
     double *min_tilt;
 } options_t;
 
@@ -176,10 +174,6 @@ static int option(void *ctx, int argc, char **argv, int *i, char *msg, size_t ms
     options_t *o = ctx;
     const char *a = argv[*i];
     int r;
-    if (strcmp(a, "--no-drop") == 0) {
-        *o->no_drop = 1;
-        return 1;
-    }
     if (strcmp(a, "--min-tilt") == 0) {
         if (!cli_parse_double(cli_value(argc, argv, i), o->min_tilt) || *o->min_tilt < 0.0 ||
             *o->min_tilt >= 90.0) {
@@ -202,7 +196,7 @@ int cmd_calibrate(int argc, char **argv)
     result_json_info_t info;
     const char *names[RECTCAL_MAX_VIEWS], *trial_names[RECTCAL_MAX_VIEWS];
     double min_tilt = 1.0;
-    int i, k, rc = EXIT_USAGE, n_frames = 0, n_used = 0, width = 0, height = 0, no_drop = 0;
+    int i, k, rc = EXIT_USAGE, n_frames = 0, n_used = 0, width = 0, height = 0;
     int n_names = 0, dropped = -1, n_fit = 0, max_pts = 2;
     int used[RECTCAL_MAX_VIEWS];                  /* frame of each used view */
     rectcal_view_t used_views[RECTCAL_MAX_VIEWS], fit_views[RECTCAL_MAX_VIEWS];
@@ -230,7 +224,7 @@ int cmd_calibrate(int argc, char **argv)
         goto done;
     }
     {
-        options_t o = {&dp, &so, &no_drop, &min_tilt};
+        options_t o = {&dp, &so, &min_tilt};
         cli_args_t args = {NULL, 0, option, &o, files, argc, NULL, 0, help,
                            "rectcal calibrate IMAGE... [options] [-o PREFIX]"};
         if ((rc = cli_scan(&cmd, &args, argc, argv)) >= 0)
@@ -386,7 +380,7 @@ int cmd_calibrate(int argc, char **argv)
         fprintf(stderr, "rectcal calibrate: solving with %d of %d frames%s\n", n_fit, n_frames,
                 hold->n ? " (the others skipped or held out)" : "");
     solve_used(res, calib, fr, n_frames, -1, width, height, &so.p, names, &n_names);
-    if (no_solution(res->status) && n_fit >= 3 && !no_drop) {
+    if (no_solution(res->status) && n_fit >= 3 && !so.no_drop) {
         rectcal_status_t first = res->status;
         double best_rms = HUGE_VAL;
         if (!so.quiet)
@@ -420,6 +414,22 @@ int cmd_calibrate(int argc, char **argv)
             solve_used(res, calib, fr, n_frames, -1, width, height, &so.p, names, &n_names);
         }
     }
+    /* a view the solver's leave-one-view-out check dropped: that frame's fate */
+    for (i = 0; res->status == RECTCAL_OK && i < n_names; i++)
+        if ((res->dropped_views >> i) & 1u)
+            for (k = 0; k < n_frames; k++)
+                if (fr[k].fate == FRAME_USED && strcmp(fr[k].name, names[i]) == 0) {
+                    fr[k].fate = FRAME_DROPPED;
+                    snprintf(fr[k].reason, sizeof(fr[k].reason),
+                             "the calibration of the other frames misses it by %.3f px rms, "
+                             "%.1f times their noise of %.3f px, and no other frame stands out "
+                             "(\"dropped\"; its residual under the calibration: %.3f px)",
+                             res->views[i].left_out_rms_px, res->views[i].left_out_ratio,
+                             res->views[i].left_out_noise_px, res->views[i].rms_px);
+                    if (!so.quiet)
+                        fprintf(stderr, "rectcal calibrate: dropped %s (%s)\n", fr[k].file,
+                                fr[k].reason);
+                }
     solve_cli_check_holdout(hold, calib, used_views, res, width, height, &so.p);
     info.view_names = names;
     info.n_names = n_names;

@@ -21,6 +21,12 @@
  *     refinement is least squares with the library's automatic robust
  *     stage (outlier_sigmas, --outlier-sigmas K, 0 turns it off);
  *     --loss none is least squares only.
+ *   --drop-ratio Q is the leave-one-view-out check's threshold
+ *     (drop_view_ratio: a view the other views' calibration misses by Q
+ *     times their noise, and 3 times more than any other view, is dropped;
+ *     lib/calib.c); --no-drop (or --drop-ratio 0) never drops a view, and
+ *     in `rectcal calibrate` also turns off its search without each frame
+ *     when no solution is found.
  *   --holdout NAME[,NAME...] keeps those views out of the fit and checks
  *     them against the calibration (rectcal_calib_check_view): "holdout"
  *     in the JSON (and PREFIX.json), one entry per view with its rms (px)
@@ -106,13 +112,18 @@ int solve_cli_parse_option(solve_cli_opts_t *o, int argc, char **argv, int *i, c
         o->p.force = 1;
         return 1;
     }
+    if (strcmp(a, "--no-drop") == 0) {
+        o->p.drop_view_ratio = 0.0;
+        o->no_drop = 1;
+        return 1;
+    }
     /* Every other option takes a value. */
     if (!(strcmp(a, "--pixel-ratio") == 0 || strcmp(a, "--method") == 0 ||
           strcmp(a, "--iterations") == 0 || strcmp(a, "--distortion") == 0 ||
           strcmp(a, "--aspect") == 0 || strcmp(a, "--fix") == 0 ||
           strcmp(a, "--principal-point") == 0 || strcmp(a, "--k") == 0 ||
           strcmp(a, "--loss") == 0 || strcmp(a, "--loss-px") == 0 ||
-          strcmp(a, "--outlier-sigmas") == 0 ||
+          strcmp(a, "--outlier-sigmas") == 0 || strcmp(a, "--drop-ratio") == 0 ||
           strcmp(a, "--max-rel-sigma-f") == 0 || strcmp(a, "--holdout") == 0 ||
           strcmp(a, "-o") == 0 || strcmp(a, "--output") == 0))
         return 0;
@@ -207,6 +218,14 @@ int solve_cli_parse_option(solve_cli_opts_t *o, int argc, char **argv, int *i, c
             snprintf(msg, msg_size,
                      "--outlier-sigmas needs a number of robust noise sigmas, >= 0 (5 is the "
                      "default, 0 turns the automatic robust stage off); got '%s'",
+                     v);
+            return -1;
+        }
+    } else if (strcmp(a, "--drop-ratio") == 0) {
+        if (!cli_parse_double(v, &o->p.drop_view_ratio) || !(o->p.drop_view_ratio >= 0)) {
+            snprintf(msg, msg_size,
+                     "--drop-ratio needs a ratio of residual to noise, >= 0 (5 is the default, "
+                     "0 turns the leave-one-view-out check off); got '%s'",
                      v);
             return -1;
         }
@@ -342,6 +361,12 @@ void solve_cli_summary(const rectcal_result_t *r, const result_json_info_t *info
             if ((r->inconsistent_views >> i) & 1u)
                 fprintf(stderr, ", INCONSISTENT (residual %.1fx the local noise)",
                         sqrt(r->views[i].excess));
+            if ((r->dropped_views >> i) & 1u)
+                fprintf(stderr, "; DROPPED (that rms is under the calibration of the others, "
+                                "which missed it by %.1fx their noise of %.3f px)",
+                        r->views[i].left_out_ratio, r->views[i].left_out_noise_px);
+            else if (r->left_out_checked)
+                fprintf(stderr, ", left out %.1fx the others' noise", r->views[i].left_out_ratio);
         }
         fprintf(stderr, "%s\n", r->views[i].relabelled ? ", relabelled" : "");
     }

@@ -34,6 +34,12 @@
     "                           squares only)\n"                                                 \
     "  --outlier-sigmas K       the automatic robust stage's threshold, robust noise\n"          \
     "                           sigmas (default 5; 0: never)\n"                                  \
+    "  --drop-ratio Q           drop the one view the other views' calibration misses\n"        \
+    "                           by Q times their noise, 3 times more than any other\n"         \
+    "                           (checked when outliers or a bent target show;\n"              \
+    "                           default 5; 0: never)\n"                                         \
+    "  --no-drop                never drop a view: --drop-ratio 0 and, in calibrate,\n"        \
+    "                           no search without each frame when no solution is found\n"     \
     "  --loss-px C              the robust loss's scale, px (default 0.5; about 2-3\n"           \
     "                           times the noise)\n"                                              \
     "  --max-rel-sigma-f X      refuse a calibration whose sigma(f)/f exceeds X\n"               \
@@ -53,6 +59,7 @@ typedef struct {
     const char *prefix;
     const char *holdout; /* --holdout's comma-separated view names, or NULL */
     int verbose, quiet;
+    int no_drop; /* --no-drop */
     const char *cmd_name; /* "solve", "calibrate": for the stderr lines */
 } solve_cli_opts_t;
 

@@ -179,6 +179,16 @@ typedef struct {
                             * 2.385 robust noise sigmas (result robust_loss_px,
                             * n_downweighted; warning outliers). 0: never. 5 (a
                             * Gaussian value lies that far once in 1.7 million) */
+    double drop_view_ratio; /* the leave-one-view-out check of the refinement (3 views
+                             * or more, run when the robust stage found outliers or the
+                             * target test flagged a view; lib/calib.c): each view is
+                             * left out in turn and checked against the others'
+                             * calibration; the view the others miss by more than
+                             * drop_view_ratio times their noise, three times more
+                             * than any other view, is dropped when the others fit
+                             * consistently and determine f (max_rel_sigma_f) without
+                             * it (result dropped_views; warning dropped_view).
+                             * 0: never. 5 */
 } rectcal_calib_params_t;
 
 rectcal_calib_params_t rectcal_calib_params_default(void);
@@ -215,6 +225,14 @@ typedef struct {
     double excess;         /* residual variance over the local noise variance
                             * (local_noise_px), with the view's degrees of freedom:
                             * about 1 for a flat rectangle and a good lens model */
+    /* Added after the first release of this header: with the result's
+     * left_out_checked (the leave-one-view-out check, drop_view_ratio): */
+    double left_out_rms_px;   /* rms of this view under the calibration of the other
+                               * views (refined without it; its pose fitted, nothing
+                               * else), distorted image, pixels */
+    double left_out_noise_px; /* the noise of that fit of the other views */
+    double left_out_ratio;    /* left_out_rms_px / left_out_noise_px: about 1 for a view
+                               * that agrees with the others */
 } rectcal_view_result_t;
 
 typedef struct {
@@ -308,6 +326,13 @@ typedef struct {
     rectcal_loss_t robust_loss;   /* with robust_loss_px > 0 */
     int n_downweighted;           /* points whose robust weight is below 1/2 (beyond
                                    * robust_loss_px for Cauchy, 2 robust_loss_px for Huber) */
+    int left_out_checked;         /* 1: the leave-one-view-out check ran (drop_view_ratio;
+                                   * every view's left_out_*) */
+    uint32_t dropped_views;       /* bit i: view i was dropped by that check (warning
+                                   * dropped_view): the calibration is the other views',
+                                   * and views[i] is the dropped view checked against it
+                                   * (pose, rms_px, n_points, as rectcal_calib_check_view;
+                                   * excess and sigma_gain 0) */
 } rectcal_result_t;
 
 typedef struct rectcal_calib rectcal_calib_t;

@@ -137,7 +137,12 @@ const char *rectcal_advice_str(rectcal_advice_t a);
       "some points jump away from their neighbours along a side (by more than "        \
       "outlier_sigmas robust sigmas): the least-squares fit was redone with the "       \
       "Cauchy loss at loss_px, which down-weights them (n_downweighted); check the "    \
-      "corner or edge detection of the views with the largest residuals")
+      "corner or edge detection of the views with the largest residuals")           \
+    X(RECTCAL_WARN_DROPPED_VIEW, "dropped_view",                                         \
+      "a view disagrees with the others: the calibration of the other views misses "   \
+      "it by more than drop_view_ratio times their noise, and no other view does; it "  \
+      "was dropped (dropped_views) and the calibration is the others'; check that "     \
+      "view's detection, or retake it")
 
 #define RECTCAL_WARNING_ENUM_(e, name, msg) e,
 typedef enum { RECTCAL_WARNING_LIST(RECTCAL_WARNING_ENUM_) RECTCAL_WARNING_COUNT } rectcal_warning_t;

@@ -605,10 +605,276 @@ static void a_curled_or_keystoned_target_is_flagged(void **state)
     assert_int_equal(r.inconsistent_views, 0xf);
     assert_true(r.warnings & (1u << RECTCAL_WARN_TARGET_NOT_FLAT));
     assert_rel(r.local_noise_px, 0.1, 0.15, "local noise is blind to the curl");
+    assert_int_equal(r.dropped_views, 0); /* a bent target is not one view's fault */
 
     solve_bent(&r, &s, 2, 0.02);
     assert_true(r.inconsistent_views != 0);
     assert_true(r.warnings & (1u << RECTCAL_WARN_TARGET_NOT_FLAT));
+    assert_int_equal(r.dropped_views, 0);
+    assert_false(r.warnings & (1u << RECTCAL_WARN_DROPPED_VIEW));
+}
+
+/*
+ * Why the leave-one-view-out check (lib/calib.c) does not run where the
+ * target test flags a view: the screen keystoned by 2% above, its four
+ * views each left out in turn (rectcal_refine_leave_one_out). The others'
+ * calibration misses one view far more than the rest, the others then fit
+ * at the noise, consistently, and their f is several percent off: a drop
+ * would hide the defect (the warning target_not_flat gone) instead of
+ * curing it. With outlying points as well (every 37th point thrown 10 px:
+ * the robust stage's evidence) the Cauchy loss down-weights the keystone's
+ * misfit too, the target test flags nothing and the check runs; measured
+ * under that loss no view stands out (ratios printed), and nothing is
+ * dropped.
+ */
+static void a_bent_target_is_not_cured_by_dropping_a_view(void **state)
+{
+    static double pts[4][4 * 60 * 2];
+    rectcal_view_t views[4];
+    rectcal_calib_params_t p = rectcal_calib_params_default();
+    rectcal_result_t r;
+    rectcal_refine_loo_t loo;
+    scene_rng_t rng;
+    scene_t s;
+    cs_engine_t e;
+    size_t ws = rectcal_refine_work_size(4);
+    void *work = malloc(ws);
+    double q_max = 0.0, q_next = 0.0, f_without = 0.0;
+    int v, j, worst = -1;
+    (void)state;
+    assert_non_null(work);
+    scene_four(&s, 0.1);
+    scene_rng_seed(&rng, 5);
+    for (v = 0; v < 4; v++)
+        sample_bent(pts[v], &views[v], &s, v, 2, 0.02, &rng);
+    assert_non_null(cs_engine(&e, 4, 60));
+    p.force = 1;
+    assert_status(rectcal_calib_solve(e.calib, &r, views, 4, s.width, s.height, &p), RECTCAL_OK);
+    assert_true(r.warnings & (1u << RECTCAL_WARN_TARGET_NOT_FLAT));
+    assert_int_equal(r.left_out_checked, 0);
+    for (v = 0; v < 4; v++) {
+        double q;
+        assert_status(rectcal_refine_leave_one_out(&loo, &r, views, 4, v, &p, work, ws),
+                      RECTCAL_OK);
+        q = loo.miss_px / loo.noise_px;
+        printf("keystoned, view %d left out: it misses by %.3f px, %.1f times the others' noise "
+               "%.3f px; their f %.1f (truth %.1f), %d of them flagged\n",
+               v, loo.miss_px, q, loo.noise_px, loo.fx, s.cam.fx, loo.n_inconsistent);
+        if (q > q_max) {
+            q_next = q_max;
+            q_max = q;
+            worst = v;
+            f_without = loo.fx;
+            j = loo.n_inconsistent;
+        } else if (q > q_next) {
+            q_next = q;
+        }
+    }
+    /* The rule would single the worst view out, and the others would look fine. */
+    assert_true(q_max >= p.drop_view_ratio && q_max >= 3.0 * q_next);
+    assert_int_equal(j, 0);
+    assert_true(fabs(f_without - s.cam.fx) > 0.02 * s.cam.fx);
+    printf("without view %d: f %+.1f%%: so the check is not run\n", worst,
+           100.0 * (f_without - s.cam.fx) / s.cam.fx);
+
+    /* Outlying points as well: the check's evidence, but the target test flags views. */
+    for (v = 0; v < 4; v++)
+        for (j = 0; j < 4 * 60; j += 37) {
+            pts[v][2 * j] += 8.0;
+            pts[v][2 * j + 1] -= 6.0;
+        }
+    assert_status(rectcal_calib_solve(e.calib, &r, views, 4, s.width, s.height, &p), RECTCAL_OK);
+    printf("keystoned with outliers: f %.1f, inconsistent %#x, left-out ratios", r.cam.fx,
+           r.inconsistent_views);
+    for (v = 0; v < 4; v++)
+        printf(" %.2f", r.views[v].left_out_ratio);
+    printf(", dropped %#x\n", r.dropped_views);
+    assert_true(r.warnings & (1u << RECTCAL_WARN_OUTLIERS));
+    assert_true(r.left_out_checked);
+    assert_int_equal(r.dropped_views, 0);
+    cs_engine_free(&e);
+    free(work);
+}
+
+/* ---- a view the others disagree with ------------------------------------------------------------ */
+
+/* The second half of side `side` of view v moved off the side by 2-3 px
+ * along its normal, each point with a random sign: a corner detector that
+ * misread half a side (as opencv-left's left02 in tests/data, about 2 px). */
+static void corrupt_half_side(cs_obs_t *o, int v, int side, scene_rng_t *rng)
+{
+    double *q = (double *)o->views[v].pts[side];
+    int n = o->views[v].n[side], j;
+    double du = q[2 * (n - 1)] - q[0], dv = q[2 * (n - 1) + 1] - q[1], len = hypot(du, dv);
+    for (j = n / 2; j < n; j++) {
+        double m = cs_uniform(rng, 2.0, 3.0) * (scene_rng_uniform(rng) < 0.5 ? -1.0 : 1.0);
+        q[2 * j] += m * -dv / len;
+        q[2 * j + 1] += m * du / len;
+    }
+}
+
+/*
+ * Three and four views of nine points per side (a chessboard's corner
+ * rows), 0.1 px noise, one view's side DA misread on half its length, 12
+ * scenes each. The automatic robust stage finds outliers, so the
+ * leave-one-view-out check (lib/calib.c) runs.
+ *   - Three views: the two others (least squares, as two views are fitted)
+ *     miss the misread view by 7-9 times their noise. It is dropped where
+ *     it stands out (measured: 5 of 12; elsewhere the pair of it and a
+ *     good view has a calibration the other good view misses by 4-9 times
+ *     too, and the rule keeps every view); then it is named (dropped_views,
+ *     warning dropped_view), its left_out_* and its residual under the
+ *     final calibration reported (the same as rectcal_calib_check_view
+ *     gives), and the calibration is the others'. A good view is never
+ *     dropped.
+ *   - Four views: measured as the fit measures (the Cauchy loss of the
+ *     robust stage), the misread points are down-weighted there too and no
+ *     view misses the others' calibration by more than 2 times their
+ *     noise: nothing is dropped.
+ * Every calibration with the view dropped, and every one of four views,
+ * lies within 4 of its sigmas of the truth (three views keeping the
+ * misread one can miss by more: seed 3, u0 4.2 sigmas off, where no view
+ * stands out: left-out ratios 5.7, 4.5, 3.7).
+ */
+static void a_view_with_half_a_side_misread_is_dropped(void **state)
+{
+    static const int n_views[2] = {3, 4};
+    int c;
+    (void)state;
+    for (c = 0; c < 2; c++) {
+        int bad = c == 0 ? 0 : 2, seed, dropped = 0, checked = 0;
+        double q_max = 0.0;
+        for (seed = 1; seed <= 12; seed++) {
+            rectcal_calib_params_t p = rectcal_calib_params_default();
+            rectcal_result_t r;
+            rectcal_view_result_t vr;
+            scene_rng_t rng;
+            scene_t s;
+            cs_obs_t o;
+            cs_engine_t e;
+            int v;
+            scene_four(&s, 0.1);
+            s.n_views = n_views[c];
+            s.points_per_side = 9;
+            assert_int_equal(cs_sample(&o, &s, 40 + (uint64_t)seed), 0);
+            scene_rng_seed(&rng, 60 + (uint64_t)seed);
+            corrupt_half_side(&o, bad, 3, &rng);
+            assert_non_null(cs_engine(&e, s.n_views, 9));
+            assert_status(rectcal_calib_solve(e.calib, &r, o.views, s.n_views, s.width, s.height,
+                                              &p),
+                          RECTCAL_OK);
+            printf("%d views, seed %2d, view %d misread: f %.2f (sigma %.2f), u0 %.1f v0 %.1f, "
+                   "left-out ratios",
+                   s.n_views, seed, bad, r.cam.fx, r.sigma.fx, r.cam.u0, r.cam.v0);
+            for (v = 0; v < s.n_views; v++)
+                printf(" %.2f", r.views[v].left_out_ratio);
+            printf("; dropped %#x\n", r.dropped_views);
+            checked += r.left_out_checked;
+            assert_int_equal(r.n_views, s.n_views);
+            assert_true(r.dropped_views == 0 || r.dropped_views == 1u << bad);
+            if (r.dropped_views || c == 1)
+                check_within_sigmas(&r, &s, 4.0);
+            for (v = 0; v < s.n_views; v++)
+                if (v != bad && r.views[v].left_out_ratio > q_max)
+                    q_max = r.views[v].left_out_ratio;
+            if (c == 1 && r.views[bad].left_out_ratio > q_max)
+                q_max = r.views[bad].left_out_ratio;
+            if (r.dropped_views) {
+                dropped++;
+                assert_true(r.warnings & (1u << RECTCAL_WARN_DROPPED_VIEW));
+                assert_true(r.views[bad].left_out_ratio >= p.drop_view_ratio);
+                for (v = 0; v < s.n_views; v++)
+                    if (v != bad)
+                        assert_true(r.views[v].left_out_ratio <
+                                    r.views[bad].left_out_ratio / 3.0);
+                /* the dropped view, checked against the calibration as a held-out one */
+                assert_status(rectcal_calib_check_view(e.calib, &vr, &o.views[bad], &r, s.width,
+                                                       s.height, &p),
+                              RECTCAL_OK);
+                assert_near(r.views[bad].rms_px, vr.rms_px, 1e-6, "the dropped view's rms");
+                assert_true(r.views[bad].rms_px > 4.0 * r.noise_px);
+                assert_int_equal(r.views[bad].n_points, 4 * 9);
+                assert_true(r.views[bad].has_pose);
+                assert_near(r.noise_px, 0.1, 0.03, "the others' noise");
+            } else {
+                assert_false(r.warnings & (1u << RECTCAL_WARN_DROPPED_VIEW));
+            }
+            cs_engine_free(&e);
+            cs_free(&o);
+        }
+        printf("%d views: checked in %d of 12 scenes, the misread view dropped in %d; largest "
+               "left-out ratio of %s %.2f\n",
+               n_views[c], checked, dropped, c == 0 ? "a good view" : "any view", q_max);
+        assert_true(checked >= 10);
+        if (c == 0)
+            assert_true(dropped >= 4);
+        else
+            assert_true(dropped == 0 && q_max < 2.0);
+    }
+}
+
+/*
+ * Where no view is to blame, nothing is dropped: 3 and 4 random views,
+ * 0.2 px noise, 3% of the points of every view thrown 5-20 px (the robust
+ * stage's evidence, so the check runs), 20 scenes each: nothing is
+ * dropped. With four views (the others fitted and the view measured under
+ * the Cauchy loss) every left-out ratio stays below 2; with three (two
+ * others, least squares, outliers and all) below drop_view_ratio (printed:
+ * the largest, 3.5), and the others' noise is far above their robust
+ * scale whenever they hold outliers, which the rule requires they do not
+ * (DROP_CLEAN). Clean scenes (no outliers) do not run the check.
+ */
+static void views_that_agree_are_never_dropped(void **state)
+{
+    static const int counts[2] = {3, 4};
+    int c;
+    (void)state;
+    for (c = 0; c < 2; c++) {
+        double q_max = 0.0;
+        int scene, checked = 0;
+        for (scene = 0; scene < 20; scene++) {
+            rectcal_calib_params_t p = rectcal_calib_params_default();
+            rectcal_result_t r;
+            scene_rng_t rng;
+            scene_t s;
+            cs_obs_t o;
+            cs_engine_t e;
+            int v, side, j, n = counts[c];
+            scene_base(&s, n, 0.2, 30);
+            scene_rng_seed(&rng, 900 + 37 * (uint64_t)scene + (uint64_t)n);
+            for (v = 0; v < n; v++)
+                cs_random_view(&s, v, &rng, 25.0, 50.0);
+            assert_int_equal(cs_sample(&o, &s, 77 + (uint64_t)scene), 0);
+            assert_non_null(cs_engine(&e, n, 30));
+            p.force = 1;
+            assert_status(rectcal_calib_solve(e.calib, &r, o.views, n, s.width, s.height, &p),
+                          RECTCAL_OK);
+            assert_int_equal(r.left_out_checked, 0); /* no evidence */
+            for (v = 0; v < n; v++)
+                for (side = 0; side < 4; side++)
+                    for (j = 0; j < o.views[v].n[side]; j++)
+                        if (scene_rng_uniform(&rng) < 0.03) {
+                            double *q = (double *)o.views[v].pts[side] + 2 * j;
+                            double a = cs_uniform(&rng, 0, 2 * CS_PI), m = cs_uniform(&rng, 5, 20);
+                            q[0] += m * cos(a);
+                            q[1] += m * sin(a);
+                        }
+            if (rectcal_calib_solve(e.calib, &r, o.views, n, s.width, s.height, &p) == RECTCAL_OK) {
+                assert_int_equal(r.dropped_views, 0);
+                checked += r.left_out_checked;
+                for (v = 0; v < n && r.left_out_checked; v++)
+                    if (r.views[v].left_out_ratio > q_max)
+                        q_max = r.views[v].left_out_ratio;
+            }
+            cs_engine_free(&e);
+            cs_free(&o);
+        }
+        printf("%d views, 20 scenes with 3%% outliers: checked %d, nothing dropped, largest "
+               "left-out ratio %.2f\n",
+               counts[c], checked, q_max);
+        assert_true(checked >= 15);
+        assert_true(q_max < (counts[c] == 3 ? 5.0 : 2.0));
+    }
 }
 
 /* ---- held-out views ---------------------------------------------------------------------------- */
@@ -754,6 +1020,9 @@ int main(void)
         cmocka_unit_test(an_underdetermined_calibration_is_refused_unless_forced),
         cmocka_unit_test(redundant_views_are_named),
         cmocka_unit_test(a_curled_or_keystoned_target_is_flagged),
+        cmocka_unit_test(a_bent_target_is_not_cured_by_dropping_a_view),
+        cmocka_unit_test(a_view_with_half_a_side_misread_is_dropped),
+        cmocka_unit_test(views_that_agree_are_never_dropped),
         cmocka_unit_test(a_held_out_view_is_checked_against_the_calibration),
         cmocka_unit_test(a_fronto_parallel_view_is_joined_in_the_refinement),
         cmocka_unit_test(what_the_user_gives_is_held_and_has_no_sigma),

@@ -82,6 +82,7 @@ typedef struct {
     rectcal_status_t status;
     rectcal_result_t r;
     double df_rel, du, dv, err; /* err: (|df| + |dc|) / f_ref, the paper's eq. 55 measure */
+    char dropped[64];           /* the views the leave-one-view-out check dropped */
 } run_t;
 
 /* Solves tests/data/<set>/<set>-<which>.obs. */
@@ -124,6 +125,15 @@ static void solve(run_t *out, const char *set, const char *which, rectcal_method
     out->du = out->r.cam.u0 - ref.u0;
     out->dv = out->r.cam.v0 - ref.v0;
     out->err = (fabs(out->r.cam.fx - ref.fx) + hypot(out->du, out->dv)) / ref.fx;
+    out->dropped[0] = '\0';
+    if (out->status == RECTCAL_OK) {
+        int i;
+        size_t k = 0;
+        for (i = 0; i < out->r.n_views; i++)
+            if ((out->r.dropped_views >> i) & 1u)
+                k += (size_t)snprintf(out->dropped + k, sizeof(out->dropped) - k, "%s%s (%.1f)",
+                                      k ? ", " : "", obs.names[i], out->r.views[i].left_out_ratio);
+    }
     if (out->r.robust_loss_px > 0.0)
         snprintf(loss_str, sizeof(loss_str), "%s %.3f px%s, %d down-weighted",
                  rectcal_loss_name(out->r.robust_loss), out->r.robust_loss_px,
@@ -133,13 +143,15 @@ static void solve(run_t *out, const char *set, const char *which, rectcal_method
         snprintf(loss_str, sizeof(loss_str), "least squares");
     if (out->status == RECTCAL_OK || out->status == RECTCAL_AMBIGUOUS)
         printf("| %s | %s (%d) | %s%s | %s | %.2f (%.2f) | %+.2f%% | %.1f, %.1f (%.1f, %.1f) | "
-               "%+.1f, %+.1f | %.4f | %.3f | %s |\n",
+               "%+.1f, %+.1f | %.4f | %.3f | %s | %s |\n",
                set, which, obs.n_views, method == RECTCAL_METHOD_PAPER ? "paper" : "refined",
                how, rectcal_status_name(out->status),
                out->r.cam.fx, ref.fx, 100.0 * out->df_rel, out->r.cam.u0, out->r.cam.v0, ref.u0,
-               ref.v0, out->du, out->dv, out->err, out->r.rms_px, loss_str);
+               ref.v0, out->du, out->dv, out->err, out->r.rms_px, loss_str,
+               out->r.left_out_checked ? (out->dropped[0] ? out->dropped : "checked, none")
+                                       : "");
     else
-        printf("| %s | %s (%d) | %s%s | %s | (%.2f) | | (%.1f, %.1f) | | | |\n", set, which,
+        printf("| %s | %s (%d) | %s%s | %s | (%.2f) | | (%.1f, %.1f) | | | | |\n", set, which,
                obs.n_views, method == RECTCAL_METHOD_PAPER ? "paper" : "refined",
                how, rectcal_status_name(out->status), ref.fx,
                ref.u0, ref.v0);
@@ -159,7 +171,8 @@ static void check(const run_t *r, double f_rel, double pp_u, double pp_v)
 static void header(void)
 {
     printf("| set | views | method | status | f (reference) | f error | u0, v0 (reference) | "
-           "du0, dv0 | error | rms px | loss |\n|---|---|---|---|---|---|---|---|---|---|---|\n");
+           "du0, dv0 | error | rms px | loss | dropped (left-out ratio) |\n"
+           "|---|---|---|---|---|---|---|---|---|---|---|---|\n");
 }
 
 /* The brief's tolerances with every usable view (see the top). */
@@ -207,9 +220,14 @@ static void three_views_refined_beats_the_paper(void **state)
         assert_status(paper.status, RECTCAL_OK);
         assert_status(refined.status, RECTCAL_OK);
         if (strcmp(sets[i], "opencv-left") == 0) {
-            /* The exception (see the top): held to what it gives. */
-            assert_near(refined.df_rel, -0.025, 0.01, "opencv-left 3 views, f");
-            continue;
+            /* left02 dropped (see the top); the other two within the
+             * all-views tolerances */
+            if (strcmp(refined.dropped, "left02 (7.9)") != 0)
+                fail_msg("opencv-left 3 views: dropped '%s', not left02", refined.dropped);
+            assert_true(refined.r.warnings & (1u << RECTCAL_WARN_DROPPED_VIEW));
+            check(&refined, 0.01, 5.0, 5.0);
+        } else {
+            assert_int_equal(refined.r.dropped_views, 0);
         }
         if (!(refined.err < paper.err))
             fail_msg("%s, 3 views: refined error %.4f not below the paper's %.4f", sets[i],
@@ -293,7 +311,15 @@ static void automatic_robust_stage_on_the_evidence(void **state)
             solve(&ls, sets[i], which[w], RECTCAL_METHOD_REFINED, RECTCAL_LOSS_HUBER, -1.0);
             solve(&au, sets[i], which[w], RECTCAL_METHOD_REFINED, RECTCAL_LOSS_HUBER, 0.0);
             solve(&ca, sets[i], which[w], RECTCAL_METHOD_REFINED, RECTCAL_LOSS_CAUCHY, 0.3);
-            ran = (au.r.warnings & (1u << RECTCAL_WARN_OUTLIERS)) != 0;
+            /* (opencv-left's 3: it ran on all three, then left02 was dropped and
+             * the other two are fitted by least squares, as two views are) */
+            ran = (au.r.warnings & (1u << RECTCAL_WARN_OUTLIERS)) != 0 || au.r.dropped_views;
+            if (au.r.left_out_checked != ran)
+                fail_msg("%s, %s views: the leave-one-view-out check %s", sets[i], which[w],
+                         ran ? "did not run after the robust stage" : "ran without it");
+            if (au.r.dropped_views && !(strcmp(sets[i], "opencv-left") == 0 &&
+                                        strcmp(which[w], "3") == 0))
+                fail_msg("%s, %s views: %s dropped", sets[i], which[w], au.dropped);
             expect = (strcmp(sets[i], "opencv-left") == 0 && strcmp(which[w], "2") != 0) ||
                      (strcmp(sets[i], "zhang-msr-1998") == 0 && strcmp(which[w], "2") != 0) ||
                      (strcmp(sets[i], "udacity-lane-camcal") == 0 && strcmp(which[w], "all") == 0);
@@ -304,15 +330,20 @@ static void automatic_robust_stage_on_the_evidence(void **state)
                 fail_msg("%s, %s views: no outliers, yet not least squares", sets[i], which[w]);
             if (!ran)
                 continue;
+            if (au.r.dropped_views) {
+                assert_true(au.r.robust_loss_px == 0.0);
+                if (!(fabs(au.df_rel) < 0.01 && fabs(ls.df_rel) > 0.02 && fabs(ca.df_rel) > 0.02))
+                    fail_msg("opencv-left three views: with left02 dropped %+.2f%%, least squares "
+                             "%+.2f%%, Cauchy 0.3 px %+.2f%%: revisit the README",
+                             100.0 * au.df_rel, 100.0 * ls.df_rel, 100.0 * ca.df_rel);
+                continue;
+            }
             assert_int_equal(au.r.robust_loss, RECTCAL_LOSS_CAUCHY);
             assert_true(au.r.n_downweighted > 0);
             if (strcmp(sets[i], "opencv-left") == 0 && strcmp(which[w], "all") == 0 &&
                 !(fabs(au.df_rel) < 0.01 && fabs(ls.df_rel) > 0.02))
                 fail_msg("opencv-left all views: automatic %+.2f%%, least squares %+.2f%%",
                          100.0 * au.df_rel, 100.0 * ls.df_rel);
-            if (strcmp(sets[i], "opencv-left") == 0 && strcmp(which[w], "3") == 0 &&
-                (fabs(ls.df_rel) < 0.02 || fabs(au.df_rel) < 0.02 || fabs(ca.df_rel) < 0.02))
-                fail_msg("opencv-left three views: a loss now within 2%%: revisit the README");
             if (strcmp(sets[i], "zhang-msr-1998") == 0 && !(fabs(au.df_rel) < 0.005))
                 fail_msg("zhang %s views: automatic %+.2f%%", which[w], 100.0 * au.df_rel);
         }

@@ -68,6 +68,19 @@ void result_json_message(char *buf, size_t size, const rectcal_result_t *r,
         snprintf(buf, size, "%s", info->message);
         return;
     }
+    if (r->status == RECTCAL_OK && r->dropped_views) {
+        int i, k = snprintf(buf, size, "calibrated from %d of %d views; dropped", r->n_views - 1,
+                            r->n_views);
+        for (i = 0; i < r->n_views && i < RECTCAL_MAX_VIEWS && k >= 0 && (size_t)k < size; i++)
+            if ((r->dropped_views >> i) & 1u)
+                k += snprintf(buf + k, size - (size_t)k,
+                              " %s (the other views' calibration misses it by %.2f px rms, "
+                              "%.1f times their noise of %.3f px)",
+                              result_json_view_name(num, sizeof(num), info, i),
+                              r->views[i].left_out_rms_px, r->views[i].left_out_ratio,
+                              r->views[i].left_out_noise_px);
+        return;
+    }
     if (r->status == RECTCAL_OK) {
         snprintf(buf, size, "calibrated from %d views", r->n_views);
         return;
@@ -232,6 +245,12 @@ void result_json_write_view_diagnostics(json_writer_t *w, const rectcal_result_t
     json_kv_bool(w, "redundant", (r->redundant_views >> i) & 1u);
     json_kv_num(w, "excess", v->excess);
     json_kv_bool(w, "inconsistent", (r->inconsistent_views >> i) & 1u);
+    if (r->left_out_checked) {
+        json_kv_num(w, "left_out_rms", v->left_out_rms_px);
+        json_kv_num(w, "left_out_noise_px", v->left_out_noise_px);
+        json_kv_num(w, "left_out_ratio", v->left_out_ratio);
+        json_kv_bool(w, "dropped", (r->dropped_views >> i) & 1u);
+    }
 }
 
 /* views: one per input view, when the result says how many there were */
@@ -336,6 +355,43 @@ static void view_list(json_writer_t *w, const char *key, uint32_t mask, const re
     json_end_array(w);
 }
 
+/* "dropped": each view the leave-one-view-out check dropped, with its
+ * reason and, as "holdout" says of a held-out view, its residual under the
+ * final calibration (its pose fitted, nothing else). */
+static void section_dropped(json_writer_t *w, const rectcal_result_t *r,
+                            const result_json_info_t *info)
+{
+    char num[16];
+    int i;
+    if (!r->dropped_views)
+        return;
+    json_key(w, "dropped");
+    json_begin_array(w);
+    for (i = 0; i < r->n_views && i < RECTCAL_MAX_VIEWS; i++) {
+        const rectcal_view_result_t *v = &r->views[i];
+        char why[256];
+        if (!((r->dropped_views >> i) & 1u))
+            continue;
+        snprintf(why, sizeof(why),
+                 "the calibration of the other views misses it by %.3f px rms, %.1f times "
+                 "their noise of %.3f px, and no other view stands out",
+                 v->left_out_rms_px, v->left_out_ratio, v->left_out_noise_px);
+        json_begin_object(w);
+        json_kv_str(w, "name", result_json_view_name(num, sizeof(num), info, i));
+        json_kv_str(w, "reason", "disagrees_with_others");
+        json_kv_str(w, "message", why);
+        json_kv_num(w, "left_out_rms", v->left_out_rms_px);
+        json_kv_num(w, "left_out_noise_px", v->left_out_noise_px);
+        json_kv_num(w, "left_out_ratio", v->left_out_ratio);
+        json_kv_num(w, "rms", v->rms_px);
+        json_kv_int(w, "n_points", v->n_points);
+        json_kv_bool(w, "relabelled", v->relabelled);
+        result_json_write_pose(w, v);
+        json_end_object(w);
+    }
+    json_end_array(w);
+}
+
 /* The joint refinement's diagnostics (rectcal/refine.h): with status "ok"
  * after the refinement, and with "underdetermined" (why, and what view
  * would help). */
@@ -385,6 +441,9 @@ static void section_refine(json_writer_t *w, const rectcal_result_t *r,
     view_list(w, "redundant_views", r->redundant_views, r, info);
     view_list(w, "inconsistent_views", r->inconsistent_views, r, info);
     view_list(w, "joined_views", r->joined_views, r, info);
+    json_kv_bool(w, "left_out_checked", r->left_out_checked);
+    view_list(w, "dropped_views", r->dropped_views, r, info);
+    section_dropped(w, r, info);
 }
 
 /* opencv: the distortion in OpenCV's forms (calfile.h), fitted here so
