@@ -1782,31 +1782,47 @@ static rectcal_status_t solve_joined(rectcal_calib_t *c, rectcal_result_t *resul
  * run, so a clean calibration is untouched and costs nothing more.
  *
  * Each view j is left out in turn: the others are refined from the
- * optimum of all (rectcal_refine_leave_one_out: a few steps), and j's
- * pose alone is fitted under their calibration. Its rms there over their
- * noise, q_j = left_out_rms_px / left_out_noise_px, is about 1 for a view
- * that agrees with the others (its own noise, plus the others'
- * calibration error propagated to its points, small beside it). The view
- * of largest q is dropped when
+ * optimum of all (rectcal_refine_leave_one_out: a few steps) under the
+ * fit's loss (least squares when they are two: the robust stage does not
+ * run on two views), and j's pose alone is fitted under their calibration
+ * and loss. Its residual there over their noise (both as noise_px
+ * measures: sqrt of the weighted squares),
+ *     q_j = left_out_rms_px / left_out_noise_px,
+ * is about 1 for a view that agrees with the others (its own noise, plus
+ * the others' calibration error carried to its points, small beside it).
+ * The view of largest q is dropped when
  *   q >= drop_view_ratio (5),
- *   q >= DROP_SEPARATION (3) times every other view's q (it stands out:
- *     a target that is not flat, or a lens the model cannot follow, shows
- *     in every view, and no single view is to blame),
- *   the others' fit converged, passes the target test in every view and
- *   determines f (sigma(f)/f <= max_rel_sigma_f),
- * and the others refined again from scratch (the robust stage included)
- * are a calibration. Measured (README, test_refine_real, test_refine):
- * synthetic views that agree have q 0.9-1.3; real views with nothing
- * wrong up to 3.1 (udacity-lane-camcal's 16, where the lens bends beyond
- * the model at the frame's edges; zhang-msr-1998's 3: 2.9, each pair
- * alone being weak); opencv-left's left02, corners 2 px off along half a
- * side, 8.0 among its 3 views (the others 0.95 and 0.65) and 7.9 among
- * all 13 (left13, with its own bad corners, 3.6: not 3 times less, so
- * nothing is dropped there and the robust stage's -0.86% stands); a
- * synthetic view with half a side displaced by 1-3 px, 10 and more.
- * At most one view is dropped. The dropped view keeps its place in
- * result->views, checked against the final calibration (its pose fitted,
- * as rectcal_calib_check_view does for a held-out view).
+ *   q >= DROP_SEPARATION (3) times every other view's q (it stands out
+ *     alone; with three views, a pair of a bad view and a good one can
+ *     have a calibration the other good view misses too),
+ *   the others fit cleanly: their noise within DROP_CLEAN (1.25) of their
+ *     robust scale (1.4826 median |r| with the degrees of freedom; a fit
+ *     that still holds outliers has its noise far above it), their fit
+ *     converged, the target test flags none of them, and they determine f
+ *     (sigma(f)/f <= max_rel_sigma_f),
+ * and the others refined again on their own (the robust stage included)
+ * are a calibration. At most one view is dropped.
+ *
+ * Measured (tests/unit/test_refine_real.c, test_refine.c):
+ *   - opencv-left's 3 views: left02 (corners 2 px off along half of side
+ *     DA) q 7.95, left08 0.95, left11 0.65; without left02 the others'
+ *     noise is 0.98 times their robust scale (without left08 or left11,
+ *     the pair holding left02 is at 3.2 and 3.9). left02 is dropped: f
+ *     +0.38%, the principal point within 4.3 px (with it: -2.44%, v0 +14).
+ *   - zhang-msr-1998's 3: q 2.86, 1.61, 0.85, each pair at 1.4-1.6 of its
+ *     robust scale (two views alone are weak): nothing dropped. Its 5,
+ *     opencv-left's 13, udacity-lane-camcal's 16 (the Cauchy fits): q at
+ *     most 1.59 (left02 among 13: its corners down-weighted there).
+ *   - synthetic, views that agree, 3% of their points thrown 5-20 px: q
+ *     below 1.4 with four views, below 3.5 with three (two least-squares
+ *     others, outliers included, which DROP_CLEAN refuses anyway).
+ *   - synthetic, three views, one with half a side misread by 2-3 px: q
+ *     7-9, dropped in 5 of 12 scenes; in the other 7 the pair of it and a
+ *     good view gives a calibration the other good view misses by 4-9
+ *     times too, and nothing is dropped. A good view is never dropped.
+ * The dropped view keeps its place in result->views, checked against the
+ * final calibration (its pose fitted, as rectcal_calib_check_view does
+ * for a held-out view).
  */
 #define DROP_SEPARATION 3.0
 #define DROP_CLEAN 1.25

@@ -59,11 +59,13 @@ rectcal_status_t rectcal_refine_view_pose(rectcal_view_result_t *out, double *co
 
 /*
  * What leaving one view out says (rectcal_refine_leave_one_out): the
- * others' calibration (fx, u0, v0: pixels), their fit's noise_px,
- * sigma(f)/f (1e6 when their information is singular), how many of them
- * the target test flags and whether their fit converged; and miss_px, the
- * rms (distorted pixels) of the view left out under their calibration,
- * its pose fitted and nothing else.
+ * others' calibration (fx, u0, v0: pixels), their fit's noise_px and
+ * robust scale (robust_px: 1.4826 median |r| with the degrees of
+ * freedom), sigma(f)/f (1e6 when their information is singular), how many
+ * of them the target test flags and whether their fit converged; and
+ * miss_px, the residual (distorted pixels, the root mean weighted square
+ * under the others' loss: the rms for least squares) of the view left out
+ * under their calibration, its pose fitted and nothing else.
  */
 typedef struct {
     double miss_px;

@@ -179,16 +179,15 @@ typedef struct {
                             * 2.385 robust noise sigmas (result robust_loss_px,
                             * n_downweighted; warning outliers). 0: never. 5 (a
                             * Gaussian value lies that far once in 1.7 million) */
-    double drop_view_ratio; /* the leave-one-view-out check of the refinement (3 views
-                             * or more, run when the robust stage found outliers or the
-                             * target test flagged a view; lib/calib.c): each view is
-                             * left out in turn and checked against the others'
-                             * calibration; the view the others miss by more than
-                             * drop_view_ratio times their noise, three times more
-                             * than any other view, is dropped when the others fit
-                             * consistently and determine f (max_rel_sigma_f) without
-                             * it (result dropped_views; warning dropped_view).
-                             * 0: never. 5 */
+    double drop_view_ratio; /* the leave-one-view-out check (3 views or more, run when
+                             * the automatic robust stage found outliers and the target
+                             * test flags no view; lib/calib.c): each view is left out
+                             * in turn and checked against the others' calibration; the
+                             * view the others miss by more than drop_view_ratio times
+                             * their noise, three times more than any other view, is
+                             * dropped when the others fit cleanly and consistently and
+                             * determine f (max_rel_sigma_f) without it (result
+                             * dropped_views; warning dropped_view). 0: never. 5 */
 } rectcal_calib_params_t;
 
 rectcal_calib_params_t rectcal_calib_params_default(void);
@@ -229,7 +228,8 @@ typedef struct {
      * left_out_checked (the leave-one-view-out check, drop_view_ratio): */
     double left_out_rms_px;   /* rms of this view under the calibration of the other
                                * views (refined without it; its pose fitted, nothing
-                               * else), distorted image, pixels */
+                               * else), distorted image, pixels; under a robust loss
+                               * (the others' fit's) the root mean weighted square */
     double left_out_noise_px; /* the noise of that fit of the other views */
     double left_out_ratio;    /* left_out_rms_px / left_out_noise_px: about 1 for a view
                                * that agrees with the others */
