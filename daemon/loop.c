@@ -568,6 +568,19 @@ static int cmp_double(const void *a, const void *b)
     return (x > y) - (x < y);
 }
 
+/* The q-quantile of n sorted samples by nearest rank: the smallest sample
+ * with at least q*n samples at or below it (q in (0, 1]). One definition for
+ * the median and the p95, so p95 >= median however few the samples. */
+static double nearest_rank(const double *sorted, long n, double q)
+{
+    long rank = (long)ceil(q * (double)n); /* 1-based */
+    if (rank < 1)
+        rank = 1;
+    if (rank > n)
+        rank = n;
+    return sorted[rank - 1];
+}
+
 static void log_stats(loop_t *L)
 {
     stats_t *st = &L->st;
@@ -582,13 +595,13 @@ static void log_stats(loop_t *L)
             memcpy(sorted, st->proc_ms, sizeof(double) * (size_t)n);
             qsort(sorted, (size_t)n, sizeof(double), cmp_double);
             dlog(DLOG_INFO, "stats: per judged frame (gray view, detection, gating, solves): "
-                 "median %.2f ms, p95 %.2f ms, max %.2f ms, mean %.2f ms", sorted[n / 2],
-                 sorted[(long)(0.95 * (double)(n - 1))], st->proc_max_ms,
+                 "median %.2f ms, p95 %.2f ms, max %.2f ms, mean %.2f ms",
+                 nearest_rank(sorted, n, 0.5), nearest_rank(sorted, n, 0.95), st->proc_max_ms,
                  st->proc_sum_ms / (double)st->n_proc);
             memcpy(sorted, st->proc_cpu_ms, sizeof(double) * (size_t)n);
             qsort(sorted, (size_t)n, sizeof(double), cmp_double);
             dlog(DLOG_INFO, "stats: the same in CPU time: median %.2f ms, p95 %.2f ms",
-                 sorted[n / 2], sorted[(long)(0.95 * (double)(n - 1))]);
+                 nearest_rank(sorted, n, 0.5), nearest_rank(sorted, n, 0.95));
             free(sorted);
         }
     }

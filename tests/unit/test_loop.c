@@ -978,6 +978,23 @@ static void continuous_mode_starts_over_after_a_failed_calibration(void **state)
     expect_log("; starting over");
 }
 
+/* The stats line's median, p95 and max, in that order, from the log. */
+static void expect_ordered_stats(const char *prefix)
+{
+    const char *at = strstr(g_log, prefix);
+    double median, p95, max = 0;
+    int n;
+    if (!at)
+        fail_msg("the log lacks \"%s\"", prefix);
+    n = sscanf(at + strlen(prefix), "median %lf ms, p95 %lf ms, max %lf ms", &median, &p95, &max);
+    if (n < 2)
+        fail_msg("cannot read the figures after \"%s\"", prefix);
+    print_message("%s median %.2f, p95 %.2f, max %.2f (%d read)\n", prefix, median, p95, max, n);
+    assert_true(median <= p95);
+    if (n == 3)
+        assert_true(p95 <= max);
+}
+
 static void a_fast_camera_is_drained_and_the_stats_say_so(void **state)
 {
     cfg_t c;
@@ -991,8 +1008,25 @@ static void a_fast_camera_is_drained_and_the_stats_say_so(void **state)
     expect_log("stats: per judged frame (gray view, detection, gating, solves): median ");
     expect_log("stats: the same in CPU time: median ");
     expect_log("stats: CPU per dequeued frame ");
+    expect_ordered_stats("stats: per judged frame (gray view, detection, gating, solves): ");
+    expect_ordered_stats("stats: the same in CPU time: ");
     assert_null(strstr(g_log, " 0 superseded")); /* older frames were dropped unjudged */
     assert_int_equal(g_fake.requeues, g_fake.frames);
+}
+
+/* Two judged frames of different cost (rendered views: the detector and the
+ * solver run): the p95 is the slower one, never below the median. */
+static void the_stats_order_median_p95_and_max_however_few_frames(void **state)
+{
+    cfg_t c;
+    (void)state;
+    live_until_frame(&c, 2);
+    g_fake.show_views = 1;
+    c.stats = 1;
+    assert_int_equal(run_loop(&c), EXIT_INTERRUPTED);
+    expect_log("stats: 2 frames dequeued, 2 judged");
+    expect_ordered_stats("stats: per judged frame (gray view, detection, gating, solves): ");
+    expect_ordered_stats("stats: the same in CPU time: ");
 }
 
 static void oneshot_exits_6_when_the_files_cannot_be_written(void **state)
@@ -1083,6 +1117,7 @@ int main(void)
         cmocka_unit_test(without_calibrate_on_start_it_waits_for_sighup),
         cmocka_unit_test(continuous_mode_starts_over_after_a_failed_calibration),
         cmocka_unit_test(a_fast_camera_is_drained_and_the_stats_say_so),
+        cmocka_unit_test(the_stats_order_median_p95_and_max_however_few_frames),
         cmocka_unit_test(continuous_mode_outlives_a_write_failure_and_recalibrates_on_sighup),
     };
     return cmocka_run_group_tests(tests, render_views, free_views);
