@@ -40,11 +40,12 @@
  *     7 px against the fx = fy one.
  *   - udacity-lane-camcal (16 of 1280x720): the principal point within
  *     5 px but f +1.8% (+1.74% least squares only; the automatic stage
- *     down-weights 42 points at the frame's edges). The lens bends more at the frame's edges than the
- *     paper's two-term correction can follow (fitted to the reference's
- *     OpenCV model over a 700 px radius it is 0.9 px off, 0.03 px within
- *     500 px; the reference itself fits its corners to 0.87 px rms), and
- *     four views' residuals are flagged systematic. Held to 2%.
+ *     down-weights 42 points at the frame's edges), and four views'
+ *     residuals are flagged systematic. Not the two-term model: the views
+ *     rendered from the reference's own lens refine to f -0.04%
+ *     (the_two_term_model_follows_the_reference_lens), and OpenCV on the
+ *     border corners alone moves f +0.84% (tests/cv/test_reference_subset).
+ *     Held to 2%.
  * Tolerances are the brief's except where a line says otherwise and why.
  */
 #include "testutil.h"
@@ -54,9 +55,10 @@
 #include "json.h"
 #include "obs.h"
 #include "rectcal.h"
+#include "scene.h"
 
 typedef struct {
-    double fx, u0, v0;
+    double fx, u0, v0, k1, k2; /* k1, k2: OpenCV's (distorted from ideal) */
 } ref_t;
 
 static ref_t reference(const char *set)
@@ -64,7 +66,7 @@ static ref_t reference(const char *set)
     char path[512], err[256];
     json_value_t *ref;
     const json_value_t *cal;
-    ref_t r = {0, 0, 0};
+    ref_t r = {0, 0, 0, 0, 0};
     snprintf(path, sizeof(path), "%s/%s/reference_calibration.json", testdata_dir(), set);
     ref = json_parse_file(path, err, sizeof(err));
     if (!ref)
@@ -74,6 +76,8 @@ static ref_t reference(const char *set)
     r.fx = json_get(cal, "fx")->number;
     r.u0 = json_get(cal, "cx")->number;
     r.v0 = json_get(cal, "cy")->number;
+    r.k1 = json_get(cal, "k1")->number;
+    r.k2 = json_get(cal, "k2")->number;
     json_free(ref);
     return r;
 }
@@ -318,6 +322,149 @@ static void automatic_robust_stage_on_the_evidence(void **state)
         }
 }
 
+/*
+ * Is a set's miss the paper's two-term correction? Its views are rendered
+ * from the reference calibration itself (fx = fy, OpenCV's k1, k2: the
+ * distorted point from the ideal one, which the correction polynomial
+ * can only approximate), at the poses and aspect the default fit found,
+ * with each side's point count, then solved with the defaults: noise-free,
+ * and with Gaussian noise of the real fit's noise_px (8 seeds). Measured:
+ *   - udacity-lane-camcal: noise-free f -0.04%, the principal point within
+ *     0.3 px, rms 0.035 px (two terms follow the reference's lens over the
+ *     boards' sides); with the noise f -0.68% to +0.13% (mean -0.16%,
+ *     sigma of f 0.27%); the real photos +1.77%. So two terms are not what
+ *     limits it, and a third does not help (README, "Accuracy").
+ *   - boofcv-sony-hx5v-chess: noise-free exact (rms 0.000 px); its u0 miss
+ *     is not the model either.
+ */
+static void render_from_reference(obs_set_t *sim, double **pts_out, const obs_set_t *obs,
+                                  const rectcal_result_t *fit, const ref_t *ref, double noise_px,
+                                  uint64_t seed)
+{
+    static const double vx[4] = {0, 1, 1, 0}, vy[4] = {0, 0, 1, 1};
+    double h = 1.0 / fit->aspect, *pts;
+    size_t total = 0, at = 0;
+    scene_rng_t rng;
+    int i, s, j;
+    scene_rng_seed(&rng, seed);
+    for (i = 0; i < obs->n_views; i++)
+        for (s = 0; s < 4; s++)
+            total += (size_t)obs->views[i].n[s];
+    pts = malloc(2 * total * sizeof(double));
+    assert_non_null(pts);
+    *sim = *obs;
+    sim->views = malloc((size_t)obs->n_views * sizeof(rectcal_view_t));
+    assert_non_null(sim->views);
+    for (i = 0; i < obs->n_views; i++) {
+        const rectcal_pose_t *ps = &fit->views[i].pose;
+        int rot = fit->views[i].relabelled;
+        for (s = 0; s < 4; s++) {
+            /* Rectangle side s is the view's side (s + rot) & 3 (refine.h). */
+            int side = (s + rot) & 3, n = obs->views[i].n[side];
+            sim->views[i].pts[side] = pts + 2 * at;
+            sim->views[i].n[side] = n;
+            for (j = 0; j < n; j++, at++) {
+                double t = (double)j / (n - 1), X[3], Y[3], x, y, r2, d;
+                int a;
+                X[0] = vx[s] + t * (vx[(s + 1) & 3] - vx[s]);
+                X[1] = h * (vy[s] + t * (vy[(s + 1) & 3] - vy[s]));
+                X[2] = 0.0;
+                for (a = 0; a < 3; a++)
+                    Y[a] = ps->R_cam_rect[3 * a] * X[0] + ps->R_cam_rect[3 * a + 1] * X[1] +
+                           ps->T_cam_rect[a];
+                x = Y[0] / Y[2];
+                y = Y[1] / Y[2];
+                r2 = x * x + y * y;
+                d = 1.0 + r2 * (ref->k1 + r2 * ref->k2);
+                pts[2 * at] = ref->fx * x * d + ref->u0 + noise_px * scene_rng_gauss(&rng);
+                pts[2 * at + 1] = ref->fx * y * d + ref->v0 + noise_px * scene_rng_gauss(&rng);
+            }
+        }
+    }
+    *pts_out = pts;
+}
+
+static void solve_rendered(const char *set, double *noise_free_df, double *noise_free_dc,
+                           double *noise_free_rms, double *lo, double *hi)
+{
+    char path[512];
+    obs_set_t obs, sim;
+    obs_error_t err;
+    rectcal_calib_params_t p = rectcal_calib_params_default();
+    rectcal_result_t fit, r;
+    ref_t ref = reference(set);
+    double *pts, mean = 0.0, dc_max = 0.0;
+    size_t size;
+    void *mem;
+    rectcal_calib_t *c;
+    int maxp, seed;
+    snprintf(path, sizeof(path), "%s/%s/%s-all.obs", testdata_dir(), set, set);
+    obs_init(&obs);
+    if (obs_read_file(&obs, path, &err) != OBS_OK)
+        fail_msg("%s", err.message);
+    maxp = obs_max_points_per_side(&obs);
+    size = rectcal_calib_size(obs.n_views, maxp);
+    mem = malloc(size);
+    assert_non_null(mem);
+    c = rectcal_calib_init(mem, size, obs.n_views, maxp);
+    assert_non_null(c);
+    assert_status(rectcal_calib_solve(c, &fit, obs.views, obs.n_views, obs.width, obs.height, &p),
+                  RECTCAL_OK);
+    *lo = HUGE_VAL;
+    *hi = -HUGE_VAL;
+    for (seed = 0; seed <= 8; seed++) {
+        double df;
+        render_from_reference(&sim, &pts, &obs, &fit, &ref, seed == 0 ? 0.0 : fit.noise_px,
+                              (uint64_t)seed);
+        assert_status(rectcal_calib_solve(c, &r, sim.views, sim.n_views, sim.width, sim.height, &p),
+                      RECTCAL_OK);
+        df = (r.cam.fx - ref.fx) / ref.fx;
+        if (seed == 0) {
+            *noise_free_df = df;
+            *noise_free_dc = hypot(r.cam.u0 - ref.u0, r.cam.v0 - ref.v0);
+            *noise_free_rms = r.rms_px;
+            printf("%s rendered from the reference, noise-free: f %.2f (%+.2f%%), u0, v0 "
+                   "%.1f, %.1f (%.1f, %.1f), rms %.3f px\n",
+                   set, r.cam.fx, 100.0 * df, r.cam.u0, r.cam.v0, ref.u0, ref.v0, r.rms_px);
+        } else {
+            double dc = hypot(r.cam.u0 - ref.u0, r.cam.v0 - ref.v0);
+            mean += df / 8.0;
+            if (dc > dc_max)
+                dc_max = dc;
+            if (df < *lo)
+                *lo = df;
+            if (df > *hi)
+                *hi = df;
+        }
+        free(sim.views);
+        free(pts);
+    }
+    printf("%s rendered with %.2f px noise, 8 seeds: f %+.2f%% to %+.2f%% (mean %+.2f%%, "
+           "sigma of f %.2f%%), the principal point within %.1f px; the real photos f %+.2f%%, "
+           "the principal point %.1f px off\n",
+           set, fit.noise_px, 100.0 * *lo, 100.0 * *hi, 100.0 * mean,
+           100.0 * fit.sigma.fx / fit.cam.fx, dc_max, 100.0 * (fit.cam.fx - ref.fx) / ref.fx,
+           hypot(fit.cam.u0 - ref.u0, fit.cam.v0 - ref.v0));
+    free(mem);
+    obs_free(&obs);
+}
+
+static void the_two_term_model_follows_the_reference_lens(void **state)
+{
+    double df, dc, rms, lo, hi;
+    (void)state;
+    solve_rendered("udacity-lane-camcal", &df, &dc, &rms, &lo, &hi);
+    assert_near(df, 0.0, 0.001, "udacity rendered noise-free, f");
+    assert_near(dc, 0.0, 1.0, "udacity rendered noise-free, principal point");
+    assert_true(rms < 0.05);
+    /* The real photos' +1.77% lies far outside what the noise does. */
+    assert_true(hi < 0.01 && lo > -0.01);
+    solve_rendered("boofcv-sony-hx5v-chess", &df, &dc, &rms, &lo, &hi);
+    assert_near(df, 0.0, 0.001, "boofcv rendered noise-free, f");
+    assert_near(dc, 0.0, 1.0, "boofcv rendered noise-free, principal point");
+    assert_true(rms < 0.05);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -325,6 +472,7 @@ int main(void)
         cmocka_unit_test(three_views_refined_beats_the_paper),
         cmocka_unit_test(two_views_solved_where_the_data_allow),
         cmocka_unit_test(automatic_robust_stage_on_the_evidence),
+        cmocka_unit_test(the_two_term_model_follows_the_reference_lens),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }
