@@ -56,4 +56,18 @@ expect_json '.opencv.chosen == "plumb_bob" and .opencv.plumb_bob.max_px < 0.02'
 grep -q '^distortion_model: "plumb_bob"$' "$T/b.yaml" || fail "b.yaml: not plumb_bob"
 grep -q '^distortion_model: plumb_bob$' "$T/b.ros.yaml" || fail "b.ros.yaml: not plumb_bob"
 grep -q '^   cols: 5$' "$T/b.yaml" || fail "b.yaml: not 5 coefficients"
+
+# ---- a rename refused halfway: the file already renamed is put back --------------------
+# PREFIX.ros.yaml is a directory, so the second of the three renames fails
+# after PREFIX.yaml was replaced: PREFIX.yaml must be the previous one again.
+mkdir -p "$T/half/cam.ros.yaml"
+: > "$T/half/cam.ros.yaml/keep"
+echo previous > "$T/half/cam.yaml"
+echo previous > "$T/half/cam.json"
+run solve $set_dir/boofcv-sony-hx5v-chess-3.obs -o "$T/half/cam"
+expect_exit 2
+expect_json '.status == "io_error" and (.message | test("cam.ros.yaml: rename the temporary file over the target: Is a directory; none of the three files was replaced \\(the previous ones are kept: 1 put back\\)"))'
+[ "$(cat "$T/half/cam.yaml")" = previous ] || fail "half: cam.yaml was not put back"
+[ "$(cat "$T/half/cam.json")" = previous ] || fail "half: cam.json was replaced"
+[ "$(ls -A "$T/half" | wc -l)" = 3 ] || fail "half: temporary files or links left: $(ls -A "$T/half")"
 echo "calfiles: $tests runs passed"

@@ -331,12 +331,13 @@ static void set_init(set_t *s, const fixture_t *f, const char *old)
     fail_fsync_call = 0;
 }
 
-static int rename_calls, fail_rename_call;
+static int rename_calls, fail_rename_call, fail_rename_call2;
 
-/* Fails the fail_rename_call-th rename with EIO. */
+/* Fails the fail_rename_call-th and the fail_rename_call2-th rename with EIO. */
 static int counting_rename(const char *from, const char *to)
 {
-    if (++rename_calls == fail_rename_call) {
+    ++rename_calls;
+    if (rename_calls == fail_rename_call || rename_calls == fail_rename_call2) {
         errno = EIO;
         return -1;
     }
@@ -407,9 +408,54 @@ static void set_failure_before_the_renames_keeps_every_old_file(void **state)
     }
 }
 
-/* The second rename fails: the first file is new, the others old, and the
- * result says exactly that; no temporary file is left. */
-static void set_failing_rename_reports_the_mixed_set(void **state)
+/* The second or the third rename fails: the files renamed before it are
+ * put back, every file is the previous one, and no temporary file or link
+ * is left. */
+static void set_failing_rename_puts_the_previous_files_back(void **state)
+{
+    fixture_t *f = *state;
+    atomic_sys_t sys = {NULL, NULL, NULL, counting_rename};
+    int fail;
+    for (fail = 2; fail <= 3; fail++) {
+        atomic_set_fail_t why;
+        set_t s;
+        set_init(&s, f, OLD);
+        rename_calls = 0;
+        fail_rename_call = fail;
+        fail_rename_call2 = 0;
+        assert_int_equal(atomic_write_set_sys(s.files, 3, 0644, &why, &sys), -EIO);
+        print_message("rename %d fails: file %d, renamed %d, restored %d\n", fail, why.file,
+                      why.renamed, why.restored);
+        assert_int_equal(why.file, fail - 1);
+        assert_int_equal(why.step, ATOMIC_STEP_RENAME);
+        assert_int_equal(why.renamed, 0);
+        assert_int_equal(why.restored, fail - 1);
+        assert_set_is(&s, f, OLD, OLD, OLD);
+    }
+}
+
+/* No previous set: a failing second rename removes the first new file,
+ * leaving the directory as empty as it was. */
+static void set_failing_rename_without_previous_files_leaves_none(void **state)
+{
+    fixture_t *f = *state;
+    atomic_sys_t sys = {NULL, NULL, NULL, counting_rename};
+    atomic_set_fail_t why;
+    set_t s;
+    set_init(&s, f, NULL);
+    rename_calls = 0;
+    fail_rename_call = 2;
+    fail_rename_call2 = 0;
+    assert_int_equal(atomic_write_set_sys(s.files, 3, 0644, &why, &sys), -EIO);
+    assert_int_equal(why.renamed, 0);
+    assert_int_equal(why.restored, 1);
+    assert_int_equal(count_entries(f->dir), 0);
+}
+
+/* The second rename fails and so does putting the first file back (the
+ * third rename call): the first file is new, the others old, the result
+ * says exactly that, and no temporary file or link is left. */
+static void set_failing_rename_and_restore_reports_the_mixed_set(void **state)
 {
     fixture_t *f = *state;
     atomic_sys_t sys = {NULL, NULL, NULL, counting_rename};
@@ -418,10 +464,12 @@ static void set_failing_rename_reports_the_mixed_set(void **state)
     set_init(&s, f, OLD);
     rename_calls = 0;
     fail_rename_call = 2;
+    fail_rename_call2 = 3;
     assert_int_equal(atomic_write_set_sys(s.files, 3, 0644, &why, &sys), -EIO);
     assert_int_equal(why.file, 1);
     assert_int_equal(why.step, ATOMIC_STEP_RENAME);
     assert_int_equal(why.renamed, 1);
+    assert_int_equal(why.restored, 0);
     assert_set_is(&s, f, NEW, OLD, OLD);
 }
 
@@ -558,7 +606,12 @@ int main(void)
                                         teardown),
         cmocka_unit_test_setup_teardown(set_failure_before_the_renames_keeps_every_old_file,
                                         setup, teardown),
-        cmocka_unit_test_setup_teardown(set_failing_rename_reports_the_mixed_set, setup, teardown),
+        cmocka_unit_test_setup_teardown(set_failing_rename_puts_the_previous_files_back, setup,
+                                        teardown),
+        cmocka_unit_test_setup_teardown(set_failing_rename_without_previous_files_leaves_none,
+                                        setup, teardown),
+        cmocka_unit_test_setup_teardown(set_failing_rename_and_restore_reports_the_mixed_set,
+                                        setup, teardown),
         cmocka_unit_test_setup_teardown(set_directory_fsync_failure_comes_after_every_rename,
                                         setup, teardown),
         cmocka_unit_test_setup_teardown(set_bad_arguments_are_refused, setup, teardown),

@@ -116,21 +116,28 @@ static atomic_sys_t resolve_sys(const atomic_sys_t *sys_in)
     return sys;
 }
 
-/* A target and its durable temporary file, between steps 3 and 4. */
+/* A target and its durable temporary file, between steps 3 and 4; for a
+ * set, also what the target was before, so a failed rename can be undone. */
 typedef struct {
     const char *path;
     char *dir, *tmp; /* heap; tmp exists on disk while staged is 1 */
     int staged;
+    char *keep; /* heap: tmp + ".old", a hard link to the previous target while kept is 1 */
+    int kept;
+    int absent; /* there was no previous target (restoring it means removing the new one) */
 } staged_t;
 
 static void unstage(staged_t *s)
 {
     if (s->staged)
         unlink(s->tmp);
-    s->staged = 0;
+    if (s->kept)
+        unlink(s->keep);
+    s->staged = s->kept = 0;
     free(s->dir);
     free(s->tmp);
-    s->dir = s->tmp = NULL;
+    free(s->keep);
+    s->dir = s->tmp = s->keep = NULL;
 }
 
 /* Steps 1-3 (atomic.h): the temporary file written, fchmod'ed, fsynced and
@@ -143,8 +150,8 @@ static int stage(staged_t *s, const char *path, unsigned mode, atomic_writer_fn 
     int fd, dup_fd, r;
 
     s->path = path;
-    s->dir = s->tmp = NULL;
-    s->staged = 0;
+    s->dir = s->tmp = s->keep = NULL;
+    s->staged = s->kept = s->absent = 0;
     if (!path || !*path || !write) {
         *failed = ATOMIC_STEP_ARGUMENT;
         return -EINVAL;
@@ -240,6 +247,37 @@ static int commit(staged_t *s, atomic_step_t *failed, const atomic_sys_t *sys)
     return r;
 }
 
+/* Before a set's renames: a hard link to the target's current file beside
+ * it (".NAME.XXXXXX.old"), or the note that there is none. Where the file
+ * system has no hard links (FAT, some FUSE) or the link fails otherwise,
+ * this file cannot be put back and a failed set stays mixed, as reported. */
+static void keep_previous(staged_t *s)
+{
+    s->keep = malloc(strlen(s->tmp) + 5);
+    if (!s->keep)
+        return;
+    sprintf(s->keep, "%s.old", s->tmp);
+    if (link(s->path, s->keep) == 0)
+        s->kept = 1;
+    else if (errno == ENOENT)
+        s->absent = 1;
+}
+
+/* Undoes commit(): the previous file renamed back over the target, or the
+ * new target removed when there was none. 0, or -1 when it cannot. */
+static int restore_previous(staged_t *s, const atomic_sys_t *sys)
+{
+    if (s->kept) {
+        if (sys->rename(s->keep, s->path) < 0)
+            return -1;
+        s->kept = 0;
+        return 0;
+    }
+    if (s->absent)
+        return unlink(s->path) == 0 || errno == ENOENT ? 0 : -1;
+    return -1;
+}
+
 /* Step 5: fsync of the directory, so the renames in it are durable. */
 static int sync_dir(const char *dir, atomic_step_t *failed, const atomic_sys_t *sys)
 {
@@ -294,7 +332,7 @@ int atomic_write_set_sys(const atomic_file_t *files, int n, unsigned mode, atomi
         why = &why_local;
     why->file = -1;
     why->step = ATOMIC_STEP_NONE;
-    why->renamed = 0;
+    why->renamed = why->restored = 0;
     if (!files || n < 1 || n > ATOMIC_SET_MAX) {
         why->step = ATOMIC_STEP_ARGUMENT;
         return -EINVAL;
@@ -309,7 +347,10 @@ int atomic_write_set_sys(const atomic_file_t *files, int n, unsigned mode, atomi
             return r;
         }
     }
-    /* 2. the renames, in order; a failing one leaves the files before it new */
+    /* 1b. what each target was, so that phase 2 can be undone */
+    for (i = 0; i < n; i++)
+        keep_previous(&s[i]);
+    /* 2. the renames, in order; a failing one puts back the files before it */
     for (i = 0; i < n; i++) {
         r = commit(&s[i], &why->step, &sys);
         if (r < 0) {
@@ -317,6 +358,10 @@ int atomic_write_set_sys(const atomic_file_t *files, int n, unsigned mode, atomi
             break;
         }
         why->renamed = i + 1;
+    }
+    while (r < 0 && why->renamed > 0 && restore_previous(&s[why->renamed - 1], &sys) == 0) {
+        why->renamed--;
+        why->restored++;
     }
     /* 3. each directory once, when every rename is done */
     for (i = 0; r == 0 && i < n; i++) {

@@ -88,15 +88,21 @@ int atomic_write_file_sys(const char *path, unsigned mode, atomic_writer_fn writ
  *   2. the renames, in the order given;
  *   3. an fsync of each directory involved, once.
  * A failure in phase 1 removes every temporary file and leaves every target
- * exactly as it was: none is replaced. A rename that fails in phase 2 (the
- * data is already durable, so only the directory itself can refuse: EIO,
- * a permission or a file system changed underneath) leaves the files
- * before it new and the rest old, with no temporary file; why->renamed
- * says how many are new. A failure in phase 3 comes after every rename:
- * the set is new and consistent, its durability not guaranteed. A crash
- * (power loss, SIGKILL) during phase 2, a window of n rename calls, can
- * also leave a mixed set; during phase 1 it leaves the old set and hidden
- * temporary files.
+ * exactly as it was: none is replaced. Before phase 2 each existing
+ * target gets a hard link beside it (".NAME.XXXXXX.old"). A rename that
+ * fails in phase 2 (the data is already durable, so only the directory
+ * itself can refuse: EIO, a permission or a file system changed
+ * underneath) puts the files before it back, last first: the previous
+ * file renamed back from its link, or a target that did not exist
+ * removed; why->restored counts them. Only when that fails too (the
+ * directory refusing renames altogether, or a file system without hard
+ * links) does a mixed set remain: why->renamed says how many files, the
+ * first ones, are new. No temporary file or link is left either way. A
+ * failure in phase 3 comes after every rename: the set is new and
+ * consistent, its durability not guaranteed. A crash (power loss,
+ * SIGKILL) during phase 2, a window of n rename calls, can leave a mixed
+ * set and the hidden links; during phase 1 it leaves the old set and
+ * hidden temporary files.
  */
 #define ATOMIC_SET_MAX 8
 
@@ -109,7 +115,8 @@ typedef struct {
 typedef struct {
     int file;           /* index of the file that failed, -1: none (or the arguments) */
     atomic_step_t step; /* its step */
-    int renamed;        /* files renamed into place, in order: 0 .. n */
+    int renamed;        /* files new in place, the first ones in order: 0 .. n */
+    int restored;       /* after a failed rename: files put back as they were */
 } atomic_set_fail_t;
 
 /* Replace files[0..n-1] (1 <= n <= ATOMIC_SET_MAX) as a set, mode 0644.

@@ -443,7 +443,12 @@ static void set_failure_message(char *msg, size_t msg_size, const atomic_file_t 
                                 const atomic_set_fail_t *why, int rc)
 {
     const char *failed = files[why->file < 0 ? 0 : why->file].path;
-    if (why->renamed == 0)
+    if (why->renamed == 0 && why->restored > 0)
+        snprintf(msg, msg_size,
+                 "cannot write %s: %s: %s; none of the three files was replaced (the previous "
+                 "ones are kept: %d put back)",
+                 failed, atomic_step_name(why->step), strerror(-rc), why->restored);
+    else if (why->renamed == 0)
         snprintf(msg, msg_size,
                  "cannot write %s: %s: %s; none of the three files was replaced (the previous "
                  "ones are kept)",
