@@ -20,19 +20,18 @@
  *     whose automatic robust stage finds them (lib/refine.c) and refits
  *     with the Cauchy loss at 0.256 px, meets both (-0.86%, the principal
  *     point within 1 px). On its 3 suggested views no loss does (f -2.4%,
- *     v0 +14 px) and the paper's method is closer:
- *     left02, one of the three, carries those corners (its side DA's six
- *     corners step by -11.2, -5.2, -7.9, -8.9, -6.9 px in v where
- *     perspective steps smoothly), and its residuals stay systematic after
- *     they are down-weighted (excess 3.3, below the target test's 4);
- *     without it (rectcal solve --holdout left02) the other two give f
- *     538.3 (+0.4%) and the principal point within 4 px, and left02 misses
- *     that calibration by 0.91 px rms. The same three views simulated from
- *     the reference calibration with 0.1 px noise refine to f 536.97 +-
- *     0.94 (reference 536.46), so it is the data, not the method. Neither
- *     Huber nor Cauchy at 0.3 or 0.5 px moves it (-2.4 to -2.5%), and the
- *     start does not matter (the same minimum from k = 0). Held here to
- *     what it gives.
+ *     v0 +14 px): left02, one of the three, carries those corners (its side
+ *     DA's six corners step by -11.2, -5.2, -7.9, -8.9, -6.9 px in v where
+ *     perspective steps smoothly), and with three views no point-wise loss
+ *     separates half a side from the calibration. The leave-one-view-out
+ *     check (lib/calib.c), run because the robust stage found outliers,
+ *     does: the other two miss left02 by 7.9 times their noise (left08 and
+ *     left11 left out: 0.95 and 0.65), and fit cleanly without it; left02
+ *     is dropped, and the other two give f +0.38% and the principal point
+ *     within 4.3 px, better than the paper's method (error 0.0134 against
+ *     0.0164). The same three views simulated from the reference
+ *     calibration with 0.1 px noise refine to f 536.97 +- 0.94 (reference
+ *     536.46): the method is unbiased there, the real left02 is not clean.
  *   - boofcv-sony-hx5v-chess (13, the three nearly frontal ones, tilted
  *     3-6 degrees, joined in the refinement): f +0.37%, v0 -4 px, u0
  *     +6.5 px. The reference's own variants put cx anywhere in 296.5-308.5
@@ -295,9 +294,13 @@ static void two_views_solved_where_the_data_allow(void **state)
  *     outliers: zhang 3 views +0.20% (+0.16%), all +0.12% (+0.08%);
  *     udacity all +1.77% (+1.74%), and its four views' systematic
  *     residuals are reported as outliers instead of target_not_flat;
- *   - opencv-left's 3 views: -2.44% (-2.52%), no loss within 2%: left02's
- *     bad corners are half a side, which no point-wise loss separates from
- *     the calibration (the top of the file).
+ *   - opencv-left's 3 views: no loss within 2% (least squares -2.52%,
+ *     Cauchy at 0.3 px -2.48%, the robust stage -2.44%): left02's bad
+ *     corners are half a side, which no point-wise loss separates from the
+ *     calibration (the top of the file); the leave-one-view-out check that
+ *     follows the robust stage drops left02 (+0.38%);
+ *   - the check runs exactly where the robust stage does and drops nothing
+ *     elsewhere.
  * It fails if the picture changes.
  */
 static void automatic_robust_stage_on_the_evidence(void **state)
