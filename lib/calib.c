@@ -117,7 +117,7 @@ struct rectcal_calib {
     void *rwork; /* the joint refinement's (refine.h) */
     size_t rwork_size;
     rectcal_view_t *sub;     /* [max_views] the views but one (drop_view) */
-    rectcal_result_t *whole; /* the result with every view, while drop_view tries one fewer */
+    double (*left_out)[3];   /* [max_views] each view's left_out_* (drop_view) */
 
     /* During one solve. */
     const rectcal_view_t *views;
@@ -191,7 +191,7 @@ size_t rectcal_calib_size(int max_views, int max_points_per_side)
     s += ALIGN_UP(rectcal_nm_scratch_size(RECTCAL_MAX_RADIAL));
     s += ALIGN_UP(rectcal_refine_work_size(max_views));
     s += ALIGN_UP((size_t)max_views * sizeof(rectcal_view_t));
-    s += ALIGN_UP(sizeof(rectcal_result_t));
+    s += ALIGN_UP((size_t)max_views * sizeof(double[3]));
     return s;
 }
 
@@ -227,7 +227,7 @@ rectcal_calib_t *rectcal_calib_init(void *mem, size_t size, int max_views,
     p += c->rwork_size;
     c->sub = (rectcal_view_t *)(void *)p;
     p += ALIGN_UP((size_t)max_views * sizeof(rectcal_view_t));
-    c->whole = (rectcal_result_t *)(void *)p;
+    c->left_out = (double(*)[3])(void *)p;
     c->max_views = max_views;
     c->max_pts = max_points_per_side;
     c->magic = CALIB_MAGIC;
@@ -1817,8 +1817,8 @@ static rectcal_status_t solve_joined(rectcal_calib_t *c, rectcal_result_t *resul
  *     below 1.4 with four views, below 3.5 with three (two least-squares
  *     others, outliers included, which DROP_CLEAN refuses anyway).
  *   - synthetic, three views, one with half a side misread by 2-3 px: q
- *     7-9, dropped in 5 of 12 scenes; in the other 7 the pair of it and a
- *     good view gives a calibration the other good view misses by 4-9
+ *     5.7-9.1, dropped in 5 of 12 scenes; in the other 7 the pair of it and a
+ *     good view gives a calibration the other good view misses by 3.7-8.6
  *     times too, and nothing is dropped. A good view is never dropped.
  * The dropped view keeps its place in result->views, checked against the
  * final calibration (its pose fitted, as rectcal_calib_check_view does
@@ -1835,94 +1835,25 @@ static uint32_t insert_bit(uint32_t mask, int at)
     return low | ((mask >> at) << (at + 1));
 }
 
-static rectcal_status_t drop_view(rectcal_calib_t *c, rectcal_result_t *result,
+/* The views' left_out_* from c->left_out (kept there while drop_view
+ * tries one view fewer). */
+static void put_left_out(rectcal_result_t *r, const rectcal_calib_t *c, int n_views)
+{
+    int j;
+    for (j = 0; j < n_views; j++) {
+        r->views[j].left_out_rms_px = c->left_out[j][0];
+        r->views[j].left_out_noise_px = c->left_out[j][1];
+        r->views[j].left_out_ratio = c->left_out[j][2];
+    }
+    r->left_out_checked = 1;
+}
+
+/* rectcal_calib_solve but the leave-one-view-out check: the paper's
+ * method and the refinement, and the joining of views it cannot use. */
+static rectcal_status_t solve_all(rectcal_calib_t *calib, rectcal_result_t *result,
                                   const rectcal_view_t *views, int n_views, int width, int height,
                                   const rectcal_calib_params_t *p)
 {
-    const uint32_t kept = (1u << RECTCAL_WARN_JOINED) | (1u << RECTCAL_WARN_PAPER_FALLBACK);
-    int min_views = !p->pixel_ratio_known ? 3 : (p->fix_principal_point ? 1 : 2);
-    rectcal_refine_loo_t loo, loo_best;
-    rectcal_result_t *whole = c->whole;
-    rectcal_view_result_t vr;
-    double q_best = -1.0, q_next = 0.0, cost;
-    int j, m, best = -1;
-    rectcal_status_t st;
-
-    if (!(p->drop_view_ratio > 0.0) || p->method != RECTCAL_METHOD_REFINED ||
-        result->status != RECTCAL_OK || result->method != RECTCAL_METHOD_REFINED ||
-        n_views < 3 || n_views - 1 < min_views ||
-        !(result->warnings & (1u << RECTCAL_WARN_OUTLIERS)) ||
-        (result->warnings & (1u << RECTCAL_WARN_TARGET_NOT_FLAT)))
-        return RECTCAL_OK;
-    for (j = 0; j < n_views; j++) {
-        rectcal_view_result_t *v = &result->views[j];
-        double q;
-        st = rectcal_refine_leave_one_out(&loo, result, views, n_views, j, p, c->rwork,
-                                          c->rwork_size);
-        v->left_out_rms_px = v->left_out_noise_px = v->left_out_ratio = 0.0;
-        if (st != RECTCAL_OK || !(loo.noise_px > 0.0))
-            continue; /* the others alone say nothing about j */
-        q = loo.miss_px / loo.noise_px;
-        v->left_out_rms_px = loo.miss_px;
-        v->left_out_noise_px = loo.noise_px;
-        v->left_out_ratio = q;
-        if (q > q_best) {
-            q_next = q_best > q_next ? q_best : q_next;
-            q_best = q;
-            best = j;
-            loo_best = loo;
-        } else if (q > q_next) {
-            q_next = q;
-        }
-    }
-    result->left_out_checked = 1;
-    if (best < 0 || q_best < p->drop_view_ratio || q_best < DROP_SEPARATION * q_next ||
-        !loo_best.converged || loo_best.n_inconsistent > 0 ||
-        !(loo_best.rel_sigma_f <= p->max_rel_sigma_f) ||
-        !(loo_best.noise_px <= DROP_CLEAN * loo_best.robust_px))
-        return RECTCAL_OK;
-
-    /* The others, refined again as a calibration of their own. */
-    *whole = *result;
-    for (j = m = 0; j < n_views; j++)
-        if (j != best) {
-            c->sub[m] = views[j];
-            result->views[m++] = whole->views[j];
-        }
-    result->n_views = m;
-    st = rectcal_refine_run(result, c->sub, m, width, height, p, c->rwork, c->rwork_size);
-    if (st != RECTCAL_OK || result->method != RECTCAL_METHOD_REFINED ||
-        !(result->rel_sigma[RECTCAL_PARAM_FX] <= p->max_rel_sigma_f) ||
-        rectcal_refine_view_pose(&vr, &cost, &views[best], whole->views[best].relabelled & 1,
-                                 &whole->views[best].pose, result, p, c->rwork,
-                                 c->rwork_size) != RECTCAL_OK) {
-        *result = *whole;
-        return RECTCAL_OK;
-    }
-    /* Back to the input's order, the dropped view in its place. */
-    for (j = n_views - 1, m--; j >= 0; j--)
-        if (j != best)
-            result->views[j] = result->views[m--];
-    vr.left_out_rms_px = whole->views[best].left_out_rms_px;
-    vr.left_out_noise_px = whole->views[best].left_out_noise_px;
-    vr.left_out_ratio = whole->views[best].left_out_ratio;
-    result->views[best] = vr;
-    result->n_views = n_views;
-    result->redundant_views = insert_bit(result->redundant_views, best);
-    result->inconsistent_views = insert_bit(result->inconsistent_views, best);
-    result->joined_views = whole->joined_views;
-    result->warnings |= (whole->warnings & kept) | (1u << RECTCAL_WARN_DROPPED_VIEW);
-    result->dropped_views = 1u << best;
-    result->left_out_checked = 1;
-    return RECTCAL_OK;
-}
-
-rectcal_status_t rectcal_calib_solve(rectcal_calib_t *calib, rectcal_result_t *result,
-                                     const rectcal_view_t *views, int n_views, int width,
-                                     int height, const rectcal_calib_params_t *params)
-{
-    rectcal_calib_params_t defaults = rectcal_calib_params_default();
-    const rectcal_calib_params_t *p = params ? params : &defaults;
     rectcal_status_t st = solve_views(calib, result, views, n_views, width, height, p), st2;
     if (st != RECTCAL_OK && p->method == RECTCAL_METHOD_REFINED && joinable_error(st) &&
         n_views >= 2 && n_views <= RECTCAL_MAX_VIEWS) {
@@ -1933,6 +1864,107 @@ rectcal_status_t rectcal_calib_solve(rectcal_calib_t *calib, rectcal_result_t *r
         else
             fail_result(result, st, bv, bs); /* the paper's error on all the views stands */
     }
+    return st;
+}
+
+/*
+ * The check on result (RECTCAL_OK from solve_all with every view). When a
+ * view is dropped, result becomes the others' calibration with that view
+ * checked against it; when the others cannot be refined into a
+ * calibration after all, the views are solved again, every one kept (the
+ * solve is deterministic: the result with every view, as before).
+ */
+static rectcal_status_t drop_view(rectcal_calib_t *c, rectcal_result_t *result,
+                                  const rectcal_view_t *views, int n_views, int width, int height,
+                                  const rectcal_calib_params_t *p)
+{
+    const uint32_t kept = (1u << RECTCAL_WARN_JOINED) | (1u << RECTCAL_WARN_PAPER_FALLBACK);
+    int min_views = !p->pixel_ratio_known ? 3 : (p->fix_principal_point ? 1 : 2);
+    rectcal_refine_loo_t loo, loo_best;
+    rectcal_view_result_t vr;
+    rectcal_pose_t pose;
+    double q_best = -1.0, q_next = 0.0, cost;
+    int j, m, best = -1, rot;
+    uint32_t joined, warnings;
+    rectcal_status_t st;
+
+    if (!(p->drop_view_ratio > 0.0) || p->method != RECTCAL_METHOD_REFINED ||
+        result->status != RECTCAL_OK || result->method != RECTCAL_METHOD_REFINED ||
+        n_views < 3 || n_views - 1 < min_views ||
+        !(result->warnings & (1u << RECTCAL_WARN_OUTLIERS)) ||
+        (result->warnings & (1u << RECTCAL_WARN_TARGET_NOT_FLAT)))
+        return RECTCAL_OK;
+    memset(&loo_best, 0, sizeof(loo_best));
+    for (j = 0; j < n_views; j++) {
+        double q;
+        c->left_out[j][0] = c->left_out[j][1] = c->left_out[j][2] = 0.0;
+        st = rectcal_refine_leave_one_out(&loo, result, views, n_views, j, c->sub, p, c->rwork,
+                                          c->rwork_size);
+        if (st != RECTCAL_OK || !(loo.noise_px > 0.0))
+            continue; /* the others alone say nothing about j */
+        q = loo.miss_px / loo.noise_px;
+        c->left_out[j][0] = loo.miss_px;
+        c->left_out[j][1] = loo.noise_px;
+        c->left_out[j][2] = q;
+        if (q > q_best) {
+            q_next = q_best > q_next ? q_best : q_next;
+            q_best = q;
+            best = j;
+            loo_best = loo;
+        } else if (q > q_next) {
+            q_next = q;
+        }
+    }
+    put_left_out(result, c, n_views);
+    if (best < 0 || q_best < p->drop_view_ratio || q_best < DROP_SEPARATION * q_next ||
+        !loo_best.converged || loo_best.n_inconsistent > 0 ||
+        !(loo_best.rel_sigma_f <= p->max_rel_sigma_f) ||
+        !(loo_best.noise_px <= DROP_CLEAN * loo_best.robust_px))
+        return RECTCAL_OK;
+
+    /* The others, refined again as a calibration of their own. */
+    pose = result->views[best].pose;
+    rot = result->views[best].relabelled & 1;
+    joined = result->joined_views;
+    warnings = result->warnings;
+    for (j = m = 0; j < n_views; j++)
+        if (j != best) {
+            c->sub[m] = views[j];
+            result->views[m++] = result->views[j];
+        }
+    result->n_views = m;
+    st = rectcal_refine_run(result, c->sub, m, width, height, p, c->rwork, c->rwork_size);
+    if (st != RECTCAL_OK || result->method != RECTCAL_METHOD_REFINED ||
+        !(result->rel_sigma[RECTCAL_PARAM_FX] <= p->max_rel_sigma_f) ||
+        rectcal_refine_view_pose(&vr, &cost, &views[best], rot, &pose, result, p, c->rwork,
+                                 c->rwork_size) != RECTCAL_OK) {
+        st = solve_all(c, result, views, n_views, width, height, p);
+        if (st == RECTCAL_OK)
+            put_left_out(result, c, n_views);
+        return st;
+    }
+    /* Back to the input's order, the dropped view in its place. */
+    for (j = n_views - 1, m--; j >= 0; j--)
+        if (j != best)
+            result->views[j] = result->views[m--];
+    result->views[best] = vr;
+    result->n_views = n_views;
+    put_left_out(result, c, n_views);
+    result->redundant_views = insert_bit(result->redundant_views, best);
+    result->inconsistent_views = insert_bit(result->inconsistent_views, best);
+    result->joined_views = joined;
+    result->warnings |= (warnings & kept) | (1u << RECTCAL_WARN_DROPPED_VIEW);
+    result->dropped_views = 1u << best;
+    return RECTCAL_OK;
+}
+
+rectcal_status_t rectcal_calib_solve(rectcal_calib_t *calib, rectcal_result_t *result,
+                                     const rectcal_view_t *views, int n_views, int width,
+                                     int height, const rectcal_calib_params_t *params)
+{
+    rectcal_calib_params_t defaults = rectcal_calib_params_default();
+    const rectcal_calib_params_t *p = params ? params : &defaults;
+    rectcal_status_t st = solve_all(calib, result, views, n_views, width, height, p);
     if (st == RECTCAL_OK)
         st = drop_view(calib, result, views, n_views, width, height, p);
     return st;

@@ -239,7 +239,6 @@ typedef struct {
     int max_views;
     vblock_t *blk;
     vpose_t *pose, *trial;
-    rectcal_view_t *sub; /* the views but one (rectcal_refine_leave_one_out) */
 } ws_t;
 
 #define ALIGN_UP(x) (((x) + sizeof(double) - 1) / sizeof(double) * sizeof(double))
@@ -249,8 +248,7 @@ size_t rectcal_refine_work_size(int max_views)
     if (max_views < 1 || max_views > RECTCAL_MAX_VIEWS)
         return 0;
     return sizeof(double) + ALIGN_UP(sizeof(ws_t)) +
-           (size_t)max_views * (ALIGN_UP(sizeof(vblock_t)) + 2 * ALIGN_UP(sizeof(vpose_t))) +
-           ALIGN_UP((size_t)max_views * sizeof(rectcal_view_t));
+           (size_t)max_views * (ALIGN_UP(sizeof(vblock_t)) + 2 * ALIGN_UP(sizeof(vpose_t)));
 }
 
 static ws_t *ws_place(void *work, size_t size, int n_views)
@@ -273,8 +271,6 @@ static ws_t *ws_place(void *work, size_t size, int n_views)
     w->pose = (vpose_t *)(void *)p;
     p += (size_t)n_views * ALIGN_UP(sizeof(vpose_t));
     w->trial = (vpose_t *)(void *)p;
-    p += (size_t)n_views * ALIGN_UP(sizeof(vpose_t));
-    w->sub = (rectcal_view_t *)(void *)p;
     return w;
 }
 
@@ -1639,8 +1635,9 @@ rectcal_status_t rectcal_refine_view_pose(rectcal_view_result_t *out, double *co
  */
 rectcal_status_t rectcal_refine_leave_one_out(rectcal_refine_loo_t *out, const rectcal_result_t *r,
                                               const rectcal_view_t *views, int n_views,
-                                              int left_out, const rectcal_calib_params_t *p,
-                                              void *work, size_t work_size)
+                                              int left_out, rectcal_view_t *others,
+                                              const rectcal_calib_params_t *p, void *work,
+                                              size_t work_size)
 {
     ws_t *w = ws_place(work, work_size, n_views);
     prob_t pb, p1;
@@ -1651,7 +1648,7 @@ rectcal_status_t rectcal_refine_leave_one_out(rectcal_refine_loo_t *out, const r
 
     if (!w)
         return RECTCAL_ERR_MEMORY;
-    if (!out || !r || !views || !p || r->status != RECTCAL_OK || r->n_views != n_views ||
+    if (!out || !r || !views || !others || !p || r->status != RECTCAL_OK || r->n_views != n_views ||
         n_views < 2 || left_out < 0 || left_out >= n_views)
         return RECTCAL_ERR_ARGUMENT;
     memset(out, 0, sizeof(*out));
@@ -1660,11 +1657,11 @@ rectcal_status_t rectcal_refine_leave_one_out(rectcal_refine_loo_t *out, const r
             return RECTCAL_ERR_ARGUMENT;
         if (i == left_out)
             continue;
-        w->sub[m] = views[i];
+        others[m] = views[i];
         pose_from_result(&w->pose[m], &r->views[i].pose);
         m++;
     }
-    prob_init(&pb, w->sub, m, p);
+    prob_init(&pb, others, m, p);
     free_globals(&pb, p);
     for (i = m = 0; i < n_views; i++)
         if (i != left_out)

@@ -80,7 +80,8 @@ typedef struct {
 /*
  * The views of r (a refined result with status RECTCAL_OK, every view
  * with a pose) but left_out refined from r's optimum under r's loss, and
- * left_out checked against that calibration. Returns RECTCAL_OK;
+ * left_out checked against that calibration; others is the caller's room
+ * for n_views - 1 views (the others, copied). Returns RECTCAL_OK;
  * RECTCAL_ERR_UNDERDETERMINED when the others have no redundancy,
  * RECTCAL_ERR_NO_SOLUTION when a fit leaves the model's domain,
  * RECTCAL_ERR_ARGUMENT, RECTCAL_ERR_MEMORY (work sized by
@@ -88,8 +89,9 @@ typedef struct {
  */
 rectcal_status_t rectcal_refine_leave_one_out(rectcal_refine_loo_t *out, const rectcal_result_t *r,
                                               const rectcal_view_t *views, int n_views,
-                                              int left_out, const rectcal_calib_params_t *p,
-                                              void *work, size_t work_size);
+                                              int left_out, rectcal_view_t *others,
+                                              const rectcal_calib_params_t *p, void *work,
+                                              size_t work_size);
 
 /*
  * One point's residual (distorted pixels) and its analytic derivatives,

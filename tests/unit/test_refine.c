@@ -634,6 +634,7 @@ static void a_bent_target_is_not_cured_by_dropping_a_view(void **state)
     rectcal_calib_params_t p = rectcal_calib_params_default();
     rectcal_result_t r;
     rectcal_refine_loo_t loo;
+    rectcal_view_t others[3];
     scene_rng_t rng;
     scene_t s;
     cs_engine_t e;
@@ -654,7 +655,7 @@ static void a_bent_target_is_not_cured_by_dropping_a_view(void **state)
     assert_int_equal(r.left_out_checked, 0);
     for (v = 0; v < 4; v++) {
         double q;
-        assert_status(rectcal_refine_leave_one_out(&loo, &r, views, 4, v, &p, work, ws),
+        assert_status(rectcal_refine_leave_one_out(&loo, &r, views, 4, v, others, &p, work, ws),
                       RECTCAL_OK);
         q = loo.miss_px / loo.noise_px;
         printf("keystoned, view %d left out: it misses by %.3f px, %.1f times the others' noise "
@@ -719,9 +720,9 @@ static void corrupt_half_side(cs_obs_t *o, int v, int side, scene_rng_t *rng)
  * scenes each. The automatic robust stage finds outliers, so the
  * leave-one-view-out check (lib/calib.c) runs.
  *   - Three views: the two others (least squares, as two views are fitted)
- *     miss the misread view by 7-9 times their noise. It is dropped where
+ *     miss the misread view by 5.7-9.1 times their noise. It is dropped where
  *     it stands out (measured: 5 of 12; elsewhere the pair of it and a
- *     good view has a calibration the other good view misses by 4-9 times
+ *     good view has a calibration the other good view misses by 3.7-8.6 times
  *     too, and the rule keeps every view); then it is named (dropped_views,
  *     warning dropped_view), its left_out_* and its residual under the
  *     final calibration reported (the same as rectcal_calib_check_view
