@@ -7,7 +7,9 @@
 # image with fx = fy (reference_calibration.json "k1k2_fx_eq_fy"; the sets'
 # README puts the agreement of independent calibrations at ~1%); mrpt's two views
 # to 1% (solved from the alternation's best round) and udacity's two refused
-# (not_converged). Every set's
+# (not_converged). opencv-left's 3 views drop left02 (the leave-one-view-out
+# check: named in dropped_views and dropped, the warning, stderr) unless
+# --no-drop or --drop-ratio 0. Every set's
 # result is printed as a Markdown table row (the README's table comes from
 # here), and every answer must be valid JSON whose exit code matches its
 # status.
@@ -43,6 +45,24 @@ for set in opencv-left boofcv-sony-hx5v-chess zhang-msr-1998 udacity-lane-camcal
             [ "$status" = ok ] || fail "$set, $n views: $status: $(jqv .message)"
             awk -v f="$f" -v r="$fref" 'BEGIN { d = (f - r) / r; if (d < 0) d = -d; exit !(d <= 0.03) }' ||
                 fail "$set, $n views: f $f is more than 3% from the reference $fref"
+            ;;
+        esac
+        case "$set-$n" in
+        opencv-left-3)
+            # left02 disagrees with the other two: dropped, named, with its reason
+            # (lib/calib.c's leave-one-view-out check); --no-drop keeps it
+            expect_json '.dropped_views == ["left02"] and .dropped[0].reason == "disagrees_with_others" and .dropped[0].left_out_ratio > 5 and any(.warnings[]; .code == "dropped_view") and (.views[0].dropped == true) and (.message | startswith("calibrated from 2 of 3 views; dropped left02"))'
+            run solve "$D/$set/$set-$n.obs"
+            grep -q "view left02 .*DROPPED" "$T/err" || fail "$set-$n: stderr does not say left02 was dropped"
+            run solve -q --no-drop "$D/$set/$set-$n.obs"
+            expect_json '.status == "ok" and .dropped_views == [] and .left_out_checked == false and .fx < 530'
+            run solve -q --drop-ratio 0 "$D/$set/$set-$n.obs"
+            expect_json '.dropped_views == [] and .fx < 530'
+            run solve -q --drop-ratio -1 "$D/$set/$set-$n.obs"
+            [ "$rc" = 2 ] || fail "--drop-ratio -1: exit $rc, expected 2"
+            ;;
+        *)
+            [ "$status" != ok ] || expect_json '.dropped_views == []'
             ;;
         mrpt-stereo-left-2)
             # the paper's alternation loses its root; the refinement from its best

@@ -528,11 +528,88 @@ static void failed_save_keeps_the_previous_file(void **state)
     assert_int_equal(rmdir(dir), 0); /* empty: no temporary file left */
 }
 
+/*
+ * A refined result whose leave-one-view-out check dropped view 0: the
+ * message names it and its ratio, "dropped_views" and "dropped" (its
+ * reason, left-out numbers, its rms under the calibration and its pose,
+ * as "holdout" has them), the warning, and every view's left_out_* keys.
+ */
+static void a_dropped_view_is_named_with_its_reason(void **state)
+{
+    rectcal_result_t r = ok_result();
+    result_json_info_t info = {640, 480, NAMES, 3, NULL, NULL, NULL, 0.0};
+    char *text;
+    json_value_t *j;
+    const json_value_t *d, *v, *w;
+    int i, found = 0;
+    (void)state;
+    r.method = RECTCAL_METHOD_REFINED;
+    r.views[1].has_pose = 1;
+    for (i = 0; i < 3; i++) {
+        r.views[i].left_out_rms_px = i == 0 ? 0.90625 : 0.125;
+        r.views[i].left_out_noise_px = 0.125;
+        r.views[i].left_out_ratio = r.views[i].left_out_rms_px / 0.125;
+    }
+    r.views[0].rms_px = 0.90625;
+    r.views[0].n_points = 30;
+    r.left_out_checked = 1;
+    r.dropped_views = 1u << 0;
+    r.warnings = 1u << RECTCAL_WARN_DROPPED_VIEW;
+    text = to_json(&r, &info);
+    j = parse_or_fail(text);
+    print_message("%s", text);
+    assert_non_null(strstr(str(j, "message"), "calibrated from 2 of 3 views; dropped left02"));
+    assert_non_null(strstr(str(j, "message"), "7.2 times their noise"));
+    assert_int_equal(json_get(j, "left_out_checked")->type, JSON_BOOL);
+    assert_near(json_get(j, "left_out_checked")->number, 1, 0, "left_out_checked");
+    d = json_get(j, "dropped_views");
+    assert_non_null(d);
+    assert_int_equal(d->count, 1);
+    assert_string_equal(json_at(d, 0)->string, "left02");
+    d = json_get(j, "dropped");
+    assert_non_null(d);
+    assert_int_equal(d->count, 1);
+    v = json_at(d, 0);
+    assert_string_equal(str(v, "name"), "left02");
+    assert_string_equal(str(v, "reason"), "disagrees_with_others");
+    assert_non_null(strstr(str(v, "message"), "misses it by 0.906 px rms, 7.2 times"));
+    assert_near(num(v, "left_out_ratio"), 7.25, 0, "left_out_ratio");
+    assert_near(num(v, "left_out_rms"), 0.90625, 0, "left_out_rms");
+    assert_near(num(v, "left_out_noise_px"), 0.125, 0, "left_out_noise_px");
+    assert_near(num(v, "rms"), 0.90625, 0, "rms under the calibration");
+    assert_near(num(v, "n_points"), 30, 0, "n_points");
+    assert_non_null(json_get(v, "pose"));
+    w = json_get(j, "warnings");
+    for (i = 0; w && i < w->count; i++)
+        found += strcmp(str(json_at(w, i), "code"), "dropped_view") == 0;
+    assert_int_equal(found, 1);
+    for (i = 0; i < 3; i++) {
+        v = json_at(json_get(j, "views"), i);
+        assert_near(num(v, "left_out_ratio"), r.views[i].left_out_ratio, 0, "per view ratio");
+        assert_int_equal(json_get(v, "dropped")->type, JSON_BOOL);
+        assert_near(json_get(v, "dropped")->number, i == 0, 0, "per view dropped");
+    }
+    json_free(j);
+    free(text);
+
+    /* Not checked: no left_out keys at all, and no "dropped". */
+    r = ok_result();
+    r.method = RECTCAL_METHOD_REFINED;
+    text = to_json(&r, &info);
+    j = parse_or_fail(text);
+    assert_null(json_get(j, "dropped"));
+    assert_null(json_get(json_at(json_get(j, "views"), 0), "left_out_ratio"));
+    assert_near(json_get(j, "left_out_checked")->number, 0, 0, "left_out_checked");
+    json_free(j);
+    free(text);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(ok_result_has_every_key_of_the_schema),
         cmocka_unit_test(ambiguous_result_lists_every_candidate),
+        cmocka_unit_test(a_dropped_view_is_named_with_its_reason),
         cmocka_unit_test(error_names_the_view_and_side_and_omits_numbers),
         cmocka_unit_test(every_status_gives_valid_json),
         cmocka_unit_test(nan_and_inf_never_reach_the_output),
