@@ -408,24 +408,35 @@ static void set_failure_before_the_renames_keeps_every_old_file(void **state)
     }
 }
 
+/* Replaces a set (the previous files holding old, or none when NULL) with
+ * the fail1-th and fail2-th rename calls failing (0: none); the renames
+ * that put files back count too. Returns what atomic_write_set_sys did. */
+static int write_set_failing_renames(set_t *s, const fixture_t *f, const char *old, int fail1,
+                                     int fail2, atomic_set_fail_t *why)
+{
+    atomic_sys_t sys = {NULL, NULL, NULL, counting_rename};
+    int r;
+    set_init(s, f, old);
+    rename_calls = 0;
+    fail_rename_call = fail1;
+    fail_rename_call2 = fail2;
+    r = atomic_write_set_sys(s->files, 3, 0644, why, &sys);
+    print_message("renames %d and %d fail: -> %d, file %d, renamed %d, restored %d\n", fail1,
+                  fail2, r, why->file, why->renamed, why->restored);
+    return r;
+}
+
 /* The second or the third rename fails: the files renamed before it are
  * put back, every file is the previous one, and no temporary file or link
  * is left. */
 static void set_failing_rename_puts_the_previous_files_back(void **state)
 {
     fixture_t *f = *state;
-    atomic_sys_t sys = {NULL, NULL, NULL, counting_rename};
     int fail;
     for (fail = 2; fail <= 3; fail++) {
         atomic_set_fail_t why;
         set_t s;
-        set_init(&s, f, OLD);
-        rename_calls = 0;
-        fail_rename_call = fail;
-        fail_rename_call2 = 0;
-        assert_int_equal(atomic_write_set_sys(s.files, 3, 0644, &why, &sys), -EIO);
-        print_message("rename %d fails: file %d, renamed %d, restored %d\n", fail, why.file,
-                      why.renamed, why.restored);
+        assert_int_equal(write_set_failing_renames(&s, f, OLD, fail, 0, &why), -EIO);
         assert_int_equal(why.file, fail - 1);
         assert_int_equal(why.step, ATOMIC_STEP_RENAME);
         assert_int_equal(why.renamed, 0);
@@ -439,14 +450,9 @@ static void set_failing_rename_puts_the_previous_files_back(void **state)
 static void set_failing_rename_without_previous_files_leaves_none(void **state)
 {
     fixture_t *f = *state;
-    atomic_sys_t sys = {NULL, NULL, NULL, counting_rename};
     atomic_set_fail_t why;
     set_t s;
-    set_init(&s, f, NULL);
-    rename_calls = 0;
-    fail_rename_call = 2;
-    fail_rename_call2 = 0;
-    assert_int_equal(atomic_write_set_sys(s.files, 3, 0644, &why, &sys), -EIO);
+    assert_int_equal(write_set_failing_renames(&s, f, NULL, 2, 0, &why), -EIO);
     assert_int_equal(why.renamed, 0);
     assert_int_equal(why.restored, 1);
     assert_int_equal(count_entries(f->dir), 0);
@@ -458,14 +464,9 @@ static void set_failing_rename_without_previous_files_leaves_none(void **state)
 static void set_failing_rename_and_restore_reports_the_mixed_set(void **state)
 {
     fixture_t *f = *state;
-    atomic_sys_t sys = {NULL, NULL, NULL, counting_rename};
     atomic_set_fail_t why;
     set_t s;
-    set_init(&s, f, OLD);
-    rename_calls = 0;
-    fail_rename_call = 2;
-    fail_rename_call2 = 3;
-    assert_int_equal(atomic_write_set_sys(s.files, 3, 0644, &why, &sys), -EIO);
+    assert_int_equal(write_set_failing_renames(&s, f, OLD, 2, 3, &why), -EIO);
     assert_int_equal(why.file, 1);
     assert_int_equal(why.step, ATOMIC_STEP_RENAME);
     assert_int_equal(why.renamed, 1);
