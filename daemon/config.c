@@ -222,15 +222,16 @@ static int set_value(cfg_t *c, const key_desc_t *d, const char *value, char *why
         *(int *)(void *)field = b;
         return 0;
     case KIND_ENUM:
-        for (ch = d->choices; ch->name; ch++)
-            if (strcmp(value, ch->name) == 0) {
-                *(int *)(void *)field = ch->value;
-                return 0;
-            }
-        choices_list(list, sizeof(list), d->choices);
-        snprintf(why, why_size, "%s: '%s' is not one of %s", d->name, value, list);
-        return -1;
+        break; /* below: every kind has its case (-Wswitch names a missing one), and
+                * no line after the switch is left that no kind reaches */
     }
+    for (ch = d->choices; ch->name; ch++)
+        if (strcmp(value, ch->name) == 0) {
+            *(int *)(void *)field = ch->value;
+            return 0;
+        }
+    choices_list(list, sizeof(list), d->choices);
+    snprintf(why, why_size, "%s: '%s' is not one of %s", d->name, value, list);
     return -1;
 }
 

@@ -139,19 +139,32 @@ int ctl_pollfds(const ctl_t *c, struct pollfd *fds, int max)
 
 /* Replies are short and the socket buffer is large: a client that does not
  * read its replies is dropped rather than waited for. */
+static void append(char *line, size_t *k, size_t room, const char *s)
+{
+    size_t n = strlen(s);
+    if (n > room - *k)
+        n = room - *k;
+    memcpy(line + *k, s, n);
+    *k += n;
+}
+
+/* "head text\n", cut to the buffer (the line break kept): built by hand,
+ * so that nothing in it can fail. */
 static int send_line(int fd, const char *head, const char *text)
 {
     char line[CTL_REPLY_MAX + 16];
-    int k = snprintf(line, sizeof(line), "%s%s%s\n", head, *text ? " " : "", text);
+    size_t k = 0, room = sizeof(line) - 1; /* the last byte for the line break */
     ssize_t w;
-    if (k < 0)
-        return -EINVAL;
-    if ((size_t)k >= sizeof(line))
-        k = (int)sizeof(line) - 1, line[k - 1] = '\n';
+    append(line, &k, room, head);
+    if (*text) {
+        append(line, &k, room, " ");
+        append(line, &k, room, text);
+    }
+    line[k++] = '\n';
     do
-        w = send(fd, line, (size_t)k, MSG_NOSIGNAL);
+        w = send(fd, line, k, MSG_NOSIGNAL);
     while (w < 0 && errno == EINTR);
-    return w == k ? 0 : -EIO;
+    return w >= 0 && (size_t)w == k ? 0 : -EIO;
 }
 
 static void answer(ctl_client_t *cl, char *cmd, ctl_handler_fn fn, void *ctx)

@@ -14,17 +14,17 @@
 #include <sys/un.h>
 #include <unistd.h>
 
-/* A strict unsigned decimal (WATCHDOG_USEC, WATCHDOG_PID): 0 or -EINVAL. */
+/* A strict unsigned decimal (WATCHDOG_USEC, WATCHDOG_PID): 0 or -EINVAL.
+ * At least one digit: the first character is checked like every other,
+ * so an empty string is refused there. */
 static int parse_u64(const char *s, uint64_t *out)
 {
     uint64_t v = 0;
-    if (!*s)
-        return -EINVAL;
-    for (; *s; s++) {
+    do {
         if (*s < '0' || *s > '9' || v > (UINT64_MAX - 9) / 10)
             return -EINVAL;
         v = v * 10 + (uint64_t)(*s - '0');
-    }
+    } while (*++s);
     *out = v;
     return 0;
 }

@@ -223,6 +223,39 @@ static void the_same_quad_labelled_from_another_corner_is_still(void **state)
     ses_destroy(ses);
 }
 
+/* A caller of ses_offer other than the detector (its contract: at least 2
+ * points a side) may hand over a side of 1 point: the view is refused,
+ * named, and not kept; the same quad with its points whole is accepted. */
+static void a_side_with_one_point_is_refused(void **state)
+{
+    scene_t s;
+    rectcal_detection_t det, thin;
+    double pts[4 * PPS * 2];
+    ses_params_t p;
+    ses_verdict_t v;
+    ses_t *ses;
+    (void)state;
+    make_scene(&s);
+    set_view(&s, 0, 40, 30, 0, 0);
+    detect_view(&det, pts, &s, 0, 1.0, 1);
+    thin = det;
+    thin.view.n[2] = 1;
+    default_params(&p);
+    ses = make_session(&p);
+    offer_n(ses, &thin, p.stable_frames, &v); /* judged now: it held still */
+    expect_code(&v, SES_DEGENERATE);
+    assert_true(v.logged);
+    assert_non_null(strstr(v.message, "a side has fewer than 2 edge points"));
+    assert_int_equal(v.view, -1);
+    assert_int_equal(ses_n_views(ses), 0);
+    ses_destroy(ses);
+    ses = make_session(&p);
+    offer_n(ses, &det, p.stable_frames, &v);
+    expect_code(&v, SES_ACCEPTED);
+    assert_int_equal(ses_n_views(ses), 1);
+    ses_destroy(ses);
+}
+
 static void a_moving_rectangle_is_never_judged(void **state)
 {
     scene_t s;
@@ -653,6 +686,7 @@ int main(void)
         cmocka_unit_test(a_degenerate_quad_has_no_geometry),
         cmocka_unit_test(a_view_is_judged_once_when_it_holds_still),
         cmocka_unit_test(the_same_quad_labelled_from_another_corner_is_still),
+        cmocka_unit_test(a_side_with_one_point_is_refused),
         cmocka_unit_test(a_moving_rectangle_is_never_judged),
         cmocka_unit_test(losing_the_rectangle_restarts_the_stillness_count),
         cmocka_unit_test(a_blurred_view_is_refused_once_and_taken_when_focus_settles),
