@@ -186,10 +186,44 @@ $(DAEMON_BIN): $(DAEMON_OBJ) $(COMMON_LIB) $(STATIC_LIB)
 	$(CC) $(SANFLAGS) $(LDFLAGS) -o $@ $(DAEMON_OBJ) $(HOST_LIBS) $(LIBCAMERA_LINK)
 
 # ---- tests -----------------------------------------------------------------
+# TEST_WRAP_<name>: the functions a unit test replaces with -Wl,--wrap for
+# the daemon's objects it links (its own __wrap_f calls the real __real_f
+# unless a failure is armed): test_daemon_inject fails syscalls that no
+# file system or descriptor limit makes fail, and the library's workspace
+# set-up, one call at a time.
+comma := ,
+TEST_WRAP_test_daemon_inject := fcntl unlink chmod listen poll rectcal_detector_init \
+  rectcal_calib_init
 $(BUILD)/tests/%: tests/unit/%.c $(DAEMON_LIB) $(COMMON_LIB) $(STATIC_LIB)
 	@mkdir -p $(@D)
 	$(CC) $(HOST_CPPFLAGS) -Itests -Idaemon $(CPPFLAGS) $(HOST_CFLAGS) $(CFLAGS) $(DEPFLAGS) $(LDFLAGS) \
-	  -o $@ $< $(TEST_LIBS)
+	  $(patsubst %,-Wl$(comma)--wrap=%,$(TEST_WRAP_$*)) -o $@ $< $(TEST_LIBS)
+
+# The daemon without libcamera as well, whether or not this build has it:
+# its libcamera adapter compiled without the shim (NOLC_DIR), linked with
+# the other daemon objects into NOLC_DIR/rectcald (tests/cli/daemon_replay.sh
+# runs it: --libcamera is refused, said, status 7) and with test_libcamera.c
+# into test_libcamera_without (the adapter's open says so). make coverage
+# merges the counts of both builds of libcamera.c (tools/coverage.sh).
+NOLC_DIR := $(BUILD)/nolibcamera
+NOLC_LIBCAMERA_OBJ := $(NOLC_DIR)/obj/daemon/libcamera.o
+NOLC_DAEMON_OBJ := $(filter-out $(BUILD)/obj/daemon/libcamera.o $(LIBCAMERA_OBJ),$(DAEMON_OBJ)) \
+  $(NOLC_LIBCAMERA_OBJ)
+NOLC_DAEMON_BIN := $(NOLC_DIR)/rectcald
+NOLC_TEST_BIN := $(BUILD)/tests/test_libcamera_without
+
+$(NOLC_LIBCAMERA_OBJ): daemon/libcamera.c
+	@mkdir -p $(@D)
+	$(CC) $(HOST_CPPFLAGS) $(CPPFLAGS) $(HOST_CFLAGS) $(CFLAGS) $(DEPFLAGS) -c $< -o $@
+
+$(NOLC_DAEMON_BIN): $(NOLC_DAEMON_OBJ) $(COMMON_LIB) $(STATIC_LIB)
+	$(CC) $(SANFLAGS) $(LDFLAGS) -o $@ $(NOLC_DAEMON_OBJ) $(HOST_LIBS)
+
+$(NOLC_TEST_BIN): tests/unit/test_libcamera.c $(NOLC_LIBCAMERA_OBJ) $(DAEMON_LIB) $(COMMON_LIB) \
+  $(STATIC_LIB)
+	@mkdir -p $(@D)
+	$(CC) $(HOST_CPPFLAGS) -Itests -Idaemon $(CPPFLAGS) $(HOST_CFLAGS) $(CFLAGS) $(DEPFLAGS) $(LDFLAGS) \
+	  -o $@ $< $(NOLC_LIBCAMERA_OBJ) $(DAEMON_LIB) $(HOST_LIBS) $(CMOCKA_LIBS)
 
 $(BUILD)/tests/%: $(BUILD)/obj/tests/cv/%.o $(COMMON_LIB) $(STATIC_LIB)
 	@mkdir -p $(@D)
@@ -235,7 +269,8 @@ $(BUILD)/replay/fuzz_%: tests/fuzz/fuzz_%.c tests/fuzz/replay.c tests/fuzz/fuzz.
 	$(CC) $(HOST_CPPFLAGS) -Itests/fuzz -Idaemon $(CPPFLAGS) $(HOST_CFLAGS) $(CFLAGS) $(DEPFLAGS) \
 	  $(LDFLAGS) -o $@ $< tests/fuzz/replay.c $(DAEMON_LIB) $(HOST_LIBS) $(LIBCAMERA_LINK)
 
-tests: all $(TEST_BIN) $(CVTEST_BIN) $(FAKECAM_SO) $(CAPSTREAM) $(FSFAULT_SO) $(FUZZ_REPLAY_BIN)
+tests: all $(TEST_BIN) $(CVTEST_BIN) $(FAKECAM_SO) $(CAPSTREAM) $(FSFAULT_SO) $(FUZZ_REPLAY_BIN) \
+  $(NOLC_DAEMON_BIN) $(NOLC_TEST_BIN)
 
 # The dependency check runs first: it installs missing Debian packages as
 # root, or names them and stops.
@@ -274,7 +309,7 @@ check-valgrind:
 	@sh tools/deps.sh reliability
 	@[ "$(SANITIZE)" != 1 ] || { echo "check-valgrind: not with SANITIZE=1" >&2; exit 2; }
 	@command -v $(VALGRIND) >/dev/null || { echo "check-valgrind: no valgrind (sh tools/deps.sh all)" >&2; exit 1; }
-	@$(MAKE) --no-print-directory $(TEST_BIN) $(CVTEST_BIN)
+	@$(MAKE) --no-print-directory $(TEST_BIN) $(CVTEST_BIN) $(NOLC_TEST_BIN)
 	BUILD=$(BUILD) VALGRIND="$(VALGRIND)" VALGRIND_FLAGS="$(VALGRIND_FLAGS)" sh tests/valgrind.sh $(BUILD)/tests
 
 # ---- fuzzing ---------------------------------------------------------------

@@ -46,6 +46,7 @@
 #include "ctl.h"
 #include "dlog.h"
 #include "image.h"
+#include "libcamera_shim.h"
 #include "loop.h"
 #include "notify.h"
 #include "session.h"
@@ -284,17 +285,15 @@ static void v4l2_open_failures_are_named_and_leave_nothing_open(void **state)
 
 /* ---- libcamera: the adapter's argument checks ----------------------------------- */
 
+/* The adapter itself, built with the shim or without: the checks come
+ * before any use of it. */
 static void libcamera_operations_refuse_null_arguments(void **state)
 {
-    const cap_ops_t *ops = cap_libcamera_ops();
+    const cap_ops_t *ops = &cap_libcamera_adapter_ops;
     cap_info_t info;
     cap_device_t *dev = NULL;
     cap_config_t cfg;
     (void)state;
-    if (!ops) {
-        printf("built without libcamera: nothing to check\n");
-        return;
-    }
     memset(&cfg, 0, sizeof(cfg));
     assert_int_equal(ops->open(NULL, &info, &cfg), -EINVAL);
     assert_int_equal(ops->open(&dev, NULL, &cfg), -EINVAL);

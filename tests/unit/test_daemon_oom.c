@@ -9,7 +9,10 @@
  *                the views' points), then it succeeds
  *   capture      the first allocation of opening a V4L2 device, a
  *                recording, a libcamera camera: -ENOMEM, "out of memory"
- *   event loop   loop_run's own state: EXIT_INTERNAL
+ *   event loop   loop_run's own state: EXIT_INTERNAL; with an MJPEG camera
+ *                (a fake cap_ops_t: one frame, then the end), each
+ *                allocation in turn up to the decode buffer's: EXIT_INTERNAL,
+ *                the buffer's named in the log
  *
  * How: this program's own malloc, calloc and realloc (the daemon's code is
  * linked statically into it, so it calls them) forward to glibc's
@@ -29,6 +32,8 @@
 #include "capture.h"
 #include "config.h"
 #include "dlog.h"
+#include "image.h"
+#include "libcamera_shim.h"
 #include "loop.h"
 #include "session.h"
 #include "tool_exit.h"
@@ -155,16 +160,13 @@ static void open_fails(const cap_ops_t *ops, const char *what, const char *path)
 
 static void capture_open_allocation_failures_are_enomem(void **state)
 {
-    const cap_ops_t *lc = cap_libcamera_ops();
     (void)state;
     /* names that exist nowhere: should the failure not be injected, no
-     * real device or directory is touched */
+     * real device or directory is touched; the libcamera adapter
+     * allocates before it looks for the shim, with or without it */
     open_fails(&cap_v4l2_ops, "v4l2", "/dev/rectcal-test-no-such-video");
     open_fails(&cap_replay_ops, "replay", "/rectcal-test-no-such-directory");
-    if (lc)
-        open_fails(lc, "libcamera", NULL);
-    else
-        printf("built without libcamera: its open is not checked\n");
+    open_fails(&cap_libcamera_adapter_ops, "libcamera", NULL);
 }
 
 /* ---- the event loop ------------------------------------------------------------------- */
@@ -191,6 +193,139 @@ static void event_loop_without_memory_exits_internal(void **state)
     printf("loop_run, first allocation fails: exit %d\n", code);
     assert_int_equal(code, EXIT_INTERNAL);
 }
+
+/* ---- the event loop with an MJPEG source --------------------------------------------- */
+
+/* A camera that sends one 64x48 MJPEG frame, then ends (-ENODATA, as a
+ * recording does): the loop needs a decode buffer for it. */
+#define MJ_W 64
+#define MJ_H 48
+
+static struct {
+    uint8_t *jpeg;
+    size_t bytes;
+    int served;
+} g_mj;
+
+static int mj_open(cap_device_t **dev, cap_info_t *info, const cap_config_t *cfg)
+{
+    (void)cfg;
+    memset(info, 0, sizeof(*info));
+    info->width = MJ_W;
+    info->height = MJ_H;
+    info->format = CAP_FMT_MJPEG;
+    info->buffers = 1;
+    snprintf(info->path, sizeof(info->path), "an MJPEG camera");
+    g_mj.served = 0;
+    *dev = (cap_device_t *)&g_mj;
+    return 0;
+}
+
+static int mj_start(cap_device_t *dev) { return dev ? 0 : -EINVAL; }
+static int mj_pollfd(cap_device_t *dev) { (void)dev; return -1; }
+static int mj_wait(cap_device_t *dev, int timeout_ms) { (void)dev, (void)timeout_ms; return 0; }
+
+static int mj_dequeue(cap_device_t *dev, cap_frame_t *f)
+{
+    (void)dev;
+    if (g_mj.served)
+        return -ENODATA;
+    memset(f, 0, sizeof(*f));
+    f->data = g_mj.jpeg;
+    f->bytes = g_mj.bytes;
+    f->width = MJ_W;
+    f->height = MJ_H;
+    f->format = CAP_FMT_MJPEG;
+    g_mj.served = 1;
+    return 0;
+}
+
+static int mj_requeue(cap_device_t *dev, const cap_frame_t *f) { (void)dev, (void)f; return 0; }
+static int mj_stop(cap_device_t *dev) { (void)dev; return 0; }
+static void mj_close(cap_device_t *dev) { (void)dev; }
+static const char *mj_error(const cap_device_t *dev) { (void)dev; return ""; }
+
+static const cap_ops_t mj_ops = {"mjpeg", mj_open, mj_start, mj_pollfd, mj_wait,
+                                 mj_dequeue, mj_requeue, mj_stop, mj_close, mj_error};
+
+static char g_log[128];
+
+/* loop_run over the MJPEG camera with allocation k failing (-1: none);
+ * its log in g_log; returns the exit status, *injected whether k failed. */
+static int mjpeg_run(const cfg_t *cfg, long k, int *injected)
+{
+    FILE *log = fopen(g_log, "w");
+    int code;
+    assert_non_null(log);
+    fputs("run\n", log); /* the stream's buffer is allocated before the count starts */
+    dlog_init(log, DLOG_INFO);
+    if (k >= 0)
+        oom_fail_at(k);
+    code = loop_run(cfg, &mj_ops);
+    *injected = oom_disarm();
+    dlog_init(stdout, DLOG_INFO);
+    fclose(log);
+    return code;
+}
+
+static int log_has(const char *text)
+{
+    char line[512];
+    int found = 0;
+    FILE *f = fopen(g_log, "r");
+    assert_non_null(f);
+    while (fgets(line, sizeof(line), f))
+        if (strstr(line, text)) {
+            found = 1;
+            printf("  log: %s", line);
+        }
+    fclose(f);
+    return found;
+}
+
+static void mjpeg_decode_buffer_allocation_failure_exits_internal(void **state)
+{
+    char dir[64], err[256];
+    image_t img;
+    cfg_t cfg;
+    long k;
+    int code, injected, found = 0, x, y;
+    (void)state;
+    assert_int_equal(tu_make_tmpdir(dir, sizeof(dir), "oom"), 0);
+    snprintf(g_log, sizeof(g_log), "%s/loop.log", dir);
+    assert_int_equal(image_alloc(&img, MJ_W, MJ_H, 1), IMAGE_OK);
+    for (y = 0; y < MJ_H; y++)
+        for (x = 0; x < MJ_W; x++)
+            img.data[(size_t)y * img.stride + (size_t)x] = (uint8_t)(x * 4);
+    assert_int_equal(image_encode(&g_mj.jpeg, &g_mj.bytes, IMAGE_FORMAT_JPEG, &img, 90, err,
+                                  sizeof(err)), IMAGE_OK);
+    image_free(&img);
+    cfg_defaults(&cfg);
+    assert_int_equal(cfg_set(&cfg, "oneshot", "yes", "test", 1, err, sizeof(err)), 0);
+    assert_int_equal(cfg_set(&cfg, "timeout", "60", "test", 2, err, sizeof(err)), 0);
+    assert_int_equal(cfg_set(&cfg, "control_socket", "none", "test", 3, err, sizeof(err)), 0);
+    assert_int_equal(cfg_set(&cfg, "stats", "yes", "test", 4, err, sizeof(err)), 0);
+
+    /* nothing fails: the frame is decoded and judged, then the camera ends */
+    code = mjpeg_run(&cfg, -1, &injected);
+    printf("MJPEG camera, no failure: exit %d\n", code);
+    assert_int_equal(code, EXIT_SOURCE);
+    assert_true(log_has("1 frames dequeued, 1 judged"));
+    assert_true(log_has("0 corrupt, 0 unreadable"));
+
+    /* each allocation in turn, up to the decode buffer's: each before it
+     * (the loop's state, the session's) stops the run too */
+    for (k = 0; k < 32 && !found; k++) {
+        code = mjpeg_run(&cfg, k, &injected);
+        printf("MJPEG camera, allocation %ld fails: exit %d\n", k, code);
+        assert_true(injected);
+        assert_int_equal(code, EXIT_INTERNAL);
+        found = log_has("out of memory for decoding 64x48 MJPEG frames");
+    }
+    assert_true(found);
+    free(g_mj.jpeg);
+    assert_int_equal(tu_remove_tree(dir), 0);
+}
 #endif /* OOM_INJECT */
 
 int main(void)
@@ -201,6 +336,7 @@ int main(void)
         cmocka_unit_test(session_allocation_failures_are_named),
         cmocka_unit_test(capture_open_allocation_failures_are_enomem),
         cmocka_unit_test(event_loop_without_memory_exits_internal),
+        cmocka_unit_test(mjpeg_decode_buffer_allocation_failure_exits_internal),
     };
     /* Does this program's malloc take effect? valgrind replaces it with its
      * own (make check-valgrind): then nothing can be injected, and the

@@ -7,8 +7,11 @@
  *  - the real shim (daemon/libcamera_shim.cpp, when built): it starts the
  *    real camera manager, and on a machine without a camera (containers,
  *    CI) open reports -ENODEV with a message saying so, cleanly. With a
- *    camera attached it must stream one frame. Built without libcamera,
- *    this half skips.
+ *    camera attached it must stream one frame. Built without libcamera
+ *    (and as build/tests/test_libcamera_without, linked with the adapter
+ *    built so whether or not the build has libcamera: Makefile, NOLC_DIR),
+ *    cap_libcamera_ops() is NULL and the adapter's open without a fake
+ *    refuses: -ENOTSUP, saying how to get libcamera, nothing allocated.
  */
 #define _DEFAULT_SOURCE /* eventfd */
 #include "testutil.h"
@@ -303,12 +306,18 @@ static void real_camera_manager_reports_no_camera_cleanly(void **state)
     cap_device_t *dev = NULL;
     int rc;
     (void)state;
-    if (!ops) {
-        print_message("built without libcamera: cap_libcamera_ops() is NULL\n");
-        skip();
-    }
     memset(&c, 0, sizeof(c));
     c.format = -1;
+    if (!ops) {
+        print_message("built without libcamera: cap_libcamera_ops() is NULL\n");
+        dev = (cap_device_t *)&c; /* must be set to NULL */
+        rc = cap_libcamera_adapter_ops.open(&dev, &info, &c);
+        print_message("the adapter's own open: %d (%s) %s\n", rc, strerror(-rc), info.error);
+        assert_int_equal(rc, -ENOTSUP);
+        assert_null(dev);
+        assert_non_null(strstr(info.error, "built without libcamera (install libcamera-dev"));
+        return;
+    }
     rc = ops->open(&dev, &info, &c);
     print_message("libcamera open: %d (%s) %s\n", rc, rc ? strerror(-rc) : "ok",
                   rc ? info.error : info.path);
