@@ -16,8 +16,10 @@
 #      message (errf, snprintf into err) or logs at error or warning level.
 # A line gcov finds not executable (a continuation of a statement) takes
 # the count of the statement's first line above it.
-# Exits 1 when a status code is not reached (or gcov is missing), else 0;
-# unreached daemon error paths are listed, and counted, without failing.
+# Builds of a source under $B/nolibcamera/obj too (the daemon without
+# libcamera, beside the one with it) are merged into its counts.
+# Exits 1 when a status code is not reached, when a daemon error path is
+# not run (or gcov is missing), else 0.
 set -u
 B=${1:-build/cov}
 root=$(pwd)
@@ -26,25 +28,8 @@ command -v gcov >/dev/null || { echo "coverage: gcov is missing (it comes with g
 tmp=$(mktemp -d)
 trap 'rm -rf "$tmp"' EXIT
 
-# ---- gcov, one source at a time -> $tmp/cov/<path with / as #>.gcov -----
-# (gcov -t writes to stdout: the source's own section is kept, the
-# sections of headers with inline code are dropped)
-mkdir -p "$tmp/cov"
-for src in lib/*.c tools/common/*.c tools/*.c daemon/*.c; do
-    [ -f "$src" ] || continue
-    obj="$B/obj/${src%.c}"
-    key=$(echo "$src" | tr / '#')
-    if [ -f "$obj.gcda" ]; then
-        gcov -t -o "$(dirname "$obj")" "$src" 2>/dev/null |
-            awk -v want="$src" '/^ *-: *0:Source:/ { s = $0; sub(/^ *-: *0:Source:/, "", s); keep = (s == want) }
-                keep' > "$tmp/cov/$key.gcov"
-    elif [ -f "$obj.gcno" ]; then
-        echo "none" > "$tmp/cov/$key.never" # compiled, never run
-    fi
-done
-
-# counts FILE.gcov -> "line count" per source line; "-" for not executable,
-# 0 for never run
+# counts: gcov -t's text on stdin -> "line count" per source line; "-" for
+# not executable, 0 for never run
 counts() {
     awk -F: '{
         c = $1; gsub(/ /, "", c); l = $2; gsub(/ /, "", l)
@@ -52,17 +37,50 @@ counts() {
         if (c == "#####" || c == "=====") c = 0
         sub(/\*$/, "", c)
         print l, c
-    }' "$1"
+    }'
 }
+
+# ---- gcov, one source at a time -> $tmp/cov/<path with / as #>.counts ------
+# (gcov -t writes to stdout: the source's own section is kept, the
+# sections of headers with inline code are dropped). A source built
+# twice has its builds merged: daemon/libcamera.c with libcamera under
+# $B/obj and without it under $B/nolibcamera/obj (the Makefile's
+# NOLC_DIR); a line's count is the sum over the builds that compiled it,
+# "-" where none did.
+OBJ_DIRS="$B/obj $B/nolibcamera/obj"
+mkdir -p "$tmp/cov"
+for src in lib/*.c tools/common/*.c tools/*.c daemon/*.c; do
+    [ -f "$src" ] || continue
+    key=$(echo "$src" | tr / '#')
+    built=0
+    : > "$tmp/cov/$key.all"
+    for dir in $OBJ_DIRS; do
+        obj="$dir/${src%.c}"
+        if [ -f "$obj.gcda" ]; then
+            gcov -t -o "$(dirname "$obj")" "$src" 2>/dev/null |
+                awk -v want="$src" '/^ *-: *0:Source:/ { s = $0; sub(/^ *-: *0:Source:/, "", s); keep = (s == want) }
+                    keep' | counts >> "$tmp/cov/$key.all"
+        elif [ -f "$obj.gcno" ]; then
+            built=1
+        fi
+    done
+    if [ -s "$tmp/cov/$key.all" ]; then
+        awk '{ if (!($1 in c)) c[$1] = "-"
+               if ($2 != "-") c[$1] = (c[$1] == "-" ? 0 : c[$1]) + $2 }
+             END { for (l in c) print l, c[l] }' "$tmp/cov/$key.all" | sort -n > "$tmp/cov/$key.counts"
+    elif [ $built = 1 ]; then
+        echo "none" > "$tmp/cov/$key.never" # compiled, never run
+    fi
+done
 
 echo "== line coverage (gcov; $B)"
 total_l=0 total_x=0
 for src in lib/*.c tools/common/*.c tools/*.c daemon/*.c; do
     [ -f "$src" ] || continue
     key=$(echo "$src" | tr / '#')
-    if [ -f "$tmp/cov/$key.gcov" ]; then
-        set -- $(counts "$tmp/cov/$key.gcov" | awk '$2 != "-" { n++; if ($2 > 0) x++ }
-            END { print n + 0, x + 0 }') 0 0
+    if [ -f "$tmp/cov/$key.counts" ]; then
+        set -- $(awk '$2 != "-" { n++; if ($2 > 0) x++ }
+            END { print n + 0, x + 0 }' "$tmp/cov/$key.counts") 0 0
         total_l=$((total_l + $1)); total_x=$((total_x + $2))
         awk -v f="$src" -v n="$1" -v x="$2" \
             'BEGIN { printf "  %-32s %5.1f%% of %d lines\n", f, n ? 100 * x / n : 0, n }'
@@ -78,11 +96,11 @@ awk -v n="$total_l" -v x="$total_x" \
 # executed FILE LINE -> count of the line, or of the statement above it
 executed() {
     key=$(echo "$1" | tr / '#')
-    [ -f "$tmp/cov/$key.gcov" ] || { echo 0; return; }
-    counts "$tmp/cov/$key.gcov" | awk -v want="$2" '
+    [ -f "$tmp/cov/$key.counts" ] || { echo 0; return; }
+    awk -v want="$2" '
         { c[$1] = $2 }
         END { for (l = want; l > 0 && l > want - 8; l--) if (l in c && c[l] != "-") { print c[l]; exit }
-              print 0 }'
+              print 0 }' "$tmp/cov/$key.counts"
 }
 
 # ---- status codes ---------------------------------------------------------
@@ -149,5 +167,7 @@ for src in daemon/*.c; do
     done < "$tmp/paths"
 done
 echo "  $((paths - unrun)) of $paths error paths of daemon/ run by a test, $unrun not"
-[ $missing -eq 0 ] || { echo "coverage: $missing status code(s) not reached by any test"; exit 1; }
-exit 0
+bad=0
+[ $missing -eq 0 ] || { echo "coverage: $missing status code(s) not reached by any test"; bad=1; }
+[ $unrun -eq 0 ] || { echo "coverage: $unrun error path(s) of daemon/ not run by any test (listed above)"; bad=1; }
+exit $bad

@@ -146,6 +146,18 @@ case $rc in
 7) expect_log libcamera 'built without libcamera' ;;
 *) fail "libcamera: exit $rc, expected 5 (no camera) or 7 (not built)" ;;
 esac
+# the build without libcamera that make check has beside this one (the
+# Makefile's NOLC_DIR), whether or not this one has it: refused at once,
+# status 7, with what to do
+[ -x "$BUILD/nolibcamera/rectcald" ] || fail "no $BUILD/nolibcamera/rectcald: run make tests"
+last=nolc
+rc=0
+"$BUILD/nolibcamera/rectcald" --libcamera --oneshot --timeout 30 --control none \
+    --output "$T/out/nolc" >"$T/nolc.log" 2>&1 || rc=$?
+tests=$((tests + 1))
+expect_rc 7
+expect_log nolc '^rectcald: error: this rectcald was built without libcamera \(install libcamera-dev and rebuild\), use --device for a V4L2 camera$'
+[ ! -e "$T/out/nolc.json" ] || fail "the build without libcamera wrote a calibration"
 
 # ---- a frame of another size is refused, the rest goes on -------------------------------
 mkdir "$T/mixed"
