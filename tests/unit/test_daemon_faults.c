@@ -7,7 +7,8 @@
  *   V4L2 open       a resolved name too long for the device info, open
  *                   refused, fstat failing, a node that does not capture;
  *                   NULL arguments to every operation
- *   libcamera       NULL arguments to every operation
+ *   libcamera       NULL arguments to every operation of the adapter
+ *                   (built with the shim or without)
  *   replay          a directory name too long, a directory of unreadable
  *                   frames only, wait and dequeue before start, a signal
  *                   during the pacing sleep (-EINTR), dequeue with every
@@ -23,8 +24,9 @@
  *                   stops at once with EXIT_INTERNAL and says why; a
  *                   source that gives another frame size than asked is
  *                   named in the log
- * What is not made to happen here (allocation failures, fcntl or poll
- * failing on a valid descriptor) is listed in README "Reliability".
+ * What is not made to happen here: allocation failures (test_daemon_oom.c)
+ * and calls that fail only when made to, such as fcntl or poll on a valid
+ * descriptor (test_daemon_inject.c, by -Wl,--wrap); README "Reliability".
  */
 #include "testutil.h"
 
