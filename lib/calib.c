@@ -116,6 +116,8 @@ struct rectcal_calib {
     size_t nm_size;
     void *rwork; /* the joint refinement's (refine.h) */
     size_t rwork_size;
+    rectcal_view_t *sub;     /* [max_views] the views but one (drop_view) */
+    double (*left_out)[3];   /* [max_views] each view's left_out_* (drop_view) */
 
     /* During one solve. */
     const rectcal_view_t *views;
@@ -168,6 +170,7 @@ rectcal_calib_params_t rectcal_calib_params_default(void)
     p.pp_inside_image = 1;
     p.start = RECTCAL_START_AUTO;
     p.outlier_sigmas = 5.0;
+    p.drop_view_ratio = 5.0;
     return p;
 }
 
@@ -187,6 +190,8 @@ size_t rectcal_calib_size(int max_views, int max_points_per_side)
     s += ALIGN_UP(rectcal_lsolve_work_size(max_views));
     s += ALIGN_UP(rectcal_nm_scratch_size(RECTCAL_MAX_RADIAL));
     s += ALIGN_UP(rectcal_refine_work_size(max_views));
+    s += ALIGN_UP((size_t)max_views * sizeof(rectcal_view_t));
+    s += ALIGN_UP((size_t)max_views * sizeof(double[3]));
     return s;
 }
 
@@ -219,6 +224,10 @@ rectcal_calib_t *rectcal_calib_init(void *mem, size_t size, int max_views,
     p += c->nm_size;
     c->rwork = p;
     c->rwork_size = ALIGN_UP(rectcal_refine_work_size(max_views));
+    p += c->rwork_size;
+    c->sub = (rectcal_view_t *)(void *)p;
+    p += ALIGN_UP((size_t)max_views * sizeof(rectcal_view_t));
+    c->left_out = (double(*)[3])(void *)p;
     c->max_views = max_views;
     c->max_pts = max_points_per_side;
     c->magic = CALIB_MAGIC;
@@ -601,7 +610,8 @@ static rectcal_status_t check_params(const rectcal_calib_params_t *p)
          !isfinite(p->refine_loss_px) || (unsigned)p->refine_loss >= RECTCAL_LOSS_COUNT ||
          !(p->max_rel_sigma_f > 0.0) || !(p->weak_rel_sigma > 0.0) ||
          !(p->redundant_rel >= 0.0) || !(p->flat_ratio > 0.0) || !(p->flat_min_px >= 0.0) ||
-         !(p->outlier_sigmas >= 0.0) || !isfinite(p->outlier_sigmas)))
+         !(p->outlier_sigmas >= 0.0) || !isfinite(p->outlier_sigmas) ||
+         !(p->drop_view_ratio >= 0.0) || !isfinite(p->drop_view_ratio)))
         return RECTCAL_ERR_ARGUMENT;
     return RECTCAL_OK;
 }
@@ -1757,20 +1767,205 @@ static rectcal_status_t solve_joined(rectcal_calib_t *c, rectcal_result_t *resul
     return all_finite(result) ? RECTCAL_OK : RECTCAL_ERR_NO_SOLUTION;
 }
 
-rectcal_status_t rectcal_calib_solve(rectcal_calib_t *calib, rectcal_result_t *result,
-                                     const rectcal_view_t *views, int n_views, int width,
-                                     int height, const rectcal_calib_params_t *params)
+/* ---- a view the others disagree with ---------------------------------------------- */
+
+/*
+ * The leave-one-view-out check (drop_view_ratio), after a refinement of 3
+ * views or more that shows evidence of bad points: the automatic robust
+ * stage found some (warning outliers; so not with --loss given, nor with
+ * outlier_sigmas 0). Not when the target test flags a view
+ * (target_not_flat): a target that is not a flat rectangle, or a lens
+ * beyond the model, is wrong in every view, and dropping the view that
+ * shows it most only hides it (test_refine's screen keystoned by 2%,
+ * four views: dropping the one the others miss most leaves three that fit
+ * at the noise with f 3.6% off, and no warning). Elsewhere it does not
+ * run, so a clean calibration is untouched and costs nothing more.
+ *
+ * Each view j is left out in turn: the others are refined from the
+ * optimum of all (rectcal_refine_leave_one_out: a few steps) under the
+ * fit's loss (least squares when they are two: the robust stage does not
+ * run on two views), and j's pose alone is fitted under their calibration
+ * and loss. Its residual there over their noise (both as noise_px
+ * measures: sqrt of the weighted squares),
+ *     q_j = left_out_rms_px / left_out_noise_px,
+ * is about 1 for a view that agrees with the others (its own noise, plus
+ * the others' calibration error carried to its points, small beside it).
+ * The view of largest q is dropped when
+ *   q >= drop_view_ratio (5),
+ *   q >= DROP_SEPARATION (3) times every other view's q (it stands out
+ *     alone; with three views, a pair of a bad view and a good one can
+ *     have a calibration the other good view misses too),
+ *   the others fit cleanly: their noise within DROP_CLEAN (1.25) of their
+ *     robust scale (1.4826 median |r| with the degrees of freedom; a fit
+ *     that still holds outliers has its noise far above it), their fit
+ *     converged, the target test flags none of them, and they determine f
+ *     (sigma(f)/f <= max_rel_sigma_f),
+ * and the others refined again on their own (the robust stage included)
+ * are a calibration. At most one view is dropped.
+ *
+ * Measured (tests/unit/test_refine_real.c, test_refine.c):
+ *   - opencv-left's 3 views: left02 (corners 2 px off along half of side
+ *     DA) q 7.95, left08 0.95, left11 0.65; without left02 the others'
+ *     noise is 0.98 times their robust scale (without left08 or left11,
+ *     the pair holding left02 is at 3.2 and 3.9). left02 is dropped: f
+ *     +0.38%, the principal point within 4.3 px (with it: -2.44%, v0 +14).
+ *   - zhang-msr-1998's 3: q 2.86, 1.61, 0.85, each pair at 1.4-1.6 of its
+ *     robust scale (two views alone are weak): nothing dropped. Its 5,
+ *     opencv-left's 13, udacity-lane-camcal's 16 (the Cauchy fits): q at
+ *     most 1.59 (left02 among 13: its corners down-weighted there).
+ *   - synthetic, views that agree, 3% of their points thrown 5-20 px: q
+ *     below 1.4 with four views, below 3.5 with three (two least-squares
+ *     others, outliers included, which DROP_CLEAN refuses anyway).
+ *   - synthetic, three views, one with half a side misread by 2-3 px: q
+ *     5.7-9.1, dropped in 5 of 12 scenes; in the other 7 the pair of it and a
+ *     good view gives a calibration the other good view misses by 3.7-8.6
+ *     times too, and nothing is dropped. A good view is never dropped.
+ * The dropped view keeps its place in result->views, checked against the
+ * final calibration (its pose fitted, as rectcal_calib_check_view does
+ * for a held-out view).
+ */
+#define DROP_SEPARATION 3.0
+#define DROP_CLEAN 1.25
+
+/* mask with a zero bit inserted at position at (indices of the views but
+ * one back to those of all). */
+static uint32_t insert_bit(uint32_t mask, int at)
 {
-    rectcal_calib_params_t defaults = rectcal_calib_params_default();
-    const rectcal_calib_params_t *p = params ? params : &defaults;
+    uint32_t low = mask & ((1u << at) - 1u);
+    return low | ((mask >> at) << (at + 1));
+}
+
+/* The views' left_out_* from c->left_out (kept there while drop_view
+ * tries one view fewer). */
+static void put_left_out(rectcal_result_t *r, const rectcal_calib_t *c, int n_views)
+{
+    int j;
+    for (j = 0; j < n_views; j++) {
+        r->views[j].left_out_rms_px = c->left_out[j][0];
+        r->views[j].left_out_noise_px = c->left_out[j][1];
+        r->views[j].left_out_ratio = c->left_out[j][2];
+    }
+    r->left_out_checked = 1;
+}
+
+/* rectcal_calib_solve but the leave-one-view-out check: the paper's
+ * method and the refinement, and the joining of views it cannot use. */
+static rectcal_status_t solve_all(rectcal_calib_t *calib, rectcal_result_t *result,
+                                  const rectcal_view_t *views, int n_views, int width, int height,
+                                  const rectcal_calib_params_t *p)
+{
     rectcal_status_t st = solve_views(calib, result, views, n_views, width, height, p), st2;
     if (st != RECTCAL_OK && p->method == RECTCAL_METHOD_REFINED && joinable_error(st) &&
         n_views >= 2 && n_views <= RECTCAL_MAX_VIEWS) {
         int bv = result->bad_view, bs = result->bad_side;
         st2 = solve_joined(calib, result, views, n_views, width, height, p, bv);
         if (st2 == RECTCAL_OK || st2 == RECTCAL_ERR_UNDERDETERMINED)
-            return st2;
-        fail_result(result, st, bv, bs); /* the paper's error on all the views stands */
+            st = st2;
+        else
+            fail_result(result, st, bv, bs); /* the paper's error on all the views stands */
     }
+    return st;
+}
+
+/*
+ * The check on result (RECTCAL_OK from solve_all with every view). When a
+ * view is dropped, result becomes the others' calibration with that view
+ * checked against it; when the others cannot be refined into a
+ * calibration after all, the views are solved again, every one kept (the
+ * solve is deterministic: the result with every view, as before).
+ */
+static rectcal_status_t drop_view(rectcal_calib_t *c, rectcal_result_t *result,
+                                  const rectcal_view_t *views, int n_views, int width, int height,
+                                  const rectcal_calib_params_t *p)
+{
+    const uint32_t kept = (1u << RECTCAL_WARN_JOINED) | (1u << RECTCAL_WARN_PAPER_FALLBACK);
+    int min_views = !p->pixel_ratio_known ? 3 : (p->fix_principal_point ? 1 : 2);
+    rectcal_refine_loo_t loo, loo_best;
+    rectcal_view_result_t vr;
+    rectcal_pose_t pose;
+    double q_best = -1.0, q_next = 0.0, cost;
+    int j, m, best = -1, rot;
+    uint32_t joined, warnings;
+    rectcal_status_t st;
+
+    if (!(p->drop_view_ratio > 0.0) || p->method != RECTCAL_METHOD_REFINED ||
+        result->status != RECTCAL_OK || result->method != RECTCAL_METHOD_REFINED ||
+        n_views < 3 || n_views - 1 < min_views ||
+        !(result->warnings & (1u << RECTCAL_WARN_OUTLIERS)) ||
+        (result->warnings & (1u << RECTCAL_WARN_TARGET_NOT_FLAT)))
+        return RECTCAL_OK;
+    memset(&loo_best, 0, sizeof(loo_best));
+    for (j = 0; j < n_views; j++) {
+        double q;
+        c->left_out[j][0] = c->left_out[j][1] = c->left_out[j][2] = 0.0;
+        st = rectcal_refine_leave_one_out(&loo, result, views, n_views, j, c->sub, p, c->rwork,
+                                          c->rwork_size);
+        if (st != RECTCAL_OK || !(loo.noise_px > 0.0))
+            continue; /* the others alone say nothing about j */
+        q = loo.miss_px / loo.noise_px;
+        c->left_out[j][0] = loo.miss_px;
+        c->left_out[j][1] = loo.noise_px;
+        c->left_out[j][2] = q;
+        if (q > q_best) {
+            q_next = q_best > q_next ? q_best : q_next;
+            q_best = q;
+            best = j;
+            loo_best = loo;
+        } else if (q > q_next) {
+            q_next = q;
+        }
+    }
+    put_left_out(result, c, n_views);
+    if (best < 0 || q_best < p->drop_view_ratio || q_best < DROP_SEPARATION * q_next ||
+        !loo_best.converged || loo_best.n_inconsistent > 0 ||
+        !(loo_best.rel_sigma_f <= p->max_rel_sigma_f) ||
+        !(loo_best.noise_px <= DROP_CLEAN * loo_best.robust_px))
+        return RECTCAL_OK;
+
+    /* The others, refined again as a calibration of their own. */
+    pose = result->views[best].pose;
+    rot = result->views[best].relabelled & 1;
+    joined = result->joined_views;
+    warnings = result->warnings;
+    for (j = m = 0; j < n_views; j++)
+        if (j != best) {
+            c->sub[m] = views[j];
+            result->views[m++] = result->views[j];
+        }
+    result->n_views = m;
+    st = rectcal_refine_run(result, c->sub, m, width, height, p, c->rwork, c->rwork_size);
+    if (st != RECTCAL_OK || result->method != RECTCAL_METHOD_REFINED ||
+        !(result->rel_sigma[RECTCAL_PARAM_FX] <= p->max_rel_sigma_f) ||
+        rectcal_refine_view_pose(&vr, &cost, &views[best], rot, &pose, result, p, c->rwork,
+                                 c->rwork_size) != RECTCAL_OK) {
+        st = solve_all(c, result, views, n_views, width, height, p);
+        if (st == RECTCAL_OK)
+            put_left_out(result, c, n_views);
+        return st;
+    }
+    /* Back to the input's order, the dropped view in its place. */
+    for (j = n_views - 1, m--; j >= 0; j--)
+        if (j != best)
+            result->views[j] = result->views[m--];
+    result->views[best] = vr;
+    result->n_views = n_views;
+    put_left_out(result, c, n_views);
+    result->redundant_views = insert_bit(result->redundant_views, best);
+    result->inconsistent_views = insert_bit(result->inconsistent_views, best);
+    result->joined_views = joined;
+    result->warnings |= (warnings & kept) | (1u << RECTCAL_WARN_DROPPED_VIEW);
+    result->dropped_views = 1u << best;
+    return RECTCAL_OK;
+}
+
+rectcal_status_t rectcal_calib_solve(rectcal_calib_t *calib, rectcal_result_t *result,
+                                     const rectcal_view_t *views, int n_views, int width,
+                                     int height, const rectcal_calib_params_t *params)
+{
+    rectcal_calib_params_t defaults = rectcal_calib_params_default();
+    const rectcal_calib_params_t *p = params ? params : &defaults;
+    rectcal_status_t st = solve_all(calib, result, views, n_views, width, height, p);
+    if (st == RECTCAL_OK)
+        st = drop_view(calib, result, views, n_views, width, height, p);
     return st;
 }

@@ -20,19 +20,18 @@
  *     whose automatic robust stage finds them (lib/refine.c) and refits
  *     with the Cauchy loss at 0.256 px, meets both (-0.86%, the principal
  *     point within 1 px). On its 3 suggested views no loss does (f -2.4%,
- *     v0 +14 px) and the paper's method is closer:
- *     left02, one of the three, carries those corners (its side DA's six
- *     corners step by -11.2, -5.2, -7.9, -8.9, -6.9 px in v where
- *     perspective steps smoothly), and its residuals stay systematic after
- *     they are down-weighted (excess 3.3, below the target test's 4);
- *     without it (rectcal solve --holdout left02) the other two give f
- *     538.3 (+0.4%) and the principal point within 4 px, and left02 misses
- *     that calibration by 0.91 px rms. The same three views simulated from
- *     the reference calibration with 0.1 px noise refine to f 536.97 +-
- *     0.94 (reference 536.46), so it is the data, not the method. Neither
- *     Huber nor Cauchy at 0.3 or 0.5 px moves it (-2.4 to -2.5%), and the
- *     start does not matter (the same minimum from k = 0). Held here to
- *     what it gives.
+ *     v0 +14 px): left02, one of the three, carries those corners (its side
+ *     DA's six corners step by -11.2, -5.2, -7.9, -8.9, -6.9 px in v where
+ *     perspective steps smoothly), and with three views no point-wise loss
+ *     separates half a side from the calibration. The leave-one-view-out
+ *     check (lib/calib.c), run because the robust stage found outliers,
+ *     does: the other two miss left02 by 7.9 times their noise (left08 and
+ *     left11 left out: 0.95 and 0.65), and fit cleanly without it; left02
+ *     is dropped, and the other two give f +0.38% and the principal point
+ *     within 4.3 px, better than the paper's method (error 0.0134 against
+ *     0.0164). The same three views simulated from the reference
+ *     calibration with 0.1 px noise refine to f 536.97 +- 0.94 (reference
+ *     536.46): the method is unbiased there, the real left02 is not clean.
  *   - boofcv-sony-hx5v-chess (13, the three nearly frontal ones, tilted
  *     3-6 degrees, joined in the refinement): f +0.37%, v0 -4 px, u0
  *     +6.5 px. The reference's own variants put cx anywhere in 296.5-308.5
@@ -40,11 +39,12 @@
  *     7 px against the fx = fy one.
  *   - udacity-lane-camcal (16 of 1280x720): the principal point within
  *     5 px but f +1.8% (+1.74% least squares only; the automatic stage
- *     down-weights 42 points at the frame's edges). The lens bends more at the frame's edges than the
- *     paper's two-term correction can follow (fitted to the reference's
- *     OpenCV model over a 700 px radius it is 0.9 px off, 0.03 px within
- *     500 px; the reference itself fits its corners to 0.87 px rms), and
- *     four views' residuals are flagged systematic. Held to 2%.
+ *     down-weights 42 points at the frame's edges), and four views'
+ *     residuals are flagged systematic. Not the two-term model: the views
+ *     rendered from the reference's own lens refine to f -0.04%
+ *     (the_two_term_model_follows_the_reference_lens), and OpenCV on the
+ *     border corners alone moves f +0.84% (tests/cv/test_reference_subset).
+ *     Held to 2%.
  * Tolerances are the brief's except where a line says otherwise and why.
  */
 #include "testutil.h"
@@ -54,9 +54,10 @@
 #include "json.h"
 #include "obs.h"
 #include "rectcal.h"
+#include "scene.h"
 
 typedef struct {
-    double fx, u0, v0;
+    double fx, u0, v0, k1, k2; /* k1, k2: OpenCV's (distorted from ideal) */
 } ref_t;
 
 static ref_t reference(const char *set)
@@ -64,7 +65,7 @@ static ref_t reference(const char *set)
     char path[512], err[256];
     json_value_t *ref;
     const json_value_t *cal;
-    ref_t r = {0, 0, 0};
+    ref_t r = {0, 0, 0, 0, 0};
     snprintf(path, sizeof(path), "%s/%s/reference_calibration.json", testdata_dir(), set);
     ref = json_parse_file(path, err, sizeof(err));
     if (!ref)
@@ -74,6 +75,8 @@ static ref_t reference(const char *set)
     r.fx = json_get(cal, "fx")->number;
     r.u0 = json_get(cal, "cx")->number;
     r.v0 = json_get(cal, "cy")->number;
+    r.k1 = json_get(cal, "k1")->number;
+    r.k2 = json_get(cal, "k2")->number;
     json_free(ref);
     return r;
 }
@@ -82,6 +85,7 @@ typedef struct {
     rectcal_status_t status;
     rectcal_result_t r;
     double df_rel, du, dv, err; /* err: (|df| + |dc|) / f_ref, the paper's eq. 55 measure */
+    char dropped[64];           /* the views the leave-one-view-out check dropped */
 } run_t;
 
 /* Solves tests/data/<set>/<set>-<which>.obs. */
@@ -124,6 +128,15 @@ static void solve(run_t *out, const char *set, const char *which, rectcal_method
     out->du = out->r.cam.u0 - ref.u0;
     out->dv = out->r.cam.v0 - ref.v0;
     out->err = (fabs(out->r.cam.fx - ref.fx) + hypot(out->du, out->dv)) / ref.fx;
+    out->dropped[0] = '\0';
+    if (out->status == RECTCAL_OK) {
+        int i;
+        size_t k = 0;
+        for (i = 0; i < out->r.n_views; i++)
+            if ((out->r.dropped_views >> i) & 1u)
+                k += (size_t)snprintf(out->dropped + k, sizeof(out->dropped) - k, "%s%s (%.1f)",
+                                      k ? ", " : "", obs.names[i], out->r.views[i].left_out_ratio);
+    }
     if (out->r.robust_loss_px > 0.0)
         snprintf(loss_str, sizeof(loss_str), "%s %.3f px%s, %d down-weighted",
                  rectcal_loss_name(out->r.robust_loss), out->r.robust_loss_px,
@@ -133,13 +146,15 @@ static void solve(run_t *out, const char *set, const char *which, rectcal_method
         snprintf(loss_str, sizeof(loss_str), "least squares");
     if (out->status == RECTCAL_OK || out->status == RECTCAL_AMBIGUOUS)
         printf("| %s | %s (%d) | %s%s | %s | %.2f (%.2f) | %+.2f%% | %.1f, %.1f (%.1f, %.1f) | "
-               "%+.1f, %+.1f | %.4f | %.3f | %s |\n",
+               "%+.1f, %+.1f | %.4f | %.3f | %s | %s |\n",
                set, which, obs.n_views, method == RECTCAL_METHOD_PAPER ? "paper" : "refined",
                how, rectcal_status_name(out->status),
                out->r.cam.fx, ref.fx, 100.0 * out->df_rel, out->r.cam.u0, out->r.cam.v0, ref.u0,
-               ref.v0, out->du, out->dv, out->err, out->r.rms_px, loss_str);
+               ref.v0, out->du, out->dv, out->err, out->r.rms_px, loss_str,
+               out->r.left_out_checked ? (out->dropped[0] ? out->dropped : "checked, none")
+                                       : "");
     else
-        printf("| %s | %s (%d) | %s%s | %s | (%.2f) | | (%.1f, %.1f) | | | |\n", set, which,
+        printf("| %s | %s (%d) | %s%s | %s | (%.2f) | | (%.1f, %.1f) | | | | |\n", set, which,
                obs.n_views, method == RECTCAL_METHOD_PAPER ? "paper" : "refined",
                how, rectcal_status_name(out->status), ref.fx,
                ref.u0, ref.v0);
@@ -159,7 +174,8 @@ static void check(const run_t *r, double f_rel, double pp_u, double pp_v)
 static void header(void)
 {
     printf("| set | views | method | status | f (reference) | f error | u0, v0 (reference) | "
-           "du0, dv0 | error | rms px | loss |\n|---|---|---|---|---|---|---|---|---|---|---|\n");
+           "du0, dv0 | error | rms px | loss | dropped (left-out ratio) |\n"
+           "|---|---|---|---|---|---|---|---|---|---|---|---|\n");
 }
 
 /* The brief's tolerances with every usable view (see the top). */
@@ -207,9 +223,14 @@ static void three_views_refined_beats_the_paper(void **state)
         assert_status(paper.status, RECTCAL_OK);
         assert_status(refined.status, RECTCAL_OK);
         if (strcmp(sets[i], "opencv-left") == 0) {
-            /* The exception (see the top): held to what it gives. */
-            assert_near(refined.df_rel, -0.025, 0.01, "opencv-left 3 views, f");
-            continue;
+            /* left02 dropped (see the top); the other two within the
+             * all-views tolerances */
+            if (strcmp(refined.dropped, "left02 (7.9)") != 0)
+                fail_msg("opencv-left 3 views: dropped '%s', not left02", refined.dropped);
+            assert_true(refined.r.warnings & (1u << RECTCAL_WARN_DROPPED_VIEW));
+            check(&refined, 0.01, 5.0, 5.0);
+        } else {
+            assert_int_equal(refined.r.dropped_views, 0);
         }
         if (!(refined.err < paper.err))
             fail_msg("%s, 3 views: refined error %.4f not below the paper's %.4f", sets[i],
@@ -273,9 +294,13 @@ static void two_views_solved_where_the_data_allow(void **state)
  *     outliers: zhang 3 views +0.20% (+0.16%), all +0.12% (+0.08%);
  *     udacity all +1.77% (+1.74%), and its four views' systematic
  *     residuals are reported as outliers instead of target_not_flat;
- *   - opencv-left's 3 views: -2.44% (-2.52%), no loss within 2%: left02's
- *     bad corners are half a side, which no point-wise loss separates from
- *     the calibration (the top of the file).
+ *   - opencv-left's 3 views: no loss within 2% (least squares -2.52%,
+ *     Cauchy at 0.3 px -2.48%, the robust stage -2.44%): left02's bad
+ *     corners are half a side, which no point-wise loss separates from the
+ *     calibration (the top of the file); the leave-one-view-out check that
+ *     follows the robust stage drops left02 (+0.38%);
+ *   - the check runs exactly where the robust stage does and drops nothing
+ *     elsewhere.
  * It fails if the picture changes.
  */
 static void automatic_robust_stage_on_the_evidence(void **state)
@@ -293,7 +318,15 @@ static void automatic_robust_stage_on_the_evidence(void **state)
             solve(&ls, sets[i], which[w], RECTCAL_METHOD_REFINED, RECTCAL_LOSS_HUBER, -1.0);
             solve(&au, sets[i], which[w], RECTCAL_METHOD_REFINED, RECTCAL_LOSS_HUBER, 0.0);
             solve(&ca, sets[i], which[w], RECTCAL_METHOD_REFINED, RECTCAL_LOSS_CAUCHY, 0.3);
-            ran = (au.r.warnings & (1u << RECTCAL_WARN_OUTLIERS)) != 0;
+            /* (opencv-left's 3: it ran on all three, then left02 was dropped and
+             * the other two are fitted by least squares, as two views are) */
+            ran = (au.r.warnings & (1u << RECTCAL_WARN_OUTLIERS)) != 0 || au.r.dropped_views;
+            if (au.r.left_out_checked != ran)
+                fail_msg("%s, %s views: the leave-one-view-out check %s", sets[i], which[w],
+                         ran ? "did not run after the robust stage" : "ran without it");
+            if (au.r.dropped_views && !(strcmp(sets[i], "opencv-left") == 0 &&
+                                        strcmp(which[w], "3") == 0))
+                fail_msg("%s, %s views: %s dropped", sets[i], which[w], au.dropped);
             expect = (strcmp(sets[i], "opencv-left") == 0 && strcmp(which[w], "2") != 0) ||
                      (strcmp(sets[i], "zhang-msr-1998") == 0 && strcmp(which[w], "2") != 0) ||
                      (strcmp(sets[i], "udacity-lane-camcal") == 0 && strcmp(which[w], "all") == 0);
@@ -304,18 +337,166 @@ static void automatic_robust_stage_on_the_evidence(void **state)
                 fail_msg("%s, %s views: no outliers, yet not least squares", sets[i], which[w]);
             if (!ran)
                 continue;
+            if (au.r.dropped_views) {
+                assert_true(au.r.robust_loss_px == 0.0);
+                if (!(fabs(au.df_rel) < 0.01 && fabs(ls.df_rel) > 0.02 && fabs(ca.df_rel) > 0.02))
+                    fail_msg("opencv-left three views: with left02 dropped %+.2f%%, least squares "
+                             "%+.2f%%, Cauchy 0.3 px %+.2f%%: revisit the README",
+                             100.0 * au.df_rel, 100.0 * ls.df_rel, 100.0 * ca.df_rel);
+                continue;
+            }
             assert_int_equal(au.r.robust_loss, RECTCAL_LOSS_CAUCHY);
             assert_true(au.r.n_downweighted > 0);
             if (strcmp(sets[i], "opencv-left") == 0 && strcmp(which[w], "all") == 0 &&
                 !(fabs(au.df_rel) < 0.01 && fabs(ls.df_rel) > 0.02))
                 fail_msg("opencv-left all views: automatic %+.2f%%, least squares %+.2f%%",
                          100.0 * au.df_rel, 100.0 * ls.df_rel);
-            if (strcmp(sets[i], "opencv-left") == 0 && strcmp(which[w], "3") == 0 &&
-                (fabs(ls.df_rel) < 0.02 || fabs(au.df_rel) < 0.02 || fabs(ca.df_rel) < 0.02))
-                fail_msg("opencv-left three views: a loss now within 2%%: revisit the README");
             if (strcmp(sets[i], "zhang-msr-1998") == 0 && !(fabs(au.df_rel) < 0.005))
                 fail_msg("zhang %s views: automatic %+.2f%%", which[w], 100.0 * au.df_rel);
         }
+}
+
+/*
+ * Is a set's miss the paper's two-term correction? Its views are rendered
+ * from the reference calibration itself (fx = fy, OpenCV's k1, k2: the
+ * distorted point from the ideal one, which the correction polynomial
+ * can only approximate), at the poses and aspect the default fit found,
+ * with each side's point count, then solved with the defaults: noise-free,
+ * and with Gaussian noise of the real fit's noise_px (8 seeds). Measured:
+ *   - udacity-lane-camcal: noise-free f -0.04%, the principal point within
+ *     0.3 px, rms 0.035 px (two terms follow the reference's lens over the
+ *     boards' sides); with the noise f -0.68% to +0.13% (mean -0.16%,
+ *     sigma of f 0.27%); the real photos +1.77%. So two terms are not what
+ *     limits it, and a third does not help (README, "Accuracy").
+ *   - boofcv-sony-hx5v-chess: noise-free exact (rms 0.000 px); its u0 miss
+ *     is not the model either.
+ */
+static void render_from_reference(obs_set_t *sim, double **pts_out, const obs_set_t *obs,
+                                  const rectcal_result_t *fit, const ref_t *ref, double noise_px,
+                                  uint64_t seed)
+{
+    static const double vx[4] = {0, 1, 1, 0}, vy[4] = {0, 0, 1, 1};
+    double h = 1.0 / fit->aspect, *pts;
+    size_t total = 0, at = 0;
+    scene_rng_t rng;
+    int i, s, j;
+    scene_rng_seed(&rng, seed);
+    for (i = 0; i < obs->n_views; i++)
+        for (s = 0; s < 4; s++)
+            total += (size_t)obs->views[i].n[s];
+    pts = malloc(2 * total * sizeof(double));
+    assert_non_null(pts);
+    *sim = *obs;
+    sim->views = malloc((size_t)obs->n_views * sizeof(rectcal_view_t));
+    assert_non_null(sim->views);
+    for (i = 0; i < obs->n_views; i++) {
+        const rectcal_pose_t *ps = &fit->views[i].pose;
+        int rot = fit->views[i].relabelled;
+        for (s = 0; s < 4; s++) {
+            /* Rectangle side s is the view's side (s + rot) & 3 (refine.h). */
+            int side = (s + rot) & 3, n = obs->views[i].n[side];
+            sim->views[i].pts[side] = pts + 2 * at;
+            sim->views[i].n[side] = n;
+            for (j = 0; j < n; j++, at++) {
+                double t = (double)j / (n - 1), X[3], Y[3], x, y, r2, d;
+                int a;
+                X[0] = vx[s] + t * (vx[(s + 1) & 3] - vx[s]);
+                X[1] = h * (vy[s] + t * (vy[(s + 1) & 3] - vy[s]));
+                X[2] = 0.0;
+                for (a = 0; a < 3; a++)
+                    Y[a] = ps->R_cam_rect[3 * a] * X[0] + ps->R_cam_rect[3 * a + 1] * X[1] +
+                           ps->T_cam_rect[a];
+                x = Y[0] / Y[2];
+                y = Y[1] / Y[2];
+                r2 = x * x + y * y;
+                d = 1.0 + r2 * (ref->k1 + r2 * ref->k2);
+                pts[2 * at] = ref->fx * x * d + ref->u0 + noise_px * scene_rng_gauss(&rng);
+                pts[2 * at + 1] = ref->fx * y * d + ref->v0 + noise_px * scene_rng_gauss(&rng);
+            }
+        }
+    }
+    *pts_out = pts;
+}
+
+static void solve_rendered(const char *set, double *noise_free_df, double *noise_free_dc,
+                           double *noise_free_rms, double *lo, double *hi)
+{
+    char path[512];
+    obs_set_t obs, sim;
+    obs_error_t err;
+    rectcal_calib_params_t p = rectcal_calib_params_default();
+    rectcal_result_t fit, r;
+    ref_t ref = reference(set);
+    double *pts, mean = 0.0, dc_max = 0.0;
+    size_t size;
+    void *mem;
+    rectcal_calib_t *c;
+    int maxp, seed;
+    snprintf(path, sizeof(path), "%s/%s/%s-all.obs", testdata_dir(), set, set);
+    obs_init(&obs);
+    if (obs_read_file(&obs, path, &err) != OBS_OK)
+        fail_msg("%s", err.message);
+    maxp = obs_max_points_per_side(&obs);
+    size = rectcal_calib_size(obs.n_views, maxp);
+    mem = malloc(size);
+    assert_non_null(mem);
+    c = rectcal_calib_init(mem, size, obs.n_views, maxp);
+    assert_non_null(c);
+    assert_status(rectcal_calib_solve(c, &fit, obs.views, obs.n_views, obs.width, obs.height, &p),
+                  RECTCAL_OK);
+    *lo = HUGE_VAL;
+    *hi = -HUGE_VAL;
+    for (seed = 0; seed <= 8; seed++) {
+        double df;
+        render_from_reference(&sim, &pts, &obs, &fit, &ref, seed == 0 ? 0.0 : fit.noise_px,
+                              (uint64_t)seed);
+        assert_status(rectcal_calib_solve(c, &r, sim.views, sim.n_views, sim.width, sim.height, &p),
+                      RECTCAL_OK);
+        df = (r.cam.fx - ref.fx) / ref.fx;
+        if (seed == 0) {
+            *noise_free_df = df;
+            *noise_free_dc = hypot(r.cam.u0 - ref.u0, r.cam.v0 - ref.v0);
+            *noise_free_rms = r.rms_px;
+            printf("%s rendered from the reference, noise-free: f %.2f (%+.2f%%), u0, v0 "
+                   "%.1f, %.1f (%.1f, %.1f), rms %.3f px\n",
+                   set, r.cam.fx, 100.0 * df, r.cam.u0, r.cam.v0, ref.u0, ref.v0, r.rms_px);
+        } else {
+            double dc = hypot(r.cam.u0 - ref.u0, r.cam.v0 - ref.v0);
+            mean += df / 8.0;
+            if (dc > dc_max)
+                dc_max = dc;
+            if (df < *lo)
+                *lo = df;
+            if (df > *hi)
+                *hi = df;
+        }
+        free(sim.views);
+        free(pts);
+    }
+    printf("%s rendered with %.2f px noise, 8 seeds: f %+.2f%% to %+.2f%% (mean %+.2f%%, "
+           "sigma of f %.2f%%), the principal point within %.1f px; the real photos f %+.2f%%, "
+           "the principal point %.1f px off\n",
+           set, fit.noise_px, 100.0 * *lo, 100.0 * *hi, 100.0 * mean,
+           100.0 * fit.sigma.fx / fit.cam.fx, dc_max, 100.0 * (fit.cam.fx - ref.fx) / ref.fx,
+           hypot(fit.cam.u0 - ref.u0, fit.cam.v0 - ref.v0));
+    free(mem);
+    obs_free(&obs);
+}
+
+static void the_two_term_model_follows_the_reference_lens(void **state)
+{
+    double df, dc, rms, lo, hi;
+    (void)state;
+    solve_rendered("udacity-lane-camcal", &df, &dc, &rms, &lo, &hi);
+    assert_near(df, 0.0, 0.001, "udacity rendered noise-free, f");
+    assert_near(dc, 0.0, 1.0, "udacity rendered noise-free, principal point");
+    assert_true(rms < 0.05);
+    /* The real photos' +1.77% lies far outside what the noise does. */
+    assert_true(hi < 0.01 && lo > -0.01);
+    solve_rendered("boofcv-sony-hx5v-chess", &df, &dc, &rms, &lo, &hi);
+    assert_near(df, 0.0, 0.001, "boofcv rendered noise-free, f");
+    assert_near(dc, 0.0, 1.0, "boofcv rendered noise-free, principal point");
+    assert_true(rms < 0.05);
 }
 
 int main(void)
@@ -325,6 +506,7 @@ int main(void)
         cmocka_unit_test(three_views_refined_beats_the_paper),
         cmocka_unit_test(two_views_solved_where_the_data_allow),
         cmocka_unit_test(automatic_robust_stage_on_the_evidence),
+        cmocka_unit_test(the_two_term_model_follows_the_reference_lens),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }
