@@ -7,7 +7,8 @@
  *   V4L2 open       a resolved name too long for the device info, open
  *                   refused, fstat failing, a node that does not capture;
  *                   NULL arguments to every operation
- *   libcamera       NULL arguments to every operation
+ *   libcamera       NULL arguments to every operation of the adapter
+ *                   (built with the shim or without)
  *   replay          a directory name too long, a directory of unreadable
  *                   frames only, wait and dequeue before start, a signal
  *                   during the pacing sleep (-EINTR), dequeue with every
@@ -23,8 +24,9 @@
  *                   stops at once with EXIT_INTERNAL and says why; a
  *                   source that gives another frame size than asked is
  *                   named in the log
- * What is not made to happen here (allocation failures, fcntl or poll
- * failing on a valid descriptor) is listed in README "Reliability".
+ * What is not made to happen here: allocation failures (test_daemon_oom.c)
+ * and calls that fail only when made to, such as fcntl or poll on a valid
+ * descriptor (test_daemon_inject.c, by -Wl,--wrap); README "Reliability".
  */
 #include "testutil.h"
 
@@ -46,6 +48,7 @@
 #include "ctl.h"
 #include "dlog.h"
 #include "image.h"
+#include "libcamera_shim.h"
 #include "loop.h"
 #include "notify.h"
 #include "session.h"
@@ -284,17 +287,15 @@ static void v4l2_open_failures_are_named_and_leave_nothing_open(void **state)
 
 /* ---- libcamera: the adapter's argument checks ----------------------------------- */
 
+/* The adapter itself, built with the shim or without: the checks come
+ * before any use of it. */
 static void libcamera_operations_refuse_null_arguments(void **state)
 {
-    const cap_ops_t *ops = cap_libcamera_ops();
+    const cap_ops_t *ops = &cap_libcamera_adapter_ops;
     cap_info_t info;
     cap_device_t *dev = NULL;
     cap_config_t cfg;
     (void)state;
-    if (!ops) {
-        printf("built without libcamera: nothing to check\n");
-        return;
-    }
     memset(&cfg, 0, sizeof(cfg));
     assert_int_equal(ops->open(NULL, &info, &cfg), -EINVAL);
     assert_int_equal(ops->open(&dev, NULL, &cfg), -EINVAL);
