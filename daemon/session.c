@@ -402,8 +402,17 @@ static void solve_if_ready(ses_t *s, ses_verdict_t *v)
     if (r->status == RECTCAL_OK) {
         rel = rel_sigma_f(r);
         if (s->p.target_sigma_f <= 0 || (r->has_sigma && rel <= s->p.target_sigma_f)) {
+            int i, k;
             s->state = SES_DONE;
-            snprintf(tail, room, "; calibrated: f %.1f px, rms %.2f px", r->cam.fx, r->rms_px);
+            k = snprintf(tail, room, "; calibrated: f %.1f px, rms %.2f px", r->cam.fx, r->rms_px);
+            /* a view the solver's leave-one-view-out check dropped (calib.h) */
+            for (i = 0; i < s->n_views && k >= 0 && (size_t)k < room; i++)
+                if ((r->dropped_views >> i) & 1u)
+                    k += snprintf(tail + k, room - (size_t)k,
+                                  "; view %s dropped: the other views' calibration misses it "
+                                  "by %.2f px, %.1f times their noise",
+                                  s->names[i], r->views[i].left_out_rms_px,
+                                  r->views[i].left_out_ratio);
             return;
         }
         if (!r->has_sigma)

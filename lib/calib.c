@@ -1795,9 +1795,12 @@ static rectcal_status_t solve_joined(rectcal_calib_t *c, rectcal_result_t *resul
  *   q >= DROP_SEPARATION (3) times every other view's q (it stands out
  *     alone; with three views, a pair of a bad view and a good one can
  *     have a calibration the other good view misses too),
- *   the others fit cleanly: their noise within DROP_CLEAN (1.25) of their
+ *   the others fit cleanly: their noise within DROP_CLEAN (2) times their
  *     robust scale (1.4826 median |r| with the degrees of freedom; a fit
- *     that still holds outliers has its noise far above it), their fit
+ *     that still holds a bad view has its noise far above it: opencv-left's
+ *     pairs with left02 at 3.2 and 3.9; clean fits 0.95-1.6, the pairs of
+ *     few points per side lowest: a fit of 16 parameters to 72 points has
+ *     its median residual below its rms), their fit
  *     converged, the target test flags none of them, and they determine f
  *     (sigma(f)/f <= max_rel_sigma_f),
  * and the others refined again on their own (the robust stage included)
@@ -1815,7 +1818,7 @@ static rectcal_status_t solve_joined(rectcal_calib_t *c, rectcal_result_t *resul
  *     most 1.59 (left02 among 13: its corners down-weighted there).
  *   - synthetic, views that agree, 3% of their points thrown 5-20 px: q
  *     below 1.4 with four views, below 3.5 with three (two least-squares
- *     others, outliers included, which DROP_CLEAN refuses anyway).
+ *     others, outliers included).
  *   - synthetic, three views, one with half a side misread by 2-3 px: q
  *     5.7-9.1, dropped in 5 of 12 scenes; in the other 7 the pair of it and a
  *     good view gives a calibration the other good view misses by 3.7-8.6
@@ -1825,7 +1828,7 @@ static rectcal_status_t solve_joined(rectcal_calib_t *c, rectcal_result_t *resul
  * for a held-out view).
  */
 #define DROP_SEPARATION 3.0
-#define DROP_CLEAN 1.25
+#define DROP_CLEAN 2.0
 
 /* mask with a zero bit inserted at position at (indices of the views but
  * one back to those of all). */

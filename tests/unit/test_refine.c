@@ -821,9 +821,7 @@ static void a_view_with_half_a_side_misread_is_dropped(void **state)
  * dropped. With four views (the others fitted and the view measured under
  * the Cauchy loss) every left-out ratio stays below 2; with three (two
  * others, least squares, outliers and all) below drop_view_ratio (printed:
- * the largest, 3.5), and the others' noise is far above their robust
- * scale whenever they hold outliers, which the rule requires they do not
- * (DROP_CLEAN). Clean scenes (no outliers) do not run the check.
+ * the largest, 3.5). Clean scenes (no outliers) do not run the check.
  */
 static void views_that_agree_are_never_dropped(void **state)
 {

@@ -485,6 +485,84 @@ static void enough_good_views_give_a_calibration(void **state)
     ses_destroy(ses);
 }
 
+/* Three views, 0.1 px noise, nine points per side (a chessboard's corner
+ * rows), the second view's side DA misread on half its length (each point
+ * 2-3 px off the side, a random sign); the session's verdict on the third
+ * view and its result, with the solver's drop_view_ratio as given. */
+static void session_with_a_misread_view(ses_verdict_t *v, rectcal_result_t *r, double drop_ratio)
+{
+    scene_t s;
+    rectcal_detection_t det, none;
+    double pts[4 * PPS * 2];
+    ses_params_t p;
+    ses_t *ses;
+    scene_rng_t rng;
+    int i, j;
+    three_good_views(&s);
+    s.points_per_side = 9;
+    s.noise = SCENE_NOISE_GAUSSIAN;
+    s.noise_px = 0.1;
+    memset(&none, 0, sizeof(none));
+    none.status = RECTCAL_ERR_NOT_FOUND;
+    default_params(&p);
+    p.detect.points_per_side = 9;
+    p.calib.drop_view_ratio = drop_ratio;
+    ses = make_session(&p);
+    scene_rng_seed(&rng, 1);
+    for (i = 0; i < 3; i++) {
+        char name[16];
+        detect_view(&det, pts, &s, i, 1.0, 20 + (uint64_t)i);
+        if (i == 1) {
+            double *q = (double *)det.view.pts[3];
+            int n = det.view.n[3];
+            double du = q[2 * (n - 1)] - q[0], dv = q[2 * (n - 1) + 1] - q[1];
+            double len = hypot(du, dv);
+            for (j = n / 2; j < n; j++) {
+                double m = (2.0 + scene_rng_uniform(&rng)) *
+                           (scene_rng_uniform(&rng) < 0.5 ? -1.0 : 1.0);
+                q[2 * j] += m * -dv / len;
+                q[2 * j + 1] += m * du / len;
+            }
+        }
+        snprintf(name, sizeof(name), "view%d", i);
+        for (j = 0; j < p.stable_frames; j++)
+            ses_offer(ses, v, &det, W, H, name);
+        expect_code(v, SES_ACCEPTED);
+        if (i < 2)
+            ses_offer(ses, v, &none, W, H, "between");
+    }
+    assert_int_equal(ses_state(ses), SES_DONE);
+    *r = *ses_result(ses);
+    ses_destroy(ses);
+}
+
+/*
+ * The misread view spoils the calibration of the three (f +3.7% with the
+ * check off); the solver's leave-one-view-out check (lib/calib.c) drops it
+ * (the other two miss it by 9.4 times their noise), the session is done
+ * with the other two's calibration (f within 1%), and the log line names
+ * the dropped view and why.
+ */
+static void a_view_the_solver_drops_is_named_in_the_log(void **state)
+{
+    ses_verdict_t v;
+    rectcal_result_t r;
+    (void)state;
+    session_with_a_misread_view(&v, &r, 0.0);
+    print_message("check off: %s\n", v.message);
+    assert_int_equal(r.dropped_views, 0);
+    assert_true(fabs(r.cam.fx - F) > 0.02 * F);
+    assert_null(strstr(v.message, "dropped"));
+    session_with_a_misread_view(&v, &r, 5.0);
+    print_message("default: %s\n", v.message);
+    assert_status(r.status, RECTCAL_OK);
+    assert_int_equal(r.dropped_views, 1u << 1);
+    assert_true(r.warnings & (1u << RECTCAL_WARN_DROPPED_VIEW));
+    assert_near(r.cam.fx, F, 0.01 * F, "f without the misread view");
+    assert_non_null(strstr(v.message, "; view view1 dropped: the other views' calibration "
+                                      "misses it by"));
+}
+
 static void an_unmet_uncertainty_target_ends_in_failure_at_max_views(void **state)
 {
     static const double spins[] = {40, -50, 120, 10, -80};
@@ -695,6 +773,7 @@ int main(void)
         cmocka_unit_test(a_repeated_orientation_is_refused_even_elsewhere_in_the_frame),
         cmocka_unit_test(frames_of_another_size_are_refused_once_per_run),
         cmocka_unit_test(enough_good_views_give_a_calibration),
+        cmocka_unit_test(a_view_the_solver_drops_is_named_in_the_log),
         cmocka_unit_test(an_unmet_uncertainty_target_ends_in_failure_at_max_views),
         cmocka_unit_test(an_uncertainty_target_stops_collecting_once_met),
         cmocka_unit_test(an_underdetermined_calibration_collects_on_with_the_advice),
