@@ -155,6 +155,10 @@ static char g_dir[64];
 static int make_dir(void **state)
 {
     (void)state;
+    /* no sd_notify socket: its own fcntl would come before the signal pipe's */
+    unsetenv("NOTIFY_SOCKET");
+    unsetenv("WATCHDOG_USEC");
+    unsetenv("WATCHDOG_PID");
     return tu_make_tmpdir(g_dir, sizeof(g_dir), "inject");
 }
 
