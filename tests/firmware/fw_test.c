@@ -785,13 +785,19 @@ static void section_detect(void)
 #if FW_HAVE_CALIB
     if (found == 3) {
         rectcal_calib_params_t p = rectcal_calib_params_default();
-        rectcal_status_t st = calibrate("rectcal_calib_solve.detected(3x640x480)", views, 3,
+        rectcal_status_t st;
+        st = calibrate("rectcal_calib_solve.detected(3x640x480)", views, 3,
                                         RECTCAL_DETECT_MAX_POINTS_PER_SIDE, 640, 480, &p);
         check("detect.calib.status", st == RECTCAL_OK, rectcal_status_name(st));
         check_near("detect.calib.fx", result.cam.fx, s.cam.fx, 3e-3 * s.cam.fx);
         check_near("detect.calib.u0", result.cam.u0, s.cam.u0, 2.0);
         check_near("detect.calib.v0", result.cam.v0, s.cam.v0, 2.0);
         emit_result("detect.calib", 1e-6, 1e-9, 640, 480);
+        /* which stages ran: the robust one and the leave-one-view-out check
+         * (run where it finds outliers) cost the most instructions */
+        emit_int("detect.calib.n_downweighted", result.n_downweighted);
+        emit_int("detect.calib.left_out_checked", result.left_out_checked);
+        emit_int("detect.calib.dropped_views", result.dropped_views);
     }
 #else
     (void)views;
