@@ -192,8 +192,11 @@ $(DAEMON_BIN): $(DAEMON_OBJ) $(COMMON_LIB) $(STATIC_LIB)
 # file system or descriptor limit makes fail, and the library's workspace
 # set-up, one call at a time.
 comma := ,
-TEST_WRAP_test_daemon_inject := fcntl unlink chmod listen poll rectcal_detector_init \
-  rectcal_calib_init
+# (poll's fortified form __poll_chk, and fcntl64, which glibc calls for
+# fcntl with 64-bit offsets, are wrapped too, so the test holds whatever
+# the CFLAGS and the target.)
+TEST_WRAP_test_daemon_inject := fcntl fcntl64 unlink chmod listen poll __poll_chk \
+  rectcal_detector_init rectcal_calib_init
 $(BUILD)/tests/%: tests/unit/%.c $(DAEMON_LIB) $(COMMON_LIB) $(STATIC_LIB)
 	@mkdir -p $(@D)
 	$(CC) $(HOST_CPPFLAGS) -Itests -Idaemon $(CPPFLAGS) $(HOST_CFLAGS) $(CFLAGS) $(DEPFLAGS) $(LDFLAGS) \

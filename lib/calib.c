@@ -1835,6 +1835,8 @@ static rectcal_status_t solve_joined(rectcal_calib_t *c, rectcal_result_t *resul
 static uint32_t insert_bit(uint32_t mask, int at)
 {
     uint32_t low = mask & ((1u << at) - 1u);
+    if (at >= 31)
+        return low; /* nothing above: a shift by 32 would be undefined */
     return low | ((mask >> at) << (at + 1));
 }
 
@@ -1887,7 +1889,7 @@ static rectcal_status_t drop_view(rectcal_calib_t *c, rectcal_result_t *result,
     rectcal_view_result_t vr;
     rectcal_pose_t pose;
     double q_best = -1.0, q_next = 0.0, cost;
-    int j, m, best = -1, rot;
+    int j, m, best = -1, rot, unmeasured = 0;
     uint32_t joined, warnings;
     rectcal_status_t st;
 
@@ -1900,11 +1902,13 @@ static rectcal_status_t drop_view(rectcal_calib_t *c, rectcal_result_t *result,
     memset(&loo_best, 0, sizeof(loo_best));
     for (j = 0; j < n_views; j++) {
         double q;
-        c->left_out[j][0] = c->left_out[j][1] = c->left_out[j][2] = 0.0;
+        c->left_out[j][0] = c->left_out[j][1] = c->left_out[j][2] = -1.0; /* not measured */
         st = rectcal_refine_leave_one_out(&loo, result, views, n_views, j, c->sub, p, c->rwork,
                                           c->rwork_size);
-        if (st != RECTCAL_OK || !(loo.noise_px > 0.0))
-            continue; /* the others alone say nothing about j */
+        if (st != RECTCAL_OK || !(loo.noise_px > 0.0) || !isfinite(loo.miss_px)) {
+            unmeasured++; /* the others alone say nothing about j */
+            continue;
+        }
         q = loo.miss_px / loo.noise_px;
         c->left_out[j][0] = loo.miss_px;
         c->left_out[j][1] = loo.noise_px;
@@ -1919,7 +1923,10 @@ static rectcal_status_t drop_view(rectcal_calib_t *c, rectcal_result_t *result,
         }
     }
     put_left_out(result, c, n_views);
-    if (best < 0 || q_best < p->drop_view_ratio || q_best < DROP_SEPARATION * q_next ||
+    /* A view the others could not be checked against might be the one that
+     * stands out, and would weaken the separation test: no drop then. */
+    if (best < 0 || unmeasured > 0 || q_best < p->drop_view_ratio ||
+        q_best < DROP_SEPARATION * q_next ||
         !loo_best.converged || loo_best.n_inconsistent > 0 ||
         !(loo_best.rel_sigma_f <= p->max_rel_sigma_f) ||
         !(loo_best.noise_px <= DROP_CLEAN * loo_best.robust_px))
@@ -1936,6 +1943,10 @@ static rectcal_status_t drop_view(rectcal_calib_t *c, rectcal_result_t *result,
             result->views[m++] = result->views[j];
         }
     result->n_views = m;
+    /* rectcal_refine_run sets REFINED only when it refines; where it lets
+     * the start stand (every view's calibration here) the guard below
+     * must see that, so the start is marked as not refined. */
+    result->method = RECTCAL_METHOD_PAPER;
     st = rectcal_refine_run(result, c->sub, m, width, height, p, c->rwork, c->rwork_size);
     if (st != RECTCAL_OK || result->method != RECTCAL_METHOD_REFINED ||
         !(result->rel_sigma[RECTCAL_PARAM_FX] <= p->max_rel_sigma_f) ||

@@ -365,8 +365,10 @@ void solve_cli_summary(const rectcal_result_t *r, const result_json_info_t *info
                 fprintf(stderr, "; DROPPED (that rms is under the calibration of the others, "
                                 "which missed it by %.1fx their noise of %.3f px)",
                         r->views[i].left_out_ratio, r->views[i].left_out_noise_px);
-            else if (r->left_out_checked)
+            else if (r->left_out_checked && r->views[i].left_out_ratio >= 0.0)
                 fprintf(stderr, ", left out %.1fx the others' noise", r->views[i].left_out_ratio);
+            else if (r->left_out_checked)
+                fprintf(stderr, ", left out: not measured (the others alone do not refine)");
         }
         fprintf(stderr, "%s\n", r->views[i].relabelled ? ", relabelled" : "");
     }

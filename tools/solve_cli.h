@@ -36,8 +36,8 @@
     "                           sigmas (default 5; 0: never)\n"                                  \
     "  --drop-ratio Q           drop the one view the other views' calibration misses\n"        \
     "                           by Q times their noise, 3 times more than any other\n"         \
-    "                           (checked when outliers or a bent target show;\n"              \
-    "                           default 5; 0: never)\n"                                         \
+    "                           (checked where the robust stage found outliers and\n"        \
+    "                           no view looks bent; default 5; 0: never)\n"                    \
     "  --no-drop                never drop a view: --drop-ratio 0 and, in calibrate,\n"        \
     "                           no search without each frame when no solution is found\n"     \
     "  --loss-px C              the robust loss's scale, px (default 0.5; about 2-3\n"           \

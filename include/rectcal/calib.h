@@ -232,7 +232,9 @@ typedef struct {
                                * (the others' fit's) the root mean weighted square */
     double left_out_noise_px; /* the noise of that fit of the other views */
     double left_out_ratio;    /* left_out_rms_px / left_out_noise_px: about 1 for a view
-                               * that agrees with the others */
+                               * that agrees with the others. All three -1 when the
+                               * others could not be refined without this view (not
+                               * measured; then no view is dropped) */
 } rectcal_view_result_t;
 
 typedef struct {

@@ -505,6 +505,11 @@ static void set_bad_arguments_are_refused(void **state)
     assert_int_equal(why.file, 1);
     assert_int_equal(why.step, ATOMIC_STEP_ARGUMENT);
     assert_int_equal(count_entries(f->dir), 0);
+    s.files[1].path = s.files[0].path; /* one path twice is no set: refused, nothing made */
+    assert_int_equal(atomic_write_set(s.files, 3, &why), -EINVAL);
+    assert_int_equal(why.file, 1);
+    assert_int_equal(why.step, ATOMIC_STEP_ARGUMENT);
+    assert_int_equal(count_entries(f->dir), 0);
 }
 
 /* ---- real failures -------------------------------------------------------- */

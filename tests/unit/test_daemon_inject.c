@@ -92,6 +92,11 @@ int __real_unlink(const char *path);
 int __real_chmod(const char *path, mode_t mode);
 int __real_listen(int fd, int backlog);
 int __real_poll(struct pollfd *fds, nfds_t n, int timeout_ms);
+/* What the daemon calls instead when built with _FORTIFY_SOURCE (glibc's
+ * poll on an array of known size) or with 64-bit offsets on a 32-bit
+ * target (fcntl64): failed alike, so the test does not depend on CFLAGS. */
+int __real___poll_chk(struct pollfd *fds, nfds_t n, int timeout_ms, size_t fds_len);
+int __real_fcntl64(int fd, int cmd, ...);
 rectcal_detector_t *__real_rectcal_detector_init(void *mem, size_t size, int max_width,
                                                   int max_height);
 rectcal_calib_t *__real_rectcal_calib_init(void *mem, size_t size, int max_views,
@@ -113,6 +118,20 @@ int __wrap_fcntl(int fd, int cmd, ...)
     return __real_fcntl(fd, cmd, arg);
 }
 
+int __wrap_fcntl64(int fd, int cmd, ...)
+{
+    va_list ap;
+    int arg;
+    if (fail_now(W_FCNTL))
+        return -1;
+    if (cmd == F_GETFD || cmd == F_GETFL)
+        return __real_fcntl64(fd, cmd);
+    va_start(ap, cmd);
+    arg = va_arg(ap, int);
+    va_end(ap);
+    return __real_fcntl64(fd, cmd, arg);
+}
+
 int __wrap_unlink(const char *path)
 {
     return fail_now(W_UNLINK) ? -1 : __real_unlink(path);
@@ -131,6 +150,11 @@ int __wrap_listen(int fd, int backlog)
 int __wrap_poll(struct pollfd *fds, nfds_t n, int timeout_ms)
 {
     return fail_now(W_POLL) ? -1 : __real_poll(fds, n, timeout_ms);
+}
+
+int __wrap___poll_chk(struct pollfd *fds, nfds_t n, int timeout_ms, size_t fds_len)
+{
+    return fail_now(W_POLL) ? -1 : __real___poll_chk(fds, n, timeout_ms, fds_len);
 }
 
 rectcal_detector_t *__wrap_rectcal_detector_init(void *mem, size_t size, int max_width,

@@ -737,6 +737,47 @@ static void corrupt_half_side(cs_obs_t *o, int v, int side, scene_rng_t *rng)
  * misread one can miss by more: seed 3, u0 4.2 sigmas off, where no view
  * stands out: left-out ratios 5.7, 4.5, 3.7).
  */
+/*
+ * The same views in the orders that put the dropped view (index bad of r)
+ * second and last: the same calibration (to 1e-9 relative), the drop's bit
+ * and the per-view results moving with the view, the others' bitmasks
+ * (redundant, inconsistent) following their views.
+ */
+static void the_drop_follows_the_view_in_any_order(const cs_engine_t *e, const rectcal_view_t *views,
+                                                   int n, int bad, const scene_t *s,
+                                                   const rectcal_calib_params_t *p,
+                                                   const rectcal_result_t *r)
+{
+    int at;
+    for (at = 1; at < n; at++) {
+        rectcal_view_t moved[SCENE_MAX_VIEWS];
+        int from[SCENE_MAX_VIEWS], v, k;
+        rectcal_result_t q;
+        for (v = 0, k = 0; v < n; v++) /* the others in their order, bad inserted at at */
+            if (v != bad)
+                from[k < at ? k : k + 1] = v, k++;
+        from[at] = bad;
+        for (v = 0; v < n; v++)
+            moved[v] = views[from[v]];
+        assert_status(rectcal_calib_solve(e->calib, &q, moved, n, s->width, s->height, p),
+                      RECTCAL_OK);
+        printf("the dropped view moved to %d: f %.9f (was %.9f), dropped %#x\n", at, q.cam.fx,
+               r->cam.fx, q.dropped_views);
+        assert_int_equal(q.dropped_views, 1u << at);
+        assert_near(q.cam.fx, r->cam.fx, 1e-9 * r->cam.fx, "fx in another order");
+        assert_near(q.cam.u0, r->cam.u0, 1e-9 * r->cam.fx, "u0 in another order");
+        assert_near(q.cam.v0, r->cam.v0, 1e-9 * r->cam.fx, "v0 in another order");
+        for (v = 0; v < n; v++) {
+            assert_near(q.views[v].rms_px, r->views[from[v]].rms_px, 1e-9, "a view's rms");
+            assert_near(q.views[v].left_out_ratio, r->views[from[v]].left_out_ratio, 1e-6,
+                        "a view's left-out ratio");
+            assert_int_equal((q.redundant_views >> v) & 1u, (r->redundant_views >> from[v]) & 1u);
+            assert_int_equal((q.inconsistent_views >> v) & 1u,
+                             (r->inconsistent_views >> from[v]) & 1u);
+        }
+    }
+}
+
 static void a_view_with_half_a_side_misread_is_dropped(void **state)
 {
     static const int n_views[2] = {3, 4};
@@ -781,6 +822,9 @@ static void a_view_with_half_a_side_misread_is_dropped(void **state)
             if (c == 1 && r.views[bad].left_out_ratio > q_max)
                 q_max = r.views[bad].left_out_ratio;
             if (r.dropped_views) {
+                if (dropped == 0)
+                    the_drop_follows_the_view_in_any_order(&e, o.views, s.n_views, bad, &s, &p,
+                                                           &r);
                 dropped++;
                 assert_true(r.warnings & (1u << RECTCAL_WARN_DROPPED_VIEW));
                 assert_true(r.views[bad].left_out_ratio >= p.drop_view_ratio);

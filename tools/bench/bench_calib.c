@@ -11,7 +11,13 @@
  *     T = (0, 0, 10)) with the pixel ratio unknown (the four-parameter
  *     model), 501 points per side, 15 rounds;
  *   - the same 3 views with the paper's stop rule (eq. 55) instead;
- *   - the paper's scene with the library's defaults (method refined, stop rule).
+ *   - the paper's scene with the library's defaults (method refined, stop rule);
+ *   - 4, 8 and 16 views (the paper's two turned by a few degrees each), 30
+ *     points per side (a chessboard's corner rows and more), Gaussian noise
+ *     0.1 px and every 37th point thrown 8 px: the defaults, where the
+ *     automatic robust stage runs and with it the leave-one-view-out
+ *     check, and the same with that check off (drop_view_ratio 0), so its
+ *     cost can be read off.
  * The first four run RECTCAL_METHOD_PAPER.
  * Each is solved RUNS times; the median wall time is printed (CLOCK_MONOTONIC),
  * with the workspace rectcal_calib_size() asks for.
@@ -40,25 +46,35 @@ static int cmp_double(const void *a, const void *b)
     return (x > y) - (x < y);
 }
 
+#define MAX_VIEWS 16
+#define OUTLIER_EVERY 37 /* with outliers: every 37th point of a view thrown 8 px */
+
 static void bench(const char *name, const scene_t *s, const rectcal_calib_params_t *p,
-                  rectcal_status_t expect)
+                  rectcal_status_t expect, int outliers)
 {
-    static double pts[3][4 * PTS * 2];
-    rectcal_view_t views[3];
+    static double pts[MAX_VIEWS][4 * PTS * 2];
+    rectcal_view_t views[MAX_VIEWS];
     scene_rng_t rng;
-    size_t size = rectcal_calib_size(s->n_views, PTS);
+    int n = s->points_per_side;
+    size_t size = rectcal_calib_size(s->n_views, n);
     void *mem = malloc(size);
-    rectcal_calib_t *c = rectcal_calib_init(mem, size, s->n_views, PTS);
+    rectcal_calib_t *c = rectcal_calib_init(mem, size, s->n_views, n);
     rectcal_result_t r;
     double t[RUNS];
     int i, v;
 
     scene_rng_seed(&rng, 1);
-    for (v = 0; v < s->n_views; v++)
-        if (!c || scene_sample_view(&views[v], pts[v], s, v, &rng) != RECTCAL_OK) {
+    for (v = 0; v < s->n_views; v++) {
+        if (!c || s->n_views > MAX_VIEWS || n > PTS ||
+            scene_sample_view(&views[v], pts[v], s, v, &rng) != RECTCAL_OK) {
             fprintf(stderr, "bench_calib: %s: cannot set up\n", name);
             exit(1);
         }
+        for (i = OUTLIER_EVERY / 2; outliers && i < 4 * n; i += OUTLIER_EVERY) {
+            pts[v][2 * i] += 6.4;
+            pts[v][2 * i + 1] -= 4.8;
+        }
+    }
     for (i = 0; i < RUNS; i++) {
         double t0 = now_s();
         rectcal_status_t st = rectcal_calib_solve(c, &r, views, s->n_views, s->width, s->height, p);
@@ -69,8 +85,12 @@ static void bench(const char *name, const scene_t *s, const rectcal_calib_params
         }
     }
     qsort(t, RUNS, sizeof(t[0]), cmp_double);
-    printf("| %s | %d | %d | %d | %.2f | %zu | %.4f / %.4f / %.5f |\n", name, s->n_views, PTS,
+    printf("| %s | %d | %d | %d | %.2f | %zu | %.4f / %.4f / %.5f |\n", name, s->n_views, n,
            r.iterations, 1e3 * t[RUNS / 2], size, r.cam.fx, r.cam.u0, r.dist.k[0]);
+    if (outliers && !(r.warnings & (1u << RECTCAL_WARN_OUTLIERS))) {
+        fprintf(stderr, "bench_calib: %s: the robust stage did not run\n", name);
+        exit(1);
+    }
     free(mem);
 }
 
@@ -94,16 +114,44 @@ int main(void)
     printf("|---|---:|---:|---:|---:|---:|---|\n");
     p.method = RECTCAL_METHOD_PAPER;
     p.iterations = 15;
-    bench("paper scene, aspect unknown (2 candidates)", &s2, &p, RECTCAL_AMBIGUOUS);
+    bench("paper scene, aspect unknown (2 candidates)", &s2, &p, RECTCAL_AMBIGUOUS, 0);
     p.aspect = 0.75;
-    bench("paper scene, aspect known", &s2, &p, RECTCAL_OK);
+    bench("paper scene, aspect known", &s2, &p, RECTCAL_OK, 0);
     p.aspect = 0.0;
     p.pixel_ratio_known = 0;
-    bench("3 views, pixel ratio unknown", &s3, &p, RECTCAL_OK);
+    bench("3 views, pixel ratio unknown", &s3, &p, RECTCAL_OK, 0);
     p.iterations = -1;
-    bench("3 views, pixel ratio unknown, stop rule", &s3, &p, RECTCAL_OK);
+    bench("3 views, pixel ratio unknown, stop rule", &s3, &p, RECTCAL_OK, 0);
     /* The library's default: the paper's method, then the joint refinement. */
     p = rectcal_calib_params_default();
-    bench("paper scene, defaults (method refined)", &s2, &p, RECTCAL_OK);
+    bench("paper scene, defaults (method refined)", &s2, &p, RECTCAL_OK, 0);
+
+    /* Many views with outlying points: the robust stage and the check. */
+    {
+        static const int counts[3] = {4, 8, 16};
+        scene_t sm = s2;
+        int i, v;
+        char name[96];
+        sm.points_per_side = 30;
+        sm.noise = SCENE_NOISE_GAUSSIAN;
+        sm.noise_px = 0.1;
+        for (v = 2; v < MAX_VIEWS; v++) {
+            double d = 3.0 * (v / 2);
+            for (i = 0; i < 3; i++) {
+                sm.angles_deg[v][i] = s2.angles_deg[v % 2][i] + (i == 0 ? 0.0 : v % 4 < 2 ? d : -d);
+                sm.T[v][i] = s2.T[v % 2][i];
+            }
+            sm.T[v][0] = 0.1 * (v % 3 - 1);
+        }
+        for (i = 0; i < 3; i++) {
+            sm.n_views = counts[i];
+            p = rectcal_calib_params_default();
+            snprintf(name, sizeof(name), "%d views, outliers, defaults (the check runs)", counts[i]);
+            bench(name, &sm, &p, RECTCAL_OK, 1);
+            p.drop_view_ratio = 0.0;
+            snprintf(name, sizeof(name), "%d views, outliers, the check off", counts[i]);
+            bench(name, &sm, &p, RECTCAL_OK, 1);
+        }
+    }
     return 0;
 }

@@ -270,6 +270,10 @@ static int restore_previous(staged_t *s, const atomic_sys_t *sys)
     if (s->kept) {
         if (sys->rename(s->keep, s->path) < 0)
             return -1;
+        /* rename between two links of one file does nothing and leaves the
+         * link (POSIX): gone either way now */
+        if (unlink(s->keep) != 0 && errno != ENOENT)
+            return -1;
         s->kept = 0;
         return 0;
     }
@@ -337,6 +341,15 @@ int atomic_write_set_sys(const atomic_file_t *files, int n, unsigned mode, atomi
         why->step = ATOMIC_STEP_ARGUMENT;
         return -EINVAL;
     }
+    /* One path twice is no set (its two renames would race each other, and
+     * putting back one would leave the other's link behind). */
+    for (i = 0; i < n; i++)
+        for (j = 0; j < i; j++)
+            if (files[i].path && files[j].path && strcmp(files[i].path, files[j].path) == 0) {
+                why->file = i;
+                why->step = ATOMIC_STEP_ARGUMENT;
+                return -EINVAL;
+            }
     /* 1. every temporary file durable, or none left and no target touched */
     for (i = 0; i < n; i++) {
         r = stage(&s[i], files[i].path, mode, files[i].write, files[i].ctx, &why->step, &sys);

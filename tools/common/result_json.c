@@ -246,9 +246,11 @@ void result_json_write_view_diagnostics(json_writer_t *w, const rectcal_result_t
     json_kv_num(w, "excess", v->excess);
     json_kv_bool(w, "inconsistent", (r->inconsistent_views >> i) & 1u);
     if (r->left_out_checked) {
-        json_kv_num(w, "left_out_rms", v->left_out_rms_px);
-        json_kv_num(w, "left_out_noise_px", v->left_out_noise_px);
-        json_kv_num(w, "left_out_ratio", v->left_out_ratio);
+        if (v->left_out_ratio >= 0.0) { /* -1: not measured, the keys left out */
+            json_kv_num(w, "left_out_rms", v->left_out_rms_px);
+            json_kv_num(w, "left_out_noise_px", v->left_out_noise_px);
+            json_kv_num(w, "left_out_ratio", v->left_out_ratio);
+        }
         json_kv_bool(w, "dropped", (r->dropped_views >> i) & 1u);
     }
 }
