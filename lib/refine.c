@@ -534,6 +534,10 @@ static double loss_of(double *w, double *dpsi, const prob_t *pb, double r)
 #define RB_MIN_VIEWS 3
 #define RB_FLOOR_PX 1e-3
 #define RB_SCALE_TOL 0.01
+/* The target test's outliers under a robust loss (top of the file): a
+ * second difference beyond this many robust sigmas, as the robust stage
+ * finds them at its default outlier_sigmas. */
+#define FLAT_JUMP_SIGMAS 5.0
 
 /* Over every point at (g, poses), of |r| (diff 0) or of the residuals'
  * |second differences| along the sides (diff 1): how many exceed each of
@@ -1245,17 +1249,108 @@ static void underdetermined(rectcal_result_t *r)
     r->advice = advice;
 }
 
-/* The target test of view bk (top of the file): its residual variance over
- * its degrees of freedom relative to the local noise variance local2 into
- * *excess; 1 when that exceeds flat_ratio and the rms flat_min_px. */
-static int view_inconsistent(double *excess, const prob_t *pb, const vblock_t *bk, double local2,
-                             const rectcal_calib_params_t *p)
+/* The target test's sums over view i at (g, ps) (top of the file) under
+ * a robust loss, over its inliers: a point is an outlier when a second
+ * difference of the residuals that holds it (centred on it or on a
+ * neighbour) exceeds t. s[0] = sum r^2 over the inliers and s[1] their
+ * count; s[2] = sum d^2 over the second differences of triples of
+ * consecutive inliers and s[3] their count. Streamed along each side: the
+ * second difference centred on j - 1 is known once r_j is, so point
+ * k = j - 2 is decided at j (rings of 5: residuals j-4..j, jumps
+ * j-3..j-1). Returns 0, or -1 where a residual is undefined. */
+static int inlier_sums(double s[4], const prob_t *pb, const double g[NG], const vpose_t *ps,
+                       int i, double t)
 {
-    double n = bk->n, dof_i = n - NP - pb->n_free * n / pb->n_points;
-    double var = dof_i > 0.0 ? bk->ssw / dof_i : 0.0;
-    double rms_w = n > 0.0 ? sqrt(bk->ssw / n) : 0.0;
-    *excess = local2 > 0.0 ? var / local2 : 0.0;
-    return *excess > p->flat_ratio && rms_w > p->flat_min_px;
+    const rectcal_view_t *vw = &pb->views[i];
+    int side, j;
+    s[0] = s[1] = s[2] = s[3] = 0.0;
+    for (side = 0; side < 4; side++) {
+        int s_in = (side + pb->rot[i]) & 3, n = vw->n[s_in], run = 0, jump[5] = {0};
+        const double *pts = vw->pts[s_in];
+        double m[3], r[5] = {0.0};
+        side_normal(m, NULL, ps, g[HH], side);
+        for (j = 0; j < n + 2; j++) {
+            int k = j - 2, out;
+            if (j < n) {
+                if (point_residual(&r[j % 5], NULL, NULL, g, m, pts[2 * j], pts[2 * j + 1]) != 0)
+                    return -1;
+                if (j >= 2) /* the second difference centred on j - 1 (1 .. n - 2) */
+                    jump[(j - 1) % 5] =
+                        fabs(r[j % 5] - 2.0 * r[(j - 1) % 5] + r[(j - 2) % 5]) > t;
+            }
+            if (k < 0)
+                continue;
+            /* point k is held by the second differences centred on k - 1, k, k + 1 */
+            out = (k >= 2 && jump[(k - 1) % 5]) || (k >= 1 && k <= n - 2 && jump[k % 5]) ||
+                  (k + 1 <= n - 2 && jump[(k + 1) % 5]);
+            if (out) {
+                run = 0;
+                continue;
+            }
+            s[0] += r[k % 5] * r[k % 5];
+            s[1] += 1.0;
+            if (++run >= 3) {
+                double d = r[k % 5] - 2.0 * r[(k - 1) % 5] + r[(k - 2) % 5];
+                s[2] += d * d;
+                s[3] += 1.0;
+            }
+        }
+    }
+    return 0;
+}
+
+/* The target test (top of the file) at (g, poses), blk the views' blocks
+ * there: the local noise variance into *local2, each view's excess into
+ * vr[i].excess (n_views of them; vr NULL: not wanted), the views flagged
+ * (excess above flat_ratio, rms above flat_min_px) into *flagged. Least
+ * squares takes its sums from blk (every point: w = 1); a robust loss
+ * from the inliers (inlier_sums: one pass over the points for the local
+ * noise, one for the views). Returns 0, or -1 where a residual is
+ * undefined. */
+static int target_test(uint32_t *flagged, rectcal_view_result_t *vr, double *local2, const prob_t *pb,
+                       const double g[NG], const vpose_t *poses, const vblock_t *blk,
+                       const rectcal_calib_params_t *p)
+{
+    double d2 = 0.0, n_d2 = 0.0, n_all = 0.0, s[4], sigma_d, t = 0.0;
+    int i, pass;
+    *flagged = 0;
+    *local2 = 0.0;
+    if (pb->loss_c > 0.0) {
+        if (robust_scale(&sigma_d, pb, g, poses, 1) != 0)
+            return -1;
+        t = FLAT_JUMP_SIGMAS * (sigma_d > RB_FLOOR_PX ? sigma_d : RB_FLOOR_PX);
+    }
+    for (pass = 0; pass < 2; pass++)
+        for (i = 0; i < pb->n_views; i++) {
+            double n, dof_i, var, rms, ex;
+            if (pb->loss_c > 0.0) {
+                if (inlier_sums(s, pb, g, &poses[i], i, t) != 0)
+                    return -1;
+            } else {
+                s[0] = blk[i].ssw;
+                s[1] = blk[i].n;
+                s[2] = blk[i].d2;
+                s[3] = blk[i].n_d2;
+            }
+            if (pass == 0) {
+                d2 += s[2];
+                n_d2 += s[3];
+                n_all += s[1];
+                if (i == pb->n_views - 1)
+                    *local2 = n_d2 > 0.0 ? d2 / (6.0 * n_d2) : 0.0;
+                continue;
+            }
+            n = s[1];
+            dof_i = n - NP - pb->n_free * n / n_all;
+            var = dof_i > 0.0 ? s[0] / dof_i : 0.0;
+            rms = n > 0.0 ? sqrt(s[0] / n) : 0.0;
+            ex = *local2 > 0.0 ? var / *local2 : 0.0;
+            if (vr)
+                vr[i].excess = ex;
+            if (ex > p->flat_ratio && rms > p->flat_min_px)
+                *flagged |= 1u << i;
+        }
+    return 0;
 }
 
 /* S0 = sum of the views' S_i, the globals' information (n_free x n_free,
@@ -1288,15 +1383,13 @@ static int statistics(rectcal_result_t *r, const prob_t *pb, const double g[NG],
                       const rectcal_calib_params_t *p)
 {
     double S0[NG * NG], Si[NG * NG], inv[NG * NG], inv_i[NG * NG], sig[NG];
-    double ssw = 0.0, d2 = 0.0, n_d2 = 0.0, dof, noise2, rc, worst = -1.0, local2;
+    double ssw = 0.0, dof, noise2, rc, worst = -1.0, local2;
     double spsi2 = 0.0, sdpsi = 0.0, sh = 0.0, var2;
     int i, a, b, nf = pb->n_free, singular, geometric;
     double P = nf + (double)NP * pb->n_views;
 
     for (i = 0; i < pb->n_views; i++) {
         ssw += blk[i].ssw;
-        d2 += blk[i].d2;
-        n_d2 += blk[i].n_d2;
         spsi2 += blk[i].spsi2;
         sdpsi += blk[i].sdpsi;
         sh += blk[i].sh;
@@ -1312,11 +1405,9 @@ static int statistics(rectcal_result_t *r, const prob_t *pb, const double g[NG],
     r->n_params = (int)P;
 
     /* Local noise and the target test. */
-    local2 = n_d2 > 0.0 ? d2 / (6.0 * n_d2) : 0.0;
+    if (target_test(&r->inconsistent_views, r->views, &local2, pb, g, poses, blk, p) != 0)
+        return -1;
     r->local_noise_px = sqrt(local2);
-    for (i = 0; i < pb->n_views; i++)
-        if (view_inconsistent(&r->views[i].excess, pb, &blk[i], local2, p))
-            r->inconsistent_views |= 1u << i;
     if (r->inconsistent_views)
         r->warnings |= 1u << RECTCAL_WARN_TARGET_NOT_FLAT;
 
@@ -1641,8 +1732,9 @@ rectcal_status_t rectcal_refine_leave_one_out(rectcal_refine_loo_t *out, const r
 {
     ws_t *w = ws_place(work, work_size, n_views);
     prob_t pb, p1;
-    double g[NG], cost, S0[NG * NG], inv[NG * NG], ssw = 0.0, d2 = 0.0, n_d2 = 0.0;
-    double spsi2 = 0.0, sdpsi = 0.0, sh = 0.0, dof, noise2, var2, local2, excess;
+    double g[NG], cost, S0[NG * NG], inv[NG * NG], ssw = 0.0;
+    double spsi2 = 0.0, sdpsi = 0.0, sh = 0.0, dof, noise2, var2, local2;
+    uint32_t flagged;
     rectcal_refine_stop_t stop;
     int i, m, iters;
 
@@ -1689,8 +1781,6 @@ rectcal_status_t rectcal_refine_leave_one_out(rectcal_refine_loo_t *out, const r
     /* The others' noise, sigma(f) and target test (statistics()). */
     for (i = 0; i < m; i++) {
         ssw += w->blk[i].ssw;
-        d2 += w->blk[i].d2;
-        n_d2 += w->blk[i].n_d2;
         spsi2 += w->blk[i].spsi2;
         sdpsi += w->blk[i].sdpsi;
         sh += w->blk[i].sh;
@@ -1703,10 +1793,10 @@ rectcal_status_t rectcal_refine_leave_one_out(rectcal_refine_loo_t *out, const r
     out->noise_px = sqrt(noise2);
     if (residual_scale(&out->robust_px, &pb, g, w->pose) != 0)
         out->robust_px = 0.0;
-    local2 = n_d2 > 0.0 ? d2 / (6.0 * n_d2) : 0.0;
+    if (target_test(&flagged, NULL, &local2, &pb, g, w->pose, w->blk, p) != 0)
+        return RECTCAL_ERR_NO_SOLUTION;
     for (i = 0; i < m; i++)
-        if (view_inconsistent(&excess, &pb, &w->blk[i], local2, p))
-            out->n_inconsistent++;
+        out->n_inconsistent += (int)((flagged >> i) & 1u);
     out->rel_sigma_f = GAIN_ESSENTIAL; /* undetermined unless the information says otherwise */
     if (total_information(S0, &pb, w->blk) == 0 && sym_inverse(inv, S0, pb.n_free) == 0 &&
         var2 * inv[0] > 0.0) /* free parameter 0 is always fx */

@@ -40,6 +40,7 @@ static const char *const names[NP_] = {"u0 (px)", "v0 (px)", "f (px)", "k1", "k2
 typedef struct {
     double sum[NP_], sum2[NP_], sig[NP_];
     int n, failed, robust; /* robust: trials where the automatic robust stage ran */
+    int flagged;           /* trials where the target test flagged a view (target_not_flat) */
 } acc_t;
 
 static void add(acc_t *a, const rectcal_result_t *r, const scene_t *s)
@@ -66,6 +67,8 @@ static void add(acc_t *a, const rectcal_result_t *r, const scene_t *s)
     a->n++;
     if (r->warnings & (1u << RECTCAL_WARN_OUTLIERS))
         a->robust++;
+    if (r->warnings & (1u << RECTCAL_WARN_TARGET_NOT_FLAT))
+        a->flagged++;
 }
 
 static double rms(const acc_t *a, int i)
@@ -198,6 +201,8 @@ static void refined_beats_the_paper_and_its_sigmas_are_right(void **state)
     printf("\nthe automatic robust stage ran in %d + %d (paper's scene), %d (four views) and "
            "%d (four views with 3%% outliers) of %d trials each\n",
            re[0].robust, re[1].robust, four.robust, outl.robust, TRIALS);
+    printf("the target test flagged a view (a flat target) in %d + %d, %d and %d of them\n",
+           re[0].flagged, re[1].flagged, four.flagged, outl.flagged);
 
     assert_int_equal(pa[0].failed + pa[1].failed + re[0].failed + re[1].failed + four.failed, 0);
     for (lv = 0; lv < 2; lv++)
@@ -219,6 +224,11 @@ static void refined_beats_the_paper_and_its_sigmas_are_right(void **state)
     if (outl.robust != outl.n || outl.failed > TRIALS / 100)
         fail_msg("with outliers the automatic robust stage ran in %d of %d trials (%d refused)",
                  outl.robust, outl.n, outl.failed);
+    /* The target is flat: the target test (on the inliers under the robust
+     * stage's loss) must not call the outliers a bent target. */
+    if (four.flagged + outl.flagged > 0)
+        fail_msg("the target test flagged a flat target: %d trials (four views), %d (with "
+                 "outliers)", four.flagged, outl.flagged);
     printf("\nrms error with 3%% outliers, automatic robust stage: u0 %.3g px, v0 %.3g px, "
            "f %.3g px\n", rms(&outl, 0), rms(&outl, 1), rms(&outl, 2));
 }

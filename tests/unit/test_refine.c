@@ -339,6 +339,14 @@ static void robust_loss_recovers_what_least_squares_does_not(void **state)
         }
         if (l == 2)
             assert_near(r.noise_px, 0.1, 0.03, "noise under the Cauchy loss");
+        if (l >= 2) { /* the target test on the inliers: the outliers are no bent target */
+            printf("  target test: local noise %.3f px, excess %.2f %.2f %.2f %.2f\n",
+                   r.local_noise_px, r.views[0].excess, r.views[1].excess, r.views[2].excess,
+                   r.views[3].excess);
+            assert_int_equal(r.inconsistent_views, 0);
+            assert_false(r.warnings & (1u << RECTCAL_WARN_TARGET_NOT_FLAT));
+            assert_rel(r.local_noise_px, 0.1, 0.15, "local noise of the inliers");
+        }
     }
     cs_engine_free(&e);
     cs_free(&o);
@@ -555,7 +563,21 @@ static void sample_bent(double *pts, rectcal_view_t *vw, const scene_t *s, int v
     }
 }
 
-static void solve_bent(rectcal_result_t *r, const scene_t *s, int kind, double amount)
+/* Every 37th point of each view thrown 10 px (+8, -6): outlying points,
+ * the automatic robust stage's evidence. */
+static void throw_every_37th(double *pts, int n_points)
+{
+    int j;
+    for (j = 0; j < n_points; j += 37) {
+        pts[2 * j] += 8.0;
+        pts[2 * j + 1] -= 6.0;
+    }
+}
+
+/* The views of sample_bent solved with the defaults (forced), with
+ * outliers when `outliers` (throw_every_37th). */
+static void solve_bent(rectcal_result_t *r, const scene_t *s, int kind, double amount,
+                       int outliers)
 {
     static double pts[4][4 * 60 * 2];
     rectcal_view_t views[4];
@@ -564,15 +586,19 @@ static void solve_bent(rectcal_result_t *r, const scene_t *s, int kind, double a
     cs_engine_t e;
     int v;
     scene_rng_seed(&rng, 5);
-    for (v = 0; v < s->n_views; v++)
+    for (v = 0; v < s->n_views; v++) {
         sample_bent(pts[v], &views[v], s, v, kind, amount, &rng);
+        if (outliers)
+            throw_every_37th(pts[v], 4 * s->points_per_side);
+    }
     assert_non_null(cs_engine(&e, s->n_views, s->points_per_side));
     p.force = 1; /* a keystone biases f a lot; the test is about the warning */
     assert_status(rectcal_calib_solve(e.calib, r, views, s->n_views, s->width, s->height, &p),
                   RECTCAL_OK);
     cs_engine_free(&e);
-    printf("%-10s %.3f: f %.1f, rms %.3f px, local noise %.3f px, excess", kind == 0 ? "flat"
-           : kind == 1 ? "curled" : "keystoned", amount, r->cam.fx, r->rms_px, r->local_noise_px);
+    printf("%-10s %.3f%s: f %.1f, rms %.3f px, local noise %.3f px, excess",
+           kind == 0 ? "flat" : kind == 1 ? "curled" : "keystoned", amount,
+           outliers ? " with outliers" : "", r->cam.fx, r->rms_px, r->local_noise_px);
     for (v = 0; v < s->n_views; v++)
         printf(" %.2f%s", r->views[v].excess, (r->inconsistent_views >> v) & 1u ? "*" : "");
     printf("\n");
@@ -594,24 +620,66 @@ static void a_curled_or_keystoned_target_is_flagged(void **state)
     int v;
     (void)state;
     scene_four(&s, 0.1);
-    solve_bent(&r, &s, 0, 0.0);
+    solve_bent(&r, &s, 0, 0.0, 0);
     assert_int_equal(r.inconsistent_views, 0);
     assert_false(r.warnings & (1u << RECTCAL_WARN_TARGET_NOT_FLAT));
     for (v = 0; v < 4; v++)
         assert_near(r.views[v].excess, 1.0, 0.3, "excess of a flat view");
     assert_rel(r.local_noise_px, 0.1, 0.1, "local noise");
 
-    solve_bent(&r, &s, 1, 0.02);
+    solve_bent(&r, &s, 1, 0.02, 0);
     assert_int_equal(r.inconsistent_views, 0xf);
     assert_true(r.warnings & (1u << RECTCAL_WARN_TARGET_NOT_FLAT));
     assert_rel(r.local_noise_px, 0.1, 0.15, "local noise is blind to the curl");
     assert_int_equal(r.dropped_views, 0); /* a bent target is not one view's fault */
 
-    solve_bent(&r, &s, 2, 0.02);
+    solve_bent(&r, &s, 2, 0.02, 0);
     assert_true(r.inconsistent_views != 0);
     assert_true(r.warnings & (1u << RECTCAL_WARN_TARGET_NOT_FLAT));
     assert_int_equal(r.dropped_views, 0);
     assert_false(r.warnings & (1u << RECTCAL_WARN_DROPPED_VIEW));
+}
+
+/*
+ * The same four views with outlying points (every 37th point thrown 10 px:
+ * the automatic robust stage runs, warning outliers). The target test is
+ * then taken over the inliers (points the Cauchy loss weighs >= 1/2; the
+ * second differences over triples of them, lib/refine.c): the outliers
+ * neither hide the misfit (the loss down-weights it in sum w r^2) nor
+ * inflate the local noise (a point 10 px off makes second differences of
+ * 10-20 px). Flat: excess 1 within its spread, nothing flagged. Curled by
+ * 2%: every view flagged. Keystoned by 2%: flagged (before: f +12% and
+ * only the warning outliers), so the leave-one-view-out check does not
+ * run.
+ */
+static void a_bent_target_with_outliers_is_still_flagged(void **state)
+{
+    rectcal_result_t r;
+    scene_t s;
+    int v;
+    (void)state;
+    scene_four(&s, 0.1);
+    solve_bent(&r, &s, 0, 0.0, 1);
+    assert_true(r.warnings & (1u << RECTCAL_WARN_OUTLIERS));
+    assert_int_equal(r.inconsistent_views, 0);
+    assert_false(r.warnings & (1u << RECTCAL_WARN_TARGET_NOT_FLAT));
+    for (v = 0; v < 4; v++)
+        assert_near(r.views[v].excess, 1.0, 0.3, "excess of a flat view with outliers");
+    assert_rel(r.local_noise_px, 0.1, 0.15, "local noise of the inliers");
+
+    solve_bent(&r, &s, 1, 0.02, 1);
+    assert_true(r.warnings & (1u << RECTCAL_WARN_OUTLIERS));
+    assert_int_equal(r.inconsistent_views, 0xf);
+    assert_true(r.warnings & (1u << RECTCAL_WARN_TARGET_NOT_FLAT));
+    assert_rel(r.local_noise_px, 0.1, 0.15, "local noise of the inliers, blind to the curl");
+    assert_int_equal(r.left_out_checked, 0);
+
+    solve_bent(&r, &s, 2, 0.02, 1);
+    assert_true(r.warnings & (1u << RECTCAL_WARN_OUTLIERS));
+    assert_true(r.inconsistent_views != 0);
+    assert_true(r.warnings & (1u << RECTCAL_WARN_TARGET_NOT_FLAT));
+    assert_int_equal(r.left_out_checked, 0);
+    assert_int_equal(r.dropped_views, 0);
 }
 
 /*
@@ -678,20 +746,20 @@ static void a_bent_target_is_not_cured_by_dropping_a_view(void **state)
     printf("without view %d: f %+.1f%%: so the check is not run\n", worst,
            100.0 * (f_without - s.cam.fx) / s.cam.fx);
 
-    /* Outlying points as well: the check's evidence, but the target test flags views. */
+    /* Outlying points as well: the check's evidence, but the target test
+     * (on the inliers under the robust stage's loss) still flags views. */
     for (v = 0; v < 4; v++)
-        for (j = 0; j < 4 * 60; j += 37) {
-            pts[v][2 * j] += 8.0;
-            pts[v][2 * j + 1] -= 6.0;
-        }
+        throw_every_37th(pts[v], 4 * 60);
     assert_status(rectcal_calib_solve(e.calib, &r, views, 4, s.width, s.height, &p), RECTCAL_OK);
-    printf("keystoned with outliers: f %.1f, inconsistent %#x, left-out ratios", r.cam.fx,
+    printf("keystoned with outliers: f %.1f, inconsistent %#x, excess", r.cam.fx,
            r.inconsistent_views);
     for (v = 0; v < 4; v++)
-        printf(" %.2f", r.views[v].left_out_ratio);
-    printf(", dropped %#x\n", r.dropped_views);
+        printf(" %.2f", r.views[v].excess);
+    printf(", left out checked %d, dropped %#x\n", r.left_out_checked, r.dropped_views);
     assert_true(r.warnings & (1u << RECTCAL_WARN_OUTLIERS));
-    assert_true(r.left_out_checked);
+    assert_true(r.inconsistent_views != 0);
+    assert_true(r.warnings & (1u << RECTCAL_WARN_TARGET_NOT_FLAT));
+    assert_int_equal(r.left_out_checked, 0);
     assert_int_equal(r.dropped_views, 0);
     cs_engine_free(&e);
     free(work);
@@ -769,7 +837,7 @@ static void a_view_with_half_a_side_misread_is_dropped(void **state)
                    s.n_views, seed, bad, r.cam.fx, r.sigma.fx, r.cam.u0, r.cam.v0);
             for (v = 0; v < s.n_views; v++)
                 printf(" %.2f", r.views[v].left_out_ratio);
-            printf("; dropped %#x\n", r.dropped_views);
+            printf("; dropped %#x; target test %#x\n", r.dropped_views, r.inconsistent_views);
             checked += r.left_out_checked;
             assert_int_equal(r.n_views, s.n_views);
             assert_true(r.dropped_views == 0 || r.dropped_views == 1u << bad);
@@ -829,7 +897,7 @@ static void views_that_agree_are_never_dropped(void **state)
     int c;
     (void)state;
     for (c = 0; c < 2; c++) {
-        double q_max = 0.0;
+        double q_max = 0.0, ex_max = 0.0;
         int scene, checked = 0;
         for (scene = 0; scene < 20; scene++) {
             rectcal_calib_params_t p = rectcal_calib_params_default();
@@ -860,6 +928,12 @@ static void views_that_agree_are_never_dropped(void **state)
                         }
             if (rectcal_calib_solve(e.calib, &r, o.views, n, s.width, s.height, &p) == RECTCAL_OK) {
                 assert_int_equal(r.dropped_views, 0);
+                if (r.warnings & (1u << RECTCAL_WARN_OUTLIERS)) {
+                    for (v = 0; v < n; v++)
+                        if (r.views[v].excess > ex_max)
+                            ex_max = r.views[v].excess;
+                    assert_int_equal(r.inconsistent_views, 0); /* outliers, no bent target */
+                }
                 checked += r.left_out_checked;
                 for (v = 0; v < n && r.left_out_checked; v++)
                     if (r.views[v].left_out_ratio > q_max)
@@ -869,8 +943,8 @@ static void views_that_agree_are_never_dropped(void **state)
             cs_free(&o);
         }
         printf("%d views, 20 scenes with 3%% outliers: checked %d, nothing dropped, largest "
-               "left-out ratio %.2f\n",
-               counts[c], checked, q_max);
+               "left-out ratio %.2f, nothing flagged by the target test, largest excess %.2f\n",
+               counts[c], checked, q_max, ex_max);
         assert_true(checked >= 15);
         assert_true(q_max < (counts[c] == 3 ? 5.0 : 2.0));
     }
@@ -1019,6 +1093,7 @@ int main(void)
         cmocka_unit_test(an_underdetermined_calibration_is_refused_unless_forced),
         cmocka_unit_test(redundant_views_are_named),
         cmocka_unit_test(a_curled_or_keystoned_target_is_flagged),
+        cmocka_unit_test(a_bent_target_with_outliers_is_still_flagged),
         cmocka_unit_test(a_bent_target_is_not_cured_by_dropping_a_view),
         cmocka_unit_test(a_view_with_half_a_side_misread_is_dropped),
         cmocka_unit_test(views_that_agree_are_never_dropped),

@@ -86,6 +86,7 @@ typedef struct {
     rectcal_result_t r;
     double df_rel, du, dv, err; /* err: (|df| + |dc|) / f_ref, the paper's eq. 55 measure */
     char dropped[64];           /* the views the leave-one-view-out check dropped */
+    char flagged[512];          /* the views the target test flags, with their excess */
 } run_t;
 
 /* Solves tests/data/<set>/<set>-<which>.obs. */
@@ -137,6 +138,15 @@ static void solve(run_t *out, const char *set, const char *which, rectcal_method
                 k += (size_t)snprintf(out->dropped + k, sizeof(out->dropped) - k, "%s%s (%.1f)",
                                       k ? ", " : "", obs.names[i], out->r.views[i].left_out_ratio);
     }
+    out->flagged[0] = '\0';
+    if (out->status == RECTCAL_OK && out->r.method == RECTCAL_METHOD_REFINED) {
+        int i;
+        size_t k = 0;
+        for (i = 0; i < out->r.n_views; i++)
+            if ((out->r.inconsistent_views >> i) & 1u)
+                k += (size_t)snprintf(out->flagged + k, sizeof(out->flagged) - k, "%s%s (%.1f)",
+                                      k ? ", " : "", obs.names[i], out->r.views[i].excess);
+    }
     if (out->r.robust_loss_px > 0.0)
         snprintf(loss_str, sizeof(loss_str), "%s %.3f px%s, %d down-weighted",
                  rectcal_loss_name(out->r.robust_loss), out->r.robust_loss_px,
@@ -146,15 +156,16 @@ static void solve(run_t *out, const char *set, const char *which, rectcal_method
         snprintf(loss_str, sizeof(loss_str), "least squares");
     if (out->status == RECTCAL_OK || out->status == RECTCAL_AMBIGUOUS)
         printf("| %s | %s (%d) | %s%s | %s | %.2f (%.2f) | %+.2f%% | %.1f, %.1f (%.1f, %.1f) | "
-               "%+.1f, %+.1f | %.4f | %.3f | %s | %s |\n",
+               "%+.1f, %+.1f | %.4f | %.3f | %s | %s | %s |\n",
                set, which, obs.n_views, method == RECTCAL_METHOD_PAPER ? "paper" : "refined",
                how, rectcal_status_name(out->status),
                out->r.cam.fx, ref.fx, 100.0 * out->df_rel, out->r.cam.u0, out->r.cam.v0, ref.u0,
                ref.v0, out->du, out->dv, out->err, out->r.rms_px, loss_str,
                out->r.left_out_checked ? (out->dropped[0] ? out->dropped : "checked, none")
-                                       : "");
+                                       : "",
+               out->flagged);
     else
-        printf("| %s | %s (%d) | %s%s | %s | (%.2f) | | (%.1f, %.1f) | | | | |\n", set, which,
+        printf("| %s | %s (%d) | %s%s | %s | (%.2f) | | (%.1f, %.1f) | | | | | |\n", set, which,
                obs.n_views, method == RECTCAL_METHOD_PAPER ? "paper" : "refined",
                how, rectcal_status_name(out->status), ref.fx,
                ref.u0, ref.v0);
@@ -174,8 +185,9 @@ static void check(const run_t *r, double f_rel, double pp_u, double pp_v)
 static void header(void)
 {
     printf("| set | views | method | status | f (reference) | f error | u0, v0 (reference) | "
-           "du0, dv0 | error | rms px | loss | dropped (left-out ratio) |\n"
-           "|---|---|---|---|---|---|---|---|---|---|---|---|\n");
+           "du0, dv0 | error | rms px | loss | dropped (left-out ratio) | target test flags "
+           "(excess) |\n"
+           "|---|---|---|---|---|---|---|---|---|---|---|---|---|\n");
 }
 
 /* The brief's tolerances with every usable view (see the top). */
@@ -193,7 +205,10 @@ static void all_views_within_one_percent_and_five_pixels(void **state)
     assert_true(r.r.warnings & (1u << RECTCAL_WARN_OUTLIERS));
     assert_int_equal(r.r.robust_loss, RECTCAL_LOSS_CAUCHY);
     assert_int_equal(r.r.refine_stop, RECTCAL_REFINE_STOP_CONVERGED);
-    assert_int_equal(r.r.inconsistent_views, 0);
+    /* the target test on the inliers names left02, as least squares does:
+     * its half side misread makes runs of corners off the line, not jumps */
+    if (!strstr(r.flagged, "left02 ("))
+        fail_msg("opencv-left all views: the target test flags '%s', not left02", r.flagged);
     solve(&r, "opencv-left", "all", RECTCAL_METHOD_REFINED, RECTCAL_LOSS_HUBER, -1.0);
     assert_status(r.status, RECTCAL_OK); /* least squares only: -2.1%, the outlying corners */
     assert_true(fabs(r.df_rel) > 0.02);
@@ -222,15 +237,19 @@ static void three_views_refined_beats_the_paper(void **state)
         solve(&refined, sets[i], "3", RECTCAL_METHOD_REFINED, RECTCAL_LOSS_HUBER, 0.0);
         assert_status(paper.status, RECTCAL_OK);
         assert_status(refined.status, RECTCAL_OK);
+        assert_int_equal(refined.r.dropped_views, 0);
         if (strcmp(sets[i], "opencv-left") == 0) {
-            /* left02 dropped (see the top); the other two within the
-             * all-views tolerances */
-            if (strcmp(refined.dropped, "left02 (7.9)") != 0)
-                fail_msg("opencv-left 3 views: dropped '%s', not left02", refined.dropped);
-            assert_true(refined.r.warnings & (1u << RECTCAL_WARN_DROPPED_VIEW));
-            check(&refined, 0.01, 5.0, 5.0);
-        } else {
-            assert_int_equal(refined.r.dropped_views, 0);
+            /* left02's half side misread bends the fit of the three (see
+             * the top) and the target test names left11, where it shows:
+             * target_not_flat, so the leave-one-view-out check does not
+             * run, and the refinement does not beat the paper here */
+            assert_true(refined.r.warnings & (1u << RECTCAL_WARN_TARGET_NOT_FLAT));
+            if (!strstr(refined.flagged, "left11 (") || !(refined.err > paper.err) ||
+                !(fabs(refined.df_rel) > 0.02))
+                fail_msg("opencv-left 3 views: flagged '%s', error %.4f (paper %.4f), f %+.2f%%: "
+                         "revisit the README",
+                         refined.flagged, refined.err, paper.err, 100.0 * refined.df_rel);
+            continue;
         }
         if (!(refined.err < paper.err))
             fail_msg("%s, 3 views: refined error %.4f not below the paper's %.4f", sets[i],
@@ -314,18 +333,19 @@ static void automatic_robust_stage_on_the_evidence(void **state)
     for (i = 0; i < sizeof(sets) / sizeof(sets[0]); i++)
         for (w = 0; w < 3; w++) {
             run_t ls, au, ca;
-            int ran, expect;
+            int ran, expect, flags;
             solve(&ls, sets[i], which[w], RECTCAL_METHOD_REFINED, RECTCAL_LOSS_HUBER, -1.0);
             solve(&au, sets[i], which[w], RECTCAL_METHOD_REFINED, RECTCAL_LOSS_HUBER, 0.0);
             solve(&ca, sets[i], which[w], RECTCAL_METHOD_REFINED, RECTCAL_LOSS_CAUCHY, 0.3);
-            /* (opencv-left's 3: it ran on all three, then left02 was dropped and
-             * the other two are fitted by least squares, as two views are) */
-            ran = (au.r.warnings & (1u << RECTCAL_WARN_OUTLIERS)) != 0 || au.r.dropped_views;
-            if (au.r.left_out_checked != ran)
+            ran = (au.r.warnings & (1u << RECTCAL_WARN_OUTLIERS)) != 0;
+            flags = (au.r.warnings & (1u << RECTCAL_WARN_TARGET_NOT_FLAT)) != 0;
+            /* the check runs after the robust stage unless the target test flags a view */
+            if (au.r.left_out_checked != (ran && !flags))
                 fail_msg("%s, %s views: the leave-one-view-out check %s", sets[i], which[w],
-                         ran ? "did not run after the robust stage" : "ran without it");
-            if (au.r.dropped_views && !(strcmp(sets[i], "opencv-left") == 0 &&
-                                        strcmp(which[w], "3") == 0))
+                         au.r.left_out_checked ? "ran without the robust stage or despite the "
+                                                 "target test"
+                                               : "did not run after the robust stage");
+            if (au.r.dropped_views)
                 fail_msg("%s, %s views: %s dropped", sets[i], which[w], au.dropped);
             expect = (strcmp(sets[i], "opencv-left") == 0 && strcmp(which[w], "2") != 0) ||
                      (strcmp(sets[i], "zhang-msr-1998") == 0 && strcmp(which[w], "2") != 0) ||
@@ -337,14 +357,21 @@ static void automatic_robust_stage_on_the_evidence(void **state)
                 fail_msg("%s, %s views: no outliers, yet not least squares", sets[i], which[w]);
             if (!ran)
                 continue;
-            if (au.r.dropped_views) {
-                assert_true(au.r.robust_loss_px == 0.0);
-                if (!(fabs(au.df_rel) < 0.01 && fabs(ls.df_rel) > 0.02 && fabs(ca.df_rel) > 0.02))
-                    fail_msg("opencv-left three views: with left02 dropped %+.2f%%, least squares "
-                             "%+.2f%%, Cauchy 0.3 px %+.2f%%: revisit the README",
-                             100.0 * au.df_rel, 100.0 * ls.df_rel, 100.0 * ca.df_rel);
-                continue;
-            }
+            /* The target test under the robust stage's loss (on the inliers)
+             * hides none of the views least squares flags; it flags views on
+             * opencv-left (3 and 13) and udacity's 16, never on zhang. */
+            if (ls.status == RECTCAL_OK &&
+                (au.r.inconsistent_views & ls.r.inconsistent_views) != ls.r.inconsistent_views)
+                fail_msg("%s, %s views: least squares flags %#x, the robust stage only %#x",
+                         sets[i], which[w], ls.r.inconsistent_views, au.r.inconsistent_views);
+            if (flags != (strcmp(sets[i], "zhang-msr-1998") != 0))
+                fail_msg("%s, %s views: the target test flags '%s'", sets[i], which[w],
+                         au.flagged);
+            if (strcmp(sets[i], "opencv-left") == 0 && strcmp(which[w], "3") == 0 &&
+                !(fabs(au.df_rel) > 0.02 && fabs(ls.df_rel) > 0.02 && fabs(ca.df_rel) > 0.02))
+                fail_msg("opencv-left three views: automatic %+.2f%%, least squares %+.2f%%, "
+                         "Cauchy 0.3 px %+.2f%%: revisit the README",
+                         100.0 * au.df_rel, 100.0 * ls.df_rel, 100.0 * ca.df_rel);
             assert_int_equal(au.r.robust_loss, RECTCAL_LOSS_CAUCHY);
             assert_true(au.r.n_downweighted > 0);
             if (strcmp(sets[i], "opencv-left") == 0 && strcmp(which[w], "all") == 0 &&
