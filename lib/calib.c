@@ -1773,13 +1773,17 @@ static rectcal_status_t solve_joined(rectcal_calib_t *c, rectcal_result_t *resul
  * The leave-one-view-out check (drop_view_ratio), after a refinement of 3
  * views or more that shows evidence of bad points: the automatic robust
  * stage found some (warning outliers; so not with --loss given, nor with
- * outlier_sigmas 0). Not when the target test flags a view
- * (target_not_flat): a target that is not a flat rectangle, or a lens
- * beyond the model, is wrong in every view, and dropping the view that
- * shows it most only hides it (test_refine's screen keystoned by 2%,
- * four views: dropping the one the others miss most leaves three that fit
- * at the noise with f 3.6% off, and no warning). Elsewhere it does not
- * run, so a clean calibration is untouched and costs nothing more.
+ * outlier_sigmas 0). A view the target test flags (target_not_flat: its
+ * residuals smooth and systematic) is never the one dropped: a target
+ * that is not a flat rectangle, or a lens beyond the model, is wrong in
+ * every view, and dropping the view that shows it most only hides it
+ * (test_refine's screen keystoned by 2%, four views: dropping the one the
+ * others miss most, a flagged one, leaves three that fit at the noise
+ * with f 3.6% off, and no warning). A view that is not flagged itself
+ * can still bend the others' fit until one of them is (opencv-left's
+ * left02 among three: left11 flagged): it is dropped when the others then
+ * fit cleanly, every one unflagged. Elsewhere the check does not run, so
+ * a clean calibration is untouched and costs nothing more.
  *
  * Each view j is left out in turn: the others are refined from the
  * optimum of all (rectcal_refine_leave_one_out: a few steps) under the
@@ -1791,6 +1795,7 @@ static rectcal_status_t solve_joined(rectcal_calib_t *c, rectcal_result_t *resul
  * is about 1 for a view that agrees with the others (its own noise, plus
  * the others' calibration error carried to its points, small beside it).
  * The view of largest q is dropped when
+ *   the target test does not flag it in the fit of all,
  *   q >= drop_view_ratio (5),
  *   q >= DROP_SEPARATION (3) times every other view's q (it stands out
  *     alone; with three views, a pair of a bad view and a good one can
@@ -1894,8 +1899,7 @@ static rectcal_status_t drop_view(rectcal_calib_t *c, rectcal_result_t *result,
     if (!(p->drop_view_ratio > 0.0) || p->method != RECTCAL_METHOD_REFINED ||
         result->status != RECTCAL_OK || result->method != RECTCAL_METHOD_REFINED ||
         n_views < 3 || n_views - 1 < min_views ||
-        !(result->warnings & (1u << RECTCAL_WARN_OUTLIERS)) ||
-        (result->warnings & (1u << RECTCAL_WARN_TARGET_NOT_FLAT)))
+        !(result->warnings & (1u << RECTCAL_WARN_OUTLIERS)))
         return RECTCAL_OK;
     memset(&loo_best, 0, sizeof(loo_best));
     for (j = 0; j < n_views; j++) {
@@ -1919,7 +1923,8 @@ static rectcal_status_t drop_view(rectcal_calib_t *c, rectcal_result_t *result,
         }
     }
     put_left_out(result, c, n_views);
-    if (best < 0 || q_best < p->drop_view_ratio || q_best < DROP_SEPARATION * q_next ||
+    if (best < 0 || ((result->inconsistent_views >> best) & 1u) ||
+        q_best < p->drop_view_ratio || q_best < DROP_SEPARATION * q_next ||
         !loo_best.converged || loo_best.n_inconsistent > 0 ||
         !(loo_best.rel_sigma_f <= p->max_rel_sigma_f) ||
         !(loo_best.noise_px <= DROP_CLEAN * loo_best.robust_px))

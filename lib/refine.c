@@ -118,7 +118,36 @@
  * systematic error (a bent side, a rectangle that is not one, a lens the
  * model cannot follow) barely touches; a view whose residual variance
  * (over its degrees of freedom) exceeds flat_ratio times that, and whose
- * rms exceeds flat_min_px, is inconsistent with a flat rectangle.
+ * rms exceeds flat_min_px, is inconsistent with a flat rectangle:
+ *     excess_i = [sum_i r^2 / (n_i - 6 - P_g n_i / N)] / [sum d^2 / (6 n_d)],
+ * n_i the view's points, N all of them, P_g the free globals, the local
+ * noise pooled over every view's n_d second differences. Under least
+ * squares the sums run over every point. Under a robust loss they run over
+ * the inliers only, unweighted: a point is an outlier when a second
+ * difference that holds it (centred on it or on a neighbour) exceeds
+ * FLAT_JUMP_SIGMAS (5) times 1.4826 median |d| at the optimum (the robust
+ * stage's own evidence, blind to smooth misfits), and d runs over triples
+ * of consecutive inliers (n_i, N the inliers' counts). Why:
+ *   - sum w r^2 lets the loss discount the very misfit the test is to see:
+ *     a redescending fit gives up the view the others disagree with most,
+ *     as if its smooth misfit were outlying (test_refine's screen
+ *     keystoned by 2% with every 37th point thrown 10 px: view 1 is at
+ *     excess 42 on its inliers);
+ *   - d over every point lets an outlier of e px add about e^2 (100 px^2
+ *     at 10 px) to the local noise: that screen came out f +12% with
+ *     every excess below 4 and only the warning outliers;
+ *   - the points the loss weighs below 1/2 (|r| > c, n_downweighted's) are
+ *     no better as the outliers: a smooth misfit reaches c too, and
+ *     dropping its largest residuals hides it (the sheet curled by 2%
+ *     with those outliers: excess 3.1-4.7 that way, 12-15 on the inliers,
+ *     11-13 by least squares without the outliers).
+ * A Gaussian second difference exceeds 5 sigma once in 1.7 million, so
+ * clean data lose nothing; an isolated displacement e below the cutoff
+ * adds e^2 to sum r^2 and (e^2 + 4 e^2 + e^2) / 6 = e^2 to sum d^2 / 6,
+ * both sides alike. Domain: isolated outliers. A run of consecutive points
+ * displaced alike (half a side misread on the same side of the line) makes
+ * no jump inside the run and counts as its view's misfit: that view is
+ * flagged (opencv-left's left02 among 13, as least squares flags it).
  */
 #include <math.h>
 #include <stdint.h>

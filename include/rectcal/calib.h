@@ -223,7 +223,9 @@ typedef struct {
                             * undetermined */
     double excess;         /* residual variance over the local noise variance
                             * (local_noise_px), with the view's degrees of freedom:
-                            * about 1 for a flat rectangle and a good lens model */
+                            * about 1 for a flat rectangle and a good lens model;
+                            * under a robust loss over the inliers, unweighted
+                            * (lib/refine.c, the target test) */
     /* Added after the first release of this header: with the result's
      * left_out_checked (the leave-one-view-out check, drop_view_ratio): */
     double left_out_rms_px;   /* rms of this view under the calibration of the other
@@ -309,7 +311,8 @@ typedef struct {
     uint32_t redundant_views;     /* bit i: view i is redundant (redundant_rel) */
     uint32_t inconsistent_views;  /* bit i: view i's residuals are systematic (flat_ratio) */
     double local_noise_px;        /* noise from the second differences of the residuals
-                                   * along each side: blind to smooth model errors */
+                                   * along each side: blind to smooth model errors (under
+                                   * a robust loss, of the inliers only) */
     int n_params;                 /* free parameters of the refinement, poses included */
     int rejected_candidates;      /* candidates of the paper's method (two-view ambiguity)
                                    * that the refined fit ruled out (calib.c) */

@@ -649,8 +649,10 @@ static void a_curled_or_keystoned_target_is_flagged(void **state)
  * inflate the local noise (a point 10 px off makes second differences of
  * 10-20 px). Flat: excess 1 within its spread, nothing flagged. Curled by
  * 2%: every view flagged. Keystoned by 2%: flagged (before: f +12% and
- * only the warning outliers), so the leave-one-view-out check does not
- * run.
+ * only the warning outliers). The leave-one-view-out check, run on the
+ * outliers' evidence, drops no view the target test flags, nor one whose
+ * removal leaves the others flagged: nothing is dropped, the warning
+ * stays.
  */
 static void a_bent_target_with_outliers_is_still_flagged(void **state)
 {
@@ -672,28 +674,29 @@ static void a_bent_target_with_outliers_is_still_flagged(void **state)
     assert_int_equal(r.inconsistent_views, 0xf);
     assert_true(r.warnings & (1u << RECTCAL_WARN_TARGET_NOT_FLAT));
     assert_rel(r.local_noise_px, 0.1, 0.15, "local noise of the inliers, blind to the curl");
-    assert_int_equal(r.left_out_checked, 0);
+    assert_int_equal(r.dropped_views, 0);
 
     solve_bent(&r, &s, 2, 0.02, 1);
     assert_true(r.warnings & (1u << RECTCAL_WARN_OUTLIERS));
     assert_true(r.inconsistent_views != 0);
     assert_true(r.warnings & (1u << RECTCAL_WARN_TARGET_NOT_FLAT));
-    assert_int_equal(r.left_out_checked, 0);
     assert_int_equal(r.dropped_views, 0);
+    assert_false(r.warnings & (1u << RECTCAL_WARN_DROPPED_VIEW));
 }
 
 /*
- * Why the leave-one-view-out check (lib/calib.c) does not run where the
- * target test flags a view: the screen keystoned by 2% above, its four
+ * Why the leave-one-view-out check (lib/calib.c) never drops a view the
+ * target test flags: the screen keystoned by 2% above, its four
  * views each left out in turn (rectcal_refine_leave_one_out). The others'
  * calibration misses one view far more than the rest, the others then fit
  * at the noise, consistently, and their f is several percent off: a drop
  * would hide the defect (the warning target_not_flat gone) instead of
- * curing it. With outlying points as well (every 37th point thrown 10 px:
- * the robust stage's evidence) the Cauchy loss down-weights the keystone's
- * misfit too, the target test flags nothing and the check runs; measured
- * under that loss no view stands out (ratios printed), and nothing is
- * dropped.
+ * curing it; that view is the one the target test flags most. With
+ * outlying points as well (every 37th point thrown 10 px: the robust
+ * stage's evidence, so the check runs) the target test, on the inliers,
+ * still flags views (before: none, the Cauchy loss down-weighting the
+ * keystone's misfit and the outliers inflating the local noise), and
+ * nothing is dropped: the warning target_not_flat stays.
  */
 static void a_bent_target_is_not_cured_by_dropping_a_view(void **state)
 {
@@ -739,11 +742,13 @@ static void a_bent_target_is_not_cured_by_dropping_a_view(void **state)
             q_next = q;
         }
     }
-    /* The rule would single the worst view out, and the others would look fine. */
+    /* The rule would single the worst view out, and the others would look
+     * fine; but the target test flags it in the fit of all. */
     assert_true(q_max >= p.drop_view_ratio && q_max >= 3.0 * q_next);
     assert_int_equal(j, 0);
+    assert_true((r.inconsistent_views >> worst) & 1u);
     assert_true(fabs(f_without - s.cam.fx) > 0.02 * s.cam.fx);
-    printf("without view %d: f %+.1f%%: so the check is not run\n", worst,
+    printf("without view %d: f %+.1f%%: so a flagged view is never dropped\n", worst,
            100.0 * (f_without - s.cam.fx) / s.cam.fx);
 
     /* Outlying points as well: the check's evidence, but the target test
@@ -755,11 +760,14 @@ static void a_bent_target_is_not_cured_by_dropping_a_view(void **state)
            r.inconsistent_views);
     for (v = 0; v < 4; v++)
         printf(" %.2f", r.views[v].excess);
-    printf(", left out checked %d, dropped %#x\n", r.left_out_checked, r.dropped_views);
+    printf(", left-out ratios");
+    for (v = 0; v < 4; v++)
+        printf(" %.2f", r.views[v].left_out_ratio);
+    printf(", dropped %#x\n", r.dropped_views);
     assert_true(r.warnings & (1u << RECTCAL_WARN_OUTLIERS));
     assert_true(r.inconsistent_views != 0);
     assert_true(r.warnings & (1u << RECTCAL_WARN_TARGET_NOT_FLAT));
-    assert_int_equal(r.left_out_checked, 0);
+    assert_true(r.left_out_checked);
     assert_int_equal(r.dropped_views, 0);
     cs_engine_free(&e);
     free(work);

@@ -237,19 +237,16 @@ static void three_views_refined_beats_the_paper(void **state)
         solve(&refined, sets[i], "3", RECTCAL_METHOD_REFINED, RECTCAL_LOSS_HUBER, 0.0);
         assert_status(paper.status, RECTCAL_OK);
         assert_status(refined.status, RECTCAL_OK);
-        assert_int_equal(refined.r.dropped_views, 0);
         if (strcmp(sets[i], "opencv-left") == 0) {
-            /* left02's half side misread bends the fit of the three (see
-             * the top) and the target test names left11, where it shows:
-             * target_not_flat, so the leave-one-view-out check does not
-             * run, and the refinement does not beat the paper here */
-            assert_true(refined.r.warnings & (1u << RECTCAL_WARN_TARGET_NOT_FLAT));
-            if (!strstr(refined.flagged, "left11 (") || !(refined.err > paper.err) ||
-                !(fabs(refined.df_rel) > 0.02))
-                fail_msg("opencv-left 3 views: flagged '%s', error %.4f (paper %.4f), f %+.2f%%: "
-                         "revisit the README",
-                         refined.flagged, refined.err, paper.err, 100.0 * refined.df_rel);
-            continue;
+            /* left02 dropped (see the top); the other two within the
+             * all-views tolerances, and no view flagged */
+            if (strcmp(refined.dropped, "left02 (7.9)") != 0)
+                fail_msg("opencv-left 3 views: dropped '%s', not left02", refined.dropped);
+            assert_true(refined.r.warnings & (1u << RECTCAL_WARN_DROPPED_VIEW));
+            assert_false(refined.r.warnings & (1u << RECTCAL_WARN_TARGET_NOT_FLAT));
+            check(&refined, 0.01, 5.0, 5.0);
+        } else {
+            assert_int_equal(refined.r.dropped_views, 0);
         }
         if (!(refined.err < paper.err))
             fail_msg("%s, 3 views: refined error %.4f not below the paper's %.4f", sets[i],
@@ -337,15 +334,14 @@ static void automatic_robust_stage_on_the_evidence(void **state)
             solve(&ls, sets[i], which[w], RECTCAL_METHOD_REFINED, RECTCAL_LOSS_HUBER, -1.0);
             solve(&au, sets[i], which[w], RECTCAL_METHOD_REFINED, RECTCAL_LOSS_HUBER, 0.0);
             solve(&ca, sets[i], which[w], RECTCAL_METHOD_REFINED, RECTCAL_LOSS_CAUCHY, 0.3);
-            ran = (au.r.warnings & (1u << RECTCAL_WARN_OUTLIERS)) != 0;
-            flags = (au.r.warnings & (1u << RECTCAL_WARN_TARGET_NOT_FLAT)) != 0;
-            /* the check runs after the robust stage unless the target test flags a view */
-            if (au.r.left_out_checked != (ran && !flags))
+            /* (opencv-left's 3: it ran on all three, then left02 was dropped and
+             * the other two are fitted by least squares, as two views are) */
+            ran = (au.r.warnings & (1u << RECTCAL_WARN_OUTLIERS)) != 0 || au.r.dropped_views;
+            if (au.r.left_out_checked != ran)
                 fail_msg("%s, %s views: the leave-one-view-out check %s", sets[i], which[w],
-                         au.r.left_out_checked ? "ran without the robust stage or despite the "
-                                                 "target test"
-                                               : "did not run after the robust stage");
-            if (au.r.dropped_views)
+                         ran ? "did not run after the robust stage" : "ran without it");
+            if (au.r.dropped_views && !(strcmp(sets[i], "opencv-left") == 0 &&
+                                        strcmp(which[w], "3") == 0))
                 fail_msg("%s, %s views: %s dropped", sets[i], which[w], au.dropped);
             expect = (strcmp(sets[i], "opencv-left") == 0 && strcmp(which[w], "2") != 0) ||
                      (strcmp(sets[i], "zhang-msr-1998") == 0 && strcmp(which[w], "2") != 0) ||
@@ -357,9 +353,21 @@ static void automatic_robust_stage_on_the_evidence(void **state)
                 fail_msg("%s, %s views: no outliers, yet not least squares", sets[i], which[w]);
             if (!ran)
                 continue;
+            if (au.r.dropped_views) {
+                assert_true(au.r.robust_loss_px == 0.0);
+                assert_int_equal(au.r.inconsistent_views, 0);
+                if (!(fabs(au.df_rel) < 0.01 && fabs(ls.df_rel) > 0.02 && fabs(ca.df_rel) > 0.02))
+                    fail_msg("opencv-left three views: with left02 dropped %+.2f%%, least squares "
+                             "%+.2f%%, Cauchy 0.3 px %+.2f%%: revisit the README",
+                             100.0 * au.df_rel, 100.0 * ls.df_rel, 100.0 * ca.df_rel);
+                continue;
+            }
             /* The target test under the robust stage's loss (on the inliers)
              * hides none of the views least squares flags; it flags views on
-             * opencv-left (3 and 13) and udacity's 16, never on zhang. */
+             * opencv-left's 13 (left02, as least squares does) and udacity's
+             * 16 (the four least squares flags, and one more), never on
+             * zhang's. */
+            flags = (au.r.warnings & (1u << RECTCAL_WARN_TARGET_NOT_FLAT)) != 0;
             if (ls.status == RECTCAL_OK &&
                 (au.r.inconsistent_views & ls.r.inconsistent_views) != ls.r.inconsistent_views)
                 fail_msg("%s, %s views: least squares flags %#x, the robust stage only %#x",
@@ -367,11 +375,6 @@ static void automatic_robust_stage_on_the_evidence(void **state)
             if (flags != (strcmp(sets[i], "zhang-msr-1998") != 0))
                 fail_msg("%s, %s views: the target test flags '%s'", sets[i], which[w],
                          au.flagged);
-            if (strcmp(sets[i], "opencv-left") == 0 && strcmp(which[w], "3") == 0 &&
-                !(fabs(au.df_rel) > 0.02 && fabs(ls.df_rel) > 0.02 && fabs(ca.df_rel) > 0.02))
-                fail_msg("opencv-left three views: automatic %+.2f%%, least squares %+.2f%%, "
-                         "Cauchy 0.3 px %+.2f%%: revisit the README",
-                         100.0 * au.df_rel, 100.0 * ls.df_rel, 100.0 * ca.df_rel);
             assert_int_equal(au.r.robust_loss, RECTCAL_LOSS_CAUCHY);
             assert_true(au.r.n_downweighted > 0);
             if (strcmp(sets[i], "opencv-left") == 0 && strcmp(which[w], "all") == 0 &&
