@@ -1812,7 +1812,8 @@ static rectcal_status_t solve_joined(rectcal_calib_t *c, rectcal_result_t *resul
  * are a calibration. At most one view is dropped.
  *
  * Measured (tests/unit/test_refine_real.c, test_refine.c):
- *   - opencv-left's 3 views: left02 (corners 2 px off along half of side
+ *   - opencv-left's 3 views: the target test flags left11 (excess 11.2)
+ *     and not left02 (3.0); left02 (corners 2 px off along half of side
  *     DA) q 7.95, left08 0.95, left11 0.65; without left02 the others'
  *     noise is 0.98 times their robust scale (without left08 or left11,
  *     the pair holding left02 is at 3.2 and 3.9). left02 is dropped: f
@@ -1820,7 +1821,8 @@ static rectcal_status_t solve_joined(rectcal_calib_t *c, rectcal_result_t *resul
  *   - zhang-msr-1998's 3: q 2.86, 1.61, 0.85, each pair at 1.4-1.6 of its
  *     robust scale (two views alone are weak): nothing dropped. Its 5,
  *     opencv-left's 13, udacity-lane-camcal's 16 (the Cauchy fits): q at
- *     most 1.59 (left02 among 13: its corners down-weighted there).
+ *     most 1.59 (left02 among 13: its corners down-weighted there; it and
+ *     left03 flagged, as are five of udacity's views: none dropped).
  *   - synthetic, views that agree, 3% of their points thrown 5-20 px: q
  *     below 1.4 with four views, below 3.5 with three (two least-squares
  *     others, outliers included).

@@ -23,9 +23,10 @@
  *     v0 +14 px): left02, one of the three, carries those corners (its side
  *     DA's six corners step by -11.2, -5.2, -7.9, -8.9, -6.9 px in v where
  *     perspective steps smoothly), and with three views no point-wise loss
- *     separates half a side from the calibration. The leave-one-view-out
- *     check (lib/calib.c), run because the robust stage found outliers,
- *     does: the other two miss left02 by 7.9 times their noise (left08 and
+ *     separates half a side from the calibration (the target test flags
+ *     left11, excess 11.2, where the bent fit shows; not left02, 3.0).
+ *     The leave-one-view-out check (lib/calib.c), run because the robust
+ *     stage found outliers, does: the other two miss left02 by 7.9 times their noise (left08 and
  *     left11 left out: 0.95 and 0.65), and fit cleanly without it; left02
  *     is dropped, and the other two give f +0.38% and the principal point
  *     within 4.3 px, better than the paper's method (error 0.0134 against
@@ -308,8 +309,13 @@ static void two_views_solved_where_the_data_allow(void **state)
  *     are down-weighted, not fitted;
  *   - it costs a little where the residuals have heavy tails but no gross
  *     outliers: zhang 3 views +0.20% (+0.16%), all +0.12% (+0.08%);
- *     udacity all +1.77% (+1.74%), and its four views' systematic
- *     residuals are reported as outliers instead of target_not_flat;
+ *     udacity all +1.77% (+1.74%);
+ *   - the target test, on the inliers under the robust stage's loss,
+ *     hides none of least squares' flags: udacity's 16 flag the four
+ *     views least squares flags and calibration4, opencv-left's 13 left02
+ *     (as least squares) and left03, zhang's none (before, with the
+ *     weighted residuals and every point's second differences, nothing
+ *     was flagged under the robust stage anywhere);
  *   - opencv-left's 3 views: no loss within 2% (least squares -2.52%,
  *     Cauchy at 0.3 px -2.48%, the robust stage -2.44%): left02's bad
  *     corners are half a side, which no point-wise loss separates from the
