@@ -1336,9 +1336,9 @@ static int inlier_sums(double s[4], const prob_t *pb, const double g[NG], const 
  * from the inliers (inlier_sums: one pass over the points for the local
  * noise, one for the views). Returns 0, or -1 where a residual is
  * undefined. */
-static int target_test(uint32_t *flagged, rectcal_view_result_t *vr, double *local2, const prob_t *pb,
-                       const double g[NG], const vpose_t *poses, const vblock_t *blk,
-                       const rectcal_calib_params_t *p)
+static int target_test(uint32_t *flagged, rectcal_view_result_t *vr, double *local2,
+                       const prob_t *pb, const double g[NG], const vpose_t *poses,
+                       const vblock_t *blk, const rectcal_calib_params_t *p)
 {
     double d2 = 0.0, n_d2 = 0.0, n_all = 0.0, s[4], sigma_d, t = 0.0;
     int i, pass;
