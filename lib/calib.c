@@ -1773,13 +1773,17 @@ static rectcal_status_t solve_joined(rectcal_calib_t *c, rectcal_result_t *resul
  * The leave-one-view-out check (drop_view_ratio), after a refinement of 3
  * views or more that shows evidence of bad points: the automatic robust
  * stage found some (warning outliers; so not with --loss given, nor with
- * outlier_sigmas 0). Not when the target test flags a view
- * (target_not_flat): a target that is not a flat rectangle, or a lens
- * beyond the model, is wrong in every view, and dropping the view that
- * shows it most only hides it (test_refine's screen keystoned by 2%,
- * four views: dropping the one the others miss most leaves three that fit
- * at the noise with f 3.6% off, and no warning). Elsewhere it does not
- * run, so a clean calibration is untouched and costs nothing more.
+ * outlier_sigmas 0). A view the target test flags (target_not_flat: its
+ * residuals smooth and systematic) is never the one dropped: a target
+ * that is not a flat rectangle, or a lens beyond the model, is wrong in
+ * every view, and dropping the view that shows it most only hides it
+ * (test_refine's screen keystoned by 2%, four views: dropping the one the
+ * others miss most, a flagged one, leaves three that fit at the noise
+ * with f 3.6% off, and no warning). A view that is not flagged itself
+ * can still bend the others' fit until one of them is (opencv-left's
+ * left02 among three: left11 flagged): it is dropped when the others then
+ * fit cleanly, every one unflagged. Elsewhere the check does not run, so
+ * a clean calibration is untouched and costs nothing more.
  *
  * Each view j is left out in turn: the others are refined from the
  * optimum of all (rectcal_refine_leave_one_out: a few steps) under the
@@ -1791,6 +1795,7 @@ static rectcal_status_t solve_joined(rectcal_calib_t *c, rectcal_result_t *resul
  * is about 1 for a view that agrees with the others (its own noise, plus
  * the others' calibration error carried to its points, small beside it).
  * The view of largest q is dropped when
+ *   the target test does not flag it in the fit of all,
  *   q >= drop_view_ratio (5),
  *   q >= DROP_SEPARATION (3) times every other view's q (it stands out
  *     alone; with three views, a pair of a bad view and a good one can
@@ -1807,7 +1812,8 @@ static rectcal_status_t solve_joined(rectcal_calib_t *c, rectcal_result_t *resul
  * are a calibration. At most one view is dropped.
  *
  * Measured (tests/unit/test_refine_real.c, test_refine.c):
- *   - opencv-left's 3 views: left02 (corners 2 px off along half of side
+ *   - opencv-left's 3 views: the target test flags left11 (excess 11.2)
+ *     and not left02 (3.0); left02 (corners 2 px off along half of side
  *     DA) q 7.95, left08 0.95, left11 0.65; without left02 the others'
  *     noise is 0.98 times their robust scale (without left08 or left11,
  *     the pair holding left02 is at 3.2 and 3.9). left02 is dropped: f
@@ -1815,7 +1821,8 @@ static rectcal_status_t solve_joined(rectcal_calib_t *c, rectcal_result_t *resul
  *   - zhang-msr-1998's 3: q 2.86, 1.61, 0.85, each pair at 1.4-1.6 of its
  *     robust scale (two views alone are weak): nothing dropped. Its 5,
  *     opencv-left's 13, udacity-lane-camcal's 16 (the Cauchy fits): q at
- *     most 1.59 (left02 among 13: its corners down-weighted there).
+ *     most 1.59 (left02 among 13: its corners down-weighted there; it and
+ *     left03 flagged, as are five of udacity's views: none dropped).
  *   - synthetic, views that agree, 3% of their points thrown 5-20 px: q
  *     below 1.4 with four views, below 3.5 with three (two least-squares
  *     others, outliers included).
@@ -1896,8 +1903,7 @@ static rectcal_status_t drop_view(rectcal_calib_t *c, rectcal_result_t *result,
     if (!(p->drop_view_ratio > 0.0) || p->method != RECTCAL_METHOD_REFINED ||
         result->status != RECTCAL_OK || result->method != RECTCAL_METHOD_REFINED ||
         n_views < 3 || n_views - 1 < min_views ||
-        !(result->warnings & (1u << RECTCAL_WARN_OUTLIERS)) ||
-        (result->warnings & (1u << RECTCAL_WARN_TARGET_NOT_FLAT)))
+        !(result->warnings & (1u << RECTCAL_WARN_OUTLIERS)))
         return RECTCAL_OK;
     memset(&loo_best, 0, sizeof(loo_best));
     for (j = 0; j < n_views; j++) {
@@ -1924,9 +1930,10 @@ static rectcal_status_t drop_view(rectcal_calib_t *c, rectcal_result_t *result,
     }
     put_left_out(result, c, n_views);
     /* A view the others could not be checked against might be the one that
-     * stands out, and would weaken the separation test: no drop then. */
-    if (best < 0 || unmeasured > 0 || q_best < p->drop_view_ratio ||
-        q_best < DROP_SEPARATION * q_next ||
+     * stands out, and would weaken the separation test: no drop then. Nor
+     * of a view the target test flags (the top of this section). */
+    if (best < 0 || unmeasured > 0 || ((result->inconsistent_views >> best) & 1u) ||
+        q_best < p->drop_view_ratio || q_best < DROP_SEPARATION * q_next ||
         !loo_best.converged || loo_best.n_inconsistent > 0 ||
         !(loo_best.rel_sigma_f <= p->max_rel_sigma_f) ||
         !(loo_best.noise_px <= DROP_CLEAN * loo_best.robust_px))

@@ -23,9 +23,10 @@
  *     v0 +14 px): left02, one of the three, carries those corners (its side
  *     DA's six corners step by -11.2, -5.2, -7.9, -8.9, -6.9 px in v where
  *     perspective steps smoothly), and with three views no point-wise loss
- *     separates half a side from the calibration. The leave-one-view-out
- *     check (lib/calib.c), run because the robust stage found outliers,
- *     does: the other two miss left02 by 7.9 times their noise (left08 and
+ *     separates half a side from the calibration (the target test flags
+ *     left11, excess 11.2, where the bent fit shows; not left02, 3.0).
+ *     The leave-one-view-out check (lib/calib.c), run because the robust
+ *     stage found outliers, does: the other two miss left02 by 7.9 times their noise (left08 and
  *     left11 left out: 0.95 and 0.65), and fit cleanly without it; left02
  *     is dropped, and the other two give f +0.38% and the principal point
  *     within 4.3 px, better than the paper's method (error 0.0134 against
@@ -86,6 +87,7 @@ typedef struct {
     rectcal_result_t r;
     double df_rel, du, dv, err; /* err: (|df| + |dc|) / f_ref, the paper's eq. 55 measure */
     char dropped[64];           /* the views the leave-one-view-out check dropped */
+    char flagged[512];          /* the views the target test flags, with their excess */
 } run_t;
 
 /* Solves tests/data/<set>/<set>-<which>.obs. */
@@ -137,6 +139,15 @@ static void solve(run_t *out, const char *set, const char *which, rectcal_method
                 k += (size_t)snprintf(out->dropped + k, sizeof(out->dropped) - k, "%s%s (%.1f)",
                                       k ? ", " : "", obs.names[i], out->r.views[i].left_out_ratio);
     }
+    out->flagged[0] = '\0';
+    if (out->status == RECTCAL_OK && out->r.method == RECTCAL_METHOD_REFINED) {
+        int i;
+        size_t k = 0;
+        for (i = 0; i < out->r.n_views; i++)
+            if ((out->r.inconsistent_views >> i) & 1u)
+                k += (size_t)snprintf(out->flagged + k, sizeof(out->flagged) - k, "%s%s (%.1f)",
+                                      k ? ", " : "", obs.names[i], out->r.views[i].excess);
+    }
     if (out->r.robust_loss_px > 0.0)
         snprintf(loss_str, sizeof(loss_str), "%s %.3f px%s, %d down-weighted",
                  rectcal_loss_name(out->r.robust_loss), out->r.robust_loss_px,
@@ -146,15 +157,16 @@ static void solve(run_t *out, const char *set, const char *which, rectcal_method
         snprintf(loss_str, sizeof(loss_str), "least squares");
     if (out->status == RECTCAL_OK || out->status == RECTCAL_AMBIGUOUS)
         printf("| %s | %s (%d) | %s%s | %s | %.2f (%.2f) | %+.2f%% | %.1f, %.1f (%.1f, %.1f) | "
-               "%+.1f, %+.1f | %.4f | %.3f | %s | %s |\n",
+               "%+.1f, %+.1f | %.4f | %.3f | %s | %s | %s |\n",
                set, which, obs.n_views, method == RECTCAL_METHOD_PAPER ? "paper" : "refined",
                how, rectcal_status_name(out->status),
                out->r.cam.fx, ref.fx, 100.0 * out->df_rel, out->r.cam.u0, out->r.cam.v0, ref.u0,
                ref.v0, out->du, out->dv, out->err, out->r.rms_px, loss_str,
                out->r.left_out_checked ? (out->dropped[0] ? out->dropped : "checked, none")
-                                       : "");
+                                       : "",
+               out->flagged);
     else
-        printf("| %s | %s (%d) | %s%s | %s | (%.2f) | | (%.1f, %.1f) | | | | |\n", set, which,
+        printf("| %s | %s (%d) | %s%s | %s | (%.2f) | | (%.1f, %.1f) | | | | | |\n", set, which,
                obs.n_views, method == RECTCAL_METHOD_PAPER ? "paper" : "refined",
                how, rectcal_status_name(out->status), ref.fx,
                ref.u0, ref.v0);
@@ -174,8 +186,9 @@ static void check(const run_t *r, double f_rel, double pp_u, double pp_v)
 static void header(void)
 {
     printf("| set | views | method | status | f (reference) | f error | u0, v0 (reference) | "
-           "du0, dv0 | error | rms px | loss | dropped (left-out ratio) |\n"
-           "|---|---|---|---|---|---|---|---|---|---|---|---|\n");
+           "du0, dv0 | error | rms px | loss | dropped (left-out ratio) | target test flags "
+           "(excess) |\n"
+           "|---|---|---|---|---|---|---|---|---|---|---|---|---|\n");
 }
 
 /* The brief's tolerances with every usable view (see the top). */
@@ -193,7 +206,10 @@ static void all_views_within_one_percent_and_five_pixels(void **state)
     assert_true(r.r.warnings & (1u << RECTCAL_WARN_OUTLIERS));
     assert_int_equal(r.r.robust_loss, RECTCAL_LOSS_CAUCHY);
     assert_int_equal(r.r.refine_stop, RECTCAL_REFINE_STOP_CONVERGED);
-    assert_int_equal(r.r.inconsistent_views, 0);
+    /* the target test on the inliers names left02, as least squares does:
+     * its half side misread makes runs of corners off the line, not jumps */
+    if (!strstr(r.flagged, "left02 ("))
+        fail_msg("opencv-left all views: the target test flags '%s', not left02", r.flagged);
     solve(&r, "opencv-left", "all", RECTCAL_METHOD_REFINED, RECTCAL_LOSS_HUBER, -1.0);
     assert_status(r.status, RECTCAL_OK); /* least squares only: -2.1%, the outlying corners */
     assert_true(fabs(r.df_rel) > 0.02);
@@ -224,10 +240,11 @@ static void three_views_refined_beats_the_paper(void **state)
         assert_status(refined.status, RECTCAL_OK);
         if (strcmp(sets[i], "opencv-left") == 0) {
             /* left02 dropped (see the top); the other two within the
-             * all-views tolerances */
+             * all-views tolerances, and no view flagged */
             if (strcmp(refined.dropped, "left02 (7.9)") != 0)
                 fail_msg("opencv-left 3 views: dropped '%s', not left02", refined.dropped);
             assert_true(refined.r.warnings & (1u << RECTCAL_WARN_DROPPED_VIEW));
+            assert_false(refined.r.warnings & (1u << RECTCAL_WARN_TARGET_NOT_FLAT));
             check(&refined, 0.01, 5.0, 5.0);
         } else {
             assert_int_equal(refined.r.dropped_views, 0);
@@ -292,8 +309,13 @@ static void two_views_solved_where_the_data_allow(void **state)
  *     are down-weighted, not fitted;
  *   - it costs a little where the residuals have heavy tails but no gross
  *     outliers: zhang 3 views +0.20% (+0.16%), all +0.12% (+0.08%);
- *     udacity all +1.77% (+1.74%), and its four views' systematic
- *     residuals are reported as outliers instead of target_not_flat;
+ *     udacity all +1.77% (+1.74%);
+ *   - the target test, on the inliers under the robust stage's loss,
+ *     hides none of least squares' flags: udacity's 16 flag the four
+ *     views least squares flags and calibration4, opencv-left's 13 left02
+ *     (as least squares) and left03, zhang's none (before, with the
+ *     weighted residuals and every point's second differences, nothing
+ *     was flagged under the robust stage anywhere);
  *   - opencv-left's 3 views: no loss within 2% (least squares -2.52%,
  *     Cauchy at 0.3 px -2.48%, the robust stage -2.44%): left02's bad
  *     corners are half a side, which no point-wise loss separates from the
@@ -314,7 +336,7 @@ static void automatic_robust_stage_on_the_evidence(void **state)
     for (i = 0; i < sizeof(sets) / sizeof(sets[0]); i++)
         for (w = 0; w < 3; w++) {
             run_t ls, au, ca;
-            int ran, expect;
+            int ran, expect, flags;
             solve(&ls, sets[i], which[w], RECTCAL_METHOD_REFINED, RECTCAL_LOSS_HUBER, -1.0);
             solve(&au, sets[i], which[w], RECTCAL_METHOD_REFINED, RECTCAL_LOSS_HUBER, 0.0);
             solve(&ca, sets[i], which[w], RECTCAL_METHOD_REFINED, RECTCAL_LOSS_CAUCHY, 0.3);
@@ -339,12 +361,26 @@ static void automatic_robust_stage_on_the_evidence(void **state)
                 continue;
             if (au.r.dropped_views) {
                 assert_true(au.r.robust_loss_px == 0.0);
+                assert_int_equal(au.r.inconsistent_views, 0);
                 if (!(fabs(au.df_rel) < 0.01 && fabs(ls.df_rel) > 0.02 && fabs(ca.df_rel) > 0.02))
                     fail_msg("opencv-left three views: with left02 dropped %+.2f%%, least squares "
                              "%+.2f%%, Cauchy 0.3 px %+.2f%%: revisit the README",
                              100.0 * au.df_rel, 100.0 * ls.df_rel, 100.0 * ca.df_rel);
                 continue;
             }
+            /* The target test under the robust stage's loss (on the inliers)
+             * hides none of the views least squares flags; it flags views on
+             * opencv-left's 13 (left02, as least squares does) and udacity's
+             * 16 (the four least squares flags, and one more), never on
+             * zhang's. */
+            flags = (au.r.warnings & (1u << RECTCAL_WARN_TARGET_NOT_FLAT)) != 0;
+            if (ls.status == RECTCAL_OK &&
+                (au.r.inconsistent_views & ls.r.inconsistent_views) != ls.r.inconsistent_views)
+                fail_msg("%s, %s views: least squares flags %#x, the robust stage only %#x",
+                         sets[i], which[w], ls.r.inconsistent_views, au.r.inconsistent_views);
+            if (flags != (strcmp(sets[i], "zhang-msr-1998") != 0))
+                fail_msg("%s, %s views: the target test flags '%s'", sets[i], which[w],
+                         au.flagged);
             assert_int_equal(au.r.robust_loss, RECTCAL_LOSS_CAUCHY);
             assert_true(au.r.n_downweighted > 0);
             if (strcmp(sets[i], "opencv-left") == 0 && strcmp(which[w], "all") == 0 &&
