@@ -13,6 +13,7 @@
 #include <stdint.h>
 #include <stdio.h>
 #include <stdlib.h>
+#include <string.h>
 
 #include <cmocka.h>
 
@@ -37,6 +38,26 @@ static inline int tu_remove_tree(const char *dir)
     char cmd[192];
     snprintf(cmd, sizeof(cmd), "rm -rf '%s'", dir);
     return system(cmd) == 0 ? 0 : -1;
+}
+
+/* Whether a line of the file at path (a log the test captured) contains
+ * text; each such line is printed, so a failing test shows what it saw. */
+static inline int tu_file_has(const char *path, const char *text)
+{
+    char line[512];
+    int found = 0;
+    FILE *f = fopen(path, "r");
+    if (!f) {
+        printf("  cannot read %s\n", path);
+        return 0;
+    }
+    while (fgets(line, sizeof(line), f))
+        if (strstr(line, text)) {
+            found = 1;
+            printf("  log: %s", line);
+        }
+    fclose(f);
+    return found;
 }
 
 /* |got - expected| <= tol, else fail with both values and the name. */

@@ -548,19 +548,10 @@ static int loop_in_child_no_fds(void *ctx)
     return loop_run(ctx, &cap_replay_ops);
 }
 
+/* Whether the captured log has a line with text. */
 static int log_has(const char *text)
 {
-    char line[512];
-    int found = 0;
-    FILE *f = fopen(g_log, "r");
-    assert_non_null(f);
-    while (fgets(line, sizeof(line), f))
-        if (strstr(line, text)) {
-            found = 1;
-            printf("log: %s", line);
-        }
-    fclose(f);
-    return found;
+    return tu_file_has(g_log, text);
 }
 
 static void event_loop_faults_stop_it_with_a_reason(void **state)

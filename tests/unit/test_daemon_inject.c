@@ -366,19 +366,10 @@ static int loop_with(const cfg_t *c, wrapped_t w, long k, int err)
     return code;
 }
 
+/* Whether the captured log has a line with text. */
 static int log_has(const char *text)
 {
-    char line[512];
-    int found = 0;
-    FILE *f = fopen(g_log, "r");
-    assert_non_null(f);
-    while (fgets(line, sizeof(line), f))
-        if (strstr(line, text)) {
-            found = 1;
-            printf("  log: %s", line);
-        }
-    fclose(f);
-    return found;
+    return tu_file_has(g_log, text);
 }
 
 static void event_loop_failures_stop_it_with_the_reason(void **state)

@@ -268,19 +268,10 @@ static int mjpeg_run(const cfg_t *cfg, long k, int *injected)
     return code;
 }
 
+/* Whether the captured log has a line with text. */
 static int log_has(const char *text)
 {
-    char line[512];
-    int found = 0;
-    FILE *f = fopen(g_log, "r");
-    assert_non_null(f);
-    while (fgets(line, sizeof(line), f))
-        if (strstr(line, text)) {
-            found = 1;
-            printf("  log: %s", line);
-        }
-    fclose(f);
-    return found;
+    return tu_file_has(g_log, text);
 }
 
 static void mjpeg_decode_buffer_allocation_failure_exits_internal(void **state)
