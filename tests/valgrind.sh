@@ -7,8 +7,10 @@
 # Makefile, sets that up: --error-exitcode=99). Children that a test forks
 # and kills (test_daemon_faults) are silenced. Logs in
 # $BUILD/valgrind-logs/NAME.log; one line per test, a summary, exit 1 on
-# failure. RECTCAL_UNDER_VALGRIND=1 is set for the tests (test_props_solver
-# then solves 3 random scenes per family instead of 10).
+# failure. RECTCAL_UNDER_VALGRIND=1 is set for the tests: those that run
+# long statistics take fewer samples (test_props_solver 3 random scenes per
+# family instead of 10, test_calib_random 60 instead of 300,
+# test_calib_start 25 instead of 100, its required shares not held).
 : "${BUILD:=build}"
 : "${VALGRIND:=valgrind}"
 : "${VALGRIND_JOBS:=2}"

@@ -20,7 +20,14 @@
 #include "../../lib/vanish.h"
 
 #define TOL 1e-9
-#define N_SCENES 300
+
+/* Scenes per family: 300, or 60 under valgrind (tests/valgrind.sh sets
+ * RECTCAL_UNDER_VALGRIND; its job there is memory, not statistics, and the
+ * full test takes three minutes under it). */
+static int n_scenes(void)
+{
+    return getenv("RECTCAL_UNDER_VALGRIND") ? 60 : 300;
+}
 
 typedef struct {
     int ok, ambiguous;
@@ -75,7 +82,7 @@ static void run_family(int n_views, int ratio_unknown, int aspect_known, uint64_
     memset(t, 0, sizeof(*t));
     assert_non_null(cs_engine(&e, 8, 100));
     scene_rng_seed(&rng, seed0);
-    for (k = 0; k < N_SCENES; k++) {
+    for (k = 0; k < n_scenes(); k++) {
         scene_t s;
         rectcal_calib_params_t p = rectcal_calib_params_default();
         cs_random_scene(&s, &rng, n_views, ratio_unknown);
@@ -118,16 +125,16 @@ static void more_views_recover_truth(void **state)
 }
 
 /* Two views: either unique or ambiguous with the truth among the
- * candidates. Both must occur in 300 scenes (METHOD.md §5 reports 19% of
- * two-view scenes with two valid roots, before counting the second
- * labelling), or the test would not be testing the ambiguity. */
+ * candidates. Both must occur in a tenth of the scenes (METHOD.md §5
+ * reports 19% of two-view scenes with two valid roots, before counting the
+ * second labelling), or the test would not be testing the ambiguity. */
 static void two_views_are_unique_or_list_the_truth(void **state)
 {
     tally_t t;
     (void)state;
     run_family(2, 0, 0, 404, &t);
-    assert_true(t.ambiguous >= 30);
-    assert_true(t.ok >= 30);
+    assert_true(t.ambiguous >= n_scenes() / 10);
+    assert_true(t.ok >= n_scenes() / 10);
 }
 
 static void two_views_with_known_aspect_are_unique(void **state)
@@ -151,7 +158,7 @@ static void per_view_geometry_holds_for_the_truth(void **state)
     int k, v, i;
     (void)state;
     scene_rng_seed(&rng, 606);
-    for (k = 0; k < N_SCENES; k++) {
+    for (k = 0; k < n_scenes(); k++) {
         scene_t s;
         cs_random_scene(&s, &rng, 1, 0);
         for (v = 0; v < s.n_views; v++) {

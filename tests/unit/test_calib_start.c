@@ -46,7 +46,18 @@
 
 #include "calib_scenes.h"
 
-#define N_SCENES 100
+/* Scenes per family: 100, or 25 under valgrind (tests/valgrind.sh sets
+ * RECTCAL_UNDER_VALGRIND; its job there is memory, not statistics: the
+ * counts are printed, the required share held only on the full run). */
+static int under_valgrind(void)
+{
+    return getenv("RECTCAL_UNDER_VALGRIND") != NULL;
+}
+
+static int n_scenes(void)
+{
+    return under_valgrind() ? 25 : 100;
+}
 
 /* The first round the progress callback saw. */
 typedef struct {
@@ -99,7 +110,7 @@ static int count_right(int n_views, double klo, double khi, uint64_t seed, rectc
     static rectcal_result_t r;
     assert_non_null(cs_engine(&e, n_views, 50));
     scene_rng_seed(&rng, seed);
-    for (k = 0; k < N_SCENES; k++) {
+    for (k = 0; k < n_scenes(); k++) {
         scene_t s;
         cs_obs_t o;
         rectcal_calib_params_t p = rectcal_calib_params_default();
@@ -126,8 +137,8 @@ static void family(int n_views, double klo, double khi, uint64_t seed, int requi
     int zero = count_right(n_views, klo, khi, seed, RECTCAL_START_ZERO);
     printf("%d views, k1 r_c^2 in [%.2f, %.2f], noise 0.1 px: f right in %d of %d scenes with the "
            "distortion-first start (required >= %d), %d with k = 0\n",
-           n_views, klo, khi, straight, N_SCENES, required, zero);
-    if (straight < required)
+           n_views, klo, khi, straight, n_scenes(), required, zero);
+    if (straight < required && !under_valgrind())
         fail_msg("distortion-first start: %d right, required %d", straight, required);
     if (straight < zero)
         fail_msg("distortion-first start: %d right, fewer than the k = 0 start's %d", straight,
