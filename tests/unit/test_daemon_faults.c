@@ -29,6 +29,7 @@
  * descriptor (test_daemon_inject.c, by -Wl,--wrap); README "Reliability".
  */
 #include "testutil.h"
+#include "daemon_testutil.h"
 
 #include <errno.h>
 #include <fcntl.h>
@@ -324,13 +325,7 @@ static void put_file(const char *name, const char *bytes)
 
 static void put_pgm(const char *name, int w, int h)
 {
-    char path[160];
-    image_t img;
-    snprintf(path, sizeof(path), "%s/%s", g_dir, name);
-    assert_int_equal(image_alloc(&img, w, h, 1), IMAGE_OK);
-    memset(img.data, 100, img.stride * (size_t)h);
-    assert_int_equal(image_write(path, IMAGE_FORMAT_PNM, &img, 0, NULL, 0), IMAGE_OK);
-    image_free(&img);
+    tu_put_flat_pgm(g_dir, name, w, h);
 }
 
 static int make_dir(void **state)

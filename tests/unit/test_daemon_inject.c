@@ -25,6 +25,7 @@
  * are never touched.
  */
 #include "testutil.h"
+#include "daemon_testutil.h"
 
 #include <errno.h>
 #include <fcntl.h>
@@ -104,32 +105,33 @@ rectcal_calib_t *__real_rectcal_calib_init(void *mem, size_t size, int max_views
 
 /* The commands the daemon and this program use take no argument (F_GETFD,
  * F_GETFL) or an int (F_SETFD, F_SETFL). */
-int __wrap_fcntl(int fd, int cmd, ...)
+static int fcntl_through(int (*real)(int, int, ...), int fd, int cmd, va_list ap)
 {
-    va_list ap;
-    int arg;
     if (fail_now(W_FCNTL))
         return -1;
     if (cmd == F_GETFD || cmd == F_GETFL)
-        return __real_fcntl(fd, cmd);
+        return real(fd, cmd);
+    return real(fd, cmd, va_arg(ap, int));
+}
+
+int __wrap_fcntl(int fd, int cmd, ...)
+{
+    va_list ap;
+    int r;
     va_start(ap, cmd);
-    arg = va_arg(ap, int);
+    r = fcntl_through(__real_fcntl, fd, cmd, ap);
     va_end(ap);
-    return __real_fcntl(fd, cmd, arg);
+    return r;
 }
 
 int __wrap_fcntl64(int fd, int cmd, ...)
 {
     va_list ap;
-    int arg;
-    if (fail_now(W_FCNTL))
-        return -1;
-    if (cmd == F_GETFD || cmd == F_GETFL)
-        return __real_fcntl64(fd, cmd);
+    int r;
     va_start(ap, cmd);
-    arg = va_arg(ap, int);
+    r = fcntl_through(__real_fcntl64, fd, cmd, ap);
     va_end(ap);
-    return __real_fcntl64(fd, cmd, arg);
+    return r;
 }
 
 int __wrap_unlink(const char *path)
@@ -339,13 +341,7 @@ static char g_log[160];
 
 static void put_pgm(const char *name, int w, int h)
 {
-    char path[160];
-    image_t img;
-    snprintf(path, sizeof(path), "%s/%s", g_dir, name);
-    assert_int_equal(image_alloc(&img, w, h, 1), IMAGE_OK);
-    memset(img.data, 100, img.stride * (size_t)h);
-    assert_int_equal(image_write(path, IMAGE_FORMAT_PNM, &img, 0, NULL, 0), IMAGE_OK);
-    image_free(&img);
+    tu_put_flat_pgm(g_dir, name, w, h);
 }
 
 /* loop_run on the 2-frame recording with w's k-th call failing; its log in g_log. */

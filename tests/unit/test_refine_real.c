@@ -91,33 +91,56 @@ typedef struct {
 } run_t;
 
 /* Solves tests/data/<set>/<set>-<which>.obs. */
+/* tests/data/<set>/<set>-<which>.obs into obs, and an engine sized for it
+ * in *mem (the caller frees both). */
+static rectcal_calib_t *read_set(obs_set_t *obs, void **mem, const char *set, const char *which)
+{
+    char path[512];
+    obs_error_t err;
+    rectcal_calib_t *c;
+    size_t size;
+    int maxp;
+    snprintf(path, sizeof(path), "%s/%s/%s-%s.obs", testdata_dir(), set, set, which);
+    obs_init(obs);
+    if (obs_read_file(obs, path, &err) != OBS_OK)
+        fail_msg("%s", err.message);
+    maxp = obs_max_points_per_side(obs);
+    size = rectcal_calib_size(obs->n_views, maxp);
+    *mem = malloc(size);
+    assert_non_null(*mem);
+    c = rectcal_calib_init(*mem, size, obs->n_views, maxp);
+    assert_non_null(c);
+    return c;
+}
+
+/* "name (value), ..." of the views in mask, value[i] beside view i. */
+static void list_views(char *buf, size_t size, const obs_set_t *obs, uint32_t mask,
+                       const double *value)
+{
+    size_t k = 0;
+    int i;
+    buf[0] = '\0';
+    for (i = 0; i < obs->n_views && k < size; i++)
+        if ((mask >> i) & 1u)
+            k += (size_t)snprintf(buf + k, size - k, "%s%s (%.1f)", k ? ", " : "", obs->names[i],
+                                  value[i]);
+}
+
 static void solve(run_t *out, const char *set, const char *which, rectcal_method_t method,
                   rectcal_loss_t loss, double loss_px)
 {
-    char path[512];
     obs_set_t obs;
-    obs_error_t err;
     rectcal_calib_params_t p = rectcal_calib_params_default();
-    size_t size;
     void *mem;
-    rectcal_calib_t *c;
+    rectcal_calib_t *c = read_set(&obs, &mem, set, which);
     ref_t ref = reference(set);
-    int maxp;
+    double ratio[RECTCAL_MAX_VIEWS], excess[RECTCAL_MAX_VIEWS];
     char how[64] = "", loss_str[96];
+    int i;
     if (loss_px > 0.0)
         snprintf(how, sizeof(how), ", %s %.1f px", rectcal_loss_name(loss), loss_px);
     else if (loss_px < 0.0)
         snprintf(how, sizeof(how), ", least squares only");
-    snprintf(path, sizeof(path), "%s/%s/%s-%s.obs", testdata_dir(), set, set, which);
-    obs_init(&obs);
-    if (obs_read_file(&obs, path, &err) != OBS_OK)
-        fail_msg("%s", err.message);
-    maxp = obs_max_points_per_side(&obs);
-    size = rectcal_calib_size(obs.n_views, maxp);
-    mem = malloc(size);
-    assert_non_null(mem);
-    c = rectcal_calib_init(mem, size, obs.n_views, maxp);
-    assert_non_null(c);
     p.method = method;
     if (loss_px > 0.0) {
         p.refine_loss = loss;
@@ -130,24 +153,17 @@ static void solve(run_t *out, const char *set, const char *which, rectcal_method
     out->du = out->r.cam.u0 - ref.u0;
     out->dv = out->r.cam.v0 - ref.v0;
     out->err = (fabs(out->r.cam.fx - ref.fx) + hypot(out->du, out->dv)) / ref.fx;
-    out->dropped[0] = '\0';
-    if (out->status == RECTCAL_OK) {
-        int i;
-        size_t k = 0;
-        for (i = 0; i < out->r.n_views; i++)
-            if ((out->r.dropped_views >> i) & 1u)
-                k += (size_t)snprintf(out->dropped + k, sizeof(out->dropped) - k, "%s%s (%.1f)",
-                                      k ? ", " : "", obs.names[i], out->r.views[i].left_out_ratio);
+    for (i = 0; i < obs.n_views && i < RECTCAL_MAX_VIEWS; i++) {
+        ratio[i] = out->r.views[i].left_out_ratio;
+        excess[i] = out->r.views[i].excess;
     }
-    out->flagged[0] = '\0';
-    if (out->status == RECTCAL_OK && out->r.method == RECTCAL_METHOD_REFINED) {
-        int i;
-        size_t k = 0;
-        for (i = 0; i < out->r.n_views; i++)
-            if ((out->r.inconsistent_views >> i) & 1u)
-                k += (size_t)snprintf(out->flagged + k, sizeof(out->flagged) - k, "%s%s (%.1f)",
-                                      k ? ", " : "", obs.names[i], out->r.views[i].excess);
-    }
+    list_views(out->dropped, sizeof(out->dropped), &obs,
+               out->status == RECTCAL_OK ? out->r.dropped_views : 0u, ratio);
+    list_views(out->flagged, sizeof(out->flagged), &obs,
+               out->status == RECTCAL_OK && out->r.method == RECTCAL_METHOD_REFINED
+                   ? out->r.inconsistent_views
+                   : 0u,
+               excess);
     if (out->r.robust_loss_px > 0.0)
         snprintf(loss_str, sizeof(loss_str), "%s %.3f px%s, %d down-weighted",
                  rectcal_loss_name(out->r.robust_loss), out->r.robust_loss_px,
@@ -457,27 +473,14 @@ static void render_from_reference(obs_set_t *sim, double **pts_out, const obs_se
 static void solve_rendered(const char *set, double *noise_free_df, double *noise_free_dc,
                            double *noise_free_rms, double *lo, double *hi)
 {
-    char path[512];
     obs_set_t obs, sim;
-    obs_error_t err;
     rectcal_calib_params_t p = rectcal_calib_params_default();
     rectcal_result_t fit, r;
     ref_t ref = reference(set);
     double *pts, mean = 0.0, dc_max = 0.0;
-    size_t size;
     void *mem;
-    rectcal_calib_t *c;
-    int maxp, seed;
-    snprintf(path, sizeof(path), "%s/%s/%s-all.obs", testdata_dir(), set, set);
-    obs_init(&obs);
-    if (obs_read_file(&obs, path, &err) != OBS_OK)
-        fail_msg("%s", err.message);
-    maxp = obs_max_points_per_side(&obs);
-    size = rectcal_calib_size(obs.n_views, maxp);
-    mem = malloc(size);
-    assert_non_null(mem);
-    c = rectcal_calib_init(mem, size, obs.n_views, maxp);
-    assert_non_null(c);
+    rectcal_calib_t *c = read_set(&obs, &mem, set, "all");
+    int seed;
     assert_status(rectcal_calib_solve(c, &fit, obs.views, obs.n_views, obs.width, obs.height, &p),
                   RECTCAL_OK);
     *lo = HUGE_VAL;
