@@ -171,6 +171,7 @@ rectcal_calib_params_t rectcal_calib_params_default(void)
     p.start = RECTCAL_START_AUTO;
     p.outlier_sigmas = 5.0;
     p.drop_view_ratio = 5.0;
+    p.jackknife_min_views = 5;
     return p;
 }
 
@@ -611,7 +612,9 @@ static rectcal_status_t check_params(const rectcal_calib_params_t *p)
          !(p->max_rel_sigma_f > 0.0) || !(p->weak_rel_sigma > 0.0) ||
          !(p->redundant_rel >= 0.0) || !(p->flat_ratio > 0.0) || !(p->flat_min_px >= 0.0) ||
          !(p->outlier_sigmas >= 0.0) || !isfinite(p->outlier_sigmas) ||
-         !(p->drop_view_ratio >= 0.0) || !isfinite(p->drop_view_ratio)))
+         !(p->drop_view_ratio >= 0.0) || !isfinite(p->drop_view_ratio) ||
+         p->jackknife_min_views < 0 || p->jackknife_min_views == 1 ||
+         p->jackknife_min_views == 2))
         return RECTCAL_ERR_ARGUMENT;
     return RECTCAL_OK;
 }
@@ -1837,6 +1840,51 @@ static rectcal_status_t solve_joined(rectcal_calib_t *c, rectcal_result_t *resul
 #define DROP_SEPARATION 3.0
 #define DROP_CLEAN 2.0
 
+/*
+ * The views' jackknife (jackknife_min_views): the calibrations leaving one
+ * view out, as sums of their differences from the calibration of all
+ * (n of them, -1 when one could not be refined; JK_* the parameters in
+ * rectcal_sigma_t's order). The
+ * leave-one-view-out check gathers them as it goes, so where it ran and
+ * dropped nothing the jackknife costs nothing more.
+ */
+enum { JK_FX, JK_FY, JK_U0, JK_V0, JK_K1, JK_ASPECT = JK_K1 + RECTCAL_MAX_RADIAL, JK_LAMBDA, JK_N };
+
+typedef struct {
+    int n;
+    double sum[JK_N], sum2[JK_N];
+} jk_acc_t;
+
+static void jk_vector(double v[JK_N], double fx, double fy, double u0, double v0, const double *k,
+                      double aspect, double lambda)
+{
+    int i;
+    v[JK_FX] = fx;
+    v[JK_FY] = fy;
+    v[JK_U0] = u0;
+    v[JK_V0] = v0;
+    for (i = 0; i < RECTCAL_MAX_RADIAL; i++)
+        v[JK_K1 + i] = k[i];
+    v[JK_ASPECT] = aspect;
+    v[JK_LAMBDA] = lambda;
+}
+
+static void jk_add(jk_acc_t *acc, const rectcal_refine_loo_t *loo, const rectcal_result_t *r)
+{
+    double all[JK_N], one[JK_N], k[RECTCAL_MAX_RADIAL] = {0.0};
+    int i;
+    for (i = 0; i < r->dist.n && i < RECTCAL_MAX_RADIAL; i++)
+        k[i] = r->dist.k[i];
+    jk_vector(all, r->cam.fx, r->cam.fy, r->cam.u0, r->cam.v0, k, r->aspect, r->lambda);
+    jk_vector(one, loo->fx, loo->fy, loo->u0, loo->v0, loo->k, loo->aspect, loo->lambda);
+    for (i = 0; i < JK_N; i++) {
+        double d = one[i] - all[i];
+        acc->sum[i] += d;
+        acc->sum2[i] += d * d;
+    }
+    acc->n++;
+}
+
 /* mask with a zero bit inserted at position at (indices of the views but
  * one back to those of all). */
 static uint32_t insert_bit(uint32_t mask, int at)
@@ -1888,7 +1936,7 @@ static rectcal_status_t solve_all(rectcal_calib_t *calib, rectcal_result_t *resu
  */
 static rectcal_status_t drop_view(rectcal_calib_t *c, rectcal_result_t *result,
                                   const rectcal_view_t *views, int n_views, int width, int height,
-                                  const rectcal_calib_params_t *p)
+                                  const rectcal_calib_params_t *p, jk_acc_t *acc)
 {
     const uint32_t kept = (1u << RECTCAL_WARN_JOINED) | (1u << RECTCAL_WARN_PAPER_FALLBACK);
     int min_views = !p->pixel_ratio_known ? 3 : (p->fix_principal_point ? 1 : 2);
@@ -1909,12 +1957,13 @@ static rectcal_status_t drop_view(rectcal_calib_t *c, rectcal_result_t *result,
     for (j = 0; j < n_views; j++) {
         double q;
         c->left_out[j][0] = c->left_out[j][1] = c->left_out[j][2] = -1.0; /* not measured */
-        st = rectcal_refine_leave_one_out(&loo, result, views, n_views, j, c->sub, p, c->rwork,
-                                          c->rwork_size);
+        st = rectcal_refine_leave_one_out(&loo, result, views, n_views, j, 0u, c->sub, p,
+                                          c->rwork, c->rwork_size);
         if (st != RECTCAL_OK || !(loo.noise_px > 0.0) || !isfinite(loo.miss_px)) {
             unmeasured++; /* the others alone say nothing about j */
             continue;
         }
+        jk_add(acc, &loo, result);
         q = loo.miss_px / loo.noise_px;
         c->left_out[j][0] = loo.miss_px;
         c->left_out[j][1] = loo.noise_px;
@@ -1929,6 +1978,8 @@ static rectcal_status_t drop_view(rectcal_calib_t *c, rectcal_result_t *result,
         }
     }
     put_left_out(result, c, n_views);
+    if (unmeasured > 0)
+        acc->n = -1; /* and so is the jackknife */
     /* A view the others could not be checked against might be the one that
      * stands out, and would weaken the separation test: no drop then. Nor
      * of a view the target test flags (the top of this section). */
@@ -1976,7 +2027,89 @@ static rectcal_status_t drop_view(rectcal_calib_t *c, rectcal_result_t *result,
     result->joined_views = joined;
     result->warnings |= (warnings & kept) | (1u << RECTCAL_WARN_DROPPED_VIEW);
     result->dropped_views = 1u << best;
+    acc->n = 0; /* those were calibrations with the dropped view */
     return RECTCAL_OK;
+}
+
+/*
+ * The views' jackknife (jackknife_min_views, after the check above): over
+ * the n views the calibration uses, the others' calibration with each
+ * left out in turn (rectcal_refine_leave_one_out, as the check: from the
+ * optimum, under the fit's loss), and
+ *     sigma_jackknife(p) = sqrt((n - 1) / n sum_i (p_i - mean p)^2),
+ * the jackknife's standard error. The Jacobian's sigma assumes the points'
+ * errors independent; points of one view that share an error (the paper
+ * curled the same way along a side, a corner detector biased by the
+ * view's blur) move that view's contribution together, and only the
+ * spread between views shows it. When the jackknife's sigma of fx, u0 or
+ * v0 is above JK_DISAGREE times the Jacobian's, the warning views_disagree
+ * says which to trust. With independent noise the ratio of the two is
+ * about 1, its spread that of a chi with n - 1 degrees of freedom: above
+ * 2.5 by chance less than once in 10^4 with 5 views
+ * (tests/unit/test_jackknife.c measures both sides). A view whose others
+ * cannot be refined without it leaves the jackknife unmeasured
+ * (has_jackknife 0): it is not an error.
+ */
+#define JK_DISAGREE 2.5
+
+static void view_jackknife(rectcal_calib_t *c, rectcal_result_t *result,
+                           const rectcal_view_t *views, int n_views,
+                           const rectcal_calib_params_t *p, jk_acc_t *acc)
+{
+    double *sig[JK_N], fixed[JK_N];
+    rectcal_sigma_t *jk = &result->sigma_jackknife;
+    rectcal_refine_loo_t loo;
+    double var[JK_N];
+    int j, n_fit = 0, i;
+
+    result->has_jackknife = 0;
+    memset(jk, 0, sizeof(*jk));
+    for (j = 0; j < n_views; j++)
+        n_fit += !((result->dropped_views >> j) & 1u);
+    if (p->jackknife_min_views <= 0 || p->method != RECTCAL_METHOD_REFINED ||
+        result->status != RECTCAL_OK || result->method != RECTCAL_METHOD_REFINED ||
+        n_fit < p->jackknife_min_views)
+        return;
+    if (acc->n < 0)
+        return; /* the check found a view the others cannot be refined without */
+    if (acc->n != n_fit) {
+        memset(acc, 0, sizeof(*acc));
+        for (j = 0; j < n_views; j++) {
+            if ((result->dropped_views >> j) & 1u)
+                continue;
+            if (rectcal_refine_leave_one_out(&loo, result, views, n_views, j,
+                                             result->dropped_views, c->sub, p, c->rwork,
+                                             c->rwork_size) != RECTCAL_OK)
+                return;
+            jk_add(acc, &loo, result);
+        }
+    }
+    for (i = 0; i < JK_N; i++) {
+        var[i] = (double)(acc->n - 1) / acc->n *
+                 (acc->sum2[i] - acc->sum[i] * acc->sum[i] / acc->n);
+        if (!isfinite(var[i]))
+            return;
+        var[i] = var[i] > 0.0 ? var[i] : 0.0;
+    }
+    sig[JK_FX] = &jk->fx;
+    sig[JK_FY] = &jk->fy;
+    sig[JK_U0] = &jk->u0;
+    sig[JK_V0] = &jk->v0;
+    for (i = 0; i < RECTCAL_MAX_RADIAL; i++)
+        sig[JK_K1 + i] = &jk->k[i];
+    sig[JK_ASPECT] = &jk->aspect;
+    sig[JK_LAMBDA] = &jk->lambda;
+    /* the parameters held fixed (sigma 0) stay 0, the rounding of the
+     * others' fits aside */
+    jk_vector(fixed, result->sigma.fx, result->sigma.fy, result->sigma.u0, result->sigma.v0,
+              result->sigma.k, result->sigma.aspect, result->sigma.lambda);
+    for (i = 0; i < JK_N; i++)
+        *sig[i] = result->has_sigma && fixed[i] == 0.0 ? 0.0 : sqrt(var[i]);
+    result->has_jackknife = 1;
+    if (result->has_sigma && (jk->fx > JK_DISAGREE * result->sigma.fx ||
+                              jk->u0 > JK_DISAGREE * result->sigma.u0 ||
+                              jk->v0 > JK_DISAGREE * result->sigma.v0))
+        result->warnings |= 1u << RECTCAL_WARN_VIEWS_DISAGREE;
 }
 
 rectcal_status_t rectcal_calib_solve(rectcal_calib_t *calib, rectcal_result_t *result,
@@ -1986,7 +2119,11 @@ rectcal_status_t rectcal_calib_solve(rectcal_calib_t *calib, rectcal_result_t *r
     rectcal_calib_params_t defaults = rectcal_calib_params_default();
     const rectcal_calib_params_t *p = params ? params : &defaults;
     rectcal_status_t st = solve_all(calib, result, views, n_views, width, height, p);
+    jk_acc_t acc;
+    memset(&acc, 0, sizeof(acc));
     if (st == RECTCAL_OK)
-        st = drop_view(calib, result, views, n_views, width, height, p);
+        st = drop_view(calib, result, views, n_views, width, height, p, &acc);
+    if (st == RECTCAL_OK)
+        view_jackknife(calib, result, views, n_views, p, &acc);
     return st;
 }

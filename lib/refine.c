@@ -1755,7 +1755,8 @@ rectcal_status_t rectcal_refine_view_pose(rectcal_view_result_t *out, double *co
  */
 rectcal_status_t rectcal_refine_leave_one_out(rectcal_refine_loo_t *out, const rectcal_result_t *r,
                                               const rectcal_view_t *views, int n_views,
-                                              int left_out, rectcal_view_t *others,
+                                              int left_out, uint32_t excluded,
+                                              rectcal_view_t *others,
                                               const rectcal_calib_params_t *p, void *work,
                                               size_t work_size)
 {
@@ -1770,14 +1771,14 @@ rectcal_status_t rectcal_refine_leave_one_out(rectcal_refine_loo_t *out, const r
     if (!w)
         return RECTCAL_ERR_MEMORY;
     if (!out || !r || !views || !others || !p || r->status != RECTCAL_OK || r->n_views != n_views ||
-        n_views < 2 || left_out < 0 || left_out >= n_views)
+        n_views < 2 || left_out < 0 || left_out >= n_views || !r->views[left_out].has_pose)
         return RECTCAL_ERR_ARGUMENT;
     memset(out, 0, sizeof(*out));
     for (i = m = 0; i < n_views; i++) {
+        if (i == left_out || ((excluded >> i) & 1u))
+            continue;
         if (!r->views[i].has_pose)
             return RECTCAL_ERR_ARGUMENT;
-        if (i == left_out)
-            continue;
         others[m] = views[i];
         pose_from_result(&w->pose[m], &r->views[i].pose);
         m++;
@@ -1785,7 +1786,7 @@ rectcal_status_t rectcal_refine_leave_one_out(rectcal_refine_loo_t *out, const r
     prob_init(&pb, others, m, p);
     free_globals(&pb, p);
     for (i = m = 0; i < n_views; i++)
-        if (i != left_out)
+        if (i != left_out && !((excluded >> i) & 1u))
             pb.rot[m++] = r->views[i].relabelled & 1;
     /* r's loss; but the automatic robust stage's only where it would run
      * (RB_MIN_VIEWS: with two views, down-weighting trades the calibration
@@ -1804,8 +1805,13 @@ rectcal_status_t rectcal_refine_leave_one_out(rectcal_refine_loo_t *out, const r
         return RECTCAL_ERR_NO_SOLUTION;
     out->converged = stop == RECTCAL_REFINE_STOP_CONVERGED;
     out->fx = g[FX];
+    out->fy = g[FY];
     out->u0 = g[U0];
     out->v0 = g[V0];
+    for (i = 0; i < RECTCAL_MAX_RADIAL; i++)
+        out->k[i] = i < r->dist.n ? g[K1 + i] : 0.0;
+    out->aspect = 1.0 / g[HH];
+    out->lambda = g[FX] / g[FY];
 
     /* The others' noise, sigma(f) and target test (statistics()). */
     for (i = 0; i < m; i++) {

@@ -59,29 +59,33 @@ rectcal_status_t rectcal_refine_view_pose(rectcal_view_result_t *out, double *co
 
 /*
  * What leaving one view out says (rectcal_refine_leave_one_out): the
- * others' calibration (fx, u0, v0: pixels), their fit's noise_px and
- * robust scale (robust_px: 1.4826 median |r| with the degrees of
- * freedom), sigma(f)/f (1e6 when their information is singular), how many
- * of them the target test flags and whether their fit converged; and
- * miss_px, the residual (distorted pixels, the root mean weighted square
- * under the others' loss: the rms for least squares) of the view left out
- * under their calibration, its pose fitted and nothing else.
+ * others' calibration (fx, fy, u0, v0: pixels; k, aspect, lambda = fx /
+ * fy), their fit's noise_px and robust scale (robust_px: 1.4826 median |r|
+ * with the degrees of freedom), sigma(f)/f (1e6 when their information is
+ * singular), how many of them the target test flags and whether their fit
+ * converged; and miss_px, the residual (distorted pixels, the root mean
+ * weighted square under the others' loss: the rms for least squares) of
+ * the view left out under their calibration, its pose fitted and nothing
+ * else.
  */
 typedef struct {
     double miss_px;
     double noise_px;
     double robust_px;
     double rel_sigma_f;
-    double fx, u0, v0;
+    double fx, fy, u0, v0;
+    double k[RECTCAL_MAX_RADIAL];
+    double aspect, lambda;
     int n_inconsistent;
     int converged;
 } rectcal_refine_loo_t;
 
 /*
  * The views of r (a refined result with status RECTCAL_OK, every view
- * with a pose) but left_out refined from r's optimum under r's loss, and
- * left_out checked against that calibration; others is the caller's room
- * for n_views - 1 views (the others, copied). Returns RECTCAL_OK;
+ * with a pose) but left_out and those of the mask excluded (bit i: view
+ * i; they take no part at all) refined from r's optimum under r's loss,
+ * and left_out checked against that calibration; others is the caller's
+ * room for n_views - 1 views (the others, copied). Returns RECTCAL_OK;
  * RECTCAL_ERR_UNDERDETERMINED when the others have no redundancy,
  * RECTCAL_ERR_NO_SOLUTION when a fit leaves the model's domain,
  * RECTCAL_ERR_ARGUMENT, RECTCAL_ERR_MEMORY (work sized by
@@ -89,7 +93,8 @@ typedef struct {
  */
 rectcal_status_t rectcal_refine_leave_one_out(rectcal_refine_loo_t *out, const rectcal_result_t *r,
                                               const rectcal_view_t *views, int n_views,
-                                              int left_out, rectcal_view_t *others,
+                                              int left_out, uint32_t excluded,
+                                              rectcal_view_t *others,
                                               const rectcal_calib_params_t *p, void *work,
                                               size_t work_size);
 

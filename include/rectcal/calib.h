@@ -188,6 +188,16 @@ typedef struct {
                              * dropped when the others fit cleanly and consistently and
                              * determine f (max_rel_sigma_f) without it (result
                              * dropped_views; warning dropped_view). 0: never. 5 */
+    int jackknife_min_views; /* the views' jackknife (result sigma_jackknife), after a
+                              * refinement of at least this many views (those the
+                              * calibration uses: a dropped view not counted): each is
+                              * left out in turn, the others refined from the optimum,
+                              * and the spread of their calibrations is a 1-sigma that
+                              * also holds when the points' errors are correlated
+                              * within a view (a target not flat, biased corners), as
+                              * sigma from the Jacobian does not (warning
+                              * views_disagree). It costs a few refinement steps per
+                              * view. 0: never. 5 */
 } rectcal_calib_params_t;
 
 rectcal_calib_params_t rectcal_calib_params_default(void);
@@ -338,6 +348,17 @@ typedef struct {
                                    * and views[i] is the dropped view checked against it
                                    * (pose, rms_px, n_points, as rectcal_calib_check_view;
                                    * excess and sigma_gain 0) */
+    int has_jackknife;            /* 1: sigma_jackknife was measured (jackknife_min_views;
+                                   * 0 also when the others could not be refined without
+                                   * one of the views) */
+    rectcal_sigma_t sigma_jackknife; /* the views' jackknife 1-sigma of each parameter
+                                   * (0 for fixed ones): sqrt((n - 1) / n sum_i (p_i -
+                                   * mean p)^2) over the n calibrations each leaving one
+                                   * of the n views out (refined from the optimum under
+                                   * the fit's loss). About sigma when the views agree
+                                   * within their noise (tests/unit/test_jackknife.c);
+                                   * several times it (warning views_disagree) when
+                                   * their errors are systematic */
 } rectcal_result_t;
 
 typedef struct rectcal_calib rectcal_calib_t;

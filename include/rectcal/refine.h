@@ -142,7 +142,13 @@ const char *rectcal_advice_str(rectcal_advice_t a);
       "a view disagrees with the others: the calibration of the other views misses "   \
       "it by more than drop_view_ratio times their noise, and no other view does; it "  \
       "was dropped (dropped_views) and the calibration is the others'; check that "     \
-      "view's detection, or retake it")
+      "view's detection, or retake it")                                                 \
+    X(RECTCAL_WARN_VIEWS_DISAGREE, "views_disagree",                                     \
+      "the views disagree more than their residual noise explains: leaving each out "  \
+      "in turn moves f or the principal point by several times its sigma "             \
+      "(sigma_jackknife against sigma); the points' errors are systematic within "     \
+      "views (a target that is not flat, biased corner or edge detection), and "       \
+      "sigma_jackknife, not sigma, says how sure the calibration is")
 
 #define RECTCAL_WARNING_ENUM_(e, name, msg) e,
 typedef enum { RECTCAL_WARNING_LIST(RECTCAL_WARNING_ENUM_) RECTCAL_WARNING_COUNT } rectcal_warning_t;

@@ -726,7 +726,7 @@ static void a_bent_target_is_not_cured_by_dropping_a_view(void **state)
     assert_int_equal(r.left_out_checked, 0);
     for (v = 0; v < 4; v++) {
         double q;
-        assert_status(rectcal_refine_leave_one_out(&loo, &r, views, 4, v, others, &p, work, ws),
+        assert_status(rectcal_refine_leave_one_out(&loo, &r, views, 4, v, 0u, others, &p, work, ws),
                       RECTCAL_OK);
         q = loo.miss_px / loo.noise_px;
         printf("keystoned, view %d left out: it misses by %.3f px, %.1f times the others' noise "

@@ -319,16 +319,10 @@ static void section_candidates(json_writer_t *w, const rectcal_result_t *r,
     json_end_array(w);
 }
 
-/* sigma: the uncertainties, when the solve estimated them */
-static void section_sigma(json_writer_t *w, const rectcal_result_t *r,
-                          const result_json_info_t *info)
+/* One set of 1-sigmas (rectcal_sigma_t) as the object key. */
+static void sigma_object(json_writer_t *w, const char *key, const rectcal_sigma_t *s, int q)
 {
-    const rectcal_sigma_t *s = &r->sigma;
-    int q = r->dist.n;
-    (void)info;
-    if (!is_ok(r) || !r->has_sigma)
-        return;
-    json_key(w, "sigma");
+    json_key(w, key);
     json_begin_object(w);
     json_kv_num(w, "fx", s->fx);
     json_kv_num(w, "fy", s->fy);
@@ -339,6 +333,19 @@ static void section_sigma(json_writer_t *w, const rectcal_result_t *r,
     json_kv_num(w, "aspect", s->aspect);
     json_kv_num(w, "lambda", s->lambda);
     json_end_object(w);
+}
+
+/* sigma: the uncertainties, when the solve estimated them; sigma_jackknife
+ * when the views' jackknife ran */
+static void section_sigma(json_writer_t *w, const rectcal_result_t *r,
+                          const result_json_info_t *info)
+{
+    (void)info;
+    if (!is_ok(r) || !r->has_sigma)
+        return;
+    sigma_object(w, "sigma", &r->sigma, r->dist.n);
+    if (r->has_jackknife)
+        sigma_object(w, "sigma_jackknife", &r->sigma_jackknife, r->dist.n);
     json_kv_num(w, "noise_px", r->noise_px);
     json_kv_num(w, "condition", r->condition);
 }

@@ -1,0 +1,231 @@
+/*
+ * test_jackknife.c: the views' jackknife (rectcal_calib_params_t
+ * jackknife_min_views, result sigma_jackknife, warning views_disagree),
+ * by Monte Carlo on eight synthetic views.
+ *
+ * Two kinds of error:
+ *   - independent noise, 0.2 px on every point: what the Jacobian's sigma
+ *     assumes. Both sigmas must then match the spread of the estimates
+ *     over the trials, and the warning must stay quiet;
+ *   - the same noise plus one error shared by all the points of a side: a
+ *     shift along the side's normal, 0.3 px rms over the sides (an edge
+ *     detector biased by the side's shading, a margin of paper curled the
+ *     same way along its length). The Jacobian's sigma counts 30 points a
+ *     side as 30 independent measurements and falls well short of the
+ *     spread; the jackknife's must still match it, and the warning must
+ *     say so.
+ * "Match": the rms of the predicted sigmas over the trials within 25% of
+ * the empirical standard deviation of the estimates (issue 4's tolerance
+ * for the Jacobian's sigma), for fx, u0 and v0.
+ */
+#include <stdarg.h>
+#include <stddef.h>
+#include <setjmp.h>
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include <cmocka.h>
+
+#include "rectcal.h"
+#include "refine_scenes.h"
+#include "testutil.h"
+
+#define N_VIEWS 8
+#define PTS 30
+
+/* 200 trials (issue 4's count for the Jacobian's sigma); 40 under
+ * valgrind, whose job is memory, not statistics. */
+static int n_trials(void)
+{
+    return getenv("RECTCAL_UNDER_VALGRIND") ? 40 : 200;
+}
+
+/* Eight views tilted 25-45 degrees about eight directions, at different
+ * places in the image; each view's in-plane turn the first from its
+ * nominal one, by steps of 5 degrees, that shows both pairs of sides in
+ * perspective and keeps the sheet in the image (cs_view_ok). */
+static void scene_eight(scene_t *s, double noise_px)
+{
+    int v, step;
+    scene_base(s, N_VIEWS, noise_px, PTS);
+    for (v = 0; v < N_VIEWS; v++) {
+        for (step = 0; step < 72; step++) {
+            scene_view(s, v, 15.0 + 40.0 * v + 5.0 * step, 25.0 + 10.0 * (v % 3), 45.0 * v, 0.55,
+                       0.06 * ((v % 3) - 1), 0.05 * (((v + 1) % 3) - 1));
+            if (cs_view_ok(s, v))
+                break;
+        }
+        assert_true(step < 72);
+    }
+}
+
+/* Shift every point of each side of view vw by one N(0, bias_px) along
+ * the side's normal (from its end points). */
+static void bias_sides(rectcal_view_t *vw, double *pts, double bias_px, scene_rng_t *rng)
+{
+    int side, j, n;
+    for (side = 0; side < 4; side++) {
+        double *q = pts + 2 * PTS * side, du, dv, len, d;
+        n = vw->n[side];
+        du = q[2 * (n - 1)] - q[0];
+        dv = q[2 * (n - 1) + 1] - q[1];
+        len = sqrt(du * du + dv * dv);
+        d = bias_px * scene_rng_gauss(rng);
+        for (j = 0; j < n; j++) {
+            q[2 * j] += d * -dv / len;
+            q[2 * j + 1] += d * du / len;
+        }
+    }
+}
+
+typedef struct {
+    int n, n_jk, n_warned;
+    double sum[3], sum2[3];  /* fx, u0, v0 estimates */
+    double jac2[3], jk2[3];  /* sums of the predicted variances */
+} stats_t;
+
+static void run_trials(stats_t *st, double bias_px, uint64_t seed)
+{
+    static double pts[N_VIEWS][8 * PTS];
+    rectcal_view_t views[N_VIEWS];
+    rectcal_calib_params_t p = rectcal_calib_params_default();
+    rectcal_result_t r;
+    scene_rng_t rng;
+    scene_t s;
+    cs_engine_t e;
+    int t, v, i, trials = n_trials();
+
+    memset(st, 0, sizeof(*st));
+    scene_eight(&s, 0.2);
+    assert_non_null(cs_engine(&e, N_VIEWS, PTS));
+    scene_rng_seed(&rng, seed);
+    for (t = 0; t < trials; t++) {
+        double est[3], jac[3], jk[3];
+        for (v = 0; v < N_VIEWS; v++) {
+            assert_status(scene_sample_view(&views[v], pts[v], &s, v, &rng), RECTCAL_OK);
+            bias_sides(&views[v], pts[v], bias_px, &rng);
+        }
+        assert_status(rectcal_calib_solve(e.calib, &r, views, N_VIEWS, s.width, s.height, &p),
+                      RECTCAL_OK);
+        assert_int_equal(r.dropped_views, 0);
+        est[0] = r.cam.fx, est[1] = r.cam.u0, est[2] = r.cam.v0;
+        jac[0] = r.sigma.fx, jac[1] = r.sigma.u0, jac[2] = r.sigma.v0;
+        jk[0] = r.sigma_jackknife.fx, jk[1] = r.sigma_jackknife.u0, jk[2] = r.sigma_jackknife.v0;
+        st->n++;
+        st->n_jk += r.has_jackknife;
+        st->n_warned += (r.warnings >> RECTCAL_WARN_VIEWS_DISAGREE) & 1u;
+        for (i = 0; i < 3; i++) {
+            st->sum[i] += est[i];
+            st->sum2[i] += est[i] * est[i];
+            st->jac2[i] += jac[i] * jac[i];
+            st->jk2[i] += jk[i] * jk[i];
+        }
+    }
+    cs_engine_free(&e);
+}
+
+/* Prints the table and returns, per parameter, the empirical sd and the
+ * rms of the two predictions. */
+static void report(const char *what, const stats_t *st, double sd[3], double jac[3], double jk[3])
+{
+    static const char *const names[] = {"fx", "u0", "v0"};
+    int i;
+    printf("%s: %d trials, jackknife measured in %d, views_disagree in %d\n", what, st->n,
+           st->n_jk, st->n_warned);
+    for (i = 0; i < 3; i++) {
+        double m = st->sum[i] / st->n;
+        sd[i] = sqrt((st->sum2[i] / st->n - m * m) * st->n / (st->n - 1));
+        jac[i] = sqrt(st->jac2[i] / st->n);
+        jk[i] = sqrt(st->jk2[i] / st->n);
+        printf("  %s: empirical sd %.3f px; Jacobian sigma %.3f (%.2f of it), jackknife %.3f "
+               "(%.2f)\n",
+               names[i], sd[i], jac[i], jac[i] / sd[i], jk[i], jk[i] / sd[i]);
+    }
+}
+
+static void with_independent_noise_both_sigmas_match_the_spread(void **state)
+{
+    stats_t st;
+    double sd[3], jac[3], jk[3];
+    int i;
+    (void)state;
+    run_trials(&st, 0.0, 11);
+    report("independent noise 0.2 px", &st, sd, jac, jk);
+    assert_int_equal(st.n_jk, st.n);
+    for (i = 0; i < 3; i++) {
+        assert_rel(jac[i], sd[i], 0.25, "Jacobian sigma / spread");
+        assert_rel(jk[i], sd[i], 0.25, "jackknife sigma / spread");
+    }
+    /* chance alone: 2.5 times the Jacobian's sigma with 8 views is far out
+     * in the tail (rectcal's lib/calib.c, view_jackknife) */
+    assert_true(st.n_warned <= st.n / 50);
+}
+
+static void with_errors_shared_along_a_side_only_the_jackknife_matches(void **state)
+{
+    stats_t st;
+    double sd[3], jac[3], jk[3];
+    int i;
+    (void)state;
+    run_trials(&st, 0.3, 12);
+    report("plus a shift shared along each side, 0.3 px", &st, sd, jac, jk);
+    assert_int_equal(st.n_jk, st.n);
+    for (i = 0; i < 3; i++) {
+        assert_true(jac[i] / sd[i] < 0.6); /* the Jacobian's sigma under-states it */
+        assert_rel(jk[i], sd[i], 0.25, "jackknife sigma / spread");
+    }
+    assert_true(st.n_warned >= st.n / 2);
+}
+
+/* Fewer views than jackknife_min_views, or the check off: no jackknife. */
+static void the_jackknife_runs_from_its_minimum_of_views(void **state)
+{
+    static double pts[N_VIEWS][8 * PTS];
+    rectcal_view_t views[N_VIEWS];
+    rectcal_calib_params_t p = rectcal_calib_params_default();
+    rectcal_result_t r;
+    scene_rng_t rng;
+    scene_t s;
+    cs_engine_t e;
+    int v;
+    (void)state;
+    scene_eight(&s, 0.2);
+    assert_non_null(cs_engine(&e, N_VIEWS, PTS));
+    scene_rng_seed(&rng, 3);
+    for (v = 0; v < N_VIEWS; v++)
+        assert_status(scene_sample_view(&views[v], pts[v], &s, v, &rng), RECTCAL_OK);
+    assert_int_equal(p.jackknife_min_views, 5);
+    assert_status(rectcal_calib_solve(e.calib, &r, views, 4, s.width, s.height, &p), RECTCAL_OK);
+    assert_int_equal(r.has_jackknife, 0);
+    assert_true(r.sigma_jackknife.fx == 0.0);
+    assert_status(rectcal_calib_solve(e.calib, &r, views, 5, s.width, s.height, &p), RECTCAL_OK);
+    assert_int_equal(r.has_jackknife, 1);
+    assert_true(r.sigma_jackknife.fx > 0.0 && r.sigma_jackknife.u0 > 0.0);
+    assert_true(r.sigma_jackknife.lambda == 0.0); /* held at 1: fixed parameters stay 0 */
+    p.jackknife_min_views = 0;
+    assert_status(rectcal_calib_solve(e.calib, &r, views, 8, s.width, s.height, &p), RECTCAL_OK);
+    assert_int_equal(r.has_jackknife, 0);
+    p.jackknife_min_views = 2; /* one view left: nothing to refine */
+    assert_status(rectcal_calib_solve(e.calib, &r, views, 8, s.width, s.height, &p),
+                  RECTCAL_ERR_ARGUMENT);
+    p.jackknife_min_views = -1;
+    assert_status(rectcal_calib_solve(e.calib, &r, views, 8, s.width, s.height, &p),
+                  RECTCAL_ERR_ARGUMENT);
+    p = rectcal_calib_params_default();
+    p.method = RECTCAL_METHOD_PAPER; /* the jackknife is the refinement's */
+    assert_status(rectcal_calib_solve(e.calib, &r, views, 8, s.width, s.height, &p), RECTCAL_OK);
+    assert_int_equal(r.has_jackknife, 0);
+    cs_engine_free(&e);
+}
+
+int main(void)
+{
+    const struct CMUnitTest tests[] = {
+        cmocka_unit_test(the_jackknife_runs_from_its_minimum_of_views),
+        cmocka_unit_test(with_independent_noise_both_sigmas_match_the_spread),
+        cmocka_unit_test(with_errors_shared_along_a_side_only_the_jackknife_matches),
+    };
+    return cmocka_run_group_tests(tests, NULL, NULL);
+}
