@@ -2034,7 +2034,7 @@ static rectcal_status_t drop_view(rectcal_calib_t *c, rectcal_result_t *result,
 /*
  * The views' jackknife (jackknife_min_views, after the check above): over
  * the n views the calibration uses, the others' calibration with each
- * left out in turn (rectcal_refine_leave_one_out, as the check: from the
+ * left out in turn (rectcal_refine_others, the check's refit: from the
  * optimum, under the fit's loss), and
  *     sigma_jackknife(p) = sqrt((n - 1) / n sum_i (p_i - mean p)^2),
  * the jackknife's standard error. The Jacobian's sigma assumes the points'
@@ -2043,10 +2043,17 @@ static rectcal_status_t drop_view(rectcal_calib_t *c, rectcal_result_t *result,
  * view's blur) move that view's contribution together, and only the
  * spread between views shows it. When the jackknife's sigma of fx, u0 or
  * v0 is above JK_DISAGREE times the Jacobian's, the warning views_disagree
- * says which to trust. With independent noise the ratio of the two is
- * about 1, its spread that of a chi with n - 1 degrees of freedom: above
- * 2.5 by chance less than once in 10^4 with 5 views
- * (tests/unit/test_jackknife.c measures both sides). A view whose others
+ * says which to trust. With independent noise the squared ratio of the
+ * two is about a chi-square with n - 1 degrees of freedom over n - 1: the
+ * ratio above 2.5 by chance with probability 5e-5 per parameter with 5
+ * views, less with more (tests/unit/test_jackknife.c, 8 views: never in
+ * 200 trials of independent noise, in 69% of those with an error shared
+ * along each side, where the Jacobian's sigma is 0.4-0.5 of the spread
+ * and the jackknife's 1.1 of it; on the real sets of 5 views or more
+ * the ratio is 3.8-4.8, tests/cli/jackknife_real.sh). Its cost is n
+ * refinements from the optimum: with 8 and 16 views of 30 points a side
+ * 3 and 4 times the solve's (make bench), nothing where the check above
+ * ran and dropped nothing (its refits are these). A view whose others
  * cannot be refined without it leaves the jackknife unmeasured
  * (has_jackknife 0): it is not an error.
  */
@@ -2077,9 +2084,8 @@ static void view_jackknife(rectcal_calib_t *c, rectcal_result_t *result,
         for (j = 0; j < n_views; j++) {
             if ((result->dropped_views >> j) & 1u)
                 continue;
-            if (rectcal_refine_leave_one_out(&loo, result, views, n_views, j,
-                                             result->dropped_views, c->sub, p, c->rwork,
-                                             c->rwork_size) != RECTCAL_OK)
+            if (rectcal_refine_others(&loo, result, views, n_views, j, result->dropped_views,
+                                      c->sub, p, c->rwork, c->rwork_size) != RECTCAL_OK)
                 return;
             jk_add(acc, &loo, result);
         }

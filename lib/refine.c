@@ -1740,11 +1740,84 @@ rectcal_status_t rectcal_refine_view_pose(rectcal_view_result_t *out, double *co
 /* ---- leaving one view out ------------------------------------------------------------------- */
 
 /*
- * The others' calibration: the refinement of every view but left_out,
- * started from r's optimum (one view fewer moves it little: a few steps),
- * under r's loss (least squares, or the loss and scale r's fit used; the
- * automatic stage's Cauchy loss only for 3 others or more, as the stage
- * itself), and
+ * The others' calibration: the refinement of every view but left_out and
+ * the excluded, started from r's optimum (one view fewer moves it little:
+ * a few steps), under r's loss (least squares, or the loss and scale r's
+ * fit used; the automatic stage's Cauchy loss only for 3 others or more,
+ * as the stage itself), into out's calibration and converged; pb, g and
+ * w's poses and blocks hold the fit for the caller.
+ */
+static rectcal_status_t refit_others(rectcal_refine_loo_t *out, prob_t *pb, double g[NG],
+                                     ws_t *w, const rectcal_result_t *r,
+                                     const rectcal_view_t *views, int n_views, int left_out,
+                                     uint32_t excluded, rectcal_view_t *others,
+                                     const rectcal_calib_params_t *p)
+{
+    double cost;
+    rectcal_refine_stop_t stop;
+    int i, m, iters;
+
+    if (!out || !r || !views || !others || !p || r->status != RECTCAL_OK || r->n_views != n_views ||
+        n_views < 2 || left_out < 0 || left_out >= n_views || !r->views[left_out].has_pose)
+        return RECTCAL_ERR_ARGUMENT;
+    memset(out, 0, sizeof(*out));
+    for (i = m = 0; i < n_views; i++) {
+        if (i == left_out || ((excluded >> i) & 1u))
+            continue;
+        if (!r->views[i].has_pose)
+            return RECTCAL_ERR_ARGUMENT;
+        others[m] = views[i];
+        pose_from_result(&w->pose[m], &r->views[i].pose);
+        m++;
+    }
+    prob_init(pb, others, m, p);
+    free_globals(pb, p);
+    for (i = m = 0; i < n_views; i++)
+        if (i != left_out && !((excluded >> i) & 1u))
+            pb->rot[m++] = r->views[i].relabelled & 1;
+    /* r's loss; but the automatic robust stage's only where it would run
+     * (RB_MIN_VIEWS: with two views, down-weighting trades the calibration
+     * for a few points) */
+    if (r->robust_loss_px > 0.0 && (p->refine_loss_px > 0.0 || m >= RB_MIN_VIEWS)) {
+        pb->loss = r->robust_loss;
+        pb->loss_c = r->robust_loss_px;
+    } else {
+        pb->loss_c = 0.0;
+    }
+    if (!(pb->n_points > pb->n_free + (double)NP * m))
+        return RECTCAL_ERR_UNDERDETERMINED;
+    globals_of(g, r);
+    stop = lm_robust(&iters, &cost, pb, g, w->pose, w->trial, w->blk, p->refine_max_iterations);
+    if (stop == RECTCAL_REFINE_STOP_NONE || !all_finite(g, NG))
+        return RECTCAL_ERR_NO_SOLUTION;
+    out->converged = stop == RECTCAL_REFINE_STOP_CONVERGED;
+    out->fx = g[FX];
+    out->fy = g[FY];
+    out->u0 = g[U0];
+    out->v0 = g[V0];
+    for (i = 0; i < RECTCAL_MAX_RADIAL; i++)
+        out->k[i] = i < r->dist.n ? g[K1 + i] : 0.0;
+    out->aspect = 1.0 / g[HH];
+    out->lambda = g[FX] / g[FY];
+    return RECTCAL_OK;
+}
+
+rectcal_status_t rectcal_refine_others(rectcal_refine_loo_t *out, const rectcal_result_t *r,
+                                       const rectcal_view_t *views, int n_views, int left_out,
+                                       uint32_t excluded, rectcal_view_t *others,
+                                       const rectcal_calib_params_t *p, void *work,
+                                       size_t work_size)
+{
+    ws_t *w = ws_place(work, work_size, n_views);
+    prob_t pb;
+    double g[NG];
+    if (!w)
+        return RECTCAL_ERR_MEMORY;
+    return refit_others(out, &pb, g, w, r, views, n_views, left_out, excluded, others, p);
+}
+
+/*
+ * The others' calibration (refit_others), and
  * its noise (sqrt of sum w r^2 over the degrees of freedom, as noise_px),
  * sigma(f)/f (the covariance's scale as in statistics()) and target test.
  * Then left_out's pose alone, every calibration parameter held at the
@@ -1765,53 +1838,15 @@ rectcal_status_t rectcal_refine_leave_one_out(rectcal_refine_loo_t *out, const r
     double g[NG], cost, S0[NG * NG], inv[NG * NG], ssw = 0.0;
     double spsi2 = 0.0, sdpsi = 0.0, sh = 0.0, dof, noise2, var2, local2;
     uint32_t flagged;
-    rectcal_refine_stop_t stop;
+    rectcal_status_t st;
     int i, m, iters;
 
     if (!w)
         return RECTCAL_ERR_MEMORY;
-    if (!out || !r || !views || !others || !p || r->status != RECTCAL_OK || r->n_views != n_views ||
-        n_views < 2 || left_out < 0 || left_out >= n_views || !r->views[left_out].has_pose)
-        return RECTCAL_ERR_ARGUMENT;
-    memset(out, 0, sizeof(*out));
-    for (i = m = 0; i < n_views; i++) {
-        if (i == left_out || ((excluded >> i) & 1u))
-            continue;
-        if (!r->views[i].has_pose)
-            return RECTCAL_ERR_ARGUMENT;
-        others[m] = views[i];
-        pose_from_result(&w->pose[m], &r->views[i].pose);
-        m++;
-    }
-    prob_init(&pb, others, m, p);
-    free_globals(&pb, p);
-    for (i = m = 0; i < n_views; i++)
-        if (i != left_out && !((excluded >> i) & 1u))
-            pb.rot[m++] = r->views[i].relabelled & 1;
-    /* r's loss; but the automatic robust stage's only where it would run
-     * (RB_MIN_VIEWS: with two views, down-weighting trades the calibration
-     * for a few points) */
-    if (r->robust_loss_px > 0.0 && (p->refine_loss_px > 0.0 || m >= RB_MIN_VIEWS)) {
-        pb.loss = r->robust_loss;
-        pb.loss_c = r->robust_loss_px;
-    } else {
-        pb.loss_c = 0.0;
-    }
-    if (!(pb.n_points > pb.n_free + (double)NP * m))
-        return RECTCAL_ERR_UNDERDETERMINED;
-    globals_of(g, r);
-    stop = lm_robust(&iters, &cost, &pb, g, w->pose, w->trial, w->blk, p->refine_max_iterations);
-    if (stop == RECTCAL_REFINE_STOP_NONE || !all_finite(g, NG))
-        return RECTCAL_ERR_NO_SOLUTION;
-    out->converged = stop == RECTCAL_REFINE_STOP_CONVERGED;
-    out->fx = g[FX];
-    out->fy = g[FY];
-    out->u0 = g[U0];
-    out->v0 = g[V0];
-    for (i = 0; i < RECTCAL_MAX_RADIAL; i++)
-        out->k[i] = i < r->dist.n ? g[K1 + i] : 0.0;
-    out->aspect = 1.0 / g[HH];
-    out->lambda = g[FX] / g[FY];
+    st = refit_others(out, &pb, g, w, r, views, n_views, left_out, excluded, others, p);
+    if (st != RECTCAL_OK)
+        return st;
+    m = pb.n_views;
 
     /* The others' noise, sigma(f) and target test (statistics()). */
     for (i = 0; i < m; i++) {

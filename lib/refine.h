@@ -91,6 +91,17 @@ typedef struct {
  * RECTCAL_ERR_ARGUMENT, RECTCAL_ERR_MEMORY (work sized by
  * rectcal_refine_work_size(n_views)).
  */
+/*
+ * The others' calibration alone (the first half of
+ * rectcal_refine_leave_one_out: out's fx, fy, u0, v0, k, aspect, lambda
+ * and converged; the rest 0), for the views' jackknife.
+ */
+rectcal_status_t rectcal_refine_others(rectcal_refine_loo_t *out, const rectcal_result_t *r,
+                                       const rectcal_view_t *views, int n_views, int left_out,
+                                       uint32_t excluded, rectcal_view_t *others,
+                                       const rectcal_calib_params_t *p, void *work,
+                                       size_t work_size);
+
 rectcal_status_t rectcal_refine_leave_one_out(rectcal_refine_loo_t *out, const rectcal_result_t *r,
                                               const rectcal_view_t *views, int n_views,
                                               int left_out, uint32_t excluded,

@@ -27,6 +27,11 @@
  *     lib/calib.c); --no-drop (or --drop-ratio 0) never drops a view, and
  *     in `rectcal calibrate` also turns off its search without each frame
  *     when no solution is found.
+ *   --jackknife-min-views N is the views' jackknife's minimum
+ *     (jackknife_min_views, default 5: with that many views in the fit,
+ *     each is left out in turn and the spread of the others' calibrations
+ *     is "sigma_jackknife"); --no-jackknife (or N = 0) turns it off. N
+ *     must be 0 or at least 3.
  *   --holdout NAME[,NAME...] keeps those views out of the fit and checks
  *     them against the calibration (rectcal_calib_check_view): "holdout"
  *     in the JSON (and PREFIX.json), one entry per view with its rms (px)
@@ -117,6 +122,10 @@ int solve_cli_parse_option(solve_cli_opts_t *o, int argc, char **argv, int *i, c
         o->no_drop = 1;
         return 1;
     }
+    if (strcmp(a, "--no-jackknife") == 0) {
+        o->p.jackknife_min_views = 0;
+        return 1;
+    }
     /* Every other option takes a value. */
     if (!(strcmp(a, "--pixel-ratio") == 0 || strcmp(a, "--method") == 0 ||
           strcmp(a, "--iterations") == 0 || strcmp(a, "--distortion") == 0 ||
@@ -124,6 +133,7 @@ int solve_cli_parse_option(solve_cli_opts_t *o, int argc, char **argv, int *i, c
           strcmp(a, "--principal-point") == 0 || strcmp(a, "--k") == 0 ||
           strcmp(a, "--loss") == 0 || strcmp(a, "--loss-px") == 0 ||
           strcmp(a, "--outlier-sigmas") == 0 || strcmp(a, "--drop-ratio") == 0 ||
+          strcmp(a, "--jackknife-min-views") == 0 ||
           strcmp(a, "--max-rel-sigma-f") == 0 || strcmp(a, "--holdout") == 0 ||
           strcmp(a, "-o") == 0 || strcmp(a, "--output") == 0))
         return 0;
@@ -229,6 +239,15 @@ int solve_cli_parse_option(solve_cli_opts_t *o, int argc, char **argv, int *i, c
                      v);
             return -1;
         }
+    } else if (strcmp(a, "--jackknife-min-views") == 0) {
+        if (!cli_parse_int(v, 0, RECTCAL_MAX_VIEWS, &n) || n == 1 || n == 2) {
+            snprintf(msg, msg_size,
+                     "--jackknife-min-views needs a number of views: 0 (off) or 3..%d (5 is "
+                     "the default); got '%s'",
+                     RECTCAL_MAX_VIEWS, v);
+            return -1;
+        }
+        o->p.jackknife_min_views = (int)n;
     } else if (strcmp(a, "--max-rel-sigma-f") == 0) {
         if (!cli_parse_double(v, &o->p.max_rel_sigma_f) || !(o->p.max_rel_sigma_f > 0)) {
             snprintf(msg, msg_size, "--max-rel-sigma-f needs a number > 0 (0.05 is 5%%); got '%s'",
@@ -308,6 +327,12 @@ void solve_cli_apply(solve_cli_opts_t *o, int width, int height)
     }
 }
 
+/* a / b, or 0 when b is 0 (a parameter held fixed) */
+static double ratio_or_0(double a, double b)
+{
+    return b > 0.0 ? a / b : 0.0;
+}
+
 void solve_cli_summary(const rectcal_result_t *r, const result_json_info_t *info,
                        const solve_cli_opts_t *o, const char *message)
 {
@@ -347,6 +372,14 @@ void solve_cli_summary(const rectcal_result_t *r, const result_json_info_t *info
             fprintf(stderr, ", k%d %.2g", i + 1, r->sigma.k[i]);
         fprintf(stderr, "; noise %.3f px (local %.3f px); condition %.3g\n", r->noise_px,
                 r->local_noise_px, r->condition);
+        if (r->has_jackknife)
+            fprintf(stderr,
+                    "  over the views   fx %.2f px, u0 %.2f px, v0 %.2f px (1-sigma, the views' "
+                    "jackknife: %.1fx, %.1fx, %.1fx the above)\n",
+                    r->sigma_jackknife.fx, r->sigma_jackknife.u0, r->sigma_jackknife.v0,
+                    ratio_or_0(r->sigma_jackknife.fx, r->sigma.fx),
+                    ratio_or_0(r->sigma_jackknife.u0, r->sigma.u0),
+                    ratio_or_0(r->sigma_jackknife.v0, r->sigma.v0));
         fprintf(stderr, "  refinement       %d steps, %s\n", r->refine_iterations,
                 rectcal_refine_stop_name(r->refine_stop));
     }

@@ -40,6 +40,10 @@
     "                           a view that looks bent; default 5; 0: never)\n"               \
     "  --no-drop                never drop a view: --drop-ratio 0 and, in calibrate,\n"        \
     "                           no search without each frame when no solution is found\n"     \
+    "  --jackknife-min-views N  with N views or more in the fit, leave each out in\n"        \
+    "                           turn: the spread is \"sigma_jackknife\" (default 5;\n"        \
+    "                           0: never)\n"                                                   \
+    "  --no-jackknife           --jackknife-min-views 0\n"                                     \
     "  --loss-px C              the robust loss's scale, px (default 0.5; about 2-3\n"           \
     "                           times the noise)\n"                                              \
     "  --max-rel-sigma-f X      refuse a calibration whose sigma(f)/f exceeds X\n"               \

@@ -59,6 +59,10 @@ static rectcal_result_t paper_result(double k1, double k2)
     r.sigma.k[1] = 2e-5;
     r.sigma.aspect = 1e-3;
     r.sigma.lambda = 0.0;
+    r.has_jackknife = 1;
+    r.sigma_jackknife = r.sigma;
+    r.sigma_jackknife.fx = 1.25;
+    r.sigma_jackknife.k[1] = 7e-5;
     r.noise_px = 0.05;
     return r;
 }
@@ -118,6 +122,10 @@ static void check_file(double k1, double k2, rectcal_opencv_form_t want)
     std::vector<double> sk;
     s["k"] >> sk;
     CHECK(sk.size() == 2 && sk[1] == 2e-5, "sigma k");
+    cv::FileNode j = fs["sigma_jackknife"];
+    CHECK(j.isMap() && (double)j["fx"] == 1.25 && (double)j["v0"] == 0.4, "sigma_jackknife map");
+    j["k"] >> sk;
+    CHECK(sk.size() == 2 && sk[1] == 7e-5, "sigma_jackknife k");
     fs.release();
 
     /* The file's coefficients, through OpenCV, against the paper model. */

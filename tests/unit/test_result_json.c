@@ -183,6 +183,62 @@ static void ok_result_has_every_key_of_the_schema(void **state)
     free(text);
 }
 
+/* "sigma" when the refinement estimated it; "sigma_jackknife" beside it
+ * only when the views' jackknife ran (has_jackknife), same keys. */
+static void the_jackknife_sigma_sits_beside_the_jacobian_one(void **state)
+{
+    rectcal_result_t r = ok_result();
+    result_json_info_t info = {640, 480, NAMES, 3, NULL, NULL, NULL, 0.0};
+    char *text;
+    json_value_t *j;
+    const json_value_t *s, *jk;
+    (void)state;
+    r.method = RECTCAL_METHOD_REFINED;
+    r.has_sigma = 1;
+    r.sigma.fx = r.sigma.fy = 0.75;
+    r.sigma.u0 = 0.5;
+    r.sigma.v0 = 0.625;
+    r.sigma.k[0] = 0.001;
+    r.sigma.k[1] = 0.002;
+    r.sigma.aspect = 0.0005;
+    text = to_json(&r, &info);
+    j = parse_or_fail(text);
+    assert_non_null(json_get(j, "sigma"));
+    assert_null(json_get(j, "sigma_jackknife"));
+    json_free(j);
+    free(text);
+
+    r.has_jackknife = 1;
+    r.sigma_jackknife = r.sigma;
+    r.sigma_jackknife.fx = r.sigma_jackknife.fy = 2.25;
+    r.sigma_jackknife.v0 = 3.5;
+    r.sigma_jackknife.k[1] = 0.0075;
+    text = to_json(&r, &info);
+    j = parse_or_fail(text);
+    s = json_get(j, "sigma");
+    jk = json_get(j, "sigma_jackknife");
+    assert_non_null(jk);
+    assert_near(num(s, "fx"), 0.75, 0, "sigma fx");
+    assert_near(num(jk, "fx"), 2.25, 0, "sigma_jackknife fx");
+    assert_near(num(jk, "u0"), 0.5, 0, "sigma_jackknife u0");
+    assert_near(num(jk, "v0"), 3.5, 0, "sigma_jackknife v0");
+    assert_near(num(jk, "aspect"), 0.0005, 0, "sigma_jackknife aspect");
+    assert_near(num(jk, "lambda"), 0.0, 0, "sigma_jackknife lambda");
+    assert_int_equal(json_get(jk, "k")->count, 2);
+    assert_near(json_at(json_get(jk, "k"), 1)->number, 0.0075, 0, "sigma_jackknife k2");
+    json_free(j);
+    free(text);
+
+    /* an error carries neither */
+    r.status = RECTCAL_ERR_NO_ROOT;
+    text = to_json(&r, &info);
+    j = parse_or_fail(text);
+    assert_null(json_get(j, "sigma"));
+    assert_null(json_get(j, "sigma_jackknife"));
+    json_free(j);
+    free(text);
+}
+
 static void ambiguous_result_lists_every_candidate(void **state)
 {
     rectcal_result_t r = ok_result();
@@ -608,6 +664,7 @@ int main(void)
 {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(ok_result_has_every_key_of_the_schema),
+        cmocka_unit_test(the_jackknife_sigma_sits_beside_the_jacobian_one),
         cmocka_unit_test(ambiguous_result_lists_every_candidate),
         cmocka_unit_test(a_dropped_view_is_named_with_its_reason),
         cmocka_unit_test(error_names_the_view_and_side_and_omits_numbers),

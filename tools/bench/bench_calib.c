@@ -16,8 +16,10 @@
  *     points per side (a chessboard's corner rows and more), Gaussian noise
  *     0.1 px and every 37th point thrown 8 px: the defaults, where the
  *     automatic robust stage runs and with it the leave-one-view-out
- *     check, and the same with that check off (drop_view_ratio 0), so its
- *     cost can be read off.
+ *     check (and from 5 views the views' jackknife, which reuses the
+ *     check's calibrations), the same with that check off
+ *     (drop_view_ratio 0: the jackknife alone, refining its own), and
+ *     with both off (jackknife_min_views 0), so each cost can be read off.
  * The first four run RECTCAL_METHOD_PAPER.
  * Each is solved RUNS times; the median wall time is printed (CLOCK_MONOTONIC),
  * with the workspace rectcal_calib_size() asks for.
@@ -146,10 +148,18 @@ int main(void)
         for (i = 0; i < 3; i++) {
             sm.n_views = counts[i];
             p = rectcal_calib_params_default();
-            snprintf(name, sizeof(name), "%d views, outliers, defaults (the check runs)", counts[i]);
+            snprintf(name, sizeof(name), "%d views, outliers, defaults (the check runs%s)",
+                     counts[i], counts[i] >= p.jackknife_min_views ? ", the jackknife" : "");
             bench(name, &sm, &p, RECTCAL_OK, 1);
             p.drop_view_ratio = 0.0;
-            snprintf(name, sizeof(name), "%d views, outliers, the check off", counts[i]);
+            if (counts[i] >= p.jackknife_min_views) {
+                snprintf(name, sizeof(name), "%d views, outliers, the check off (the jackknife)",
+                         counts[i]);
+                bench(name, &sm, &p, RECTCAL_OK, 1);
+            }
+            p.jackknife_min_views = 0;
+            snprintf(name, sizeof(name), "%d views, outliers, the check and the jackknife off",
+                     counts[i]);
             bench(name, &sm, &p, RECTCAL_OK, 1);
         }
     }

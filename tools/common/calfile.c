@@ -229,6 +229,39 @@ static void opencv_matrix(FILE *out, const char *key, const double *v, int rows,
     fputc('\n', out);
 }
 
+
+/* One set of 1-sigmas (rectcal_sigma_t) under the heading (a comment
+ * and the key), when every one is finite. */
+static void put_sigma(FILE *out, const char *heading, const rectcal_sigma_t *s, int n_k)
+{
+    static const char *const names[] = {"fx", "fy", "u0", "v0"};
+    double sv[4 + RECTCAL_MAX_RADIAL + 2];
+    int i;
+    sv[0] = s->fx, sv[1] = s->fy, sv[2] = s->u0, sv[3] = s->v0;
+    for (i = 0; i < n_k; i++)
+        sv[4 + i] = s->k[i];
+    sv[4 + n_k] = s->aspect;
+    sv[5 + n_k] = s->lambda;
+    if (!json_all_finite(sv, 6 + n_k))
+        return;
+    fputs(heading, out);
+    for (i = 0; i < 4; i++) {
+        fprintf(out, "   %s: ", names[i]);
+        put_real(out, sv[i]);
+        fputc('\n', out);
+    }
+    fputs("   k: ", out);
+    if (n_k > 0)
+        put_reals(out, sv + 4, n_k);
+    else
+        fputs("[]", out);
+    fputs("\n   aspect: ", out);
+    put_real(out, s->aspect);
+    fputs("\n   lambda: ", out);
+    put_real(out, s->lambda);
+    fputc('\n', out);
+}
+
 static const char *date_or_now(char *buf, size_t size, const calfile_meta_t *meta)
 {
     if (meta->date)
@@ -243,7 +276,6 @@ int calfile_write_opencv_yaml(FILE *out, const rectcal_result_t *r, const calfil
     const rectcal_opencv_fit_t *f = &o->fits[o->chosen];
     char date[32];
     double K[9];
-    int i;
 
     camera_matrix(K, &r->cam);
     fputs("%YAML:1.0\n---\n", out);
@@ -292,32 +324,13 @@ int calfile_write_opencv_yaml(FILE *out, const rectcal_result_t *r, const calfil
         put_key_real(out, "rms_px", r->rms_px);
     fprintf(out, "views: %d\n", r->n_views);
     if (r->has_sigma) {
-        const rectcal_sigma_t *s = &r->sigma;
-        double sv[4 + RECTCAL_MAX_RADIAL + 2];
-        static const char *const names[] = {"fx", "fy", "u0", "v0"};
-        sv[0] = s->fx, sv[1] = s->fy, sv[2] = s->u0, sv[3] = s->v0;
-        for (i = 0; i < r->dist.n; i++)
-            sv[4 + i] = s->k[i];
-        sv[4 + r->dist.n] = s->aspect;
-        sv[5 + r->dist.n] = s->lambda;
-        if (json_all_finite(sv, 6 + r->dist.n)) {
-            fputs("# one standard deviation of each estimate\nsigma:\n", out);
-            for (i = 0; i < 4; i++) {
-                fprintf(out, "   %s: ", names[i]);
-                put_real(out, sv[i]);
-                fputc('\n', out);
-            }
-            fputs("   k: ", out);
-            if (r->dist.n > 0)
-                put_reals(out, sv + 4, r->dist.n);
-            else
-                fputs("[]", out);
-            fputs("\n   aspect: ", out);
-            put_real(out, s->aspect);
-            fputs("\n   lambda: ", out);
-            put_real(out, s->lambda);
-            fputc('\n', out);
-        }
+        put_sigma(out, "# one standard deviation of each estimate\nsigma:\n", &r->sigma,
+                  r->dist.n);
+        if (r->has_jackknife)
+            put_sigma(out,
+                      "# the same from the spread over the views (leaving each out in turn)\n"
+                      "sigma_jackknife:\n",
+                      &r->sigma_jackknife, r->dist.n);
         if (isfinite(r->noise_px))
             put_key_real(out, "noise_px", r->noise_px);
     }
