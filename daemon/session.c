@@ -294,12 +294,21 @@ const rectcal_result_t *ses_result(const ses_t *s) { return &s->result; }
 
 /* sigma(f)/f of a result with sigmas: from the calibration while it has
  * its numbers, else (an error keeps only the diagnostics) the library's
- * rel_sigma, which is the same ratio. */
+ * rel_sigma, which is the same ratio. From the views' jackknife's fifth
+ * view on (has_jackknife) the larger of the two sigmas: where the views
+ * disagree beyond their noise the Jacobian's under-states it, and
+ * target_sigma_f is reached only when both say so. */
 static double rel_sigma_f(const rectcal_result_t *r)
 {
+    double sf;
     if (!r->has_sigma)
         return 0;
-    return r->cam.fx > 0 ? r->sigma.fx / r->cam.fx : r->rel_sigma[RECTCAL_PARAM_FX];
+    if (!(r->cam.fx > 0))
+        return r->rel_sigma[RECTCAL_PARAM_FX];
+    sf = r->sigma.fx;
+    if (r->has_jackknife && r->sigma_jackknife.fx > sf)
+        sf = r->sigma_jackknife.fx;
+    return sf / r->cam.fx;
 }
 
 int ses_advice(const ses_t *s, char *buf, size_t size, rectcal_advice_t *advice)

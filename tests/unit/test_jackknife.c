@@ -16,7 +16,10 @@
  *     say so.
  * "Match": the rms of the predicted sigmas over the trials within 25% of
  * the empirical standard deviation of the estimates (issue 4's tolerance
- * for the Jacobian's sigma), for fx, u0 and v0.
+ * for the Jacobian's sigma), for fx, u0 and v0. Measured (seeds fixed):
+ * the Jacobian 0.91-1.08 of the spread with independent noise and
+ * 0.40-0.52 with the shared shifts, the jackknife 1.07-1.20 and 1.10-1.13
+ * (it errs high by design: the jackknife variance is biased upwards).
  */
 #include <stdarg.h>
 #include <stddef.h>
@@ -35,11 +38,17 @@
 #define N_VIEWS 8
 #define PTS 30
 
-/* 200 trials (issue 4's count for the Jacobian's sigma); 40 under
- * valgrind, whose job is memory, not statistics. */
+/* 200 trials (issue 4's count for the Jacobian's sigma); under valgrind
+ * (tests/valgrind.sh sets RECTCAL_UNDER_VALGRIND) 12, and the statistics
+ * are printed but not held to their tolerances: its job there is memory. */
+static int under_valgrind(void)
+{
+    return getenv("RECTCAL_UNDER_VALGRIND") != NULL;
+}
+
 static int n_trials(void)
 {
-    return getenv("RECTCAL_UNDER_VALGRIND") ? 40 : 200;
+    return under_valgrind() ? 12 : 200;
 }
 
 /* Eight views tilted 25-45 degrees about eight directions, at different
@@ -154,6 +163,8 @@ static void with_independent_noise_both_sigmas_match_the_spread(void **state)
     run_trials(&st, 0.0, 11);
     report("independent noise 0.2 px", &st, sd, jac, jk);
     assert_int_equal(st.n_jk, st.n);
+    if (under_valgrind())
+        return;
     for (i = 0; i < 3; i++) {
         assert_rel(jac[i], sd[i], 0.25, "Jacobian sigma / spread");
         assert_rel(jk[i], sd[i], 0.25, "jackknife sigma / spread");
@@ -172,6 +183,8 @@ static void with_errors_shared_along_a_side_only_the_jackknife_matches(void **st
     run_trials(&st, 0.3, 12);
     report("plus a shift shared along each side, 0.3 px", &st, sd, jac, jk);
     assert_int_equal(st.n_jk, st.n);
+    if (under_valgrind())
+        return;
     for (i = 0; i < 3; i++) {
         assert_true(jac[i] / sd[i] < 0.6); /* the Jacobian's sigma under-states it */
         assert_rel(jk[i], sd[i], 0.25, "jackknife sigma / spread");

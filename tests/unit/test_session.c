@@ -665,6 +665,96 @@ static void an_uncertainty_target_stops_collecting_once_met(void **state)
     ses_destroy(ses);
 }
 
+/* Feeds views 0..n-1 of s as feed_views does, but each side of each view
+ * with its points shifted together along the side's normal by one N(0,
+ * bias_px) (an edge detector biased by the side's shading); sigma[i] and
+ * jk[i]: sigma(f)/f after view i from the Jacobian and from the views'
+ * jackknife (0 when it did not run). */
+static void feed_biased_views(ses_t *ses, const ses_params_t *p, const scene_t *s, int n,
+                              double bias_px, double sigma[], double jk[])
+{
+    rectcal_detection_t det, none;
+    double pts[4 * PPS * 2];
+    ses_verdict_t v;
+    scene_rng_t rng;
+    int i, side, j;
+    memset(&none, 0, sizeof(none));
+    none.status = RECTCAL_ERR_NOT_FOUND;
+    scene_rng_seed(&rng, 77);
+    for (i = 0; i < n && ses_state(ses) == SES_COLLECTING; i++) {
+        detect_view(&det, pts, s, i, 1.0, 100 + (uint64_t)i);
+        for (side = 0; side < 4; side++) {
+            double *q = pts + 2 * PPS * side, du = q[2 * PPS - 2] - q[0],
+                   dv = q[2 * PPS - 1] - q[1], len = sqrt(du * du + dv * dv),
+                   d = bias_px * scene_rng_gauss(&rng);
+            for (j = 0; j < PPS; j++) {
+                q[2 * j] -= d * dv / len;
+                q[2 * j + 1] += d * du / len;
+            }
+        }
+        offer_n(ses, &det, p->stable_frames, &v);
+        expect_code(&v, SES_ACCEPTED);
+        if (sigma) {
+            const rectcal_result_t *r = ses_result(ses);
+            sigma[i] = v.solved && r->has_sigma ? r->sigma.fx / r->cam.fx : -1;
+            jk[i] = v.solved && r->has_jackknife ? r->sigma_jackknife.fx / r->cam.fx : 0;
+        }
+        ses_offer(ses, &v, &none, W, H, "between");
+    }
+}
+
+/* target_sigma_f is met only when the views' jackknife agrees (it runs
+ * from the fifth view): with errors shared along each side, the
+ * Jacobian's sigma of f after five views is below a target that the
+ * jackknife's is above, and the session collects on; with the jackknife
+ * off (jackknife_min_views 0) the same target stops it at five. */
+static void an_uncertainty_target_is_met_only_when_the_jackknife_agrees(void **state)
+{
+    static const double spins[] = {40, -50, 120, 10, -80, 25, -35};
+    static const double tilts[] = {30, 0, 25, -20, 15, -30, 10};
+    static const double tilts_y[] = {0, 35, -25, 25, 30, -15, -35};
+    double sigma[7], jk[7];
+    scene_t s;
+    ses_params_t p;
+    ses_t *ses;
+    int i;
+    (void)state;
+    make_scene(&s);
+    s.noise = SCENE_NOISE_GAUSSIAN;
+    s.noise_px = 0.1;
+    for (i = 0; i < 7; i++)
+        set_view_xy(&s, i, spins[i], tilts[i], tilts_y[i], 0, 0);
+    default_params(&p);
+    p.max_views = 7;
+    p.target_sigma_f = 1e-12; /* first, the sigmas after each view */
+    ses = make_session(&p);
+    feed_biased_views(ses, &p, &s, 7, 0.4, sigma, jk);
+    ses_destroy(ses);
+    print_message("sigma(f)/f after 5, 6, 7 views: Jacobian %.3g %.3g %.3g, jackknife %.3g "
+                  "%.3g %.3g\n",
+                  sigma[4], sigma[5], sigma[6], jk[4], jk[5], jk[6]);
+    assert_true(sigma[3] > 0 && jk[3] == 0.0); /* four views: no jackknife */
+    assert_true(sigma[4] > 0 && jk[4] > 2.0 * sigma[4]);
+    assert_true(jk[5] > 0 && jk[6] > 0);
+    /* between the two after five views (the session's first solve, views
+     * = 5): not met there, nor later (the jackknife stays above it) */
+    p.views = 5;
+    p.target_sigma_f = 0.5 * (sigma[4] + jk[4]);
+    assert_true(sigma[4] < p.target_sigma_f && p.target_sigma_f < jk[4]);
+    ses = make_session(&p);
+    feed_biased_views(ses, &p, &s, 7, 0.4, NULL, NULL);
+    assert_int_equal(ses_n_views(ses), 7);
+    assert_int_equal(ses_state(ses), SES_FAILED); /* max_views, the target unmet */
+    ses_destroy(ses);
+    /* the jackknife off: met by the Jacobian's sigma at five views */
+    p.calib.jackknife_min_views = 0;
+    ses = make_session(&p);
+    feed_biased_views(ses, &p, &s, 7, 0.4, NULL, NULL);
+    assert_int_equal(ses_state(ses), SES_DONE);
+    assert_int_equal(ses_n_views(ses), 5);
+    ses_destroy(ses);
+}
+
 /* The refinement tests' one-axis pair (tests/unit/refine_scenes.h, as in
  * test_refine's an_underdetermined_calibration_is_refused_unless_forced):
  * two views of an 800x600 camera tilted about the same horizontal axis,
@@ -776,6 +866,7 @@ int main(void)
         cmocka_unit_test(a_view_the_solver_drops_is_named_in_the_log),
         cmocka_unit_test(an_unmet_uncertainty_target_ends_in_failure_at_max_views),
         cmocka_unit_test(an_uncertainty_target_stops_collecting_once_met),
+        cmocka_unit_test(an_uncertainty_target_is_met_only_when_the_jackknife_agrees),
         cmocka_unit_test(an_underdetermined_calibration_collects_on_with_the_advice),
         cmocka_unit_test(parameters_out_of_range_are_refused),
     };

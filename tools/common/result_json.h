@@ -29,6 +29,9 @@
  *                     v0, k [..], aspect, lambda (0 for what was fixed or
  *                     known), noise_px (noise estimated from the residuals),
  *                     condition (of the scaled normal matrix)
+ *   sigma_jackknife   beside sigma when the views' jackknife ran (calib.h
+ *                     jackknife_min_views): the same keys, from the spread of
+ *                     the calibrations leaving each view out
  *   -- with method "refined" (status "ok", or "underdetermined" for the
  *      first four, with refine_iterations and condition) --
  *   refine_stop_reason "converged" | "max_iterations" | "no_progress"
