@@ -37,7 +37,8 @@
  *     3-6 degrees, joined in the refinement): f +0.37%, v0 -4 px, u0
  *     +6.5 px. The reference's own variants put cx anywhere in 296.5-308.5
  *     (fx = fy: 296.5; fx != fy: 306.8; BoofCV's: 308.5); u0 is held to
- *     7 px against the fx = fy one.
+ *     7 px against the fx = fy one. The board's own sub-rectangles spread
+ *     over 20.5 px in u0 (every_sub_rectangle_of_the_board_misses_alike).
  *   - udacity-lane-camcal (16 of 1280x720): the principal point within
  *     5 px but f +1.8% (+1.74% least squares only; the automatic stage
  *     down-weights 42 points at the frame's edges), and four views'
@@ -45,7 +46,9 @@
  *     rendered from the reference's own lens refine to f -0.04%
  *     (the_two_term_model_follows_the_reference_lens), and OpenCV on the
  *     border corners alone moves f +0.84% (tests/cv/test_reference_subset).
- *     Held to 2%.
+ *     Nor the border corners' noise: the rectangles spanned by inner corner
+ *     lines give f +0.75% to +2.37%
+ *     (every_sub_rectangle_of_the_board_misses_alike). Held to 2%.
  * Tolerances are the brief's except where a line says otherwise and why.
  */
 #include "testutil.h"
@@ -538,6 +541,276 @@ static void the_two_term_model_follows_the_reference_lens(void **state)
     assert_true(rms < 0.05);
 }
 
+/*
+ * Is a set's miss the particular noise of the border corners the
+ * rectangle's sides run through? A chessboard of nx x ny inner corners
+ * holds many rectangles: the corner columns i0..i1 and rows j0..j1 span
+ * one (all_corners' OpenCV order k = j * nx + i), with AB along row j0
+ * from column i0 to i1, BC down column i1, CD back along row j1, DA back
+ * up column i0, and its aspect |AB| / |BC| is (i1 - i0) / (j1 - j0) (the
+ * squares are square). Each sub-rectangle's views are built from
+ * corners.json in memory (the views of <set>-all.obs, matched by name)
+ * and solved with the defaults. Measured (see the bands below): every
+ * rectangle on the board says what the whole one says.
+ */
+typedef struct {
+    int i0, i1, j0, j1; /* corner columns i0..i1, rows j0..j1 */
+} subrect_t;
+
+/* corners.json's all_corners of each of obs's views (the image whose file
+ * name without its extension is the view's name): (n_views, nx * ny, 2)
+ * pixels on the heap; the board's inner corners per row and column in
+ * *nx, *ny. */
+static double *read_corners(int *nx, int *ny, const obs_set_t *obs, const char *set)
+{
+    char path[512], err[256];
+    json_value_t *doc;
+    const json_value_t *inner, *im;
+    double *corners;
+    int v;
+    snprintf(path, sizeof(path), "%s/%s/corners.json", testdata_dir(), set);
+    doc = json_parse_file(path, err, sizeof(err));
+    if (!doc)
+        fail_msg("%s: %s", path, err);
+    inner = json_get(json_get(doc, "pattern"), "inner_corners");
+    assert_non_null(inner);
+    *nx = (int)json_at(inner, 0)->number;
+    *ny = (int)json_at(inner, 1)->number;
+    corners = malloc((size_t)obs->n_views * (size_t)(*nx * *ny) * 2 * sizeof(double));
+    assert_non_null(corners);
+    for (v = 0; v < obs->n_views; v++) {
+        const json_value_t *all = NULL, *pt;
+        double *c = corners + 2 * (size_t)v * (size_t)(*nx * *ny);
+        size_t len = strlen(obs->names[v]);
+        for (im = json_get(doc, "images")->child; im && !all; im = im->next) {
+            const char *file = json_get(im, "file")->string;
+            if (strncmp(file, obs->names[v], len) == 0 && file[len] == '.')
+                all = json_get(im, "all_corners");
+        }
+        if (!all || all->count != *nx * *ny)
+            fail_msg("%s: no all_corners of %d for view %s", path, *nx * *ny, obs->names[v]);
+        for (pt = all->child; pt; pt = pt->next) {
+            *c++ = json_at(pt, 0)->number;
+            *c++ = json_at(pt, 1)->number;
+        }
+    }
+    json_free(doc);
+    return corners;
+}
+
+/* The n_views views of sub-rectangle r, their points in pts (room for
+ * 2 (nx + ny) points per view), from corners (n_views, nx * ny, 2). */
+static void subrect_views(rectcal_view_t *views, double *pts, const double *corners, int n_views,
+                          int nx, int ny, const subrect_t *r)
+{
+    const int gi[4] = {r->i0, r->i1, r->i1, r->i0}, gj[4] = {r->j0, r->j0, r->j1, r->j1};
+    int v, s, t;
+    for (v = 0; v < n_views; v++) {
+        const double *c = corners + 2 * (size_t)v * (size_t)(nx * ny);
+        double *p = pts + 4 * (size_t)v * (size_t)(nx + ny);
+        for (s = 0; s < 4; s++) {
+            /* from vertex s to vertex s + 1, one corner at a time */
+            int e = (s + 1) & 3, di = (gi[e] > gi[s]) - (gi[e] < gi[s]),
+                dj = (gj[e] > gj[s]) - (gj[e] < gj[s]);
+            int n = 1 + (gi[e] - gi[s]) * di + (gj[e] - gj[s]) * dj;
+            views[v].pts[s] = p;
+            views[v].n[s] = n;
+            for (t = 0; t < n; t++) {
+                int k = (gj[s] + t * dj) * nx + gi[s] + t * di;
+                *p++ = c[2 * k];
+                *p++ = c[2 * k + 1];
+            }
+        }
+    }
+}
+
+typedef struct {
+    rectcal_status_t status;
+    double df_rel, du, dv, sigma_f_rel, rms_px;
+    int turned;     /* views relabelled (turned by one vertex) against the input */
+    int consistent; /* every view in one labelling, as corners.json's are (or a square,
+                     * where both labellings are the same rectangle) */
+    double aspect;  /* |AB| / |BC| in the input's labelling (of most views, if mixed) */
+    double da_rel;  /* its error against (i1 - i0) / (j1 - j0) */
+} subrect_run_t;
+
+/* Solves each sub-rectangle of rects on set's views (the -all.obs ones)
+ * with the defaults, into runs, and prints the table. */
+static void solve_subrects(subrect_run_t *runs, const char *set, const subrect_t *rects,
+                           int n_rects)
+{
+    obs_set_t obs;
+    rectcal_calib_params_t p = rectcal_calib_params_default();
+    rectcal_view_t views[RECTCAL_MAX_VIEWS];
+    rectcal_result_t r;
+    ref_t ref = reference(set);
+    void *mem;
+    rectcal_calib_t *c = read_set(&obs, &mem, set, "all");
+    const subrect_t *q;
+    subrect_run_t *o;
+    int nx, ny, i, v, s;
+    double *corners = read_corners(&nx, &ny, &obs, set), *pts, truth;
+    pts = malloc((size_t)obs.n_views * 4 * (size_t)(nx + ny) * sizeof(double));
+    assert_non_null(pts);
+    /* The whole board's sub-rectangle is the -all.obs file's, to the bit. */
+    {
+        const subrect_t whole = {0, nx - 1, 0, ny - 1};
+        subrect_views(views, pts, corners, obs.n_views, nx, ny, &whole);
+        for (v = 0; v < obs.n_views; v++)
+            for (s = 0; s < 4; s++) {
+                assert_int_equal(views[v].n[s], obs.views[v].n[s]);
+                assert_memory_equal(views[v].pts[s], obs.views[v].pts[s],
+                                    2 * (size_t)views[v].n[s] * sizeof(double));
+            }
+    }
+    printf("%s, %d views, %dx%d inner corners; reference f %.2f, u0, v0 %.1f, %.1f:\n"
+           "| columns, rows | status | f | f error (sigma) | u0, v0 | rms px | views turned | "
+           "aspect (true) | aspect error |\n"
+           "|---|---|---|---|---|---|---|---|---|\n",
+           set, obs.n_views, nx, ny, ref.fx, ref.u0, ref.v0);
+    for (i = 0; i < n_rects; i++) {
+        q = &rects[i];
+        o = &runs[i];
+        assert_true(q->i0 >= 0 && q->i1 < nx && q->i1 > q->i0);
+        assert_true(q->j0 >= 0 && q->j1 < ny && q->j1 > q->j0);
+        truth = (double)(q->i1 - q->i0) / (q->j1 - q->j0);
+        subrect_views(views, pts, corners, obs.n_views, nx, ny, q);
+        memset(o, 0, sizeof(*o));
+        o->status = rectcal_calib_solve(c, &r, views, obs.n_views, obs.width, obs.height, &p);
+        if (o->status != RECTCAL_OK) {
+            printf("| %d-%d, %d-%d | %s | | | | | | (%.4f) | |\n", q->i0, q->i1, q->j0, q->j1,
+                   rectcal_status_name(o->status), truth);
+            continue;
+        }
+        o->df_rel = (r.cam.fx - ref.fx) / ref.fx;
+        o->du = r.cam.u0 - ref.u0;
+        o->dv = r.cam.v0 - ref.v0;
+        o->sigma_f_rel = r.sigma.fx / ref.fx;
+        o->rms_px = r.rms_px;
+        for (v = 0; v < obs.n_views; v++)
+            o->turned += r.views[v].relabelled & 1;
+        o->consistent = o->turned == 0 || o->turned == obs.n_views || truth == 1.0;
+        /* r.aspect is |AB| / |BC| in the rectangle's labelling, which is a
+         * view's input labelling turned by one vertex where it was relabelled */
+        o->aspect = 2 * o->turned > obs.n_views ? 1.0 / r.aspect : r.aspect;
+        o->da_rel = (o->aspect - truth) / truth;
+        printf("| %d-%d, %d-%d | %s | %.2f | %+.2f%% (%.2f%%) | %.1f, %.1f | %.3f | %d%s | "
+               "%.4f (%.4f) | %+.2f%% |\n",
+               q->i0, q->i1, q->j0, q->j1, rectcal_status_name(o->status), r.cam.fx,
+               100.0 * o->df_rel, 100.0 * o->sigma_f_rel, r.cam.u0, r.cam.v0, o->rms_px, o->turned,
+               o->consistent ? "" : " (mixed)", o->aspect, truth, 100.0 * o->da_rel);
+    }
+    free(pts);
+    free(corners);
+    free(mem);
+    obs_free(&obs);
+}
+
+/*
+ * Measured with the defaults (udacity 13 rectangles, boofcv 12; 1.4 s of
+ * the program's 2.6 s on the build machine):
+ *   - udacity-lane-camcal: the 10 of 13 solved in one labelling put f
+ *     +0.75% to +2.37% above the reference (the whole board +1.77%; one
+ *     line in on all four sides +2.37%; the lowest the 5 x 5 square of
+ *     columns 2-7, rows 0-5, whose sigma of f is 0.42%), and each recovers
+ *     its aspect to 0.31%. So it is not the border corners: every set of
+ *     four lines on this board puts f near 1180, not 1159. Of the other
+ *     three, 1-7, 1-5 is refused (parallel_sides: calibration6's columns
+ *     1 and 7 are parallel in the image), and 2-8, 0-5 and 2-6, 0-5 come
+ *     out with views turned by one vertex against the rest (the labelling
+ *     check lets views through that then fit to 3-30 px; rms 8.3 and
+ *     5.6 px against 0.35-0.52 px): a fault of the labelling, not evidence
+ *     about f, so held to nothing but the count.
+ *     Held: f error in +0.5% .. +3.0% (sigma of f is 0.21-0.45% on these
+ *     rectangles: 0.6 sigma below the square's +0.75%, 1.7 sigma above the
+ *     +2.37%), the aspect within 0.5%, at least 10 solved in one labelling.
+ *   - boofcv-sony-hx5v-chess (4 x 6 corners: columns 0-3): all 12 solve,
+ *     each aspect low by 0.13-0.36% (the printed squares, presumably). The
+ *     4 of full width put u0 at 303.0-308.7, +6.4 .. +12.1 px from the
+ *     fx = fy reference 296.5 (its fx != fy variant 306.8, BoofCV's 308.5),
+ *     the 4 of columns 0-2 at 306.6-312.0, the 4 of columns 1-3 (sides AB
+ *     and CD of 3 corners) at 291.5-299.6 with f +0.56 .. +1.32% (the
+ *     others -0.32 .. +0.43%): the rectangles on this board spread over 20.5 px
+ *     in u0, so it fixes the principal point to about 10 px, and a 5 px
+ *     test measures the reference as much as the method.
+ *     Held: full width u0 +4 .. +15 px, every one -9 .. +19 px, their
+ *     spread at least 10 px, f within 2%, the aspect within 0.5%.
+ */
+static void every_sub_rectangle_of_the_board_misses_alike(void **state)
+{
+    static const subrect_t udacity[] = {
+        {0, 8, 0, 5}, /* the whole board: the -all.obs rectangle */
+        {0, 8, 1, 5}, {0, 8, 0, 4}, {1, 8, 0, 5}, {0, 7, 0, 5}, /* one side in by one line */
+        {0, 8, 1, 4}, {1, 7, 0, 5},                             /* two opposite sides */
+        {1, 7, 1, 4}, {1, 7, 1, 5},                             /* four, three */
+        {2, 8, 0, 5}, {2, 7, 0, 5}, {2, 6, 0, 5}, {2, 6, 1, 4}, /* two columns in */
+    };
+    static const subrect_t boofcv[] = {
+        {0, 3, 0, 5}, {0, 3, 0, 4}, {0, 3, 1, 5}, {0, 3, 1, 4},
+        {0, 2, 0, 5}, {0, 2, 0, 4}, {0, 2, 1, 5}, {0, 2, 1, 4},
+        {1, 3, 0, 5}, {1, 3, 0, 4}, {1, 3, 1, 5}, {1, 3, 1, 4},
+    };
+    enum { N_UDACITY = sizeof(udacity) / sizeof(udacity[0]),
+           N_BOOFCV = sizeof(boofcv) / sizeof(boofcv[0]) };
+    subrect_run_t ru[N_UDACITY], rb[N_BOOFCV];
+    double lo = HUGE_VAL, hi = -HUGE_VAL, wlo = HUGE_VAL, whi = -HUGE_VAL, da = 0.0;
+    /* Under valgrind (tests/valgrind.sh) the first four of each list: its job
+     * there is memory, and every rectangle runs the same code; the counts and
+     * the spread are held on the full lists only. */
+    int all = getenv("RECTCAL_UNDER_VALGRIND") == NULL;
+    int nu = all ? N_UDACITY : 4, nb = all ? N_BOOFCV : 4, i, solved = 0;
+    (void)state;
+
+    solve_subrects(ru, "udacity-lane-camcal", udacity, nu);
+    for (i = 0; i < nu; i++) {
+        if (ru[i].status != RECTCAL_OK || !ru[i].consistent)
+            continue;
+        solved++;
+        if (!(ru[i].df_rel > 0.005 && ru[i].df_rel < 0.03))
+            fail_msg("udacity columns %d-%d, rows %d-%d: f error %+.2f%%, outside +0.5 .. +3.0%%",
+                     udacity[i].i0, udacity[i].i1, udacity[i].j0, udacity[i].j1,
+                     100.0 * ru[i].df_rel);
+        assert_near(ru[i].da_rel, 0.0, 0.005, "udacity sub-rectangle, aspect error");
+        lo = fmin(lo, ru[i].df_rel);
+        hi = fmax(hi, ru[i].df_rel);
+        da = fmax(da, fabs(ru[i].da_rel));
+    }
+    printf("udacity: %d of %d sub-rectangles solved in one labelling, f error %+.2f%% .. "
+           "%+.2f%%, aspect error within %.2f%%\n",
+           solved, nu, 100.0 * lo, 100.0 * hi, 100.0 * da);
+    if (all && solved < 10)
+        fail_msg("udacity: %d of %d sub-rectangles solved in one labelling, not 10", solved,
+                 N_UDACITY);
+
+    solve_subrects(rb, "boofcv-sony-hx5v-chess", boofcv, nb);
+    lo = HUGE_VAL;
+    hi = -HUGE_VAL;
+    da = 0.0;
+    for (i = 0; i < nb; i++) {
+        assert_status(rb[i].status, RECTCAL_OK);
+        assert_true(rb[i].consistent);
+        assert_near(rb[i].df_rel, 0.0, 0.02, "boofcv sub-rectangle, f error");
+        assert_near(rb[i].da_rel, 0.0, 0.005, "boofcv sub-rectangle, aspect error");
+        if (!(rb[i].du > -9.0 && rb[i].du < 19.0))
+            fail_msg("boofcv columns %d-%d, rows %d-%d: u0 - reference %+.1f px, outside -9 .. +19",
+                     boofcv[i].i0, boofcv[i].i1, boofcv[i].j0, boofcv[i].j1, rb[i].du);
+        if (boofcv[i].i0 == 0 && boofcv[i].i1 == 3) {
+            if (!(rb[i].du > 4.0 && rb[i].du < 15.0))
+                fail_msg("boofcv full width, rows %d-%d: u0 - reference %+.1f px, outside +4 .. "
+                         "+15", boofcv[i].j0, boofcv[i].j1, rb[i].du);
+            wlo = fmin(wlo, rb[i].du);
+            whi = fmax(whi, rb[i].du);
+        }
+        lo = fmin(lo, rb[i].du);
+        hi = fmax(hi, rb[i].du);
+        da = fmax(da, fabs(rb[i].da_rel));
+    }
+    printf("boofcv: u0 - reference %+.1f .. %+.1f px over the %d sub-rectangles (spread %.1f px), "
+           "%+.1f .. %+.1f px over the full-width ones; aspect error within %.2f%%\n",
+           lo, hi, nb, hi - lo, wlo, whi, 100.0 * da);
+    assert_true(!all || hi - lo >= 10.0);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -546,6 +819,7 @@ int main(void)
         cmocka_unit_test(two_views_solved_where_the_data_allow),
         cmocka_unit_test(automatic_robust_stage_on_the_evidence),
         cmocka_unit_test(the_two_term_model_follows_the_reference_lens),
+        cmocka_unit_test(every_sub_rectangle_of_the_board_misses_alike),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }
