@@ -73,6 +73,12 @@
  * odds of e^10. */
 #define LABEL_LOG_LR 10.0
 
+/* After the refinement the labelling is checked again (label_and_refine)
+ * when some view's rms is above LABEL_MISFIT times the fit's robust noise
+ * scale and above LABEL_MISFIT_PX. */
+#define LABEL_MISFIT 5.0
+#define LABEL_MISFIT_PX 0.5
+
 /* Two candidates whose intrinsics agree this closely after the
  * alternation are one (relative to f, and in C). */
 #define SAME_CANDIDATE_TOL 1e-7
@@ -1255,6 +1261,57 @@ static void check_labels(rectcal_calib_t *c, rectcal_result_t *result)
 }
 
 /*
+ * The labelling check (label_and_refine; refine_relabel after the
+ * caller's), then the refinement (rectcal_refine_run under p), then,
+ * where a view misfits (its rms LABEL_MISFIT times the fit's
+ * robust noise scale, and LABEL_MISFIT_PX), the labelling check again
+ * under the refined calibration and, when it turns a view, the
+ * refinement again from there. check_labels before the refinement judges
+ * each view under the paper's calibration, and that can be wrong in the
+ * way the labels are: a rectangle near square (udacity-lane-camcal's
+ * board cut to 6 x 5 squares, test_refine_real's
+ * every_sub_rectangle_of_the_board_misses_alike) comes out of the paper's
+ * method named from B (aspect 0.83 for 1.2: the same rectangle), the
+ * views that agree relabelled, and four nearly frontal views, joined,
+ * left in their own labelling; refined,
+ * those four fit at 3-30 px where the others fit at 0.3, the automatic
+ * robust stage down-weights them as outliers, and without this check the
+ * calibration is reported (ok, with warnings). Under the refined
+ * calibration their other labelling fits at the noise. Elsewhere (every
+ * view within LABEL_MISFIT of the noise, or the check turning none) the
+ * result is the single refinement's, to the bit.
+ */
+static rectcal_status_t refine_relabel(rectcal_calib_t *c, rectcal_result_t *result, int width,
+                                       int height, const rectcal_calib_params_t *p)
+{
+    rectcal_status_t st;
+    unsigned before;
+    int i, misfit = 0;
+    st = rectcal_refine_run(result, c->views, c->n_views, width, height, p, c->rwork,
+                            c->rwork_size);
+    if (st != RECTCAL_OK || result->method != RECTCAL_METHOD_REFINED)
+        return st;
+    for (i = 0; i < result->n_views; i++)
+        misfit |= result->views[i].rms_px > LABEL_MISFIT * result->robust_noise_px &&
+                  result->views[i].rms_px > LABEL_MISFIT_PX;
+    if (!misfit)
+        return st;
+    before = relabel_mask(result);
+    check_labels(c, result);
+    if (relabel_mask(result) == before)
+        return st;
+    return rectcal_refine_run(result, c->views, c->n_views, width, height, p, c->rwork,
+                              c->rwork_size);
+}
+
+static rectcal_status_t label_and_refine(rectcal_calib_t *c, rectcal_result_t *result, int width,
+                                         int height, const rectcal_calib_params_t *p)
+{
+    check_labels(c, result);
+    return refine_relabel(c, result, width, height, p);
+}
+
+/*
  * A refinement started from a failed alternation (RECTCAL_STOP_FALLBACK)
  * is a calibration only when it converged and pins f down to
  * weak_rel_sigma (1%): the paper's failure already says the views are
@@ -1321,9 +1378,7 @@ static rectcal_status_t refine_candidates(rectcal_calib_t *c, rectcal_result_t *
             if (!cands[i].alive)
                 continue;
             fill_from_candidate(c, result, &cands[i]);
-            check_labels(c, result);
-            st = rectcal_refine_run(result, c->views, c->n_views, width, height, &forced, c->rwork,
-                                    c->rwork_size);
+            st = label_and_refine(c, result, width, height, &forced);
             if (st != RECTCAL_OK)
                 return st;
             last = i;
@@ -1397,9 +1452,7 @@ static rectcal_status_t refine_candidates(rectcal_calib_t *c, rectcal_result_t *
     if (!(first == last &&
           (nalive > 1 || p->force || !(result->warnings & (1u << RECTCAL_WARN_FORCED))))) {
         fill_from_candidate(c, result, &cands[first]);
-        check_labels(c, result);
-        st = rectcal_refine_run(result, c->views, c->n_views, width, height,
-                                nalive > 1 ? &forced : p, c->rwork, c->rwork_size);
+        st = label_and_refine(c, result, width, height, nalive > 1 ? &forced : p);
         if (st != RECTCAL_OK)
             return st;
     }
@@ -1760,7 +1813,7 @@ static rectcal_status_t solve_joined(rectcal_calib_t *c, rectcal_result_t *resul
     for (i = 0; i < n_views; i++)
         if (!result->views[i].has_pose)
             return RECTCAL_ERR_NO_SOLUTION;
-    st = rectcal_refine_run(result, views, n_views, width, height, p, c->rwork, c->rwork_size);
+    st = refine_relabel(c, result, width, height, p);
     if (st != RECTCAL_OK)
         return st;
     if (result->method != RECTCAL_METHOD_REFINED)

@@ -46,8 +46,8 @@
  *     rendered from the reference's own lens refine to f -0.04%
  *     (the_two_term_model_follows_the_reference_lens), and OpenCV on the
  *     border corners alone moves f +0.84% (tests/cv/test_reference_subset).
- *     Nor the border corners' noise: the rectangles spanned by inner corner
- *     lines give f +0.75% to +2.37%
+ *     Nor the border corners' noise: the 12 rectangles spanned by inner
+ *     corner lines that solve give f +0.75% to +2.37%
  *     (every_sub_rectangle_of_the_board_misses_alike). Held to 2%.
  * Tolerances are the brief's except where a line says otherwise and why.
  */
@@ -709,21 +709,22 @@ static void solve_subrects(subrect_run_t *runs, const char *set, const subrect_t
 /*
  * Measured with the defaults (udacity 13 rectangles, boofcv 12; 1.4 s of
  * the program's 2.6 s on the build machine):
- *   - udacity-lane-camcal: the 10 of 13 solved in one labelling put f
- *     +0.75% to +2.37% above the reference (the whole board +1.77%; one
- *     line in on all four sides +2.37%; the lowest the 5 x 5 square of
- *     columns 2-7, rows 0-5, whose sigma of f is 0.42%), and each recovers
- *     its aspect to 0.31%. So it is not the border corners: every set of
- *     four lines on this board puts f near 1180, not 1159. Of the other
- *     three, 1-7, 1-5 is refused (parallel_sides: calibration6's columns
- *     1 and 7 are parallel in the image), and 2-8, 0-5 and 2-6, 0-5 come
- *     out with views turned by one vertex against the rest (the labelling
- *     check lets views through that then fit to 3-30 px; rms 8.3 and
- *     5.6 px against 0.35-0.52 px): a fault of the labelling, not evidence
- *     about f, so held to nothing but the count.
+ *   - udacity-lane-camcal: the 12 of 13 solved put f +0.75% to +2.37%
+ *     above the reference (the whole board +1.77%; one line in on all four
+ *     sides +2.37%; the lowest the 5 x 5 square of columns 2-7, rows 0-5,
+ *     whose sigma of f is 0.42%), and each recovers its aspect to 0.33%.
+ *     So it is not the border corners: every set of four lines on this
+ *     board puts f near 1180, not 1159. The 13th, 1-7, 1-5, is refused
+ *     (parallel_sides: calibration6's columns 1 and 7 are parallel in the
+ *     image). 2-8, 0-5 and 2-6, 0-5 (near square) came out, before
+ *     lib/calib.c's label_and_refine checked the labelling again under the
+ *     refined calibration, with four views turned by one vertex against
+ *     the rest, fitting at 3-30 px (rms 8.3 and 5.6 px, reported ok); now
+ *     0.41 and 0.35 px, f +2.02% and +1.53%.
  *     Held: f error in +0.5% .. +3.0% (sigma of f is 0.21-0.45% on these
  *     rectangles: 0.6 sigma below the square's +0.75%, 1.7 sigma above the
- *     +2.37%), the aspect within 0.5%, at least 10 solved in one labelling.
+ *     +2.37%), the aspect within 0.5%, the rms below 1 px (every view in
+ *     the labelling that fits), at least 12 solved in one labelling.
  *   - boofcv-sony-hx5v-chess (4 x 6 corners: columns 0-3): all 12 solve,
  *     each aspect low by 0.13-0.36% (the printed squares, presumably). The
  *     4 of full width put u0 at 303.0-308.7, +6.4 .. +12.1 px from the
@@ -766,6 +767,10 @@ static void every_sub_rectangle_of_the_board_misses_alike(void **state)
         if (ru[i].status != RECTCAL_OK || !ru[i].consistent)
             continue;
         solved++;
+        if (!(ru[i].rms_px < 1.0))
+            fail_msg("udacity columns %d-%d, rows %d-%d: rms %.3f px: a view in the wrong "
+                     "labelling", udacity[i].i0, udacity[i].i1, udacity[i].j0, udacity[i].j1,
+                     ru[i].rms_px);
         if (!(ru[i].df_rel > 0.005 && ru[i].df_rel < 0.03))
             fail_msg("udacity columns %d-%d, rows %d-%d: f error %+.2f%%, outside +0.5 .. +3.0%%",
                      udacity[i].i0, udacity[i].i1, udacity[i].j0, udacity[i].j1,
@@ -778,8 +783,8 @@ static void every_sub_rectangle_of_the_board_misses_alike(void **state)
     printf("udacity: %d of %d sub-rectangles solved in one labelling, f error %+.2f%% .. "
            "%+.2f%%, aspect error within %.2f%%\n",
            solved, nu, 100.0 * lo, 100.0 * hi, 100.0 * da);
-    if (all && solved < 10)
-        fail_msg("udacity: %d of %d sub-rectangles solved in one labelling, not 10", solved,
+    if (all && solved < 12)
+        fail_msg("udacity: %d of %d sub-rectangles solved in one labelling, not 12", solved,
                  N_UDACITY);
 
     solve_subrects(rb, "boofcv-sony-hx5v-chess", boofcv, nb);
