@@ -7,7 +7,8 @@
  *     over a shading of the displacement's size, the principal point marked;
  *   - the residual of every view (a bar each), the views that fit worst
  *     standing out;
- *   - the sigma table (1-sigma of each parameter, when estimated) and the
+ *   - the sigma table (1-sigma of each parameter, when estimated; beside
+ *     it the views' jackknife's, sigma_jackknife, when it ran) and the
  *     OpenCV forms with their deviations.
  * FILE.json is a PREFIX.json (calfile.h) or the JSON `rectcal solve`
  * printed; it must be an "ok" calibration.
@@ -235,25 +236,49 @@ static double residuals(FILE *out, const report_t *r, double y0)
 
 /* ---- the numbers and the sigma table ------------------------------------------------- */
 
-static void param_row(FILE *out, double y, const char *name, double value, const json_value_t *sig,
-                      const char *key, int idx, const char *unit)
+/* One sigma of key (element idx of an array when idx >= 0) from the
+ * object sig, in the column at x: "-" when sig lacks it, "not estimated"
+ * when there is no sig. */
+static void sigma_cell(FILE *out, double x, double y, const json_value_t *sig, const char *key,
+                       int idx)
 {
     const json_value_t *s = json_get(sig, key);
-    text(out, MARGIN, y, "", "%s", name);
-    text(out, MARGIN + 120, y, "", "%.10g", value);
     if (s && idx >= 0 && s->type == JSON_ARRAY && json_at(s, idx))
         s = json_at(s, idx);
     if (s && s->type == JSON_NUMBER)
-        text(out, MARGIN + 320, y, "", "%.3g", s->number);
+        text(out, x, y, "", "%.3g", s->number);
     else
-        text(out, MARGIN + 320, y, "fill=\"#888\"", "%s", sig ? "-" : "not estimated");
-    text(out, MARGIN + 460, y, "fill=\"#666\"", "%s", unit);
+        text(out, x, y, "fill=\"#888\"", "%s", sig ? "-" : "not estimated");
+}
+
+/* A row of the table: the value, its sigma and, when the views' jackknife
+ * ran (jk), its sigma over the views. */
+static void param_row(FILE *out, double y, const char *name, double value, const json_value_t *sig,
+                      const json_value_t *jk, const char *key, int idx, const char *unit)
+{
+    text(out, MARGIN, y, "", "%s", name);
+    text(out, MARGIN + 120, y, "", "%.10g", value);
+    sigma_cell(out, MARGIN + 320, y, sig, key, idx);
+    if (jk)
+        sigma_cell(out, MARGIN + 420, y, jk, key, idx);
+    text(out, MARGIN + (jk ? 540 : 460), y, "fill=\"#666\"", "%s", unit);
+}
+
+/* Whether the result's warnings hold code. */
+static int warned(const json_value_t *root, const char *code)
+{
+    const json_value_t *w = json_get(root, "warnings"), *e;
+    for (e = w && w->type == JSON_ARRAY ? w->child : NULL; e; e = e->next)
+        if (strcmp(str_or(e, "code", ""), code) == 0)
+            return 1;
+    return 0;
 }
 
 static double table(FILE *out, const report_t *r, double y0)
 {
     const calfile_calib_t *c = &r->cal;
     const json_value_t *sig = json_get(r->root, "sigma");
+    const json_value_t *jk = sig ? json_get(r->root, "sigma_jackknife") : NULL;
     double y = y0;
     int i;
     text(out, MARGIN, y, "class=\"h\"", "Parameters and their 1-sigma uncertainty");
@@ -261,23 +286,32 @@ static double table(FILE *out, const report_t *r, double y0)
     text(out, MARGIN, y, "class=\"b\"", "parameter");
     text(out, MARGIN + 120, y, "class=\"b\"", "value");
     text(out, MARGIN + 320, y, "class=\"b\"", "1-sigma");
+    if (jk)
+        text(out, MARGIN + 420, y, "class=\"b\"", "over the views");
     y += 18;
-    param_row(out, y, "fx", c->cam.fx, sig, "fx", -1, "px");
-    param_row(out, y += 18, "fy", c->cam.fy, sig, "fy", -1, "px");
-    param_row(out, y += 18, "u0", c->cam.u0, sig, "u0", -1, "px");
-    param_row(out, y += 18, "v0", c->cam.v0, sig, "v0", -1, "px");
+    param_row(out, y, "fx", c->cam.fx, sig, jk, "fx", -1, "px");
+    param_row(out, y += 18, "fy", c->cam.fy, sig, jk, "fy", -1, "px");
+    param_row(out, y += 18, "u0", c->cam.u0, sig, jk, "u0", -1, "px");
+    param_row(out, y += 18, "v0", c->cam.v0, sig, jk, "v0", -1, "px");
     for (i = 0; i < c->dist.n; i++) {
         char name[8];
         snprintf(name, sizeof(name), "k%d", i + 1);
-        param_row(out, y += 18, name, c->dist.k[i], sig, "k", i,
+        param_row(out, y += 18, name, c->dist.k[i], sig, jk, "k", i,
                   "paper model, distorted -> ideal");
     }
-    param_row(out, y += 18, "aspect", num_or(r->root, "aspect", NAN), sig, "aspect", -1,
+    param_row(out, y += 18, "aspect", num_or(r->root, "aspect", NAN), sig, jk, "aspect", -1,
               "|AB| / |BC| of the rectangle");
-    param_row(out, y += 18, "lambda", c->lambda, sig, "lambda", -1, "dy/dx = fx/fy");
+    param_row(out, y += 18, "lambda", c->lambda, sig, jk, "lambda", -1, "dy/dx = fx/fy");
     if (sig)
         text(out, MARGIN, y += 24, "fill=\"#666\"", "noise estimated from the residuals: %.3g px",
              num_or(r->root, "noise_px", NAN));
+    if (jk)
+        text(out, MARGIN, y += 18, "fill=\"#666\"",
+             "over the views: the spread of the calibrations leaving each view out (the "
+             "views' jackknife)%s",
+             warned(r->root, "views_disagree")
+                 ? "; the views disagree beyond their noise: trust this column"
+                 : "");
     return y + 40;
 }
 

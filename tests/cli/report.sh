@@ -33,6 +33,20 @@ grep -qi 'nan\|inf"' "$T/r.svg" && fail "NaN or Inf in the SVG"
 grep -q 'fill="#c00"/>' "$T/r.svg" || fail "the worst view is not red"
 if command -v xmllint >/dev/null; then xmllint --noout "$T/r.svg" || fail "r.svg is not well-formed XML"; fi
 
+# the views' jackknife: its column only when the JSON has sigma_jackknife,
+# and the advice to trust it when the views disagree
+grep -q 'over the views' "$T/r.svg" && fail "a jackknife column without sigma_jackknife"
+jq '. + {"sigma_jackknife": {"fx": 1.75, "fy": 1.75, "u0": 0.2, "v0": 0.25, "k": [0.001, 0.0045],
+         "aspect": 0.0004, "lambda": 0}, "warnings": [{"code": "views_disagree", "message": "m"}]}' \
+    "$T/cal.json" > "$T/jk.json"
+run report "$T/jk.json" -o "$T/jk.svg"
+expect_exit 0
+grep -q '>over the views<' "$T/jk.svg" || fail "no jackknife column"
+grep -q '>1.75<' "$T/jk.svg" || fail "the jackknife's sigma of fx is not in the table"
+grep -q '>0.0045<' "$T/jk.svg" || fail "the jackknife's sigma of k2 is not in the table"
+grep -q 'trust this column' "$T/jk.svg" || fail "views_disagree is not said"
+if command -v xmllint >/dev/null; then xmllint --noout "$T/jk.svg" || fail "jk.svg is not well-formed XML"; fi
+
 # ---- failures ---------------------------------------------------------------
 printf '{"format": "rectcal-result 1", "status": "no_valid_root"}\n' > "$T/bad.json"
 run report "$T/bad.json" -o "$T/x.svg"
