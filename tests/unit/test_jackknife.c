@@ -154,16 +154,25 @@ static void report(const char *what, const stats_t *st, double sd[3], double jac
     }
 }
 
+/* run_trials, then report; every trial must have measured the jackknife.
+ * Returns whether the statistics are to be held to their tolerances (not
+ * under valgrind). */
+static int measure(stats_t *st, double sd[3], double jac[3], double jk[3], double bias_px,
+                   uint64_t seed, const char *what)
+{
+    run_trials(st, bias_px, seed);
+    report(what, st, sd, jac, jk);
+    assert_int_equal(st->n_jk, st->n);
+    return !under_valgrind();
+}
+
 static void with_independent_noise_both_sigmas_match_the_spread(void **state)
 {
     stats_t st;
     double sd[3], jac[3], jk[3];
     int i;
     (void)state;
-    run_trials(&st, 0.0, 11);
-    report("independent noise 0.2 px", &st, sd, jac, jk);
-    assert_int_equal(st.n_jk, st.n);
-    if (under_valgrind())
+    if (!measure(&st, sd, jac, jk, 0.0, 11, "independent noise 0.2 px"))
         return;
     for (i = 0; i < 3; i++) {
         assert_rel(jac[i], sd[i], 0.25, "Jacobian sigma / spread");
@@ -180,10 +189,7 @@ static void with_errors_shared_along_a_side_only_the_jackknife_matches(void **st
     double sd[3], jac[3], jk[3];
     int i;
     (void)state;
-    run_trials(&st, 0.3, 12);
-    report("plus a shift shared along each side, 0.3 px", &st, sd, jac, jk);
-    assert_int_equal(st.n_jk, st.n);
-    if (under_valgrind())
+    if (!measure(&st, sd, jac, jk, 0.3, 12, "plus a shift shared along each side, 0.3 px"))
         return;
     for (i = 0; i < 3; i++) {
         assert_true(jac[i] / sd[i] < 0.6); /* the Jacobian's sigma under-states it */

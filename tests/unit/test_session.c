@@ -600,78 +600,14 @@ static void an_unmet_uncertainty_target_ends_in_failure_at_max_views(void **stat
     ses_destroy(ses);
 }
 
-/* Feeds views 0..n-1 of s (each still for stable_frames frames, then lost). */
+/* Feeds views 0..n-1 of s (each still for stable_frames frames, then
+ * lost). With bias_px > 0 each side of each view has its points shifted
+ * together along the side's normal by one N(0, bias_px) (an edge detector
+ * biased by the side's shading). sigma[i], jk[i] (when not NULL):
+ * sigma(f)/f after view i from the Jacobian (-1 when not solved) and from
+ * the views' jackknife (0 when it did not run). */
 static void feed_views(ses_t *ses, const ses_params_t *p, const scene_t *s, int n,
-                       double rel_sigma[])
-{
-    rectcal_detection_t det, none;
-    double pts[4 * PPS * 2];
-    ses_verdict_t v;
-    int i;
-    memset(&none, 0, sizeof(none));
-    none.status = RECTCAL_ERR_NOT_FOUND;
-    for (i = 0; i < n && ses_state(ses) == SES_COLLECTING; i++) {
-        detect_view(&det, pts, s, i, 1.0, 100 + (uint64_t)i);
-        offer_n(ses, &det, p->stable_frames, &v);
-        expect_code(&v, SES_ACCEPTED);
-        if (rel_sigma) {
-            const rectcal_result_t *r = ses_result(ses);
-            rel_sigma[i] = v.solved && r->has_sigma ? r->sigma.fx / r->cam.fx : -1;
-        }
-        ses_offer(ses, &v, &none, W, H, "between");
-    }
-}
-
-static void an_uncertainty_target_stops_collecting_once_met(void **state)
-{
-    static const double spins[] = {40, -50, 120, 10, -80};
-    static const double tilts[] = {30, 0, 25, -20, 15};
-    static const double tilts_y[] = {0, 35, -25, 25, 30};
-    double rel[5];
-    scene_t s;
-    ses_params_t p;
-    ses_t *ses;
-    int i;
-    (void)state;
-    make_scene(&s);
-    s.noise = SCENE_NOISE_GAUSSIAN;
-    s.noise_px = 0.3;
-    for (i = 0; i < 5; i++)
-        set_view_xy(&s, i, spins[i], tilts[i], tilts_y[i], 0, 0);
-    /* first, what sigma the solver gives after 3 and 4 of these views */
-    default_params(&p);
-    p.max_views = 5;
-    p.target_sigma_f = 1e-12;
-    ses = make_session(&p);
-    feed_views(ses, &p, &s, 5, rel);
-    ses_destroy(ses);
-    print_message("relative sigma of f after 3, 4, 5 views: %.3g %.3g %.3g\n", rel[2], rel[3],
-                  rel[4]);
-    if (!(rel[2] > 0 && rel[3] > 0 && rel[3] < rel[2]))
-        skip(); /* the solver gives no sigma, or it does not shrink: nothing to test */
-    /* a target between them: done at the fourth view, not before, not after */
-    p.target_sigma_f = 0.5 * (rel[2] + rel[3]);
-    ses = make_session(&p);
-    feed_views(ses, &p, &s, 5, NULL);
-    assert_int_equal(ses_state(ses), SES_DONE);
-    assert_int_equal(ses_n_views(ses), 4);
-    ses_destroy(ses);
-    /* one already met: done at `views` */
-    p.target_sigma_f = 2 * rel[2];
-    ses = make_session(&p);
-    feed_views(ses, &p, &s, 5, NULL);
-    assert_int_equal(ses_state(ses), SES_DONE);
-    assert_int_equal(ses_n_views(ses), 3);
-    ses_destroy(ses);
-}
-
-/* Feeds views 0..n-1 of s as feed_views does, but each side of each view
- * with its points shifted together along the side's normal by one N(0,
- * bias_px) (an edge detector biased by the side's shading); sigma[i] and
- * jk[i]: sigma(f)/f after view i from the Jacobian and from the views'
- * jackknife (0 when it did not run). */
-static void feed_biased_views(ses_t *ses, const ses_params_t *p, const scene_t *s, int n,
-                              double bias_px, double sigma[], double jk[])
+                       double bias_px, double sigma[], double jk[])
 {
     rectcal_detection_t det, none;
     double pts[4 * PPS * 2];
@@ -683,7 +619,7 @@ static void feed_biased_views(ses_t *ses, const ses_params_t *p, const scene_t *
     scene_rng_seed(&rng, 77);
     for (i = 0; i < n && ses_state(ses) == SES_COLLECTING; i++) {
         detect_view(&det, pts, s, i, 1.0, 100 + (uint64_t)i);
-        for (side = 0; side < 4; side++) {
+        for (side = 0; bias_px > 0 && side < 4; side++) {
             double *q = pts + 2 * PPS * side, du = q[2 * PPS - 2] - q[0],
                    dv = q[2 * PPS - 1] - q[1], len = sqrt(du * du + dv * dv),
                    d = bias_px * scene_rng_gauss(&rng);
@@ -697,10 +633,62 @@ static void feed_biased_views(ses_t *ses, const ses_params_t *p, const scene_t *
         if (sigma) {
             const rectcal_result_t *r = ses_result(ses);
             sigma[i] = v.solved && r->has_sigma ? r->sigma.fx / r->cam.fx : -1;
-            jk[i] = v.solved && r->has_jackknife ? r->sigma_jackknife.fx / r->cam.fx : 0;
+            if (jk)
+                jk[i] = v.solved && r->has_jackknife ? r->sigma_jackknife.fx / r->cam.fx : 0;
         }
         ses_offer(ses, &v, &none, W, H, "between");
     }
+}
+
+/* s with views 0..n-1 as set_view_xy places them at the image centre,
+ * Gaussian noise of noise_px. */
+static void scene_of(scene_t *s, int n, const double *spins, const double *tilts,
+                     const double *tilts_y, double noise_px)
+{
+    int i;
+    make_scene(s);
+    s->noise = SCENE_NOISE_GAUSSIAN;
+    s->noise_px = noise_px;
+    for (i = 0; i < n; i++)
+        set_view_xy(s, i, spins[i], tilts[i], tilts_y[i], 0, 0);
+}
+
+static void an_uncertainty_target_stops_collecting_once_met(void **state)
+{
+    static const double spins[] = {40, -50, 120, 10, -80};
+    static const double tilts[] = {30, 0, 25, -20, 15};
+    static const double tilts_y[] = {0, 35, -25, 25, 30};
+    double rel[5];
+    scene_t s;
+    ses_params_t p;
+    ses_t *ses;
+    (void)state;
+    scene_of(&s, 5, spins, tilts, tilts_y, 0.3);
+    /* first, what sigma the solver gives after 3 and 4 of these views */
+    default_params(&p);
+    p.max_views = 5;
+    p.target_sigma_f = 1e-12;
+    ses = make_session(&p);
+    feed_views(ses, &p, &s, 5, 0.0, rel, NULL);
+    ses_destroy(ses);
+    print_message("relative sigma of f after 3, 4, 5 views: %.3g %.3g %.3g\n", rel[2], rel[3],
+                  rel[4]);
+    if (!(rel[2] > 0 && rel[3] > 0 && rel[3] < rel[2]))
+        skip(); /* the solver gives no sigma, or it does not shrink: nothing to test */
+    /* a target between them: done at the fourth view, not before, not after */
+    p.target_sigma_f = 0.5 * (rel[2] + rel[3]);
+    ses = make_session(&p);
+    feed_views(ses, &p, &s, 5, 0.0, NULL, NULL);
+    assert_int_equal(ses_state(ses), SES_DONE);
+    assert_int_equal(ses_n_views(ses), 4);
+    ses_destroy(ses);
+    /* one already met: done at `views` */
+    p.target_sigma_f = 2 * rel[2];
+    ses = make_session(&p);
+    feed_views(ses, &p, &s, 5, 0.0, NULL, NULL);
+    assert_int_equal(ses_state(ses), SES_DONE);
+    assert_int_equal(ses_n_views(ses), 3);
+    ses_destroy(ses);
 }
 
 /* target_sigma_f is met only when the views' jackknife agrees (it runs
@@ -717,18 +705,13 @@ static void an_uncertainty_target_is_met_only_when_the_jackknife_agrees(void **s
     scene_t s;
     ses_params_t p;
     ses_t *ses;
-    int i;
     (void)state;
-    make_scene(&s);
-    s.noise = SCENE_NOISE_GAUSSIAN;
-    s.noise_px = 0.1;
-    for (i = 0; i < 7; i++)
-        set_view_xy(&s, i, spins[i], tilts[i], tilts_y[i], 0, 0);
+    scene_of(&s, 7, spins, tilts, tilts_y, 0.1);
     default_params(&p);
     p.max_views = 7;
     p.target_sigma_f = 1e-12; /* first, the sigmas after each view */
     ses = make_session(&p);
-    feed_biased_views(ses, &p, &s, 7, 0.4, sigma, jk);
+    feed_views(ses, &p, &s, 7, 0.4, sigma, jk);
     ses_destroy(ses);
     print_message("sigma(f)/f after 5, 6, 7 views: Jacobian %.3g %.3g %.3g, jackknife %.3g "
                   "%.3g %.3g\n",
@@ -742,14 +725,14 @@ static void an_uncertainty_target_is_met_only_when_the_jackknife_agrees(void **s
     p.target_sigma_f = 0.5 * (sigma[4] + jk[4]);
     assert_true(sigma[4] < p.target_sigma_f && p.target_sigma_f < jk[4]);
     ses = make_session(&p);
-    feed_biased_views(ses, &p, &s, 7, 0.4, NULL, NULL);
+    feed_views(ses, &p, &s, 7, 0.4, NULL, NULL);
     assert_int_equal(ses_n_views(ses), 7);
     assert_int_equal(ses_state(ses), SES_FAILED); /* max_views, the target unmet */
     ses_destroy(ses);
     /* the jackknife off: met by the Jacobian's sigma at five views */
     p.calib.jackknife_min_views = 0;
     ses = make_session(&p);
-    feed_biased_views(ses, &p, &s, 7, 0.4, NULL, NULL);
+    feed_views(ses, &p, &s, 7, 0.4, NULL, NULL);
     assert_int_equal(ses_state(ses), SES_DONE);
     assert_int_equal(ses_n_views(ses), 5);
     ses_destroy(ses);
