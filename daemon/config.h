@@ -29,7 +29,8 @@ typedef enum { CFG_SOURCE_V4L2, CFG_SOURCE_LIBCAMERA, CFG_SOURCE_REPLAY } cfg_so
  *              tools/common/aspect.h, as `rectcal solve --aspect` takes it)
  *   min, max:  range of INT, DBL and ASPECT values (inclusive)
  *   zero_word: a word that stands for 0 (or the empty string), e.g.
- *              "auto"; NULL when none
+ *              "auto"; NULL when none; "0" for an INT whose 0 lies
+ *              outside min..max (jackknife_min_views: 0, or 3 to 32)
  *   default:   as it would be written in the file
  * The field of cfg_t has the key's name.
  */
@@ -93,6 +94,15 @@ typedef enum { CFG_SOURCE_V4L2, CFG_SOURCE_LIBCAMERA, CFG_SOURCE_REPLAY } cfg_so
       "(AB the long side; add -portrait when it is the short one); unknown")                  \
     X(force, BOOL, NULL, 0, 0, NULL, "no",                                                    \
       "yes: write a calibration even when the solver finds it underdetermined")              \
+    X(drop_view_ratio, DBL, NULL, 0, 1e6, NULL, "5",                                          \
+      "the solver's leave-one-view-out check: a view the other views' calibration misses by " \
+      "this many times their noise (and 3 times more than any other view) is dropped; 0: "    \
+      "never (as rectcal solve --drop-ratio)")                                                \
+    X(jackknife_min_views, INT, NULL, 3, RECTCAL_MAX_VIEWS, "0", "5",                         \
+      "the views' jackknife (a second sigma, from the calibrations leaving each view out; "   \
+      "target_sigma_f takes the larger) from this many views on, 3 to 32 (it costs 3 to "     \
+      "4.4 times the solve with 8 to 16 views); 0: never (as rectcal solve "                  \
+      "--jackknife-min-views)")                                                               \
     X(polarity, ENUM, polarities, 0, 0, NULL, "auto",                                         \
       "rectangle against background: auto, bright-on-dark (paper on a desk), dark-on-bright") \
     X(min_area, DBL, NULL, 0.0001, 1, NULL, "0.02",                                           \

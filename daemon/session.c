@@ -91,6 +91,8 @@ void ses_params_from_cfg(ses_params_t *p, const cfg_t *c)
     p->calib.n_radial = c->distortion;
     p->calib.aspect = c->aspect;
     p->calib.force = c->force;
+    p->calib.drop_view_ratio = c->drop_view_ratio;
+    p->calib.jackknife_min_views = c->jackknife_min_views;
 }
 
 /* ---- geometry ----------------------------------------------------------- */
@@ -294,10 +296,11 @@ const rectcal_result_t *ses_result(const ses_t *s) { return &s->result; }
 
 /* sigma(f)/f of a result with sigmas: from the calibration while it has
  * its numbers, else (an error keeps only the diagnostics) the library's
- * rel_sigma, which is the same ratio. From the views' jackknife's fifth
- * view on (has_jackknife) the larger of the two sigmas: where the views
- * disagree beyond their noise the Jacobian's under-states it, and
- * target_sigma_f is reached only when both say so. */
+ * rel_sigma, which is the same ratio. Once the views' jackknife runs
+ * (has_jackknife: from jackknife_min_views views, 5 unless configured)
+ * the larger of the two sigmas: where the views disagree beyond their
+ * noise the Jacobian's under-states it, and target_sigma_f is reached
+ * only when both say so. */
 static double rel_sigma_f(const rectcal_result_t *r)
 {
     double sf;

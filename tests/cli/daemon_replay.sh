@@ -120,6 +120,20 @@ expect_log ctl-file 'something that is not a socket is in the way'
 rcd paper-target --replay "$SET" --set method=paper --set target_sigma_f=0.01 --check-config
 expect_rc 2
 expect_log paper-target 'target_sigma_f needs method = refined'
+# the solver's checks: jackknife_min_views is 0 or 3..32, named with the file and line;
+# --print-config shows what is in effect (the library's defaults, 5 and 5, unless set)
+printf 'source = replay\nreplay = %s\njackknife_min_views = 2\n' "$SET" > "$T/jk2.conf"
+rcd jk-bad --config "$T/jk2.conf" --check-config
+expect_rc 2
+expect_log jk-bad "^rectcald: $T/jk2.conf:3: jackknife_min_views: '2' is not a whole number from 3 to 32 or 0$"
+rcd jk-default --config "$T/good.conf" --print-config
+expect_rc 0
+expect_log jk-default '^jackknife_min_views = 5$'
+expect_log jk-default '^drop_view_ratio = 5$'
+rcd jk-off --config "$T/good.conf" --set jackknife_min_views=0 --set drop_view_ratio=0 --print-config
+expect_rc 0
+expect_log jk-off '^jackknife_min_views = 0$'
+expect_log jk-off '^drop_view_ratio = 0$'
 rcd help --help
 expect_rc 0
 expect_log help '^  --libcamera\[=ID\]'

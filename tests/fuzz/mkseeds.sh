@@ -45,6 +45,8 @@ printf '{"a": [1, -2.5e+3, true, false, null, "\\u00e9\\ud83d\\ude00\\n"], "b": 
 printf '\000# rectcald.conf\nsource = replay\nreplay = /var/lib/frames # recorded\nviews = 4\nmax_views = 6\npixel_ratio = unknown\ntarget_sigma_f = 0.005\nformat = MJPG\nlog_level = debug\noneshot = yes\n' \
     > "$out/fuzz_config/small"
 printf '\000views = 9\nmax_views = 3\n' > "$out/fuzz_config/check-fails"
+printf '\000views = 5\njackknife_min_views = 0\ndrop_view_ratio = 2.5\n' \
+    > "$out/fuzz_config/solver-checks"
 printf '\001views\0003\000pixel_ratio\000unknown\000device\000/dev/v4l/by-id/usb-cam-index0\000' \
     > "$out/fuzz_config/command-line"
 ls -R "$out" | head -n 100

@@ -12,6 +12,7 @@
 
 #include "cnum.h"
 #include "config.h"
+#include "session.h"
 
 static char g_dir[64];
 
@@ -70,6 +71,63 @@ static void defaults_are_the_documented_ones(void **state)
     assert_near(c.pixel_ratio, 1, 0, "pixel_ratio");
     assert_near(c.aspect, 0, 0, "aspect unknown");
     assert_string_equal(c.control_socket, "auto");
+}
+
+/* The solver's two checks whose cost grows with the views default to the
+ * library's own defaults, and the session's calib params carry what the
+ * file says. */
+static void the_solver_checks_default_to_the_librarys_and_reach_the_session(void **state)
+{
+    static const char text[] = "drop_view_ratio = 2.5\njackknife_min_views = 0\n";
+    const rectcal_calib_params_t lib = rectcal_calib_params_default();
+    const char *path = write_file("checks.conf", text, sizeof(text) - 1);
+    ses_params_t p;
+    cfg_t c;
+    char err[512] = "";
+    (void)state;
+    cfg_defaults(&c);
+    assert_near(c.drop_view_ratio, lib.drop_view_ratio, 0, "drop_view_ratio default");
+    assert_int_equal(c.jackknife_min_views, lib.jackknife_min_views);
+    ses_params_from_cfg(&p, &c);
+    assert_near(p.calib.drop_view_ratio, lib.drop_view_ratio, 0, "session's drop_view_ratio");
+    assert_int_equal(p.calib.jackknife_min_views, lib.jackknife_min_views);
+
+    if (cfg_load(&c, path, err, sizeof(err)) != 0)
+        fail_msg("refused: %s", err);
+    assert_near(c.drop_view_ratio, 2.5, 0, "drop_view_ratio from the file");
+    assert_int_equal(c.jackknife_min_views, 0);
+    assert_int_equal(c.origin_line[CFG_KEY_jackknife_min_views], 2);
+    assert_int_equal(cfg_check(&c, err, sizeof(err)), 0);
+    ses_params_from_cfg(&p, &c);
+    assert_near(p.calib.drop_view_ratio, 2.5, 0, "session's drop_view_ratio from the file");
+    assert_int_equal(p.calib.jackknife_min_views, 0);
+
+    cfg_defaults(&c);
+    assert_int_equal(cfg_set(&c, "jackknife_min_views", "3", "--set", 0, err, sizeof(err)), 0);
+    assert_int_equal(c.jackknife_min_views, 3);
+    assert_int_equal(cfg_set(&c, "jackknife_min_views", "32", "--set", 0, err, sizeof(err)), 0);
+    assert_int_equal(c.jackknife_min_views, 32);
+    assert_int_equal(cfg_set(&c, "drop_view_ratio", "0", "--set", 0, err, sizeof(err)), 0);
+    assert_near(c.drop_view_ratio, 0, 0, "drop_view_ratio 0 (off)");
+}
+
+/* A file written before the two keys existed loads as it did: the keys
+ * at their defaults, unset. */
+static void a_file_without_the_solver_check_keys_loads_unchanged(void **state)
+{
+    static const char text[] = "views = 4\nmax_views = 9\ntarget_sigma_f = 0.005\n";
+    const char *path = write_file("old.conf", text, sizeof(text) - 1);
+    cfg_t c;
+    char err[512] = "";
+    (void)state;
+    cfg_defaults(&c);
+    if (cfg_load(&c, path, err, sizeof(err)) != 0)
+        fail_msg("refused: %s", err);
+    assert_int_equal(cfg_check(&c, err, sizeof(err)), 0);
+    assert_near(c.drop_view_ratio, 5, 0, "drop_view_ratio");
+    assert_int_equal(c.jackknife_min_views, 5);
+    assert_null(c.origin[CFG_KEY_drop_view_ratio]);
+    assert_null(c.origin[CFG_KEY_jackknife_min_views]);
 }
 
 static void a_good_file_sets_its_keys_and_remembers_the_lines(void **state)
@@ -182,6 +240,18 @@ static void every_bad_line_is_an_error_naming_file_and_line(void **state)
         {"= 3\n", 1, "is not a key"},
         {"pixel_ratio = -1\n", 1, "pixel_ratio: '-1'"},
         {"width = 640x480\n", 1, "width: '640x480'"},
+        {"views = 5\njackknife_min_views = 1\n", 2,
+         "jackknife_min_views: '1' is not a whole number from 3 to 32 or 0"},
+        {"jackknife_min_views = 2\n", 1, "from 3 to 32 or 0"},
+        {"jackknife_min_views = 33\n", 1, "jackknife_min_views: '33'"},
+        {"jackknife_min_views = -1\n", 1, "jackknife_min_views: '-1'"},
+        {"jackknife_min_views = 5.5\n", 1, "jackknife_min_views: '5.5'"},
+        {"jackknife_min_views = off\n", 1, "jackknife_min_views: 'off'"},
+        {"\ndrop_view_ratio = -1\n", 2,
+         "drop_view_ratio: '-1' is not a decimal number from 0 to 1e+06"},
+        {"drop_view_ratio = nan\n", 1, "drop_view_ratio: 'nan'"},
+        {"drop_view_ratio = 1e7\n", 1, "drop_view_ratio: '1e7'"},
+        {"drop_view_ratio = never\n", 1, "drop_view_ratio: 'never'"},
     };
     size_t i;
     (void)state;
@@ -287,7 +357,8 @@ static void printed_config_reads_back_to_the_same_settings(void **state)
     static const char text[] = "source = libcamera\ncamera_id = /base/soc/i2c0mux/imx219@10\n"
                                "width = 1280\nheight = 720\nviews = 5\nmax_views = 12\n"
                                "min_tilt_deg = 22.5\naspect = 1.4142135623730951\n"
-                               "stats = on\nfps = auto\n";
+                               "stats = on\nfps = auto\njackknife_min_views = 0\n"
+                               "drop_view_ratio = 7.25\n";
     const char *path = write_file("rt.conf", text, sizeof(text) - 1);
     char *buf = NULL, *a, *b, err[512] = "";
     size_t len = 0;
@@ -308,6 +379,10 @@ static void printed_config_reads_back_to_the_same_settings(void **state)
     assert_string_equal(a, b);
     assert_near(c2.aspect, 1.4142135623730951, 0, "aspect after the round trip (%.17g)");
     assert_string_equal(c2.camera_id, "/base/soc/i2c0mux/imx219@10");
+    assert_int_equal(c2.jackknife_min_views, 0);
+    assert_near(c2.drop_view_ratio, 7.25, 0, "drop_view_ratio after the round trip");
+    assert_non_null(strstr(buf, "\njackknife_min_views = 0\n"));
+    assert_non_null(strstr(buf, "\ndrop_view_ratio = 7.25\n"));
     free(a);
     free(b);
     free(buf);
@@ -431,6 +506,8 @@ int main(void)
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(every_default_is_a_value_the_parser_accepts),
         cmocka_unit_test(defaults_are_the_documented_ones),
+        cmocka_unit_test(the_solver_checks_default_to_the_librarys_and_reach_the_session),
+        cmocka_unit_test(a_file_without_the_solver_check_keys_loads_unchanged),
         cmocka_unit_test(a_good_file_sets_its_keys_and_remembers_the_lines),
         cmocka_unit_test(polarity_takes_the_tools_short_forms),
         cmocka_unit_test(the_command_line_overrides_the_file),

@@ -92,15 +92,22 @@ static ses_t *make_session(ses_params_t *p)
     return s;
 }
 
-static void default_params(ses_params_t *p)
+/* The parameters of the default configuration with key set to value as
+ * a config file's line would (none when key is NULL), for this camera. */
+static void params_with(ses_params_t *p, const char *key, const char *value)
 {
     cfg_t c;
+    char err[512] = "";
     cfg_defaults(&c);
+    if (key && cfg_set(&c, key, value, "test.conf", 1, err, sizeof(err)) != 0)
+        fail_msg("%s = %s refused: %s", key, value, err);
     ses_params_from_cfg(p, &c);
     p->focal_guess_px = F;
     p->detect.points_per_side = PPS;
     p->calib.n_radial = 0;
 }
+
+static void default_params(ses_params_t *p) { params_with(p, NULL, NULL); }
 
 /* Offers det n times; returns the last verdict's code and copies it. */
 static ses_verdict_code_t offer_n(ses_t *s, const rectcal_detection_t *det, int n,
@@ -488,8 +495,10 @@ static void enough_good_views_give_a_calibration(void **state)
 /* Three views, 0.1 px noise, nine points per side (a chessboard's corner
  * rows), the second view's side DA misread on half its length (each point
  * 2-3 px off the side, a random sign); the session's verdict on the third
- * view and its result, with the solver's drop_view_ratio as given. */
-static void session_with_a_misread_view(ses_verdict_t *v, rectcal_result_t *r, double drop_ratio)
+ * view and its result, with the config's drop_view_ratio as given (NULL:
+ * its default). */
+static void session_with_a_misread_view(ses_verdict_t *v, rectcal_result_t *r,
+                                        const char *drop_ratio)
 {
     scene_t s;
     rectcal_detection_t det, none;
@@ -504,9 +513,8 @@ static void session_with_a_misread_view(ses_verdict_t *v, rectcal_result_t *r, d
     s.noise_px = 0.1;
     memset(&none, 0, sizeof(none));
     none.status = RECTCAL_ERR_NOT_FOUND;
-    default_params(&p);
+    params_with(&p, drop_ratio ? "drop_view_ratio" : NULL, drop_ratio);
     p.detect.points_per_side = 9;
-    p.calib.drop_view_ratio = drop_ratio;
     ses = make_session(&p);
     scene_rng_seed(&rng, 1);
     for (i = 0; i < 3; i++) {
@@ -541,19 +549,20 @@ static void session_with_a_misread_view(ses_verdict_t *v, rectcal_result_t *r, d
  * check off); the solver's leave-one-view-out check (lib/calib.c) drops it
  * (the other two miss it by 9.4 times their noise), the session is done
  * with the other two's calibration (f within 1%), and the log line names
- * the dropped view and why.
+ * the dropped view and why. The check is rectcald's drop_view_ratio
+ * (default 5; 0 turns it off).
  */
 static void a_view_the_solver_drops_is_named_in_the_log(void **state)
 {
     ses_verdict_t v;
     rectcal_result_t r;
     (void)state;
-    session_with_a_misread_view(&v, &r, 0.0);
+    session_with_a_misread_view(&v, &r, "0");
     print_message("check off: %s\n", v.message);
     assert_int_equal(r.dropped_views, 0);
     assert_true(fabs(r.cam.fx - F) > 0.02 * F);
     assert_null(strstr(v.message, "dropped"));
-    session_with_a_misread_view(&v, &r, 5.0);
+    session_with_a_misread_view(&v, &r, NULL);
     print_message("default: %s\n", v.message);
     assert_status(r.status, RECTCAL_OK);
     assert_int_equal(r.dropped_views, 1u << 1);
@@ -755,6 +764,54 @@ static void an_uncertainty_target_is_met_only_when_the_jackknife_agrees(void **s
     ses_destroy(ses);
 }
 
+/* rectcald's jackknife_min_views reaches the solver: with five views of
+ * 0.1 px noise the session's result carries the views' jackknife at the
+ * default (5), not with 0 (off) nor with 6 (more views than the fit has);
+ * with 3 it has it already at the third view. */
+static void jackknife_min_views_decides_whether_the_result_has_the_jackknife(void **state)
+{
+    static const double spins[] = {40, -50, 120, 10, -80};
+    static const double tilts[] = {30, 0, 25, -20, 15};
+    static const double tilts_y[] = {0, 35, -25, 25, 30};
+    static const struct {
+        const char *value; /* NULL: the default */
+        int views;         /* views and max_views */
+        int has_jackknife;
+    } cases[] = {{NULL, 5, 1}, {"0", 5, 0}, {"6", 5, 0}, {"5", 5, 1}, {"3", 3, 1}, {NULL, 3, 0}};
+    scene_t s;
+    ses_params_t p;
+    ses_t *ses;
+    size_t k;
+    int i;
+    (void)state;
+    make_scene(&s);
+    s.noise = SCENE_NOISE_GAUSSIAN;
+    s.noise_px = 0.1;
+    for (i = 0; i < 5; i++)
+        set_view_xy(&s, i, spins[i], tilts[i], tilts_y[i], 0, 0);
+    for (k = 0; k < sizeof(cases) / sizeof(cases[0]); k++) {
+        const rectcal_result_t *r;
+        params_with(&p, cases[k].value ? "jackknife_min_views" : NULL, cases[k].value);
+        p.views = p.max_views = cases[k].views;
+        ses = make_session(&p);
+        feed_views(ses, &p, &s, cases[k].views, NULL);
+        assert_int_equal(ses_state(ses), SES_DONE);
+        r = ses_result(ses);
+        assert_status(r->status, RECTCAL_OK);
+        print_message("jackknife_min_views = %s, %d views: has_jackknife %d, sigma(f) %.3g px, "
+                      "jackknife %.3g px\n",
+                      cases[k].value ? cases[k].value : "(default)", cases[k].views,
+                      r->has_jackknife, r->sigma.fx,
+                      r->has_jackknife ? r->sigma_jackknife.fx : 0.0);
+        if (r->has_jackknife != cases[k].has_jackknife)
+            fail_msg("case %zu: has_jackknife %d, expected %d", k, r->has_jackknife,
+                     cases[k].has_jackknife);
+        if (r->has_jackknife)
+            assert_true(r->sigma_jackknife.fx > 0);
+        ses_destroy(ses);
+    }
+}
+
 /* The refinement tests' one-axis pair (tests/unit/refine_scenes.h, as in
  * test_refine's an_underdetermined_calibration_is_refused_unless_forced):
  * two views of an 800x600 camera tilted about the same horizontal axis,
@@ -867,6 +924,7 @@ int main(void)
         cmocka_unit_test(an_unmet_uncertainty_target_ends_in_failure_at_max_views),
         cmocka_unit_test(an_uncertainty_target_stops_collecting_once_met),
         cmocka_unit_test(an_uncertainty_target_is_met_only_when_the_jackknife_agrees),
+        cmocka_unit_test(jackknife_min_views_decides_whether_the_result_has_the_jackknife),
         cmocka_unit_test(an_underdetermined_calibration_collects_on_with_the_advice),
         cmocka_unit_test(parameters_out_of_range_are_refused),
     };
