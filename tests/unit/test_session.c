@@ -777,7 +777,7 @@ static void jackknife_min_views_decides_whether_the_result_has_the_jackknife(voi
         params_with(&p, cases[k].value ? "jackknife_min_views" : NULL, cases[k].value);
         p.views = p.max_views = cases[k].views;
         ses = make_session(&p);
-        feed_views(ses, &p, &s, cases[k].views, NULL);
+        feed_views(ses, &p, &s, cases[k].views, 0.0, NULL, NULL);
         assert_int_equal(ses_state(ses), SES_DONE);
         r = ses_result(ses);
         assert_status(r->status, RECTCAL_OK);
