@@ -52,6 +52,16 @@
 #include "rectcal/model.h"
 
 #define CALIB_MAGIC 0x52434c42u
+
+/* A function kept out of its caller, so that its locals live on the stack
+ * only while it runs and not through the caller's whole call chain (the
+ * stack figures of README's "Measured footprint"). GCC and Clang only;
+ * elsewhere the compiler decides, as C99 leaves it. */
+#if defined(__GNUC__)
+#define NOINLINE __attribute__((noinline))
+#else
+#define NOINLINE
+#endif
 /* The most points per side an engine can be sized for. */
 #define MAX_POINTS_PER_SIDE (1 << 22)
 
@@ -1896,10 +1906,11 @@ static rectcal_status_t solve_joined(rectcal_calib_t *c, rectcal_result_t *resul
 /*
  * The views' jackknife (jackknife_min_views): the calibrations leaving one
  * view out, as sums of their differences from the calibration of all
- * (n of them, -1 when one could not be refined; JK_* the parameters in
- * rectcal_sigma_t's order). The
- * leave-one-view-out check gathers them as it goes, so where it ran and
- * dropped nothing the jackknife costs nothing more.
+ * (n of them; JK_* the parameters in rectcal_sigma_t's order), converged
+ * refits only. The leave-one-view-out check gathers them as it goes, so
+ * where it ran, measured every view with a converged refit and dropped
+ * nothing the jackknife costs nothing more; otherwise it leaves n at 0
+ * and view_jackknife refits the others itself.
  */
 enum { JK_FX, JK_FY, JK_U0, JK_V0, JK_K1, JK_ASPECT = JK_K1 + RECTCAL_MAX_RADIAL, JK_LAMBDA, JK_N };
 
@@ -1984,12 +1995,14 @@ static rectcal_status_t solve_all(rectcal_calib_t *calib, rectcal_result_t *resu
  * The check on result (RECTCAL_OK from solve_all with every view). When a
  * view is dropped, result becomes the others' calibration with that view
  * checked against it; when the others cannot be refined into a
- * calibration after all, the views are solved again, every one kept (the
- * solve is deterministic: the result with every view, as before).
+ * calibration after all, it returns 1: the caller solves the views again,
+ * every one kept (the solve is deterministic: the result with every view,
+ * as before), outside this frame so that the solve's deep chain does not
+ * carry it.
  */
-static rectcal_status_t drop_view(rectcal_calib_t *c, rectcal_result_t *result,
-                                  const rectcal_view_t *views, int n_views, int width, int height,
-                                  const rectcal_calib_params_t *p, jk_acc_t *acc)
+static NOINLINE int drop_view(rectcal_calib_t *c, rectcal_result_t *result,
+                              const rectcal_view_t *views, int n_views, int width, int height,
+                              const rectcal_calib_params_t *p, jk_acc_t *acc)
 {
     const uint32_t kept = (1u << RECTCAL_WARN_JOINED) | (1u << RECTCAL_WARN_PAPER_FALLBACK);
     int min_views = !p->pixel_ratio_known ? 3 : (p->fix_principal_point ? 1 : 2);
@@ -1997,7 +2010,7 @@ static rectcal_status_t drop_view(rectcal_calib_t *c, rectcal_result_t *result,
     rectcal_view_result_t vr;
     rectcal_pose_t pose;
     double q_best = -1.0, q_next = 0.0, cost;
-    int j, m, best = -1, rot, unmeasured = 0;
+    int j, m, best = -1, rot, unmeasured = 0, refit_short = 0;
     uint32_t joined, warnings;
     rectcal_status_t st;
 
@@ -2005,7 +2018,7 @@ static rectcal_status_t drop_view(rectcal_calib_t *c, rectcal_result_t *result,
         result->status != RECTCAL_OK || result->method != RECTCAL_METHOD_REFINED ||
         n_views < 3 || n_views - 1 < min_views ||
         !(result->warnings & (1u << RECTCAL_WARN_OUTLIERS)))
-        return RECTCAL_OK;
+        return 0;
     memset(&loo_best, 0, sizeof(loo_best));
     for (j = 0; j < n_views; j++) {
         double q;
@@ -2016,7 +2029,10 @@ static rectcal_status_t drop_view(rectcal_calib_t *c, rectcal_result_t *result,
             unmeasured++; /* the others alone say nothing about j */
             continue;
         }
-        jk_add(acc, &loo, result);
+        if (loo.converged)
+            jk_add(acc, &loo, result);
+        else
+            refit_short = 1;
         q = loo.miss_px / loo.noise_px;
         c->left_out[j][0] = loo.miss_px;
         c->left_out[j][1] = loo.noise_px;
@@ -2031,8 +2047,12 @@ static rectcal_status_t drop_view(rectcal_calib_t *c, rectcal_result_t *result,
         }
     }
     put_left_out(result, c, n_views);
-    if (unmeasured > 0)
-        acc->n = -1; /* and so is the jackknife */
+    /* The measurement of j can fail where the others' refit did not (the
+     * target test, j's own pose, a noise of 0), and a refit stopped short
+     * of its optimum is not a calibration of the others: view_jackknife
+     * then refits them itself (rectcal_refine_others) and decides. */
+    if (unmeasured > 0 || refit_short)
+        acc->n = 0;
     /* A view the others could not be checked against might be the one that
      * stands out, and would weaken the separation test: no drop then. Nor
      * of a view the target test flags (the top of this section). */
@@ -2041,7 +2061,7 @@ static rectcal_status_t drop_view(rectcal_calib_t *c, rectcal_result_t *result,
         !loo_best.converged || loo_best.n_inconsistent > 0 ||
         !(loo_best.rel_sigma_f <= p->max_rel_sigma_f) ||
         !(loo_best.noise_px <= DROP_CLEAN * loo_best.robust_px))
-        return RECTCAL_OK;
+        return 0;
 
     /* The others, refined again as a calibration of their own. */
     pose = result->views[best].pose;
@@ -2062,12 +2082,8 @@ static rectcal_status_t drop_view(rectcal_calib_t *c, rectcal_result_t *result,
     if (st != RECTCAL_OK || result->method != RECTCAL_METHOD_REFINED ||
         !(result->rel_sigma[RECTCAL_PARAM_FX] <= p->max_rel_sigma_f) ||
         rectcal_refine_view_pose(&vr, &cost, &views[best], rot, &pose, result, p, c->rwork,
-                                 c->rwork_size) != RECTCAL_OK) {
-        st = solve_all(c, result, views, n_views, width, height, p);
-        if (st == RECTCAL_OK)
-            put_left_out(result, c, n_views);
-        return st;
-    }
+                                 c->rwork_size) != RECTCAL_OK)
+        return 1;
     /* Back to the input's order, the dropped view in its place. */
     for (j = n_views - 1, m--; j >= 0; j--)
         if (j != best)
@@ -2081,7 +2097,7 @@ static rectcal_status_t drop_view(rectcal_calib_t *c, rectcal_result_t *result,
     result->warnings |= (warnings & kept) | (1u << RECTCAL_WARN_DROPPED_VIEW);
     result->dropped_views = 1u << best;
     acc->n = 0; /* those were calibrations with the dropped view */
-    return RECTCAL_OK;
+    return 0;
 }
 
 /*
@@ -2095,31 +2111,62 @@ static rectcal_status_t drop_view(rectcal_calib_t *c, rectcal_result_t *result,
  * curled the same way along a side, a corner detector biased by the
  * view's blur) move that view's contribution together, and only the
  * spread between views shows it. When the jackknife's sigma of fx, u0 or
- * v0 is above JK_DISAGREE times the Jacobian's, the warning views_disagree
- * says which to trust. With independent noise the squared ratio of the
- * two is about a chi-square with n - 1 degrees of freedom over n - 1: the
- * ratio above 2.5 by chance with probability 5e-5 per parameter with 5
- * views, less with more (tests/unit/test_jackknife.c, 8 views: never in
- * 200 trials of independent noise, in 69% of those with an error shared
- * along each side, where the Jacobian's sigma is 0.4-0.5 of the spread
- * and the jackknife's 1.1 of it; on the real sets of 5 views or more
- * the ratio is 3.8-4.8, tests/cli/jackknife_real.sh). Its cost is n
- * refinements from the optimum: with 8 and 16 views of 30 points a side
- * 3 and 4 times the solve's (make bench), nothing where the check above
- * ran and dropped nothing (its refits are these). A view whose others
- * cannot be refined without it leaves the jackknife unmeasured
- * (has_jackknife 0): it is not an error.
+ * v0 is above jk_disagree(n) times the Jacobian's, the warning
+ * views_disagree says which to trust.
+ *
+ * The threshold depends on n: with independent noise the ratio of the two
+ * sigmas scatters about 1 the more widely the fewer the views (its square
+ * is roughly a chi-square with n - 1 degrees of freedom over n - 1, with
+ * a heavier tail: the jackknife errs high, by 19-28% of the spread at 5
+ * views against 7-20% at 8 (test_jackknife), and the largest of three
+ * correlated ratios is taken). Each threshold is the smallest multiple of 0.25 that the
+ * largest of the three ratios exceeded at most 5 times in 20000 solves of
+ * test_jackknife's scene (its eight views, the first n, 0.2 px of
+ * independent noise; tests/slow/slow_jackknife.c, make check-slow, which
+ * holds the rule and prints the counts), a false-alarm rate below
+ * 2.5e-4 per solve, a quarter of the 1e-3 aimed at:
+ *     n       3      4      5      6      7      8      10
+ *     T(n)    never  4.5    3.75   3.5    3.25   2.5    2.5
+ *     rate    -      0      2e-4   0      1e-4   1.5e-4 2e-4  (20000 solves; 3, 4: 5000)
+ *     at 2.5  74%    9.2%   3.3%   1.2%   0.55%  1.5e-4 2e-4
+ * (the last row: how often the fixed 2.5 used before fired by chance).
+ * With 3 views (jackknife_min_views 3) each refit has 2 views, and the
+ * ratio is no test at all: median 4.1, 1 in 1000 above 19.5 (4909
+ * solves; 91 of 5000 had a refit stopped short, no jackknife), so there
+ * the warning never fires and sigma_jackknife is only a rough number.
+ * 9 views take 8's threshold and more than 10 take 10's (the scatter
+ * narrows with n, so these err towards silence). test_jackknife checks
+ * the rate at 5 views (1000 solves of other noise: at most 1 false
+ * alarm). The evidence on the real sets is stronger than any of these
+ * (tests/cli/jackknife_real.sh: the largest ratio 4.7 at 5 views, 3.8-4.8
+ * at 13 and 16): they warn, as chessboards' corner rows share their errors
+ * along a side.
+ *
+ * test_jackknife, 8 views: the warning never fires in 200 trials of
+ * independent noise, in 69% of those with an error shared along each
+ * side, where the Jacobian's sigma is 0.4-0.5 of the spread and the
+ * jackknife's 1.1 of it. Its cost is n refinements from the optimum:
+ * with 8 and 16 views of 30 points a side 3 and 4 times the solve's (make
+ * bench), nothing where the check above ran, measured every view with a
+ * converged refit and dropped nothing (its refits are these). A refit that
+ * fails, or stops (refine_max_iterations) before it converges, leaves the
+ * jackknife unmeasured (has_jackknife 0): it is not an error.
  */
-#define JK_DISAGREE 2.5
+static double jk_disagree(int n)
+{
+    /* T(n) for n = 3 .. 10 (9: 8's); 0: never */
+    static const double t[8] = {0.0, 4.5, 3.75, 3.5, 3.25, 2.5, 2.5, 2.5};
+    return t[(n < 3 ? 3 : n > 10 ? 10 : n) - 3];
+}
 
-static void view_jackknife(rectcal_calib_t *c, rectcal_result_t *result,
-                           const rectcal_view_t *views, int n_views,
-                           const rectcal_calib_params_t *p, jk_acc_t *acc)
+static NOINLINE void view_jackknife(rectcal_calib_t *c, rectcal_result_t *result,
+                                    const rectcal_view_t *views, int n_views,
+                                    const rectcal_calib_params_t *p, jk_acc_t *acc)
 {
     double *sig[JK_N], fixed[JK_N];
     rectcal_sigma_t *jk = &result->sigma_jackknife;
     rectcal_refine_loo_t loo;
-    double var[JK_N];
+    double var[JK_N], t;
     int j, n_fit = 0, i;
 
     result->has_jackknife = 0;
@@ -2130,16 +2177,17 @@ static void view_jackknife(rectcal_calib_t *c, rectcal_result_t *result,
         result->status != RECTCAL_OK || result->method != RECTCAL_METHOD_REFINED ||
         n_fit < p->jackknife_min_views)
         return;
-    if (acc->n < 0)
-        return; /* the check found a view the others cannot be refined without */
     if (acc->n != n_fit) {
         memset(acc, 0, sizeof(*acc));
         for (j = 0; j < n_views; j++) {
             if ((result->dropped_views >> j) & 1u)
                 continue;
             if (rectcal_refine_others(&loo, result, views, n_views, j, result->dropped_views,
-                                      c->sub, p, c->rwork, c->rwork_size) != RECTCAL_OK)
-                return;
+                                      c->sub, p, c->rwork, c->rwork_size) != RECTCAL_OK ||
+                !loo.converged)
+                return; /* not measured: a refit that stopped short of the others'
+                         * optimum sits near the optimum of all and would shrink
+                         * the spread */
             jk_add(acc, &loo, result);
         }
     }
@@ -2165,9 +2213,10 @@ static void view_jackknife(rectcal_calib_t *c, rectcal_result_t *result,
     for (i = 0; i < JK_N; i++)
         *sig[i] = result->has_sigma && fixed[i] == 0.0 ? 0.0 : sqrt(var[i]);
     result->has_jackknife = 1;
-    if (result->has_sigma && (jk->fx > JK_DISAGREE * result->sigma.fx ||
-                              jk->u0 > JK_DISAGREE * result->sigma.u0 ||
-                              jk->v0 > JK_DISAGREE * result->sigma.v0))
+    t = jk_disagree(n_fit);
+    if (result->has_sigma && t > 0.0 &&
+        (jk->fx > t * result->sigma.fx || jk->u0 > t * result->sigma.u0 ||
+         jk->v0 > t * result->sigma.v0))
         result->warnings |= 1u << RECTCAL_WARN_VIEWS_DISAGREE;
 }
 
@@ -2180,8 +2229,11 @@ rectcal_status_t rectcal_calib_solve(rectcal_calib_t *calib, rectcal_result_t *r
     rectcal_status_t st = solve_all(calib, result, views, n_views, width, height, p);
     jk_acc_t acc;
     memset(&acc, 0, sizeof(acc));
-    if (st == RECTCAL_OK)
-        st = drop_view(calib, result, views, n_views, width, height, p, &acc);
+    if (st == RECTCAL_OK && drop_view(calib, result, views, n_views, width, height, p, &acc)) {
+        st = solve_all(calib, result, views, n_views, width, height, p);
+        if (st == RECTCAL_OK)
+            put_left_out(result, calib, n_views);
+    }
     if (st == RECTCAL_OK)
         view_jackknife(calib, result, views, n_views, p, &acc);
     return st;

@@ -350,15 +350,20 @@ typedef struct {
                                    * excess and sigma_gain 0) */
     int has_jackknife;            /* 1: sigma_jackknife was measured (jackknife_min_views;
                                    * 0 also when the others could not be refined without
-                                   * one of the views) */
+                                   * one of the views, or when such a refit stopped at
+                                   * refine_max_iterations before it converged: a refit
+                                   * stopped short lies between the calibration of all
+                                   * and the others' own and would shrink the spread) */
     rectcal_sigma_t sigma_jackknife; /* the views' jackknife 1-sigma of each parameter
                                    * (0 for fixed ones): sqrt((n - 1) / n sum_i (p_i -
                                    * mean p)^2) over the n calibrations each leaving one
                                    * of the n views out (refined from the optimum under
                                    * the fit's loss). About sigma when the views agree
                                    * within their noise (tests/unit/test_jackknife.c);
-                                   * several times it (warning views_disagree) when
-                                   * their errors are systematic */
+                                   * several times it when their errors are systematic
+                                   * (warning views_disagree: the ratio for fx, u0 or v0
+                                   * above 3.75 with 5 views in the fit down to 2.5 from
+                                   * 10, lib/calib.c jk_disagree) */
 } rectcal_result_t;
 
 typedef struct rectcal_calib rectcal_calib_t;

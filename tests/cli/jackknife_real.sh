@@ -7,7 +7,9 @@
 # units of each, and the largest ratio of the two sigmas (the README's
 # table comes from here).
 # On the four sets of 5 views or more the views disagree beyond their
-# noise: the jackknife's sigma of f, u0 or v0 is at least 2.5 times the
+# noise: the jackknife's sigma of f, u0 or v0 is above the threshold for
+# the views in the fit (lib/calib.c jk_disagree: 3.75 with 5 views, as
+# zhang-msr-1998; 2.5 with 8 or more, as the others) times the
 # Jacobian's, and the warning says so. mrpt-stereo-left's 4 views are below
 # the default minimum of 5 (no sigma_jackknife) and get one with
 # --jackknife-min-views 3. --no-jackknife takes the key and the warning
@@ -46,7 +48,8 @@ for set in opencv-left zhang-msr-1998 boofcv-sony-hx5v-chess udacity-lane-camcal
     case "$set" in
     mrpt-stereo-left) ;;
     *)
-        expect_json '[.sigma_jackknife.fx / .sigma.fx, .sigma_jackknife.u0 / .sigma.u0, .sigma_jackknife.v0 / .sigma.v0] | max >= 2.5'
+        case "$set" in zhang-msr-1998) t=3.75 ;; *) t=2.5 ;; esac
+        expect_json "[.sigma_jackknife.fx / .sigma.fx, .sigma_jackknife.u0 / .sigma.u0, .sigma_jackknife.v0 / .sigma.v0] | max > $t"
         expect_json '[.warnings[].code] | index("views_disagree") != null'
         ;;
     esac

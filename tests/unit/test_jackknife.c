@@ -19,7 +19,13 @@
  * for the Jacobian's sigma), for fx, u0 and v0. Measured (seeds fixed):
  * the Jacobian 0.91-1.08 of the spread with independent noise and
  * 0.40-0.52 with the shared shifts, the jackknife 1.07-1.20 and 1.10-1.13
- * (it errs high by design: the jackknife variance is biased upwards).
+ * (it errs high by design: the jackknife variance is biased upwards; with
+ * the first 5 views 1.19-1.28).
+ * Then: the warning's false alarms with 5 views (its threshold there,
+ * lib/calib.c jk_disagree), the leave-one-view-out check's refits reused
+ * as the jackknife's against the jackknife's own (bit for bit), and a
+ * refit stopped short by refine_max_iterations leaving the jackknife
+ * unmeasured.
  */
 #include <stdarg.h>
 #include <stddef.h>
@@ -93,9 +99,10 @@ typedef struct {
     int n, n_jk, n_warned;
     double sum[3], sum2[3];  /* fx, u0, v0 estimates */
     double jac2[3], jk2[3];  /* sums of the predicted variances */
+    double max_ratio;        /* the largest jackknife / Jacobian sigma of fx, u0, v0 */
 } stats_t;
 
-static void run_trials(stats_t *st, double bias_px, uint64_t seed)
+static void run_trials_of(stats_t *st, int n_views, int trials, double bias_px, uint64_t seed)
 {
     static double pts[N_VIEWS][8 * PTS];
     rectcal_view_t views[N_VIEWS];
@@ -104,7 +111,7 @@ static void run_trials(stats_t *st, double bias_px, uint64_t seed)
     scene_rng_t rng;
     scene_t s;
     cs_engine_t e;
-    int t, v, i, trials = n_trials();
+    int t, v, i;
 
     memset(st, 0, sizeof(*st));
     scene_eight(&s, 0.2);
@@ -112,11 +119,12 @@ static void run_trials(stats_t *st, double bias_px, uint64_t seed)
     scene_rng_seed(&rng, seed);
     for (t = 0; t < trials; t++) {
         double est[3], jac[3], jk[3];
-        for (v = 0; v < N_VIEWS; v++) {
+        double ratio = 0.0;
+        for (v = 0; v < n_views; v++) {
             assert_status(scene_sample_view(&views[v], pts[v], &s, v, &rng), RECTCAL_OK);
             bias_sides(&views[v], pts[v], bias_px, &rng);
         }
-        assert_status(rectcal_calib_solve(e.calib, &r, views, N_VIEWS, s.width, s.height, &p),
+        assert_status(rectcal_calib_solve(e.calib, &r, views, n_views, s.width, s.height, &p),
                       RECTCAL_OK);
         assert_int_equal(r.dropped_views, 0);
         est[0] = r.cam.fx, est[1] = r.cam.u0, est[2] = r.cam.v0;
@@ -126,13 +134,20 @@ static void run_trials(stats_t *st, double bias_px, uint64_t seed)
         st->n_jk += r.has_jackknife;
         st->n_warned += (r.warnings >> RECTCAL_WARN_VIEWS_DISAGREE) & 1u;
         for (i = 0; i < 3; i++) {
+            ratio = jk[i] / jac[i] > ratio ? jk[i] / jac[i] : ratio;
             st->sum[i] += est[i];
             st->sum2[i] += est[i] * est[i];
             st->jac2[i] += jac[i] * jac[i];
             st->jk2[i] += jk[i] * jk[i];
         }
+        st->max_ratio = ratio > st->max_ratio ? ratio : st->max_ratio;
     }
     cs_engine_free(&e);
+}
+
+static void run_trials(stats_t *st, double bias_px, uint64_t seed)
+{
+    run_trials_of(st, N_VIEWS, n_trials(), bias_px, seed);
 }
 
 /* Prints the table and returns, per parameter, the empirical sd and the
@@ -178,8 +193,8 @@ static void with_independent_noise_both_sigmas_match_the_spread(void **state)
         assert_rel(jac[i], sd[i], 0.25, "Jacobian sigma / spread");
         assert_rel(jk[i], sd[i], 0.25, "jackknife sigma / spread");
     }
-    /* chance alone: 2.5 times the Jacobian's sigma with 8 views is far out
-     * in the tail (rectcal's lib/calib.c, view_jackknife) */
+    /* chance alone: 8 views' threshold (lib/calib.c, jk_disagree) is far
+     * out in the tail */
     assert_true(st.n_warned <= st.n / 50);
 }
 
@@ -196,6 +211,145 @@ static void with_errors_shared_along_a_side_only_the_jackknife_matches(void **st
         assert_rel(jk[i], sd[i], 0.25, "jackknife sigma / spread");
     }
     assert_true(st.n_warned >= st.n / 2);
+}
+
+/*
+ * The false alarms of views_disagree at the fewest views the jackknife
+ * runs on by default: the first 5 of the eight views, independent noise
+ * only, 1000 trials (6 s here). The threshold on the ratio of the two
+ * sigmas at 5 views (lib/calib.c, jk_disagree: 3.75) is set for a chance
+ * rate below 1e-3 per solve on this scene (measured there, other noise:
+ * 4 in 20000); here at most 1 in 1000 (measured: 0; the fixed 2.5 used
+ * before warned in 31). The jackknife errs higher with few views: printed,
+ * its rms over the spread of the estimates.
+ */
+static void views_disagree_rarely_fires_by_chance_with_five_views(void **state)
+{
+    stats_t st;
+    double sd[3], jac[3], jk[3];
+    int trials = under_valgrind() ? 12 : 1000;
+    (void)state;
+    run_trials_of(&st, 5, trials, 0.0, 21);
+    report("5 views, independent noise 0.2 px", &st, sd, jac, jk);
+    printf("  the largest ratio of the jackknife's sigma to the Jacobian's: %.2f\n",
+           st.max_ratio);
+    assert_int_equal(st.n_jk, st.n);
+    assert_true(st.n_warned <= st.n / 1000);
+}
+
+/* Outlying points: 3% of every view's thrown 5-20 px (the automatic robust
+ * stage's evidence, so the leave-one-view-out check runs). */
+static void throw_some(rectcal_view_t *vw, double *pts, scene_rng_t *rng)
+{
+    int side, j;
+    for (side = 0; side < 4; side++)
+        for (j = 0; j < vw->n[side]; j++)
+            if (scene_rng_uniform(rng) < 0.03) {
+                double *q = pts + 2 * PTS * side + 2 * j;
+                double a = 2.0 * CS_PI * scene_rng_uniform(rng);
+                double m = 5.0 + 15.0 * scene_rng_uniform(rng);
+                q[0] += m * cos(a);
+                q[1] += m * sin(a);
+            }
+}
+
+/* The eight views with independent 0.2 px noise (seed), outliers thrown
+ * or not. */
+static void sample_eight(rectcal_view_t *views, double (*pts)[8 * PTS], const scene_t *s,
+                         int outliers, uint64_t seed)
+{
+    scene_rng_t rng;
+    int v;
+    scene_rng_seed(&rng, seed);
+    for (v = 0; v < N_VIEWS; v++) {
+        assert_status(scene_sample_view(&views[v], pts[v], s, v, &rng), RECTCAL_OK);
+        if (outliers)
+            throw_some(&views[v], pts[v], &rng);
+    }
+}
+
+/*
+ * Where the leave-one-view-out check ran and dropped nothing, the
+ * jackknife reuses its refits (lib/calib.c, drop_view): they must be the
+ * refits the jackknife makes itself. Eight views with outliers (the robust
+ * stage runs, so does the check), the default against drop_view_ratio 0
+ * (no check: the jackknife refits): sigma_jackknife the same bit for bit.
+ */
+static void the_checks_refits_are_the_jackknifes(void **state)
+{
+    static double pts[N_VIEWS][8 * PTS];
+    rectcal_view_t views[N_VIEWS];
+    rectcal_calib_params_t p = rectcal_calib_params_default();
+    rectcal_result_t with, without;
+    scene_t s;
+    cs_engine_t e;
+    (void)state;
+    scene_eight(&s, 0.2);
+    assert_non_null(cs_engine(&e, N_VIEWS, PTS));
+    sample_eight(views, pts, &s, 1, 31);
+    assert_status(rectcal_calib_solve(e.calib, &with, views, N_VIEWS, s.width, s.height, &p),
+                  RECTCAL_OK);
+    p.drop_view_ratio = 0.0;
+    assert_status(rectcal_calib_solve(e.calib, &without, views, N_VIEWS, s.width, s.height, &p),
+                  RECTCAL_OK);
+    printf("outliers: robust loss %.3f px, checked %d / %d, dropped %#x; jackknife fx %.17g / "
+           "%.17g, u0 %.17g / %.17g\n",
+           with.robust_loss_px, with.left_out_checked, without.left_out_checked,
+           with.dropped_views, with.sigma_jackknife.fx, without.sigma_jackknife.fx,
+           with.sigma_jackknife.u0, without.sigma_jackknife.u0);
+    assert_true(with.warnings & (1u << RECTCAL_WARN_OUTLIERS));
+    assert_int_equal(with.left_out_checked, 1);
+    assert_int_equal(without.left_out_checked, 0);
+    assert_int_equal(with.dropped_views, 0);
+    assert_int_equal(with.has_jackknife, 1);
+    assert_int_equal(without.has_jackknife, 1);
+    assert_true(memcmp(&with.sigma_jackknife, &without.sigma_jackknife,
+                       sizeof(with.sigma_jackknife)) == 0);
+    assert_true(with.cam.fx == without.cam.fx);
+    cs_engine_free(&e);
+}
+
+/*
+ * A refit stopped by refine_max_iterations before it converged sits
+ * between the optimum of all and the others' own: counted, it would
+ * shrink the jackknife towards 0. With 3 steps (the refits from the
+ * optimum need more to meet the step tolerance) the jackknife is not
+ * measured, clean (the jackknife's own refits) and with outliers (the
+ * check's refits, then its own); with the default 50 it is.
+ */
+static void a_refit_that_stops_short_leaves_the_jackknife_unmeasured(void **state)
+{
+    static double pts[N_VIEWS][8 * PTS];
+    rectcal_view_t views[N_VIEWS];
+    rectcal_calib_params_t p = rectcal_calib_params_default();
+    rectcal_result_t r;
+    scene_t s;
+    cs_engine_t e;
+    int outliers;
+    (void)state;
+    scene_eight(&s, 0.2);
+    assert_non_null(cs_engine(&e, N_VIEWS, PTS));
+    for (outliers = 0; outliers < 2; outliers++) {
+        sample_eight(views, pts, &s, outliers, 41);
+        p.refine_max_iterations = 50;
+        assert_status(rectcal_calib_solve(e.calib, &r, views, N_VIEWS, s.width, s.height, &p),
+                      RECTCAL_OK);
+        assert_int_equal(r.has_jackknife, 1);
+        assert_int_equal(r.left_out_checked, outliers);
+        p.refine_max_iterations = 3;
+        assert_status(rectcal_calib_solve(e.calib, &r, views, N_VIEWS, s.width, s.height, &p),
+                      RECTCAL_OK);
+        printf("%s, 3 steps: method %s, checked %d, has_jackknife %d, sigma_jackknife.fx %g\n",
+               outliers ? "outliers" : "clean",
+               r.method == RECTCAL_METHOD_REFINED ? "refined" : "paper", r.left_out_checked,
+               r.has_jackknife, r.sigma_jackknife.fx);
+        assert_int_equal(r.method, RECTCAL_METHOD_REFINED);
+        assert_int_equal(r.left_out_checked, outliers);
+        assert_int_equal(r.has_jackknife, 0);
+        assert_true(r.sigma_jackknife.fx == 0.0);
+        assert_false(r.warnings & (1u << RECTCAL_WARN_VIEWS_DISAGREE));
+    }
+    cs_engine_free(&e);
 }
 
 /* Fewer views than jackknife_min_views, or the check off: no jackknife. */
@@ -245,6 +399,9 @@ int main(void)
         cmocka_unit_test(the_jackknife_runs_from_its_minimum_of_views),
         cmocka_unit_test(with_independent_noise_both_sigmas_match_the_spread),
         cmocka_unit_test(with_errors_shared_along_a_side_only_the_jackknife_matches),
+        cmocka_unit_test(views_disagree_rarely_fires_by_chance_with_five_views),
+        cmocka_unit_test(the_checks_refits_are_the_jackknifes),
+        cmocka_unit_test(a_refit_that_stops_short_leaves_the_jackknife_unmeasured),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

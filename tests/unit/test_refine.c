@@ -773,6 +773,92 @@ static void a_bent_target_is_not_cured_by_dropping_a_view(void **state)
     free(work);
 }
 
+/*
+ * The views' jackknife after a drop refits the others with the dropped
+ * view excluded (rectcal_refine_others' mask): that must be the refit of
+ * the views without it, bit for bit. Five random views, 0.2 px noise,
+ * clean (least squares) and with 3% of the points thrown 5-20 px (the
+ * automatic robust stage's Cauchy loss, which the refits keep); every
+ * pair of a view left out j and a view excluded k: the same out as the
+ * views array without k and r with view k removed (r.views[] without it,
+ * n_views - 1) give, left_out j's index there.
+ */
+static void an_excluded_view_is_as_if_it_were_not_there(void **state)
+{
+    enum { N = 5 };
+    size_t ws = rectcal_refine_work_size(N);
+    void *work = malloc(ws);
+    rectcal_view_t others[N], fewer[N];
+    int pass;
+    (void)state;
+    assert_non_null(work);
+    for (pass = 0; pass < 2; pass++) {
+        rectcal_calib_params_t p = rectcal_calib_params_default();
+        rectcal_result_t r, rk;
+        rectcal_refine_loo_t a, b;
+        scene_rng_t rng;
+        scene_t s;
+        cs_obs_t o;
+        cs_engine_t e;
+        int v, side, i, j, k, m, pairs = 0;
+        scene_base(&s, N, 0.2, 30);
+        scene_rng_seed(&rng, 4242);
+        for (v = 0; v < N; v++)
+            cs_random_view(&s, v, &rng, 25.0, 50.0);
+        assert_int_equal(cs_sample(&o, &s, 4243), 0);
+        for (v = 0; v < N && pass == 1; v++)
+            for (side = 0; side < 4; side++)
+                for (i = 0; i < o.views[v].n[side]; i++)
+                    if (scene_rng_uniform(&rng) < 0.03) {
+                        double *q = (double *)o.views[v].pts[side] + 2 * i;
+                        double t = cs_uniform(&rng, 0, 2 * CS_PI), d = cs_uniform(&rng, 5, 20);
+                        q[0] += d * cos(t);
+                        q[1] += d * sin(t);
+                    }
+        assert_non_null(cs_engine(&e, N, 30));
+        p.jackknife_min_views = 0;
+        assert_status(rectcal_calib_solve(e.calib, &r, o.views, N, s.width, s.height, &p),
+                      RECTCAL_OK);
+        assert_int_equal(r.method, RECTCAL_METHOD_REFINED);
+        assert_int_equal(r.dropped_views, 0);
+        /* the clean pass by least squares, the other under the robust stage's loss */
+        assert_int_equal(r.robust_loss_px > 0.0, pass == 1);
+        for (k = 0; k < N; k++) {
+            rk = r;
+            for (v = m = 0; v < N; v++)
+                if (v != k) {
+                    fewer[m] = o.views[v];
+                    rk.views[m++] = r.views[v];
+                }
+            rk.n_views = N - 1;
+            for (j = 0; j < N; j++) {
+                if (j == k)
+                    continue;
+                assert_status(rectcal_refine_others(&a, &r, o.views, N, j, 1u << k, others, &p,
+                                                    work, ws),
+                              RECTCAL_OK);
+                assert_status(rectcal_refine_others(&b, &rk, fewer, N - 1, j - (j > k), 0u,
+                                                    others, &p, work, ws),
+                              RECTCAL_OK);
+                if (memcmp(&a, &b, sizeof(a)) != 0)
+                    fail_msg("%s, view %d left out, %d excluded: fx %.17g against %.17g, u0 "
+                             "%.17g against %.17g, converged %d and %d",
+                             pass ? "outliers" : "clean", j, k, a.fx, b.fx, a.u0, b.u0,
+                             a.converged, b.converged);
+                pairs++;
+            }
+        }
+        printf("%s: %d pairs (left out, excluded), the refit with the mask equal bit for bit "
+               "to the refit without the excluded view (last fx %.6f)\n",
+               pass ? "3% of the points thrown, Cauchy loss" : "clean, least squares", pairs,
+               a.fx);
+        assert_int_equal(pairs, N * (N - 1));
+        cs_engine_free(&e);
+        cs_free(&o);
+    }
+    free(work);
+}
+
 /* ---- a view the others disagree with ------------------------------------------------------------ */
 
 /* The second half of side `side` of view v moved off the side by 2-3 px
@@ -1147,6 +1233,7 @@ int main(void)
         cmocka_unit_test(a_curled_or_keystoned_target_is_flagged),
         cmocka_unit_test(a_bent_target_with_outliers_is_still_flagged),
         cmocka_unit_test(a_bent_target_is_not_cured_by_dropping_a_view),
+        cmocka_unit_test(an_excluded_view_is_as_if_it_were_not_there),
         cmocka_unit_test(a_view_with_half_a_side_misread_is_dropped),
         cmocka_unit_test(views_that_agree_are_never_dropped),
         cmocka_unit_test(a_held_out_view_is_checked_against_the_calibration),
