@@ -1220,12 +1220,17 @@ static unsigned relabel_mask(const rectcal_result_t *r)
     return m;
 }
 
-static void check_labels(rectcal_calib_t *c, rectcal_result_t *result)
+/* refitted: result is a refined fit (refine_relabel), and the view's
+ * current labelling is fitted from its refined pose as well as from the
+ * vertices, the better kept: from the vertices alone (the paper's
+ * calibration's) it can land in a worse minimum than the fit's own pose
+ * and lose to the other labelling unfairly. */
+static void check_labels(rectcal_calib_t *c, rectcal_result_t *result, int refitted)
 {
     int i, rot, s;
     for (i = 0; i < c->n_views; i++) {
-        rectcal_view_result_t *vr = &result->views[i], tv[2];
-        double cost[2] = {HUGE_VAL, HUGE_VAL}, n, s2;
+        rectcal_view_result_t *vr = &result->views[i], tv[2], tf;
+        double cost[2] = {HUGE_VAL, HUGE_VAL}, n, s2, cf;
         int cur = vr->relabelled & 1, take;
         for (rot = 0; rot < 2; rot++) {
             rectcal_pose_t pose;
@@ -1239,6 +1244,13 @@ static void check_labels(rectcal_calib_t *c, rectcal_result_t *result)
                 rectcal_refine_view_pose(&tv[rot], &cost[rot], &c->views[i], rot, &pose, result,
                                          c->prm, c->rwork, c->rwork_size) != RECTCAL_OK)
                 cost[rot] = HUGE_VAL;
+        }
+        if (refitted && vr->has_pose &&
+            rectcal_refine_view_pose(&tf, &cf, &c->views[i], cur, &vr->pose, result, c->prm,
+                                     c->rwork, c->rwork_size) == RECTCAL_OK &&
+            cf < cost[cur]) {
+            cost[cur] = cf;
+            tv[cur] = tf;
         }
         /* The other labelling only when it fits significantly better (a
          * log likelihood ratio above LABEL_LOG_LR, the noise from its own
@@ -1262,11 +1274,16 @@ static void check_labels(rectcal_calib_t *c, rectcal_result_t *result)
 
 /*
  * The labelling check (label_and_refine; refine_relabel after the
- * caller's), then the refinement (rectcal_refine_run under p), then,
+ * caller's), then the refinement (rectcal_refine_run, forced), then,
  * where a view misfits (its rms LABEL_MISFIT times the fit's
  * robust noise scale, and LABEL_MISFIT_PX), the labelling check again
- * under the refined calibration and, when it turns a view, the
- * refinement again from there. check_labels before the refinement judges
+ * under the refined calibration (each view's current labelling fitted
+ * from its refined pose too) and, when it turns a view, the refinement
+ * again from there; a second fit that does not refine is
+ * RECTCAL_ERR_NO_SOLUTION (the first fit's calibration does not go with
+ * the new labels). Last, p's refusal of an underdetermined fit
+ * (rectcal_refine_refuse), so that a fit the relabelling makes
+ * determined is not refused for the labelling it started from. check_labels before the refinement judges
  * each view under the paper's calibration, and that can be wrong in the
  * way the labels are: a rectangle near square (udacity-lane-camcal's
  * board cut to 6 x 5 squares, test_refine_real's
@@ -1284,30 +1301,48 @@ static void check_labels(rectcal_calib_t *c, rectcal_result_t *result)
 static rectcal_status_t refine_relabel(rectcal_calib_t *c, rectcal_result_t *result, int width,
                                        int height, const rectcal_calib_params_t *p)
 {
+    rectcal_calib_params_t forced = *p;
     rectcal_status_t st;
     unsigned before;
     int i, misfit = 0;
-    st = rectcal_refine_run(result, c->views, c->n_views, width, height, p, c->rwork,
+    /* forced until the last fit, so that a fit made determined by the
+     * relabelling is not refused before it (p's refusal at the end, to
+     * the bit as rectcal_refine_run under p would give it) */
+    forced.force = 1;
+    st = rectcal_refine_run(result, c->views, c->n_views, width, height, &forced, c->rwork,
                             c->rwork_size);
     if (st != RECTCAL_OK || result->method != RECTCAL_METHOD_REFINED)
         return st;
     for (i = 0; i < result->n_views; i++)
         misfit |= result->views[i].rms_px > LABEL_MISFIT * result->robust_noise_px &&
                   result->views[i].rms_px > LABEL_MISFIT_PX;
-    if (!misfit)
-        return st;
-    before = relabel_mask(result);
-    check_labels(c, result);
-    if (relabel_mask(result) == before)
-        return st;
-    return rectcal_refine_run(result, c->views, c->n_views, width, height, p, c->rwork,
-                              c->rwork_size);
+    if (misfit) {
+        before = relabel_mask(result);
+        check_labels(c, result, 1);
+        if (relabel_mask(result) != before) {
+            /* rectcal_refine_run marks REFINED only when it refines; a
+             * second fit that could not would leave the first fit's
+             * calibration beside the new labels: no calibration then */
+            result->method = RECTCAL_METHOD_PAPER;
+            st = rectcal_refine_run(result, c->views, c->n_views, width, height, &forced,
+                                    c->rwork, c->rwork_size);
+            if (st != RECTCAL_OK)
+                return st;
+            if (result->method != RECTCAL_METHOD_REFINED)
+                return RECTCAL_ERR_NO_SOLUTION;
+        }
+    }
+    if (!p->force && (result->warnings & (1u << RECTCAL_WARN_FORCED))) {
+        rectcal_refine_refuse(result);
+        return RECTCAL_ERR_UNDERDETERMINED;
+    }
+    return RECTCAL_OK;
 }
 
 static rectcal_status_t label_and_refine(rectcal_calib_t *c, rectcal_result_t *result, int width,
                                          int height, const rectcal_calib_params_t *p)
 {
-    check_labels(c, result);
+    check_labels(c, result, 0);
     return refine_relabel(c, result, width, height, p);
 }
 
@@ -1809,7 +1844,7 @@ static rectcal_status_t solve_joined(rectcal_calib_t *c, rectcal_result_t *resul
             c->n_points += views[i].n[s];
     if (estimate_vertices(c, &result->cam, &result->dist, &bv, &bs) != RECTCAL_OK)
         return RECTCAL_ERR_NO_SOLUTION;
-    check_labels(c, result);
+    check_labels(c, result, 0);
     for (i = 0; i < n_views; i++)
         if (!result->views[i].has_pose)
             return RECTCAL_ERR_NO_SOLUTION;

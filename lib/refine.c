@@ -1278,6 +1278,12 @@ static void underdetermined(rectcal_result_t *r)
     r->advice = advice;
 }
 
+void rectcal_refine_refuse(rectcal_result_t *r)
+{
+    r->warnings &= ~(1u << RECTCAL_WARN_FORCED);
+    underdetermined(r);
+}
+
 /* The target test's sums over view i at (g, ps) (top of the file) under
  * a robust loss, over its inliers: a point is an outlier when a second
  * difference of the residuals that holds it (centred on it or on a

@@ -43,6 +43,16 @@ rectcal_status_t rectcal_refine_run(rectcal_result_t *r, const rectcal_view_t *v
                                     void *work, size_t work_size);
 
 /*
+ * r (a refined fit that carries the warning RECTCAL_WARN_FORCED: sigma(f)/f
+ * above max_rel_sigma_f, or no sigma) turned into the error
+ * RECTCAL_ERR_UNDERDETERMINED that rectcal_refine_run gives without
+ * force: the calibration's numbers zeroed, the diagnostics that say why
+ * (sigma, rel_sigma, weakest, advice, condition, ...) kept, the warning
+ * taken away. The same result, to the bit, as the run without force.
+ */
+void rectcal_refine_refuse(rectcal_result_t *r);
+
+/*
  * One view's pose with every calibration parameter of cal held: started
  * from *pose (in the labelling rot: rectangle side s is the view's side
  * (s + rot) & 3), refined by the same cost as rectcal_refine_run. out gets
