@@ -28,8 +28,8 @@ SYSUSERSDIR ?= $(PREFIX)/lib/sysusers.d
 SYSCONFDIR ?= $(PREFIX)/etc
 PKG_CONFIG ?= pkg-config
 
-VERSION := 0.1.0
-SOMAJOR := 0
+VERSION := 0.2.0
+SOMAJOR := 1
 
 CFLAGS ?= -O2 -g
 CXXFLAGS ?= -O2 -g

@@ -32,9 +32,9 @@ extern "C" {
 #endif
 
 #define RECTCAL_VERSION_MAJOR 0
-#define RECTCAL_VERSION_MINOR 1
+#define RECTCAL_VERSION_MINOR 2
 #define RECTCAL_VERSION_PATCH 0
-#define RECTCAL_VERSION_STRING "0.1.0"
+#define RECTCAL_VERSION_STRING "0.2.0"
 
 /* The most views one calibration takes (result arrays are this long). */
 #define RECTCAL_MAX_VIEWS 32

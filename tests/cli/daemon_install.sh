@@ -21,10 +21,10 @@ for f in usr/sbin/rectcald usr/bin/rectcal usr/lib/systemd/system/rectcald.servi
 done
 [ -x "$R/usr/sbin/rectcald" ] || fail "rectcald is not executable"
 # the library: static, shared with its soname links, every public header
-for f in usr/lib/librectcal.a usr/lib/librectcal.so.0.1.0 usr/lib/librectcal.so.0 usr/lib/librectcal.so; do
+for f in usr/lib/librectcal.a usr/lib/librectcal.so.0.2.0 usr/lib/librectcal.so.1 usr/lib/librectcal.so; do
     [ -e "$R/$f" ] || fail "make install did not put $f"
 done
-[ "$(readlink "$R/usr/lib/librectcal.so.0")" = librectcal.so.0.1.0 ] || fail "librectcal.so.0 is not a link to the library"
+[ "$(readlink "$R/usr/lib/librectcal.so.1")" = librectcal.so.0.2.0 ] || fail "librectcal.so.1 is not a link to the library"
 for h in include/rectcal/*.h; do
     cmp -s "$h" "$R/usr/$h" || fail "make install did not put $h"
 done

@@ -140,7 +140,7 @@ expect_log help '^  --libcamera\[=ID\]'
 expect_log help '^  target_sigma_f '
 rcd version --version
 expect_rc 0
-expect_log version '^rectcald 0\.1\.0$'
+expect_log version '^rectcald 0\.2\.0$'
 
 # ---- oneshot gives up, saying why -----------------------------------------------------
 rcd timeout --replay "$SET" --oneshot --output "$T/out/t" --set fps=1 --timeout 1 --control none

@@ -239,6 +239,36 @@ static void the_jackknife_sigma_sits_beside_the_jacobian_one(void **state)
     free(text);
 }
 
+/* An underdetermined result that kept its numbers (rectcald's session
+ * when the views' jackknife keeps target_sigma_f unmet at max_views)
+ * names the larger sigma of f, the jackknife's, in its message. */
+static void underdetermined_names_the_sigma_that_decided(void **state)
+{
+    rectcal_result_t r = ok_result();
+    result_json_info_t info = {640, 480, NAMES, 3, NULL, NULL, NULL, 0.0};
+    char *text;
+    json_value_t *j;
+    (void)state;
+    r.status = RECTCAL_ERR_UNDERDETERMINED;
+    r.method = RECTCAL_METHOD_REFINED;
+    r.has_sigma = 1;
+    r.sigma.fx = 0.5;
+    r.rel_sigma[RECTCAL_PARAM_FX] = 0.5 / r.cam.fx;
+    r.weakest = RECTCAL_PARAM_FX;
+    text = to_json(&r, &info);
+    j = parse_or_fail(text);
+    assert_non_null(strstr(str(j, "message"), "uncertain by 0.093% (1 sigma), above"));
+    json_free(j);
+    free(text);
+    r.has_jackknife = 1;
+    r.sigma_jackknife.fx = 2.0;
+    text = to_json(&r, &info);
+    j = parse_or_fail(text);
+    assert_non_null(strstr(str(j, "message"), "uncertain by 0.37% (1 sigma, over the views)"));
+    json_free(j);
+    free(text);
+}
+
 static void ambiguous_result_lists_every_candidate(void **state)
 {
     rectcal_result_t r = ok_result();
@@ -665,6 +695,7 @@ int main(void)
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(ok_result_has_every_key_of_the_schema),
         cmocka_unit_test(the_jackknife_sigma_sits_beside_the_jacobian_one),
+        cmocka_unit_test(underdetermined_names_the_sigma_that_decided),
         cmocka_unit_test(ambiguous_result_lists_every_candidate),
         cmocka_unit_test(a_dropped_view_is_named_with_its_reason),
         cmocka_unit_test(error_names_the_view_and_side_and_omits_numbers),

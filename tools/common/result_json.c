@@ -87,10 +87,18 @@ void result_json_message(char *buf, size_t size, const rectcal_result_t *r,
     }
     if (r->status == RECTCAL_ERR_UNDERDETERMINED && r->method == RECTCAL_METHOD_REFINED &&
         (unsigned)r->weakest < (unsigned)RECTCAL_PARAM_COUNT) {
+        /* the larger of the two sigmas of f where the views' jackknife ran
+         * (rectcald's target_sigma_f decides on it: a session that misses
+         * its target keeps its calibration's numbers, and so f) */
+        double rel = r->rel_sigma[RECTCAL_PARAM_FX];
+        int over_views = r->has_jackknife && r->cam.fx > 0.0 &&
+                         r->sigma_jackknife.fx / r->cam.fx > rel;
+        if (over_views)
+            rel = r->sigma_jackknife.fx / r->cam.fx;
         snprintf(buf, size,
-                 "the views cannot pin the calibration down: f is uncertain by %.2g%% (1 sigma), "
+                 "the views cannot pin the calibration down: f is uncertain by %.2g%% (1 sigma%s), "
                  "above the limit; the weakest parameter is %s (relative sigma %.2g); %s",
-                 100.0 * r->rel_sigma[RECTCAL_PARAM_FX], rectcal_param_name(r->weakest),
+                 100.0 * rel, over_views ? ", over the views" : "", rectcal_param_name(r->weakest),
                  r->rel_sigma[r->weakest], rectcal_advice_str(r->advice));
         return;
     }
