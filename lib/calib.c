@@ -2166,8 +2166,8 @@ static NOINLINE int drop_view(rectcal_calib_t *c, rectcal_result_t *result,
  *     at 2.5  74%    9.2%   3.3%   1.2%   0.55%  1.5e-4 2e-4
  * (the last row: how often the fixed 2.5 used before fired by chance).
  * With 3 views (jackknife_min_views 3) each refit has 2 views, and the
- * ratio is no test at all: median 4.1, 1 in 1000 above 19.5 (4909
- * solves; 91 of 5000 had a refit stopped short, no jackknife), so there
+ * ratio is no test at all: above 4 in 2517 of 4909 solves, the largest
+ * 23.3 (91 of 5000 had a refit stopped short, no jackknife), so there
  * the warning never fires and sigma_jackknife is only a rough number.
  * 9 views take 8's threshold and more than 10 take 10's (the scatter
  * narrows with n, so these err towards silence). test_jackknife checks
