@@ -3,6 +3,7 @@
 #   make                 build/rectcal, build/rectcald, build/librectcal.{a,so}, build/rectcal.pc
 #   make check           the test suite (CMocka units, CLI and end-to-end scripts)
 #   make check-slow      the long Monte Carlo runs
+#   make check-rates     the chance rates behind the thresholds (20 min; not in CI)
 #   make bench           benchmarks (median times, workspace sizes)
 #   make demo            calibrate from a bundled recorded set, no camera needed
 #   make cross           firmware builds of lib/ under build/<target>/
@@ -79,6 +80,7 @@ DAEMON_SRC := $(sort $(wildcard daemon/*.c))
 TEST_SRC := $(sort $(wildcard tests/unit/test_*.c))
 CVTEST_SRC := $(sort $(wildcard tests/cv/test_*.cpp))
 SLOW_SRC := $(sort $(wildcard tests/slow/slow_*.c))
+RATES_SRC := $(sort $(wildcard tests/slow/rates_*.c))
 BENCH_SRC := $(sort $(wildcard tools/bench/bench_*.c))
 BENCH_CXX_SRC := $(sort $(wildcard tools/bench/bench_*.cpp))
 # Fuzz harnesses (see "fuzzing" below); the detector's once it is in lib/.
@@ -101,6 +103,7 @@ DAEMON_LIB_OBJ := $(filter-out $(BUILD)/obj/daemon/main.o,$(DAEMON_OBJ))
 TEST_BIN := $(TEST_SRC:tests/unit/%.c=$(BUILD)/tests/%)
 CVTEST_BIN := $(CVTEST_SRC:tests/cv/%.cpp=$(BUILD)/tests/%)
 SLOW_BIN := $(SLOW_SRC:tests/slow/%.c=$(BUILD)/slow/%)
+RATES_BIN := $(RATES_SRC:tests/slow/%.c=$(BUILD)/rates/%)
 BENCH_BIN := $(BENCH_SRC:tools/bench/%.c=$(BUILD)/%) $(BENCH_CXX_SRC:tools/bench/%.cpp=$(BUILD)/%)
 
 STATIC_LIB := $(BUILD)/librectcal.a
@@ -122,7 +125,7 @@ ifneq ($(wildcard daemon/main.c),)
 ALL += $(DAEMON_BIN)
 endif
 
-.PHONY: all check check-slow bench demo cross cross-check size-budget install uninstall clean tests
+.PHONY: all check check-slow check-rates bench demo cross cross-check size-budget install uninstall clean tests
 .PHONY: check-valgrind fuzz fuzz-run fuzz-merge coverage
 all: $(ALL)
 
@@ -237,6 +240,11 @@ $(BUILD)/slow/%: tests/slow/%.c $(DAEMON_LIB) $(COMMON_LIB) $(STATIC_LIB)
 	$(CC) $(HOST_CPPFLAGS) -Itests -Idaemon $(CPPFLAGS) $(HOST_CFLAGS) $(CFLAGS) $(DEPFLAGS) $(LDFLAGS) \
 	  -o $@ $< $(TEST_LIBS)
 
+$(BUILD)/rates/%: tests/slow/%.c $(DAEMON_LIB) $(COMMON_LIB) $(STATIC_LIB)
+	@mkdir -p $(@D)
+	$(CC) $(HOST_CPPFLAGS) -Itests -Idaemon $(CPPFLAGS) $(HOST_CFLAGS) $(CFLAGS) $(DEPFLAGS) $(LDFLAGS) \
+	  -o $@ $< $(TEST_LIBS)
+
 # The fake camera (tests/fakecam): an LD_PRELOAD interposer with its own
 # PIC build of what it needs (the fake driver, the daemon's format table and
 # replay backend, the image reader), never with sanitizers (a preloaded
@@ -300,6 +308,13 @@ check-slow:
 	@sh tools/deps.sh test
 	@$(MAKE) --no-print-directory all $(SLOW_BIN)
 	BUILD=$(BUILD) sh tests/run.sh $(BUILD)/slow
+
+# The chance rates behind the library's thresholds (tests/slow/rates_*.c):
+# tens of thousands of solves each, about 20 minutes; not part of CI.
+check-rates:
+	@sh tools/deps.sh test
+	@$(MAKE) --no-print-directory all $(RATES_BIN)
+	@set -e; for t in $(RATES_BIN); do echo "== $$t"; $$t; done
 
 # The unit tests under valgrind (tests/valgrind.sh, two at a time;
 # tests/valgrind.supp says what is suppressed and why). Not with

@@ -2157,7 +2157,7 @@ static NOINLINE int drop_view(rectcal_calib_t *c, rectcal_result_t *result,
  * correlated ratios is taken). Each threshold is the smallest multiple of 0.25 that the
  * largest of the three ratios exceeded at most 5 times in 20000 solves of
  * test_jackknife's scene (its eight views, the first n, 0.2 px of
- * independent noise; tests/slow/slow_jackknife.c, make check-slow, which
+ * independent noise; tests/slow/rates_jackknife.c, make check-rates, which
  * holds the rule and prints the counts), a false-alarm rate below
  * 2.5e-4 per solve, a quarter of the 1e-3 aimed at:
  *     n       3      4      5      6      7      8      10

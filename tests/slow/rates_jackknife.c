@@ -1,5 +1,5 @@
 /*
- * slow_jackknife.c (make check-slow): the chance rate of the warning
+ * rates_jackknife.c (make check-rates, not part of CI): the chance rate of the warning
  * views_disagree, by Monte Carlo on test_jackknife's scene (its eight
  * views and two more placed by the same rule, 30 points a side), the first
  * n views with independent 0.2 px Gaussian noise and nothing else: what
