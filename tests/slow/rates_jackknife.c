@@ -21,20 +21,10 @@
 #define MAX_VIEWS 10
 #define PTS 30
 
-/* test_jackknife.c's scene_eight, for up to ten views. */
+/* test_jackknife.c's scene (refine_scenes.h's scene_ring), ten views. */
 static void scene_ten(scene_t *s)
 {
-    int v, step;
-    scene_base(s, MAX_VIEWS, 0.2, PTS);
-    for (v = 0; v < MAX_VIEWS; v++) {
-        for (step = 0; step < 72; step++) {
-            scene_view(s, v, 15.0 + 40.0 * v + 5.0 * step, 25.0 + 10.0 * (v % 3), 45.0 * v, 0.55,
-                       0.06 * ((v % 3) - 1), 0.05 * (((v + 1) % 3) - 1));
-            if (cs_view_ok(s, v))
-                break;
-        }
-        assert_true(step < 72);
-    }
+    assert_int_equal(scene_ring(s, MAX_VIEWS, 0.2, PTS), 0);
 }
 
 static void false_alarms(int n, int trials, uint64_t seed)

@@ -56,4 +56,28 @@ static inline void scene_four(scene_t *s, double noise_px)
     scene_view(s, 3, 70, 35, 300, 0.6, 0, 0.05);
 }
 
+/* n_views views tilted 25-45 degrees about as many directions, at
+ * different places in the image, points_per_side points a side: each
+ * view's in-plane turn is the first from its nominal one, by steps of 5
+ * degrees, that shows both pairs of sides in perspective and keeps the
+ * sheet in the image (cs_view_ok). The views' jackknife's scene
+ * (test_jackknife.c, rates_jackknife.c: the first n of the same views).
+ * Returns 0, or -1 when some view finds no such turn. */
+static inline int scene_ring(scene_t *s, int n_views, double noise_px, int points_per_side)
+{
+    int v, step;
+    scene_base(s, n_views, noise_px, points_per_side);
+    for (v = 0; v < n_views; v++) {
+        for (step = 0; step < 72; step++) {
+            scene_view(s, v, 15.0 + 40.0 * v + 5.0 * step, 25.0 + 10.0 * (v % 3), 45.0 * v, 0.55,
+                       0.06 * ((v % 3) - 1), 0.05 * (((v + 1) % 3) - 1));
+            if (cs_view_ok(s, v))
+                break;
+        }
+        if (step == 72)
+            return -1;
+    }
+    return 0;
+}
+
 #endif /* REFINE_SCENES_H */

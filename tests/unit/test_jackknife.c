@@ -57,23 +57,10 @@ static int n_trials(void)
     return under_valgrind() ? 12 : 200;
 }
 
-/* Eight views tilted 25-45 degrees about eight directions, at different
- * places in the image; each view's in-plane turn the first from its
- * nominal one, by steps of 5 degrees, that shows both pairs of sides in
- * perspective and keeps the sheet in the image (cs_view_ok). */
+/* The eight views of refine_scenes.h's scene_ring. */
 static void scene_eight(scene_t *s, double noise_px)
 {
-    int v, step;
-    scene_base(s, N_VIEWS, noise_px, PTS);
-    for (v = 0; v < N_VIEWS; v++) {
-        for (step = 0; step < 72; step++) {
-            scene_view(s, v, 15.0 + 40.0 * v + 5.0 * step, 25.0 + 10.0 * (v % 3), 45.0 * v, 0.55,
-                       0.06 * ((v % 3) - 1), 0.05 * (((v + 1) % 3) - 1));
-            if (cs_view_ok(s, v))
-                break;
-        }
-        assert_true(step < 72);
-    }
+    assert_int_equal(scene_ring(s, N_VIEWS, noise_px, PTS), 0);
 }
 
 /* Shift every point of each side of view vw by one N(0, bias_px) along
