@@ -2198,7 +2198,7 @@ static NOINLINE void view_jackknife(rectcal_calib_t *c, rectcal_result_t *result
                                     const rectcal_view_t *views, int n_views,
                                     const rectcal_calib_params_t *p, jk_acc_t *acc)
 {
-    double *sig[JK_N], fixed[JK_N];
+    double sig[JK_N], fixed[JK_N];
     rectcal_sigma_t *jk = &result->sigma_jackknife;
     rectcal_refine_loo_t loo;
     double var[JK_N], t;
@@ -2233,20 +2233,19 @@ static NOINLINE void view_jackknife(rectcal_calib_t *c, rectcal_result_t *result
             return;
         var[i] = var[i] > 0.0 ? var[i] : 0.0;
     }
-    sig[JK_FX] = &jk->fx;
-    sig[JK_FY] = &jk->fy;
-    sig[JK_U0] = &jk->u0;
-    sig[JK_V0] = &jk->v0;
-    for (i = 0; i < RECTCAL_MAX_RADIAL; i++)
-        sig[JK_K1 + i] = &jk->k[i];
-    sig[JK_ASPECT] = &jk->aspect;
-    sig[JK_LAMBDA] = &jk->lambda;
     /* the parameters held fixed (sigma 0) stay 0, the rounding of the
      * others' fits aside */
     jk_vector(fixed, result->sigma.fx, result->sigma.fy, result->sigma.u0, result->sigma.v0,
               result->sigma.k, result->sigma.aspect, result->sigma.lambda);
     for (i = 0; i < JK_N; i++)
-        *sig[i] = result->has_sigma && fixed[i] == 0.0 ? 0.0 : sqrt(var[i]);
+        sig[i] = result->has_sigma && fixed[i] == 0.0 ? 0.0 : sqrt(var[i]);
+    jk->fx = sig[JK_FX];
+    jk->fy = sig[JK_FY];
+    jk->u0 = sig[JK_U0];
+    jk->v0 = sig[JK_V0];
+    memcpy(jk->k, sig + JK_K1, sizeof(jk->k));
+    jk->aspect = sig[JK_ASPECT];
+    jk->lambda = sig[JK_LAMBDA];
     result->has_jackknife = 1;
     t = jk_disagree(n_fit);
     if (result->has_sigma && t > 0.0 &&

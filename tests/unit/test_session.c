@@ -662,6 +662,18 @@ static void scene_of(scene_t *s, int n, const double *spins, const double *tilts
         set_view_xy(s, i, spins[i], tilts[i], tilts_y[i], 0, 0);
 }
 
+/* A session under p fed views 0..n-1 of s (feed_views, bias_px) must end
+ * in state with n_views views. */
+static void expect_collected(ses_params_t *p, const scene_t *s, int n, double bias_px,
+                             ses_state_t state, int n_views)
+{
+    ses_t *ses = make_session(p);
+    feed_views(ses, p, s, n, bias_px, NULL, NULL);
+    assert_int_equal(ses_state(ses), state);
+    assert_int_equal(ses_n_views(ses), n_views);
+    ses_destroy(ses);
+}
+
 static void an_uncertainty_target_stops_collecting_once_met(void **state)
 {
     static const double spins[] = {40, -50, 120, 10, -80};
@@ -686,18 +698,10 @@ static void an_uncertainty_target_stops_collecting_once_met(void **state)
         skip(); /* the solver gives no sigma, or it does not shrink: nothing to test */
     /* a target between them: done at the fourth view, not before, not after */
     p.target_sigma_f = 0.5 * (rel[2] + rel[3]);
-    ses = make_session(&p);
-    feed_views(ses, &p, &s, 5, 0.0, NULL, NULL);
-    assert_int_equal(ses_state(ses), SES_DONE);
-    assert_int_equal(ses_n_views(ses), 4);
-    ses_destroy(ses);
+    expect_collected(&p, &s, 5, 0.0, SES_DONE, 4);
     /* one already met: done at `views` */
     p.target_sigma_f = 2 * rel[2];
-    ses = make_session(&p);
-    feed_views(ses, &p, &s, 5, 0.0, NULL, NULL);
-    assert_int_equal(ses_state(ses), SES_DONE);
-    assert_int_equal(ses_n_views(ses), 3);
-    ses_destroy(ses);
+    expect_collected(&p, &s, 5, 0.0, SES_DONE, 3);
 }
 
 /* target_sigma_f is met only when the views' jackknife agrees (it runs
@@ -733,18 +737,10 @@ static void an_uncertainty_target_is_met_only_when_the_jackknife_agrees(void **s
     p.views = 5;
     p.target_sigma_f = 0.5 * (sigma[4] + jk[4]);
     assert_true(sigma[4] < p.target_sigma_f && p.target_sigma_f < jk[4]);
-    ses = make_session(&p);
-    feed_views(ses, &p, &s, 7, 0.4, NULL, NULL);
-    assert_int_equal(ses_n_views(ses), 7);
-    assert_int_equal(ses_state(ses), SES_FAILED); /* max_views, the target unmet */
-    ses_destroy(ses);
+    expect_collected(&p, &s, 7, 0.4, SES_FAILED, 7); /* max_views, the target unmet */
     /* the jackknife off: met by the Jacobian's sigma at five views */
     p.calib.jackknife_min_views = 0;
-    ses = make_session(&p);
-    feed_views(ses, &p, &s, 7, 0.4, NULL, NULL);
-    assert_int_equal(ses_state(ses), SES_DONE);
-    assert_int_equal(ses_n_views(ses), 5);
-    ses_destroy(ses);
+    expect_collected(&p, &s, 7, 0.4, SES_DONE, 5);
 }
 
 /* rectcald's jackknife_min_views reaches the solver: with five views of
