@@ -857,7 +857,7 @@ static void enumerate_masks(rectcal_lsol_t *sols, int *nsol, rectcal_status_t *f
  *     start: +2.3% in f after the refinement, +0.16% with the given
  *     labels). Where a
  *     near-square's given labels are truly inconsistent, the refinement's
- *     labelling check (calib.c check_labels) sees it in the poses.
+ *     labelling check (candidates.c rectcal_cand_check_labels) sees it in the poses.
  *   - A cost c0 within an F-test of the least cost c*:
  *         (c0 - c*) / (c* / dof) <= LABEL_F,
  *     dof the residual lines (n l_C and n (n - 1) / 2 radical axes) less

@@ -4,9 +4,11 @@
  * its uncertainty and its diagnostics. The cost, its derivation, the
  * Jacobian and the statistics are documented in refine.c.
  *
- * calib.c owns the engine: it sizes the workspace with
- * rectcal_refine_work_size, runs the paper's method, and hands the result
- * to rectcal_refine_run, which replaces it by the refined one.
+ * The calibration engine owns it (calib_int.h): calib.c sizes the
+ * workspace with rectcal_refine_work_size; candidates.c runs the paper's
+ * method and hands the result to rectcal_refine_run, which replaces it by
+ * the refined one; views.c refits the views but one
+ * (rectcal_refine_leave_one_out, rectcal_refine_others).
  */
 #ifndef RECTCAL_LIB_REFINE_H
 #define RECTCAL_LIB_REFINE_H

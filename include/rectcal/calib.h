@@ -51,7 +51,7 @@ typedef enum {
                                                    /* max_rounds was hit; the refinement   */ \
                                                    /* started from the round of least      */ \
                                                    /* straightness cost (warning           */ \
-                                                   /* paper_fallback; lib/calib.c)         */
+                                                   /* paper_fallback; lib/alternate.c)     */
 
 #define RECTCAL_STOP_ENUM_(e, name) e,
 typedef enum { RECTCAL_STOP_LIST(RECTCAL_STOP_ENUM_) RECTCAL_STOP_COUNT } rectcal_stop_t;
@@ -65,7 +65,7 @@ const char *rectcal_stop_name(rectcal_stop_t s);
  * a strong lens (|k1| r^2 of 0.1 and more at the image corners) the bent
  * sides move the vertices enough that the linear solve finds no valid
  * root or a wrong one, and the alternation cannot recover. "Distortion
- * first" (our addition, lib/calib.c says how and why) estimates k from
+ * first" (our addition, lib/alternate.c says how and why) estimates k from
  * the straightness of the sides alone, with provisional intrinsics,
  * before the t = 0 solve, and starts the paper's alternation there.
  */
@@ -93,7 +93,7 @@ typedef struct {
                     * carried back to the distorted image (b / |J^T n|, see
                     * rectcal_view_result_t.rms_px; the lines weighted to match),
                     * squared and averaged over all points of all views. This is
-                    * what Nelder-Mead minimises (lib/calib.c says why not the
+                    * what Nelder-Mead minimises (lib/alternate.c says why not the
                     * corrected-image residuals) */
     /* Added after the first release of this header: */
     int candidate;          /* which candidate this is (two-view ambiguity), 0.. */
@@ -181,7 +181,7 @@ typedef struct {
                             * Gaussian value lies that far once in 1.7 million) */
     double drop_view_ratio; /* the leave-one-view-out check (3 views or more, run when
                              * the automatic robust stage found outliers and the target
-                             * test flags no view; lib/calib.c): each view is left out
+                             * test flags no view; lib/views.c): each view is left out
                              * in turn and checked against the others' calibration; the
                              * view the others miss by more than drop_view_ratio times
                              * their noise, three times more than any other view, is
@@ -327,10 +327,10 @@ typedef struct {
                                    * a robust loss, of the inliers only) */
     int n_params;                 /* free parameters of the refinement, poses included */
     int rejected_candidates;      /* candidates of the paper's method (two-view ambiguity)
-                                   * that the refined fit ruled out (calib.c) */
+                                   * that the refined fit ruled out (candidates.c) */
     uint32_t joined_views;        /* bit i: view i was left out of the paper's method (it
                                    * could not use it: fronto-parallel, or it broke the
-                                   * linear solve) and joined in the refinement (calib.c) */
+                                   * linear solve) and joined in the refinement (views.c) */
     /* Added after the first release of this header: */
     double robust_noise_px;       /* the fit's robust noise scale: 1.4826 times the median
                                    * |residual|, times sqrt(points / (points - n_params))
@@ -363,7 +363,7 @@ typedef struct {
                                    * several times it when their errors are systematic
                                    * (warning views_disagree: the ratio for fx, u0 or v0
                                    * above 3.75 with 5 views in the fit down to 2.5 from
-                                   * 10, lib/calib.c jk_disagree) */
+                                   * 10, lib/views.c jk_disagree) */
 } rectcal_result_t;
 
 typedef struct rectcal_calib rectcal_calib_t;

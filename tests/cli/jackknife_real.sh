@@ -8,7 +8,7 @@
 # table comes from here).
 # On the four sets of 5 views or more the views disagree beyond their
 # noise: the jackknife's sigma of f, u0 or v0 is above the threshold for
-# the views in the fit (lib/calib.c jk_disagree: 3.75 with 5 views, as
+# the views in the fit (lib/views.c jk_disagree: 3.75 with 5 views, as
 # zhang-msr-1998; 2.5 with 8 or more, as the others) times the
 # Jacobian's, and the warning says so. mrpt-stereo-left's 4 views are below
 # the default minimum of 5 (no sigma_jackknife) and get one with

@@ -50,7 +50,7 @@ for set in opencv-left boofcv-sony-hx5v-chess zhang-msr-1998 udacity-lane-camcal
         case "$set-$n" in
         opencv-left-3)
             # left02 disagrees with the other two: dropped, named, with its reason
-            # (lib/calib.c's leave-one-view-out check); --no-drop keeps it
+            # (lib/views.c's leave-one-view-out check); --no-drop keeps it
             expect_json '.dropped_views == ["left02"] and .dropped[0].reason == "disagrees_with_others" and .dropped[0].left_out_ratio > 5 and any(.warnings[]; .code == "dropped_view") and (.views[0].dropped == true) and (.message | startswith("calibrated from 2 of 3 views; dropped left02"))'
             run solve "$D/$set/$set-$n.obs"
             grep -q "view left02 .*DROPPED" "$T/err" || fail "$set-$n: stderr does not say left02 was dropped"

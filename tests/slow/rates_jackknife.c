@@ -8,7 +8,7 @@
  * jackknife_min_views 3), fixed seeds. Per n it prints how often the
  * largest of the three ratios sigma_jackknife / sigma (fx, u0, v0)
  * exceeded each of 2.0 .. 4.0 and how often the warning fired, the table
- * lib/calib.c's jk_disagree and README's "The views' jackknife" quote.
+ * lib/views.c's jk_disagree and README's "The views' jackknife" quote.
  * The warning's rate must stay at most 5 per 20000 (1 per 5000) for every
  * n >= 4 (the thresholds' rule: a chance rate below 2.5e-4 per solve, a
  * quarter of the 1e-3 aimed at) and 0 with 3 views (it never fires

@@ -219,7 +219,7 @@ static void refined_beats_the_paper_and_its_sigmas_are_right(void **state)
                  re[0].robust, re[1].robust, four.robust);
     /* A trial may be refused (1 in 200: the paper's method cannot start with
      * these outliers, and the refinement from its best round leaves the
-     * image, calib.c fallback_accepted), never answered wrong: the sigmas
+     * image, candidates.c fallback_accepted), never answered wrong: the sigmas
      * above cover every answered trial. */
     if (outl.robust != outl.n || outl.failed > TRIALS / 100)
         fail_msg("with outliers the automatic robust stage ran in %d of %d trials (%d refused)",

@@ -1,6 +1,6 @@
 /*
  * test_calib_start.c: how the solver starts on strongly distorted views
- * (rectcal_start_t, lib/calib.c "Distortion first"), and what it keeps
+ * (rectcal_start_t, lib/alternate.c "Distortion first"), and what it keeps
  * from the paper's alternation with method refined.
  *
  * The paper's t = 0 solve takes the vertices of the uncorrected points

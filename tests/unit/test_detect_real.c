@@ -132,7 +132,7 @@ static void the_sheet_is_found_where_it_is_fully_in_view(void **state)
  * 0.06-0.35 px from straight after BoofCV's own undistortion (README).
  * Both methods, and the paper's stage on all three frames (no view left
  * out and joined later, no fallback): before the distortion-first start
- * and the input-label preference (lib/calib.c, lib/lsolve.c) the paper's
+ * and the input-label preference (lib/alternate.c, lib/lsolve.c) the paper's
  * t = 0 solve found no valid root with the three, the refined method
  * joined a frame (f -0.007%) and method paper failed.
  */

@@ -22,7 +22,7 @@
  * (it errs high by design: the jackknife variance is biased upwards; with
  * the first 5 views 1.19-1.28).
  * Then: the warning's false alarms with 5 views (its threshold there,
- * lib/calib.c jk_disagree), the leave-one-view-out check's refits reused
+ * lib/views.c jk_disagree), the leave-one-view-out check's refits reused
  * as the jackknife's against the jackknife's own (bit for bit), and a
  * refit stopped short by refine_max_iterations leaving the jackknife
  * unmeasured.
@@ -180,7 +180,7 @@ static void with_independent_noise_both_sigmas_match_the_spread(void **state)
         assert_rel(jac[i], sd[i], 0.25, "Jacobian sigma / spread");
         assert_rel(jk[i], sd[i], 0.25, "jackknife sigma / spread");
     }
-    /* chance alone: 8 views' threshold (lib/calib.c, jk_disagree) is far
+    /* chance alone: 8 views' threshold (lib/views.c, jk_disagree) is far
      * out in the tail */
     assert_true(st.n_warned <= st.n / 50);
 }
@@ -204,7 +204,7 @@ static void with_errors_shared_along_a_side_only_the_jackknife_matches(void **st
  * The false alarms of views_disagree at the fewest views the jackknife
  * runs on by default: the first 5 of the eight views, independent noise
  * only, 1000 trials (6 s here). The threshold on the ratio of the two
- * sigmas at 5 views (lib/calib.c, jk_disagree: 3.75) is set for a chance
+ * sigmas at 5 views (lib/views.c, jk_disagree: 3.75) is set for a chance
  * rate below 1e-3 per solve on this scene (measured there, other noise:
  * 4 in 20000); here at most 1 in 1000 (measured: 0; the fixed 2.5 used
  * before warned in 31). The jackknife errs higher with few views: printed,
@@ -257,7 +257,7 @@ static void sample_eight(rectcal_view_t *views, double (*pts)[8 * PTS], const sc
 
 /*
  * Where the leave-one-view-out check ran and dropped nothing, the
- * jackknife reuses its refits (lib/calib.c, drop_view): they must be the
+ * jackknife reuses its refits (lib/views.c, rectcal_views_drop_view): they must be the
  * refits the jackknife makes itself. Eight views with outliers (the robust
  * stage runs, so does the check), the default against drop_view_ratio 0
  * (no check: the jackknife refits): sigma_jackknife the same bit for bit.

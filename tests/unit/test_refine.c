@@ -685,7 +685,7 @@ static void a_bent_target_with_outliers_is_still_flagged(void **state)
 }
 
 /*
- * Why the leave-one-view-out check (lib/calib.c) never drops a view the
+ * Why the leave-one-view-out check (lib/views.c) never drops a view the
  * target test flags: the screen keystoned by 2% above, its four
  * views each left out in turn (rectcal_refine_leave_one_out). The others'
  * calibration misses one view far more than the rest, the others then fit
@@ -880,7 +880,7 @@ static void corrupt_half_side(cs_obs_t *o, int v, int side, scene_rng_t *rng)
  * Three and four views of nine points per side (a chessboard's corner
  * rows), 0.1 px noise, one view's side DA misread on half its length, 12
  * scenes each. The automatic robust stage finds outliers, so the
- * leave-one-view-out check (lib/calib.c) runs.
+ * leave-one-view-out check (lib/views.c) runs.
  *   - Three views: the two others (least squares, as two views are fitted)
  *     miss the misread view by 5.7-9.1 times their noise. It is dropped where
  *     it stands out (measured: 5 of 12; elsewhere the pair of it and a

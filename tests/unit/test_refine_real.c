@@ -25,7 +25,7 @@
  *     perspective steps smoothly), and with three views no point-wise loss
  *     separates half a side from the calibration (the target test flags
  *     left11, excess 11.2, where the bent fit shows; not left02, 3.0).
- *     The leave-one-view-out check (lib/calib.c), run because the robust
+ *     The leave-one-view-out check (lib/views.c), run because the robust
  *     stage found outliers, does: the other two miss left02 by 7.9 times their noise (left08 and
  *     left11 left out: 0.95 and 0.65), and fit cleanly without it; left02
  *     is dropped, and the other two give f +0.38% and the principal point
@@ -277,7 +277,7 @@ static void three_views_refined_beats_the_paper(void **state)
 /*
  * Two views, the method's minimum, with the defaults (method refined:
  * the distortion-first start, and the refinement from the alternation's
- * round of least straightness cost, lib/calib.c). Solved where the data
+ * round of least straightness cost, lib/alternate.c). Solved where the data
  * allow, refused or ambiguous where they do not:
  *   - mrpt-stereo-left: the paper's alternation loses its root after a few
  *     rounds (k drifts to 0.6 from 0.37); refined from its best round it
@@ -717,7 +717,7 @@ static void solve_subrects(subrect_run_t *runs, const char *set, const subrect_t
  *     board puts f near 1180, not 1159. The 13th, 1-7, 1-5, is refused
  *     (parallel_sides: calibration6's columns 1 and 7 are parallel in the
  *     image). 2-8, 0-5 and 2-6, 0-5 (near square) came out, before
- *     lib/calib.c's label_and_refine checked the labelling again under the
+ *     lib/candidates.c's label_and_refine checked the labelling again under the
  *     refined calibration, with four views turned by one vertex against
  *     the rest, fitting at 3-30 px (rms 8.3 and 5.6 px, reported ok); now
  *     0.41 and 0.35 px, f +2.02% and +1.53%.

@@ -546,7 +546,7 @@ static void session_with_a_misread_view(ses_verdict_t *v, rectcal_result_t *r,
 
 /*
  * The misread view spoils the calibration of the three (f +3.7% with the
- * check off); the solver's leave-one-view-out check (lib/calib.c) drops it
+ * check off); the solver's leave-one-view-out check (lib/views.c) drops it
  * (the other two miss it by 9.4 times their noise), the session is done
  * with the other two's calibration (f within 1%), and the log line names
  * the dropped view and why. The check is rectcald's drop_view_ratio

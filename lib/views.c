@@ -1,0 +1,496 @@
+/*
+ * views.c: what the calibration engine (rectcal/calib.h; calib_int.h says
+ * which file does what) does beyond one solve of every view, with method
+ * refined: views the paper's method cannot use (a fronto-parallel one)
+ * joined to the refinement of the others' calibration
+ * (rectcal_views_solve_joined); a view the others' calibration misses,
+ * dropped (the leave-one-view-out check, rectcal_views_drop_view); and the
+ * views' jackknife, the spread of the calibrations that leave one view
+ * out each (rectcal_views_jackknife). Each section's comment gives its
+ * rule and what it was measured on; README's "The joint refinement and
+ * its uncertainty" describes them for users.
+ */
+#include <math.h>
+#include <stdint.h>
+#include <string.h>
+
+#include "calib_int.h"
+#include "geom.h"
+#include "refine.h"
+
+/* ---- views the paper's method cannot use ------------------------------------------ */
+
+/*
+ * How strongly a view shows perspective: for each pair of opposite sides
+ * (lines fitted to the raw points), diag / max(d, diag) with d the
+ * distance of their vanishing point from the image centre (0 at
+ * infinity); 0 for a fronto-parallel view, up to 2.
+ */
+static double perspective_strength(const rectcal_view_t *v, int width, int height)
+{
+    double cu = 0.5 * (width - 1), cv = 0.5 * (height - 1), diag = hypot(width, height), sum = 0.0;
+    rectcal_line_fit_t fit[4];
+    int s;
+    for (s = 0; s < 4; s++)
+        if (rectcal_geom_fit_line(&fit[s], v->pts[s], v->n[s]) != RECTCAL_OK)
+            return 0.0;
+    for (s = 0; s < 2; s++) {
+        double h[3], d;
+        rectcal_geom_cross3(h, fit[s].line, fit[s + 2].line);
+        if (!(fabs(h[2]) > 0.0))
+            continue;
+        d = hypot(h[0] / h[2] - cu, h[1] / h[2] - cv);
+        sum += diag / (d > diag ? d : diag);
+    }
+    return sum;
+}
+
+int rectcal_views_joinable(rectcal_status_t st)
+{
+    return st == RECTCAL_ERR_PARALLEL_SIDES || st == RECTCAL_ERR_NO_ROOT ||
+           st == RECTCAL_ERR_NO_SOLUTION || st == RECTCAL_ERR_NOT_CONVERGED ||
+           st == RECTCAL_ERR_IDENTICAL_VIEWS;
+}
+
+/*
+ * RECTCAL_METHOD_REFINED when the paper's method fails on all the views:
+ * a view it cannot use (fronto-parallel: its vanishing points at
+ * infinity; or one that breaks its linear solve, as a nearly frontal view
+ * can without being refused) may still be a good view for the refinement,
+ * which needs no vanishing point. So the paper's method is run again
+ * without the view its error names (or, when it names none, without the
+ * view of least perspective_strength), view by view, while at least its
+ * minimum of views remains; once it succeeds (uniquely) on the rest, the
+ * views left out get their poses from it (both labellings tried, as in
+ * rectcal_cand_check_labels) and join the refinement of all. result->joined_views
+ * names them. Returns RECTCAL_OK (or UNDERDETERMINED) with the joined
+ * result, or RECTCAL_ERR_NO_SOLUTION when no such subset solves.
+ */
+rectcal_status_t rectcal_views_solve_joined(rectcal_calib_t *c, rectcal_result_t *result,
+                                            const rectcal_view_t *views, int n_views, int width,
+                                            int height, const rectcal_calib_params_t *p,
+                                            int bad_view)
+{
+    rectcal_view_t sub[RECTCAL_MAX_VIEWS];
+    int idx[RECTCAL_MAX_VIEWS], keep[RECTCAL_MAX_VIEWS], i, m, s, bv = -1, bs = -1;
+    int min_views = !p->pixel_ratio_known ? 3 : (p->fix_principal_point ? 1 : 2);
+    double strength[RECTCAL_MAX_VIEWS];
+    rectcal_calib_params_t pp = *p;
+    uint32_t joined = 0;
+    rectcal_status_t st;
+
+    pp.method = RECTCAL_METHOD_PAPER;
+    if (pp.start == RECTCAL_START_AUTO) /* the refined method's start, kept */
+        pp.start = RECTCAL_START_STRAIGHT;
+    for (i = 0; i < n_views; i++) {
+        keep[i] = i != bad_view;
+        strength[i] = perspective_strength(&views[i], width, height);
+    }
+    for (;;) {
+        for (i = m = 0; i < n_views; i++)
+            if (keep[i]) {
+                idx[m] = i;
+                sub[m++] = views[i];
+            }
+        if (m < min_views)
+            return RECTCAL_ERR_NO_SOLUTION;
+        st = rectcal_cand_solve_views(c, result, sub, m, width, height, &pp);
+        if (st == RECTCAL_OK)
+            break;
+        if (!rectcal_views_joinable(st))
+            return RECTCAL_ERR_NO_SOLUTION;
+        if (result->bad_view >= 0 && result->bad_view < m) {
+            keep[idx[result->bad_view]] = 0;
+        } else {
+            int w = -1;
+            for (i = 0; i < m; i++)
+                if (w < 0 || strength[idx[i]] < strength[idx[w]])
+                    w = i;
+            keep[idx[w]] = 0;
+        }
+    }
+    /* Back to the input's order; the views left out have no pose yet. */
+    for (i = n_views - 1, m--; i >= 0; i--) {
+        if (m >= 0 && idx[m] == i) {
+            result->views[i] = result->views[m--];
+        } else {
+            memset(&result->views[i], 0, sizeof(result->views[i]));
+            joined |= 1u << i;
+        }
+    }
+    result->n_views = n_views;
+    c->views = views;
+    c->n_views = n_views;
+    c->prm = p;
+    c->n_points = 0.0;
+    for (i = 0; i < n_views; i++)
+        for (s = 0; s < 4; s++)
+            c->n_points += views[i].n[s];
+    if (rectcal_alt_estimate_vertices(c, &result->cam, &result->dist, &bv, &bs) != RECTCAL_OK)
+        return RECTCAL_ERR_NO_SOLUTION;
+    rectcal_cand_check_labels(c, result, 0);
+    for (i = 0; i < n_views; i++)
+        if (!result->views[i].has_pose)
+            return RECTCAL_ERR_NO_SOLUTION;
+    st = rectcal_cand_refine_relabel(c, result, width, height, p);
+    if (st != RECTCAL_OK)
+        return st;
+    if (result->method != RECTCAL_METHOD_REFINED)
+        return RECTCAL_ERR_NO_SOLUTION; /* the joined views were never fitted */
+    result->joined_views = joined;
+    result->warnings |= 1u << RECTCAL_WARN_JOINED;
+    return rectcal_cand_all_finite(result) ? RECTCAL_OK : RECTCAL_ERR_NO_SOLUTION;
+}
+
+/* ---- a view the others disagree with ---------------------------------------------- */
+
+/*
+ * The leave-one-view-out check (drop_view_ratio), after a refinement of 3
+ * views or more that shows evidence of bad points: the automatic robust
+ * stage found some (warning outliers; so not with --loss given, nor with
+ * outlier_sigmas 0). A view the target test flags (target_not_flat: its
+ * residuals smooth and systematic) is never the one dropped: a target
+ * that is not a flat rectangle, or a lens beyond the model, is wrong in
+ * every view, and dropping the view that shows it most only hides it
+ * (test_refine's screen keystoned by 2%, four views: dropping the one the
+ * others miss most, a flagged one, leaves three that fit at the noise
+ * with f 3.6% off, and no warning). A view that is not flagged itself
+ * can still bend the others' fit until one of them is (opencv-left's
+ * left02 among three: left11 flagged): it is dropped when the others then
+ * fit cleanly, every one unflagged. Elsewhere the check does not run, so
+ * a clean calibration is untouched and costs nothing more.
+ *
+ * Each view j is left out in turn: the others are refined from the
+ * optimum of all (rectcal_refine_leave_one_out: a few steps) under the
+ * fit's loss (least squares when they are two: the robust stage does not
+ * run on two views), and j's pose alone is fitted under their calibration
+ * and loss. Its residual there over their noise (both as noise_px
+ * measures: sqrt of the weighted squares),
+ *     q_j = left_out_rms_px / left_out_noise_px,
+ * is about 1 for a view that agrees with the others (its own noise, plus
+ * the others' calibration error carried to its points, small beside it).
+ * The view of largest q is dropped when
+ *   the target test does not flag it in the fit of all,
+ *   q >= drop_view_ratio (5),
+ *   q >= DROP_SEPARATION (3) times every other view's q (it stands out
+ *     alone; with three views, a pair of a bad view and a good one can
+ *     have a calibration the other good view misses too),
+ *   the others fit cleanly: their noise within DROP_CLEAN (2) times their
+ *     robust scale (1.4826 median |r| with the degrees of freedom; a fit
+ *     that still holds a bad view has its noise far above it: opencv-left's
+ *     pairs with left02 at 3.2 and 3.9; clean fits 0.95-1.6, the pairs of
+ *     few points per side lowest: a fit of 16 parameters to 72 points has
+ *     its median residual below its rms), their fit
+ *     converged, the target test flags none of them, and they determine f
+ *     (sigma(f)/f <= max_rel_sigma_f),
+ * and the others refined again on their own (the robust stage included)
+ * are a calibration. At most one view is dropped.
+ *
+ * Measured (tests/unit/test_refine_real.c, test_refine.c):
+ *   - opencv-left's 3 views: the target test flags left11 (excess 11.2)
+ *     and not left02 (3.0); left02 (corners 2 px off along half of side
+ *     DA) q 7.95, left08 0.95, left11 0.65; without left02 the others'
+ *     noise is 0.98 times their robust scale (without left08 or left11,
+ *     the pair holding left02 is at 3.2 and 3.9). left02 is dropped: f
+ *     +0.38%, the principal point within 4.3 px (with it: -2.44%, v0 +14).
+ *   - zhang-msr-1998's 3: q 2.86, 1.61, 0.85, each pair at 1.4-1.6 of its
+ *     robust scale (two views alone are weak): nothing dropped. Its 5,
+ *     opencv-left's 13, udacity-lane-camcal's 16 (the Cauchy fits): q at
+ *     most 1.59 (left02 among 13: its corners down-weighted there; it and
+ *     left03 flagged, as are five of udacity's views: none dropped).
+ *   - synthetic, views that agree, 3% of their points thrown 5-20 px: q
+ *     below 1.4 with four views, below 3.5 with three (two least-squares
+ *     others, outliers included).
+ *   - synthetic, three views, one with half a side misread by 2-3 px: q
+ *     5.7-9.1, dropped in 5 of 12 scenes; in the other 7 the pair of it and a
+ *     good view gives a calibration the other good view misses by 3.7-8.6
+ *     times too, and nothing is dropped. A good view is never dropped.
+ * The dropped view keeps its place in result->views, checked against the
+ * final calibration (its pose fitted, as rectcal_calib_check_view does
+ * for a held-out view).
+ */
+#define DROP_SEPARATION 3.0
+#define DROP_CLEAN 2.0
+
+static void jk_vector(double v[JK_N], double fx, double fy, double u0, double v0, const double *k,
+                      double aspect, double lambda)
+{
+    int i;
+    v[JK_FX] = fx;
+    v[JK_FY] = fy;
+    v[JK_U0] = u0;
+    v[JK_V0] = v0;
+    for (i = 0; i < RECTCAL_MAX_RADIAL; i++)
+        v[JK_K1 + i] = k[i];
+    v[JK_ASPECT] = aspect;
+    v[JK_LAMBDA] = lambda;
+}
+
+static void jk_add(jk_acc_t *acc, const rectcal_refine_loo_t *loo, const rectcal_result_t *r)
+{
+    double all[JK_N], one[JK_N], k[RECTCAL_MAX_RADIAL] = {0.0};
+    int i;
+    for (i = 0; i < r->dist.n && i < RECTCAL_MAX_RADIAL; i++)
+        k[i] = r->dist.k[i];
+    jk_vector(all, r->cam.fx, r->cam.fy, r->cam.u0, r->cam.v0, k, r->aspect, r->lambda);
+    jk_vector(one, loo->fx, loo->fy, loo->u0, loo->v0, loo->k, loo->aspect, loo->lambda);
+    for (i = 0; i < JK_N; i++) {
+        double d = one[i] - all[i];
+        acc->sum[i] += d;
+        acc->sum2[i] += d * d;
+    }
+    acc->n++;
+}
+
+/* mask with a zero bit inserted at position at (indices of the views but
+ * one back to those of all). */
+static uint32_t insert_bit(uint32_t mask, int at)
+{
+    uint32_t low = mask & ((1u << at) - 1u);
+    if (at >= 31)
+        return low; /* nothing above: a shift by 32 would be undefined */
+    return low | ((mask >> at) << (at + 1));
+}
+
+/* The views' left_out_* from c->left_out (kept there while
+ * rectcal_views_drop_view tries one view fewer). */
+void rectcal_views_put_left_out(rectcal_result_t *r, const rectcal_calib_t *c, int n_views)
+{
+    int j;
+    for (j = 0; j < n_views; j++) {
+        r->views[j].left_out_rms_px = c->left_out[j][0];
+        r->views[j].left_out_noise_px = c->left_out[j][1];
+        r->views[j].left_out_ratio = c->left_out[j][2];
+    }
+    r->left_out_checked = 1;
+}
+
+/*
+ * The check on result (RECTCAL_OK from solve_all, calib.c, with every view). When a
+ * view is dropped, result becomes the others' calibration with that view
+ * checked against it; when the others cannot be refined into a
+ * calibration after all, it returns 1: the caller solves the views again,
+ * every one kept (the solve is deterministic: the result with every view,
+ * as before), outside this frame so that the solve's deep chain does not
+ * carry it.
+ */
+NOINLINE int rectcal_views_drop_view(rectcal_calib_t *c, rectcal_result_t *result,
+                                     const rectcal_view_t *views, int n_views, int width,
+                                     int height, const rectcal_calib_params_t *p, jk_acc_t *acc)
+{
+    const uint32_t kept = (1u << RECTCAL_WARN_JOINED) | (1u << RECTCAL_WARN_PAPER_FALLBACK);
+    int min_views = !p->pixel_ratio_known ? 3 : (p->fix_principal_point ? 1 : 2);
+    rectcal_refine_loo_t loo, loo_best;
+    rectcal_view_result_t vr;
+    rectcal_pose_t pose;
+    double q_best = -1.0, q_next = 0.0, cost;
+    int j, m, best = -1, rot, unmeasured = 0, refit_short = 0;
+    uint32_t joined, warnings;
+    rectcal_status_t st;
+
+    if (!(p->drop_view_ratio > 0.0) || p->method != RECTCAL_METHOD_REFINED ||
+        result->status != RECTCAL_OK || result->method != RECTCAL_METHOD_REFINED ||
+        n_views < 3 || n_views - 1 < min_views ||
+        !(result->warnings & (1u << RECTCAL_WARN_OUTLIERS)))
+        return 0;
+    memset(&loo_best, 0, sizeof(loo_best));
+    for (j = 0; j < n_views; j++) {
+        double q;
+        c->left_out[j][0] = c->left_out[j][1] = c->left_out[j][2] = -1.0; /* not measured */
+        st = rectcal_refine_leave_one_out(&loo, result, views, n_views, j, 0u, c->sub, p,
+                                          c->rwork, c->rwork_size);
+        if (st != RECTCAL_OK || !(loo.noise_px > 0.0) || !isfinite(loo.miss_px)) {
+            unmeasured++; /* the others alone say nothing about j */
+            continue;
+        }
+        if (loo.converged)
+            jk_add(acc, &loo, result);
+        else
+            refit_short = 1;
+        q = loo.miss_px / loo.noise_px;
+        c->left_out[j][0] = loo.miss_px;
+        c->left_out[j][1] = loo.noise_px;
+        c->left_out[j][2] = q;
+        if (q > q_best) {
+            q_next = q_best > q_next ? q_best : q_next;
+            q_best = q;
+            best = j;
+            loo_best = loo;
+        } else if (q > q_next) {
+            q_next = q;
+        }
+    }
+    rectcal_views_put_left_out(result, c, n_views);
+    /* The measurement of j can fail where the others' refit did not (the
+     * target test, j's own pose, a noise of 0), and a refit stopped short
+     * of its optimum is not a calibration of the others: rectcal_views_jackknife
+     * then refits them itself (rectcal_refine_others) and decides. */
+    if (unmeasured > 0 || refit_short)
+        acc->n = 0;
+    /* A view the others could not be checked against might be the one that
+     * stands out, and would weaken the separation test: no drop then. Nor
+     * of a view the target test flags (the top of this section). */
+    if (best < 0 || unmeasured > 0 || ((result->inconsistent_views >> best) & 1u) ||
+        q_best < p->drop_view_ratio || q_best < DROP_SEPARATION * q_next ||
+        !loo_best.converged || loo_best.n_inconsistent > 0 ||
+        !(loo_best.rel_sigma_f <= p->max_rel_sigma_f) ||
+        !(loo_best.noise_px <= DROP_CLEAN * loo_best.robust_px))
+        return 0;
+
+    /* The others, refined again as a calibration of their own. */
+    pose = result->views[best].pose;
+    rot = result->views[best].relabelled & 1;
+    joined = result->joined_views;
+    warnings = result->warnings;
+    for (j = m = 0; j < n_views; j++)
+        if (j != best) {
+            c->sub[m] = views[j];
+            result->views[m++] = result->views[j];
+        }
+    result->n_views = m;
+    /* rectcal_refine_run sets REFINED only when it refines; where it lets
+     * the start stand (every view's calibration here) the guard below
+     * must see that, so the start is marked as not refined. */
+    result->method = RECTCAL_METHOD_PAPER;
+    st = rectcal_refine_run(result, c->sub, m, width, height, p, c->rwork, c->rwork_size);
+    if (st != RECTCAL_OK || result->method != RECTCAL_METHOD_REFINED ||
+        !(result->rel_sigma[RECTCAL_PARAM_FX] <= p->max_rel_sigma_f) ||
+        rectcal_refine_view_pose(&vr, &cost, &views[best], rot, &pose, result, p, c->rwork,
+                                 c->rwork_size) != RECTCAL_OK)
+        return 1;
+    /* Back to the input's order, the dropped view in its place. */
+    for (j = n_views - 1, m--; j >= 0; j--)
+        if (j != best)
+            result->views[j] = result->views[m--];
+    result->views[best] = vr;
+    result->n_views = n_views;
+    rectcal_views_put_left_out(result, c, n_views);
+    result->redundant_views = insert_bit(result->redundant_views, best);
+    result->inconsistent_views = insert_bit(result->inconsistent_views, best);
+    result->joined_views = joined;
+    result->warnings |= (warnings & kept) | (1u << RECTCAL_WARN_DROPPED_VIEW);
+    result->dropped_views = 1u << best;
+    acc->n = 0; /* those were calibrations with the dropped view */
+    return 0;
+}
+
+/* ---- the views' jackknife ------------------------------------------------------- */
+
+/*
+ * The views' jackknife (jackknife_min_views, after the check above): over
+ * the n views the calibration uses, the others' calibration with each
+ * left out in turn (rectcal_refine_others, the check's refit: from the
+ * optimum, under the fit's loss), and
+ *     sigma_jackknife(p) = sqrt((n - 1) / n sum_i (p_i - mean p)^2),
+ * the jackknife's standard error. The Jacobian's sigma assumes the points'
+ * errors independent; points of one view that share an error (the paper
+ * curled the same way along a side, a corner detector biased by the
+ * view's blur) move that view's contribution together, and only the
+ * spread between views shows it. When the jackknife's sigma of fx, u0 or
+ * v0 is above jk_disagree(n) times the Jacobian's, the warning
+ * views_disagree says which to trust.
+ *
+ * The threshold depends on n: with independent noise the ratio of the two
+ * sigmas scatters about 1 the more widely the fewer the views (its square
+ * is roughly a chi-square with n - 1 degrees of freedom over n - 1, with
+ * a heavier tail: the jackknife errs high, by 19-28% of the spread at 5
+ * views against 7-20% at 8 (test_jackknife), and the largest of three
+ * correlated ratios is taken). Each threshold is the smallest multiple of 0.25 that the
+ * largest of the three ratios exceeded at most 5 times in 20000 solves of
+ * test_jackknife's scene (its eight views, the first n, 0.2 px of
+ * independent noise; tests/slow/rates_jackknife.c, make check-rates, which
+ * holds the rule and prints the counts), a false-alarm rate below
+ * 2.5e-4 per solve, a quarter of the 1e-3 aimed at:
+ *     n       3      4      5      6      7      8      10
+ *     T(n)    never  4.5    3.75   3.5    3.25   2.5    2.5
+ *     rate    -      0      2e-4   0      1e-4   1.5e-4 2e-4  (20000 solves; 3, 4: 5000)
+ *     at 2.5  74%    9.2%   3.3%   1.2%   0.55%  1.5e-4 2e-4
+ * (the last row: how often the fixed 2.5 used before fired by chance).
+ * With 3 views (jackknife_min_views 3) each refit has 2 views, and the
+ * ratio is no test at all: above 4 in 2517 of 4909 solves, the largest
+ * 23.3 (91 of 5000 had a refit stopped short, no jackknife), so there
+ * the warning never fires and sigma_jackknife is only a rough number.
+ * 9 views take 8's threshold and more than 10 take 10's (the scatter
+ * narrows with n, so these err towards silence). test_jackknife checks
+ * the rate at 5 views (1000 solves of other noise: at most 1 false
+ * alarm). The evidence on the real sets is stronger than any of these
+ * (tests/cli/jackknife_real.sh: the largest ratio 4.7 at 5 views, 3.8-4.8
+ * at 13 and 16): they warn, as chessboards' corner rows share their errors
+ * along a side.
+ *
+ * test_jackknife, 8 views: the warning never fires in 200 trials of
+ * independent noise, in 69% of those with an error shared along each
+ * side, where the Jacobian's sigma is 0.4-0.5 of the spread and the
+ * jackknife's 1.1 of it. Its cost is n refinements from the optimum:
+ * with 8 and 16 views of 30 points a side 3 and 4 times the solve's (make
+ * bench), nothing where the check above ran, measured every view with a
+ * converged refit and dropped nothing (its refits are these). A refit that
+ * fails, or stops (refine_max_iterations) before it converges, leaves the
+ * jackknife unmeasured (has_jackknife 0): it is not an error.
+ */
+static double jk_disagree(int n)
+{
+    /* T(n) for n = 3 .. 10 (9: 8's); 0: never */
+    static const double t[8] = {0.0, 4.5, 3.75, 3.5, 3.25, 2.5, 2.5, 2.5};
+    return t[(n < 3 ? 3 : n > 10 ? 10 : n) - 3];
+}
+
+NOINLINE void rectcal_views_jackknife(rectcal_calib_t *c, rectcal_result_t *result,
+                                      const rectcal_view_t *views, int n_views,
+                                      const rectcal_calib_params_t *p, jk_acc_t *acc)
+{
+    double sig[JK_N], fixed[JK_N];
+    rectcal_sigma_t *jk = &result->sigma_jackknife;
+    rectcal_refine_loo_t loo;
+    double var[JK_N], t;
+    int j, n_fit = 0, i;
+
+    result->has_jackknife = 0;
+    memset(jk, 0, sizeof(*jk));
+    for (j = 0; j < n_views; j++)
+        n_fit += !((result->dropped_views >> j) & 1u);
+    if (p->jackknife_min_views <= 0 || p->method != RECTCAL_METHOD_REFINED ||
+        result->status != RECTCAL_OK || result->method != RECTCAL_METHOD_REFINED ||
+        n_fit < p->jackknife_min_views)
+        return;
+    if (acc->n != n_fit) {
+        memset(acc, 0, sizeof(*acc));
+        for (j = 0; j < n_views; j++) {
+            if ((result->dropped_views >> j) & 1u)
+                continue;
+            if (rectcal_refine_others(&loo, result, views, n_views, j, result->dropped_views,
+                                      c->sub, p, c->rwork, c->rwork_size) != RECTCAL_OK ||
+                !loo.converged)
+                return; /* not measured: a refit that stopped short of the others'
+                         * optimum sits near the optimum of all and would shrink
+                         * the spread */
+            jk_add(acc, &loo, result);
+        }
+    }
+    for (i = 0; i < JK_N; i++) {
+        var[i] = (double)(acc->n - 1) / acc->n *
+                 (acc->sum2[i] - acc->sum[i] * acc->sum[i] / acc->n);
+        if (!isfinite(var[i]))
+            return;
+        var[i] = var[i] > 0.0 ? var[i] : 0.0;
+    }
+    /* the parameters held fixed (sigma 0) stay 0, the rounding of the
+     * others' fits aside */
+    jk_vector(fixed, result->sigma.fx, result->sigma.fy, result->sigma.u0, result->sigma.v0,
+              result->sigma.k, result->sigma.aspect, result->sigma.lambda);
+    for (i = 0; i < JK_N; i++)
+        sig[i] = result->has_sigma && fixed[i] == 0.0 ? 0.0 : sqrt(var[i]);
+    jk->fx = sig[JK_FX];
+    jk->fy = sig[JK_FY];
+    jk->u0 = sig[JK_U0];
+    jk->v0 = sig[JK_V0];
+    memcpy(jk->k, sig + JK_K1, sizeof(jk->k));
+    jk->aspect = sig[JK_ASPECT];
+    jk->lambda = sig[JK_LAMBDA];
+    result->has_jackknife = 1;
+    t = jk_disagree(n_fit);
+    if (result->has_sigma && t > 0.0 &&
+        (jk->fx > t * result->sigma.fx || jk->u0 > t * result->sigma.u0 ||
+         jk->v0 > t * result->sigma.v0))
+        result->warnings |= 1u << RECTCAL_WARN_VIEWS_DISAGREE;
+}
