@@ -60,6 +60,8 @@
 #include "rectcal.h"
 #include "scene.h"
 
+#include "../../lib/refine.h"
+
 typedef struct {
     double fx, u0, v0, k1, k2; /* k1, k2: OpenCV's (distorted from ideal) */
 } ref_t;
@@ -816,6 +818,104 @@ static void every_sub_rectangle_of_the_board_misses_alike(void **state)
     assert_true(!all || hi - lo >= 10.0);
 }
 
+/*
+ * What opencv-left's left03 is flagged for (the target test, excess 4.5
+ * against flat_ratio 4, rms 0.153 px against flat_min_px 0.15: a
+ * borderline flag, so it is worth knowing whether it is a false one).
+ * Each point's residual under the calibration of all 13 views (defaults),
+ * as lib/refine.c measures it: left03's three largest are at the
+ * rectangle's vertices, +0.46 and +0.43 px on the two sides that meet at
+ * B and -0.33 px at C, 4.1-5.6 times the local noise (0.082 px); the
+ * sides' other 22 points fit at 0.089 px rms, about the local noise, and
+ * alone would not be flagged (below flat_min_px). So the flag is real: the corners at the board's vertices
+ * sit off the lines through the rest of their sides, a bias of the corner
+ * detection there or of the lens model at the frame's edge, not noise.
+ * Vertex B leans the same way in most views (side BC's first point is
+ * +0.25 px or more in 6 of the 13, and no view's is below -0.25): an
+ * error the views share, of the kind the views' jackknife measures.
+ * It fails if the picture changes.
+ */
+static void left03_is_flagged_for_its_vertices(void **state)
+{
+    obs_set_t obs;
+    rectcal_calib_params_t p = rectcal_calib_params_default();
+    rectcal_result_t r;
+    void *mem;
+    rectcal_calib_t *c = read_set(&obs, &mem, "opencv-left", "all");
+    double g[RECTCAL_REFINE_NG], big[3] = {0.0, 0.0, 0.0}, s_in2 = 0.0, local;
+    int v, s, j, l3 = -1, big_at_vertex[3] = {0, 0, 0}, n_in = 0, b_pos = 0, b_neg = 0;
+    (void)state;
+    assert_status(rectcal_calib_solve(c, &r, obs.views, obs.n_views, obs.width, obs.height, &p),
+                  RECTCAL_OK);
+    assert_int_equal(r.method, RECTCAL_METHOD_REFINED);
+    g[RECTCAL_PARAM_FX] = r.cam.fx;
+    g[RECTCAL_PARAM_FY] = r.cam.fy;
+    g[RECTCAL_PARAM_U0] = r.cam.u0;
+    g[RECTCAL_PARAM_V0] = r.cam.v0;
+    g[RECTCAL_PARAM_K1] = r.dist.n > 0 ? r.dist.k[0] : 0.0;
+    g[RECTCAL_PARAM_K2] = r.dist.n > 1 ? r.dist.k[1] : 0.0;
+    g[RECTCAL_PARAM_ASPECT] = 1.0 / r.aspect; /* h = |BC| / |AB| */
+    local = r.local_noise_px;
+    for (v = 0; v < obs.n_views; v++) {
+        int rot = r.views[v].relabelled & 1, is3 = strcmp(obs.names[v], "left03") == 0;
+        if (is3)
+            l3 = v;
+        for (s = 0; s < 4; s++) {
+            const rectcal_view_t *vw = &obs.views[v];
+            int si = (s + rot) & 3, n = vw->n[si];
+            if (is3)
+                printf("left03 side %d:", s);
+            for (j = 0; j < n; j++) {
+                double res, dg[RECTCAL_REFINE_NG], dp[RECTCAL_REFINE_NP];
+                int vertex = j == 0 || j == n - 1, k;
+                assert_int_equal(rectcal_refine_point(&res, dg, dp, g, r.views[v].pose.R_cam_rect,
+                                                      r.views[v].pose.T_cam_rect, s,
+                                                      vw->pts[si][2 * j], vw->pts[si][2 * j + 1]),
+                                 0);
+                if (s == 1 && j == 0) { /* vertex B, as side BC's first point */
+                    b_pos += res >= 0.25;
+                    b_neg += res <= -0.25;
+                }
+                if (!is3)
+                    continue;
+                printf(" %+.2f", res);
+                if (!vertex) {
+                    s_in2 += res * res;
+                    n_in++;
+                }
+                for (k = 0; k < 3; k++)
+                    if (fabs(res) > big[k]) {
+                        memmove(big + k + 1, big + k, sizeof(double) * (size_t)(2 - k));
+                        memmove(big_at_vertex + k + 1, big_at_vertex + k,
+                                sizeof(int) * (size_t)(2 - k));
+                        big[k] = fabs(res);
+                        big_at_vertex[k] = vertex;
+                        break;
+                    }
+            }
+            if (is3)
+                printf("\n");
+        }
+    }
+    assert_true(l3 >= 0);
+    printf("left03: excess %.2f, rms %.3f px, flagged %d; its largest residuals %.2f %.2f %.2f px "
+           "(at a vertex: %d %d %d), %.1f-%.1f times the local noise %.3f px; the other %d points "
+           "%.3f px rms; vertex B (side BC's first point) at +0.25 px or more in %d of %d views, "
+           "at -0.25 or less in %d\n",
+           r.views[l3].excess, r.views[l3].rms_px, (int)((r.inconsistent_views >> l3) & 1u),
+           big[0], big[1], big[2], big_at_vertex[0], big_at_vertex[1], big_at_vertex[2],
+           big[2] / local, big[0] / local, local, n_in, sqrt(s_in2 / n_in), b_pos, obs.n_views,
+           b_neg);
+    assert_true((r.inconsistent_views >> l3) & 1u);
+    assert_true(big_at_vertex[0] && big_at_vertex[1] && big_at_vertex[2]);
+    assert_true(big[2] > 3.0 * local);
+    assert_true(sqrt(s_in2 / n_in) < p.flat_min_px);
+    assert_true(sqrt(s_in2 / n_in) < 1.5 * local);
+    assert_true(b_pos >= 5 && b_neg == 0);
+    free(mem);
+    obs_free(&obs);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -825,6 +925,7 @@ int main(void)
         cmocka_unit_test(automatic_robust_stage_on_the_evidence),
         cmocka_unit_test(the_two_term_model_follows_the_reference_lens),
         cmocka_unit_test(every_sub_rectangle_of_the_board_misses_alike),
+        cmocka_unit_test(left03_is_flagged_for_its_vertices),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }
