@@ -449,9 +449,12 @@ NOINLINE void rectcal_views_jackknife(rectcal_calib_t *c, rectcal_result_t *resu
     memset(jk, 0, sizeof(*jk));
     for (j = 0; j < n_views; j++)
         n_fit += !((result->dropped_views >> j) & 1u);
+    /* Not without the Jacobian's sigma (a singular information matrix,
+     * kept by force): a parameter the views do not pin down has no
+     * spread worth reporting, each refit stopping anywhere along it. */
     if (p->jackknife_min_views <= 0 || p->method != RECTCAL_METHOD_REFINED ||
         result->status != RECTCAL_OK || result->method != RECTCAL_METHOD_REFINED ||
-        n_fit < p->jackknife_min_views)
+        !result->has_sigma || n_fit < p->jackknife_min_views)
         return;
     if (acc->n != n_fit) {
         memset(acc, 0, sizeof(*acc));
@@ -479,7 +482,7 @@ NOINLINE void rectcal_views_jackknife(rectcal_calib_t *c, rectcal_result_t *resu
     jk_vector(fixed, result->sigma.fx, result->sigma.fy, result->sigma.u0, result->sigma.v0,
               result->sigma.k, result->sigma.aspect, result->sigma.lambda);
     for (i = 0; i < JK_N; i++)
-        sig[i] = result->has_sigma && fixed[i] == 0.0 ? 0.0 : sqrt(var[i]);
+        sig[i] = fixed[i] == 0.0 ? 0.0 : sqrt(var[i]);
     jk->fx = sig[JK_FX];
     jk->fy = sig[JK_FY];
     jk->u0 = sig[JK_U0];
@@ -489,7 +492,7 @@ NOINLINE void rectcal_views_jackknife(rectcal_calib_t *c, rectcal_result_t *resu
     jk->lambda = sig[JK_LAMBDA];
     result->has_jackknife = 1;
     t = jk_disagree(n_fit);
-    if (result->has_sigma && t > 0.0 &&
+    if (t > 0.0 &&
         (jk->fx > t * result->sigma.fx || jk->u0 > t * result->sigma.u0 ||
          jk->v0 > t * result->sigma.v0))
         result->warnings |= 1u << RECTCAL_WARN_VIEWS_DISAGREE;

@@ -349,6 +349,9 @@ typedef struct {
                                    * (pose, rms_px, n_points, as rectcal_calib_check_view;
                                    * excess and sigma_gain 0) */
     int has_jackknife;            /* 1: sigma_jackknife was measured (jackknife_min_views;
+                                   * only with has_sigma: never for a fit kept by force
+                                   * with a singular information matrix, where a
+                                   * parameter the views do not pin down has no spread;
                                    * 0 also when the others could not be refined without
                                    * one of the views, or when such a refit stopped at
                                    * refine_max_iterations before it converged: a refit

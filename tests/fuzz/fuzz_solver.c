@@ -101,6 +101,13 @@ static void check_result(const rectcal_result_t *r, rectcal_status_t st, int n_v
         FUZZ_CHECK(finite_n(s->k, RECTCAL_MAX_RADIAL) && isfinite(s->aspect));
         FUZZ_CHECK(isfinite(s->lambda) && isfinite(r->condition));
     }
+    if (r->has_jackknife) { /* only beside the Jacobian's sigma (calib.h) */
+        const rectcal_sigma_t *s = &r->sigma_jackknife;
+        FUZZ_CHECK(st == RECTCAL_OK && r->has_sigma);
+        FUZZ_CHECK(s->fx >= 0 && s->fy >= 0 && s->u0 >= 0 && s->v0 >= 0);
+        FUZZ_CHECK(finite_n(s->k, RECTCAL_MAX_RADIAL) && isfinite(s->aspect));
+        FUZZ_CHECK(isfinite(s->fx) && isfinite(s->u0) && isfinite(s->lambda));
+    }
 }
 
 int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
