@@ -406,7 +406,7 @@ static int write_svg(FILE *out, void *ctx)
     fwrite(body, 1, len, out);
     fputs("</svg>\n", out);
     free(body);
-    return ferror(out) ? -EIO : 0;
+    return atomic_stream_error(out);
 }
 
 int cmd_report(int argc, char **argv)

@@ -23,13 +23,23 @@
  *   FSFAULT_DELAY_MS=N     each fsync of a regular file first takes N ms,
  *                          signals or not (a slow disk: a window for a
  *                          SIGTERM during the write)
+ *   FSFAULT_FULL=1         a temporary file made by mkstemp inside DIR
+ *                          (and matching) is backed by /dev/full instead:
+ *                          every write(2) to it fails with ENOSPC, so stdio
+ *                          meets a full disk where the data is written
+ *                          (mid-writer for a file larger than its buffer,
+ *                          at the flush for a smaller one); the file itself
+ *                          exists, empty, and can be removed as usual
  *   FSFAULT_LOG=1          one line per touched call on stderr:
  *                          "fsfault: fsync PATH: delay 500 ms" / ": ENOSPC"
  * Directories (atomic.h's fsync of the directory) are never touched.
+ * mkstemp is a call from the program (atomic.c) into libc, so it can be
+ * interposed where stdio's own write(2) calls cannot.
  */
 #define _GNU_SOURCE
 #include <dlfcn.h>
 #include <errno.h>
+#include <fcntl.h>
 #include <limits.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -45,6 +55,7 @@ static struct {
     int err;
     long delay_ms;
     int log;
+    int full;
 } g;
 
 static void load(void)
@@ -75,6 +86,7 @@ static void load(void)
         snprintf(g.match, sizeof(g.match), "%s", match);
     g.delay_ms = ms ? strtol(ms, NULL, 10) : 0;
     g.log = log && *log == '1';
+    g.full = getenv("FSFAULT_FULL") && strcmp(getenv("FSFAULT_FULL"), "1") == 0;
 }
 
 /* The file's path when fd is a regular file inside FSFAULT_DIR. */
@@ -135,4 +147,39 @@ int fdatasync(int fd)
     if (fault(fd, "fdatasync") != 0)
         return -1;
     return real(fd);
+}
+
+/* FSFAULT_FULL: the new temporary file's descriptor replaced by /dev/full. */
+static int full_disk(int fd)
+{
+    char path[PATH_MAX];
+    int dev;
+    load();
+    if (fd < 0 || !g.full || !touched(fd, path, sizeof(path)))
+        return fd;
+    dev = open("/dev/full", O_WRONLY | O_CLOEXEC);
+    if (dev < 0 || dup2(dev, fd) < 0) {
+        fprintf(stderr, "fsfault: /dev/full: %s\n", strerror(errno));
+        _exit(2);
+    }
+    close(dev);
+    if (g.log)
+        fprintf(stderr, "fsfault: mkstemp %s: writes go to /dev/full\n", path);
+    return fd;
+}
+
+int mkstemp(char *tmpl)
+{
+    static int (*real)(char *);
+    if (!real)
+        *(void **)(&real) = dlsym(RTLD_NEXT, "mkstemp");
+    return full_disk(real(tmpl));
+}
+
+int mkstemp64(char *tmpl)
+{
+    static int (*real)(char *);
+    if (!real)
+        *(void **)(&real) = dlsym(RTLD_NEXT, "mkstemp64");
+    return full_disk(real(tmpl));
 }

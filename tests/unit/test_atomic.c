@@ -125,6 +125,22 @@ static int write_large(FILE *out, void *ctx)
     return 0;
 }
 
+/* The same, as the calibration writers used to end: a plain -EIO for any
+ * stream error, which hid the write's own errno (a full disk, a quota, a
+ * file-size limit) whenever the file outgrew the stdio buffer. */
+static int write_large_say_eio(FILE *out, void *ctx)
+{
+    write_large(out, ctx);
+    return ferror(out) ? -EIO : 0;
+}
+
+/* And as they end now. */
+static int write_large_stream_error(FILE *out, void *ctx)
+{
+    write_large(out, ctx);
+    return atomic_stream_error(out);
+}
+
 /* Old file intact, only it in the directory, error and step as expected. */
 static void assert_failed_cleanly(const fixture_t *f, int r, atomic_step_t step, atomic_step_t want,
                                   int want_errno)
@@ -210,6 +226,94 @@ static void kernel_write_error_keeps_old_file(void **state)
     assert_int_equal(WEXITSTATUS(status), 0);
     assert_file_is(f->path, OLD);
     assert_int_equal(count_entries(f->dir), 1);
+}
+
+/* A file larger than the stdio buffer meets the limit while the writer
+ * writes: the reason (EFBIG here, ENOSPC or EDQUOT on a full disk) must
+ * reach the caller and its hint, whether the writer returns -EIO, its
+ * stream's error or nothing. */
+static void write_error_inside_the_writer_keeps_its_errno(void **state)
+{
+    static const atomic_writer_fn writers[] = {write_large, write_large_say_eio,
+                                               write_large_stream_error};
+    fixture_t *f = *state;
+    size_t w;
+    put_file(f->path, OLD);
+    for (w = 0; w < sizeof(writers) / sizeof(writers[0]); w++) {
+        pid_t pid = fork();
+        int status;
+        assert_true(pid >= 0);
+        if (pid == 0) {
+            struct rlimit rl = {16384, 16384}; /* past the buffer, short of the content */
+            atomic_step_t step;
+            char msg[512];
+            int r;
+            signal(SIGXFSZ, SIG_IGN);
+            if (setrlimit(RLIMIT_FSIZE, &rl) < 0)
+                _exit(10);
+            r = atomic_write_file(f->path, writers[w], NULL, &step);
+            atomic_error_message(msg, sizeof(msg), f->path, step, r);
+            if (r != -EFBIG || step != ATOMIC_STEP_WRITE || !strstr(msg, strerror(EFBIG)) ||
+                !strstr(msg, "ulimit -f")) {
+                fprintf(stderr, "writer %d: got %d (%s) at \"%s\": \"%s\"; expected -EFBIG "
+                                "at \"write the temporary file\" with its hint\n",
+                        (int)w, r, strerror(-r), atomic_step_name(step), msg);
+                _exit(11);
+            }
+            _exit(0);
+        }
+        assert_int_equal(waitpid(pid, &status, 0), pid);
+        assert_true(WIFEXITED(status));
+        if (WEXITSTATUS(status) != 0)
+            fail_msg("writer %d: child exit %d", (int)w, WEXITSTATUS(status));
+        assert_file_is(f->path, OLD);
+        assert_int_equal(count_entries(f->dir), 1);
+    }
+}
+
+/* A writer's own specific reason is not replaced by the stream's. */
+static int write_large_then_refuse(FILE *out, void *ctx)
+{
+    write_large(out, ctx);
+    return -EINVAL;
+}
+
+static void writer_reason_stands_over_the_stream_error(void **state)
+{
+    fixture_t *f = *state;
+    pid_t pid;
+    int status;
+    put_file(f->path, OLD);
+    pid = fork();
+    assert_true(pid >= 0);
+    if (pid == 0) {
+        struct rlimit rl = {16384, 16384};
+        atomic_step_t step;
+        signal(SIGXFSZ, SIG_IGN);
+        if (setrlimit(RLIMIT_FSIZE, &rl) < 0)
+            _exit(10);
+        _exit(atomic_write_file(f->path, write_large_then_refuse, NULL, &step) == -EINVAL ? 0
+                                                                                         : 11);
+    }
+    assert_int_equal(waitpid(pid, &status, 0), pid);
+    assert_true(WIFEXITED(status));
+    assert_int_equal(WEXITSTATUS(status), 0);
+    assert_file_is(f->path, OLD);
+}
+
+static void stream_error_is_the_write_errno(void **state)
+{
+    FILE *full = fopen("/dev/full", "w");
+    char big[65536];
+    (void)state;
+    if (!full)
+        skip();
+    assert_int_equal(atomic_stream_error(full), 0);
+    memset(big, 'x', sizeof(big));
+    fwrite(big, 1, sizeof(big), full); /* more than the buffer: write(2) fails now */
+    assert_true(ferror(full));
+    assert_int_equal(atomic_stream_error(full), -ENOSPC);
+    fclose(full);
 }
 
 /* ---- injected system-call failures -------------------------------------- */
@@ -600,6 +704,11 @@ int main(void)
         cmocka_unit_test_setup_teardown(replaces_existing_file, setup, teardown),
         cmocka_unit_test_setup_teardown(failing_writer_keeps_old_file, setup, teardown),
         cmocka_unit_test_setup_teardown(kernel_write_error_keeps_old_file, setup, teardown),
+        cmocka_unit_test_setup_teardown(write_error_inside_the_writer_keeps_its_errno, setup,
+                                        teardown),
+        cmocka_unit_test_setup_teardown(writer_reason_stands_over_the_stream_error, setup,
+                                        teardown),
+        cmocka_unit_test(stream_error_is_the_write_errno),
         cmocka_unit_test_setup_teardown(each_failing_system_call_keeps_old_file, setup, teardown),
         cmocka_unit_test_setup_teardown(directory_fsync_failure_is_reported_after_the_rename,
                                         setup, teardown),

@@ -34,6 +34,8 @@ const char *atomic_hint(int rc)
     case EROFS: return "the file system is read-only: write elsewhere";
     case ENOSPC:
     case EDQUOT: return "free some space, or write elsewhere";
+    case EFBIG: return "the file is larger than the file system or the file-size limit "
+                       "(ulimit -f) allows: raise the limit, or write elsewhere";
     case EISDIR: return "the path names a directory: give a file name";
     case ENAMETOOLONG: return "use a shorter path";
     default: return "";
@@ -45,6 +47,13 @@ void atomic_error_message(char *buf, size_t size, const char *path, atomic_step_
     const char *hint = atomic_hint(rc);
     snprintf(buf, size, "cannot write %s: %s: %s%s%s", path, atomic_step_name(step),
              strerror(rc < 0 ? -rc : rc), *hint ? "; " : "", hint);
+}
+
+int atomic_stream_error(FILE *out)
+{
+    if (!ferror(out))
+        return 0;
+    return errno > 0 ? -errno : -EIO;
 }
 
 /* ---- the real system calls --------------------------------------------- */
@@ -185,8 +194,14 @@ static int stage(staged_t *s, const char *path, unsigned mode, atomic_writer_fn 
     r = write(out, ctx);
     if (r > 0)
         r = -EIO; /* a writer must return 0 or -errno */
-    if (r == 0 && ferror(out))
-        r = neg_errno();
+    /* A stream that failed while the writer wrote (a file larger than the
+     * stdio buffer meets a full disk there, not at the flush below): the
+     * reason is the failed write's errno, also when the writer only said
+     * -EIO. A writer's own specific code (-EINVAL, -ENOMEM) stands. */
+    if ((r == 0 || r == -EIO) && ferror(out) && errno > 0)
+        r = -errno;
+    else if (r == 0 && ferror(out))
+        r = -EIO;
     if (r < 0) {
         fclose(out);
         goto remove_tmp;

@@ -56,11 +56,22 @@ void atomic_error_message(char *buf, size_t size, const char *path, atomic_step_
 
 /*
  * The caller's writer: writes the whole content to out and returns 0, or
- * a negative errno (-EIO when it has nothing better) to abandon the write.
- * Stream errors it does not notice itself (ferror, a failing flush, e.g.
- * ENOSPC) are caught after it returns.
+ * a negative errno to abandon the write. A writer that ends with a stream
+ * error returns atomic_stream_error(out) (the write's own errno: ENOSPC,
+ * EDQUOT, EFBIG, EIO ...). Stream errors it does not notice itself
+ * (ferror, a failing flush) are caught after it returns, and a plain -EIO
+ * from a writer whose stream failed is replaced by the write's errno too,
+ * so a full disk is reported as one whatever the file's size.
  */
 typedef int (*atomic_writer_fn)(FILE *out, void *ctx);
+
+/*
+ * 0 when out has no error, else why its last write failed: -errno as the
+ * failing stdio call left it (stdio keeps no per-stream errno, so call this
+ * right after the writing, before anything else that may set errno), -EIO
+ * when errno says nothing.
+ */
+int atomic_stream_error(FILE *out);
 
 /*
  * The system calls the durable steps use, so fault tests can fail any one

@@ -334,7 +334,7 @@ int calfile_write_opencv_yaml(FILE *out, const rectcal_result_t *r, const calfil
         if (isfinite(r->noise_px))
             put_key_real(out, "noise_px", r->noise_px);
     }
-    return ferror(out) ? -EIO : 0;
+    return atomic_stream_error(out);
 }
 
 static void ros_matrix(FILE *out, const char *key, const double *v, int rows, int cols)
@@ -373,7 +373,7 @@ int calfile_write_ros_yaml(FILE *out, const rectcal_result_t *r, const calfile_o
     ros_matrix(out, "distortion_coefficients", f->coeffs, 1, f->n_coeffs);
     ros_matrix(out, "rectification_matrix", I, 3, 3);
     ros_matrix(out, "projection_matrix", P, 3, 4);
-    return ferror(out) ? -EIO : 0;
+    return atomic_stream_error(out);
 }
 
 /* ---- the three files ----------------------------------------------------------- */
@@ -426,7 +426,8 @@ static int write_json_cb(FILE *out, void *ctx)
     info.extra_ctx = (void *)c;
     json_init(&w, out, 1);
     result_json_write(&w, c->r, &info);
-    return json_finish(&w) == 0 ? 0 : -EIO;
+    json_finish(&w);
+    return atomic_stream_error(out);
 }
 
 int calfile_check_prefix(const char *prefix, char *msg, size_t msg_size)

@@ -77,7 +77,8 @@ void calfile_opencv_summary(char *buf, size_t size, const calfile_opencv_t *o);
 void calfile_opencv_json(json_writer_t *w, const calfile_opencv_t *o);
 
 /* The OpenCV FileStorage file and the ROS camera_info file, to a stream.
- * r must be an "ok" result (calfile_check_result). Return 0 or -EIO. */
+ * r must be an "ok" result (calfile_check_result). Return 0, or the failed
+ * write's -errno (atomic_stream_error: -ENOSPC on a full disk, -EIO if unknown). */
 int calfile_write_opencv_yaml(FILE *out, const rectcal_result_t *r, const calfile_opencv_t *o,
                               const calfile_meta_t *meta);
 int calfile_write_ros_yaml(FILE *out, const rectcal_result_t *r, const calfile_opencv_t *o,

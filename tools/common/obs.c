@@ -13,6 +13,7 @@
 #include <string.h>
 #include <sys/types.h>
 
+#include "atomic.h"
 #include "cnum.h"
 
 static const char *const side_names[4] = {"AB", "BC", "CD", "DA"};
@@ -548,7 +549,5 @@ int obs_write(FILE *out, int width, int height, const rectcal_view_t *views,
                 fprintf(out, "%.17g %.17g\n", views[i].pts[s][2 * j], views[i].pts[s][2 * j + 1]);
         }
     }
-    if (ferror(out))
-        return -EIO;
-    return 0;
+    return atomic_stream_error(out);
 }

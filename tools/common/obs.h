@@ -101,7 +101,8 @@ int obs_parse_number(const char *tok, double *value);
  * comment (may be NULL) is written first, each of its lines prefixed
  * with "# ". Returns 0; -EINVAL when a name is invalid, a side has fewer
  * than 2 points, a coordinate is not finite or the size is not positive
- * (nothing is written then); -EIO when the stream fails.
+ * (nothing is written then); when the stream fails, the write's -errno
+ * (atomic_stream_error: -ENOSPC on a full disk), -EIO if unknown.
  */
 int obs_write(FILE *out, int width, int height, const rectcal_view_t *views,
               const char *const *names, int n_views, const char *comment);

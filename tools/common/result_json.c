@@ -6,6 +6,7 @@
  * through json_kv_num / json_kv_nums, which drop a non-finite value's key,
  * so the output never holds NaN or Inf whatever the struct contains.
  */
+#include "atomic.h"
 #include "result_json.h"
 
 #include "calfile.h"
@@ -531,7 +532,8 @@ static int write_result(FILE *out, void *ctx)
     json_writer_t w;
     json_init(&w, out, 1);
     result_json_write(&w, c->r, c->info);
-    return json_finish(&w) == 0 ? 0 : (errno > 0 ? -errno : -EIO);
+    json_finish(&w);
+    return atomic_stream_error(out);
 }
 
 int result_json_save(const char *path, const rectcal_result_t *r, const result_json_info_t *info,
