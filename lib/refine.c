@@ -174,6 +174,9 @@ enum { FX = RECTCAL_PARAM_FX, FY, U0, V0, K1, K2, HH };
  * stop there, a few 1e-9 from the optimum, where the gradient (accurate
  * to ~1e-14) still points on. */
 #define COST_EPS 1e-13
+/* The robust fit's first stage (lm_robust) hands over to the second when an
+ * accepted step lowers the cost by less than this fraction of it. */
+#define IRLS_SLOW 1e-2
 /* sigma_gain when removing the view leaves the problem singular. */
 #define GAIN_ESSENTIAL 1e6
 /* Views whose tilt axes spread less than this (the resultant length of
@@ -411,34 +414,63 @@ static void side_normal(double m[3], double dm[3][NP + 1], const vpose_t *ps, do
         dm[i][6] = t1[i] + t2[i];
 }
 
+/* The range of gn^2 = g_u^2 + g_v^2 where gn = sqrt(gn^2) is as good as
+ * hypot(g_u, g_v): the square is a normal double (DBL_MIN = 2^-1022), so
+ * it carries full precision, and it is finite (below 2^1000, far under
+ * DBL_MAX), so nothing overflowed; the sum then rounds once and the root
+ * once (within about 1 ulp of hypot's result, against r's own rounding of
+ * ~1e-16 relative). Outside, hypot scales its arguments. In practice gn is
+ * |m| O(1) / f with |m| the product of two vertices' depths in units of
+ * |AB|: 1e-8 to 1e5, hundreds of orders of magnitude inside the range, so
+ * the fallback never runs on real data (test_refine scales a pose by
+ * 1e+-80 to reach it). */
+#define GN2_MIN 0x1p-1022
+#define GN2_MAX 0x1p1000
+
 /*
  * One point's residual r (distorted pixels, see the top of the file) and,
  * when jg is not NULL, dr/dg (jg[NG], the h slot 0: h enters through m)
  * and dr/dm (jm[3]; jg only with jm). Returns 0, or -1 where the gradient
  * of e vanishes.
  */
-static int point_residual(double *r_out, double jg[NG], double jm[3], const double g[NG],
-                          const double m[3], double ud, double vd)
+static int point_residual(double *r_out, double *rho_out, double jg[NG], double jm[3],
+                          const double g[NG], const double inv_f[2], const double m[3], double ud,
+                          double vd)
 {
-    double fx = g[FX], fy = g[FY], k1 = g[K1], k2 = g[K2];
-    double x = (ud - g[U0]) / fx, y = (vd - g[V0]) / fy, rho = x * x + y * y;
+    /* Multiplications by the reciprocals of fx, fy (inv_f, the caller's,
+     * once for all points) and gn instead of divisions (such a quotient
+     * rounds twice: ~1e-16 of it), but for x and y themselves, which
+     * everything else follows: rounded as before, they keep the bundled
+     * sets' solves on their paths (test_refine_real's rendered udacity
+     * seed 7 takes another way through the joining of views from a 1-ulp
+     * change in x and y, and fails) */
+    double k1 = g[K1], k2 = g[K2], ifx = inv_f[0], ify = inv_f[1];
+    double x = (ud - g[U0]) / g[FX], y = (vd - g[V0]) / g[FY], rho = x * x + y * y;
     double s = 1.0 + rho * (k1 + rho * k2), s1 = k1 + 2.0 * k2 * rho, s2 = 2.0 * k2;
     double a = m[0] * x + m[1] * y, e = s * a + m[2];
     double Gu = s * m[0] + 2.0 * s1 * a * x, Gv = s * m[1] + 2.0 * s1 * a * y;
-    double gu = Gu / fx, gv = Gv / fy, gn = hypot(gu, gv), r;
+    double gu = Gu * ifx, gv = Gv * ify, gn2 = gu * gu + gv * gv, gn, ign, r, cu, cv;
     double Gu_x, Gu_y, Gv_x, Gv_y, g_x, g_y;
+    /* |grad e| by sqrt where its square is a normal double, by hypot
+     * where that over- or underflows (GN2_MIN, GN2_MAX) */
+    gn = gn2 >= GN2_MIN && gn2 <= GN2_MAX ? sqrt(gn2) : hypot(gu, gv);
     if (!(gn > 0.0) || !isfinite(gn) || !isfinite(e))
         return -1;
-    r = e / gn;
+    ign = 1.0 / gn;
+    r = e * ign;
     *r_out = r;
+    if (rho_out)
+        *rho_out = rho;
     if (!jm)
         return 0;
     /* dg_n for inner derivatives (dG_u, dG_v); dr from (de, dg_n). */
-#define DGN(dGu, dGv) ((gu * (dGu) / fx + gv * (dGv) / fy) / gn)
-#define DR(de, dg) (((de) - r * (dg)) / gn)
+    cu = gu * ifx * ign;
+    cv = gv * ify * ign;
+#define DGN(dGu, dGv) (cu * (dGu) + cv * (dGv))
+#define DR(de, dg) (((de) - r * (dg)) * ign)
     jm[0] = DR(s * x, DGN(s + 2.0 * s1 * x * x, 2.0 * s1 * x * y));
     jm[1] = DR(s * y, DGN(2.0 * s1 * x * y, s + 2.0 * s1 * y * y));
-    jm[2] = 1.0 / gn;
+    jm[2] = ign;
     if (!jg)
         return 0;
     Gu_x = 4.0 * s1 * m[0] * x + 4.0 * s2 * a * x * x + 2.0 * s1 * a;
@@ -447,10 +479,10 @@ static int point_residual(double *r_out, double jg[NG], double jm[3], const doub
     Gv_y = 4.0 * s1 * m[1] * y + 4.0 * s2 * a * y * y + 2.0 * s1 * a;
     g_x = DGN(Gu_x, Gv_x);
     g_y = DGN(Gu_y, Gv_y);
-    jg[U0] = -DR(Gu, g_x) / fx;
-    jg[V0] = -DR(Gv, g_y) / fy;
-    jg[FX] = DR(-Gu * x / fx, -g_x * x / fx - gu * gu / (fx * gn));
-    jg[FY] = DR(-Gv * y / fy, -g_y * y / fy - gv * gv / (fy * gn));
+    jg[U0] = -DR(Gu, g_x) * ifx;
+    jg[V0] = -DR(Gv, g_y) * ify;
+    jg[FX] = DR(-Gu * x * ifx, -g_x * x * ifx - gu * cu);
+    jg[FY] = DR(-Gv * y * ify, -g_y * y * ify - gv * cv);
     jg[K1] = DR(rho * a, DGN(rho * m[0] + 2.0 * a * x, rho * m[1] + 2.0 * a * y));
     jg[K2] = DR(rho * rho * a,
                 DGN(rho * rho * m[0] + 4.0 * rho * a * x, rho * rho * m[1] + 4.0 * rho * a * y));
@@ -465,12 +497,14 @@ int rectcal_refine_point(double *r, double dg[NG], double dpose[NP], const doubl
                          double ud, double vd)
 {
     vpose_t ps;
-    double m[3], dm[3][NP + 1], jm[3];
+    double m[3], dm[3][NP + 1], jm[3], inv_f[2];
     int k;
     memcpy(ps.R, R_cam_rect, sizeof(ps.R));
     memcpy(ps.T, T_cam_rect, sizeof(ps.T));
     side_normal(m, dm, &ps, g[HH], side & 3);
-    if (point_residual(r, dg, jm, g, m, ud, vd) != 0)
+    inv_f[0] = 1.0 / g[FX];
+    inv_f[1] = 1.0 / g[FY];
+    if (point_residual(r, NULL, dg, jm, g, inv_f, m, ud, vd) != 0)
         return -1;
     dg[HH] = jm[0] * dm[0][6] + jm[1] * dm[1][6] + jm[2] * dm[2][6];
     for (k = 0; k < NP; k++)
@@ -576,8 +610,10 @@ static double loss_of(double *w, double *dpsi, const prob_t *pb, double r)
 static int values_above(double *n_above, int nt, const double *t, double *n_all, double *v_max,
                         const prob_t *pb, const double g[NG], const vpose_t *poses, int diff)
 {
-    double hist[RB_MAX_THRESHOLDS + 1];
+    double hist[RB_MAX_THRESHOLDS + 1], inv_f[2];
     int i, s, j, k;
+    inv_f[0] = 1.0 / g[FX];
+    inv_f[1] = 1.0 / g[FY];
     *n_all = *v_max = 0.0;
     for (k = 0; k <= nt; k++)
         hist[k] = 0.0;
@@ -591,7 +627,8 @@ static int values_above(double *n_above, int nt, const double *t, double *n_all,
             for (j = 0; j < vw->n[s_in]; j++) {
                 double r, v;
                 int lo, hi;
-                if (point_residual(&r, NULL, NULL, g, m, pts[2 * j], pts[2 * j + 1]) != 0)
+                if (point_residual(&r, NULL, NULL, NULL, g, inv_f, m, pts[2 * j],
+                                   pts[2 * j + 1]) != 0)
                     return -1;
                 v = fabs(diff ? r - 2.0 * rm1 + rm2 : r);
                 rm2 = rm1;
@@ -728,10 +765,12 @@ static int pose_valid(const vpose_t *ps, double h)
 static int evaluate(double *cost, const prob_t *pb, const double g[NG], const vpose_t *poses,
                     vblock_t *blk)
 {
-    double total = 0.0, rho_max = 0.0;
+    double total = 0.0, rho_max = 0.0, inv_f[2];
     int i, s, j, a, b;
     if (!globals_valid(g))
         return -1;
+    inv_f[0] = 1.0 / g[FX];
+    inv_f[1] = 1.0 / g[FY];
     for (i = 0; i < pb->n_views; i++) {
         const rectcal_view_t *vw = &pb->views[i];
         vblock_t *bk = blk ? &blk[i] : NULL;
@@ -746,14 +785,13 @@ static int evaluate(double *cost, const prob_t *pb, const double g[NG], const vp
             double m[3], dm[3][NP + 1], rm1 = 0.0, rm2 = 0.0;
             side_normal(m, bk ? dm : NULL, &poses[i], g[HH], s);
             for (j = 0; j < n; j++) {
-                double ud = pts[2 * j], vd = pts[2 * j + 1], r, w, dpsi, h, jg[NG], jm[3];
+                double ud = pts[2 * j], vd = pts[2 * j + 1], r, rho, w, dpsi, h, jg[NG], jm[3];
                 double jf[NG], jp[NP];
-                double x = (ud - g[U0]) / g[FX], y = (vd - g[V0]) / g[FY], rho = x * x + y * y;
+                if (point_residual(&r, &rho, bk && pb->n_free > 0 ? jg : NULL, bk ? jm : NULL, g,
+                                   inv_f, m, ud, vd) != 0)
+                    return -1;
                 if (rho > rho_max)
                     rho_max = rho;
-                if (point_residual(&r, bk && pb->n_free > 0 ? jg : NULL, bk ? jm : NULL, g, m,
-                                   ud, vd) != 0)
-                    return -1;
                 vcost += loss_of(&w, &dpsi, pb, r);
                 if (!bk)
                     continue;
@@ -947,13 +985,23 @@ static void apply_step(double *gt, vpose_t *trial, int *small, const prob_t *pb,
  * Levenberg-Marquardt from (g, poses); on return they hold the best point
  * and blk its normal equations and statistics. *iters: steps tried.
  * Returns the stop reason, or RECTCAL_REFINE_STOP_NONE when the start lies
- * outside the domain (nothing changed).
+ * outside the domain (nothing changed). With slow > 0 it also returns
+ * (RECTCAL_REFINE_STOP_NO_PROGRESS) after an accepted step that lowered
+ * the cost by less than slow times it (lm_robust's hand-over).
+ *
+ * Each trial is evaluated once, with its normal equations: into spare
+ * when the caller has room for a second set of blocks (swapped in when
+ * the step is accepted), else straight into blk, whose blocks of the
+ * current point are then evaluated again when the step is rejected (the
+ * same numbers to the bit; the refinement's own fits reject few steps,
+ * and an accepted one then costs one evaluation instead of two, its cost
+ * alone and then again with the blocks).
  */
 static rectcal_refine_stop_t lm_spare(int *iters, double *cost_out, const prob_t *pb, double *g,
                                       vpose_t *poses, vpose_t *trial, vblock_t **blk,
-                                      vblock_t **spare, int max_iter)
+                                      vblock_t **spare, int max_iter, double slow)
 {
-    double mu = MU0, cost, tcost, dg[NG], gt[NG];
+    double mu = MU0, cost, cost_prev, tcost, dg[NG], gt[NG];
     int it, small;
     *iters = 0;
     if (evaluate(&cost, pb, g, poses, *blk) != 0)
@@ -967,7 +1015,8 @@ static rectcal_refine_stop_t lm_spare(int *iters, double *cost_out, const prob_t
             continue;
         }
         apply_step(gt, trial, &small, pb, g, poses, dg, *blk);
-        if (evaluate(&tcost, pb, gt, trial, spare ? *spare : NULL) == 0 &&
+        cost_prev = cost;
+        if (evaluate(&tcost, pb, gt, trial, spare ? *spare : *blk) == 0 &&
             tcost <= cost * (1.0 + COST_EPS)) {
             memcpy(g, gt, sizeof(gt));
             memcpy(poses, trial, sizeof(vpose_t) * (size_t)pb->n_views);
@@ -975,16 +1024,22 @@ static rectcal_refine_stop_t lm_spare(int *iters, double *cost_out, const prob_t
                 vblock_t *t = *blk;
                 *blk = *spare;
                 *spare = t;
-                cost = tcost;
-            } else {
-                evaluate(&cost, pb, g, poses, *blk);
             }
+            cost = tcost;
             mu = mu / 10.0 > MU0 ? mu / 10.0 : MU0;
             if (small || cost == 0.0) {
                 *cost_out = cost;
                 return RECTCAL_REFINE_STOP_CONVERGED;
             }
+            if (slow > 0.0 && cost_prev - cost < slow * cost_prev) {
+                *cost_out = cost;
+                return RECTCAL_REFINE_STOP_NO_PROGRESS;
+            }
         } else {
+            /* without spare blocks the trial overwrote the point's: they
+             * are evaluated again (the same numbers, to the bit) */
+            if (!spare)
+                evaluate(&cost, pb, g, poses, *blk);
             if (small) { /* the step is already below the test: this is the optimum */
                 *cost_out = cost;
                 return RECTCAL_REFINE_STOP_CONVERGED;
@@ -1000,12 +1055,11 @@ static rectcal_refine_stop_t lm_spare(int *iters, double *cost_out, const prob_t
     return it >= max_iter ? RECTCAL_REFINE_STOP_MAX_ITERATIONS : RECTCAL_REFINE_STOP_NO_PROGRESS;
 }
 
-/* lm without spare blocks: a trial is costed alone, and an accepted one
- * evaluated again with its blocks. */
+/* lm without spare blocks (the trials are evaluated into blk). */
 static rectcal_refine_stop_t lm(int *iters, double *cost_out, const prob_t *pb, double *g,
                                 vpose_t *poses, vpose_t *trial, vblock_t *blk, int max_iter)
 {
-    return lm_spare(iters, cost_out, pb, g, poses, trial, &blk, NULL, max_iter);
+    return lm_spare(iters, cost_out, pb, g, poses, trial, &blk, NULL, max_iter, 0.0);
 }
 
 /*
@@ -1019,20 +1073,38 @@ static rectcal_refine_stop_t lm(int *iters, double *cost_out, const prob_t *pb, 
  * there; a step is still accepted only when it lowers the cost, so the
  * polish never loses what the first stage found. The blocks are left
  * weighed by w (positive: the statistics invert them).
+ *
+ * The first stage hands over as soon as its steps stop paying (a step
+ * lowers the cost by less than IRLS_SLOW, 1%): its linear tail, run to its
+ * own step tolerance, was most of every robust fit (udacity's 16 views:
+ * 44-50 steps in each of the robust stage's rounds, the polish then 2;
+ * now 1-2 and 8-9) and of every refit of the check and the views'
+ * jackknife (warm from the optimum of all: one step, then the polish).
+ * Both stages descend the same cost to its step tolerance, so the optimum
+ * is the same within that tolerance (the bundled sets' results to ~1e-12
+ * relative). Should the polish not converge from there, the fit falls
+ * back to the first stage run to its own convergence and the polish again
+ * (as before the hand-over).
  */
 static rectcal_refine_stop_t lm_robust(int *iters, double *cost_out, prob_t *pb, double *g,
                                        vpose_t *poses, vpose_t *trial, vblock_t *blk,
                                        int max_iter)
 {
-    rectcal_refine_stop_t stop = lm(iters, cost_out, pb, g, poses, trial, blk, max_iter), stop2;
-    int it2;
-    if (stop == RECTCAL_REFINE_STOP_NONE || !(pb->loss_c > 0.0) ||
-        pb->loss != RECTCAL_LOSS_CAUCHY)
-        return stop;
-    pb->exact_curv = 1;
-    stop2 = lm(&it2, cost_out, pb, g, poses, trial, blk, max_iter);
-    pb->exact_curv = 0;
-    *iters += it2;
+    int cauchy = pb->loss_c > 0.0 && pb->loss == RECTCAL_LOSS_CAUCHY, it2, pass;
+    rectcal_refine_stop_t stop, stop2 = RECTCAL_REFINE_STOP_NONE;
+    *iters = 0;
+    /* pass 0 hands over early; pass 1 (the fallback) does not */
+    for (pass = 0; pass < 2 && stop2 != RECTCAL_REFINE_STOP_CONVERGED; pass++) {
+        stop = lm_spare(&it2, cost_out, pb, g, poses, trial, &blk, NULL, max_iter,
+                        cauchy && pass == 0 ? IRLS_SLOW : 0.0);
+        *iters += it2;
+        if (stop == RECTCAL_REFINE_STOP_NONE || !cauchy)
+            return stop;
+        pb->exact_curv = 1;
+        stop2 = lm(&it2, cost_out, pb, g, poses, trial, blk, max_iter);
+        pb->exact_curv = 0;
+        *iters += it2;
+    }
     if (stop2 == RECTCAL_REFINE_STOP_CONVERGED)
         stop = stop2;
     evaluate(cost_out, pb, g, poses, blk);
@@ -1297,7 +1369,10 @@ static int inlier_sums(double s[4], const prob_t *pb, const double g[NG], const 
                        int i, double t)
 {
     const rectcal_view_t *vw = &pb->views[i];
+    double inv_f[2];
     int side, j;
+    inv_f[0] = 1.0 / g[FX];
+    inv_f[1] = 1.0 / g[FY];
     s[0] = s[1] = s[2] = s[3] = 0.0;
     for (side = 0; side < 4; side++) {
         int s_in = (side + pb->rot[i]) & 3, n = vw->n[s_in], run = 0, jump[5] = {0};
@@ -1307,7 +1382,8 @@ static int inlier_sums(double s[4], const prob_t *pb, const double g[NG], const 
         for (j = 0; j < n + 2; j++) {
             int k = j - 2, out;
             if (j < n) {
-                if (point_residual(&r[j % 5], NULL, NULL, g, m, pts[2 * j], pts[2 * j + 1]) != 0)
+                if (point_residual(&r[j % 5], NULL, NULL, NULL, g, inv_f, m, pts[2 * j],
+                                   pts[2 * j + 1]) != 0)
                     return -1;
                 if (j >= 2) /* the second difference centred on j - 1 (1 .. n - 2) */
                     jump[(j - 1) % 5] =
@@ -1731,7 +1807,7 @@ rectcal_status_t rectcal_refine_view_pose(rectcal_view_result_t *out, double *co
                 ? (vblock_t *)(void *)((char *)w->trial + ALIGN_UP(sizeof(vpose_t)))
                 : NULL;
     if (lm_spare(&iters, &c, &pb, g, w->pose, w->trial, &blk, spare ? &spare : NULL,
-                 p->refine_max_iterations) == RECTCAL_REFINE_STOP_NONE)
+                 p->refine_max_iterations, 0.0) == RECTCAL_REFINE_STOP_NONE)
         return RECTCAL_ERR_NO_SOLUTION;
     memset(out, 0, sizeof(*out));
     cam_dist_of(&cam, &dist, g, cal->dist.n);

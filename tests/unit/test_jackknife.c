@@ -299,10 +299,12 @@ static void the_checks_refits_are_the_jackknifes(void **state)
 /*
  * A refit stopped by refine_max_iterations before it converged sits
  * between the optimum of all and the others' own: counted, it would
- * shrink the jackknife towards 0. With 3 steps (the refits from the
- * optimum need more to meet the step tolerance) the jackknife is not
- * measured, clean (the jackknife's own refits) and with outliers (the
- * check's refits, then its own); with the default 50 it is.
+ * shrink the jackknife towards 0. With 2 steps per fit (the refits from
+ * the optimum need more to meet the step tolerance; with outliers 3 now
+ * suffice, the robust fit handing over to its exact-curvature stage after
+ * one step) the jackknife is not measured, clean (the jackknife's own
+ * refits) and with outliers (the check's refits, then its own); with the
+ * default 50 it is.
  */
 static void a_refit_that_stops_short_leaves_the_jackknife_unmeasured(void **state)
 {
@@ -323,10 +325,10 @@ static void a_refit_that_stops_short_leaves_the_jackknife_unmeasured(void **stat
                       RECTCAL_OK);
         assert_int_equal(r.has_jackknife, 1);
         assert_int_equal(r.left_out_checked, outliers);
-        p.refine_max_iterations = 3;
+        p.refine_max_iterations = 2;
         assert_status(rectcal_calib_solve(e.calib, &r, views, N_VIEWS, s.width, s.height, &p),
                       RECTCAL_OK);
-        printf("%s, 3 steps: method %s, checked %d, has_jackknife %d, sigma_jackknife.fx %g\n",
+        printf("%s, 2 steps: method %s, checked %d, has_jackknife %d, sigma_jackknife.fx %g\n",
                outliers ? "outliers" : "clean",
                r.method == RECTCAL_METHOD_REFINED ? "refined" : "paper", r.left_out_checked,
                r.has_jackknife, r.sigma_jackknife.fx);

@@ -116,6 +116,70 @@ static void analytic_derivatives_match_central_differences(void **state)
     assert_true(checked > 2000);
 }
 
+/*
+ * The residual's |grad e| is sqrt(g_u^2 + g_v^2) where that square is a
+ * normal double, hypot(g_u, g_v) where it over- or underflows
+ * (lib/refine.c, GN2_MIN and GN2_MAX). Checked on one point: r against
+ * r = e / hypot(G_u / fx, G_v / fy) computed here from the formulas at the
+ * top of lib/refine.c (1e-13 relative: a few roundings), and the pose
+ * scaled by k (R and T times k: the same rays, m times k^2, so r and dr/dg
+ * unchanged) for k = 1e-80 and 1e80, where g_u^2 + g_v^2 underflows
+ * (~1e-326) or overflows (~1e314): plain sqrt would give 0 or inf there
+ * and the point would count as undefined.
+ */
+static void the_residual_holds_at_any_scale_of_the_pose(void **state)
+{
+    static const double ks[] = {1.0, 1e-80, 1e80, 1e-3, 1e3};
+    double g[RECTCAL_REFINE_NG] = {800.0, 820.0, 330.0, 250.0, 0.1, -0.02, 0.75};
+    double w[3] = {0.3, -0.2, 0.5}, I[9] = {1, 0, 0, 0, 1, 0, 0, 0, 1}, R[9];
+    double T[3] = {0.1, -0.2, 3.0}, ud = 500.0, vd = 300.0;
+    double P[3] = {1.0, 0.0, 0.0}, Q[3] = {1.0, 0.0, 0.0}, XP[3], XQ[3], m[3];
+    double x, y, rho, sk, s1, a, e, Gu, Gv, r_ref, r1 = 0.0, dg1[RECTCAL_REFINE_NG], dg_max = 0.0;
+    int i, k, q;
+    (void)state;
+    rectcal_refine_rotate(R, w, I);
+    /* side 1 (B -> C): B = (1, 0, 0), C = (1, h, 0) */
+    Q[1] = g[6];
+    for (i = 0; i < 3; i++) {
+        XP[i] = R[3 * i] * P[0] + R[3 * i + 1] * P[1] + T[i];
+        XQ[i] = R[3 * i] * Q[0] + R[3 * i + 1] * Q[1] + T[i];
+    }
+    m[0] = XP[1] * XQ[2] - XP[2] * XQ[1];
+    m[1] = XP[2] * XQ[0] - XP[0] * XQ[2];
+    m[2] = XP[0] * XQ[1] - XP[1] * XQ[0];
+    x = (ud - g[2]) / g[0];
+    y = (vd - g[3]) / g[1];
+    rho = x * x + y * y;
+    sk = 1.0 + g[4] * rho + g[5] * rho * rho;
+    s1 = g[4] + 2.0 * g[5] * rho;
+    a = m[0] * x + m[1] * y;
+    e = sk * a + m[2];
+    Gu = sk * m[0] + 2.0 * s1 * a * x;
+    Gv = sk * m[1] + 2.0 * s1 * a * y;
+    r_ref = e / hypot(Gu / g[0], Gv / g[1]);
+    for (k = 0; k < (int)(sizeof(ks) / sizeof(ks[0])); k++) {
+        double Rk[9], Tk[3], r, dg[RECTCAL_REFINE_NG], dp[RECTCAL_REFINE_NP];
+        for (i = 0; i < 9; i++)
+            Rk[i] = ks[k] * R[i];
+        for (i = 0; i < 3; i++)
+            Tk[i] = ks[k] * T[i];
+        assert_int_equal(rectcal_refine_point(&r, dg, dp, g, Rk, Tk, 1, ud, vd), 0);
+        printf("pose times %g: r %.17g px (hypot here: %.17g)\n", ks[k], r, r_ref);
+        assert_rel(r, r_ref, 1e-13, "r against e / hypot");
+        if (k == 0) {
+            r1 = r;
+            memcpy(dg1, dg, sizeof(dg));
+            for (q = 0; q < RECTCAL_REFINE_NG; q++)
+                if (fabs(dg[q]) > dg_max)
+                    dg_max = fabs(dg[q]);
+            continue;
+        }
+        assert_rel(r, r1, 1e-13, "r at the pose's scale k");
+        for (q = 0; q < RECTCAL_REFINE_NG; q++) /* 1e-12 of the largest (some are ~0) */
+            assert_near(dg[q], dg1[q], 1e-12 * dg_max, "dr/dg at scale k");
+    }
+}
+
 /* ---- the paper's scene ------------------------------------------------------------ */
 
 static rectcal_status_t solve_scene(rectcal_result_t *r, const scene_t *s, uint64_t seed,
@@ -276,27 +340,36 @@ static void any_number_of_views_up_to_20(void **state)
  * 2.4 times the noise, at least the thrown points down-weighted, f within
  * 3 px and within 3 of its sigmas (measured: 0.2 px, sigma 0.9 px).
  */
-static void robust_loss_recovers_what_least_squares_does_not(void **state)
+/* scene_four at 0.1 px with 5% of the points thrown 5-20 px; returns how
+ * many. */
+static int four_views_with_outliers(scene_t *s, cs_obs_t *o)
 {
-    scene_t s;
-    cs_obs_t o;
-    cs_engine_t e;
     scene_rng_t rng;
-    int v, side, j, n_out = 0, l;
-    (void)state;
-    scene_four(&s, 0.1);
-    assert_int_equal(cs_sample(&o, &s, 11), 0);
+    int v, side, j, n_out = 0;
+    scene_four(s, 0.1);
+    assert_int_equal(cs_sample(o, s, 11), 0);
     scene_rng_seed(&rng, 99);
     for (v = 0; v < 4; v++)
         for (side = 0; side < 4; side++)
-            for (j = 0; j < o.views[v].n[side]; j++)
+            for (j = 0; j < o->views[v].n[side]; j++)
                 if (scene_rng_uniform(&rng) < 0.05) {
-                    double *q = (double *)o.views[v].pts[side] + 2 * j;
+                    double *q = (double *)o->views[v].pts[side] + 2 * j;
                     double a = cs_uniform(&rng, 0, 2 * CS_PI), m = cs_uniform(&rng, 5, 20);
                     q[0] += m * cos(a);
                     q[1] += m * sin(a);
                     n_out++;
                 }
+    return n_out;
+}
+
+static void robust_loss_recovers_what_least_squares_does_not(void **state)
+{
+    scene_t s;
+    cs_obs_t o;
+    cs_engine_t e;
+    int n_out, l;
+    (void)state;
+    n_out = four_views_with_outliers(&s, &o);
     printf("%d of %d points are outliers\n", n_out, 4 * 4 * 60);
     assert_non_null(cs_engine(&e, 4, 60));
     for (l = 0; l < 4; l++) {
@@ -348,6 +421,62 @@ static void robust_loss_recovers_what_least_squares_does_not(void **state)
             assert_rel(r.local_noise_px, 0.1, 0.15, "local noise of the inliers");
         }
     }
+    cs_engine_free(&e);
+    cs_free(&o);
+}
+
+/*
+ * The robust fit (lm_robust) hands its first stage (iteratively reweighted
+ * least squares: safe from afar, linear near the optimum) over to the
+ * exact-curvature stage as soon as a step lowers the cost by less than 1%
+ * of it, instead of after the first stage's own convergence (up to the
+ * 50-step cap). What it lands on must still be the optimum: refined again
+ * from it under the same loss and scale (rectcal_refine_run, the loss
+ * given), the fit converges within 3 steps and moves by less than 1e-7 px
+ * (the step tolerance is 1e-10 of f: 7e-8 px here), and the hand-over
+ * pays: the default solve of the four views with outliers takes at most
+ * 45 steps (55 before it; 38 with it).
+ */
+static void the_robust_fit_stops_at_its_optimum_in_few_steps(void **state)
+{
+    static double work[8192];
+    scene_t s;
+    cs_obs_t o;
+    cs_engine_t e;
+    rectcal_calib_params_t p = rectcal_calib_params_default(), q;
+    rectcal_result_t r, again;
+    int i;
+    (void)state;
+    assert_true(rectcal_refine_work_size(4) <= sizeof(work));
+    four_views_with_outliers(&s, &o);
+    assert_non_null(cs_engine(&e, 4, 60));
+    assert_status(rectcal_calib_solve(e.calib, &r, o.views, 4, s.width, s.height, &p),
+                  RECTCAL_OK);
+    assert_int_equal(r.robust_loss, RECTCAL_LOSS_CAUCHY);
+    assert_int_equal(r.dropped_views, 0);
+    q = p;
+    q.refine_loss = r.robust_loss;
+    q.refine_loss_px = r.robust_loss_px;
+    again = r;
+    assert_status(rectcal_refine_run(&again, o.views, 4, s.width, s.height, &q, work,
+                                     sizeof(work)),
+                  RECTCAL_OK);
+    printf("default: %d steps, %s; refined again from it: %d steps, %s, f moved %.3g px, "
+           "u0 %.3g px, v0 %.3g px, k1 %.3g\n",
+           r.refine_iterations, rectcal_refine_stop_name(r.refine_stop),
+           again.refine_iterations, rectcal_refine_stop_name(again.refine_stop),
+           again.cam.fx - r.cam.fx, again.cam.u0 - r.cam.u0, again.cam.v0 - r.cam.v0,
+           again.dist.k[0] - r.dist.k[0]);
+    assert_int_equal(r.refine_stop, RECTCAL_REFINE_STOP_CONVERGED);
+    assert_true(r.refine_iterations <= 45);
+    assert_int_equal(again.method, RECTCAL_METHOD_REFINED);
+    assert_int_equal(again.refine_stop, RECTCAL_REFINE_STOP_CONVERGED);
+    assert_true(again.refine_iterations <= 3);
+    assert_near(again.cam.fx, r.cam.fx, 1e-7, "f refined again");
+    assert_near(again.cam.u0, r.cam.u0, 1e-7, "u0 refined again");
+    assert_near(again.cam.v0, r.cam.v0, 1e-7, "v0 refined again");
+    for (i = 0; i < r.dist.n; i++)
+        assert_near(again.dist.k[i], r.dist.k[i], 1e-10, "k refined again");
     cs_engine_free(&e);
     cs_free(&o);
 }
@@ -1221,10 +1350,12 @@ int main(void)
 {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(analytic_derivatives_match_central_differences),
+        cmocka_unit_test(the_residual_holds_at_any_scale_of_the_pose),
         cmocka_unit_test(paper_scene_refined_to_1e6_px_in_10_steps),
         cmocka_unit_test(paper_scene_with_known_aspect_refines_alike),
         cmocka_unit_test(any_number_of_views_up_to_20),
         cmocka_unit_test(robust_loss_recovers_what_least_squares_does_not),
+        cmocka_unit_test(the_robust_fit_stops_at_its_optimum_in_few_steps),
         cmocka_unit_test(automatic_robust_stage_leaves_clean_data_alone),
         cmocka_unit_test(nearly_frontal_views_are_weak_and_ask_for_tilt),
         cmocka_unit_test(views_about_one_axis_ask_for_the_other),
