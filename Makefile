@@ -14,6 +14,7 @@
 #   make fuzz            libFuzzer harnesses (clang) under build/fuzz/
 #   make fuzz-run        each harness for FUZZ_SECONDS (60) on its corpus
 #   make coverage        the suite with gcov under build/cov/, then the report
+#   make lint            cppcheck over lib/, daemon/ and tools/ (any finding fails)
 #                        of status codes and error paths no test reaches
 #
 # Honours CC, CXX, CFLAGS, CXXFLAGS, CPPFLAGS, LDFLAGS, PREFIX, DESTDIR.
@@ -126,7 +127,7 @@ ALL += $(DAEMON_BIN)
 endif
 
 .PHONY: all check check-slow check-rates bench demo cross cross-check size-budget install uninstall clean tests
-.PHONY: check-valgrind fuzz fuzz-run fuzz-merge coverage
+.PHONY: check-valgrind fuzz fuzz-run fuzz-merge coverage lint
 all: $(ALL)
 
 # ---- compile rules ---------------------------------------------------------
@@ -375,6 +376,19 @@ fuzz-run: fuzz
 # the new files before committing them).
 fuzz-merge: fuzz
 	FUZZ_DIR=$(FUZZ_DIR) sh tests/fuzz/run.sh --merge $(FUZZ_NAMES)
+
+# ---- static analysis ---------------------------------------------------------
+# cppcheck's bug checks (warning, performance, portability; not style) over
+# the C sources of the library, the daemon and the tools; any finding fails.
+# Its false positives are listed, each with why, in tools/cppcheck.supp.
+# The tests are left out: cppcheck cannot see that CMocka's asserts do not
+# return, and reports every pointer checked by one.
+LINT_SRC := $(sort $(wildcard lib/*.c daemon/*.c tools/*.c tools/common/*.c tools/firmware/*.c))
+lint:
+	@sh tools/deps.sh reliability
+	cppcheck --std=c99 --enable=warning,performance,portability --inline-suppr --quiet \
+	  --suppressions-list=tools/cppcheck.supp --error-exitcode=1 \
+	  -Iinclude -Ilib -Itools/common -Idaemon $(LINT_SRC)
 
 # ---- coverage ----------------------------------------------------------------
 # The whole suite (make check) built with gcc --coverage under build/cov/,

@@ -102,9 +102,9 @@ rectcal_status_t rectcal_views_solve_joined(rectcal_calib_t *c, rectcal_result_t
         if (result->bad_view >= 0 && result->bad_view < m) {
             keep[idx[result->bad_view]] = 0;
         } else {
-            int w = -1;
-            for (i = 0; i < m; i++)
-                if (w < 0 || strength[idx[i]] < strength[idx[w]])
+            int w = 0; /* m >= min_views >= 1 */
+            for (i = 1; i < m; i++)
+                if (strength[idx[i]] < strength[idx[w]])
                     w = i;
             keep[idx[w]] = 0;
         }

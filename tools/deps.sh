@@ -8,8 +8,8 @@
 BUILD_PKGS="gcc g++ make pkg-config libpng-dev libjpeg-dev"
 TEST_PKGS="libcmocka-dev libgsl-dev libopencv-dev libyaml-dev libapriltag-dev jq"
 # make fuzz (clang with libFuzzer and the sanitizer runtimes), make
-# check-valgrind; make coverage needs only gcc's gcov.
-RELIABILITY_PKGS="clang libclang-rt-14-dev valgrind"
+# check-valgrind, make lint; make coverage needs only gcc's gcov.
+RELIABILITY_PKGS="clang libclang-rt-14-dev valgrind cppcheck"
 EXTRA_PKGS="libcamera-dev gcc-arm-none-eabi libnewlib-arm-none-eabi libnewlib-dev qemu-system-arm gcc-riscv64-unknown-elf"
 
 case "${1:-build}" in

@@ -897,7 +897,8 @@ static void left03_is_flagged_for_its_vertices(void **state)
                 printf("\n");
         }
     }
-    assert_true(l3 >= 0);
+    if (l3 < 0)
+        fail_msg("opencv-left-all.obs has no view left03");
     printf("left03: excess %.2f, rms %.3f px, flagged %d; its largest residuals %.2f %.2f %.2f px "
            "(at a vertex: %d %d %d), %.1f-%.1f times the local noise %.3f px; the other %d points "
            "%.3f px rms; vertex B (side BC's first point) at +0.25 px or more in %d of %d views, "
