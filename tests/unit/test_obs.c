@@ -198,7 +198,7 @@ static void points_are_two_c_locale_numbers(void **state)
         {HEAD "view a\nside AB 2\n@1 2e+\n", "'2e+'"},
         {HEAD "view a\nside AB 2\n@1 2 3\n", "expected a point 'u v' (two numbers, one point per line)"},
         {HEAD "view a\nside AB 2\n@1\n", "expected a point 'u v'"},
-        {HEAD "view a\nside AB 2\n@1 2 # a trailing comment\n", "expected a point"},
+        {HEAD "view a\nside AB 2\n@1 2 # a trailing comment\n", "comments must be on their own line"},
         {HEAD "@12 3\n", "a point outside any side"},
         {HEAD "@bogus line\n", "unknown line starting 'bogus'"},
     };
@@ -224,6 +224,23 @@ static void points_are_two_c_locale_numbers(void **state)
         if (obs_parse_number(rejected[i], &v))
             fail_msg("accepted '%s' as %g", rejected[i], v);
     }
+}
+
+/* A comment after data on any line is named as what it is (obs.h: comments
+ * are whole lines), not as a malformed count, size or header. */
+static void trailing_comments_are_refused_as_comments(void **state)
+{
+    static const bad_t cases[] = {
+        {"@rectcal-obs 1 # c\n", "text after the data ('# c'): comments must be on their own line"},
+        {"rectcal-obs 1\n@image 640 480 # c\n", "('# c'): comments must be on their own line"},
+        {"rectcal-obs 1\n@image 640 480 #c\n", "('#c'): comments must be on their own line"},
+        {HEAD "@view a # the left one\n", "('# the left one'): comments must be on their own"},
+        {HEAD "view a\n@side AB 60 # c\n", "('# c'): comments must be on their own line"},
+        {HEAD "view a\n@side AB 2\t# c\r\n", "('# c'): comments must be on their own line"},
+        {HEAD "view a\nside AB 2\n@1 2#x\n", "('#x'): comments must be on their own line"},
+    };
+    (void)state;
+    check_bad(cases, sizeof(cases) / sizeof(cases[0]));
 }
 
 /* ---- good files ------------------------------------------------------------------ */
@@ -492,6 +509,7 @@ int main(void)
         cmocka_unit_test(view_names_are_valid_and_unique),
         cmocka_unit_test(sides_come_in_order_once_each_with_n_at_least_2),
         cmocka_unit_test(points_are_two_c_locale_numbers),
+        cmocka_unit_test(trailing_comments_are_refused_as_comments),
         cmocka_unit_test(blank_lines_comments_tabs_and_crlf_are_accepted),
         cmocka_unit_test(files_of_one_call_share_the_image_and_keep_names_unique),
         cmocka_unit_test(nul_byte_is_refused_naming_its_line),

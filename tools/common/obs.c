@@ -337,10 +337,23 @@ static obs_status_t read_point(reader_t *r, char **tok, int nt)
 
 static obs_status_t read_line(reader_t *r, char *line, size_t len)
 {
-    char *tok[MAX_TOKENS + 1];
+    char *tok[MAX_TOKENS + 1], *hash, *first;
     int nt;
     if (strlen(line) != len)
         return fail(r, OBS_ERR_PARSE, r->line, "NUL byte in the line; is this a text file?");
+    /* No token of the grammar holds a '#' (names are [A-Za-z0-9._-]+,
+     * numbers are decimal): one after the line's first character starts a
+     * trailing comment, which the format does not allow (obs.h); say so
+     * rather than that the data before it is wrong. */
+    hash = strchr(line, '#');
+    first = line + strspn(line, " \t\r\n");
+    if (hash && hash != first && *first) {
+        size_t n = strcspn(hash, "\r\n");
+        return fail(r, OBS_ERR_PARSE, r->line,
+                    "text after the data ('%.*s%s'): comments must be on their own line, "
+                    "starting with '#'; move it to a line of its own",
+                    (int)(n > 40 ? 40 : n), hash, n > 40 ? "..." : "");
+    }
     nt = tokenize(line, tok);
     if (nt == 0 || tok[0][0] == '#')
         return OBS_OK;
