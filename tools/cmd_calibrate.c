@@ -437,13 +437,14 @@ int cmd_calibrate(int argc, char **argv)
 
     if (res->status == RECTCAL_OK && so.prefix) {
         char source[1024];
+        solve_cli_write_fail_t wf;
         int n = snprintf(source, sizeof(source), "rectcal calibrate");
         for (i = 0; i < n_frames && n >= 0 && (size_t)n < sizeof(source); i++)
             if (fr[i].fate == FRAME_USED)
                 n += snprintf(source + n, sizeof(source) - (size_t)n, " %s", fr[i].file);
         if (solve_cli_write_files(&so, res, &info, width, height, source, message,
-                                  sizeof(message)) < 0) {
-            rc = cli_error(&cmd, "io_error", message, so.prefix, 0, EXIT_USAGE);
+                                  sizeof(message), &wf) < 0) {
+            rc = cli_error(&cmd, wf.status, message, wf.file, 0, wf.exit_code);
             goto done;
         }
     }

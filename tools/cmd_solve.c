@@ -179,12 +179,13 @@ int cmd_solve(int argc, char **argv)
 
     if (res->status == RECTCAL_OK && o.s.prefix) {
         char source[512];
+        solve_cli_write_fail_t wf;
         int n = snprintf(source, sizeof(source), "rectcal solve");
         for (i = 0; i < o.n_files && n >= 0 && (size_t)n < sizeof(source); i++)
             n += snprintf(source + n, sizeof(source) - (size_t)n, " %s", o.files[i]);
         if (solve_cli_write_files(&o.s, res, &info, set.width, set.height, source, message,
-                                  sizeof(message)) < 0) {
-            rc = cli_error(&cmd, "io_error", message, o.s.prefix, 0, EXIT_USAGE);
+                                  sizeof(message), &wf) < 0) {
+            rc = cli_error(&cmd, wf.status, message, wf.file, 0, wf.exit_code);
             goto done;
         }
     }

@@ -51,6 +51,7 @@
 #include "atomic.h"
 #include "calfile.h"
 #include "cli.h"
+#include "tool_exit.h"
 
 /* Comma-separated radial terms, at most RECTCAL_MAX_RADIAL. */
 static int parse_k(const char *s, double k[RECTCAL_MAX_RADIAL], int *n)
@@ -508,12 +509,41 @@ void solve_cli_holdout_summary(const solve_cli_holdout_t *h, const rectcal_resul
     }
 }
 
+/*
+ * Where the paper's correction r (1 + k1 r^2 + k2 r^4) folds over: the
+ * smallest ideal normalised radius at which its derivative
+ * 1 + 3 k1 r^2 + 5 k2 r^4 reaches 0 (a quadratic in x = r^2); -1 when it
+ * never does for r > 0.
+ */
+static double fold_radius(const rectcal_distortion_t *d)
+{
+    double a = d->n > 1 ? 5.0 * d->k[1] : 0.0, b = d->n > 0 ? 3.0 * d->k[0] : 0.0, x = -1.0;
+    if (a == 0.0) {
+        if (b < 0.0)
+            x = -1.0 / b;
+    } else {
+        double disc = b * b - 4.0 * a, q, x1, x2;
+        if (disc >= 0.0) {
+            q = -0.5 * (b + (b >= 0 ? 1.0 : -1.0) * sqrt(disc)); /* no cancellation */
+            x1 = q / a;
+            x2 = q != 0.0 ? 1.0 / q : -1.0; /* the product of the roots is 1 / a */
+            if (x1 > 0.0 && (x2 <= 0.0 || x1 < x2))
+                x = x1;
+            else if (x2 > 0.0)
+                x = x2;
+        }
+    }
+    return x > 0.0 ? sqrt(x) : -1.0;
+}
+
 int solve_cli_write_files(const solve_cli_opts_t *o, const rectcal_result_t *res,
                           const result_json_info_t *info, int width, int height,
-                          const char *source, char *msg, size_t msg_size)
+                          const char *source, char *msg, size_t msg_size,
+                          solve_cli_write_fail_t *fail)
 {
     calfile_meta_t meta;
     calfile_opencv_t cv;
+    calfile_fail_t why_fail;
     char why[1024];
     int e;
     if (res->status != RECTCAL_OK || !o->prefix)
@@ -522,9 +552,43 @@ int solve_cli_write_files(const solve_cli_opts_t *o, const rectcal_result_t *res
     meta.width = width;
     meta.height = height;
     meta.source = source;
-    e = calfile_write(o->prefix, res, info, &meta, &cv, why, sizeof(why));
+    e = calfile_write_why(o->prefix, res, info, &meta, &cv, why, sizeof(why), &why_fail);
     if (e < 0) {
         const char *hint = atomic_hint(e);
+        snprintf(fail->file, sizeof(fail->file), "%s", why_fail.file[0] ? why_fail.file : o->prefix);
+        fail->status = "io_error";
+        fail->exit_code = EXIT_USAGE;
+        if (why_fail.status == RECTCAL_ERR_DISTORTION_DOMAIN) {
+            /* Not an I/O error: the calibration is what it is, but the
+             * OpenCV and ROS files can only hold a distortion that is one
+             * to one over the frame. Say where it folds, and what to do. */
+            const rectcal_camera_t *c = &res->cam;
+            double du = fmax(c->u0 + 0.5, width - 0.5 - c->u0) / c->fx;
+            double dv = fmax(c->v0 + 0.5, height - 0.5 - c->v0) / c->fy;
+            double rf = fold_radius(&res->dist);
+            char where[160] = "", k[96] = "";
+            int i, n = 0;
+            for (i = 0; i < res->dist.n && n >= 0 && (size_t)n < sizeof(k); i++)
+                n += snprintf(k + n, sizeof(k) - (size_t)n, "%s%.4g", i ? ", " : "",
+                              res->dist.k[i]);
+            if (rf > 0)
+                snprintf(where, sizeof(where),
+                         " (its correction turns back at normalised radius %.3g, %.0f px from "
+                         "the principal point; the frame's corner is at %.3g)",
+                         rf, rf * c->fx, sqrt(du * du + dv * dv));
+            fail->status = rectcal_status_name(why_fail.status);
+            fail->exit_code = EXIT_NO_SOLUTION;
+            snprintf(msg, msg_size,
+                     "the calibration's distortion (k = [%s]) folds over inside the %dx%d "
+                     "frame%s, so no OpenCV or ROS file can hold it: none of %s.yaml, "
+                     "%s.ros.yaml, %s.json was written (any previous ones are kept). Few "
+                     "lenses do this: add views whose rectangle reaches into the frame's "
+                     "corners, or give the lens's distortion with --k K1[,K2] if it is known; "
+                     "without -o the calibration is printed as it is (\"opencv\": "
+                     "distortion_domain)",
+                     k, width, height, where, o->prefix, o->prefix, o->prefix);
+            return -1;
+        }
         snprintf(msg, msg_size, "%s; %s", why,
                  e == -EINVAL ? "the calibration was not saved"
                  : *hint      ? hint

@@ -128,14 +128,26 @@ void solve_cli_holdout_json(json_writer_t *w, const solve_cli_holdout_t *h);
 void solve_cli_holdout_summary(const solve_cli_holdout_t *h, const rectcal_result_t *res,
                                const solve_cli_opts_t *o);
 
+/* How a failed -o is to be answered (cli_error's status, file, exit). */
+typedef struct {
+    const char *status; /* "io_error", or the status that keeps the result out of
+                         * the files ("distortion_domain") */
+    char file[1024];    /* the file that failed (PREFIX.yaml for the whole set) */
+    int exit_code;      /* EXIT_USAGE for an I/O error, EXIT_NO_SOLUTION for the rest */
+} solve_cli_write_fail_t;
+
 /*
  * -o PREFIX with status ok: writes PREFIX.yaml, .ros.yaml and .json
  * (calfile.h) with source as their provenance line, and says so on stderr.
- * Returns 0 (also when there is nothing to write), or -1 with msg (an
- * "io_error" for the caller to report about o->prefix).
+ * Returns 0 (also when there is nothing to write), or -1 with msg and
+ * *fail for the caller to report: a file that could not be written
+ * ("io_error", exit 2, naming that file), or a calibration the files
+ * cannot hold (its distortion folds over inside the frame, so it has no
+ * OpenCV form: "distortion_domain", exit 4, what to do in msg).
  */
 int solve_cli_write_files(const solve_cli_opts_t *o, const rectcal_result_t *res,
                           const result_json_info_t *info, int width, int height,
-                          const char *source, char *msg, size_t msg_size);
+                          const char *source, char *msg, size_t msg_size,
+                          solve_cli_write_fail_t *fail);
 
 #endif /* RECTCAL_SOLVE_CLI_H */

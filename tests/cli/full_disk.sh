@@ -41,6 +41,7 @@ full "$T/prev" .cam.json. solve -q -o "$T/prev/cam" "$T/n3.obs"
 expect_exit 2
 expect_json '.status == "io_error"'
 expect_json ".message | test(\"cannot write .*/prev/cam.json: write the temporary file: $ENOSPC_ADVICE\")"
+expect_json ".file == \"$T/prev/cam.json\""
 kept "$T/prev/cam.yaml" "$T/prev/cam.ros.yaml" "$T/prev/cam.json"
 [ "$(ls -A "$T/prev" | wc -l)" = 6 ] || fail "temporary files left: $(ls -A "$T/prev")"
 

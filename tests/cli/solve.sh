@@ -168,10 +168,34 @@ run solve -o "$T/o/cam" "$T/noisy3.obs"
 unset LD_PRELOAD FSFAULT_DIR FSFAULT_ERRNO FSFAULT_MATCH
 expect_exit 2
 expect_json '.status == "io_error" and (.message | test("cannot write .*/o/cam.json: fsync the temporary file: No space left on device; none of the three files was replaced"))'
+expect_json '.file == "'"$T"'/o/cam.json"' # the file that failed, not the prefix
 for f in cam.yaml cam.ros.yaml cam.json; do
     cmp -s "$T/o/$f" "$T/o-$f" || fail "a failed set write replaced $f"
 done
 [ "$(ls -A "$T/o" | wc -l)" = 3 ] || fail "temporary files left: $(ls -A "$T/o")"
+
+# A distortion that folds over inside the frame (k1 = -1.3: the correction
+# turns back at radius 0.506, the frame's corner is at 0.587) is a valid
+# result of the solve, but no OpenCV or ROS file can hold it. Without -o it
+# is printed (opencv.status says so); with -o it is refused as what it is,
+# never as an I/O error: status distortion_domain, exit 4, the file named,
+# what to do said, and the previous files kept.
+jq '.k = [-1.3, 0] | .noise = {"type": "none", "amplitude": 0}' $S/noisy3.json >"$T/fold.json"
+"$RECTCAL" simulate "$T/fold.json" -o "$T/fold" >/dev/null 2>&1
+run solve -q "$T/fold.obs"
+expect_exit 0
+expect_json '.status == "ok" and .opencv.status == "distortion_domain"'
+mkdir -p "$T/fo"
+for f in cam.yaml cam.ros.yaml cam.json; do printf 'previous\n' >"$T/fo/$f"; done
+run solve -q -o "$T/fo/cam" "$T/fold.obs"
+expect_exit 4
+expect_json '.status == "distortion_domain" and .file == "'"$T"'/fo/cam.yaml" and (has("fx") | not)'
+expect_json '.message | test("folds over inside the 640x480 frame \\(its correction turns back at normalised radius 0.506, 354 px from the principal point; the frame.s corner is at 0.587\\), so no OpenCV or ROS file can hold it")'
+expect_json '.message | test("any previous ones are kept") and test("--k K1") and test("without -o")'
+for f in cam.yaml cam.ros.yaml cam.json; do
+    [ "$(cat "$T/fo/$f")" = previous ] || fail "a refused calibration replaced $f"
+done
+[ "$(ls -A "$T/fo" | wc -l)" = 3 ] || fail "files left: $(ls -A "$T/fo")"
 
 # ---- exit 2: usage ------------------------------------------------------------------
 for args in "" "--bogus x.obs" "--pixel-ratio 0 x.obs" "--pixel-ratio nan x.obs" \

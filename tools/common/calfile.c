@@ -491,6 +491,13 @@ int calfile_write(const char *prefix, const rectcal_result_t *r, const result_js
                   const calfile_meta_t *meta, calfile_opencv_t *opencv, char *msg,
                   size_t msg_size)
 {
+    return calfile_write_why(prefix, r, info, meta, opencv, msg, msg_size, NULL);
+}
+
+int calfile_write_why(const char *prefix, const rectcal_result_t *r,
+                      const result_json_info_t *info, const calfile_meta_t *meta,
+                      calfile_opencv_t *opencv, char *msg, size_t msg_size, calfile_fail_t *fail)
+{
     static const char *const suffix[3] = {".yaml", ".ros.yaml", ".json"};
     static const atomic_writer_fn writers[3] = {write_yaml_cb, write_ros_cb, write_json_cb};
     calfile_opencv_t o;
@@ -501,7 +508,12 @@ int calfile_write(const char *prefix, const rectcal_result_t *r, const result_js
     char date[32], *path;
     size_t plen;
     int i, rc;
+    calfile_fail_t fail_local;
 
+    if (!fail)
+        fail = &fail_local;
+    fail->status = RECTCAL_OK;
+    fail->file[0] = '\0';
     rc = calfile_check_prefix(prefix, msg, msg_size);
     if (rc)
         return rc;
@@ -514,6 +526,8 @@ int calfile_write(const char *prefix, const rectcal_result_t *r, const result_js
         m.date = date; /* one date in all three files */
     }
     if (calfile_opencv_compute(&o, r, m.width, m.height, m.tol_px) != RECTCAL_OK) {
+        fail->status = o.status;
+        snprintf(fail->file, sizeof(fail->file), "%s.yaml", prefix);
         snprintf(msg, msg_size,
                  "the distortion has no OpenCV form for %dx%d frames (%s: %s); no files written",
                  m.width, m.height, rectcal_status_name(o.status), rectcal_status_str(o.status));
@@ -540,8 +554,10 @@ int calfile_write(const char *prefix, const rectcal_result_t *r, const result_js
         files[i].ctx = &ctx;
     }
     rc = atomic_write_set(files, 3, &why);
-    if (rc)
+    if (rc) {
         set_failure_message(msg, msg_size, files, &why, rc);
+        snprintf(fail->file, sizeof(fail->file), "%s", files[why.file < 0 ? 0 : why.file].path);
+    }
     free(path);
     return rc;
 }

@@ -121,6 +121,21 @@ int calfile_write(const char *prefix, const rectcal_result_t *r, const result_js
                   const calfile_meta_t *meta, calfile_opencv_t *opencv, char *msg,
                   size_t msg_size);
 
+/* What calfile_write_why says about a failure besides msg. */
+typedef struct {
+    /* RECTCAL_OK when a file failed (rc is its -errno) or the arguments
+     * were wrong; else why the result cannot be written at all:
+     * RECTCAL_ERR_DISTORTION_DOMAIN when its distortion folds over inside
+     * the frame, so no OpenCV form (and no YAML file) can hold it. */
+    rectcal_status_t status;
+    char file[1024]; /* the file that failed (PREFIX.yaml when the set cannot be written); "" none */
+} calfile_fail_t;
+
+/* calfile_write, and *fail (may be NULL) filled on failure. */
+int calfile_write_why(const char *prefix, const rectcal_result_t *r,
+                      const result_json_info_t *info, const calfile_meta_t *meta,
+                      calfile_opencv_t *opencv, char *msg, size_t msg_size, calfile_fail_t *fail);
+
 /* ---- reading a calibration back (rectcal undistort, the daemon) ------------ */
 
 typedef struct {
