@@ -12,8 +12,11 @@
 #include <string.h>
 #include <sys/stat.h>
 #include <sys/types.h>
+#include <sys/un.h>
+#include <unistd.h>
 
 #include "aspect.h"
+#include "atomic.h"
 #include "calfile.h"
 #include "capture.h"
 #include "cnum.h"
@@ -269,6 +272,15 @@ int cfg_set(cfg_t *c, const char *key, const char *value, const char *where, int
     }
     c->origin[d - keys] = where;
     c->origin_line[d - keys] = line;
+    /* A recording named where no source is chosen is the source, as
+     * --replay DIR sets both: "replay = DIR" alone in a file plays it
+     * (cfg_check refuses a replay beside another source chosen in the same
+     * place). */
+    if (d == &keys[CFG_KEY_replay] && c->replay[0] && !c->origin[CFG_KEY_source]) {
+        c->source = CFG_SOURCE_REPLAY;
+        c->origin[CFG_KEY_source] = where;
+        c->origin_line[CFG_KEY_source] = line;
+    }
     return 0;
 }
 
@@ -412,6 +424,21 @@ int cfg_check(const cfg_t *c, char *err, size_t err_size)
              "(replay = DIR, or --replay DIR)");
         return -1;
     }
+    /* A replay directory beside another source is ignored, which is never
+     * what was meant, unless the command line chose the other source over
+     * a config file's recording (the command line overrides the file). */
+    if (c->replay[0] && c->source != CFG_SOURCE_REPLAY &&
+        !(c->origin_line[CFG_KEY_replay] > 0 && c->origin[CFG_KEY_source] &&
+          c->origin_line[CFG_KEY_source] == 0)) {
+        char src[CFG_STR_MAX + 32];
+        origin_of(c, CFG_KEY_replay, where, sizeof(where));
+        origin_of(c, CFG_KEY_source, src, sizeof(src));
+        errf(err, err_size, where, 0, "replay is set (%s) but source is %s (%s): set source = "
+             "replay (or --replay DIR) to play the recording, or remove replay to use the %s",
+             c->replay, cfg_choice_name(CFG_KEY_source, c->source), src,
+             c->source == CFG_SOURCE_LIBCAMERA ? "libcamera camera" : "device");
+        return -1;
+    }
     if (c->pixel_ratio == 0 && c->views < 3) {
         origin_of(c, CFG_KEY_pixel_ratio, where, sizeof(where));
         errf(err, err_size, where, 0, "an unknown pixel ratio needs views = 3 or more "
@@ -437,6 +464,76 @@ int cfg_check(const cfg_t *c, char *err, size_t err_size)
     if (calfile_check_prefix(c->output, why, sizeof(why)) != 0) {
         origin_of(c, CFG_KEY_output, where, sizeof(where));
         errf(err, err_size, where, 0, "%s", why);
+        return -1;
+    }
+    return 0;
+}
+
+/* The directory part of path ("out" of "out/camera", "." of "camera",
+ * "/" of "/camera") into buf. */
+static void dir_of(const char *path, char *buf, size_t size)
+{
+    const char *slash = strrchr(path, '/');
+    if (!slash)
+        snprintf(buf, size, ".");
+    else if (slash == path)
+        snprintf(buf, size, "/");
+    else
+        snprintf(buf, size, "%.*s", (int)(slash - path), path);
+}
+
+/* 0 when this process can create files in dir, else the errno that
+ * creating one would meet: ENOENT (missing), ENOTDIR (a file where a
+ * directory is named), EACCES (no write or search permission), EROFS. */
+static int dir_unwritable(const char *dir)
+{
+    struct stat st;
+    if (stat(dir, &st) != 0)
+        return errno;
+    if (!S_ISDIR(st.st_mode))
+        return ENOTDIR;
+    if (access(dir, W_OK | X_OK) != 0)
+        return errno;
+    return 0;
+}
+
+/* "create the directory first, or check the path" for e (atomic_hint, the
+ * words the tool's writes use), or a general one. */
+static const char *dir_hint(int e)
+{
+    const char *hint = atomic_hint(-e);
+    return *hint ? hint : "check the path and its permissions";
+}
+
+int cfg_check_paths(const cfg_t *c, char *err, size_t err_size)
+{
+    char where[CFG_STR_MAX + 32], dir[CFG_STR_MAX], path[CFG_STR_MAX];
+    size_t len;
+    int e;
+
+    dir_of(c->output, dir, sizeof(dir));
+    e = dir_unwritable(dir);
+    if (e) {
+        origin_of(c, CFG_KEY_output, where, sizeof(where));
+        errf(err, err_size, where, 0, "output: the calibration files cannot be created in %s: "
+             "%s; %s", dir, strerror(e), dir_hint(e));
+        return -1;
+    }
+    if (!cfg_control_path(c, path, sizeof(path)))
+        return 0;
+    origin_of(c, CFG_KEY_control_socket, where, sizeof(where));
+    len = strlen(path);
+    if (len >= sizeof(((struct sockaddr_un *)0)->sun_path)) {
+        errf(err, err_size, where, 0, "control_socket: %s is %zu bytes, longer than the %zu a "
+             "Unix socket's path can hold; give a shorter path (e.g. /run/rectcald/control) or "
+             "none", path, len, sizeof(((struct sockaddr_un *)0)->sun_path) - 1);
+        return -1;
+    }
+    dir_of(path, dir, sizeof(dir));
+    e = dir_unwritable(dir);
+    if (e) {
+        errf(err, err_size, where, 0, "control_socket: the socket cannot be created in %s: %s; "
+             "%s", dir, strerror(e), dir_hint(e));
         return -1;
     }
     return 0;

@@ -42,7 +42,8 @@ typedef enum { CFG_SOURCE_V4L2, CFG_SOURCE_LIBCAMERA, CFG_SOURCE_REPLAY } cfg_so
     X(camera_id, STR, NULL, 0, 0, "first", "first",                                           \
       "libcamera camera id (as `cam --list` prints it); first: the first camera")              \
     X(replay, STR, NULL, 0, 0, "none", "none",                                                \
-      "directory of recorded frames (PNG, JPEG, PGM), read in byte order of their names")     \
+      "directory of recorded frames (PNG, JPEG, PGM), read in byte order of their names; "   \
+      "set where no source is chosen, it is the source (as --replay DIR sets both)")          \
     X(width, INT, NULL, 0, 16384, "auto", "auto",                                              \
       "frame width to ask the device for, pixels; auto: the device's current setting")        \
     X(height, INT, NULL, 0, 16384, "auto", "auto", "frame height to ask for, pixels; auto")   \
@@ -152,8 +153,10 @@ typedef struct {
 void cfg_defaults(cfg_t *c);
 
 /* Sets key to value (text as in the file). where/line say where it came
- * from, for messages and later checks (where must outlive c). Returns 0,
- * or -1 with a message "WHERE:LINE: ..." in err. */
+ * from, for messages and later checks (where must outlive c). A replay
+ * directory set while source is still at its default also sets source =
+ * replay (from the same place), as --replay DIR does. Returns 0, or -1
+ * with a message "WHERE:LINE: ..." in err. */
 int cfg_set(cfg_t *c, const char *key, const char *value, const char *where, int line,
             char *err, size_t err_size);
 
@@ -162,8 +165,18 @@ int cfg_set(cfg_t *c, const char *key, const char *value, const char *where, int
 int cfg_load(cfg_t *c, const char *path, char *err, size_t err_size);
 
 /* Checks the keys against each other (max_views >= views, a replay
- * directory when source = replay, ...). 0 or -1 with a message. */
+ * directory when source = replay and none beside another source chosen in
+ * the same place, ...). 0 or -1 with a message. */
 int cfg_check(const cfg_t *c, char *err, size_t err_size);
+
+/* Checks what the settings name on the file system, before any frame is
+ * taken, so a boot that would collect every view and then fail says so at
+ * once (and at --check-config): that files can be created in the output
+ * prefix's directory (it exists, is a directory, and access(W_OK | X_OK)
+ * allows it), and that the control socket's path, if any, fits a Unix
+ * socket address (107 bytes) and its directory can take it. 0, or -1 with
+ * a message naming the key's origin, the directory and what to do. */
+int cfg_check_paths(const cfg_t *c, char *err, size_t err_size);
 
 /* Writes every key with its value as a config file (comments carry the
  * documentation and where a value came from); cfg_load reads it back. */

@@ -214,12 +214,19 @@ int main(int argc, char **argv)
         cfg_print(&cfg, stdout);
         return EXIT_OK;
     }
+    if (send && !check_config)
+        return send_command(&cfg, send);
+    /* What would fail only once the views are collected (the files'
+     * directory) or at start as an internal error (the socket's path):
+     * refused now, at --check-config and before any capture. */
+    if (cfg_check_paths(&cfg, err, sizeof(err)) != 0) {
+        fprintf(stderr, "rectcald: %s\n", err);
+        return EXIT_USAGE;
+    }
     if (check_config) {
         printf("rectcald: the settings are good\n");
         return EXIT_OK;
     }
-    if (send)
-        return send_command(&cfg, send);
 
     switch (cfg.source) {
     case CFG_SOURCE_REPLAY: ops = &cap_replay_ops; break;

@@ -11,6 +11,7 @@
 #include <stdio.h>
 #include <string.h>
 
+#include "atomic.h"
 #include "calfile.h"
 #include "dlog.h"
 #include "result_json.h"
@@ -69,8 +70,15 @@ int out_write(const out_meta_t *m, const ses_t *ses, char *msg, size_t msg_size)
 
     memset(&ocv, 0, sizeof(ocv));
     rc = calfile_write(m->prefix, ses_result(ses), &info, &meta, &ocv, msg, msg_size);
-    if (rc != 0)
+    if (rc != 0) {
+        /* what to do about it, as the tool says it ("; create the directory
+         * first, or check the path"); nothing to add for a refused result */
+        const char *hint = atomic_hint(rc);
+        size_t len = strlen(msg);
+        if (*hint && len < msg_size)
+            snprintf(msg + len, msg_size - len, "; %s", hint);
         return rc;
+    }
     calfile_opencv_summary(summary, sizeof(summary), &ocv);
     dlog(ocv.meets ? DLOG_INFO : DLOG_WARNING, "%s", summary);
     snprintf(msg, msg_size, "%s.yaml, %s.ros.yaml, %s.json", m->prefix, m->prefix, m->prefix);

@@ -12,7 +12,7 @@ RECTCAL="$BUILD/rectcal"
 # would hold the sheet still.
 "$RECTCAL" render tests/data/scenes/one-axis-frames.json -o "$T/render" >"$T/render.json" 2>&1 ||
     fail "render: $(cat "$T/render.json")"
-mkdir "$T/replay"
+mkdir "$T/replay" "$T/out"
 for i in 1 2 3; do cp "$T/render/down.png" "$T/replay/000$i.png"; done
 for i in 4 5 6; do cp "$T/render/up.png" "$T/replay/000$i.png"; done
 # the pair's sides leave the image plane by only ~1.7 degrees: let them in

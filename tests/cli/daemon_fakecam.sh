@@ -80,7 +80,7 @@ done
 cam enospc FAKECAM_FORMATS=YUYV LD_PRELOAD="$FAKECAM:$FSFAULT" FSFAULT_DIR="$T/full" \
     FSFAULT_ERRNO=ENOSPC -- --device "$BYID" --output "$T/full/camera"
 expect_rc 6
-expect_log enospc "^rectcald: error: cannot write $T/full/camera.yaml: fsync the temporary file: No space left on device; none of the three files was replaced \(the previous ones are kept\)$"
+expect_log enospc "^rectcald: error: cannot write $T/full/camera.yaml: fsync the temporary file: No space left on device; none of the three files was replaced \(the previous ones are kept\); free some space, or write elsewhere$"
 for ext in yaml ros.yaml json; do
     cmp -s "$T/full/camera.$ext" "$T/old/camera.$ext" || fail "enospc: camera.$ext changed"
 done

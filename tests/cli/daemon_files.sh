@@ -48,7 +48,7 @@ env LD_PRELOAD="$FSFAULT" FSFAULT_DIR="$T/out" FSFAULT_ERRNO=ENOSPC \
     >"$T/enospc.log" 2>&1 || rc=$?
 last=enospc
 expect_rc 6
-expect_log enospc "^rectcald: error: cannot write $T/out/camera.yaml: fsync the temporary file: No space left on device; none of the three files was replaced \(the previous ones are kept\)$"
+expect_log enospc "^rectcald: error: cannot write $T/out/camera.yaml: fsync the temporary file: No space left on device; none of the three files was replaced \(the previous ones are kept\); free some space, or write elsewhere$"
 same_as_old enospc
 
 # ---- the set: the second or the third file fails after the first was written ----------
@@ -65,7 +65,7 @@ for which in ros.yaml json; do
     # the fault hit that file, and only it
     expect_log "set-$which" "^fsfault: fsync .*/out/\.camera\.$which\.[A-Za-z0-9]{6}: No space left on device$"
     [ "$(grep -c '^fsfault: ' "$T/set-$which.log")" = 1 ] || fail "set-$which: more than one fault"
-    expect_log "set-$which" "^rectcald: error: cannot write $T/out/camera\.$which: fsync the temporary file: No space left on device; none of the three files was replaced \(the previous ones are kept\)$"
+    expect_log "set-$which" "^rectcald: error: cannot write $T/out/camera\.$which: fsync the temporary file: No space left on device; none of the three files was replaced \(the previous ones are kept\); free some space, or write elsewhere$"
     same_as_old "set-$which"
 done
 
@@ -74,7 +74,7 @@ CTL="$T/ctl.sock"
 LD_PRELOAD="$FSFAULT" FSFAULT_DIR="$T/out" FSFAULT_ERRNO=ENOSPC \
     "$RECTCALD" --replay "$SET" --output "$T/out/camera" --control "$CTL" >"$T/cont.log" 2>&1 &
 pid=$!
-wait_log cont 'No space left on device; none of the three files was replaced \(the previous ones are kept\); still running'
+wait_log cont 'No space left on device; none of the three files was replaced \(the previous ones are kept\); free some space, or write elsewhere; still running'
 out=$("$RECTCALD" --control "$CTL" --send status) || fail "--send status: $out"
 echo "$out" | grep -q 'written=no .*status="not written: cannot write' || fail "status: $out"
 kill -TERM "$pid"
@@ -89,7 +89,7 @@ env LD_PRELOAD="$FSFAULT" FSFAULT_DIR="$T/out" FSFAULT_ERRNO=EROFS \
     >"$T/erofs.log" 2>&1 || rc=$?
 last=erofs
 expect_rc 6
-expect_log erofs 'cannot write .*camera.yaml: fsync the temporary file: Read-only file system'
+expect_log erofs 'cannot write .*camera.yaml: fsync the temporary file: Read-only file system; .*; the file system is read-only: write elsewhere$'
 same_as_old erofs
 
 # ---- SIGTERM during the write: the write finishes, then the daemon stops -------------
@@ -155,11 +155,23 @@ for f in camera.yaml camera.ros.yaml camera.json; do
 done
 ls -A "$T/small" | grep '^\.' >> "$T/tmpfs.changed" || true
 rm -f "$T/small/filler"
+# read-only once the daemon runs (paced: 24 frames at 8 fps), so the write
+# meets it; a directory read-only already at start is refused then (exit 2)
+"$RECTCALD" --replay "$SET" --oneshot --output "$T/small/camera" --control none \
+    --set fps=8 >"$T/rofs.log" 2>&1 &
+p=$!
+n=0
+until grep -q 'the recording has' "$T/rofs.log" 2>/dev/null || [ $n -ge 300 ]; do
+    sleep 0.1; n=$((n + 1))
+done
 mount -o remount,ro "$T/small"
 rc=0
-"$RECTCALD" --replay "$SET" --oneshot --output "$T/small/camera" --control none \
-    >"$T/rofs.log" 2>&1 || rc=$?
+wait $p || rc=$?
 echo "$rc" > "$T/rofs.rc"
+rc=0
+"$RECTCALD" --replay "$SET" --oneshot --output "$T/small/camera" --control none \
+    >"$T/rofs-start.log" 2>&1 || rc=$?
+echo "$rc" > "$T/rofs-start.rc"
 for f in camera.yaml camera.ros.yaml camera.json; do
     cmp -s "$T/small/$f" "$T/old/$f" || echo "changed $f" >> "$T/rofs.changed"
 done
@@ -171,8 +183,11 @@ NS
     [ ! -s "$T/tmpfs.changed" ] || fail "full tmpfs: $(cat "$T/tmpfs.changed")"
     last=rofs
     [ "$(cat "$T/rofs.rc")" = 6 ] || fail "read-only tmpfs: exit $(cat "$T/rofs.rc"), expected 6"
-    expect_log rofs 'cannot write .*/small/camera.yaml: create the temporary file: Read-only file system'
+    expect_log rofs 'cannot write .*/small/camera.yaml: create the temporary file: Read-only file system; .*; the file system is read-only: write elsewhere$'
     [ ! -s "$T/rofs.changed" ] || fail "read-only tmpfs: $(cat "$T/rofs.changed")"
+    last=rofs-start
+    [ "$(cat "$T/rofs-start.rc")" = 2 ] || fail "read-only tmpfs at start: exit $(cat "$T/rofs-start.rc"), expected 2"
+    expect_log rofs-start "^rectcald: --output: output: the calibration files cannot be created in .*/small: Read-only file system; the file system is read-only: write elsewhere$"
     echo "daemon_files: real tmpfs checks ran (unshare -rm)"
 else
     echo "daemon_files: note: no user namespaces here; the real tmpfs checks were skipped (fsfault.so covered ENOSPC and EROFS)"

@@ -49,8 +49,11 @@ grep -q "^ExecStart=$R/usr/sbin/rectcald --config $R/etc/rectcald.conf$" \
     "$R/usr/lib/systemd/system/rectcald.service" || fail "rectcald.service: paths not substituted"
 grep -q "^ExecStart=$R/usr/sbin/rectcald --oneshot --config $R/etc/rectcald.conf" \
     "$R/usr/lib/systemd/system/rectcald-oneshot.service" || fail "rectcald-oneshot.service: paths"
-"$R/usr/sbin/rectcald" --config "$R/etc/rectcald.conf" --check-config >/dev/null ||
-    fail "the installed sample config does not check"
+# the output's directory is the unit's StateDirectory, which systemd makes
+# when the unit starts (--check-config checks that it can be written)
+mkdir -p "$R/var/lib/rectcald"
+"$R/usr/sbin/rectcald" --config "$R/etc/rectcald.conf" --set output="$R/var/lib/rectcald/camera" \
+    --check-config >/dev/null || fail "the installed sample config does not check"
 for m in "$R/usr/share/man/man8/rectcald.8" "$R/usr/share/man/man1/rectcal.1"; do
     w=$(groff -man -ww -z "$m" 2>&1) || fail "groff failed on $m"
     [ -z "$w" ] || fail "groff warns on $m: $w"

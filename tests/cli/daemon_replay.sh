@@ -96,7 +96,7 @@ expect_rc 0
 expect_log print '^views = 5$'
 expect_log print "^# \(set by --views; default 3\)$"
 grep -v '^#' "$T/print.log" | grep -v '^$' > "$T/printed.conf"
-rcd check --config "$T/printed.conf" --check-config
+rcd check --config "$T/printed.conf" --output "$T/out/x" --check-config
 expect_rc 0
 rcd check-bad --config "$T/good.conf" --set max_views=3 --check-config
 expect_rc 2
@@ -114,7 +114,7 @@ rcd send-none --control none --send status
 expect_rc 2
 expect_log send-none 'control_socket is none'
 touch "$T/not-a-socket"
-rcd ctl-file --replay "$SET" --control "$T/not-a-socket" --oneshot
+rcd ctl-file --replay "$SET" --control "$T/not-a-socket" --oneshot --output "$T/out/cf"
 expect_rc 1
 expect_log ctl-file 'something that is not a socket is in the way'
 rcd paper-target --replay "$SET" --set method=paper --set target_sigma_f=0.01 --check-config
@@ -134,6 +134,38 @@ rcd jk-off --config "$T/good.conf" --set jackknife_min_views=0 --set drop_view_r
 expect_rc 0
 expect_log jk-off '^jackknife_min_views = 0$'
 expect_log jk-off '^drop_view_ratio = 0$'
+# ---- what would fail only after the views, or at start, is refused first (exit 2) ------------
+rcd out-nodir --replay "$SET" --output "$T/nodir/camera" --check-config
+expect_rc 2
+expect_log out-nodir "^rectcald: --output: output: the calibration files cannot be created in $T/nodir: No such file or directory; create the directory first, or check the path$"
+rcd out-nodir-run --replay "$SET" --oneshot --output "$T/nodir/camera" --control none
+expect_rc 2
+expect_log out-nodir-run "cannot be created in $T/nodir: No such file or directory"
+grep -q 'opened' "$T/out-nodir-run.log" && fail "out-nodir-run: the recording was opened before the refusal"
+touch "$T/plain"
+rcd out-notdir --replay "$SET" --output "$T/plain/camera" --check-config
+expect_rc 2
+expect_log out-notdir "cannot be created in $T/plain: Not a directory; create the directory first, or check the path$"
+long="$T/$(printf '%0120d' 0).sock"
+rcd ctl-long --replay "$SET" --output "$T/out/x" --control "$long" --check-config
+expect_rc 2
+expect_log ctl-long "^rectcald: --control: control_socket: $long is [0-9]+ bytes, longer than the 107 a Unix socket's path can hold; give a shorter path \(e.g. /run/rectcald/control\) or none$"
+rcd ctl-nodir --replay "$SET" --output "$T/out/x" --control "$T/nodir/ctl.sock" --oneshot
+expect_rc 2
+expect_log ctl-nodir "^rectcald: --control: control_socket: the socket cannot be created in $T/nodir: No such file or directory; create the directory first, or check the path$"
+# replay = DIR alone in a file plays it, as --replay DIR does; beside another
+# source chosen in the file it is refused, naming both lines; the command
+# line may choose another source over a file's recording
+printf 'replay = %s\n' "$SET" > "$T/replay-only.conf"
+rcd replay-only --config "$T/replay-only.conf" --oneshot --output "$T/out/ro" --control none
+expect_rc 0
+expect_log replay-only "^rectcald: replay opened $SET: 640x480 GREY"
+printf 'source = v4l2\nreplay = %s\n' "$SET" > "$T/replay-v4l2.conf"
+rcd replay-v4l2 --config "$T/replay-v4l2.conf" --output "$T/out/x" --check-config
+expect_rc 2
+expect_log replay-v4l2 "^rectcald: $T/replay-v4l2.conf:2: replay is set \($SET\) but source is v4l2 \($T/replay-v4l2.conf:1\): set source = replay \(or --replay DIR\) to play the recording, or remove replay to use the device$"
+rcd replay-override --config "$T/good.conf" --device /dev/video9 --output "$T/out/x" --check-config
+expect_rc 0
 rcd help --help
 expect_rc 0
 expect_log help '^  --libcamera\[=ID\]'
@@ -149,7 +181,7 @@ expect_log timeout '^rectcald: error: timeout after 1 s: 0 of 3 views accepted \
 rcd ended --replay "$SET" --oneshot --output "$T/out/e" --views 4 --control none
 expect_rc 7
 expect_log ended '^rectcald: error: the recording ended with 3 of 4 views accepted'
-rcd nodir --replay "$T/nowhere" --oneshot --control none
+rcd nodir --replay "$T/nowhere" --oneshot --control none --output "$T/out/nd"
 expect_rc 7
 expect_log nodir "cannot open the recording $T/nowhere"
 # libcamera: this machine has no camera (a container); oneshot waits, then

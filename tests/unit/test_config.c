@@ -336,6 +336,115 @@ static void keys_are_checked_against_each_other(void **state)
     assert_non_null(strstr(err, "x.conf:2: give both width and height"));
 }
 
+static void a_replay_directory_alone_is_the_source_and_beside_another_is_refused(void **state)
+{
+    static const char alone[] = "replay = /rec\n";
+    static const char beside[] = "source = v4l2\nreplay = /rec\n";
+    static const char after[] = "replay = /rec\nsource = libcamera\n";
+    cfg_t c;
+    char err[1024] = "";
+    (void)state;
+    /* a file that names a recording and no source plays it, as --replay does */
+    cfg_defaults(&c);
+    assert_int_equal(cfg_load(&c, write_file("alone.conf", alone, sizeof(alone) - 1), err,
+                              sizeof(err)), 0);
+    assert_int_equal(c.source, CFG_SOURCE_REPLAY);
+    assert_int_equal(c.origin_line[CFG_KEY_source], 1);
+    assert_int_equal(cfg_check(&c, err, sizeof(err)), 0);
+    /* the command line may choose another source over the file's recording */
+    assert_int_equal(cfg_set(&c, "source", "v4l2", "--device", 0, err, sizeof(err)), 0);
+    assert_int_equal(cfg_check(&c, err, sizeof(err)), 0);
+
+    /* beside another source chosen in the file, before or after it: refused, both lines named */
+    cfg_defaults(&c);
+    assert_int_equal(cfg_load(&c, write_file("beside.conf", beside, sizeof(beside) - 1), err,
+                              sizeof(err)), 0);
+    assert_int_equal(cfg_check(&c, err, sizeof(err)), -1);
+    assert_non_null(strstr(err, "beside.conf:2: replay is set (/rec) but source is v4l2 ("));
+    assert_non_null(strstr(err, "beside.conf:1): set source = replay (or --replay DIR) to play "
+                                "the recording, or remove replay to use the device"));
+    cfg_defaults(&c);
+    assert_int_equal(cfg_load(&c, write_file("after.conf", after, sizeof(after) - 1), err,
+                              sizeof(err)), 0);
+    assert_int_equal(cfg_check(&c, err, sizeof(err)), -1);
+    assert_non_null(strstr(err, "after.conf:1: replay is set (/rec) but source is libcamera ("));
+    assert_non_null(strstr(err, "after.conf:2): set source = replay"));
+    assert_non_null(strstr(err, "remove replay to use the libcamera camera"));
+
+    /* on the command line alone: another source beside --set replay=DIR is refused too */
+    cfg_defaults(&c);
+    assert_int_equal(cfg_set(&c, "source", "v4l2", "--device", 0, err, sizeof(err)), 0);
+    assert_int_equal(cfg_set(&c, "replay", "/rec", "--set", 0, err, sizeof(err)), 0);
+    assert_int_equal(cfg_check(&c, err, sizeof(err)), -1);
+    assert_non_null(strstr(err, "--set: replay is set (/rec) but source is v4l2 (--device)"));
+    /* and "none" names no recording */
+    cfg_defaults(&c);
+    assert_int_equal(cfg_set(&c, "replay", "none", "x.conf", 1, err, sizeof(err)), 0);
+    assert_int_equal(c.source, CFG_SOURCE_V4L2);
+    assert_int_equal(cfg_check(&c, err, sizeof(err)), 0);
+}
+
+static void paths_that_would_fail_at_run_time_are_refused_up_front(void **state)
+{
+    char path[600], err[1024] = "";
+    size_t n;
+    cfg_t c;
+    (void)state;
+    cfg_defaults(&c);
+    snprintf(path, sizeof(path), "%s/camera", g_dir);
+    assert_int_equal(cfg_set(&c, "output", path, "--output", 0, err, sizeof(err)), 0);
+    assert_int_equal(cfg_set(&c, "control_socket", "none", "--control", 0, err, sizeof(err)), 0);
+    if (cfg_check_paths(&c, err, sizeof(err)) != 0)
+        fail_msg("a writable directory refused: %s", err);
+
+    /* the output's directory is missing, or a file */
+    snprintf(path, sizeof(path), "%s/nodir/camera", g_dir);
+    assert_int_equal(cfg_set(&c, "output", path, "x.conf", 7, err, sizeof(err)), 0);
+    assert_int_equal(cfg_check_paths(&c, err, sizeof(err)), -1);
+    assert_non_null(strstr(err, "x.conf:7: output: the calibration files cannot be created in "));
+    assert_non_null(strstr(err, "/nodir: No such file or directory; create the directory first, "
+                                "or check the path"));
+    write_file("plain", "x", 1);
+    snprintf(path, sizeof(path), "%s/plain/camera", g_dir);
+    assert_int_equal(cfg_set(&c, "output", path, "--output", 0, err, sizeof(err)), 0);
+    assert_int_equal(cfg_check_paths(&c, err, sizeof(err)), -1);
+    assert_non_null(strstr(err, "/plain: Not a directory; create the directory first"));
+    /* a bare name writes in the working directory, which is writable here */
+    assert_int_equal(cfg_set(&c, "output", "camera", "--output", 0, err, sizeof(err)), 0);
+    assert_int_equal(cfg_check_paths(&c, err, sizeof(err)), 0);
+
+    /* the control socket: 107 bytes fit sun_path, 108 do not; its directory must exist */
+    snprintf(path, sizeof(path), "%s/", g_dir);
+    n = strlen(path);
+    while (n < 107)
+        path[n++] = 's';
+    path[n] = '\0';
+    assert_int_equal(cfg_set(&c, "control_socket", path, "--control", 0, err, sizeof(err)), 0);
+    if (cfg_check_paths(&c, err, sizeof(err)) != 0)
+        fail_msg("a 107-byte socket path refused: %s", err);
+    path[n++] = 's';
+    path[n] = '\0';
+    assert_int_equal(cfg_set(&c, "control_socket", path, "--control", 0, err, sizeof(err)), 0);
+    assert_int_equal(cfg_check_paths(&c, err, sizeof(err)), -1);
+    assert_non_null(strstr(err, "--control: control_socket: "));
+    assert_non_null(strstr(err, " is 108 bytes, longer than the 107 a Unix socket's path can "
+                                "hold; give a shorter path"));
+    snprintf(path, sizeof(path), "%s/nodir/control", g_dir);
+    assert_int_equal(cfg_set(&c, "control_socket", path, "--control", 0, err, sizeof(err)), 0);
+    assert_int_equal(cfg_check_paths(&c, err, sizeof(err)), -1);
+    assert_non_null(strstr(err, "--control: control_socket: the socket cannot be created in "));
+    assert_non_null(strstr(err, "/nodir: No such file or directory; create the directory first"));
+    /* auto: $RUNTIME_DIRECTORY/control under systemd */
+    assert_int_equal(cfg_set(&c, "control_socket", "auto", "--control", 0, err, sizeof(err)), 0);
+    snprintf(path, sizeof(path), "%s/gone", g_dir);
+    setenv("RUNTIME_DIRECTORY", path, 1);
+    assert_int_equal(cfg_check_paths(&c, err, sizeof(err)), -1);
+    assert_non_null(strstr(err, "/gone: No such file or directory"));
+    setenv("RUNTIME_DIRECTORY", g_dir, 1);
+    assert_int_equal(cfg_check_paths(&c, err, sizeof(err)), 0);
+    unsetenv("RUNTIME_DIRECTORY");
+}
+
 /* The printout without the "(set by ...)" comments, which differ. */
 static char *print_plain(const cfg_t *c)
 {
@@ -515,6 +624,8 @@ int main(void)
         cmocka_unit_test(binary_and_overlong_lines_are_refused),
         cmocka_unit_test(a_missing_file_is_an_error_naming_it),
         cmocka_unit_test(keys_are_checked_against_each_other),
+        cmocka_unit_test(a_replay_directory_alone_is_the_source_and_beside_another_is_refused),
+        cmocka_unit_test(paths_that_would_fail_at_run_time_are_refused_up_front),
         cmocka_unit_test(printed_config_reads_back_to_the_same_settings),
         cmocka_unit_test(strict_numbers_take_c_decimals_only),
         cmocka_unit_test(the_aspect_key_takes_the_presets_of_rectcal_solve),

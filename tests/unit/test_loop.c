@@ -1043,8 +1043,12 @@ static void oneshot_exits_6_when_the_files_cannot_be_written(void **state)
     g_fake.show_views = 1;
     c.timeout = 300; /* a safety net: the recording ends it */
     assert_int_equal(run_loop(&c), EXIT_OUTPUT);
+    /* (main refuses a missing directory at start, cfg_check_paths; this is
+     * one that is gone by the time the files are written) and says what to
+     * do, as the tool does */
     expect_log("/missing/camera.yaml: create the temporary file: No such file or directory; "
-               "none of the three files was replaced (the previous ones are kept)");
+               "none of the three files was replaced (the previous ones are kept); create the "
+               "directory first, or check the path");
     remove_tree(dir);
 }
 
@@ -1085,7 +1089,8 @@ static void continuous_mode_outlives_a_write_failure_and_recalibrates_on_sighup(
     g_fake.sigterm_at = 400;
     assert_int_equal(run_loop(&c), EXIT_OK);
     expect_log("create the temporary file: No such file or directory; none of the three files "
-               "was replaced (the previous ones are kept); still running");
+               "was replaced (the previous ones are kept); create the directory first, or check "
+               "the path; still running");
     expect_log("SIGHUP: collecting 3 views");
     expect_log("wrote ");
     expect_log("stopping on SIGTERM");
