@@ -17,6 +17,14 @@
  * the frame is skipped. The solver refuses views beyond 100 diagonals
  * itself; the margin keeps one bad view from failing the whole call.
  *
+ * A frame whose quad lies within --same-view pixels (default 1.5, every
+ * corner) of a frame already in use is the same view and is skipped
+ * ("same_view", naming that frame): frames from a video hold each pose
+ * for several frames, and the paper's linear solve refuses two views that
+ * constrain the camera the same way (identical_views, lsolve.c), while
+ * the refinement would count the held pose several times over. rectcald
+ * takes one view per still pose the same way (stable_px, 1.5 px).
+ *
  * When three or more frames are used and the solver finds no solution
  * (no valid root, no solution, not converged, underdetermined), each frame
  * is left out in turn; the solution with the smallest residual among
@@ -60,6 +68,9 @@ static void help(void)
            "  --min-tilt DEG    skip frames where a pair of opposite sides is this close to\n"
            "                    parallel (the tilt a camera with f = the image diagonal\n"
            "                    would need); default 1\n"
+           "  --same-view PX    skip a frame whose four corners are all within PX pixels\n"
+           "                    of a frame already in use: the same view (a pose held in a\n"
+           "                    video) counts once; default 1.5, 0 skips exact repeats only\n"
            "\n"
            "Calibration:\n");
     fputs(SOLVE_CLI_HELP, stdout);
@@ -167,6 +178,7 @@ typedef struct {
     rectcal_detect_params_t *dp;
     solve_cli_opts_t *so;
     double *min_tilt;
+    double *same_view_px;
 } options_t;
 
 static int option(void *ctx, int argc, char **argv, int *i, char *msg, size_t msg_size)
@@ -178,6 +190,14 @@ static int option(void *ctx, int argc, char **argv, int *i, char *msg, size_t ms
         if (!cli_parse_double(cli_value(argc, argv, i), o->min_tilt) || *o->min_tilt < 0.0 ||
             *o->min_tilt >= 90.0) {
             snprintf(msg, msg_size, "--min-tilt needs degrees from 0 to 90");
+            return -1;
+        }
+        return 1;
+    }
+    if (strcmp(a, "--same-view") == 0) {
+        if (!cli_parse_double(cli_value(argc, argv, i), o->same_view_px) ||
+            *o->same_view_px < 0.0 || *o->same_view_px > 1000.0) {
+            snprintf(msg, msg_size, "--same-view needs pixels from 0 to 1000");
             return -1;
         }
         return 1;
@@ -195,8 +215,8 @@ int cmd_calibrate(int argc, char **argv)
     rectcal_result_t *res = NULL, *trial = NULL;
     result_json_info_t info;
     const char *names[RECTCAL_MAX_VIEWS], *trial_names[RECTCAL_MAX_VIEWS];
-    double min_tilt = 1.0;
-    int i, k, rc = EXIT_USAGE, n_frames = 0, n_used = 0, width = 0, height = 0;
+    double min_tilt = 1.0, same_view_px = 1.5;
+    int i, k, rc = EXIT_USAGE, n_frames = 0, n_used = 0, n_same = 0, width = 0, height = 0;
     int n_names = 0, dropped = -1, n_fit = 0, max_pts = 2;
     int used[RECTCAL_MAX_VIEWS];                  /* frame of each used view */
     rectcal_view_t used_views[RECTCAL_MAX_VIEWS], fit_views[RECTCAL_MAX_VIEWS];
@@ -224,7 +244,7 @@ int cmd_calibrate(int argc, char **argv)
         goto done;
     }
     {
-        options_t o = {&dp, &so, &min_tilt};
+        options_t o = {&dp, &so, &min_tilt, &same_view_px};
         cli_args_t args = {NULL, 0, option, &o, files, argc, NULL, 0, help,
                            "rectcal calibrate IMAGE... [options] [-o PREFIX]"};
         if ((rc = cli_scan(&cmd, &args, argc, argv)) >= 0)
@@ -277,10 +297,26 @@ int cmd_calibrate(int argc, char **argv)
             const double(*q)[2] = (const double(*)[2])f->f->det.quad;
             double t0 = pair_tilt_deg(q[0], q[1], q[3], q[2], f->f->gray.width, f->f->gray.height);
             double t1 = pair_tilt_deg(q[1], q[2], q[0], q[3], f->f->gray.width, f->f->gray.height);
+            int same = -1;
+            double dist = 0.0;
             for (k = 0; k < 4; k++)
                 f->n[k] = f->f->det.view.n[k];
+            for (k = 0; k < i && same < 0; k++)
+                if (fr[k].fate == FRAME_USED) {
+                    dist = detect_io_quad_distance(
+                        (const double(*)[2])fr[k].f->det.quad, q);
+                    if (dist <= same_view_px)
+                        same = k;
+                }
             f->status = "ok";
-            if (t0 < min_tilt || t1 < min_tilt) {
+            if (same >= 0) {
+                f->status = "same_view";
+                snprintf(f->reason, sizeof(f->reason),
+                         "the same view as %s (every corner within %.2f px of it; "
+                         "--same-view %g): a pose held over several frames counts once",
+                         fr[same].file, dist, same_view_px);
+                n_same++;
+            } else if (t0 < min_tilt || t1 < min_tilt) {
                 f->status = "too_frontal";
                 snprintf(f->reason, sizeof(f->reason),
                          "sides %s are nearly parallel in the image (a tilt of about %.2f "
@@ -377,8 +413,14 @@ int cmd_calibrate(int argc, char **argv)
     /* solve; when that finds nothing, without each frame in turn */
     solve_cli_apply(&so, width, height);
     if (!so.quiet)
-        fprintf(stderr, "rectcal calibrate: solving with %d of %d frames%s\n", n_fit, n_frames,
-                hold->n ? " (the others skipped or held out)" : "");
+    {
+        char same[96] = "";
+        if (n_same)
+            snprintf(same, sizeof(same), "; %d repeat%s a view already in use (same_view)",
+                     n_same, n_same == 1 ? "s" : "");
+        fprintf(stderr, "rectcal calibrate: solving with %d of %d frames%s%s\n", n_fit, n_frames,
+                hold->n ? " (the others skipped or held out)" : "", same);
+    }
     solve_used(res, calib, fr, n_frames, -1, width, height, &so.p, names, &n_names);
     if (no_solution(res->status) && n_fit >= 3 && !so.no_drop) {
         rectcal_status_t first = res->status;

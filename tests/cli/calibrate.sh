@@ -81,6 +81,44 @@ expect_exit 0
 expect_json '.status == "ok" and .method == "paper" and (.fx - 701.0 | fabs) / 701.0 <= 0.02'
 expect_json '([(.aspect - 11 / 8.5 | fabs) / (11 / 8.5), (.aspect - 8.5 / 11 | fabs) / (8.5 / 11)] | min) <= 0.01'
 
+# ---- frames from a video (rectcald's recording): each pose held for 4 identical
+# frames. Two views that constrain the camera the same way are refused by the
+# paper's linear solve (identical_views); the refinement's fallback leaves them
+# out one by one, but on the 8 distinct views that remain the paper's method
+# alone meets distortion_domain, so the whole call failed with identical_views
+# while rectcald, which takes one view per still pose, calibrated. Now a frame
+# whose corners are all within --same-view px (1.5) of a frame in use is
+# skipped as "same_view", naming that frame, and the rest calibrate: truth
+# (tests/data/rectcald-replay/SOURCE.txt) fx = fy = 600, (u0, v0) = (322, 237),
+# k1 = 0.1; issue 3's tolerances (f 0.3%, 2 px).
+V=tests/data/rectcald-replay
+run calibrate $V/*.jpg -o "$T/video"
+expect_exit 0
+expect_json '.status == "ok" and (.fx - 600 | fabs) <= 1.8 and (.fy - 600 | fabs) <= 1.8'
+expect_json '((.u0 - 322) * (.u0 - 322) + (.v0 - 237) * (.v0 - 237)) <= 4 and (.k[0] - 0.1 | fabs) <= 0.01'
+echo "rectcald-replay, 24 frames: fx $(jqv .fx) u0 $(jqv .u0) v0 $(jqv .v0) k1 $(jqv '.k[0]')"
+expect_json '[.frames[] | select(.fate == "used") | .name] == ["0001", "0005", "0006", "0010", "0011", "0016", "0020", "0021"]'
+expect_json '[.frames[] | select(.status == "same_view")] | length == 15'
+for g in 0001:0002,0003,0004 0006:0007,0008,0009 0011:0012,0013,0014 0016:0017,0018,0019 0021:0022,0023,0024; do
+    first=${g%%:*}
+    for n in $(echo "${g#*:}" | tr , ' '); do
+        expect_json '.frames[] | select(.name == "'"$n"'") | .fate == "skipped" and
+            (.reason | test("^the same view as '"$V/$first"'.jpg \\(every corner within 0.00 px of it; --same-view 1.5\\)"))'
+    done
+done
+expect_json '.frames[] | select(.name == "0015") | .status == "too_frontal"'
+grep -q 'solving with 8 of 24 frames; 15 repeat a view already in use (same_view)' "$T/err" ||
+    fail "the summary does not say how many frames repeat a view"
+grep -q 'skipped: same_view: the same view as' "$T/err" || fail "no same_view line per frame"
+[ -s "$T/video.json" ] || fail "no $T/video.json"
+# --same-view 0 still skips exact repeats; a negative one is bad usage
+run calibrate $V/0001.jpg $V/0002.jpg $V/0011.jpg $V/0021.jpg --same-view 0
+expect_exit 0
+expect_json '[.frames[] | select(.status == "same_view") | .name] == ["0002"]'
+run calibrate $V/0001.jpg --same-view -1
+expect_exit 2
+expect_json '.status == "usage" and (.message | test("--same-view"))'
+
 # ---- too few frames; errors
 run calibrate $R/frame03.jpg $R/frame04.jpg $R/frame01.jpg
 expect_exit 2

@@ -205,3 +205,20 @@ void detect_io_view_name(char name[OBS_NAME_MAX], const char *path)
         name[n++] = 'v';
     name[n] = '\0';
 }
+
+double detect_io_quad_distance(const double a[4][2], const double b[4][2])
+{
+    double best = HUGE_VAL;
+    int shift, dir, i;
+    for (dir = 0; dir < 2; dir++)
+        for (shift = 0; shift < 4; shift++) {
+            double worst = 0.0;
+            for (i = 0; i < 4; i++) {
+                int j = dir ? (shift - i + 4) % 4 : (shift + i) % 4;
+                double d = hypot(a[i][0] - b[j][0], a[i][1] - b[j][1]);
+                worst = d > worst ? d : worst;
+            }
+            best = worst < best ? worst : best;
+        }
+    return best;
+}

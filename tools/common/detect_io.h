@@ -46,4 +46,13 @@ image_status_t detect_io_overlay(image_t *canvas, const rectcal_image_t *gray,
  * without the extension, characters outside [A-Za-z0-9._-] replaced by '_'. */
 void detect_io_view_name(char name[OBS_NAME_MAX], const char *path);
 
+/*
+ * How far apart two quads (A..D, pixels) are as views: the largest
+ * distance between corresponding corners, under the correspondence
+ * (rotation or reflection of the labels A..D) that makes it least, so a
+ * relabelled detection of the same pose is still the same view. 0 for two
+ * detections of one held pose in identical frames.
+ */
+double detect_io_quad_distance(const double a[4][2], const double b[4][2]);
+
 #endif /* RECTCAL_DETECT_IO_H */
