@@ -177,8 +177,10 @@ void rectcal_cand_fail_result(rectcal_result_t *r, rectcal_status_t st, int bad_
 int rectcal_cand_all_finite(const rectcal_result_t *r);
 
 /* Each view's labelling checked against the rectangle model under
- * result's calibration (refitted: result is a refined fit). */
-void rectcal_cand_check_labels(rectcal_calib_t *c, rectcal_result_t *result, int refitted);
+ * result's calibration (refitted: result is a refined fit, and a view's
+ * pose stuck in a worse minimum is replaced too). Returns how many views
+ * it changed (labelling or pose). */
+int rectcal_cand_check_labels(rectcal_calib_t *c, rectcal_result_t *result, int refitted);
 
 /* The refinement of result with the labelling checked again where a view
  * misfits, then p's refusal of an underdetermined fit. */

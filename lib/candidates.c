@@ -219,15 +219,20 @@ static unsigned relabel_mask(const rectcal_result_t *r)
 
 /* refitted: result is a refined fit (rectcal_cand_refine_relabel), and the view's
  * current labelling is fitted from its refined pose as well as from the
- * vertices, the better kept: from the vertices alone (the paper's
- * calibration's) it can land in a worse minimum than the fit's own pose
- * and lose to the other labelling unfairly. */
-void rectcal_cand_check_labels(rectcal_calib_t *c, rectcal_result_t *result, int refitted)
+ * vertices: from the vertices alone (the paper's calibration's) it can
+ * land in a worse minimum than the fit's own pose and lose to the other
+ * labelling unfairly, so the fit's own is kept unless the vertices' pose
+ * fits significantly better (LABEL_LOG_LR, as between labellings): then
+ * the fit's pose is the one stuck in a worse minimum (udacity's board cut
+ * to 4 x 5 squares, started from a subset: calibration12 at 6.5 px where
+ * its vertices' pose refits at the noise) and is replaced. Returns the
+ * number of views whose labelling or pose changed. */
+int rectcal_cand_check_labels(rectcal_calib_t *c, rectcal_result_t *result, int refitted)
 {
-    int i, rot, s;
+    int i, rot, s, changed = 0;
     for (i = 0; i < c->n_views; i++) {
         rectcal_view_result_t *vr = &result->views[i], tv[2], tf;
-        double cost[2] = {HUGE_VAL, HUGE_VAL}, n, s2, cf;
+        double cost[2] = {HUGE_VAL, HUGE_VAL}, n, s2, cf = HUGE_VAL, s2f;
         int cur = vr->relabelled & 1, take;
         for (rot = 0; rot < 2; rot++) {
             rectcal_pose_t pose;
@@ -242,24 +247,31 @@ void rectcal_cand_check_labels(rectcal_calib_t *c, rectcal_result_t *result, int
                                          c->prm, c->rwork, c->rwork_size) != RECTCAL_OK)
                 cost[rot] = HUGE_VAL;
         }
+        n = c->views[i].n[0] + c->views[i].n[1] + c->views[i].n[2] + c->views[i].n[3];
+        s2f = cost[cur] < HUGE_VAL ? cost[cur] / (n > 7.0 ? n - 6.0 : 1.0) : 0.0;
         if (refitted && vr->has_pose &&
             rectcal_refine_view_pose(&tf, &cf, &c->views[i], cur, &vr->pose, result, c->prm,
                                      c->rwork, c->rwork_size) == RECTCAL_OK &&
-            cf < cost[cur]) {
+            !(cost[cur] < cf - 2.0 * LABEL_LOG_LR * s2f - 1e-6 * n)) {
             cost[cur] = cf;
             tv[cur] = tf;
+        } else if (refitted && vr->has_pose && cost[cur] < HUGE_VAL) {
+            cf = -1.0; /* the fit's own pose is stuck in a worse minimum: the
+                        * vertices' pose, in the same labelling, is taken */
         }
         /* The other labelling only when it fits significantly better (a
          * log likelihood ratio above LABEL_LOG_LR, the noise from its own
          * fit); a near-square fits both alike and keeps its labels. */
-        n = c->views[i].n[0] + c->views[i].n[1] + c->views[i].n[2] + c->views[i].n[3];
         s2 = cost[1 - cur] < HUGE_VAL ? cost[1 - cur] / (n > 7.0 ? n - 6.0 : 1.0) : 0.0;
         take = -1;
         if (!vr->has_pose || !(cost[cur] < HUGE_VAL))
             take = cost[1 - cur] < cost[cur] ? 1 - cur : (cost[cur] < HUGE_VAL ? cur : -1);
         else if (cost[1 - cur] < cost[cur] - 2.0 * LABEL_LOG_LR * s2 - 1e-6 * n)
             take = 1 - cur;
-        if (take >= 0 && (take != cur || !vr->has_pose)) {
+        else if (cf < 0.0)
+            take = cur;
+        if (take >= 0 && (take != cur || !vr->has_pose || cf < 0.0)) {
+            changed++;
             vr->relabelled = tv[take].relabelled;
             vr->pose = tv[take].pose;
             vr->has_pose = 1;
@@ -267,6 +279,7 @@ void rectcal_cand_check_labels(rectcal_calib_t *c, rectcal_result_t *result, int
             memcpy(vr->vertices, tv[take].vertices, sizeof(vr->vertices));
         }
     }
+    return changed;
 }
 
 /*
@@ -275,8 +288,8 @@ void rectcal_cand_check_labels(rectcal_calib_t *c, rectcal_result_t *result, int
  * where a view misfits (its rms LABEL_MISFIT times the fit's
  * robust noise scale, and LABEL_MISFIT_PX), the labelling check again
  * under the refined calibration (each view's current labelling fitted
- * from its refined pose too) and, when it turns a view, the refinement
- * again from there; a second fit that does not refine is
+ * from its refined pose too) and, when it turns a view or replaces a
+ * stuck pose, the refinement again from there; a second fit that does not refine is
  * RECTCAL_ERR_NO_SOLUTION (the first fit's calibration does not go with
  * the new labels). Last, p's refusal of an underdetermined fit
  * (rectcal_refine_refuse), so that a fit the relabelling makes
@@ -302,7 +315,6 @@ rectcal_status_t rectcal_cand_refine_relabel(rectcal_calib_t *c, rectcal_result_
 {
     rectcal_calib_params_t forced = *p;
     rectcal_status_t st;
-    unsigned before;
     int i, misfit = 0;
     /* forced until the last fit, so that a fit made determined by the
      * relabelling is not refused before it (p's refusal at the end, to
@@ -315,21 +327,17 @@ rectcal_status_t rectcal_cand_refine_relabel(rectcal_calib_t *c, rectcal_result_
     for (i = 0; i < result->n_views; i++)
         misfit |= result->views[i].rms_px > LABEL_MISFIT * result->robust_noise_px &&
                   result->views[i].rms_px > LABEL_MISFIT_PX;
-    if (misfit) {
-        before = relabel_mask(result);
-        rectcal_cand_check_labels(c, result, 1);
-        if (relabel_mask(result) != before) {
-            /* rectcal_refine_run marks REFINED only when it refines; a
-             * second fit that could not would leave the first fit's
-             * calibration beside the new labels: no calibration then */
-            result->method = RECTCAL_METHOD_PAPER;
-            st = rectcal_refine_run(result, c->views, c->n_views, width, height, &forced,
-                                    c->rwork, c->rwork_size);
-            if (st != RECTCAL_OK)
-                return st;
-            if (result->method != RECTCAL_METHOD_REFINED)
-                return RECTCAL_ERR_NO_SOLUTION;
-        }
+    if (misfit && rectcal_cand_check_labels(c, result, 1) > 0) {
+        /* rectcal_refine_run marks REFINED only when it refines; a
+         * second fit that could not would leave the first fit's
+         * calibration beside the new labels: no calibration then */
+        result->method = RECTCAL_METHOD_PAPER;
+        st = rectcal_refine_run(result, c->views, c->n_views, width, height, &forced, c->rwork,
+                                c->rwork_size);
+        if (st != RECTCAL_OK)
+            return st;
+        if (result->method != RECTCAL_METHOD_REFINED)
+            return RECTCAL_ERR_NO_SOLUTION;
     }
     if (!p->force && (result->warnings & (1u << RECTCAL_WARN_FORCED))) {
         rectcal_refine_refuse(result);

@@ -52,6 +52,42 @@ int rectcal_views_joinable(rectcal_status_t st)
            st == RECTCAL_ERR_IDENTICAL_VIEWS;
 }
 
+/* The paper's method refused no view of the set but its alternation
+ * found no start: a later round without a valid root, no convergence, a
+ * correction that left the model's domain. */
+static int alternation_failed(rectcal_status_t st)
+{
+    return st == RECTCAL_ERR_NO_ROOT || st == RECTCAL_ERR_NOT_CONVERGED ||
+           st == RECTCAL_ERR_DISTORTION_DOMAIN || st == RECTCAL_ERR_NO_SOLUTION;
+}
+
+/*
+ * The subset's start from the refined method instead: where the paper's
+ * alternation fails, the refinement starts from its round of least
+ * straightness cost (stop_reason fallback) and may still be a calibration
+ * (fallback_accepted). Forced (its sigma is the subset's, not the one the
+ * calibration of all will have) and marked as not refined, so that the
+ * guard after the refinement of all sees whether that ran.
+ */
+static rectcal_status_t refined_start(rectcal_calib_t *c, rectcal_result_t *result,
+                                      const rectcal_view_t *sub, int m, int width, int height,
+                                      rectcal_calib_params_t *pp)
+{
+    rectcal_method_t method = pp->method;
+    int force = pp->force;
+    rectcal_status_t st;
+    pp->method = RECTCAL_METHOD_REFINED; /* (pp is the caller's copy: no second one on the stack) */
+    pp->force = 1;
+    st = rectcal_cand_solve_views(c, result, sub, m, width, height, pp);
+    pp->method = method;
+    pp->force = force;
+    if (st != RECTCAL_OK || result->method != RECTCAL_METHOD_REFINED)
+        return st != RECTCAL_OK ? st : RECTCAL_ERR_NO_SOLUTION;
+    result->method = RECTCAL_METHOD_PAPER;
+    result->warnings &= ~(1u << RECTCAL_WARN_FORCED);
+    return RECTCAL_OK;
+}
+
 /*
  * RECTCAL_METHOD_REFINED when the paper's method fails on all the views:
  * a view it cannot use (fronto-parallel: its vanishing points at
@@ -60,7 +96,13 @@ int rectcal_views_joinable(rectcal_status_t st)
  * which needs no vanishing point. So the paper's method is run again
  * without the view its error names (or, when it names none, without the
  * view of least perspective_strength), view by view, while at least its
- * minimum of views remains; once it succeeds (uniquely) on the rest, the
+ * minimum of views remains. Where it refuses no view but its alternation
+ * fails on the rest (refined_start), the refined method's start on them
+ * (its fallback) is tried before a view is taken away: udacity's 16
+ * views with the end points of every side cut off (test_refine_real,
+ * a_set_the_paper_cannot_start_is_joined_from_a_refined_subset) lose four
+ * views to parallel_sides, and on the 12 left the paper's method finds no
+ * valid root while the refined method calibrates. Once it succeeds (uniquely) on the rest, the
  * views left out get their poses from it (both labellings tried, as in
  * rectcal_cand_check_labels) and join the refinement of all. result->joined_views
  * names them. Returns RECTCAL_OK (or UNDERDETERMINED) with the joined
@@ -76,7 +118,7 @@ rectcal_status_t rectcal_views_solve_joined(rectcal_calib_t *c, rectcal_result_t
     int min_views = !p->pixel_ratio_known ? 3 : (p->fix_principal_point ? 1 : 2);
     double strength[RECTCAL_MAX_VIEWS];
     rectcal_calib_params_t pp = *p;
-    uint32_t joined = 0;
+    uint32_t joined = 0, fallback;
     rectcal_status_t st;
 
     pp.method = RECTCAL_METHOD_PAPER;
@@ -97,6 +139,11 @@ rectcal_status_t rectcal_views_solve_joined(rectcal_calib_t *c, rectcal_result_t
         st = rectcal_cand_solve_views(c, result, sub, m, width, height, &pp);
         if (st == RECTCAL_OK)
             break;
+        if (result->bad_view < 0 && alternation_failed(st)) {
+            st = refined_start(c, result, sub, m, width, height, &pp);
+            if (st == RECTCAL_OK)
+                break;
+        }
         if (!rectcal_views_joinable(st))
             return RECTCAL_ERR_NO_SOLUTION;
         if (result->bad_view >= 0 && result->bad_view < m) {
@@ -109,6 +156,9 @@ rectcal_status_t rectcal_views_solve_joined(rectcal_calib_t *c, rectcal_result_t
             keep[idx[w]] = 0;
         }
     }
+    /* the subset's start a failed alternation's (refined_start): said
+     * after the refinement of all too, as rectcal_calib_solve says it */
+    fallback = result->warnings & (1u << RECTCAL_WARN_PAPER_FALLBACK);
     /* Back to the input's order; the views left out have no pose yet. */
     for (i = n_views - 1, m--; i >= 0; i--) {
         if (m >= 0 && idx[m] == i) {
@@ -138,7 +188,7 @@ rectcal_status_t rectcal_views_solve_joined(rectcal_calib_t *c, rectcal_result_t
     if (result->method != RECTCAL_METHOD_REFINED)
         return RECTCAL_ERR_NO_SOLUTION; /* the joined views were never fitted */
     result->joined_views = joined;
-    result->warnings |= 1u << RECTCAL_WARN_JOINED;
+    result->warnings |= (1u << RECTCAL_WARN_JOINED) | fallback;
     return rectcal_cand_all_finite(result) ? RECTCAL_OK : RECTCAL_ERR_NO_SOLUTION;
 }
 

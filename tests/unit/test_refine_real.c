@@ -46,7 +46,7 @@
  *     rendered from the reference's own lens refine to f -0.04%
  *     (the_two_term_model_follows_the_reference_lens), and OpenCV on the
  *     border corners alone moves f +0.84% (tests/cv/test_reference_subset).
- *     Nor the border corners' noise: the 12 rectangles spanned by inner
+ *     Nor the border corners' noise: the 13 rectangles spanned by inner
  *     corner lines that solve give f +0.75% to +2.37%
  *     (every_sub_rectangle_of_the_board_misses_alike). Held to 2%.
  * Tolerances are the brief's except where a line says otherwise and why.
@@ -711,22 +711,28 @@ static void solve_subrects(subrect_run_t *runs, const char *set, const subrect_t
 /*
  * Measured with the defaults (udacity 13 rectangles, boofcv 12; 1.4 s of
  * the program's 2.6 s on the build machine):
- *   - udacity-lane-camcal: the 12 of 13 solved put f +0.75% to +2.37%
+ *   - udacity-lane-camcal: all 13 put f +0.75% to +2.37%
  *     above the reference (the whole board +1.77%; one line in on all four
  *     sides +2.37%; the lowest the 5 x 5 square of columns 2-7, rows 0-5,
  *     whose sigma of f is 0.42%), and each recovers its aspect to 0.33%.
  *     So it is not the border corners: every set of four lines on this
- *     board puts f near 1180, not 1159. The 13th, 1-7, 1-5, is refused
+ *     board puts f near 1180, not 1159. The 13th, 1-7, 1-5, was refused
  *     (parallel_sides: calibration6's columns 1 and 7 are parallel in the
- *     image). 2-8, 0-5 and 2-6, 0-5 (near square) came out, before
+ *     image, and the paper's method found no start on the views left)
+ *     until lib/views.c's joining tried the refined method's start there
+ *     (+1.68%, rms 0.447 px). 2-8, 0-5 and 2-6, 0-5 (near square) came out, before
  *     lib/candidates.c's label_and_refine checked the labelling again under the
  *     refined calibration, with four views turned by one vertex against
  *     the rest, fitting at 3-30 px (rms 8.3 and 5.6 px, reported ok); now
- *     0.41 and 0.35 px, f +2.02% and +1.53%.
+ *     0.47 and 0.35 px, f +2.07% and +1.53%. With the refined start, 2-6,
+ *     0-5 went through another subset and left calibration12's pose in a
+ *     worse minimum (6.5 px; the rms 1.65 px), until the same check also
+ *     took a view's pose from its vertices where that fits significantly
+ *     better than the fit's own: 0.35 px again.
  *     Held: f error in +0.5% .. +3.0% (sigma of f is 0.21-0.45% on these
  *     rectangles: 0.6 sigma below the square's +0.75%, 1.7 sigma above the
  *     +2.37%), the aspect within 0.5%, the rms below 1 px (every view in
- *     the labelling that fits), at least 12 solved in one labelling.
+ *     the labelling that fits), all 13 solved in one labelling.
  *   - boofcv-sony-hx5v-chess (4 x 6 corners: columns 0-3): all 12 solve,
  *     each aspect low by 0.13-0.36% (the printed squares, presumably). The
  *     4 of full width put u0 at 303.0-308.7, +6.4 .. +12.1 px from the
@@ -785,8 +791,8 @@ static void every_sub_rectangle_of_the_board_misses_alike(void **state)
     printf("udacity: %d of %d sub-rectangles solved in one labelling, f error %+.2f%% .. "
            "%+.2f%%, aspect error within %.2f%%\n",
            solved, nu, 100.0 * lo, 100.0 * hi, 100.0 * da);
-    if (all && solved < 12)
-        fail_msg("udacity: %d of %d sub-rectangles solved in one labelling, not 12", solved,
+    if (all && solved < N_UDACITY)
+        fail_msg("udacity: %d of %d sub-rectangles solved in one labelling, not all", solved,
                  N_UDACITY);
 
     solve_subrects(rb, "boofcv-sony-hx5v-chess", boofcv, nb);
@@ -917,6 +923,72 @@ static void left03_is_flagged_for_its_vertices(void **state)
     obs_free(&obs);
 }
 
+/*
+ * A set the paper's method cannot start: udacity's 16 views with the
+ * first and last point of every side cut off (7 and 4 points a side).
+ * Four views (calibration6, 8, 12, 19: nearly frontal, or tilted about
+ * one side so that the other pair stays parallel) are refused as
+ * parallel_sides, and on the 12 left the paper's alternation finds no
+ * valid root; the refined method on those 12 starts from its best round
+ * (fallback) and calibrates. Before, the joining of views
+ * (lib/views.c) ran the paper's method alone on each subset, took views
+ * away one by one until the distortion left its domain, and the whole
+ * set failed with the first view's parallel_sides. Now it is a
+ * calibration of all 16 with the four joined, f within the band of the
+ * board's rectangles (every_sub_rectangle_of_the_board_misses_alike:
+ * +0.5 .. +3%; printed: +2.07%), warning paper_fallback said; the
+ * paper's method alone still refuses it.
+ */
+static void a_set_the_paper_cannot_start_is_joined_from_a_refined_subset(void **state)
+{
+    static const char *const joined[] = {"calibration6", "calibration8", "calibration12",
+                                         "calibration19"};
+    obs_set_t obs;
+    rectcal_calib_params_t p = rectcal_calib_params_default();
+    rectcal_result_t r;
+    rectcal_view_t cut[RECTCAL_MAX_VIEWS];
+    ref_t ref = reference("udacity-lane-camcal");
+    void *mem;
+    rectcal_calib_t *c = read_set(&obs, &mem, "udacity-lane-camcal", "all");
+    uint32_t want = 0;
+    int v, s, k;
+    (void)state;
+    assert_true(obs.n_views == 16);
+    for (v = 0; v < obs.n_views; v++) {
+        cut[v] = obs.views[v];
+        for (s = 0; s < 4; s++) {
+            cut[v].pts[s] = obs.views[v].pts[s] + 2;
+            cut[v].n[s] = obs.views[v].n[s] - 2;
+        }
+        for (k = 0; k < 4; k++)
+            if (strcmp(obs.names[v], joined[k]) == 0)
+                want |= 1u << v;
+    }
+    p.method = RECTCAL_METHOD_PAPER;
+    assert_status(rectcal_calib_solve(c, &r, cut, obs.n_views, obs.width, obs.height, &p),
+                  RECTCAL_ERR_PARALLEL_SIDES);
+    p = rectcal_calib_params_default();
+    assert_status(rectcal_calib_solve(c, &r, cut, obs.n_views, obs.width, obs.height, &p),
+                  RECTCAL_OK);
+    printf("udacity, the ends of every side cut off: f %.2f (%+.2f%%), u0, v0 %.1f, %.1f "
+           "(%.1f, %.1f), rms %.3f px, joined %#x (want %#x), stop %s\n",
+           r.cam.fx, 100.0 * (r.cam.fx - ref.fx) / ref.fx, r.cam.u0, r.cam.v0, ref.u0, ref.v0,
+           r.rms_px, r.joined_views, want, rectcal_stop_name(r.stop_reason));
+    assert_int_equal(r.method, RECTCAL_METHOD_REFINED);
+    assert_int_equal(r.joined_views, want);
+    assert_true(r.warnings & (1u << RECTCAL_WARN_JOINED));
+    assert_true(r.warnings & (1u << RECTCAL_WARN_PAPER_FALLBACK));
+    assert_true(r.rms_px < 1.0);
+    if (!((r.cam.fx - ref.fx) / ref.fx > 0.005 && (r.cam.fx - ref.fx) / ref.fx < 0.03))
+        fail_msg("f error %+.2f%%, outside +0.5 .. +3.0%%", 100.0 * (r.cam.fx - ref.fx) / ref.fx);
+    assert_near(r.cam.u0, ref.u0, 10.0, "u0");
+    assert_near(r.cam.v0, ref.v0, 10.0, "v0");
+    for (v = 0; v < obs.n_views; v++)
+        assert_true(r.views[v].has_pose && r.views[v].rms_px < 2.0);
+    free(mem);
+    obs_free(&obs);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -927,6 +999,7 @@ int main(void)
         cmocka_unit_test(the_two_term_model_follows_the_reference_lens),
         cmocka_unit_test(every_sub_rectangle_of_the_board_misses_alike),
         cmocka_unit_test(left03_is_flagged_for_its_vertices),
+        cmocka_unit_test(a_set_the_paper_cannot_start_is_joined_from_a_refined_subset),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }
