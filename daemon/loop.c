@@ -72,6 +72,8 @@ typedef struct {
     double next_summary;
     long window_frames, window_not_found;
     char last_reason[SES_MESSAGE_MAX];
+    long found_moving;   /* since collecting began: frames found but not (yet) still */
+    long views_judged;   /* and views judged (accepted or rejected) */
     char files[600];     /* what the last write produced, or why it failed */
     int written;         /* files written at least once */
 
@@ -111,6 +113,28 @@ static const char *source_path(const cfg_t *c)
     case CFG_SOURCE_LIBCAMERA: return c->camera_id[0] ? c->camera_id : "first camera";
     default: return c->device;
     }
+}
+
+/* The last reason for a oneshot that gives up, for its "(last: ...)": when
+ * the rectangle was found but never still for stable_frames frames, so no
+ * view was ever judged, what to do about that (a recording with one frame
+ * per pose, as `rectcal render` writes, is the usual case); else the last
+ * verdict worth a line. */
+static void last_reason(const loop_t *L, char *buf, size_t size)
+{
+    const cfg_t *c = L->cfg;
+    if (L->views_judged == 0 && L->found_moving > 0)
+        snprintf(buf, size, "no view judged: the rectangle was found in %ld frame%s but never held "
+                 "still for stable_frames = %d frames in a row (corners within stable_px = %g px); "
+                 "hold each pose still for %d frames%s", L->found_moving,
+                 L->found_moving == 1 ? "" : "s", c->stable_frames,
+                 c->stable_px, c->stable_frames,
+                 c->source == CFG_SOURCE_REPLAY
+                     ? ", or for a recording of one frame per pose (rectcal render) use "
+                       "--set stable_frames=1"
+                     : "");
+    else
+        snprintf(buf, size, "%s", L->last_reason[0] ? L->last_reason : "no frame judged");
 }
 
 /* ---- status, for the service manager and the control socket ---------- */
@@ -361,6 +385,7 @@ static void session_failed(loop_t *L)
     }
     dlog(DLOG_WARNING, "calibration failed: %s; starting over", rectcal_status_str(s));
     ses_restart(L->ses);
+    L->found_moving = L->views_judged = 0;
     report_status(L);
 }
 
@@ -376,6 +401,7 @@ static void recalibrate(loop_t *L, const char *why)
     L->window_frames = L->window_not_found = 0;
     dlog(DLOG_INFO, "%s: collecting %d views", why, L->cfg->views);
     L->last_reason[0] = '\0';
+    L->found_moving = L->views_judged = 0;
     /* A recording plays again from its start: the replay's "start over". */
     if (L->cfg->source == CFG_SOURCE_REPLAY && L->dev_state != DEV_CLOSED) {
         close_device(L);
@@ -405,6 +431,14 @@ static void judge_frame(loop_t *L, const cap_frame_t *f)
     double t0, c0;
     int rc;
 
+    if (f->error && f->name) {
+        /* A recording's file that would not read (an empty, truncated or
+         * foreign file): no driver to blame, and a recording is finite, so
+         * each is named with what is wrong with it. */
+        L->st.unreadable++;
+        dlog(DLOG_WARNING, "frame %s skipped: %s", f->name, L->ops->error(L->dev));
+        return;
+    }
     if (f->error) {
         L->st.flagged++;
         if (power_of_ten(L->st.flagged))
@@ -439,6 +473,10 @@ static void judge_frame(loop_t *L, const cap_frame_t *f)
         L->window_not_found++;
     if (v.code == SES_NOT_FOUND || v.logged)
         snprintf(L->last_reason, sizeof(L->last_reason), "%s", v.message);
+    if (v.code == SES_MOVING)
+        L->found_moving++;
+    else if (v.logged && v.code != SES_WRONG_SIZE)
+        L->views_judged++;
     if (v.logged) {
         dlog(v.code == SES_WRONG_SIZE ? DLOG_WARNING : DLOG_INFO, "%s", v.message);
         L->next_summary = now_s() + SUMMARY_EVERY_S;
@@ -476,9 +514,10 @@ static void take_frames(loop_t *L, int live)
             L->dev_state = DEV_ENDED;
             if (L->ses && ses_state(L->ses) == SES_COLLECTING) {
                 if (L->cfg->oneshot) {
+                    char why[SES_MESSAGE_MAX + 400];
+                    last_reason(L, why, sizeof(why));
                     dlog(DLOG_ERROR, "the recording ended with %d of %d views accepted (last: %s)",
-                         ses_n_views(L->ses), L->cfg->views,
-                         L->last_reason[0] ? L->last_reason : "no frame judged");
+                         ses_n_views(L->ses), L->cfg->views, why);
                     finish(L, EXIT_SOURCE);
                 } else {
                     dlog(DLOG_INFO, "%d of %d views accepted; SIGHUP or recalibrate plays the "
@@ -637,10 +676,11 @@ static void on_timers(loop_t *L, double now)
         L->next_ping = now + L->ping_every;
     }
     if (L->cfg->oneshot && now >= L->deadline && !L->done) {
+        char why[SES_MESSAGE_MAX + 400];
+        last_reason(L, why, sizeof(why));
         if (L->ses)
             dlog(DLOG_ERROR, "timeout after %g s: %d of %d views accepted (last: %s)",
-                 L->cfg->timeout, ses_n_views(L->ses), L->cfg->views,
-                 L->last_reason[0] ? L->last_reason : "no frame judged");
+                 L->cfg->timeout, ses_n_views(L->ses), L->cfg->views, why);
         else
             dlog(DLOG_ERROR, "timeout after %g s: %s %s never opened (%s)", L->cfg->timeout,
                  L->ops->name, source_path(L->cfg),

@@ -538,9 +538,11 @@ void ses_offer(ses_t *s, ses_verdict_t *v, const rectcal_detection_t *det, int w
         return;
     }
     if (width != s->width || height != s->height) {
-        verdict(v, SES_WRONG_SIZE, "frame refused: %dx%d, but this calibration is for %dx%d "
+        /* named ("0015a.pgm refused", "frame 1234 refused"): in a recording the
+         * file to take out */
+        verdict(v, SES_WRONG_SIZE, "%s refused: %dx%d, but this calibration is for %dx%d "
                 "frames (restart rectcald, or set width and height, to calibrate another size)",
-                width, height, s->width, s->height);
+                name, width, height, s->width, s->height);
         v->logged = !s->size_warned; /* once per run of wrong-size frames */
         s->size_warned = 1;
         s->have_prev = 0;

@@ -181,6 +181,16 @@ expect_log timeout '^rectcald: error: timeout after 1 s: 0 of 3 views accepted \
 rcd ended --replay "$SET" --oneshot --output "$T/out/e" --views 4 --control none
 expect_rc 7
 expect_log ended '^rectcald: error: the recording ended with 3 of 4 views accepted'
+# one frame per pose (what rectcal render writes): never still for stable_frames
+# frames, so no view is judged; the failure says so and what to set
+mkdir "$T/one"
+for i in 03 13 23; do cp "$SET/00$i.jpg" "$T/one/"; done
+rcd one-per-pose --replay "$T/one" --oneshot --output "$T/out/one" --control none
+expect_rc 7
+expect_log one-per-pose '^rectcald: error: the recording ended with 0 of 3 views accepted \(last: no view judged: the rectangle was found in 3 frames but never held still for stable_frames = 3 frames in a row \(corners within stable_px = 1\.5 px\); hold each pose still for 3 frames, or for a recording of one frame per pose \(rectcal render\) use --set stable_frames=1\)$'
+rcd one-per-pose-1 --replay "$T/one" --oneshot --output "$T/out/one" --control none --set stable_frames=1
+expect_rc 0
+expect_calibration "$T/out/one"
 rcd nodir --replay "$T/nowhere" --oneshot --control none --output "$T/out/nd"
 expect_rc 7
 expect_log nodir "cannot open the recording $T/nowhere"
@@ -205,13 +215,21 @@ expect_rc 7
 expect_log nolc '^rectcald: error: this rectcald was built without libcamera \(install libcamera-dev and rebuild\), use --device for a V4L2 camera$'
 [ ! -e "$T/out/nolc.json" ] || fail "the build without libcamera wrote a calibration"
 
-# ---- a frame of another size is refused, the rest goes on -------------------------------
+# ---- broken files and a frame of another size are named and skipped, the rest goes on ----
 mkdir "$T/mixed"
 cp "$SET"/*.jpg "$T/mixed/"
 awk 'BEGIN { print "P2"; print "320 240"; print "255"; for (i = 0; i < 320 * 240; i++) print 90 }' \
     > "$T/mixed/0015a.pgm"
+head -c 3000 "$SET/0005.jpg" > "$T/mixed/0004a.jpg" # truncated
+: > "$T/mixed/0006a.jpg"                            # empty
+echo 'not an image' > "$T/mixed/0007a.png"          # not an image
 rcd mixed --replay "$T/mixed" --oneshot --output "$T/out/m" --control none
 expect_rc 0
-expect_log mixed 'warning: frame refused: 320x240, but this calibration is for 640x480 frames'
+expect_log mixed "^rectcald: warning: 0015a\.pgm refused: 320x240, but this calibration is for 640x480 frames"
+# each broken file by its name, with what is wrong (no driver in a recording)
+expect_log mixed "^rectcald: warning: frame 0004a\.jpg skipped: $T/mixed/0004a\.jpg: JPEG: Premature end of JPEG file"
+expect_log mixed "^rectcald: warning: frame 0006a\.jpg skipped: $T/mixed/0006a\.jpg: empty file"
+expect_log mixed "^rectcald: warning: frame 0007a\.png skipped: $T/mixed/0007a\.png: not a PNG, JPEG or PGM/PPM file"
+grep -q 'driver' "$T/mixed.log" && fail "mixed: a recording's file blamed on a driver"
 expect_calibration "$T/out/m"
 echo "daemon_replay: $tests runs passed"

@@ -934,7 +934,8 @@ static void a_size_change_after_a_view_refuses_the_new_frames(void **state)
     expect_log("view 1 of 3 accepted");
     expect_log("the source now delivers 160x120 frames, but this calibration is for 320x240: "
                "its frames will be refused");
-    expect_log("warning: frame refused: 160x120, but this calibration is for 320x240 frames");
+    expect_log("warning: frame 1");
+    expect_log(" refused: 160x120, but this calibration is for 320x240 frames");
 }
 
 static void without_calibrate_on_start_it_waits_for_sighup(void **state)
