@@ -934,7 +934,8 @@ static void a_size_change_after_a_view_refuses_the_new_frames(void **state)
     expect_log("view 1 of 3 accepted");
     expect_log("the source now delivers 160x120 frames, but this calibration is for 320x240: "
                "its frames will be refused");
-    expect_log("warning: frame refused: 160x120, but this calibration is for 320x240 frames");
+    expect_log("warning: frame 1");
+    expect_log(" refused: 160x120, but this calibration is for 320x240 frames");
 }
 
 static void without_calibrate_on_start_it_waits_for_sighup(void **state)
@@ -1043,8 +1044,12 @@ static void oneshot_exits_6_when_the_files_cannot_be_written(void **state)
     g_fake.show_views = 1;
     c.timeout = 300; /* a safety net: the recording ends it */
     assert_int_equal(run_loop(&c), EXIT_OUTPUT);
+    /* (main refuses a missing directory at start, cfg_check_paths; this is
+     * one that is gone by the time the files are written) and says what to
+     * do, as the tool does */
     expect_log("/missing/camera.yaml: create the temporary file: No such file or directory; "
-               "none of the three files was replaced (the previous ones are kept)");
+               "none of the three files was replaced (the previous ones are kept); create the "
+               "directory first, or check the path");
     remove_tree(dir);
 }
 
@@ -1085,7 +1090,8 @@ static void continuous_mode_outlives_a_write_failure_and_recalibrates_on_sighup(
     g_fake.sigterm_at = 400;
     assert_int_equal(run_loop(&c), EXIT_OK);
     expect_log("create the temporary file: No such file or directory; none of the three files "
-               "was replaced (the previous ones are kept); still running");
+               "was replaced (the previous ones are kept); create the directory first, or check "
+               "the path; still running");
     expect_log("SIGHUP: collecting 3 views");
     expect_log("wrote ");
     expect_log("stopping on SIGTERM");
