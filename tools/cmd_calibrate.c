@@ -283,6 +283,13 @@ int cmd_calibrate(int argc, char **argv)
             goto done;
         }
         st = detect_io_frame(f->f, f->file, &dp, f->reason, sizeof(f->reason));
+        if (st == IMAGE_OK &&
+            detect_cli_roi_outside(&dp, f->f->gray.width, f->f->gray.height, msg, sizeof(msg))) {
+            /* bad usage, the same for every frame of this size: say so once,
+             * before the frames are judged one by one */
+            rc = cli_usage_error(&cmd, "%s (%s)", msg, f->file);
+            goto done;
+        }
         if (st != IMAGE_OK) {
             f->status = image_status_name(st);
         } else if (width && (f->f->gray.width != width || f->f->gray.height != height)) {
@@ -371,6 +378,7 @@ int cmd_calibrate(int argc, char **argv)
     ctx.n_frames = n_frames;
     ctx.hold = hold;
     memset(&info, 0, sizeof(info));
+    info.iterations_option = "--iterations";
     info.width = width;
     info.height = height;
     info.extra = write_frames;

@@ -102,6 +102,11 @@ int cmd_detect(int argc, char **argv)
         free(f);
         return cli_error(&cmd, image_status_name(st), msg, image_path, 0, EXIT_USAGE);
     }
+    if (detect_cli_roi_outside(&p, f->gray.width, f->gray.height, msg, sizeof(msg))) {
+        detect_io_frame_free(f);
+        free(f);
+        return cli_usage_error(&cmd, "%s: %s", image_path, msg);
+    }
     fprintf(stderr, "rectcal detect: %s (%dx%d): %s%s%s\n", image_path, f->gray.width,
             f->gray.height, rectcal_status_name(f->det.status), f->det.detail[0] ? ": " : "",
             f->det.detail);

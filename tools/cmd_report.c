@@ -19,6 +19,7 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <strings.h>
 
 #include "atomic.h"
 #include "calfile.h"
@@ -428,6 +429,14 @@ int cmd_report(int argc, char **argv)
         return cli_usage_error(&cmd, "no calibration file given (PREFIX.json)");
     if (!out_path)
         return cli_usage_error(&cmd, "no output given: -o report.svg");
+    {
+        size_t n = strlen(out_path);
+        if (n < 4 || strcasecmp(out_path + n - 4, ".svg") != 0)
+            return cli_usage_error(&cmd,
+                                   "'%s': the report is an SVG page; give an output ending in "
+                                   ".svg (convert it to PNG with e.g. rsvg-convert)",
+                                   out_path);
+    }
 
     rc = calfile_read_json(&r.cal, in_path, msg, sizeof(msg));
     if (rc)

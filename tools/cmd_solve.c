@@ -167,6 +167,7 @@ int cmd_solve(int argc, char **argv)
     solve_cli_check_holdout(hold, calib, set.views, res, set.width, set.height, &o.s.p);
 
     memset(&info, 0, sizeof(info));
+    info.iterations_option = "--iterations";
     info.width = set.width;
     info.height = set.height;
     info.view_names = fit_names;

@@ -12,6 +12,7 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <strings.h>
 
 #include "calfile.h"
 #include "cli.h"
@@ -73,9 +74,17 @@ int cmd_undistort(int argc, char **argv)
         return cli_usage_error(&cmd, "give a calibration (PREFIX.json) and an image");
     if (!out_path)
         return cli_usage_error(&cmd, "no output given: -o OUT.png");
-    if (image_format_from_name(&fmt, out_path) != 0)
-        return cli_usage_error(&cmd, "'%s': the output must end in .png, .jpg, .jpeg or .pgm",
-                               out_path);
+    {
+        const char *dot = strrchr(out_path, '.');
+        /* image_format_from_name also takes .ppm and .pnm, but the output
+         * is gray: a PGM under a .ppm name would be a colour file that is not */
+        if (image_format_from_name(&fmt, out_path) != 0 ||
+            (fmt == IMAGE_FORMAT_PNM && strcasecmp(dot, ".pgm") != 0))
+            return cli_usage_error(&cmd,
+                                   "'%s': the output is gray and must end in .png, .jpg, .jpeg "
+                                   "or .pgm",
+                                   out_path);
+    }
 
     rc = calfile_read_json(&cal, calib_path, msg, sizeof(msg));
     if (rc == -EINVAL)

@@ -106,3 +106,18 @@ int detect_cli_option(void *ctx, int argc, char **argv, int *i, char *msg, size_
 {
     return detect_cli_parse_option(ctx, argc, argv, i, msg, msg_size);
 }
+
+int detect_cli_roi_outside(const rectcal_detect_params_t *p, int width, int height, char *msg,
+                           size_t msg_size)
+{
+    if (p->roi_w <= 0 || p->roi_h <= 0)
+        return 0; /* none: the whole frame */
+    if (p->roi_x >= 0 && p->roi_y >= 0 && p->roi_x <= width - p->roi_w &&
+        p->roi_y <= height - p->roi_h)
+        return 0;
+    snprintf(msg, msg_size,
+             "--roi %d,%d,%d,%d reaches outside the %dx%d frame (x + w must be at most %d, "
+             "y + h at most %d); give a region inside it, or leave --roi out for the whole frame",
+             p->roi_x, p->roi_y, p->roi_w, p->roi_h, width, height, width, height);
+    return 1;
+}

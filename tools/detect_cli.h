@@ -31,4 +31,13 @@ int detect_cli_parse_option(rectcal_detect_params_t *p, int argc, char **argv, i
 /* The same for cli_scan (cli.h): ctx is the rectcal_detect_params_t. */
 int detect_cli_option(void *ctx, int argc, char **argv, int *i, char *msg, size_t msg_size);
 
+/*
+ * 1 when p's --roi does not lie inside a width x height frame (the
+ * detector's own rule, which refuses it as bad_argument), with msg saying
+ * so with the numbers and what to give instead; 0 when it fits (or there
+ * is none).
+ */
+int detect_cli_roi_outside(const rectcal_detect_params_t *p, int width, int height, char *msg,
+                           size_t msg_size);
+
 #endif /* RECTCAL_DETECT_CLI_H */

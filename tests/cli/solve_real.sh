@@ -74,6 +74,8 @@ for set in opencv-left boofcv-sony-hx5v-chess zhang-msr-1998 udacity-lane-camcal
             ;;
         udacity-lane-camcal-2)
             [ "$status" = not_converged ] || fail "$set, $n views: $status, expected not_converged"
+            # the limit to raise is named as the option that raises it
+            expect_json '.message | test("give --iterations N to run N rounds without the stop rule")'
             ;;
         esac
     done

@@ -97,6 +97,14 @@ done
 # calibrate: bad values, an image that is not one, too few frames
 bad calibrate "$T/gray.pgm" --points 3
 bad calibrate "$T/gray.pgm" --roi 1,2
+# a region of interest outside the frame is bad usage, said once with the real
+# reason, before the frames are judged one by one (it was every frame skipped as
+# "invalid argument (null pointer, size or option out of range)")
+bad calibrate "$T/gray.pgm" "$T/gray.pgm" --roi 0,0,10000,10000
+expect_json '.status == "usage" and (.message | test("--roi 0,0,10000,10000 reaches outside the 64x48 frame")) and (has("frames") | not)'
+grep -q "found\|skipped" "$T/err" && fail "calibrate judged frames with a bad --roi: $(cat "$T/err")"
+bad detect "$T/gray.pgm" --roi 60,0,10,10
+expect_json '.status == "usage" and (.message | test("--roi 60,0,10,10 reaches outside the 64x48 frame \\(x \\+ w must be at most 64"))'
 bad calibrate "$T/gray.pgm" --aspect 0
 bad calibrate "$T/text.png" "$T/gray.pgm"
 expect_json '.status == "too_few_views"'
@@ -120,6 +128,15 @@ bad undistort "$T/cal.json" "$T/gray.pgm"
 bad undistort "$T/cal.json" "$T/text.png" -o "$T/u.png"
 bad undistort "$T/cal.json" "$T/gray.pgm" -o "$T/u.png" --fill 300
 bad undistort "$T/cal.json" "$T/gray.pgm" -o "$T/u.png" --quality 0
+# outputs it cannot write as named: the report is SVG, the undistorted frame gray
+bad report "$T/cal.json" -o "$T/r.png"
+expect_json '.status == "usage" and (.message | test("the report is an SVG page; give an output ending in .svg"))'
+[ ! -e "$T/r.png" ] || fail "report wrote SVG into r.png"
+for ext in ppm pnm; do
+    bad undistort "$T/cal.json" "$T/gray.pgm" -o "$T/u.$ext"
+    expect_json '.status == "usage" and (.message | test("the output is gray and must end in .png, .jpg, .jpeg or .pgm"))'
+    [ ! -e "$T/u.$ext" ] || fail "undistort wrote u.$ext"
+done
 bad undistort "$T/cal.json" "$T/gray.pgm" -o "$T/u.png"
 expect_json '.message | test("800x600")' # the calibration is for another frame size
 echo "usage_errors: $tests runs, each one JSON object and exit 2"

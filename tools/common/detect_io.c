@@ -85,7 +85,15 @@ void detect_io_write_json(json_writer_t *w, const rectcal_detection_t *d)
 {
     int k, ok = d->status == RECTCAL_OK;
     json_kv_str(w, "status", rectcal_status_name(d->status));
-    json_kv_str(w, "message", rectcal_status_str(d->status));
+    if ((d->status == RECTCAL_ERR_ARGUMENT || d->status == RECTCAL_ERR_CAPACITY) && d->detail &&
+        d->detail[0]) {
+        /* the generic words say nothing the detail does not say better */
+        char msg[256];
+        snprintf(msg, sizeof(msg), "%s (%s)", d->detail, rectcal_status_name(d->status));
+        json_kv_str(w, "message", msg);
+    } else {
+        json_kv_str(w, "message", rectcal_status_str(d->status));
+    }
     json_kv_str(w, "detail", d->detail ? d->detail : "");
     if (ok)
         write_quad(w, "quad", d);

@@ -126,6 +126,15 @@ void result_json_message(char *buf, size_t size, const rectcal_result_t *r,
         int k = snprintf(buf + n, size - n, "side %s: ", side);
         n += k > 0 && (size_t)k < size - n ? (size_t)k : 0;
     }
+    if (r->status == RECTCAL_ERR_NOT_CONVERGED && info && info->iterations_option) {
+        /* "raise the limit": say which, and what raising it means */
+        snprintf(buf + n, size - n,
+                 "the paper's alternation did not settle within its limit of rounds (the "
+                 "paper's stop rule); give %s N to run N rounds without the stop rule and judge "
+                 "the result by its residuals and sigmas, or add views tilted about other axes",
+                 info->iterations_option);
+        return;
+    }
     snprintf(buf + n, size - n, "%s", rectcal_status_str(r->status));
 }
 

@@ -90,6 +90,10 @@ struct result_json_info {
     /* Tolerance for choosing the OpenCV form ("opencv"), distorted pixels;
      * 0: RECTCAL_OPENCV_DEFAULT_TOL_PX. */
     double opencv_tol_px;
+    /* The program's option for the alternation's rounds ("--iterations"),
+     * named in a not_converged message as the limit to raise; NULL: the
+     * library's words (rectcald, which has no such option). */
+    const char *iterations_option;
 };
 
 /* "paper" / "refined"; NULL when out of range. */
