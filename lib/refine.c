@@ -1291,7 +1291,7 @@ static void view_geometry(rectcal_view_result_t *vr, const vpose_t *ps, const do
         Y[2] += ps->T[2];
         u = cam->fx * Y[0] / Y[2] + cam->u0;
         w = cam->fy * Y[1] / Y[2] + cam->v0;
-        /* A vertex the inverse cannot reach stays ideal (as in calib.c). */
+        /* A vertex the inverse cannot reach stays ideal (as in candidates.c). */
         if (rectcal_distort(&vr->vertices[v][0], &vr->vertices[v][1], cam, dist, u, w,
                             RECTCAL_INVERSE_NEWTON) != RECTCAL_OK) {
             vr->vertices[v][0] = u;
@@ -1905,7 +1905,7 @@ rectcal_status_t rectcal_refine_others(rectcal_refine_loo_t *out, const rectcal_
  * Then left_out's pose alone, every calibration parameter held at the
  * others' values, by least squares from its pose in r (as
  * rectcal_calib_check_view, in r's labelling): its rms is how far the
- * view misses the calibration the others make. calib.c decides from these
+ * view misses the calibration the others make. views.c decides from these
  * whether a view is dropped.
  */
 rectcal_status_t rectcal_refine_leave_one_out(rectcal_refine_loo_t *out, const rectcal_result_t *r,
