@@ -3,6 +3,7 @@
  * set after the config file is read, so the command line overrides the
  * file; then the frame source is chosen and the event loop (loop.h) runs.
  */
+#include <errno.h>
 #include <getopt.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -106,14 +107,29 @@ static int send_command(const cfg_t *c, const char *command)
     int rc;
     if (!cfg_control_path(c, path, sizeof(path))) {
         if (strcmp(c->control_socket, "auto") != 0) {
-            fprintf(stderr, "rectcald: --send: control_socket is none\n");
+            fprintf(stderr, "rectcald: --send: control_socket is none; give --control PATH, "
+                    "the socket rectcald was started with\n");
             return EXIT_USAGE;
         }
         snprintf(path, sizeof(path), "%s", DEFAULT_CONTROL);
     }
     rc = ctl_request(path, command, reply, sizeof(reply), 5000);
     if (rc < 0) {
-        fprintf(stderr, "rectcald: --send: %s: %s\n", path, strerror(-rc));
+        /* what to do: nobody listens there (no socket, or a dead daemon's),
+         * the socket is another user's (0600), or the daemon is stuck */
+        char hint[CFG_STR_MAX + 100];
+        if (rc == -ENOENT || rc == -ECONNREFUSED || rc == -ENOTSOCK)
+            snprintf(hint, sizeof(hint), "is rectcald running with --control %s?", path);
+        else if (rc == -EACCES || rc == -EPERM)
+            snprintf(hint, sizeof(hint), "the socket is mode 0600: run --send as the user "
+                     "rectcald runs as");
+        else if (rc == -ENAMETOOLONG)
+            snprintf(hint, sizeof(hint), "a Unix socket's path holds at most 107 bytes");
+        else if (rc == -ETIMEDOUT)
+            snprintf(hint, sizeof(hint), "rectcald did not answer within 5 s");
+        else
+            snprintf(hint, sizeof(hint), "check the path");
+        fprintf(stderr, "rectcald: --send: %s: %s; %s\n", path, strerror(-rc), hint);
         return EXIT_INTERNAL;
     }
     printf("%s\n", reply);

@@ -109,10 +109,23 @@ expect_rc 2
 expect_log many 'too many options'
 rcd send-away --control "$T/nobody.sock" --send status
 expect_rc 1
-expect_log send-away "--send: $T/nobody.sock: No such file or directory"
+expect_log send-away "^rectcald: --send: $T/nobody.sock: No such file or directory; is rectcald running with --control $T/nobody.sock\?$"
+# a dead daemon's socket: nobody answers
+rcd_bg killed --replay "$SET" --output "$T/out/killed" --control "$T/dead.sock"
+wait_log killed '^rectcald: control socket '
+kill -KILL "$pid"
+wait "$pid" || true
+pid=""
+[ -S "$T/dead.sock" ] || fail "the killed daemon left no socket to test with"
+rcd send-dead --control "$T/dead.sock" --send status
+expect_rc 1
+expect_log send-dead "^rectcald: --send: $T/dead.sock: Connection refused; is rectcald running with --control $T/dead.sock\?$"
+rcd send-long --control "$T/$(printf '%0120d' 0).sock" --send status
+expect_rc 1
+expect_log send-long "File name too long; a Unix socket's path holds at most 107 bytes$"
 rcd send-none --control none --send status
 expect_rc 2
-expect_log send-none 'control_socket is none'
+expect_log send-none 'control_socket is none; give --control PATH, the socket rectcald was started with$'
 touch "$T/not-a-socket"
 rcd ctl-file --replay "$SET" --control "$T/not-a-socket" --oneshot --output "$T/out/cf"
 expect_rc 1
