@@ -65,4 +65,15 @@ full "$T/sim" "" simulate $S/noisy3.json -o "$T/sim/n3"
 expect_json ".status == \"io_error\" and (.message | test(\"cannot write .*/sim/n3.obs: write the temporary file: $ENOSPC_ADVICE\"))"
 kept "$T/sim/n3.obs"
 
+# ---- render: a frame (written from memory in one go) and the truth file ---------------
+"$RECTCAL" render tests/data/scenes/issue3-sheet.json -o "$T/ren" >/dev/null 2>&1
+bigger "$T/ren/truth.json"
+bigger "$T/ren/01.png"
+full "$T/ren" .01.png. render tests/data/scenes/issue3-sheet.json -o "$T/ren"
+[ "$rc" != 0 ] || fail "render succeeded on a full disk"
+expect_json ".status == \"io_error\" and (.message | test(\"/ren/01.png: write the temporary file: $ENOSPC_ADVICE\"))"
+full "$T/ren" .truth.json. render tests/data/scenes/issue3-sheet.json -o "$T/ren"
+[ "$rc" != 0 ] || fail "render succeeded on a full disk"
+expect_json ".status == \"io_error\" and (.message | test(\"/ren/truth.json: write the temporary file: $ENOSPC_ADVICE\"))"
+
 echo "full_disk: $tests runs passed"

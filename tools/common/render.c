@@ -1247,7 +1247,8 @@ static int truth_writer(FILE *out, void *vctx)
     json_end_array(&w);
     json_end_object(&w);
     json_end_object(&w);
-    return json_finish(&w) == 0 ? 0 : -5;
+    json_finish(&w);
+    return atomic_stream_error(out); /* the failed write's errno (ENOSPC ...) */
 }
 
 render_status_t render_write_truth(const char *path, const scene_t *s, const render_params_t *p,
