@@ -18,6 +18,8 @@
  *   -ENOBUFS    wait() with every buffer held by the caller: requeue first.
  *   -EPROTO     the driver broke the protocol (bad buffer count, length,
  *               offset, index, format); a bug in the driver, not transient.
+ *   -ENOTTY     open(): the path is not a device node, or not a V4L2
+ *               device (/dev/null, a regular file): permanent, never retried.
  *   -ENOTSUP    the device offers no format or mode we take.
  *   -EIO        a transient driver error on one frame; carry on.
  * Operations on one device are not thread-safe; one thread owns a device.

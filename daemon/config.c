@@ -508,6 +508,7 @@ static const char *dir_hint(int e)
 int cfg_check_paths(const cfg_t *c, char *err, size_t err_size)
 {
     char where[CFG_STR_MAX + 32], dir[CFG_STR_MAX], path[CFG_STR_MAX];
+    struct stat st;
     size_t len;
     int e;
 
@@ -517,6 +518,16 @@ int cfg_check_paths(const cfg_t *c, char *err, size_t err_size)
         origin_of(c, CFG_KEY_output, where, sizeof(where));
         errf(err, err_size, where, 0, "output: the calibration files cannot be created in %s: "
              "%s; %s", dir, strerror(e), dir_hint(e));
+        return -1;
+    }
+    /* A device that is there but no device node never becomes one (a
+     * device not there yet is waited for at run time). */
+    if (c->source == CFG_SOURCE_V4L2 && stat(c->device, &st) == 0 && !S_ISCHR(st.st_mode)) {
+        origin_of(c, CFG_KEY_device, where, sizeof(where));
+        errf(err, err_size, where, 0, "device: %s is %s, not a device node: give the camera's "
+             "/dev/video node or its /dev/v4l/by-id link (v4l2-ctl --list-devices lists them)",
+             c->device, S_ISDIR(st.st_mode) ? "a directory" : S_ISREG(st.st_mode) ? "a regular file"
+                                                                                 : "a special file");
         return -1;
     }
     if (!cfg_control_path(c, path, sizeof(path)))

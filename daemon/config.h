@@ -45,12 +45,15 @@ typedef enum { CFG_SOURCE_V4L2, CFG_SOURCE_LIBCAMERA, CFG_SOURCE_REPLAY } cfg_so
       "directory of recorded frames (PNG, JPEG, PGM), read in byte order of their names; "   \
       "set where no source is chosen, it is the source (as --replay DIR sets both)")          \
     X(width, INT, NULL, 0, 16384, "auto", "auto",                                              \
-      "frame width to ask the device for, pixels; auto: the device's current setting")        \
-    X(height, INT, NULL, 0, 16384, "auto", "auto", "frame height to ask for, pixels; auto")   \
+      "frame width to ask the device for, pixels; auto (or 0): the device's current "       \
+      "setting")                                                                              \
+    X(height, INT, NULL, 0, 16384, "auto", "auto",                                             \
+      "frame height to ask for, pixels; auto (or 0)")                                         \
     X(format, ENUM, formats, 0, 0, NULL, "auto",                                              \
       "pixel format to ask for: GREY, YUYV, NV12, MJPG; auto: the backend's choice")          \
     X(fps, INT, NULL, 0, 1000, "auto", "auto",                                                 \
-      "frame rate to ask for (replay: pace of playback); auto: as the device or recording goes") \
+      "frame rate to ask for (replay: pace of playback); auto (or 0): as the device or "      \
+      "recording goes")                                                                       \
     X(buffers, INT, NULL, 2, 32, NULL, "4", "capture buffers to request from the driver")     \
     X(output, STR, NULL, 0, 0, NULL, "/var/lib/rectcald/camera",                              \
       "prefix of the calibration files: PREFIX.yaml (OpenCV), PREFIX.ros.yaml, PREFIX.json")  \
@@ -67,8 +70,8 @@ typedef enum { CFG_SOURCE_V4L2, CFG_SOURCE_LIBCAMERA, CFG_SOURCE_REPLAY } cfg_so
     X(max_views, INT, NULL, 2, RECTCAL_MAX_VIEWS, NULL, "8",                                  \
       "most views to collect while the calibration fails or misses target_sigma_f")           \
     X(target_sigma_f, DBL, NULL, 0, 1, "none", "none",                                        \
-      "relative 1-sigma of the focal length to reach before stopping (0.005: 0.5%); none: "   \
-      "stop at `views` views")                                                                \
+      "relative 1-sigma of the focal length to reach before stopping (0.005: 0.5%); none (or " \
+      "0): stop at `views` views")                                                            \
     X(min_tilt_deg, DBL, NULL, 0, 85, NULL, "15",                                             \
       "smallest angle between the rectangle's normal and the optical axis, degrees")          \
     X(min_side_tilt_deg, DBL, NULL, 0, 85, NULL, "4",                                         \
@@ -173,7 +176,8 @@ int cfg_check(const cfg_t *c, char *err, size_t err_size);
  * taken, so a boot that would collect every view and then fail says so at
  * once (and at --check-config): that files can be created in the output
  * prefix's directory (it exists, is a directory, and access(W_OK | X_OK)
- * allows it), and that the control socket's path, if any, fits a Unix
+ * allows it), that a V4L2 device that exists is a device node (one not
+ * there yet is waited for), and that the control socket's path, if any, fits a Unix
  * socket address (107 bytes) and its directory can take it. 0, or -1 with
  * a message naming the key's origin, the directory and what to do. */
 int cfg_check_paths(const cfg_t *c, char *err, size_t err_size);

@@ -183,7 +183,7 @@ static void status_line(const loop_t *L, char *buf, size_t size)
         else if (L->files[0])
             snprintf(buf, size, "not written: %.300s", L->files);
         else
-            snprintf(buf, size, "idle: waiting for SIGHUP or recalibrate");
+            snprintf(buf, size, "idle, no calibration yet: waiting for SIGHUP or recalibrate");
         break;
     case SES_FAILED:
         if (ses_advice(L->ses, advice, sizeof(advice), NULL))
@@ -307,6 +307,15 @@ static void open_device(loop_t *L)
         close_device(L);
         if (L->cfg->source == CFG_SOURCE_REPLAY) {
             dlog(DLOG_ERROR, "cannot open the recording %s: %s", L->cfg->replay, why);
+            finish(L, EXIT_SOURCE);
+            return;
+        }
+        /* Not a device node, or no V4L2 device (/dev/null, a file): no
+         * retry will make it one (capture.h: -ENOTTY). */
+        if (rc == -ENOTTY) {
+            dlog(DLOG_ERROR, "cannot open %s %s: %s; this is not a video capture device: give "
+                 "--device the camera's node or its /dev/v4l/by-id link (v4l2-ctl "
+                 "--list-devices lists them)", L->ops->name, source_path(L->cfg), why);
             finish(L, EXIT_SOURCE);
             return;
         }
@@ -570,8 +579,12 @@ static int control(const char *cmd, char *reply, size_t size, void *ctx)
         char line[STATUS_MAX], fx[40] = "", advice[SES_MESSAGE_MAX], weak[64] = "";
         const rectcal_result_t *r = L->ses ? ses_result(L->ses) : NULL;
         rectcal_advice_t a;
-        if (r && ses_state(L->ses) != SES_COLLECTING && r->status == RECTCAL_OK)
+        /* a result cleared by a restart is "ok" with no numbers: only a
+         * calibration has fx > 0 */
+        if (r && ses_state(L->ses) != SES_COLLECTING && r->status == RECTCAL_OK && r->cam.fx > 0)
             snprintf(fx, sizeof(fx), " fx=%.2f fy=%.2f", r->cam.fx, r->cam.fy);
+        else if (r && ses_state(L->ses) != SES_COLLECTING && r->status == RECTCAL_OK)
+            snprintf(fx, sizeof(fx), " calibration=none");
         /* the words are in status; advice= and weakest= are for programs */
         if (L->ses && ses_advice(L->ses, advice, sizeof(advice), &a))
             snprintf(weak, sizeof(weak), " weakest=%s advice=%s", rectcal_param_name(r->weakest),

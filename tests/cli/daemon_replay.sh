@@ -60,6 +60,18 @@ expect_log cont '^rectcald: stopping on SIGTERM$'
 [ ! -e "$CTL" ] || fail "the control socket was left behind"
 expect_calibration "$T/out/cont"
 
+# ---- continuous, not calibrating at start: the status says there is no calibration ---
+rcd_bg idle --replay "$SET" --output "$T/out/idle" --control "$CTL" --set calibrate_on_start=no
+wait_log idle '^rectcald: control socket '
+wait_log idle '^rectcald: replay opened '
+out=$("$RECTCALD" --control "$CTL" --send status) || fail "--send status (idle) failed: $out"
+echo "$out" | grep -Eq '^ok state=stopped views=0/3 .* written=no calibration=none status="idle, no calibration yet: waiting for SIGHUP or recalibrate"$' ||
+    fail "idle status: $out"
+echo "$out" | grep -q 'fx=' && fail "idle status has fx= before any calibration: $out"
+kill -TERM "$pid"
+wait_exit
+expect_rc 0
+
 # ---- the command line and the config file ------------------------------------------
 rcd two-sources --replay "$SET" --device /dev/video0
 expect_rc 2
@@ -166,6 +178,16 @@ expect_log ctl-long "^rectcald: --control: control_socket: $long is [0-9]+ bytes
 rcd ctl-nodir --replay "$SET" --output "$T/out/x" --control "$T/nodir/ctl.sock" --oneshot
 expect_rc 2
 expect_log ctl-nodir "^rectcald: --control: control_socket: the socket cannot be created in $T/nodir: No such file or directory; create the directory first, or check the path$"
+# a device that is no video device never becomes one: a file is refused up
+# front (2), /dev/null (a node, but no V4L2) at its first open (7), not
+# retried until the timeout
+rcd dev-file --device "$T/plain" --output "$T/out/x" --check-config
+expect_rc 2
+expect_log dev-file "^rectcald: --device: device: $T/plain is a regular file, not a device node: give the camera's /dev/video node or its /dev/v4l/by-id link"
+rcd dev-null --device /dev/null --oneshot --timeout 60 --output "$T/out/x" --control none
+expect_rc 7
+expect_log dev-null "^rectcald: error: cannot open v4l2 /dev/null: /dev/null is no V4L2 device \(VIDIOC_QUERYCAP: .*\); this is not a video capture device: give --device"
+[ "$(grep -c 'cannot open' "$T/dev-null.log")" = 1 ] || fail "dev-null: retried"
 # replay = DIR alone in a file plays it, as --replay DIR does; beside another
 # source chosen in the file it is refused, naming both lines; the command
 # line may choose another source over a file's recording

@@ -413,6 +413,29 @@ static void paths_that_would_fail_at_run_time_are_refused_up_front(void **state)
     assert_int_equal(cfg_set(&c, "output", "camera", "--output", 0, err, sizeof(err)), 0);
     assert_int_equal(cfg_check_paths(&c, err, sizeof(err)), 0);
 
+    /* a V4L2 device that is there must be a device node; one not there is waited for */
+    assert_int_equal(cfg_set(&c, "output", "camera", "--output", 0, err, sizeof(err)), 0);
+    snprintf(path, sizeof(path), "%s/plain", g_dir);
+    assert_int_equal(cfg_set(&c, "device", path, "x.conf", 3, err, sizeof(err)), 0);
+    assert_int_equal(cfg_check_paths(&c, err, sizeof(err)), -1);
+    assert_non_null(strstr(err, "x.conf:3: device: "));
+    assert_non_null(strstr(err, "/plain is a regular file, not a device node: give the camera's "));
+    assert_int_equal(cfg_set(&c, "device", g_dir, "x.conf", 3, err, sizeof(err)), 0);
+    assert_int_equal(cfg_check_paths(&c, err, sizeof(err)), -1);
+    assert_non_null(strstr(err, " is a directory, not a device node"));
+    snprintf(path, sizeof(path), "%s/video9", g_dir);
+    assert_int_equal(cfg_set(&c, "device", path, "x.conf", 3, err, sizeof(err)), 0);
+    assert_int_equal(cfg_check_paths(&c, err, sizeof(err)), 0);
+    assert_int_equal(cfg_set(&c, "device", "/dev/null", "x.conf", 3, err, sizeof(err)), 0);
+    assert_int_equal(cfg_check_paths(&c, err, sizeof(err)), 0); /* a node: open refuses it */
+    /* (another source does not look at it) */
+    snprintf(path, sizeof(path), "%s/plain", g_dir);
+    assert_int_equal(cfg_set(&c, "device", path, "x.conf", 3, err, sizeof(err)), 0);
+    assert_int_equal(cfg_set(&c, "source", "libcamera", "x.conf", 4, err, sizeof(err)), 0);
+    assert_int_equal(cfg_check_paths(&c, err, sizeof(err)), 0);
+    assert_int_equal(cfg_set(&c, "source", "v4l2", "x.conf", 4, err, sizeof(err)), 0);
+    assert_int_equal(cfg_set(&c, "device", "/dev/null", "x.conf", 3, err, sizeof(err)), 0);
+
     /* the control socket: 107 bytes fit sun_path, 108 do not; its directory must exist */
     snprintf(path, sizeof(path), "%s/", g_dir);
     n = strlen(path);

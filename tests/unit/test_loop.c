@@ -60,6 +60,7 @@ typedef struct {
     int live;            /* 1: a pollable descriptor (a camera); 0: a recording */
     int n_frames;        /* recording: frames before -ENODATA; live: ignored */
     int open_failures;   /* the first this many opens fail with -ENOENT */
+    int not_a_device;    /* every open fails with -ENOTTY (not a V4L2 device) */
     int reopen_failures; /* after a first good open, this many more fail */
     int enodev_at;       /* dequeue says -ENODEV at this frame (1-based; 0 never), once */
     int hup_at;          /* the descriptor hangs up after this frame, once */
@@ -112,6 +113,11 @@ static int fake_open(cap_device_t **dev, cap_info_t *info, const cap_config_t *c
         f->open_time[f->opens] = now_s();
     f->opens++;
     memset(info, 0, sizeof(*info));
+    if (f->not_a_device) {
+        snprintf(info->error, sizeof(info->error), "/dev/fake is no V4L2 device");
+        *dev = NULL;
+        return -ENOTTY;
+    }
     if (f->opens <= f->open_failures ||
         (f->opens > 1 && f->opens <= 1 + f->reopen_failures)) {
         snprintf(info->error, sizeof(info->error), "open /dev/fake: No such file or directory");
@@ -358,6 +364,24 @@ static void oneshot_gives_up_at_its_timeout_saying_why(void **state)
     print_message("%d frames taken\n", g_fake.frames);
     assert_true(g_fake.frames >= 3);
     assert_int_equal(g_fake.requeues, g_fake.frames); /* every buffer went back */
+}
+
+static void a_path_that_is_no_video_device_fails_at_once_with_status_7(void **state)
+{
+    cfg_t c;
+    int oneshot;
+    (void)state;
+    for (oneshot = 1; oneshot >= 0; oneshot--) {
+        reset(&c);
+        c.oneshot = oneshot;
+        g_fake.live = 1;
+        g_fake.not_a_device = 1;
+        c.timeout = 30; /* a safety net: it must not wait for it */
+        assert_int_equal(run_loop(&c), EXIT_SOURCE);
+        assert_int_equal(g_fake.opens, 1); /* never retried */
+        expect_log("error: cannot open fake /dev/video0: /dev/fake is no V4L2 device; this is "
+                   "not a video capture device: give --device the camera's node");
+    }
 }
 
 static void a_device_that_never_opens_times_out_naming_the_error(void **state)
@@ -1104,6 +1128,7 @@ int main(void)
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(oneshot_gives_up_at_its_timeout_saying_why),
         cmocka_unit_test(a_device_that_never_opens_times_out_naming_the_error),
+        cmocka_unit_test(a_path_that_is_no_video_device_fails_at_once_with_status_7),
         cmocka_unit_test(an_unplugged_device_is_reopened),
         cmocka_unit_test(failed_reopens_wait_longer_each_time_up_to_the_limit),
         cmocka_unit_test(eagain_eintr_and_flagged_frames_keep_the_loop_going),
