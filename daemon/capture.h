@@ -18,8 +18,10 @@
  *   -ENOBUFS    wait() with every buffer held by the caller: requeue first.
  *   -EPROTO     the driver broke the protocol (bad buffer count, length,
  *               offset, index, format); a bug in the driver, not transient.
- *   -ENOTTY     open(): the path is not a device node, or not a V4L2
- *               device (/dev/null, a regular file): permanent, never retried.
+ *   -ENOTTY     open(): the path is not a device node, not a V4L2
+ *               device (/dev/null, a regular file), or a V4L2 node that
+ *               does not capture video or has no streaming I/O (a UVC
+ *               metadata node, an output): permanent, never retried.
  *   -ENOTSUP    the device offers no format or mode we take.
  *   -EIO        a transient driver error on one frame; carry on.
  * Operations on one device are not thread-safe; one thread owns a device.
@@ -87,7 +89,7 @@ typedef struct {
     int multiplanar;     /* V4L2_CAP_VIDEO_CAPTURE_MPLANE in use */
     int buffers;         /* buffers the driver gave */
     int frames;          /* replay: frames in the directory; else 0 */
-    char error[160];     /* after a failed open: what failed, in words */
+    char error[320];     /* after a failed open: what failed, in words */
 } cap_info_t;
 
 typedef struct {

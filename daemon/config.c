@@ -272,15 +272,8 @@ int cfg_set(cfg_t *c, const char *key, const char *value, const char *where, int
     }
     c->origin[d - keys] = where;
     c->origin_line[d - keys] = line;
-    /* A recording named where no source is chosen is the source, as
-     * --replay DIR sets both: "replay = DIR" alone in a file plays it
-     * (cfg_check refuses a replay beside another source chosen in the same
-     * place). */
-    if (d == &keys[CFG_KEY_replay] && c->replay[0] && !c->origin[CFG_KEY_source]) {
-        c->source = CFG_SOURCE_REPLAY;
-        c->origin[CFG_KEY_source] = where;
-        c->origin_line[CFG_KEY_source] = line;
-    }
+    /* replay = DIR does not choose the source: only source = replay (or
+     * --replay DIR, which sets both) plays it; cfg_replay_ignored warns. */
     return 0;
 }
 
@@ -408,6 +401,25 @@ static void origin_of(const cfg_t *c, cfg_key_t k, char *buf, size_t size)
         snprintf(buf, size, "%s", c->origin[k]);
 }
 
+int cfg_replay_ignored(const cfg_t *c, char *msg, size_t size)
+{
+    char where[CFG_STR_MAX + 32], src[CFG_STR_MAX + 32];
+    if (!c->replay[0] || c->source == CFG_SOURCE_REPLAY)
+        return 0;
+    /* the command line chose another source over a file's recording: meant */
+    if (c->origin_line[CFG_KEY_replay] > 0 && c->origin[CFG_KEY_source] &&
+        c->origin_line[CFG_KEY_source] == 0)
+        return 0;
+    origin_of(c, CFG_KEY_replay, where, sizeof(where));
+    if (c->origin[CFG_KEY_source])
+        origin_of(c, CFG_KEY_source, src, sizeof(src));
+    else
+        snprintf(src, sizeof(src), "the default");
+    snprintf(msg, size, "%s: replay = %s ignored: source is %s (%s); set source = replay to play "
+             "the recording", where, c->replay, cfg_choice_name(CFG_KEY_source, c->source), src);
+    return 1;
+}
+
 int cfg_check(const cfg_t *c, char *err, size_t err_size)
 {
     char where[CFG_STR_MAX + 32], why[CFG_STR_MAX * 3 + 160];
@@ -422,21 +434,6 @@ int cfg_check(const cfg_t *c, char *err, size_t err_size)
         origin_of(c, CFG_KEY_source, where, sizeof(where));
         errf(err, err_size, where, 0, "source is replay but no replay directory is set "
              "(replay = DIR, or --replay DIR)");
-        return -1;
-    }
-    /* A replay directory beside another source is ignored, which is never
-     * what was meant, unless the command line chose the other source over
-     * a config file's recording (the command line overrides the file). */
-    if (c->replay[0] && c->source != CFG_SOURCE_REPLAY &&
-        !(c->origin_line[CFG_KEY_replay] > 0 && c->origin[CFG_KEY_source] &&
-          c->origin_line[CFG_KEY_source] == 0)) {
-        char src[CFG_STR_MAX + 32];
-        origin_of(c, CFG_KEY_replay, where, sizeof(where));
-        origin_of(c, CFG_KEY_source, src, sizeof(src));
-        errf(err, err_size, where, 0, "replay is set (%s) but source is %s (%s): set source = "
-             "replay (or --replay DIR) to play the recording, or remove replay to use the %s",
-             c->replay, cfg_choice_name(CFG_KEY_source, c->source), src,
-             c->source == CFG_SOURCE_LIBCAMERA ? "libcamera camera" : "device");
         return -1;
     }
     if (c->pixel_ratio == 0 && c->views < 3) {
@@ -497,28 +494,74 @@ static int dir_unwritable(const char *dir)
     return 0;
 }
 
-/* "create the directory first, or check the path" for e (atomic_hint, the
- * words the tool's writes use), or a general one. */
-static const char *dir_hint(int e)
+int cfg_systemd_hint(int e, const char *path, char *buf, size_t size)
 {
-    const char *hint = atomic_hint(-e);
-    return *hint ? hint : "check the path and its permissions";
+    const char *inv = getenv("INVOCATION_ID");
+    char dir[CFG_STR_MAX];
+    if (size)
+        buf[0] = '\0';
+    if (e != EROFS || !inv || !*inv)
+        return 0;
+    dir_of(path, dir, sizeof(dir));
+    snprintf(buf, size, " (under systemd: systemctl edit rectcald and add ReadWritePaths=%s)", dir);
+    return 1;
 }
 
-int cfg_check_paths(const cfg_t *c, char *err, size_t err_size)
+/* "create the directory first, or check the path" for e (atomic_hint, the
+ * words the tool's writes use), or a general one; with the drop-in to add
+ * for EROFS under systemd (ProtectSystem=strict). */
+static void dir_hint(int e, const char *path, char *buf, size_t size)
+{
+    const char *hint = atomic_hint(-e);
+    char unit[CFG_STR_MAX + 80];
+    cfg_systemd_hint(e, path, unit, sizeof(unit));
+    snprintf(buf, size, "%s%s", *hint ? hint : "check the path and its permissions", unit);
+}
+
+/* A directory that cannot take the files: at start an error (systemd has
+ * made StateDirectory= and RuntimeDirectory= before ExecStart), at
+ * --check-config a warning (they exist only once the unit starts), added to
+ * warn on a line of its own. */
+static int dir_problem(int at_start, const char *what, int e, const char *dir, const char *path,
+                       const char *made_by, char *err, size_t err_size, char *warn,
+                       size_t warn_size)
+{
+    char hint[CFG_STR_MAX + 160];
+    size_t len = strlen(warn);
+    dir_hint(e, path, hint, sizeof(hint));
+    if (at_start) {
+        snprintf(err, err_size, "%s %s: %s; %s", what, dir, strerror(e), hint);
+        return -1;
+    }
+    if (len < warn_size)
+        snprintf(warn + len, warn_size - len, "%s%s %s: %s; rectcald will refuse to start "
+                 "(exit 2) unless the directory exists and takes new files by then (%s); %s", len ? "\n" : "",
+                 what, dir, strerror(e), made_by, hint);
+    return 0;
+}
+
+int cfg_check_paths(const cfg_t *c, int at_start, char *err, size_t err_size)
 {
     char where[CFG_STR_MAX + 32], dir[CFG_STR_MAX], path[CFG_STR_MAX];
+    char what[CFG_STR_MAX + 96], warn[2 * CFG_STR_MAX + 1200] = "";
+    char msg[2 * CFG_STR_MAX + 600];
     struct stat st;
     size_t len;
-    int e;
+    int e, n = 0;
 
     dir_of(c->output, dir, sizeof(dir));
     e = dir_unwritable(dir);
     if (e) {
         origin_of(c, CFG_KEY_output, where, sizeof(where));
-        errf(err, err_size, where, 0, "output: the calibration files cannot be created in %s: "
-             "%s; %s", dir, strerror(e), dir_hint(e));
-        return -1;
+        snprintf(what, sizeof(what), "%s: output: the calibration files cannot be created in",
+                 where);
+        if (dir_problem(at_start, what, e, dir, c->output, "the units' StateDirectory= makes "
+                        "/var/lib/rectcald when they start", msg, sizeof(msg), warn,
+                        sizeof(warn)) != 0) {
+            snprintf(err, err_size, "%s", msg);
+            return -1;
+        }
+        n++;
     }
     /* A device that is there but no device node never becomes one (a
      * device not there yet is waited for at run time). */
@@ -530,24 +573,33 @@ int cfg_check_paths(const cfg_t *c, char *err, size_t err_size)
                                                                                  : "a special file");
         return -1;
     }
-    if (!cfg_control_path(c, path, sizeof(path)))
-        return 0;
-    origin_of(c, CFG_KEY_control_socket, where, sizeof(where));
-    len = strlen(path);
-    if (len >= sizeof(((struct sockaddr_un *)0)->sun_path)) {
-        errf(err, err_size, where, 0, "control_socket: %s is %zu bytes, longer than the %zu a "
-             "Unix socket's path can hold; give a shorter path (e.g. /run/rectcald/control) or "
-             "none", path, len, sizeof(((struct sockaddr_un *)0)->sun_path) - 1);
-        return -1;
+    if (cfg_control_path(c, path, sizeof(path))) {
+        origin_of(c, CFG_KEY_control_socket, where, sizeof(where));
+        len = strlen(path);
+        if (len >= sizeof(((struct sockaddr_un *)0)->sun_path)) {
+            errf(err, err_size, where, 0, "control_socket: %s is %zu bytes, longer than the %zu "
+                 "a Unix socket's path can hold; give a shorter path (e.g. "
+                 "/run/rectcald/control) or none", path, len,
+                 sizeof(((struct sockaddr_un *)0)->sun_path) - 1);
+            return -1;
+        }
+        dir_of(path, dir, sizeof(dir));
+        e = dir_unwritable(dir);
+        if (e) {
+            snprintf(what, sizeof(what), "%s: control_socket: the socket cannot be created in",
+                     where);
+            if (dir_problem(at_start, what, e, dir, path, "rectcald.service's RuntimeDirectory= "
+                            "makes /run/rectcald when it starts", msg, sizeof(msg), warn,
+                            sizeof(warn)) != 0) {
+                snprintf(err, err_size, "%s", msg);
+                return -1;
+            }
+            n++;
+        }
     }
-    dir_of(path, dir, sizeof(dir));
-    e = dir_unwritable(dir);
-    if (e) {
-        errf(err, err_size, where, 0, "control_socket: the socket cannot be created in %s: %s; "
-             "%s", dir, strerror(e), dir_hint(e));
-        return -1;
-    }
-    return 0;
+    if (n)
+        snprintf(err, err_size, "%s", warn);
+    return n;
 }
 
 static void print_value(const cfg_t *c, const key_desc_t *d, FILE *out)
@@ -594,6 +646,11 @@ void cfg_print(const cfg_t *c, FILE *out)
             origin_of(c, (cfg_key_t)i, where, sizeof(where));
             fprintf(out, "# (set by %s; default %s)\n", where, keys[i].def);
         }
+        /* a recording beside another source is not played: written
+         * commented out, so that the file means what these settings do */
+        if (i == CFG_KEY_replay && c->replay[0] && c->source != CFG_SOURCE_REPLAY)
+            fprintf(out, "# (ignored: source is %s; set source = replay to play it)\n# ",
+                    cfg_choice_name(CFG_KEY_source, c->source));
         fprintf(out, "%s = ", keys[i].name);
         print_value(c, &keys[i], out);
         fputc('\n', out);

@@ -168,22 +168,41 @@ int cfg_set(cfg_t *c, const char *key, const char *value, const char *where, int
 int cfg_load(cfg_t *c, const char *path, char *err, size_t err_size);
 
 /* Checks the keys against each other (max_views >= views, a replay
- * directory when source = replay and none beside another source chosen in
- * the same place, ...). 0 or -1 with a message. */
+ * directory when source = replay, ...). 0 or -1 with a message. */
 int cfg_check(const cfg_t *c, char *err, size_t err_size);
+
+/* A replay directory set where the source is not replay is not played (the
+ * source is v4l2 unless chosen: only source = replay or --replay DIR plays
+ * a recording). Returns 1 with the warning to give, naming the line ("F:2:
+ * replay = DIR ignored: source is v4l2 (the default); set source = replay
+ * to play the recording"), or 0: none set, or the command line chose
+ * another source over a config file's recording. */
+int cfg_replay_ignored(const cfg_t *c, char *msg, size_t size);
 
 /* Checks what the settings name on the file system, before any frame is
  * taken, so a boot that would collect every view and then fail says so at
- * once (and at --check-config): that files can be created in the output
- * prefix's directory (it exists, is a directory, and access(W_OK | X_OK)
- * allows it), that a V4L2 device that exists is a device node (one not
- * there yet is waited for), and that the control socket's path, if any, fits a Unix
- * socket address (107 bytes) and its directory can take it. 0, or -1 with
- * a message naming the key's origin, the directory and what to do. */
-int cfg_check_paths(const cfg_t *c, char *err, size_t err_size);
+ * once: that files can be created in the output prefix's directory (it
+ * exists, is a directory, and access(W_OK | X_OK) allows it), that a V4L2
+ * device that exists is a device node (one not there yet is waited for),
+ * and that the control socket's path, if any, fits a Unix socket address
+ * (107 bytes) and its directory can take it. Each is -1 with a message
+ * naming the key's origin, the directory and what to do; except that with
+ * at_start 0 (--check-config, typically before systemd has made the units'
+ * StateDirectory and RuntimeDirectory) a directory that cannot take the
+ * files is a warning: the return is then the number of warnings, their
+ * messages in err one per line. 0: all good. */
+int cfg_check_paths(const cfg_t *c, int at_start, char *err, size_t err_size);
+
+/* Under systemd ($INVOCATION_ID set) and for e == EROFS (ProtectSystem=strict
+ * keeps all but the unit's directories read-only): " (under systemd:
+ * systemctl edit rectcald and add ReadWritePaths=DIR)" for path's directory
+ * into buf, returning 1; else buf "" and 0. */
+int cfg_systemd_hint(int e, const char *path, char *buf, size_t size);
 
 /* Writes every key with its value as a config file (comments carry the
- * documentation and where a value came from); cfg_load reads it back. */
+ * documentation and where a value came from); cfg_load reads it back with
+ * the same meaning (a replay directory that is not played is written
+ * commented out). */
 void cfg_print(const cfg_t *c, FILE *out);
 
 /* The key's name, its documentation and its default (for --help). */

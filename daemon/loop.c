@@ -59,7 +59,7 @@ typedef struct {
     dev_state_t dev_state;
     double reopen_at, backoff;
     long dev_frames; /* taken since the source was (re)opened */
-    char last_open_error[200];
+    char last_open_error[320];
     int opened_once;
 
     ses_t *ses;
@@ -282,7 +282,7 @@ static void open_device(loop_t *L)
 {
     cap_config_t cc;
     int rc;
-    char why[200];
+    char why[320];
 
     memset(&cc, 0, sizeof(cc));
     memset(&L->info, 0, sizeof(L->info));
@@ -310,8 +310,9 @@ static void open_device(loop_t *L)
             finish(L, EXIT_SOURCE);
             return;
         }
-        /* Not a device node, or no V4L2 device (/dev/null, a file): no
-         * retry will make it one (capture.h: -ENOTTY). */
+        /* Not a device node, no V4L2 device (/dev/null, a file), or a node
+         * that does not capture (a metadata node): no retry will make it
+         * one (capture.h: -ENOTTY). */
         if (rc == -ENOTTY) {
             dlog(DLOG_ERROR, "cannot open %s %s: %s; this is not a video capture device: give "
                  "--device the camera's node or its /dev/v4l/by-id link (v4l2-ctl "

@@ -117,9 +117,10 @@ static int send_command(const cfg_t *c, const char *command)
     if (rc < 0) {
         /* what to do: nobody listens there (no socket, or a dead daemon's),
          * the socket is another user's (0600), or the daemon is stuck */
-        char hint[CFG_STR_MAX + 100];
+        char hint[CFG_STR_MAX + 160];
         if (rc == -ENOENT || rc == -ECONNREFUSED || rc == -ENOTSOCK)
-            snprintf(hint, sizeof(hint), "is rectcald running with --control %s?", path);
+            snprintf(hint, sizeof(hint), "is rectcald running (systemctl status rectcald), "
+                     "with its control socket at %s (--control PATH, control_socket)?", path);
         else if (rc == -EACCES || rc == -EPERM)
             snprintf(hint, sizeof(hint), "the socket is mode 0600: run --send as the user "
                      "rectcald runs as");
@@ -141,8 +142,8 @@ int main(int argc, char **argv)
     static cfg_t cfg; /* large (string fields): not on the stack */
     assign_t as[MAX_ASSIGN];
     const char *config = NULL, *send = NULL, *source_flag = NULL;
-    char err[CFG_STR_MAX + 256];
-    int n = 0, opt, i, print_config = 0, check_config = 0;
+    char err[4 * CFG_STR_MAX + 1600];
+    int n = 0, opt, i, nwarn, nrep, print_config = 0, check_config = 0;
     const cap_ops_t *ops;
 
     dlog_init(stderr, DLOG_INFO);
@@ -234,13 +235,33 @@ int main(int argc, char **argv)
         return send_command(&cfg, send);
     /* What would fail only once the views are collected (the files'
      * directory) or at start as an internal error (the socket's path):
-     * refused now, at --check-config and before any capture. */
-    if (cfg_check_paths(&cfg, err, sizeof(err)) != 0) {
+     * refused before any capture. At --check-config a directory that
+     * cannot take the files is a warning: systemd makes the units'
+     * StateDirectory and RuntimeDirectory only when they start. */
+    nrep = cfg_replay_ignored(&cfg, err, sizeof(err));
+    if (nrep) {
+        if (check_config)
+            fprintf(stderr, "rectcald: warning: %s\n", err);
+        else
+            dlog(DLOG_WARNING, "%s", err);
+    }
+    nwarn = cfg_check_paths(&cfg, !check_config, err, sizeof(err));
+    if (nwarn < 0) {
         fprintf(stderr, "rectcald: %s\n", err);
         return EXIT_USAGE;
     }
     if (check_config) {
-        printf("rectcald: the settings are good\n");
+        char *line = err, *nl;
+        for (i = 0; i < nwarn; i++, line = nl + 1) {
+            nl = strchr(line, '\n');
+            if (nl)
+                *nl = '\0';
+            fprintf(stderr, "rectcald: warning: %s\n", line);
+            if (!nl)
+                break;
+        }
+        printf("rectcald: the settings are good%s\n",
+               nwarn + nrep ? ", but see the warnings" : "");
         return EXIT_OK;
     }
 

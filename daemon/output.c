@@ -13,6 +13,7 @@
 
 #include "atomic.h"
 #include "calfile.h"
+#include "config.h"
 #include "dlog.h"
 #include "result_json.h"
 
@@ -74,9 +75,11 @@ int out_write(const out_meta_t *m, const ses_t *ses, char *msg, size_t msg_size)
         /* what to do about it, as the tool says it ("; create the directory
          * first, or check the path"); nothing to add for a refused result */
         const char *hint = atomic_hint(rc);
+        char unit[CFG_STR_MAX + 80];
         size_t len = strlen(msg);
+        cfg_systemd_hint(-rc, m->prefix, unit, sizeof(unit));
         if (*hint && len < msg_size)
-            snprintf(msg + len, msg_size - len, "; %s", hint);
+            snprintf(msg + len, msg_size - len, "; %s%s", hint, unit);
         return rc;
     }
     calfile_opencv_summary(summary, sizeof(summary), &ocv);

@@ -107,7 +107,7 @@ struct cap_device {
     unsigned nplanes;
     unsigned queued;
     vbuf_t buf[CAP_V4L2_MAX_BUFFERS];
-    char err[160];
+    char err[320];
 };
 
 /* Records what failed (ops->error) and returns rc (capture.h). */
@@ -199,12 +199,15 @@ static int check_caps(cap_device_t *d)
         d->type = V4L2_BUF_TYPE_VIDEO_CAPTURE_MPLANE;
         d->mplane = 1;
     } else {
-        return fail(d, -ENOTSUP, "%s (%s) does not capture video (capabilities 0x%08x)",
-                    d->info.path, d->info.card, (unsigned)caps);
+        /* permanent, as for no V4L2 at all: the node never starts to
+         * capture (UVC's metadata node beside the camera's, an output) */
+        return fail(d, -ENOTTY, "%s (%s) does not capture video (capabilities 0x%08x): a "
+                    "metadata or output node? use the capture node, e.g. /dev/video0", d->info.path,
+                    d->info.card, (unsigned)caps);
     }
     if (!(caps & V4L2_CAP_STREAMING))
-        return fail(d, -ENOTSUP, "%s (%s) does not support streaming I/O", d->info.path,
-                    d->info.card);
+        return fail(d, -ENOTTY, "%s (%s) does not support streaming I/O: use the camera's "
+                    "capture node, e.g. /dev/video0", d->info.path, d->info.card);
     d->info.multiplanar = d->mplane;
     return 0;
 }

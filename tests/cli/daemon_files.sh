@@ -156,9 +156,10 @@ done
 ls -A "$T/small" | grep '^\.' >> "$T/tmpfs.changed" || true
 rm -f "$T/small/filler"
 # read-only once the daemon runs (paced: 24 frames at 8 fps), so the write
-# meets it; a directory read-only already at start is refused then (exit 2)
-"$RECTCALD" --replay "$SET" --oneshot --output "$T/small/camera" --control none \
-    --set fps=8 >"$T/rofs.log" 2>&1 &
+# meets it (as under systemd: the hint names the ReadWritePaths= drop-in); a
+# directory read-only already at start is refused then (exit 2)
+INVOCATION_ID=0123456789abcdef "$RECTCALD" --replay "$SET" --oneshot --output "$T/small/camera" \
+    --control none --set fps=8 >"$T/rofs.log" 2>&1 &
 p=$!
 n=0
 until grep -q 'the recording has' "$T/rofs.log" 2>/dev/null || [ $n -ge 300 ]; do
@@ -172,6 +173,12 @@ rc=0
 "$RECTCALD" --replay "$SET" --oneshot --output "$T/small/camera" --control none \
     >"$T/rofs-start.log" 2>&1 || rc=$?
 echo "$rc" > "$T/rofs-start.rc"
+# under systemd (INVOCATION_ID set) EROFS is ProtectSystem=strict: the hint
+# names the drop-in to add
+rc=0
+INVOCATION_ID=0123456789abcdef "$RECTCALD" --replay "$SET" --oneshot --output "$T/small/camera" \
+    --control none >"$T/rofs-unit.log" 2>&1 || rc=$?
+echo "$rc" > "$T/rofs-unit.rc"
 for f in camera.yaml camera.ros.yaml camera.json; do
     cmp -s "$T/small/$f" "$T/old/$f" || echo "changed $f" >> "$T/rofs.changed"
 done
@@ -183,11 +190,14 @@ NS
     [ ! -s "$T/tmpfs.changed" ] || fail "full tmpfs: $(cat "$T/tmpfs.changed")"
     last=rofs
     [ "$(cat "$T/rofs.rc")" = 6 ] || fail "read-only tmpfs: exit $(cat "$T/rofs.rc"), expected 6"
-    expect_log rofs 'cannot write .*/small/camera.yaml: create the temporary file: Read-only file system; .*; the file system is read-only: write elsewhere$'
+    expect_log rofs 'cannot write .*/small/camera.yaml: create the temporary file: Read-only file system; .*; the file system is read-only: write elsewhere \(under systemd: systemctl edit rectcald and add ReadWritePaths=.*/small\)$'
     [ ! -s "$T/rofs.changed" ] || fail "read-only tmpfs: $(cat "$T/rofs.changed")"
     last=rofs-start
     [ "$(cat "$T/rofs-start.rc")" = 2 ] || fail "read-only tmpfs at start: exit $(cat "$T/rofs-start.rc"), expected 2"
     expect_log rofs-start "^rectcald: --output: output: the calibration files cannot be created in .*/small: Read-only file system; the file system is read-only: write elsewhere$"
+    last=rofs-unit
+    [ "$(cat "$T/rofs-unit.rc")" = 2 ] || fail "read-only tmpfs at start under systemd: exit $(cat "$T/rofs-unit.rc"), expected 2"
+    expect_log rofs-unit "^rectcald: --output: output: the calibration files cannot be created in (.*)/small: Read-only file system; the file system is read-only: write elsewhere \(under systemd: systemctl edit rectcald and add ReadWritePaths=.*/small\)$"
     echo "daemon_files: real tmpfs checks ran (unshare -rm)"
 else
     echo "daemon_files: note: no user namespaces here; the real tmpfs checks were skipped (fsfault.so covered ENOSPC and EROFS)"

@@ -49,15 +49,23 @@ grep -q "^ExecStart=$R/usr/sbin/rectcald --config $R/etc/rectcald.conf$" \
     "$R/usr/lib/systemd/system/rectcald.service" || fail "rectcald.service: paths not substituted"
 grep -q "^ExecStart=$R/usr/sbin/rectcald --oneshot --config $R/etc/rectcald.conf" \
     "$R/usr/lib/systemd/system/rectcald-oneshot.service" || fail "rectcald-oneshot.service: paths"
-# the output's directory is the unit's StateDirectory, which systemd makes
-# when the unit starts (--check-config checks that it can be written)
-mkdir -p "$R/var/lib/rectcald"
-"$R/usr/sbin/rectcald" --config "$R/etc/rectcald.conf" --set output="$R/var/lib/rectcald/camera" \
-    --check-config >/dev/null || fail "the installed sample config does not check"
+# the sample as installed checks (exit 0) on a fresh install: the output's
+# directory is the unit's StateDirectory, which systemd makes only when the
+# unit starts, so where it is missing --check-config warns, and says why
+"$R/usr/sbin/rectcald" --config "$R/etc/rectcald.conf" --check-config >"$T/check.log" 2>&1 ||
+    { last=check; fail "the installed sample config does not check"; }
+if [ ! -d /var/lib/rectcald ]; then
+    expect_log check "^rectcald: warning: default output: output: the calibration files cannot be created in /var/lib/rectcald: No such file or directory; rectcald will refuse to start \(exit 2\) unless the directory exists and takes new files by then \(the units' StateDirectory= makes /var/lib/rectcald when they start\)"
+fi
+expect_log check "^rectcald: the settings are good"
 for m in "$R/usr/share/man/man8/rectcald.8" "$R/usr/share/man/man1/rectcal.1"; do
     w=$(groff -man -ww -z "$m" 2>&1) || fail "groff failed on $m"
     [ -z "$w" ] || fail "groff warns on $m: $w"
 done
+# a refusal no restart can cure (2 configuration, 7 no capture device) is not
+# restarted every RestartSec forever
+grep -qx 'RestartPreventExitStatus=2 7' "$R/usr/lib/systemd/system/rectcald.service" ||
+    fail "rectcald.service restarts after exit 2 and 7"
 if command -v systemd-analyze >/dev/null; then
     MANPATH="$R/usr/share/man" systemd-analyze verify \
         "$R/usr/lib/systemd/system/rectcald.service" \

@@ -121,7 +121,7 @@ expect_rc 2
 expect_log many 'too many options'
 rcd send-away --control "$T/nobody.sock" --send status
 expect_rc 1
-expect_log send-away "^rectcald: --send: $T/nobody.sock: No such file or directory; is rectcald running with --control $T/nobody.sock\?$"
+expect_log send-away "^rectcald: --send: $T/nobody.sock: No such file or directory; is rectcald running \(systemctl status rectcald\), with its control socket at $T/nobody.sock \(--control PATH, control_socket\)\?$"
 # a dead daemon's socket: nobody answers
 rcd_bg killed --replay "$SET" --output "$T/out/killed" --control "$T/dead.sock"
 wait_log killed '^rectcald: control socket '
@@ -131,7 +131,7 @@ pid=""
 [ -S "$T/dead.sock" ] || fail "the killed daemon left no socket to test with"
 rcd send-dead --control "$T/dead.sock" --send status
 expect_rc 1
-expect_log send-dead "^rectcald: --send: $T/dead.sock: Connection refused; is rectcald running with --control $T/dead.sock\?$"
+expect_log send-dead "^rectcald: --send: $T/dead.sock: Connection refused; is rectcald running \(systemctl status rectcald\), with its control socket at $T/dead.sock \(--control PATH, control_socket\)\?$"
 rcd send-long --control "$T/$(printf '%0120d' 0).sock" --send status
 expect_rc 1
 expect_log send-long "File name too long; a Unix socket's path holds at most 107 bytes$"
@@ -160,17 +160,24 @@ expect_rc 0
 expect_log jk-off '^jackknife_min_views = 0$'
 expect_log jk-off '^drop_view_ratio = 0$'
 # ---- what would fail only after the views, or at start, is refused first (exit 2) ------------
+# At --check-config a directory that cannot take the files is a warning (exit
+# 0): systemd makes StateDirectory and RuntimeDirectory only when the unit
+# starts. At start it is refused, before anything is opened.
 rcd out-nodir --replay "$SET" --output "$T/nodir/camera" --check-config
-expect_rc 2
-expect_log out-nodir "^rectcald: --output: output: the calibration files cannot be created in $T/nodir: No such file or directory; create the directory first, or check the path$"
+expect_rc 0
+expect_log out-nodir "^rectcald: warning: --output: output: the calibration files cannot be created in $T/nodir: No such file or directory; rectcald will refuse to start \(exit 2\) unless the directory exists and takes new files by then \(the units' StateDirectory= makes /var/lib/rectcald when they start\); create the directory first, or check the path$"
+expect_log out-nodir "^rectcald: the settings are good, but see the warnings$"
 rcd out-nodir-run --replay "$SET" --oneshot --output "$T/nodir/camera" --control none
 expect_rc 2
-expect_log out-nodir-run "cannot be created in $T/nodir: No such file or directory"
+expect_log out-nodir-run "^rectcald: --output: output: the calibration files cannot be created in $T/nodir: No such file or directory; create the directory first, or check the path$"
 grep -q 'opened' "$T/out-nodir-run.log" && fail "out-nodir-run: the recording was opened before the refusal"
 touch "$T/plain"
 rcd out-notdir --replay "$SET" --output "$T/plain/camera" --check-config
+expect_rc 0
+expect_log out-notdir "^rectcald: warning: .*cannot be created in $T/plain: Not a directory; rectcald will refuse to start"
+rcd out-notdir-run --replay "$SET" --output "$T/plain/camera" --oneshot --control none
 expect_rc 2
-expect_log out-notdir "cannot be created in $T/plain: Not a directory; create the directory first, or check the path$"
+expect_log out-notdir-run "cannot be created in $T/plain: Not a directory; create the directory first, or check the path$"
 long="$T/$(printf '%0120d' 0).sock"
 rcd ctl-long --replay "$SET" --output "$T/out/x" --control "$long" --check-config
 expect_rc 2
@@ -178,6 +185,12 @@ expect_log ctl-long "^rectcald: --control: control_socket: $long is [0-9]+ bytes
 rcd ctl-nodir --replay "$SET" --output "$T/out/x" --control "$T/nodir/ctl.sock" --oneshot
 expect_rc 2
 expect_log ctl-nodir "^rectcald: --control: control_socket: the socket cannot be created in $T/nodir: No such file or directory; create the directory first, or check the path$"
+# both directories missing: two warnings, exit 0
+rcd ctl-nodir-check --replay "$SET" --output "$T/nodir/camera" --control "$T/nodir/ctl.sock" --check-config
+expect_rc 0
+expect_log ctl-nodir-check "^rectcald: warning: --output: output: the calibration files cannot be created in $T/nodir: "
+expect_log ctl-nodir-check "^rectcald: warning: --control: control_socket: the socket cannot be created in $T/nodir: No such file or directory; rectcald will refuse to start \(exit 2\) unless the directory exists and takes new files by then \(rectcald.service's RuntimeDirectory= makes /run/rectcald when it starts\); create the directory first, or check the path$"
+[ "$(grep -c '^rectcald: warning:' "$T/ctl-nodir-check.log")" = 2 ] || fail "ctl-nodir-check: not two warnings"
 # a device that is no video device never becomes one: a file is refused up
 # front (2), /dev/null (a node, but no V4L2) at its first open (7), not
 # retried until the timeout
@@ -188,19 +201,34 @@ rcd dev-null --device /dev/null --oneshot --timeout 60 --output "$T/out/x" --con
 expect_rc 7
 expect_log dev-null "^rectcald: error: cannot open v4l2 /dev/null: /dev/null is no V4L2 device \(VIDIOC_QUERYCAP: .*\); this is not a video capture device: give --device"
 [ "$(grep -c 'cannot open' "$T/dev-null.log")" = 1 ] || fail "dev-null: retried"
-# replay = DIR alone in a file plays it, as --replay DIR does; beside another
-# source chosen in the file it is refused, naming both lines; the command
-# line may choose another source over a file's recording
+# replay = DIR does not choose the source (only source = replay or --replay
+# DIR does): a file with a replay line and no source line keeps the camera,
+# as it always did, with a warning at --check-config and at start naming the
+# line; beside source = v4l2 in the same file the same; the command line may
+# choose another source over a file's recording without one
 printf 'replay = %s\n' "$SET" > "$T/replay-only.conf"
-rcd replay-only --config "$T/replay-only.conf" --oneshot --output "$T/out/ro" --control none
+rcd replay-only --config "$T/replay-only.conf" --output "$T/out/x" --check-config
 expect_rc 0
-expect_log replay-only "^rectcald: replay opened $SET: 640x480 GREY"
+expect_log replay-only "^rectcald: warning: $T/replay-only.conf:1: replay = $SET ignored: source is v4l2 \(the default\); set source = replay to play the recording$"
+expect_log replay-only "^rectcald: the settings are good, but see the warnings$"
+rcd replay-only-run --config "$T/replay-only.conf" --set device=/dev/null --oneshot --timeout 60 --output "$T/out/x" --control none
+expect_rc 7
+expect_log replay-only-run "^rectcald: warning: $T/replay-only.conf:1: replay = $SET ignored: source is v4l2 \(the default\); set source = replay to play the recording$"
+expect_log replay-only-run "^rectcald: error: cannot open v4l2 /dev/null: "
+grep -q 'replay opened' "$T/replay-only-run.log" && fail "replay-only-run: the recording was played"
 printf 'source = v4l2\nreplay = %s\n' "$SET" > "$T/replay-v4l2.conf"
 rcd replay-v4l2 --config "$T/replay-v4l2.conf" --output "$T/out/x" --check-config
-expect_rc 2
-expect_log replay-v4l2 "^rectcald: $T/replay-v4l2.conf:2: replay is set \($SET\) but source is v4l2 \($T/replay-v4l2.conf:1\): set source = replay \(or --replay DIR\) to play the recording, or remove replay to use the device$"
+expect_rc 0
+expect_log replay-v4l2 "^rectcald: warning: $T/replay-v4l2.conf:2: replay = $SET ignored: source is v4l2 \($T/replay-v4l2.conf:1\); set source = replay to play the recording$"
 rcd replay-override --config "$T/good.conf" --device /dev/video9 --output "$T/out/x" --check-config
 expect_rc 0
+grep -q 'warning' "$T/replay-override.log" && fail "replay-override: warned though the command line chose the device"
+# --print-config writes a recording that is not played commented out, so
+# that the printed file means the same
+rcd replay-print --config "$T/good.conf" --device /dev/video9 --print-config
+expect_rc 0
+expect_log replay-print "^# replay = $SET$"
+grep -q '^replay = ' "$T/replay-print.log" && fail "replay-print: the ignored replay key printed uncommented"
 rcd help --help
 expect_rc 0
 expect_log help '^  --libcamera\[=ID\]'

@@ -8,7 +8,9 @@
  * What must hold: cfg_load and cfg_set return 0 or -1; on -1 the message
  * names where ("PATH:LINE: " for a file); on 0, cfg_check decides without
  * crashing, and what cfg_print writes loads back (cfg_load) to the same
- * settings, key by key (config.h: "cfg_load reads it back").
+ * settings, key by key (config.h: "cfg_load reads it back"; a replay
+ * directory that is not played is printed commented out, and reads back as
+ * none).
  *
  * The file lives in a memfd (a regular file to fstat, no trace on disk),
  * opened by its /proc/self/fd path.
@@ -68,7 +70,7 @@ static void check_print_reloads(const cfg_t *c)
     char *text = NULL, err[CFG_STR_MAX + 256];
     size_t len = 0;
     FILE *out = open_memstream(&text, &len);
-    static cfg_t back;
+    static cfg_t back, want;
     if (!out)
         return;
     cfg_print(c, out);
@@ -83,7 +85,12 @@ static void check_print_reloads(const cfg_t *c)
         fprintf(stderr, "printed config does not load: %s\n--- printed:\n%s", err, text);
         FUZZ_CHECK(!"cfg_print output loads back");
     }
-    check_same(c, &back);
+    /* a replay directory that is not played is printed commented out
+     * (config.h): it reads back as none, which means the same */
+    want = *c;
+    if (want.source != CFG_SOURCE_REPLAY)
+        want.replay[0] = '\0';
+    check_same(&want, &back);
     free(text);
 }
 

@@ -6,6 +6,7 @@
  */
 #include "testutil.h"
 
+#include <errno.h>
 #include <stdlib.h>
 #include <string.h>
 #include <unistd.h>
@@ -336,52 +337,71 @@ static void keys_are_checked_against_each_other(void **state)
     assert_non_null(strstr(err, "x.conf:2: give both width and height"));
 }
 
-static void a_replay_directory_alone_is_the_source_and_beside_another_is_refused(void **state)
+static void a_replay_directory_does_not_choose_the_source_and_is_warned_about(void **state)
 {
     static const char alone[] = "replay = /rec\n";
     static const char beside[] = "source = v4l2\nreplay = /rec\n";
     static const char after[] = "replay = /rec\nsource = libcamera\n";
+    static const char played[] = "replay = /rec\nsource = replay\n";
     cfg_t c;
-    char err[1024] = "";
+    char err[1024] = "", msg[1024] = "";
     (void)state;
-    /* a file that names a recording and no source plays it, as --replay does */
+    /* a file that names a recording and no source keeps the camera, as it
+     * always did (a stale replay line must not turn a camera's boot into a
+     * playback), but says so */
     cfg_defaults(&c);
     assert_int_equal(cfg_load(&c, write_file("alone.conf", alone, sizeof(alone) - 1), err,
                               sizeof(err)), 0);
-    assert_int_equal(c.source, CFG_SOURCE_REPLAY);
-    assert_int_equal(c.origin_line[CFG_KEY_source], 1);
+    assert_int_equal(c.source, CFG_SOURCE_V4L2);
+    assert_null(c.origin[CFG_KEY_source]);
     assert_int_equal(cfg_check(&c, err, sizeof(err)), 0);
-    /* the command line may choose another source over the file's recording */
+    assert_int_equal(cfg_replay_ignored(&c, msg, sizeof(msg)), 1);
+    assert_non_null(strstr(msg, "alone.conf:1: replay = /rec ignored: source is v4l2 (the "
+                                "default); set source = replay to play the recording"));
+    /* the command line may choose another source over the file's recording: no warning */
     assert_int_equal(cfg_set(&c, "source", "v4l2", "--device", 0, err, sizeof(err)), 0);
     assert_int_equal(cfg_check(&c, err, sizeof(err)), 0);
+    assert_int_equal(cfg_replay_ignored(&c, msg, sizeof(msg)), 0);
 
-    /* beside another source chosen in the file, before or after it: refused, both lines named */
+    /* beside another source chosen in the file, before or after it: the
+     * same warning, naming both lines (a config that loaded before loads) */
     cfg_defaults(&c);
     assert_int_equal(cfg_load(&c, write_file("beside.conf", beside, sizeof(beside) - 1), err,
                               sizeof(err)), 0);
-    assert_int_equal(cfg_check(&c, err, sizeof(err)), -1);
-    assert_non_null(strstr(err, "beside.conf:2: replay is set (/rec) but source is v4l2 ("));
-    assert_non_null(strstr(err, "beside.conf:1): set source = replay (or --replay DIR) to play "
-                                "the recording, or remove replay to use the device"));
+    assert_int_equal(cfg_check(&c, err, sizeof(err)), 0);
+    assert_int_equal(cfg_replay_ignored(&c, msg, sizeof(msg)), 1);
+    assert_non_null(strstr(msg, "beside.conf:2: replay = /rec ignored: source is v4l2 ("));
+    assert_non_null(strstr(msg, "beside.conf:1); set source = replay to play the recording"));
     cfg_defaults(&c);
     assert_int_equal(cfg_load(&c, write_file("after.conf", after, sizeof(after) - 1), err,
                               sizeof(err)), 0);
-    assert_int_equal(cfg_check(&c, err, sizeof(err)), -1);
-    assert_non_null(strstr(err, "after.conf:1: replay is set (/rec) but source is libcamera ("));
-    assert_non_null(strstr(err, "after.conf:2): set source = replay"));
-    assert_non_null(strstr(err, "remove replay to use the libcamera camera"));
-
-    /* on the command line alone: another source beside --set replay=DIR is refused too */
+    assert_int_equal(cfg_check(&c, err, sizeof(err)), 0);
+    assert_int_equal(c.source, CFG_SOURCE_LIBCAMERA);
+    assert_int_equal(cfg_replay_ignored(&c, msg, sizeof(msg)), 1);
+    assert_non_null(strstr(msg, "after.conf:1: replay = /rec ignored: source is libcamera ("));
+    assert_non_null(strstr(msg, "after.conf:2); set source = replay"));
+    /* source = replay plays it, in either order */
     cfg_defaults(&c);
-    assert_int_equal(cfg_set(&c, "source", "v4l2", "--device", 0, err, sizeof(err)), 0);
+    assert_int_equal(cfg_load(&c, write_file("played.conf", played, sizeof(played) - 1), err,
+                              sizeof(err)), 0);
+    assert_int_equal(c.source, CFG_SOURCE_REPLAY);
+    assert_int_equal(cfg_replay_ignored(&c, msg, sizeof(msg)), 0);
+
+    /* on the command line alone: --set replay=DIR does not choose the source either */
+    cfg_defaults(&c);
     assert_int_equal(cfg_set(&c, "replay", "/rec", "--set", 0, err, sizeof(err)), 0);
-    assert_int_equal(cfg_check(&c, err, sizeof(err)), -1);
-    assert_non_null(strstr(err, "--set: replay is set (/rec) but source is v4l2 (--device)"));
+    assert_int_equal(c.source, CFG_SOURCE_V4L2);
+    assert_int_equal(cfg_replay_ignored(&c, msg, sizeof(msg)), 1);
+    assert_non_null(strstr(msg, "--set: replay = /rec ignored: source is v4l2 (the default)"));
+    assert_int_equal(cfg_set(&c, "source", "v4l2", "--device", 0, err, sizeof(err)), 0);
+    assert_int_equal(cfg_replay_ignored(&c, msg, sizeof(msg)), 1);
+    assert_non_null(strstr(msg, "--set: replay = /rec ignored: source is v4l2 (--device)"));
     /* and "none" names no recording */
     cfg_defaults(&c);
     assert_int_equal(cfg_set(&c, "replay", "none", "x.conf", 1, err, sizeof(err)), 0);
     assert_int_equal(c.source, CFG_SOURCE_V4L2);
     assert_int_equal(cfg_check(&c, err, sizeof(err)), 0);
+    assert_int_equal(cfg_replay_ignored(&c, msg, sizeof(msg)), 0);
 }
 
 static void paths_that_would_fail_at_run_time_are_refused_up_front(void **state)
@@ -394,45 +414,45 @@ static void paths_that_would_fail_at_run_time_are_refused_up_front(void **state)
     snprintf(path, sizeof(path), "%s/camera", g_dir);
     assert_int_equal(cfg_set(&c, "output", path, "--output", 0, err, sizeof(err)), 0);
     assert_int_equal(cfg_set(&c, "control_socket", "none", "--control", 0, err, sizeof(err)), 0);
-    if (cfg_check_paths(&c, err, sizeof(err)) != 0)
+    if (cfg_check_paths(&c, 1, err, sizeof(err)) != 0)
         fail_msg("a writable directory refused: %s", err);
 
     /* the output's directory is missing, or a file */
     snprintf(path, sizeof(path), "%s/nodir/camera", g_dir);
     assert_int_equal(cfg_set(&c, "output", path, "x.conf", 7, err, sizeof(err)), 0);
-    assert_int_equal(cfg_check_paths(&c, err, sizeof(err)), -1);
+    assert_int_equal(cfg_check_paths(&c, 1, err, sizeof(err)), -1);
     assert_non_null(strstr(err, "x.conf:7: output: the calibration files cannot be created in "));
     assert_non_null(strstr(err, "/nodir: No such file or directory; create the directory first, "
                                 "or check the path"));
     write_file("plain", "x", 1);
     snprintf(path, sizeof(path), "%s/plain/camera", g_dir);
     assert_int_equal(cfg_set(&c, "output", path, "--output", 0, err, sizeof(err)), 0);
-    assert_int_equal(cfg_check_paths(&c, err, sizeof(err)), -1);
+    assert_int_equal(cfg_check_paths(&c, 1, err, sizeof(err)), -1);
     assert_non_null(strstr(err, "/plain: Not a directory; create the directory first"));
     /* a bare name writes in the working directory, which is writable here */
     assert_int_equal(cfg_set(&c, "output", "camera", "--output", 0, err, sizeof(err)), 0);
-    assert_int_equal(cfg_check_paths(&c, err, sizeof(err)), 0);
+    assert_int_equal(cfg_check_paths(&c, 1, err, sizeof(err)), 0);
 
     /* a V4L2 device that is there must be a device node; one not there is waited for */
     assert_int_equal(cfg_set(&c, "output", "camera", "--output", 0, err, sizeof(err)), 0);
     snprintf(path, sizeof(path), "%s/plain", g_dir);
     assert_int_equal(cfg_set(&c, "device", path, "x.conf", 3, err, sizeof(err)), 0);
-    assert_int_equal(cfg_check_paths(&c, err, sizeof(err)), -1);
+    assert_int_equal(cfg_check_paths(&c, 1, err, sizeof(err)), -1);
     assert_non_null(strstr(err, "x.conf:3: device: "));
     assert_non_null(strstr(err, "/plain is a regular file, not a device node: give the camera's "));
     assert_int_equal(cfg_set(&c, "device", g_dir, "x.conf", 3, err, sizeof(err)), 0);
-    assert_int_equal(cfg_check_paths(&c, err, sizeof(err)), -1);
+    assert_int_equal(cfg_check_paths(&c, 1, err, sizeof(err)), -1);
     assert_non_null(strstr(err, " is a directory, not a device node"));
     snprintf(path, sizeof(path), "%s/video9", g_dir);
     assert_int_equal(cfg_set(&c, "device", path, "x.conf", 3, err, sizeof(err)), 0);
-    assert_int_equal(cfg_check_paths(&c, err, sizeof(err)), 0);
+    assert_int_equal(cfg_check_paths(&c, 1, err, sizeof(err)), 0);
     assert_int_equal(cfg_set(&c, "device", "/dev/null", "x.conf", 3, err, sizeof(err)), 0);
-    assert_int_equal(cfg_check_paths(&c, err, sizeof(err)), 0); /* a node: open refuses it */
+    assert_int_equal(cfg_check_paths(&c, 1, err, sizeof(err)), 0); /* a node: open refuses it */
     /* (another source does not look at it) */
     snprintf(path, sizeof(path), "%s/plain", g_dir);
     assert_int_equal(cfg_set(&c, "device", path, "x.conf", 3, err, sizeof(err)), 0);
     assert_int_equal(cfg_set(&c, "source", "libcamera", "x.conf", 4, err, sizeof(err)), 0);
-    assert_int_equal(cfg_check_paths(&c, err, sizeof(err)), 0);
+    assert_int_equal(cfg_check_paths(&c, 1, err, sizeof(err)), 0);
     assert_int_equal(cfg_set(&c, "source", "v4l2", "x.conf", 4, err, sizeof(err)), 0);
     assert_int_equal(cfg_set(&c, "device", "/dev/null", "x.conf", 3, err, sizeof(err)), 0);
 
@@ -443,29 +463,94 @@ static void paths_that_would_fail_at_run_time_are_refused_up_front(void **state)
         path[n++] = 's';
     path[n] = '\0';
     assert_int_equal(cfg_set(&c, "control_socket", path, "--control", 0, err, sizeof(err)), 0);
-    if (cfg_check_paths(&c, err, sizeof(err)) != 0)
+    if (cfg_check_paths(&c, 1, err, sizeof(err)) != 0)
         fail_msg("a 107-byte socket path refused: %s", err);
     path[n++] = 's';
     path[n] = '\0';
     assert_int_equal(cfg_set(&c, "control_socket", path, "--control", 0, err, sizeof(err)), 0);
-    assert_int_equal(cfg_check_paths(&c, err, sizeof(err)), -1);
+    assert_int_equal(cfg_check_paths(&c, 1, err, sizeof(err)), -1);
     assert_non_null(strstr(err, "--control: control_socket: "));
     assert_non_null(strstr(err, " is 108 bytes, longer than the 107 a Unix socket's path can "
                                 "hold; give a shorter path"));
     snprintf(path, sizeof(path), "%s/nodir/control", g_dir);
     assert_int_equal(cfg_set(&c, "control_socket", path, "--control", 0, err, sizeof(err)), 0);
-    assert_int_equal(cfg_check_paths(&c, err, sizeof(err)), -1);
+    assert_int_equal(cfg_check_paths(&c, 1, err, sizeof(err)), -1);
     assert_non_null(strstr(err, "--control: control_socket: the socket cannot be created in "));
     assert_non_null(strstr(err, "/nodir: No such file or directory; create the directory first"));
     /* auto: $RUNTIME_DIRECTORY/control under systemd */
     assert_int_equal(cfg_set(&c, "control_socket", "auto", "--control", 0, err, sizeof(err)), 0);
     snprintf(path, sizeof(path), "%s/gone", g_dir);
     setenv("RUNTIME_DIRECTORY", path, 1);
-    assert_int_equal(cfg_check_paths(&c, err, sizeof(err)), -1);
+    assert_int_equal(cfg_check_paths(&c, 1, err, sizeof(err)), -1);
     assert_non_null(strstr(err, "/gone: No such file or directory"));
     setenv("RUNTIME_DIRECTORY", g_dir, 1);
-    assert_int_equal(cfg_check_paths(&c, err, sizeof(err)), 0);
+    assert_int_equal(cfg_check_paths(&c, 1, err, sizeof(err)), 0);
     unsetenv("RUNTIME_DIRECTORY");
+}
+
+static void at_check_config_a_missing_directory_is_a_warning(void **state)
+{
+    char path[600], hint[700], err[8192] = "", *nl;
+    cfg_t c;
+    (void)state;
+    /* both directories missing (as on a fresh install, before systemd made
+     * StateDirectory and RuntimeDirectory): two warnings, one per line */
+    cfg_defaults(&c);
+    snprintf(path, sizeof(path), "%s/state/camera", g_dir);
+    assert_int_equal(cfg_set(&c, "output", path, "x.conf", 7, err, sizeof(err)), 0);
+    snprintf(path, sizeof(path), "%s/run/control", g_dir);
+    assert_int_equal(cfg_set(&c, "control_socket", path, "x.conf", 8, err, sizeof(err)), 0);
+    assert_int_equal(cfg_check_paths(&c, 0, err, sizeof(err)), 2);
+    nl = strchr(err, '\n');
+    assert_non_null(nl);
+    *nl = '\0';
+    assert_non_null(strstr(err, "x.conf:7: output: the calibration files cannot be created in "));
+    assert_non_null(strstr(err, "/state: No such file or directory; rectcald will refuse to start "
+                                "(exit 2) unless the directory exists and takes new files by then "
+                                "(the units' StateDirectory= makes /var/lib/rectcald when they "
+                                "start); create the directory first"));
+    assert_null(strchr(nl + 1, '\n'));
+    assert_non_null(strstr(nl + 1, "x.conf:8: control_socket: the socket cannot be created in "));
+    assert_non_null(strstr(nl + 1, "/run: No such file or directory; rectcald will refuse to "
+                                   "start (exit 2) unless the directory exists and takes new files "
+                                   "by then (rectcald.service's RuntimeDirectory= makes "
+                                   "/run/rectcald when it starts)"));
+    /* only the socket's */
+    snprintf(path, sizeof(path), "%s/camera", g_dir);
+    assert_int_equal(cfg_set(&c, "output", path, "x.conf", 7, err, sizeof(err)), 0);
+    assert_int_equal(cfg_check_paths(&c, 0, err, sizeof(err)), 1);
+    assert_non_null(strstr(err, "x.conf:8: control_socket: "));
+    assert_null(strchr(err, '\n'));
+    /* what no directory made at start can cure stays an error at the check */
+    snprintf(path, sizeof(path), "%s/state/camera", g_dir);
+    assert_int_equal(cfg_set(&c, "output", path, "x.conf", 7, err, sizeof(err)), 0);
+    write_file("plain2", "x", 1);
+    snprintf(path, sizeof(path), "%s/plain2", g_dir);
+    assert_int_equal(cfg_set(&c, "device", path, "x.conf", 3, err, sizeof(err)), 0);
+    assert_int_equal(cfg_check_paths(&c, 0, err, sizeof(err)), -1);
+    assert_non_null(strstr(err, "x.conf:3: device: "));
+    assert_null(strstr(err, "output"));
+    assert_int_equal(cfg_set(&c, "device", "/dev/video9", "x.conf", 3, err, sizeof(err)), 0);
+    memset(path, 's', 200);
+    memcpy(path, "/tmp/", 5);
+    path[200] = '\0';
+    assert_int_equal(cfg_set(&c, "control_socket", path, "x.conf", 8, err, sizeof(err)), 0);
+    assert_int_equal(cfg_check_paths(&c, 0, err, sizeof(err)), -1);
+    assert_non_null(strstr(err, "x.conf:8: control_socket: /tmp/sss"));
+    assert_non_null(strstr(err, " is 200 bytes, longer than the 107"));
+    assert_null(strstr(err, "output"));
+
+    /* EROFS under systemd names the drop-in to add; elsewhere nothing */
+    unsetenv("INVOCATION_ID");
+    assert_int_equal(cfg_systemd_hint(EROFS, "/srv/cal/camera", hint, sizeof(hint)), 0);
+    assert_string_equal(hint, "");
+    setenv("INVOCATION_ID", "0123456789abcdef", 1);
+    assert_int_equal(cfg_systemd_hint(ENOENT, "/srv/cal/camera", hint, sizeof(hint)), 0);
+    assert_string_equal(hint, "");
+    assert_int_equal(cfg_systemd_hint(EROFS, "/srv/cal/camera", hint, sizeof(hint)), 1);
+    assert_string_equal(hint, " (under systemd: systemctl edit rectcald and add "
+                              "ReadWritePaths=/srv/cal)");
+    unsetenv("INVOCATION_ID");
 }
 
 /* The printout without the "(set by ...)" comments, which differ. */
@@ -517,6 +602,50 @@ static void printed_config_reads_back_to_the_same_settings(void **state)
     assert_non_null(strstr(buf, "\ndrop_view_ratio = 7.25\n"));
     free(a);
     free(b);
+    free(buf);
+}
+
+static void a_replay_directory_that_is_not_played_is_printed_commented_out(void **state)
+{
+    static const char text[] = "replay = /srv/old-recording\nviews = 4\n";
+    const char *path = write_file("rp.conf", text, sizeof(text) - 1);
+    char *buf = NULL, err[512] = "", msg[512];
+    size_t len = 0;
+    cfg_t c1, c2;
+    FILE *f;
+    (void)state;
+    /* --device /dev/video1 over a file that names a recording */
+    cfg_defaults(&c1);
+    assert_int_equal(cfg_load(&c1, path, err, sizeof(err)), 0);
+    assert_int_equal(cfg_set(&c1, "source", "v4l2", "--device", 0, err, sizeof(err)), 0);
+    assert_int_equal(cfg_set(&c1, "device", "/dev/video1", "--device", 0, err, sizeof(err)), 0);
+    f = open_memstream(&buf, &len);
+    cfg_print(&c1, f);
+    fclose(f);
+    assert_non_null(strstr(buf, "\nsource = v4l2\n"));
+    assert_non_null(strstr(buf, "\n# (ignored: source is v4l2; set source = replay to play it)\n"
+                                "# replay = /srv/old-recording\n"));
+    assert_null(strstr(buf, "\nreplay = "));
+    path = write_file("rp-printed.conf", buf, len);
+    cfg_defaults(&c2);
+    if (cfg_load(&c2, path, err, sizeof(err)) != 0)
+        fail_msg("printed config refused: %s", err);
+    assert_int_equal(c2.source, CFG_SOURCE_V4L2);
+    assert_string_equal(c2.device, "/dev/video1");
+    assert_string_equal(c2.replay, "");
+    assert_int_equal(c2.views, 4);
+    assert_int_equal(cfg_replay_ignored(&c2, msg, sizeof(msg)), 0); /* and no warning now */
+    free(buf);
+
+    /* a recording that is played is printed as it is */
+    buf = NULL;
+    assert_int_equal(cfg_set(&c1, "source", "replay", "--replay", 0, err, sizeof(err)), 0);
+    f = open_memstream(&buf, &len);
+    cfg_print(&c1, f);
+    fclose(f);
+    assert_non_null(strstr(buf, "\nsource = replay\n"));
+    assert_non_null(strstr(buf, "\nreplay = /srv/old-recording\n"));
+    assert_null(strstr(buf, "(ignored"));
     free(buf);
 }
 
@@ -647,9 +776,11 @@ int main(void)
         cmocka_unit_test(binary_and_overlong_lines_are_refused),
         cmocka_unit_test(a_missing_file_is_an_error_naming_it),
         cmocka_unit_test(keys_are_checked_against_each_other),
-        cmocka_unit_test(a_replay_directory_alone_is_the_source_and_beside_another_is_refused),
+        cmocka_unit_test(a_replay_directory_does_not_choose_the_source_and_is_warned_about),
         cmocka_unit_test(paths_that_would_fail_at_run_time_are_refused_up_front),
+        cmocka_unit_test(at_check_config_a_missing_directory_is_a_warning),
         cmocka_unit_test(printed_config_reads_back_to_the_same_settings),
+        cmocka_unit_test(a_replay_directory_that_is_not_played_is_printed_commented_out),
         cmocka_unit_test(strict_numbers_take_c_decimals_only),
         cmocka_unit_test(the_aspect_key_takes_the_presets_of_rectcal_solve),
         cmocka_unit_test(the_sample_config_and_the_man_page_document_every_key),

@@ -146,7 +146,15 @@ static int in_child(child_fn fn, void *ctx)
 
 /* ---- V4L2 open --------------------------------------------------------------- */
 
-typedef enum { F_OK_DEV, F_LONG_NAME, F_OPEN_FAILS, F_FSTAT_FAILS, F_NOT_CAPTURE } fake_mode_t;
+typedef enum {
+    F_OK_DEV,
+    F_LONG_NAME,
+    F_OPEN_FAILS,
+    F_FSTAT_FAILS,
+    F_NOT_CAPTURE,
+    F_METADATA,
+    F_NO_STREAMING
+} fake_mode_t;
 
 typedef struct {
     fake_mode_t mode;
@@ -176,15 +184,30 @@ static int f_close(void *ctx, int fd)
 
 static int f_ioctl(void *ctx, int fd, unsigned long request, void *arg)
 {
-    (void)ctx;
+    fake_t *f = ctx;
     (void)fd;
     if (request == VIDIOC_QUERYCAP) {
         struct v4l2_capability *cap = arg;
         memset(cap, 0, sizeof(*cap));
-        memcpy(cap->driver, "output", 7);
-        memcpy(cap->card, "a video output", 15);
-        cap->capabilities = V4L2_CAP_VIDEO_OUTPUT | V4L2_CAP_STREAMING | V4L2_CAP_DEVICE_CAPS;
-        cap->device_caps = V4L2_CAP_VIDEO_OUTPUT | V4L2_CAP_STREAMING;
+        if (f->mode == F_METADATA) {
+            /* a UVC camera's second node: the whole device captures, this
+             * node only carries metadata */
+            memcpy(cap->driver, "uvcvideo", 9);
+            memcpy(cap->card, "HD Webcam", 10);
+            cap->capabilities = V4L2_CAP_VIDEO_CAPTURE | V4L2_CAP_META_CAPTURE |
+                                V4L2_CAP_STREAMING | V4L2_CAP_DEVICE_CAPS;
+            cap->device_caps = V4L2_CAP_META_CAPTURE | V4L2_CAP_STREAMING;
+        } else if (f->mode == F_NO_STREAMING) {
+            memcpy(cap->driver, "readonly", 9);
+            memcpy(cap->card, "a read() camera", 16);
+            cap->capabilities = V4L2_CAP_VIDEO_CAPTURE | V4L2_CAP_READWRITE;
+        } else {
+            memcpy(cap->driver, "output", 7);
+            memcpy(cap->card, "a video output", 15);
+            cap->capabilities = V4L2_CAP_VIDEO_OUTPUT | V4L2_CAP_STREAMING |
+                                V4L2_CAP_DEVICE_CAPS;
+            cap->device_caps = V4L2_CAP_VIDEO_OUTPUT | V4L2_CAP_STREAMING;
+        }
         return 0;
     }
     errno = ENOTTY;
@@ -272,8 +295,17 @@ static void v4l2_open_failures_are_named_and_leave_nothing_open(void **state)
     assert_non_null(strstr(info.error, "cannot open"));
     assert_int_equal(v4l2_open_with(F_FSTAT_FAILS, &info), -EIO);
     assert_non_null(strstr(info.error, "fstat"));
-    assert_int_equal(v4l2_open_with(F_NOT_CAPTURE, &info), -ENOTSUP);
-    assert_non_null(strstr(info.error, "does not capture video"));
+    /* a node that cannot capture is permanent, as no V4L2 at all is
+     * (-ENOTTY: the loop exits 7, never retries; test_loop) */
+    assert_int_equal(v4l2_open_with(F_NOT_CAPTURE, &info), -ENOTTY);
+    assert_non_null(strstr(info.error, "(a video output) does not capture video"));
+    assert_int_equal(v4l2_open_with(F_METADATA, &info), -ENOTTY);
+    assert_non_null(strstr(info.error, "/dev/v4l/by-id/usb-fake-video-index0 (HD Webcam) does "
+                                       "not capture video (capabilities 0x04800000): a metadata "
+                                       "or output node? use the capture node, e.g. /dev/video0"));
+    assert_int_equal(v4l2_open_with(F_NO_STREAMING, &info), -ENOTTY);
+    assert_non_null(strstr(info.error, "(a read() camera) does not support streaming I/O: use "
+                                       "the camera's capture node"));
 
     memset(&cfg, 0, sizeof(cfg));
     assert_int_equal(cap_v4l2_ops.open(NULL, &info, &cfg), -EINVAL);

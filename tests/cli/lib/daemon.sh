@@ -17,6 +17,9 @@
 : "${BUILD:=build}"
 RECTCALD="$BUILD/rectcald"
 SET=tests/data/rectcald-replay
+# the tests set it where they test what rectcald says under systemd (a make
+# check run from a unit would otherwise inherit it)
+unset INVOCATION_ID
 [ -x "$RECTCALD" ] || { echo "no $RECTCALD: run make first" >&2; exit 1; }
 command -v jq >/dev/null || { echo "jq is missing: sh tools/deps.sh test" >&2; exit 1; }
 T=$(mktemp -d "${TMPDIR:-/tmp}/rectcald-test.XXXXXX")
