@@ -201,10 +201,14 @@ comma := ,
 # the CFLAGS and the target.)
 TEST_WRAP_test_daemon_inject := fcntl fcntl64 unlink chmod listen poll __poll_chk \
   rectcal_detector_init rectcal_calib_init
+# A test of the rectcal tool's own modules links their objects
+# (TEST_OBJ_test_x, also its prerequisites).
+TEST_OBJ_test_solve_cli := $(BUILD)/obj/tools/solve_cli.o $(BUILD)/obj/tools/cli.o
+$(BUILD)/tests/test_solve_cli: $(TEST_OBJ_test_solve_cli)
 $(BUILD)/tests/%: tests/unit/%.c $(DAEMON_LIB) $(COMMON_LIB) $(STATIC_LIB)
 	@mkdir -p $(@D)
 	$(CC) $(HOST_CPPFLAGS) -Itests -Idaemon $(CPPFLAGS) $(HOST_CFLAGS) $(CFLAGS) $(DEPFLAGS) $(LDFLAGS) \
-	  $(patsubst %,-Wl$(comma)--wrap=%,$(TEST_WRAP_$*)) -o $@ $< $(TEST_LIBS)
+	  $(patsubst %,-Wl$(comma)--wrap=%,$(TEST_WRAP_$*)) -o $@ $< $(TEST_OBJ_$*) $(TEST_LIBS)
 
 # The daemon without libcamera as well, whether or not this build has it:
 # its libcamera adapter compiled without the shim (NOLC_DIR), linked with

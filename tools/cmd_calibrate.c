@@ -150,7 +150,7 @@ static double pair_tilt_deg(const double a[2], const double b[2], const double c
  * none) into res, with calib (sized for every used frame). */
 static rectcal_status_t solve_used(rectcal_result_t *res, rectcal_calib_t *calib,
                                    const frame_t *fr, int n, int leave_out, int width,
-                                   int height, const rectcal_calib_params_t *p,
+                                   int height, solve_cli_opts_t *so,
                                    const char **names, int *n_names)
 {
     rectcal_view_t views[RECTCAL_MAX_VIEWS];
@@ -163,7 +163,8 @@ static rectcal_status_t solve_used(rectcal_result_t *res, rectcal_calib_t *calib
     }
     *n_names = nv;
     memset(res, 0, sizeof(*res));
-    rectcal_calib_solve(calib, res, views, nv, width, height, p);
+    solve_cli_rounds_reset(so);
+    rectcal_calib_solve(calib, res, views, nv, width, height, &so->p);
     return res->status;
 }
 
@@ -378,7 +379,7 @@ int cmd_calibrate(int argc, char **argv)
     ctx.n_frames = n_frames;
     ctx.hold = hold;
     memset(&info, 0, sizeof(info));
-    info.iterations_option = "--iterations";
+    solve_cli_rounds_info(&info, &so);
     info.width = width;
     info.height = height;
     info.extra = write_frames;
@@ -429,7 +430,7 @@ int cmd_calibrate(int argc, char **argv)
         fprintf(stderr, "rectcal calibrate: solving with %d of %d frames%s%s\n", n_fit, n_frames,
                 hold->n ? " (the others skipped or held out)" : "", same);
     }
-    solve_used(res, calib, fr, n_frames, -1, width, height, &so.p, names, &n_names);
+    solve_used(res, calib, fr, n_frames, -1, width, height, &so, names, &n_names);
     if (no_solution(res->status) && n_fit >= 3 && !so.no_drop) {
         rectcal_status_t first = res->status;
         double best_rms = HUGE_VAL;
@@ -440,7 +441,7 @@ int cmd_calibrate(int argc, char **argv)
             int nt;
             if (fr[i].fate != FRAME_USED)
                 continue;
-            if (solve_used(trial, calib, fr, n_frames, i, width, height, &so.p, trial_names,
+            if (solve_used(trial, calib, fr, n_frames, i, width, height, &so, trial_names,
                            &nt) ==
                     RECTCAL_OK &&
                 trial->rms_px < best_rms) {
@@ -449,7 +450,7 @@ int cmd_calibrate(int argc, char **argv)
             }
         }
         if (dropped >= 0) {
-            solve_used(res, calib, fr, n_frames, dropped, width, height, &so.p, names,
+            solve_used(res, calib, fr, n_frames, dropped, width, height, &so, names,
                        &n_names);
             fr[dropped].fate = FRAME_DROPPED;
             fr[dropped].status = "ok";
@@ -461,7 +462,7 @@ int cmd_calibrate(int argc, char **argv)
                 fprintf(stderr, "rectcal calibrate: dropped %s (%s)\n", fr[dropped].file,
                         fr[dropped].reason);
         } else {
-            solve_used(res, calib, fr, n_frames, -1, width, height, &so.p, names, &n_names);
+            solve_used(res, calib, fr, n_frames, -1, width, height, &so, names, &n_names);
         }
     }
     /* a view the solver's leave-one-view-out check dropped: that frame's fate */

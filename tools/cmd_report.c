@@ -385,6 +385,7 @@ static int write_svg(FILE *out, void *ctx)
     char *body = NULL;
     size_t len = 0;
     double h;
+    int rc;
     FILE *mem = open_memstream(&body, &len);
     if (!mem)
         return -ENOMEM;
@@ -406,8 +407,9 @@ static int write_svg(FILE *out, void *ctx)
             PAGE_W, h, PAGE_W, h);
     fwrite(body, 1, len, out);
     fputs("</svg>\n", out);
+    rc = atomic_stream_error(out); /* before free, which may set errno */
     free(body);
-    return atomic_stream_error(out);
+    return rc;
 }
 
 int cmd_report(int argc, char **argv)

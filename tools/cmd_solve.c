@@ -163,11 +163,12 @@ int cmd_solve(int argc, char **argv)
                        EXIT_USAGE);
         goto done;
     }
+    solve_cli_rounds_reset(&o.s);
     rectcal_calib_solve(calib, res, fit_views, n_fit, set.width, set.height, &o.s.p);
     solve_cli_check_holdout(hold, calib, set.views, res, set.width, set.height, &o.s.p);
 
     memset(&info, 0, sizeof(info));
-    info.iterations_option = "--iterations";
+    solve_cli_rounds_info(&info, &o.s);
     info.width = set.width;
     info.height = set.height;
     info.view_names = fit_names;

@@ -6,7 +6,9 @@
  * The calibration is the PREFIX.json that `rectcal solve -o` or rectcald
  * wrote (calfile.h); it is refused for frames of another size. The output
  * keeps the frame's size and camera matrix; it is gray (the input is read
- * as gray), and its format follows OUT's extension (.png, .jpg, .pgm).
+ * as gray), and its format follows OUT's extension (.png, .jpg, .pgm, or
+ * Netpbm's generic .pnm, which holds a gray P5 as well; .ppm, a colour
+ * name, is refused).
  */
 #include <errno.h>
 #include <stdio.h>
@@ -31,7 +33,8 @@ static void help(void)
            "the same size and camera matrix, so straight lines in the scene are straight.\n"
            "CALIB.json is the PREFIX.json of `rectcal solve -o PREFIX` (or rectcald); it\n"
            "must be for frames of IMAGE's size. The output is gray; its format follows\n"
-           "OUT's extension (.png, .jpg/.jpeg, .pgm).\n"
+           "OUT's extension (.png, .jpg/.jpeg, .pgm or .pnm: binary PGM, P5); .ppm is a\n"
+           "colour name and is refused.\n"
            "\n"
            "  -o OUT        the output image (required)\n"
            "  --fill G      gray level 0..255 where the frame has no source pixel (the\n"
@@ -76,13 +79,14 @@ int cmd_undistort(int argc, char **argv)
         return cli_usage_error(&cmd, "no output given: -o OUT.png");
     {
         const char *dot = strrchr(out_path, '.');
-        /* image_format_from_name also takes .ppm and .pnm, but the output
-         * is gray: a PGM under a .ppm name would be a colour file that is not */
+        /* image_format_from_name also takes .ppm, but the output is gray:
+         * a PGM under a .ppm name would claim a colour file. .pnm is
+         * Netpbm's name for any of them, so a P5 gray file under it is right. */
         if (image_format_from_name(&fmt, out_path) != 0 ||
-            (fmt == IMAGE_FORMAT_PNM && strcasecmp(dot, ".pgm") != 0))
+            (fmt == IMAGE_FORMAT_PNM && strcasecmp(dot, ".ppm") == 0))
             return cli_usage_error(&cmd,
-                                   "'%s': the output is gray and must end in .png, .jpg, .jpeg "
-                                   "or .pgm",
+                                   "'%s': the output is gray and must end in .png, .jpg, .jpeg, "
+                                   ".pgm or .pnm (.ppm is for colour)",
                                    out_path);
     }
 

@@ -168,6 +168,7 @@ int solve_cli_parse_option(solve_cli_opts_t *o, int argc, char **argv, int *i, c
             return -1;
         }
         o->p.iterations = (int)n;
+        o->iterations_given = 1;
     } else if (strcmp(a, "--distortion") == 0) {
         if (!cli_parse_int(v, 0, RECTCAL_MAX_RADIAL, &n)) {
             snprintf(msg, msg_size,
@@ -305,14 +306,33 @@ int solve_cli_finish(solve_cli_opts_t *o, char *msg, size_t msg_size)
     return 0;
 }
 
+/* Counts the rounds (whether the round limit was reached: a failed
+ * result cannot say so, result_json.h) and, with -v, prints them. */
 static void on_round(const rectcal_round_t *r, void *ctx)
 {
+    solve_cli_opts_t *o = ctx;
+    if (r->round > o->max_round)
+        o->max_round = r->round;
+    if (!o->verbose || o->quiet)
+        return;
     fprintf(stderr,
             "rectcal %s: round %2d: fx %.6f fy %.6f u0 %.4f v0 %.4f k1 %.3e k2 %.3e aspect "
             "%.6f change %.2e cost %.3e px^2\n",
-            (const char *)ctx, r->round, r->cam.fx, r->cam.fy, r->cam.u0, r->cam.v0,
+            o->cmd_name, r->round, r->cam.fx, r->cam.fy, r->cam.u0, r->cam.v0,
             r->dist.n > 0 ? r->dist.k[0] : 0, r->dist.n > 1 ? r->dist.k[1] : 0, r->aspect,
             r->change, r->cost);
+}
+
+void solve_cli_rounds_reset(solve_cli_opts_t *o)
+{
+    o->max_round = 0;
+}
+
+void solve_cli_rounds_info(result_json_info_t *info, const solve_cli_opts_t *o)
+{
+    info->iterations_option = "--iterations";
+    info->iterations_given = o->iterations_given;
+    info->round_limit_hit = o->p.iterations < 0 && o->max_round >= o->p.max_rounds;
 }
 
 void solve_cli_apply(solve_cli_opts_t *o, int width, int height)
@@ -322,10 +342,8 @@ void solve_cli_apply(solve_cli_opts_t *o, int width, int height)
         o->p.u0 = o->have_pp ? o->pp[0] : 0.5 * (width - 1);
         o->p.v0 = o->have_pp ? o->pp[1] : 0.5 * (height - 1);
     }
-    if (o->verbose && !o->quiet) {
-        o->p.on_round = on_round;
-        o->p.on_round_ctx = (void *)o->cmd_name;
-    }
+    o->p.on_round = on_round;
+    o->p.on_round_ctx = o;
 }
 
 /* a / b, or 0 when b is 0 (a parameter held fixed) */
@@ -511,9 +529,11 @@ void solve_cli_holdout_summary(const solve_cli_holdout_t *h, const rectcal_resul
 
 /*
  * Where the paper's correction r (1 + k1 r^2 + k2 r^4) folds over: the
- * smallest ideal normalised radius at which its derivative
+ * smallest distorted normalised radius r (the correction's argument,
+ * rectcal/model.h: distorted -> ideal) at which its derivative
  * 1 + 3 k1 r^2 + 5 k2 r^4 reaches 0 (a quadratic in x = r^2); -1 when it
- * never does for r > 0.
+ * never does for r > 0. Compared with the frame corner's distorted
+ * normalised radius.
  */
 static double fold_radius(const rectcal_distortion_t *d)
 {
@@ -558,6 +578,25 @@ int solve_cli_write_files(const solve_cli_opts_t *o, const rectcal_result_t *res
         snprintf(fail->file, sizeof(fail->file), "%s", why_fail.file[0] ? why_fail.file : o->prefix);
         fail->status = "io_error";
         fail->exit_code = EXIT_USAGE;
+        if (why_fail.status != RECTCAL_OK && why_fail.status != RECTCAL_ERR_DISTORTION_DOMAIN) {
+            /* Not an I/O error either: rectcal_opencv_fit found no OpenCV
+             * form for this calibration (its coefficients overflow, for
+             * one: a focal length so long that the frame spans almost no
+             * normalised radius). calfile_check_result has already refused
+             * non-finite numbers and fx, fy <= 0, so this is rare. */
+            fail->status = rectcal_status_name(why_fail.status);
+            fail->exit_code = EXIT_NO_SOLUTION;
+            snprintf(msg, msg_size,
+                     "the calibration (fx %.6g, fy %.6g px for %dx%d frames) has no OpenCV "
+                     "form (fitting OpenCV's distortion models to it gave %s), so no OpenCV or "
+                     "ROS file can hold it: none of %s.yaml, %s.ros.yaml, %s.json was written "
+                     "(any previous ones are kept). Run without -o to see the calibration as it "
+                     "is, and check the views: a calibration this far from an ordinary camera "
+                     "is more likely a wrong solve than a lens",
+                     res->cam.fx, res->cam.fy, width, height,
+                     rectcal_status_name(why_fail.status), o->prefix, o->prefix, o->prefix);
+            return -1;
+        }
         if (why_fail.status == RECTCAL_ERR_DISTORTION_DOMAIN) {
             /* Not an I/O error: the calibration is what it is, but the
              * OpenCV and ROS files can only hold a distortion that is one

@@ -65,6 +65,8 @@ typedef struct {
     int verbose, quiet;
     int no_drop; /* --no-drop */
     const char *cmd_name; /* "solve", "calibrate": for the stderr lines */
+    int iterations_given; /* --iterations was given */
+    int max_round;        /* the largest round the last solve reported (on_round) */
 } solve_cli_opts_t;
 
 void solve_cli_init(solve_cli_opts_t *o, const char *cmd_name);
@@ -87,6 +89,16 @@ int solve_cli_finish(solve_cli_opts_t *o, char *msg, size_t msg_size);
 /* Once the frame size is known: the principal point to hold, if any, and
  * the progress callback with --verbose. */
 void solve_cli_apply(solve_cli_opts_t *o, int width, int height);
+
+/* Call before each rectcal_calib_solve with o->p: forgets the rounds of
+ * the previous solve. solve_cli_apply installs the on_round hook that
+ * counts them (and prints them with -v). */
+void solve_cli_rounds_reset(solve_cli_opts_t *o);
+
+/* The not_converged keys of info (result_json.h) for the last solve:
+ * iterations_option "--iterations", iterations_given, and round_limit_hit
+ * (the stop rule was in force and a round numbered max_rounds was run). */
+void solve_cli_rounds_info(result_json_info_t *info, const solve_cli_opts_t *o);
 
 /* The readable summary of a result on stderr. */
 void solve_cli_summary(const rectcal_result_t *r, const result_json_info_t *info,
@@ -131,7 +143,8 @@ void solve_cli_holdout_summary(const solve_cli_holdout_t *h, const rectcal_resul
 /* How a failed -o is to be answered (cli_error's status, file, exit). */
 typedef struct {
     const char *status; /* "io_error", or the status that keeps the result out of
-                         * the files ("distortion_domain") */
+                         * the files ("distortion_domain", or whatever else
+                         * rectcal_opencv_fit said: calfile_fail_t.status) */
     char file[1024];    /* the file that failed (PREFIX.yaml for the whole set) */
     int exit_code;      /* EXIT_USAGE for an I/O error, EXIT_NO_SOLUTION for the rest */
 } solve_cli_write_fail_t;
@@ -142,8 +155,9 @@ typedef struct {
  * Returns 0 (also when there is nothing to write), or -1 with msg and
  * *fail for the caller to report: a file that could not be written
  * ("io_error", exit 2, naming that file), or a calibration the files
- * cannot hold (its distortion folds over inside the frame, so it has no
- * OpenCV form: "distortion_domain", exit 4, what to do in msg).
+ * cannot hold (no OpenCV form: its distortion folds over inside the
+ * frame, "distortion_domain", or another failure of rectcal_opencv_fit
+ * under its own status name; exit 4 either way, what to do in msg).
  */
 int solve_cli_write_files(const solve_cli_opts_t *o, const rectcal_result_t *res,
                           const result_json_info_t *info, int width, int height,

@@ -31,6 +31,21 @@ expect_json '.outside_px > 0'
 [ "$(tail -c $((64 * 48)) "$T/pin.pgm" | head -c 1 | od -An -tu1 | tr -d ' ')" = 255 ] ||
     fail "the pincushion output's first pixel should be the fill (255)"
 
+# .pnm is Netpbm's generic name: the gray output is written there as P5;
+# .ppm names a colour file, which undistort does not write
+run undistort "$T/cal.json" "$T/frame.pgm" -o "$T/out.pnm"
+expect_exit 0
+expect_json '.status == "ok" and .output == "'"$T"'/out.pnm"'
+[ "$(head -c 2 "$T/out.pnm")" = P5 ] || fail "out.pnm is not a binary PGM (P5)"
+[ "$(wc -c <"$T/out.pnm")" -gt $((64 * 48)) ] || fail "out.pnm is shorter than its 64x48 pixels"
+run undistort "$T/cal.json" "$T/frame.pgm" -o "$T/out.pgm"
+expect_exit 0
+cmp -s "$T/out.pnm" "$T/out.pgm" || fail "out.pnm and out.pgm differ (both are P5 of the same frame)"
+run undistort "$T/cal.json" "$T/frame.pgm" -o "$T/x.ppm"
+expect_exit 2
+expect_json '.status == "usage" and (.message | test("ppm is for colour"))'
+[ ! -e "$T/x.ppm" ] || fail "a .ppm output was written"
+
 # ---- another frame size is refused, naming both sizes -------------------------
 run undistort "$T/big.json" "$T/frame.pgm" -o "$T/x.png"
 expect_exit 2

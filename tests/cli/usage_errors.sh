@@ -132,11 +132,10 @@ bad undistort "$T/cal.json" "$T/gray.pgm" -o "$T/u.png" --quality 0
 bad report "$T/cal.json" -o "$T/r.png"
 expect_json '.status == "usage" and (.message | test("the report is an SVG page; give an output ending in .svg"))'
 [ ! -e "$T/r.png" ] || fail "report wrote SVG into r.png"
-for ext in ppm pnm; do
-    bad undistort "$T/cal.json" "$T/gray.pgm" -o "$T/u.$ext"
-    expect_json '.status == "usage" and (.message | test("the output is gray and must end in .png, .jpg, .jpeg or .pgm"))'
-    [ ! -e "$T/u.$ext" ] || fail "undistort wrote u.$ext"
-done
+# (.pnm, Netpbm's generic name, takes the gray P5: tests/cli/undistort.sh)
+bad undistort "$T/cal.json" "$T/gray.pgm" -o "$T/u.ppm"
+expect_json '.status == "usage" and (.message | test("the output is gray and must end in .png, .jpg, .jpeg, .pgm or .pnm \\(.ppm is for colour\\)"))'
+[ ! -e "$T/u.ppm" ] || fail "undistort wrote u.ppm"
 bad undistort "$T/cal.json" "$T/gray.pgm" -o "$T/u.png"
 expect_json '.message | test("800x600")' # the calibration is for another frame size
 echo "usage_errors: $tests runs, each one JSON object and exit 2"

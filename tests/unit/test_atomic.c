@@ -141,6 +141,23 @@ static int write_large_stream_error(FILE *out, void *ctx)
     return atomic_stream_error(out);
 }
 
+/* A writer whose last call after the failed write set errno to something
+ * else (calfile_format_real's strtod: ERANGE; a free), then asked. */
+static int write_large_stale_errno(FILE *out, void *ctx)
+{
+    write_large(out, ctx);
+    errno = ERANGE;
+    return atomic_stream_error(out);
+}
+
+/* The same, but it says nothing (0): atomic_write_file asks the stream. */
+static int write_large_stale_errno_say_ok(FILE *out, void *ctx)
+{
+    write_large(out, ctx);
+    errno = ERANGE;
+    return 0;
+}
+
 /* Old file intact, only it in the directory, error and step as expected. */
 static void assert_failed_cleanly(const fixture_t *f, int r, atomic_step_t step, atomic_step_t want,
                                   int want_errno)
@@ -235,7 +252,8 @@ static void kernel_write_error_keeps_old_file(void **state)
 static void write_error_inside_the_writer_keeps_its_errno(void **state)
 {
     static const atomic_writer_fn writers[] = {write_large, write_large_say_eio,
-                                               write_large_stream_error};
+                                               write_large_stream_error, write_large_stale_errno,
+                                               write_large_stale_errno_say_ok};
     fixture_t *f = *state;
     size_t w;
     put_file(f->path, OLD);
@@ -312,6 +330,25 @@ static void stream_error_is_the_write_errno(void **state)
     memset(big, 'x', sizeof(big));
     fwrite(big, 1, sizeof(big), full); /* more than the buffer: write(2) fails now */
     assert_true(ferror(full));
+    assert_int_equal(atomic_stream_error(full), -ENOSPC);
+    fclose(full);
+}
+
+/* Text written in small pieces (the writers' fprintf) fails with bytes
+ * left in the buffer; another call then sets errno (strtod's ERANGE, a
+ * free): the answer is still the write's ENOSPC, not the stale ERANGE. */
+static void stream_error_is_not_a_later_calls_errno(void **state)
+{
+    FILE *full = fopen("/dev/full", "w");
+    int i;
+    (void)state;
+    if (!full)
+        skip();
+    for (i = 0; i < 1000 && !ferror(full); i++)
+        fprintf(full, "%d %.17g\n", i, i / 7.0);
+    assert_true(ferror(full));
+    (void)strtod("1e999", NULL); /* ERANGE */
+    assert_int_equal(errno, ERANGE);
     assert_int_equal(atomic_stream_error(full), -ENOSPC);
     fclose(full);
 }
@@ -709,6 +746,7 @@ int main(void)
         cmocka_unit_test_setup_teardown(writer_reason_stands_over_the_stream_error, setup,
                                         teardown),
         cmocka_unit_test(stream_error_is_the_write_errno),
+        cmocka_unit_test(stream_error_is_not_a_later_calls_errno),
         cmocka_unit_test_setup_teardown(each_failing_system_call_keeps_old_file, setup, teardown),
         cmocka_unit_test_setup_teardown(directory_fsync_failure_is_reported_after_the_rename,
                                         setup, teardown),

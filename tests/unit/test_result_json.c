@@ -269,6 +269,49 @@ static void underdetermined_names_the_sigma_that_decided(void **state)
     free(text);
 }
 
+/* not_converged has two causes in lib/: the round limit under the stop
+ * rule, and a non-finite result (the safety net). Only the first, and only
+ * when the user gave no --iterations, is told to give --iterations. */
+static void not_converged_advises_more_rounds_only_at_the_round_limit(void **state)
+{
+    rectcal_result_t r;
+    result_json_info_t info = {640, 480, NAMES, 3, NULL, NULL, NULL, 0.0};
+    char buf[768];
+    (void)state;
+    memset(&r, 0, sizeof(r));
+    r.status = RECTCAL_ERR_NOT_CONVERGED;
+    r.bad_view = -1;
+    r.bad_side = -1;
+    info.iterations_option = "--iterations";
+
+    info.round_limit_hit = 1; /* the stop rule ran into max_rounds */
+    result_json_message(buf, sizeof(buf), &r, &info);
+    printf("round limit: %s\n", buf);
+    assert_non_null(strstr(buf, "give --iterations N"));
+
+    info.round_limit_hit = 0; /* stopped before the limit: the safety net */
+    result_json_message(buf, sizeof(buf), &r, &info);
+    printf("no round limit: %s\n", buf);
+    assert_null(strstr(buf, "give --iterations"));
+    assert_non_null(strstr(buf, "no finite calibration"));
+    assert_non_null(strstr(buf, "more rounds would not help"));
+
+    r.stop_reason = RECTCAL_STOP_MAX_ROUNDS; /* should lib/ keep it in the result */
+    result_json_message(buf, sizeof(buf), &r, &info);
+    assert_non_null(strstr(buf, "give --iterations N"));
+
+    info.round_limit_hit = 1; /* --iterations given: never "give --iterations" */
+    info.iterations_given = 1;
+    result_json_message(buf, sizeof(buf), &r, &info);
+    printf("--iterations given: %s\n", buf);
+    assert_null(strstr(buf, "give --iterations"));
+    assert_non_null(strstr(buf, "leave --iterations out"));
+
+    info.iterations_option = NULL; /* rectcald: the library's words */
+    result_json_message(buf, sizeof(buf), &r, &info);
+    assert_string_equal(buf, rectcal_status_str(RECTCAL_ERR_NOT_CONVERGED));
+}
+
 static void ambiguous_result_lists_every_candidate(void **state)
 {
     rectcal_result_t r = ok_result();
@@ -697,6 +740,7 @@ int main(void)
         cmocka_unit_test(the_jackknife_sigma_sits_beside_the_jacobian_one),
         cmocka_unit_test(underdetermined_names_the_sigma_that_decided),
         cmocka_unit_test(ambiguous_result_lists_every_candidate),
+        cmocka_unit_test(not_converged_advises_more_rounds_only_at_the_round_limit),
         cmocka_unit_test(a_dropped_view_is_named_with_its_reason),
         cmocka_unit_test(error_names_the_view_and_side_and_omits_numbers),
         cmocka_unit_test(every_status_gives_valid_json),

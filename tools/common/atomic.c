@@ -53,6 +53,19 @@ int atomic_stream_error(FILE *out)
 {
     if (!ferror(out))
         return 0;
+    /* errno now may be another call's (free, strtod's ERANGE, ...), so
+     * ask the file again: flush what the buffer holds, which repeats the
+     * failed write(2) with its own errno. When the buffer is empty (the
+     * failed bytes went to write(2) directly, as a large fwrite's do, or
+     * were dropped by the failure), one more byte does the same. The
+     * stream's content is lost already: a failed stream is never renamed
+     * into place (atomic_write_file). */
+    errno = 0;
+    fflush(out);
+    if (errno == 0) {
+        fputc('\n', out);
+        fflush(out);
+    }
     return errno > 0 ? -errno : -EIO;
 }
 
@@ -198,10 +211,8 @@ static int stage(staged_t *s, const char *path, unsigned mode, atomic_writer_fn 
      * stdio buffer meets a full disk there, not at the flush below): the
      * reason is the failed write's errno, also when the writer only said
      * -EIO. A writer's own specific code (-EINVAL, -ENOMEM) stands. */
-    if ((r == 0 || r == -EIO) && ferror(out) && errno > 0)
-        r = -errno;
-    else if (r == 0 && ferror(out))
-        r = -EIO;
+    if ((r == 0 || r == -EIO) && ferror(out))
+        r = atomic_stream_error(out);
     if (r < 0) {
         fclose(out);
         goto remove_tmp;

@@ -66,10 +66,15 @@ void atomic_error_message(char *buf, size_t size, const char *path, atomic_step_
 typedef int (*atomic_writer_fn)(FILE *out, void *ctx);
 
 /*
- * 0 when out has no error, else why its last write failed: -errno as the
- * failing stdio call left it (stdio keeps no per-stream errno, so call this
- * right after the writing, before anything else that may set errno), -EIO
- * when errno says nothing.
+ * 0 when out has no error, else why its writes failed, as -errno. stdio
+ * keeps no per-stream errno, so the file is asked again: out is flushed
+ * (with one more byte when nothing is buffered) and that write's errno is
+ * returned, whatever other calls (free, strtod's ERANGE) left in errno
+ * since the failed write. -EIO when the repeated write succeeds (the
+ * failure has passed and said nothing more). Only for a stream whose
+ * content is abandoned on error, as atomic_write_file's is: the extra
+ * byte lands in it. A writer ends its document with json_end_line, not
+ * json_finish, and leaves the flushing to atomic_write_file.
  */
 int atomic_stream_error(FILE *out);
 

@@ -426,7 +426,7 @@ static int write_json_cb(FILE *out, void *ctx)
     info.extra_ctx = (void *)c;
     json_init(&w, out, 1);
     result_json_write(&w, c->r, &info);
-    json_finish(&w);
+    json_end_line(&w);
     return atomic_stream_error(out);
 }
 

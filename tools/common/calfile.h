@@ -124,9 +124,10 @@ int calfile_write(const char *prefix, const rectcal_result_t *r, const result_js
 /* What calfile_write_why says about a failure besides msg. */
 typedef struct {
     /* RECTCAL_OK when a file failed (rc is its -errno) or the arguments
-     * were wrong; else why the result cannot be written at all:
-     * RECTCAL_ERR_DISTORTION_DOMAIN when its distortion folds over inside
-     * the frame, so no OpenCV form (and no YAML file) can hold it. */
+     * were wrong; else why the result cannot be written at all, as
+     * rectcal_opencv_fit said: RECTCAL_ERR_DISTORTION_DOMAIN when its
+     * distortion folds over inside the frame, so no OpenCV form (and no
+     * YAML file) can hold it; any other status likewise (no form). */
     rectcal_status_t status;
     char file[1024]; /* the file that failed (PREFIX.yaml when the set cannot be written); "" none */
 } calfile_fail_t;

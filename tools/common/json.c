@@ -184,6 +184,11 @@ void json_kv_nums(json_writer_t *w, const char *key, const double *v, int n)
     json_end_array(w);
 }
 
+void json_end_line(json_writer_t *w)
+{
+    fputc('\n', w->out);
+}
+
 int json_finish(json_writer_t *w)
 {
     fputc('\n', w->out);

@@ -52,6 +52,10 @@ void json_kv_nums(json_writer_t *w, const char *key, const double *v, int n);
 int json_all_finite(const double *v, int n);
 /* Ends the document (newline); returns 0, or -1 when the stream failed. */
 int json_finish(json_writer_t *w);
+/* Ends the document (newline) without flushing: for a writer of
+ * atomic_write_file, whose atomic_stream_error must be the first flush
+ * after a failed write to learn its errno. */
+void json_end_line(json_writer_t *w);
 
 /* ---- reader ---------------------------------------------------------- */
 typedef enum { JSON_NULL, JSON_BOOL, JSON_NUMBER, JSON_STRING, JSON_ARRAY, JSON_OBJECT } json_type_t;

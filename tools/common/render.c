@@ -1247,7 +1247,7 @@ static int truth_writer(FILE *out, void *vctx)
     json_end_array(&w);
     json_end_object(&w);
     json_end_object(&w);
-    json_finish(&w);
+    json_end_line(&w);
     return atomic_stream_error(out); /* the failed write's errno (ENOSPC ...) */
 }
 

@@ -127,12 +127,30 @@ void result_json_message(char *buf, size_t size, const rectcal_result_t *r,
         n += k > 0 && (size_t)k < size - n ? (size_t)k : 0;
     }
     if (r->status == RECTCAL_ERR_NOT_CONVERGED && info && info->iterations_option) {
-        /* "raise the limit": say which, and what raising it means */
-        snprintf(buf + n, size - n,
-                 "the paper's alternation did not settle within its limit of rounds (the "
-                 "paper's stop rule); give %s N to run N rounds without the stop rule and judge "
-                 "the result by its residuals and sigmas, or add views tilted about other axes",
-                 info->iterations_option);
+        /* lib/ gives not_converged for two causes: the stop rule not met
+         * within max_rounds (stop reason max_rounds), and a result that is
+         * not finite (a safety net, lib/candidates.c). Only the first is
+         * helped by more rounds, and only when the user set none. */
+        int limit = !info->iterations_given &&
+                    (info->round_limit_hit || r->stop_reason == RECTCAL_STOP_MAX_ROUNDS);
+        if (limit)
+            snprintf(buf + n, size - n,
+                     "the paper's alternation did not settle within its limit of rounds (the "
+                     "paper's stop rule); give %s N to run N rounds without the stop rule and "
+                     "judge the result by its residuals and sigmas, or add views tilted about "
+                     "other axes",
+                     info->iterations_option);
+        else if (info->iterations_given)
+            snprintf(buf + n, size - n,
+                     "the solve gave no finite calibration with the rounds %s asked for (more "
+                     "rounds would not help); add views tilted about other axes, or leave %s out "
+                     "to use the paper's stop rule",
+                     info->iterations_option, info->iterations_option);
+        else
+            snprintf(buf + n, size - n,
+                     "the solve gave no finite calibration (the alternation stopped before its "
+                     "round limit, so more rounds would not help); add views tilted about other "
+                     "axes");
         return;
     }
     snprintf(buf + n, size - n, "%s", rectcal_status_str(r->status));
@@ -541,7 +559,7 @@ static int write_result(FILE *out, void *ctx)
     json_writer_t w;
     json_init(&w, out, 1);
     result_json_write(&w, c->r, c->info);
-    json_finish(&w);
+    json_end_line(&w);
     return atomic_stream_error(out);
 }
 

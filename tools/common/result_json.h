@@ -94,6 +94,16 @@ struct result_json_info {
      * named in a not_converged message as the limit to raise; NULL: the
      * library's words (rectcald, which has no such option). */
     const char *iterations_option;
+    /* 1: the user gave iterations_option (a fixed number of rounds, no
+     * stop rule), so the round limit is not what a not_converged result
+     * ran into. */
+    int iterations_given;
+    /* 1: the caller saw the alternation reach its round limit (max_rounds
+     * under the stop rule: a round numbered max_rounds reported through
+     * on_round, solve_cli.c). The result cannot say so itself: a failed
+     * result is cleared (lib/candidates.c), so its stop_reason is not
+     * RECTCAL_STOP_MAX_ROUNDS even when that was the cause. */
+    int round_limit_hit;
 };
 
 /* "paper" / "refined"; NULL when out of range. */

@@ -1,7 +1,9 @@
 /*
  * tool_exit.h: the programs' exit statuses (DESIGN.md), one place.
  *   0 ok; 2 bad usage, unreadable or malformed input; 3 ambiguous;
- *   4 no solution (degenerate views, no valid root, not converged).
+ *   4 no solution (degenerate views, no valid root, not converged), and
+ *     with -o: solved, but no calibration file can hold the result (no
+ *     OpenCV form: solve_cli_write_files).
  * Daemon-only outcomes (timeout, output not writable) use 5 and up and
  * are documented in rectcald(8).
  */
