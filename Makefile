@@ -380,14 +380,15 @@ fuzz-merge: fuzz
 # ---- static analysis ---------------------------------------------------------
 # cppcheck's bug checks (warning, performance, portability; not style) over
 # the C sources of the library, the daemon and the tools; any finding fails.
-# Its false positives are listed, each with why, in tools/cppcheck.supp.
+# Its false positives are suppressed at their lines (/* cppcheck-suppress id */,
+# each with why), never by file, so a new finding anywhere is seen.
 # The tests are left out: cppcheck cannot see that CMocka's asserts do not
 # return, and reports every pointer checked by one.
 LINT_SRC := $(sort $(wildcard lib/*.c daemon/*.c tools/*.c tools/common/*.c tools/firmware/*.c))
 lint:
 	@sh tools/deps.sh reliability
 	cppcheck --std=c99 --enable=warning,performance,portability --inline-suppr --quiet \
-	  --suppressions-list=tools/cppcheck.supp --error-exitcode=1 \
+	  --error-exitcode=1 \
 	  -Iinclude -Ilib -Itools/common -Idaemon $(LINT_SRC)
 
 # ---- coverage ----------------------------------------------------------------

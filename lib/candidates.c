@@ -232,8 +232,8 @@ int rectcal_cand_check_labels(rectcal_calib_t *c, rectcal_result_t *result, int 
     int i, rot, s, changed = 0;
     for (i = 0; i < c->n_views; i++) {
         rectcal_view_result_t *vr = &result->views[i], tv[2], tf;
-        double cost[2] = {HUGE_VAL, HUGE_VAL}, n, s2, cf = HUGE_VAL, s2f;
-        int cur = vr->relabelled & 1, take;
+        double cost[2] = {HUGE_VAL, HUGE_VAL}, n, s2, cf, s2f;
+        int cur = vr->relabelled & 1, take, stuck = 0;
         for (rot = 0; rot < 2; rot++) {
             rectcal_pose_t pose;
             double q[4][2], tilt;
@@ -249,15 +249,18 @@ int rectcal_cand_check_labels(rectcal_calib_t *c, rectcal_result_t *result, int 
         }
         n = c->views[i].n[0] + c->views[i].n[1] + c->views[i].n[2] + c->views[i].n[3];
         s2f = cost[cur] < HUGE_VAL ? cost[cur] / (n > 7.0 ? n - 6.0 : 1.0) : 0.0;
+        /* (where the fit's own pose cannot be refitted, the vertices' fit
+         * stands for the current labelling and the pose is kept, as before) */
         if (refitted && vr->has_pose &&
             rectcal_refine_view_pose(&tf, &cf, &c->views[i], cur, &vr->pose, result, c->prm,
-                                     c->rwork, c->rwork_size) == RECTCAL_OK &&
-            !(cost[cur] < cf - 2.0 * LABEL_LOG_LR * s2f - 1e-6 * n)) {
-            cost[cur] = cf;
-            tv[cur] = tf;
-        } else if (refitted && vr->has_pose && cost[cur] < HUGE_VAL) {
-            cf = -1.0; /* the fit's own pose is stuck in a worse minimum: the
-                        * vertices' pose, in the same labelling, is taken */
+                                     c->rwork, c->rwork_size) == RECTCAL_OK) {
+            if (cost[cur] < cf - 2.0 * LABEL_LOG_LR * s2f - 1e-6 * n) {
+                stuck = 1; /* the fit's own pose is in a worse minimum: the
+                            * vertices' pose, in the same labelling, is taken */
+            } else {
+                cost[cur] = cf;
+                tv[cur] = tf;
+            }
         }
         /* The other labelling only when it fits significantly better (a
          * log likelihood ratio above LABEL_LOG_LR, the noise from its own
@@ -268,9 +271,9 @@ int rectcal_cand_check_labels(rectcal_calib_t *c, rectcal_result_t *result, int 
             take = cost[1 - cur] < cost[cur] ? 1 - cur : (cost[cur] < HUGE_VAL ? cur : -1);
         else if (cost[1 - cur] < cost[cur] - 2.0 * LABEL_LOG_LR * s2 - 1e-6 * n)
             take = 1 - cur;
-        else if (cf < 0.0)
+        else if (stuck)
             take = cur;
-        if (take >= 0 && (take != cur || !vr->has_pose || cf < 0.0)) {
+        if (take >= 0 && (take != cur || !vr->has_pose || stuck)) {
             changed++;
             vr->relabelled = tv[take].relabelled;
             vr->pose = tv[take].pose;
@@ -404,11 +407,14 @@ static rectcal_status_t refine_candidates(rectcal_calib_t *c, rectcal_result_t *
     const rectcal_calib_params_t *p = c->prm;
     rectcal_calib_params_t forced = *p;
     rectcal_candidate_t ref[RECTCAL_LSOLVE_MAX_SOLS];
-    double ss[RECTCAL_LSOLVE_MAX_SOLS], best_ss = HUGE_VAL, dof = 0.0;
-    int refined[RECTCAL_LSOLVE_MAX_SOLS], i, j, nalive = 0, first = -1, rejected = 0;
+    /* (set for every alive candidate by the first loop; zeroed so that
+     * no reader, nor cppcheck, has to follow nalive > 1 to see it) */
+    double ss[RECTCAL_LSOLVE_MAX_SOLS] = {0}, best_ss = HUGE_VAL, dof = 0.0;
+    int refined[RECTCAL_LSOLVE_MAX_SOLS] = {0}, i, j, nalive = 0, first = -1, rejected = 0;
     int last = -1; /* the candidate whose refinement result still holds */
     rectcal_status_t st;
 
+    memset(ref, 0, sizeof(ref));
     forced.force = 1;
     for (i = 0; i < nsol; i++)
         nalive += cands[i].alive;

@@ -1247,11 +1247,12 @@ static int track_side(rectcal_detector_t *det, const rectcal_image_t *img, const
                       int k, const rectcal_detect_params_t *p, double blur)
 {
     track_t tr;
-    tpoint_t start;
+    tpoint_t start = {0}; /* (set before use: track_run runs only when found) */
     double tp, tq, tmid, span;
     int i, n0, n1, n = 0, found = 0, dirq;
     rectcal_edgefit_t fit;
 
+    memset(&tr, 0, sizeof(tr));
     tr.img = img;
     tr.q = q;
     tr.k = k;

@@ -787,6 +787,8 @@ static int evaluate(double *cost, const prob_t *pb, const double g[NG], const vp
             for (j = 0; j < n; j++) {
                 double ud = pts[2 * j], vd = pts[2 * j + 1], r, rho, w, dpsi, h, jg[NG], jm[3];
                 double jf[NG], jp[NP];
+                /* (jg, jm are outputs, filled by point_residual) */
+                /* cppcheck-suppress legacyUninitvar */
                 if (point_residual(&r, &rho, bk && pb->n_free > 0 ? jg : NULL, bk ? jm : NULL, g,
                                    inv_f, m, ud, vd) != 0)
                     return -1;

@@ -140,9 +140,12 @@ rectcal_status_t rectcal_views_solve_joined(rectcal_calib_t *c, rectcal_result_t
         if (st == RECTCAL_OK)
             break;
         if (result->bad_view < 0 && alternation_failed(st)) {
-            st = refined_start(c, result, sub, m, width, height, &pp);
-            if (st == RECTCAL_OK)
+            /* the paper's status decides what follows when this fails
+             * too: the weakest view is taken away (bad_view is the
+             * refined attempt's, reset) */
+            if (refined_start(c, result, sub, m, width, height, &pp) == RECTCAL_OK)
                 break;
+            result->bad_view = -1;
         }
         if (!rectcal_views_joinable(st))
             return RECTCAL_ERR_NO_SOLUTION;

@@ -236,7 +236,7 @@ static image_status_t decode_pnm(image_t *gray, const uint8_t *bytes, size_t len
     for (y = 0; y < h; y++) {
         uint8_t *row = gray->data + (size_t)y * gray->stride;
         for (x = 0; x < w; x++) {
-            unsigned s[3];
+            unsigned s[3] = {0}; /* (the loop below fills s[0..channels-1]) */
             int k;
             for (k = 0; k < channels; k++) {
                 long v;

@@ -190,10 +190,15 @@ void Reset_Handler(void)
     SCB_CPACR |= 0xFu << 20; /* CP10, CP11: full access */
     __asm__ volatile("dsb\n\tisb" ::: "memory");
 
+    /* (the linker's section symbols bound one object each, which
+     * cppcheck cannot know) */
+    /* cppcheck-suppress comparePointers */
     for (src = _sidata, dst = _sdata; dst < _edata;)
         *dst++ = *src++;
+    /* cppcheck-suppress comparePointers */
     for (dst = _sbss; dst < _ebss;)
         *dst++ = 0;
+    /* cppcheck-suppress comparePointers */
     for (dst = _spsram; dst < _epsram;)
         *dst++ = 0;
     board_exit(main());
