@@ -138,7 +138,12 @@ typedef struct {
     double k[RECTCAL_MAX_RADIAL];
 
     /* Joint refinement (RECTCAL_METHOD_REFINED, lib/refine.c). */
-    int refine_max_iterations; /* Levenberg-Marquardt steps tried; 50 */
+    int refine_max_iterations; /* Levenberg-Marquardt steps tried per stage; 50 (a
+                                * Cauchy fit has two stages, the reweighted one and
+                                * its polish, and runs them a second time, without
+                                * the early hand-over, when the polish does not
+                                * converge: at most 4 times this; refine_iterations
+                                * counts them all) */
     double refine_loss_px;     /* robust loss scale c in px (0: plain least squares); 0.
                                 * About 2-3 times the noise: residuals well below c
                                 * count as in least squares */
