@@ -201,10 +201,14 @@ comma := ,
 # the CFLAGS and the target.)
 TEST_WRAP_test_daemon_inject := fcntl fcntl64 unlink chmod listen poll __poll_chk \
   rectcal_detector_init rectcal_calib_init
+# A test of the rectcal tool's own modules links their objects
+# (TEST_OBJ_test_x, also its prerequisites).
+TEST_OBJ_test_solve_cli := $(BUILD)/obj/tools/solve_cli.o $(BUILD)/obj/tools/cli.o
+$(BUILD)/tests/test_solve_cli: $(TEST_OBJ_test_solve_cli)
 $(BUILD)/tests/%: tests/unit/%.c $(DAEMON_LIB) $(COMMON_LIB) $(STATIC_LIB)
 	@mkdir -p $(@D)
 	$(CC) $(HOST_CPPFLAGS) -Itests -Idaemon $(CPPFLAGS) $(HOST_CFLAGS) $(CFLAGS) $(DEPFLAGS) $(LDFLAGS) \
-	  $(patsubst %,-Wl$(comma)--wrap=%,$(TEST_WRAP_$*)) -o $@ $< $(TEST_LIBS)
+	  $(patsubst %,-Wl$(comma)--wrap=%,$(TEST_WRAP_$*)) -o $@ $< $(TEST_OBJ_$*) $(TEST_LIBS)
 
 # The daemon without libcamera as well, whether or not this build has it:
 # its libcamera adapter compiled without the shim (NOLC_DIR), linked with
@@ -380,14 +384,15 @@ fuzz-merge: fuzz
 # ---- static analysis ---------------------------------------------------------
 # cppcheck's bug checks (warning, performance, portability; not style) over
 # the C sources of the library, the daemon and the tools; any finding fails.
-# Its false positives are listed, each with why, in tools/cppcheck.supp.
+# Its false positives are suppressed at their lines (/* cppcheck-suppress id */,
+# each with why), never by file, so a new finding anywhere is seen.
 # The tests are left out: cppcheck cannot see that CMocka's asserts do not
 # return, and reports every pointer checked by one.
 LINT_SRC := $(sort $(wildcard lib/*.c daemon/*.c tools/*.c tools/common/*.c tools/firmware/*.c))
 lint:
 	@sh tools/deps.sh reliability
 	cppcheck --std=c99 --enable=warning,performance,portability --inline-suppr --quiet \
-	  --suppressions-list=tools/cppcheck.supp --error-exitcode=1 \
+	  --error-exitcode=1 \
 	  -Iinclude -Ilib -Itools/common -Idaemon $(LINT_SRC)
 
 # ---- coverage ----------------------------------------------------------------
