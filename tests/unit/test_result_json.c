@@ -117,7 +117,7 @@ static const char *const NUMERIC_KEYS[] = {"fx",     "fy",  "u0",         "v0",
 static void ok_result_has_every_key_of_the_schema(void **state)
 {
     rectcal_result_t r = ok_result();
-    result_json_info_t info = {640, 480, NAMES, 3, NULL, NULL, NULL, 0.0};
+    result_json_info_t info = {640, 480, NAMES, 3, NULL, NULL, NULL, 0.0, NULL, 0, 0};
     char *text = to_json(&r, &info);
     json_value_t *j = parse_or_fail(text), *views;
     const json_value_t *v, *k, *pose;
@@ -188,7 +188,7 @@ static void ok_result_has_every_key_of_the_schema(void **state)
 static void the_jackknife_sigma_sits_beside_the_jacobian_one(void **state)
 {
     rectcal_result_t r = ok_result();
-    result_json_info_t info = {640, 480, NAMES, 3, NULL, NULL, NULL, 0.0};
+    result_json_info_t info = {640, 480, NAMES, 3, NULL, NULL, NULL, 0.0, NULL, 0, 0};
     char *text;
     json_value_t *j;
     const json_value_t *s, *jk;
@@ -245,7 +245,7 @@ static void the_jackknife_sigma_sits_beside_the_jacobian_one(void **state)
 static void underdetermined_names_the_sigma_that_decided(void **state)
 {
     rectcal_result_t r = ok_result();
-    result_json_info_t info = {640, 480, NAMES, 3, NULL, NULL, NULL, 0.0};
+    result_json_info_t info = {640, 480, NAMES, 3, NULL, NULL, NULL, 0.0, NULL, 0, 0};
     char *text;
     json_value_t *j;
     (void)state;
@@ -275,7 +275,7 @@ static void underdetermined_names_the_sigma_that_decided(void **state)
 static void not_converged_advises_more_rounds_only_at_the_round_limit(void **state)
 {
     rectcal_result_t r;
-    result_json_info_t info = {640, 480, NAMES, 3, NULL, NULL, NULL, 0.0};
+    result_json_info_t info = {640, 480, NAMES, 3, NULL, NULL, NULL, 0.0, NULL, 0, 0};
     char buf[768];
     (void)state;
     memset(&r, 0, sizeof(r));
@@ -315,7 +315,7 @@ static void not_converged_advises_more_rounds_only_at_the_round_limit(void **sta
 static void ambiguous_result_lists_every_candidate(void **state)
 {
     rectcal_result_t r = ok_result();
-    result_json_info_t info = {640, 480, NAMES, 2, NULL, NULL, NULL, 0.0};
+    result_json_info_t info = {640, 480, NAMES, 2, NULL, NULL, NULL, 0.0, NULL, 0, 0};
     char *text;
     json_value_t *j;
     const json_value_t *c, *c1;
@@ -394,7 +394,7 @@ static void error_names_the_view_and_side_and_omits_numbers(void **state)
     (void)state;
     for (i = 0; i < sizeof(cases) / sizeof(cases[0]); i++) {
         rectcal_result_t r = ok_result(); /* numbers present, and must not leak */
-        result_json_info_t info = {640, 480, cases[i].names, 3, NULL, NULL, NULL, 0.0};
+        result_json_info_t info = {640, 480, cases[i].names, 3, NULL, NULL, NULL, 0.0, NULL, 0, 0};
         char *text;
         json_value_t *j;
         r.status = cases[i].st;
@@ -468,7 +468,7 @@ static void nan_and_inf_never_reach_the_output(void **state)
     (void)state;
     for (b = 0; b < 3; b++) {
         rectcal_result_t r = ok_result();
-        result_json_info_t info = {640, 480, NAMES, 3, NULL, NULL, NULL, 0.0};
+        result_json_info_t info = {640, 480, NAMES, 3, NULL, NULL, NULL, 0.0, NULL, 0, 0};
         char *text;
         json_value_t *j;
         const json_value_t *v0;
@@ -547,7 +547,7 @@ static void add_source(json_writer_t *w, const rectcal_result_t *r, const result
 static void extra_keys_are_added_by_callback(void **state)
 {
     rectcal_result_t r = ok_result();
-    result_json_info_t info = {640, 480, NAMES, 3, NULL, add_source, "/dev/video0", 0.0};
+    result_json_info_t info = {640, 480, NAMES, 3, NULL, add_source, "/dev/video0", 0.0, NULL, 0, 0};
     char *text = to_json(&r, &info);
     json_value_t *j = parse_or_fail(text);
     (void)state;
@@ -584,7 +584,7 @@ static void saved_file_is_the_json_with_mode_0644(void **state)
 {
     char dir[256], path[300];
     rectcal_result_t r = ok_result();
-    result_json_info_t info = {640, 480, NAMES, 3, NULL, NULL, NULL, 0.0};
+    result_json_info_t info = {640, 480, NAMES, 3, NULL, NULL, NULL, 0.0, NULL, 0, 0};
     atomic_step_t step;
     struct stat st;
     char *text, *expected;
@@ -630,7 +630,7 @@ static void failed_save_keeps_the_previous_file(void **state)
         assert_true(pid >= 0);
         if (pid == 0) {
             rectcal_result_t r = ok_result();
-            result_json_info_t info = {640, 480, NAMES, 3, NULL, NULL, NULL, 0.0};
+            result_json_info_t info = {640, 480, NAMES, 3, NULL, NULL, NULL, 0.0, NULL, 0, 0};
             atomic_step_t step;
             struct rlimit rl = {200, 200};
             int e;
@@ -666,7 +666,7 @@ static void failed_save_keeps_the_previous_file(void **state)
 static void a_dropped_view_is_named_with_its_reason(void **state)
 {
     rectcal_result_t r = ok_result();
-    result_json_info_t info = {640, 480, NAMES, 3, NULL, NULL, NULL, 0.0};
+    result_json_info_t info = {640, 480, NAMES, 3, NULL, NULL, NULL, 0.0, NULL, 0, 0};
     char *text;
     json_value_t *j;
     const json_value_t *d, *v, *w;
