@@ -9,6 +9,8 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "detect_io.h"
+
 #define DEG (180.0 / 3.14159265358979323846)
 #define SES_NAME_MAX 64
 
@@ -158,25 +160,6 @@ int ses_quad_geometry(ses_geometry_t *g, const double *quad, int width, int heig
     g->side_tilt_deg[1] = asin(fmin(1.0, fabs(S[2]))) * DEG;
     memcpy(g->normal, n, sizeof(n));
     return 0;
-}
-
-/* Largest vertex movement between two quads, over the labellings a
- * detector may pick for the same quad (start vertex and direction). */
-static double quad_motion(const double *a, const double *b) /* (4,2) pixels each */
-{
-    double best = INFINITY;
-    int shift, dir, i;
-    for (dir = 0; dir < 2; dir++)
-        for (shift = 0; shift < 4; shift++) {
-            double worst = 0;
-            for (i = 0; i < 4; i++) {
-                int j = dir ? (shift - i + 4) % 4 : (shift + i) % 4;
-                double du = a[2 * i] - b[2 * j], dv = a[2 * i + 1] - b[2 * j + 1];
-                worst = fmax(worst, sqrt(du * du + dv * dv));
-            }
-            best = fmin(best, worst);
-        }
-    return best;
 }
 
 /* ---- lifetime ----------------------------------------------------------- */
@@ -557,7 +540,11 @@ void ses_offer(ses_t *s, ses_verdict_t *v, const rectcal_detection_t *det, int w
                 rectcal_status_str(det->status));
         return;
     }
-    if (s->have_prev && quad_motion(&det->quad[0][0], &s->prev[0][0]) <= s->p.stable_px) {
+    /* held still: no corner moved more than stable_px (over the labellings a
+     * detector may pick for the same quad; the measure `rectcal calibrate`
+     * uses for its --same-view) */
+    if (s->have_prev &&
+        detect_io_quad_distance(det->quad, (const double(*)[2])s->prev) <= s->p.stable_px) {
         s->still++;
     } else {
         s->still = 1;
