@@ -556,6 +556,60 @@ static double fold_radius(const rectcal_distortion_t *d)
     return x > 0.0 ? sqrt(x) : -1.0;
 }
 
+/*
+ * What to do when -o is refused because no OpenCV form holds the
+ * calibration: its distortion folds over inside the frame (FOLD), or
+ * fitting OpenCV's models to it failed otherwise (NO_FORM: its
+ * coefficients overflow, for one, with a focal length so long that the
+ * frame spans almost no normalised radius; calfile_check_result has
+ * already refused non-finite numbers and fx, fy <= 0, so this is rare).
+ */
+#define FOLD_ADVICE                                                                        \
+    "Few lenses do this: add views whose rectangle reaches into the frame's corners, or "  \
+    "give the lens's distortion with --k K1[,K2] if it is known; without -o the "         \
+    "calibration is printed as it is (\"opencv\": distortion_domain)"
+#define NO_FORM_ADVICE                                                                     \
+    "Run without -o to see the calibration as it is, and check the views: a calibration "  \
+    "this far from an ordinary camera is more likely a wrong solve than a lens"
+
+/* The distortion that folds over inside the WIDTH x HEIGHT frame, and where. */
+static void describe_fold(char *what, size_t size, const rectcal_result_t *res, int width,
+                          int height)
+{
+    const rectcal_camera_t *c = &res->cam;
+    double du = fmax(c->u0 + 0.5, width - 0.5 - c->u0) / c->fx;
+    double dv = fmax(c->v0 + 0.5, height - 0.5 - c->v0) / c->fy;
+    double rf = fold_radius(&res->dist);
+    char where[160] = "", k[96] = "";
+    int i, n = 0;
+    for (i = 0; i < res->dist.n && n >= 0 && (size_t)n < sizeof(k); i++)
+        n += snprintf(k + n, sizeof(k) - (size_t)n, "%s%.4g", i ? ", " : "", res->dist.k[i]);
+    if (rf > 0)
+        snprintf(where, sizeof(where),
+                 " (its correction turns back at normalised radius %.3g, %.0f px from the "
+                 "principal point; the frame's corner is at %.3g)",
+                 rf, rf * c->fx, sqrt(du * du + dv * dv));
+    snprintf(what, size, "the calibration's distortion (k = [%s]) folds over inside the %dx%d "
+             "frame%s", k, width, height, where);
+}
+
+/*
+ * The refusal of -o for a calibration no OpenCV form holds: WHAT it is and
+ * why, that no file was written, and ADVICE. It exits 4 under the status
+ * that says why, as every refusal that leaves nothing written.
+ */
+static void refuse_unholdable(char *msg, size_t msg_size, solve_cli_write_fail_t *fail,
+                              rectcal_status_t status, const char *prefix, const char *what,
+                              const char *advice)
+{
+    fail->status = rectcal_status_name(status);
+    fail->exit_code = EXIT_NO_SOLUTION;
+    snprintf(msg, msg_size,
+             "%s, so no OpenCV or ROS file can hold it: none of %s.yaml, %s.ros.yaml, %s.json "
+             "was written (any previous ones are kept). %s",
+             what, prefix, prefix, prefix, advice);
+}
+
 int solve_cli_write_files(const solve_cli_opts_t *o, const rectcal_result_t *res,
                           const result_json_info_t *info, int width, int height,
                           const char *source, char *msg, size_t msg_size,
@@ -578,54 +632,21 @@ int solve_cli_write_files(const solve_cli_opts_t *o, const rectcal_result_t *res
         snprintf(fail->file, sizeof(fail->file), "%s", why_fail.file[0] ? why_fail.file : o->prefix);
         fail->status = "io_error";
         fail->exit_code = EXIT_USAGE;
-        if (why_fail.status != RECTCAL_OK && why_fail.status != RECTCAL_ERR_DISTORTION_DOMAIN) {
-            /* Not an I/O error either: rectcal_opencv_fit found no OpenCV
-             * form for this calibration (its coefficients overflow, for
-             * one: a focal length so long that the frame spans almost no
-             * normalised radius). calfile_check_result has already refused
-             * non-finite numbers and fx, fy <= 0, so this is rare. */
-            fail->status = rectcal_status_name(why_fail.status);
-            fail->exit_code = EXIT_NO_SOLUTION;
-            snprintf(msg, msg_size,
-                     "the calibration (fx %.6g, fy %.6g px for %dx%d frames) has no OpenCV "
-                     "form (fitting OpenCV's distortion models to it gave %s), so no OpenCV or "
-                     "ROS file can hold it: none of %s.yaml, %s.ros.yaml, %s.json was written "
-                     "(any previous ones are kept). Run without -o to see the calibration as it "
-                     "is, and check the views: a calibration this far from an ordinary camera "
-                     "is more likely a wrong solve than a lens",
-                     res->cam.fx, res->cam.fy, width, height,
-                     rectcal_status_name(why_fail.status), o->prefix, o->prefix, o->prefix);
-            return -1;
-        }
-        if (why_fail.status == RECTCAL_ERR_DISTORTION_DOMAIN) {
-            /* Not an I/O error: the calibration is what it is, but the
-             * OpenCV and ROS files can only hold a distortion that is one
-             * to one over the frame. Say where it folds, and what to do. */
-            const rectcal_camera_t *c = &res->cam;
-            double du = fmax(c->u0 + 0.5, width - 0.5 - c->u0) / c->fx;
-            double dv = fmax(c->v0 + 0.5, height - 0.5 - c->v0) / c->fy;
-            double rf = fold_radius(&res->dist);
-            char where[160] = "", k[96] = "";
-            int i, n = 0;
-            for (i = 0; i < res->dist.n && n >= 0 && (size_t)n < sizeof(k); i++)
-                n += snprintf(k + n, sizeof(k) - (size_t)n, "%s%.4g", i ? ", " : "",
-                              res->dist.k[i]);
-            if (rf > 0)
-                snprintf(where, sizeof(where),
-                         " (its correction turns back at normalised radius %.3g, %.0f px from "
-                         "the principal point; the frame's corner is at %.3g)",
-                         rf, rf * c->fx, sqrt(du * du + dv * dv));
-            fail->status = rectcal_status_name(why_fail.status);
-            fail->exit_code = EXIT_NO_SOLUTION;
-            snprintf(msg, msg_size,
-                     "the calibration's distortion (k = [%s]) folds over inside the %dx%d "
-                     "frame%s, so no OpenCV or ROS file can hold it: none of %s.yaml, "
-                     "%s.ros.yaml, %s.json was written (any previous ones are kept). Few "
-                     "lenses do this: add views whose rectangle reaches into the frame's "
-                     "corners, or give the lens's distortion with --k K1[,K2] if it is known; "
-                     "without -o the calibration is printed as it is (\"opencv\": "
-                     "distortion_domain)",
-                     k, width, height, where, o->prefix, o->prefix, o->prefix);
+        if (why_fail.status != RECTCAL_OK) {
+            /* Not an I/O error: the calibration solved, but no OpenCV form
+             * holds it. Say why and what to do; nothing was written. */
+            int fold = why_fail.status == RECTCAL_ERR_DISTORTION_DOMAIN;
+            char what[512];
+            if (fold)
+                describe_fold(what, sizeof(what), res, width, height);
+            else
+                snprintf(what, sizeof(what),
+                         "the calibration (fx %.6g, fy %.6g px for %dx%d frames) has no OpenCV "
+                         "form (fitting OpenCV's distortion models to it gave %s)",
+                         res->cam.fx, res->cam.fy, width, height,
+                         rectcal_status_name(why_fail.status));
+            refuse_unholdable(msg, msg_size, fail, why_fail.status, o->prefix, what,
+                              fold ? FOLD_ADVICE : NO_FORM_ADVICE);
             return -1;
         }
         snprintf(msg, msg_size, "%s; %s", why,

@@ -208,39 +208,60 @@ static void failing_writer_keeps_old_file(void **state)
     assert_failed_cleanly(f, r, step, ATOMIC_STEP_WRITE, ENOSPC);
 }
 
-/* A real write error from the kernel (EFBIG past RLIMIT_FSIZE), which the
- * writer does not see: stdio reports it at the flush. Run in a child so
- * the limit does not outlive the test. */
-static void kernel_write_error_keeps_old_file(void **state)
+/* What atomic_write_file returned and at which step, in a child. */
+typedef struct {
+    int r;
+    atomic_step_t step;
+} limited_write_t;
+
+/*
+ * atomic_write_file(PATH, WRITER) under a real kernel write error: in a
+ * child whose RLIMIT_FSIZE is LIMIT bytes, with SIGXFSZ ignored so that a
+ * write past it fails with EFBIG instead of killing, so the limit does not
+ * outlive the call. The child sends its return and step back through a pipe.
+ */
+static limited_write_t write_under_fsize_limit(const char *path, rlim_t limit,
+                                               atomic_writer_fn writer)
 {
-    fixture_t *f = *state;
+    limited_write_t got = {0, ATOMIC_STEP_NONE};
+    int fd[2], status;
     pid_t pid;
-    int status;
-    put_file(f->path, OLD);
+    assert_int_equal(pipe(fd), 0);
     pid = fork();
     assert_true(pid >= 0);
     if (pid == 0) {
-        struct rlimit rl = {1000, 1000};
-        atomic_step_t step;
-        int r;
+        struct rlimit rl;
+        rl.rlim_cur = rl.rlim_max = limit;
+        close(fd[0]);
         signal(SIGXFSZ, SIG_IGN);
         if (setrlimit(RLIMIT_FSIZE, &rl) < 0)
             _exit(10);
-        r = atomic_write_file(f->path, write_large, NULL, &step);
-        if (r != -EFBIG) {
-            fprintf(stderr, "child: got %d (%s), expected -EFBIG\n", r, strerror(-r));
-            _exit(11);
-        }
-        if (step != ATOMIC_STEP_WRITE && step != ATOMIC_STEP_FLUSH) {
-            fprintf(stderr, "child: step \"%s\", expected a write or flush\n",
-                    atomic_step_name(step));
-            _exit(12);
-        }
-        _exit(0);
+        got.r = atomic_write_file(path, writer, NULL, &got.step);
+        _exit(write(fd[1], &got, sizeof(got)) == (ssize_t)sizeof(got) ? 0 : 11);
     }
+    close(fd[1]);
+    if (read(fd[0], &got, sizeof(got)) != (ssize_t)sizeof(got))
+        got.r = 1; /* no report: the exit status below says why */
+    close(fd[0]);
     assert_int_equal(waitpid(pid, &status, 0), pid);
-    assert_true(WIFEXITED(status));
-    assert_int_equal(WEXITSTATUS(status), 0);
+    if (!WIFEXITED(status) || WEXITSTATUS(status) != 0)
+        fail_msg("the child under RLIMIT_FSIZE %ld did not report (status 0x%x)", (long)limit,
+                 (unsigned)status);
+    return got;
+}
+
+/* A real write error from the kernel (EFBIG past RLIMIT_FSIZE), which the
+ * writer does not see: stdio reports it at the write or the flush. */
+static void kernel_write_error_keeps_old_file(void **state)
+{
+    fixture_t *f = *state;
+    limited_write_t got;
+    put_file(f->path, OLD);
+    got = write_under_fsize_limit(f->path, 1000, write_large);
+    if (got.r != -EFBIG)
+        fail_msg("got %d (%s), expected -EFBIG", got.r, strerror(-got.r));
+    if (got.step != ATOMIC_STEP_WRITE && got.step != ATOMIC_STEP_FLUSH)
+        fail_msg("step \"%s\", expected a write or flush", atomic_step_name(got.step));
     assert_file_is(f->path, OLD);
     assert_int_equal(count_entries(f->dir), 1);
 }
@@ -258,32 +279,15 @@ static void write_error_inside_the_writer_keeps_its_errno(void **state)
     size_t w;
     put_file(f->path, OLD);
     for (w = 0; w < sizeof(writers) / sizeof(writers[0]); w++) {
-        pid_t pid = fork();
-        int status;
-        assert_true(pid >= 0);
-        if (pid == 0) {
-            struct rlimit rl = {16384, 16384}; /* past the buffer, short of the content */
-            atomic_step_t step;
-            char msg[512];
-            int r;
-            signal(SIGXFSZ, SIG_IGN);
-            if (setrlimit(RLIMIT_FSIZE, &rl) < 0)
-                _exit(10);
-            r = atomic_write_file(f->path, writers[w], NULL, &step);
-            atomic_error_message(msg, sizeof(msg), f->path, step, r);
-            if (r != -EFBIG || step != ATOMIC_STEP_WRITE || !strstr(msg, strerror(EFBIG)) ||
-                !strstr(msg, "ulimit -f")) {
-                fprintf(stderr, "writer %d: got %d (%s) at \"%s\": \"%s\"; expected -EFBIG "
-                                "at \"write the temporary file\" with its hint\n",
-                        (int)w, r, strerror(-r), atomic_step_name(step), msg);
-                _exit(11);
-            }
-            _exit(0);
-        }
-        assert_int_equal(waitpid(pid, &status, 0), pid);
-        assert_true(WIFEXITED(status));
-        if (WEXITSTATUS(status) != 0)
-            fail_msg("writer %d: child exit %d", (int)w, WEXITSTATUS(status));
+        /* past the stdio buffer, short of the content */
+        limited_write_t got = write_under_fsize_limit(f->path, 16384, writers[w]);
+        char msg[512];
+        atomic_error_message(msg, sizeof(msg), f->path, got.step, got.r);
+        if (got.r != -EFBIG || got.step != ATOMIC_STEP_WRITE || !strstr(msg, strerror(EFBIG)) ||
+            !strstr(msg, "ulimit -f"))
+            fail_msg("writer %d: got %d (%s) at \"%s\": \"%s\"; expected -EFBIG at \"write the "
+                     "temporary file\" with its hint",
+                     (int)w, got.r, strerror(-got.r), atomic_step_name(got.step), msg);
         assert_file_is(f->path, OLD);
         assert_int_equal(count_entries(f->dir), 1);
     }
@@ -299,23 +303,11 @@ static int write_large_then_refuse(FILE *out, void *ctx)
 static void writer_reason_stands_over_the_stream_error(void **state)
 {
     fixture_t *f = *state;
-    pid_t pid;
-    int status;
+    limited_write_t got;
     put_file(f->path, OLD);
-    pid = fork();
-    assert_true(pid >= 0);
-    if (pid == 0) {
-        struct rlimit rl = {16384, 16384};
-        atomic_step_t step;
-        signal(SIGXFSZ, SIG_IGN);
-        if (setrlimit(RLIMIT_FSIZE, &rl) < 0)
-            _exit(10);
-        _exit(atomic_write_file(f->path, write_large_then_refuse, NULL, &step) == -EINVAL ? 0
-                                                                                         : 11);
-    }
-    assert_int_equal(waitpid(pid, &status, 0), pid);
-    assert_true(WIFEXITED(status));
-    assert_int_equal(WEXITSTATUS(status), 0);
+    got = write_under_fsize_limit(f->path, 16384, write_large_then_refuse);
+    if (got.r != -EINVAL)
+        fail_msg("got %d (%s), expected -EINVAL (the writer's)", got.r, strerror(-got.r));
     assert_file_is(f->path, OLD);
 }
 

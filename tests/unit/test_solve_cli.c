@@ -62,6 +62,18 @@ static void no_files_written(const char *prefix)
     }
 }
 
+/* The refusal's middle, the same for every calibration no OpenCV form holds. */
+static void says_nothing_was_written(const char *msg, const char *prefix)
+{
+    char tail[256];
+    snprintf(tail, sizeof(tail),
+             ", so no OpenCV or ROS file can hold it: none of %s.yaml, %s.ros.yaml, %s.json "
+             "was written (any previous ones are kept). ",
+             prefix, prefix, prefix);
+    if (!strstr(msg, tail))
+        fail_msg("no \"%s\" in \"%s\"", tail, msg);
+}
+
 /* fx = 1e100 px: finite and positive (calfile_check_result lets it pass),
  * but the frame spans a normalised radius of ~1e-97 and the OpenCV
  * coefficients overflow: rectcal_opencv_fit says no_solution. */
@@ -80,6 +92,7 @@ static void an_opencv_fit_failure_is_its_status_and_exit_4(void **state)
     assert_int_equal(wf.exit_code, EXIT_NO_SOLUTION);
     assert_string_equal(wf.file, yaml);
     assert_non_null(strstr(msg, "has no OpenCV form"));
+    says_nothing_was_written(msg, prefix);
     assert_non_null(strstr(msg, "Run without -o")); /* what to do */
     assert_null(strstr(msg, "permissions"));       /* not an I/O error's advice */
     no_files_written(prefix);
@@ -100,6 +113,8 @@ static void a_folding_distortion_is_distortion_domain_and_exit_4(void **state)
     assert_string_equal(wf.status, "distortion_domain");
     assert_int_equal(wf.exit_code, EXIT_NO_SOLUTION);
     assert_non_null(strstr(msg, "folds over inside the 800x600 frame"));
+    says_nothing_was_written(msg, prefix);
+    assert_non_null(strstr(msg, "kept). Few lenses do this: add views")); /* what to do */
     no_files_written(prefix);
     rmdir(dir);
 }
