@@ -380,6 +380,20 @@ typedef struct rectcal_calib rectcal_calib_t;
  * max_points_per_side points on any side; 0 when out of range. */
 size_t rectcal_calib_size(int max_views, int max_points_per_side);
 
+/*
+ * An upper bound on rectcal_calib_size(max_views, any points per side) as
+ * an integer constant expression, for a workspace sized at compile time:
+ *   static unsigned char cal_mem[RECTCAL_CALIB_SIZE_BOUND(3)];
+ * The engine's memory does not grow with the points (the views are the
+ * caller's, read in place). It holds for 1..RECTCAL_MAX_VIEWS views on
+ * targets with 8-byte doubles and 4- or 8-byte pointers (Cortex-M,
+ * RV32/RV64, x86-64, AArch64), and exceeds the query by less than 2 kB:
+ * checked on the host (tests/unit/test_limits.c) and on Cortex-M7 and M4
+ * (tests/firmware/fw_test.c, make cross-check). The query stays the exact
+ * figure: pass the buffer's size to rectcal_calib_init, which checks it.
+ */
+#define RECTCAL_CALIB_SIZE_BOUND(max_views) ((size_t)1024 + (size_t)5632 * (size_t)(max_views))
+
 /* Place the engine in mem (size bytes, any alignment). NULL when mem is
  * NULL, too small, or the maxima are out of range. */
 rectcal_calib_t *rectcal_calib_init(void *mem, size_t size, int max_views,
@@ -391,6 +405,15 @@ rectcal_calib_t *rectcal_calib_init(void *mem, size_t size, int max_views,
  * candidate in result->candidates; or an error with result->bad_view and
  * bad_side naming what it is about. On error no numeric field is
  * meaningful (they are zero, never NaN); on success none is NaN.
+ *
+ * params NULL means rectcal_calib_params_default(). The result is a large
+ * struct (sizeof(rectcal_result_t) is about 8.5 kB on Cortex-M and
+ * x86-64, RECTCAL_MAX_VIEWS per-view results; tests/unit/
+ * test_workspace_bounds.c holds it to 8-9 kB): on a small task stack make it
+ * static or put it in RAM of your own; the README's stack figures do not
+ * include it. One engine can solve any number of times (each solve starts
+ * afresh and leaves earlier results, the caller's memory, untouched).
+ * on_round, when set, is called on the calling thread inside the solve.
  *
  * Views needed: 2 with a known pixel ratio (1 when the principal point is
  * fixed too), 3 with an unknown one. Two views without a known aspect are

@@ -18,6 +18,11 @@
  *     it needs for stated maxima (rectcal_x_size()), the caller hands it
  *     that much memory (rectcal_x_init(mem, size, ...)), and every later
  *     call works inside it. Memory handed in needs no particular alignment.
+ *     Memory too small (below the query) makes the init return NULL. The
+ *     engine keeps pointers into its memory: never move or copy it (init
+ *     again at the new place). For a buffer sized at compile time,
+ *     RECTCAL_CALIB_SIZE_BOUND and RECTCAL_DETECTOR_SIZE_BOUND are upper
+ *     bounds of the queries as constant expressions.
  *   - Thread safety: functions are reentrant; an engine (and its memory) is
  *     used by one thread at a time.
  */

@@ -155,6 +155,38 @@ typedef struct rectcal_detector rectcal_detector_t;
  * frame of up to 800 px a side that is not decimated must fit too). */
 size_t rectcal_detector_size(int max_width, int max_height);
 
+/*
+ * An upper bound on rectcal_detector_size(max_width, max_height) as an
+ * integer constant expression, for a workspace sized at compile time:
+ *   static unsigned char det_mem[RECTCAL_DETECTOR_SIZE_BOUND(640, 480)];
+ * It holds for the sizes the query accepts (1..32767 a side) on targets
+ * with 8-byte doubles and 4- or 8-byte pointers (Cortex-M, RV32/RV64,
+ * x86-64, AArch64), and exceeds the query by less than 2 kB: checked for
+ * a grid of sizes on the host (tests/unit/test_limits.c) and on Cortex-M7
+ * and M4 (tests/firmware/fw_test.c, make cross-check). The arguments are
+ * evaluated more than once. The query stays the exact figure: pass the
+ * buffer's size to rectcal_detector_init, which checks it.
+ */
+#define RECTCAL_DETECTOR_SIZE_BOUND(max_width, max_height)                        \
+    ((size_t)42496                                       /* the engine itself */ \
+     + RECTCAL_DETECT_HALF_(max_width) * RECTCAL_DETECT_HALF_(max_height)        \
+     + (RECTCAL_DETECT_CAP_(max_width) + 2) * (RECTCAL_DETECT_CAP_(max_height) + 2) \
+     + 4 * ((RECTCAL_DETECT_CAP_(max_width) + 7) / 8) *                          \
+           ((RECTCAL_DETECT_CAP_(max_height) + 7) / 8)                           \
+     + 8 * (6 * (RECTCAL_DETECT_CAP_(max_width) + RECTCAL_DETECT_CAP_(max_height)) + 64) \
+     + 288 * RECTCAL_DETECT_PTS_(max_width, max_height))
+/* Helpers of the bound (not API): the working side, the decimated
+ * image's side, and the points kept per side. */
+#define RECTCAL_DETECT_CAP_(n)                                                    \
+    ((size_t)((n) < RECTCAL_DETECT_WORK_MAX_SIDE ? (n) : RECTCAL_DETECT_WORK_MAX_SIDE))
+#define RECTCAL_DETECT_HALF_(n)                                                   \
+    ((size_t)(n) / 2 < RECTCAL_DETECT_CAP_(n) ? (size_t)(n) / 2 : RECTCAL_DETECT_CAP_(n))
+#define RECTCAL_DETECT_PTS_(w, h)                                                 \
+    ((size_t)((w) > (h) ? (w) : (h)) < 16 ? (size_t)16                           \
+     : (size_t)((w) > (h) ? (w) : (h)) > RECTCAL_DETECT_MAX_POINTS_PER_SIDE      \
+         ? (size_t)RECTCAL_DETECT_MAX_POINTS_PER_SIDE                            \
+         : (size_t)((w) > (h) ? (w) : (h)))
+
 /* Places the detector in mem (size bytes, any alignment). NULL when mem
  * is NULL, size is below rectcal_detector_size(max_width, max_height), or
  * the sizes are out of range. */
@@ -169,7 +201,8 @@ rectcal_detector_t *rectcal_detector_init(void *mem, size_t size, int max_width,
  *   RECTCAL_ERR_MULTIPLE       two or more separate candidates of similar area;
  *   RECTCAL_ERR_CUT_BY_BORDER  the rectangle reaches the image (ROI) border;
  *   RECTCAL_ERR_BLURRED        found, but its edges are blurred beyond max_blur_px;
- *   RECTCAL_ERR_ARGUMENT       a null pointer, a bad image view or parameter;
+ *   RECTCAL_ERR_ARGUMENT       a null pointer (params too: unlike rectcal_calib_solve,
+ *                              no defaults for NULL), a bad image view or parameter;
  *   RECTCAL_ERR_CAPACITY       the image (or ROI) is larger than the detector was sized for.
  * score.total = coverage * min(1, contrast / (4 min_contrast)) * min(1, 1.2 px / blur_px)
  *               / (1 + (straightness_px / 0.25 px)^2)

@@ -812,6 +812,63 @@ static void section_detect(void)
 }
 #endif
 
+/* ---- workspace bounds at compile time -------------------------------------- */
+
+/*
+ * RECTCAL_CALIB_SIZE_BOUND and RECTCAL_DETECTOR_SIZE_BOUND (calib.h,
+ * detect.h) on this target's ABI: never below the size query, and less
+ * than BOUND_SLACK bytes above it, for every view count and a grid of
+ * frame sizes (the small ones, those around the working side of 800 and
+ * the point cap of 1024, up to 32767). The detail names the largest
+ * excess seen, or the first size that breaks the bound.
+ */
+#if FW_HAVE_CALIB && FW_HAVE_DETECT
+#define BOUND_SLACK 2048u
+
+static int bound_ok(size_t bound, size_t exact, size_t *most)
+{
+    if (exact == 0 || bound < exact || bound - exact >= BOUND_SLACK)
+        return 0;
+    if (bound - exact > *most)
+        *most = bound - exact;
+    return 1;
+}
+
+static void section_bounds(void)
+{
+    static const int sides[] = {1,   2,   15,  16,  17,   100,  320,  480,  640,   720,
+                                799, 800, 801, 1023, 1024, 1025, 1080, 1600, 1601, 1920,
+                                2048, 4095, 8192, 32767};
+    size_t most = 0, i, j;
+    int v;
+    for (v = 1; v <= RECTCAL_MAX_VIEWS; v++)
+        if (!bound_ok(RECTCAL_CALIB_SIZE_BOUND(v), rectcal_calib_size(v, 2), &most)) {
+            check(name1("bounds.calib.views", v), 0, "RECTCAL_CALIB_SIZE_BOUND-off");
+            return;
+        }
+    check("bounds.calib", 1, name1("max-excess", (int)most));
+    most = 0;
+    for (i = 0; i < sizeof(sides) / sizeof(sides[0]); i++)
+        for (j = 0; j < sizeof(sides) / sizeof(sides[0]); j++)
+            if (!bound_ok(RECTCAL_DETECTOR_SIZE_BOUND(sides[i], sides[j]),
+                          rectcal_detector_size(sides[i], sides[j]), &most)) {
+                check(name2("bounds.detector.w", sides[i], ".h", sides[j]), 0,
+                      "RECTCAL_DETECTOR_SIZE_BOUND-off");
+                return;
+            }
+    check("bounds.detector", 1, name1("max-excess", (int)most));
+    /* calib.h: the result is about 8.5 kB (keep it off a small stack) */
+    check("bounds.result-8-9kB",
+          sizeof(rectcal_result_t) >= 8000 && sizeof(rectcal_result_t) <= 9000,
+          name1("sizeof", (int)sizeof(rectcal_result_t)));
+}
+#else
+static void section_bounds(void)
+{
+    skip("bounds", "rectcal_calib_size-or-rectcal_detector_size-not-in-librectcal");
+}
+#endif
+
 int main(void)
 {
     char cmd[128];
@@ -826,6 +883,7 @@ int main(void)
     section_nm();
     section_calib();
     section_detect();
+    section_bounds();
 
     failures += board_expected_unused();
     out_str("done ");

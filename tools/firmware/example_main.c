@@ -17,8 +17,10 @@
 int camera_grab(uint8_t *gray, int width, int height); /* 0: a new frame */
 
 static uint8_t frame[W * H];
-/* Detector and solver workspace, in the boards' external RAM. */
-static unsigned char arena[3u << 20] BOARD_PSRAM;
+/* Detector and solver workspace, in the boards' external RAM, sized at
+ * compile time by the headers' bounds (the queries below are exact). */
+static unsigned char arena[RECTCAL_DETECTOR_SIZE_BOUND(W, H) + RECTCAL_CALIB_SIZE_BOUND(VIEWS)]
+    BOARD_PSRAM;
 static double pts[VIEWS][4][2 * PTS] BOARD_PSRAM;
 static rectcal_result_t res;
 

@@ -1,0 +1,126 @@
+#!/bin/sh
+# librectcal as a program outside the tree uses it: make install into a
+# staging DESTDIR, then everything through the installed files and
+# pkg-config (PKG_CONFIG_SYSROOT_DIR, PKG_CONFIG_LIBDIR into the stage):
+#   - every installed header compiles on its own as C99 and C11 and as
+#     C++98 and C++11, each with -Wall -Wextra -pedantic -Werror, and each
+#     wraps its declarations in extern "C" for C++;
+#   - a C99 and a C++11 program (workspace sized at compile time by
+#     RECTCAL_*_SIZE_BOUND, the size queries, init, a solve and a
+#     detection that fail with their named status) build with
+#     pkg-config --cflags --libs rectcal, link shared and static, and run;
+#   - the library defines no global symbol outside the rectcal_ prefix
+#     (an archive linked into firmware must not clash with its names).
+# Installing and uninstalling every file is daemon_install.sh's.
+set -eu
+: "${BUILD:=build}"
+T=$(mktemp -d "${TMPDIR:-/tmp}/rectcal-consumer.XXXXXX")
+trap 'rm -rf "$T"' EXIT INT TERM
+fail() { echo "FAIL: $*" >&2; [ ! -f "$T/log" ] || { echo "--- output:" >&2; cat "$T/log" >&2; }; exit 1; }
+CC=${CC:-cc}
+CXX=${CXX:-c++}
+# the SANITIZE=1 build's library needs its runtime in the consumer too
+san=""
+case "$BUILD" in */san) san="-fsanitize=address,undefined" ;; esac
+mk() { env -u MAKEFLAGS -u MFLAGS -u MAKELEVEL make --no-print-directory "$@" BUILD="$BUILD"; }
+
+S="$T/stage"
+mk install DESTDIR="$S" PREFIX=/usr >"$T/log" 2>&1 || fail "make install DESTDIR=$S PREFIX=/usr failed"
+export PKG_CONFIG_SYSROOT_DIR="$S" PKG_CONFIG_LIBDIR="$S/usr/lib/pkgconfig"
+unset PKG_CONFIG_PATH
+cflags=$(pkg-config --cflags rectcal) || fail "pkg-config --cflags rectcal failed in the stage"
+libs=$(pkg-config --libs rectcal) || fail "pkg-config --libs rectcal failed in the stage"
+[ "$(echo $cflags)" = "-I$S/usr/include" ] || fail "pkg-config --cflags rectcal: '$cflags'"
+echo "pkg-config: $cflags $libs"
+
+# ---- each header alone, C and C++ --------------------------------------------------
+n=0
+for h in "$S/usr/include/rectcal.h" "$S/usr/include/rectcal/"*.h; do
+    rel=${h#"$S/usr/include/"}
+    for lang in "$CC -x c -std=c99" "$CC -x c -std=c11" "$CXX -x c++ -std=c++98" "$CXX -x c++ -std=c++11"; do
+        printf '#include <%s>\nint rectcal_consumer_dummy;\n' "$rel" |
+            $lang $cflags -Wall -Wextra -pedantic -Werror -fsyntax-only - >"$T/log" 2>&1 ||
+            fail "<$rel> does not compile alone with $lang -Wall -Wextra -pedantic -Werror"
+        n=$((n + 1))
+    done
+    # C linkage for C++: the guard opens before the first declaration
+    case "$rel" in
+    rectcal.h) ;; # includes the others only
+    *) grep -q '^extern "C" {' "$h" && grep -q '^#ifdef __cplusplus' "$h" ||
+        fail "<$rel> has no extern \"C\" guard" ;;
+    esac
+done
+rm -f "$T/log"
+echo "headers: $n compilations clean"
+
+# ---- a program, in C and in C++ ------------------------------------------------------
+cat > "$T/use.c" <<'EOF'
+#include <stdio.h>
+#include <string.h>
+#include <rectcal.h>
+
+#define W 64
+#define H 48
+static unsigned char arena[RECTCAL_DETECTOR_SIZE_BOUND(W, H) + RECTCAL_CALIB_SIZE_BOUND(3)];
+static unsigned char frame[W * H];
+static rectcal_result_t res;
+
+int main(void)
+{
+    size_t dn = rectcal_detector_size(W, H), cn = rectcal_calib_size(3, 100);
+    rectcal_detector_t *det;
+    rectcal_calib_t *cal;
+    rectcal_calib_params_t cp = rectcal_calib_params_default();
+    rectcal_detect_params_t dp = rectcal_detect_params_default();
+    rectcal_detection_t d;
+    rectcal_image_t img;
+    rectcal_status_t st;
+
+    if (dn == 0 || cn == 0 || dn + cn > sizeof(arena))
+        return 10;
+    det = rectcal_detector_init(arena, dn, W, H);
+    cal = rectcal_calib_init(arena + dn, cn, 3, 100);
+    if (!det || !cal)
+        return 11;
+    st = rectcal_calib_solve(cal, &res, NULL, 3, 640, 480, &cp); /* no views: named */
+    if (st != RECTCAL_ERR_ARGUMENT || strcmp(rectcal_status_name(res.status), "bad_argument") != 0)
+        return 12;
+    img.width = W;
+    img.height = H;
+    img.stride = W;
+    img.step = 1;
+    img.data = frame;
+    memset(frame, 128, sizeof(frame));
+    if (rectcal_detect(det, &d, &img, &dp) != RECTCAL_ERR_NOT_FOUND)
+        return 13;
+    printf("%s: calib %lu bytes, detector %lu bytes, arena %lu bytes\n", RECTCAL_VERSION_STRING,
+           (unsigned long)cn, (unsigned long)dn, (unsigned long)sizeof(arena));
+    return 0;
+}
+EOF
+cp "$T/use.c" "$T/use.cpp"
+W="-Wall -Wextra -pedantic -Werror"
+$CC -std=c99 $W $san "$T/use.c" $cflags $libs -o "$T/use_c" >"$T/log" 2>&1 ||
+    fail "C99 program: $CC -std=c99 $W use.c \$(pkg-config --cflags --libs rectcal)"
+$CXX -std=c++11 $W $san "$T/use.cpp" $cflags $libs -o "$T/use_cxx" >"$T/log" 2>&1 ||
+    fail "C++11 program: $CXX -std=c++11 $W use.cpp \$(pkg-config --cflags --libs rectcal)"
+# static: the archive, with pkg-config --static for its private libm
+slibs=$(pkg-config --static --libs rectcal | sed 's/-lrectcal/-Wl,-Bstatic -lrectcal -Wl,-Bdynamic/')
+$CC -std=c99 $W $san "$T/use.c" $cflags $slibs -o "$T/use_static" >"$T/log" 2>&1 ||
+    fail "C99 program against librectcal.a: \$(pkg-config --static --libs rectcal)"
+for p in use_c use_cxx use_static; do
+    LD_LIBRARY_PATH="$S/usr/lib" "$T/$p" >"$T/log" 2>&1 || fail "$p exited $?"
+    echo "$p: $(cat "$T/log")"
+done
+# the shared ones use the stage's library, the static one none
+LD_LIBRARY_PATH="$S/usr/lib" ldd "$T/use_c" | grep -q "$S/usr/lib/librectcal.so.1" ||
+    fail "use_c is not linked against the staged librectcal.so.1"
+ldd "$T/use_static" | grep -q librectcal && fail "use_static needs a shared librectcal"
+rm -f "$T/log"
+
+# ---- one namespace -------------------------------------------------------------------------
+bad=$( { nm -g --defined-only "$S/usr/lib/librectcal.a" | awk 'NF == 3 { print $3 }'
+         nm -D --defined-only "$S/usr/lib/librectcal.so" | awk 'NF == 3 { print $3 }'; } |
+       grep -v '^rectcal_' | sort -u)
+[ -z "$bad" ] || fail "librectcal defines global symbols outside rectcal_: $(echo $bad)"
+echo "lib_consumer: passed"
