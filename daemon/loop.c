@@ -340,9 +340,18 @@ static void open_device(loop_t *L)
          L->info.card[0] ? ")" : "");
     if (L->info.frames > 0)
         dlog(DLOG_INFO, "the recording has %d frames", L->info.frames);
-    if (L->cfg->width && (L->cfg->width != L->info.width || L->cfg->height != L->info.height))
-        dlog(DLOG_WARNING, "asked for %dx%d frames; the source gives %dx%d", L->cfg->width,
-             L->cfg->height, L->info.width, L->info.height);
+    /* A recording cannot be asked for a size: its frames are its files'. */
+    if (L->cfg->width && (L->cfg->width != L->info.width || L->cfg->height != L->info.height)) {
+        if (L->cfg->source == CFG_SOURCE_REPLAY)
+            dlog(DLOG_WARNING, "asked for %dx%d frames (width, height), but a recording plays at "
+                 "the size of its files: %s's first frame is %dx%d, and the calibration will be "
+                 "for that; drop width and height for a recording, or replay one of %dx%d "
+                 "frames", L->cfg->width, L->cfg->height, L->cfg->replay, L->info.width,
+                 L->info.height, L->cfg->width, L->cfg->height);
+        else
+            dlog(DLOG_WARNING, "asked for %dx%d frames; the source gives %dx%d", L->cfg->width,
+                 L->cfg->height, L->info.width, L->info.height);
+    }
     L->opened_once = 1;
     if (ensure_session(L) != 0) { /* it said why */
         finish(L, EXIT_INTERNAL);

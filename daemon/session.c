@@ -75,6 +75,9 @@ void ses_params_from_cfg(ses_params_t *p, const cfg_t *c)
     p->stable_frames = c->stable_frames;
     p->stable_px = c->stable_px;
     p->focal_guess_px = c->focal_guess_px;
+    if (c->source == CFG_SOURCE_REPLAY) /* (a longer name the replay backend refuses) */
+        snprintf(p->recording, sizeof(p->recording), "%.*s", (int)sizeof(p->recording) - 1,
+                 c->replay);
 
     p->detect = rectcal_detect_params_default();
     p->detect.polarity = (rectcal_polarity_t)c->polarity;
@@ -522,10 +525,20 @@ void ses_offer(ses_t *s, ses_verdict_t *v, const rectcal_detection_t *det, int w
     }
     if (width != s->width || height != s->height) {
         /* named ("0015a.pgm refused", "frame 1234 refused"): in a recording the
-         * file to take out */
-        verdict(v, SES_WRONG_SIZE, "%s refused: %dx%d, but this calibration is for %dx%d "
-                "frames (restart rectcald, or set width and height, to calibrate another size)",
-                name, width, height, s->width, s->height);
+         * file to take out. A camera can be set to another size; a
+         * recording's frames keep their files' sizes (width and height do
+         * not change them), and the session has the size of its first
+         * frame, so restarting would refuse the same files again. */
+        if (s->p.recording[0])
+            verdict(v, SES_WRONG_SIZE, "%s refused: %dx%d, but this calibration is for %dx%d "
+                    "frames, the size of the recording's first frame; the recording %.200s mixes "
+                    "frame sizes: take the %dx%d frames out of it (or replay them on their own "
+                    "to calibrate that size), or record again at one size", name, width, height,
+                    s->width, s->height, s->p.recording, width, height);
+        else
+            verdict(v, SES_WRONG_SIZE, "%s refused: %dx%d, but this calibration is for %dx%d "
+                    "frames (restart rectcald, or set width and height, to calibrate another "
+                    "size)", name, width, height, s->width, s->height);
         v->logged = !s->size_warned; /* once per run of wrong-size frames */
         s->size_warned = 1;
         s->have_prev = 0;

@@ -35,6 +35,8 @@
 #include "config.h"
 #include "rectcal.h"
 
+#define SES_RECORDING_MAX 256 /* a replay directory's name + 1, as the replay backend takes */
+
 typedef struct {
     int views;             /* views before the first solve, >= 2 */
     int max_views;         /* most views, views..RECTCAL_MAX_VIEWS */
@@ -44,6 +46,11 @@ typedef struct {
     int stable_frames;     /* >= 1 */
     double stable_px;      /* pixels */
     double focal_guess_px; /* 0: 0.8 x width */
+    /* The replay directory when the frames come from a recording, "" for a
+     * camera: a frame of another size is then refused with advice on the
+     * recording (take its frames out, record again), not on the camera
+     * (restart, set width and height), which would not help. */
+    char recording[SES_RECORDING_MAX];
     rectcal_detect_params_t detect;
     rectcal_calib_params_t calib;
 } ses_params_t;

@@ -288,7 +288,10 @@ head -c 3000 "$SET/0005.jpg" > "$T/mixed/0004a.jpg" # truncated
 echo 'not an image' > "$T/mixed/0007a.png"          # not an image
 rcd mixed --replay "$T/mixed" --oneshot --output "$T/out/m" --control none
 expect_rc 0
-expect_log mixed "^rectcald: warning: 0015a\.pgm refused: 320x240, but this calibration is for 640x480 frames"
+# named with the recording, and what to do about a recording: restarting
+# would play the same files, and width and height do not resize them
+expect_log mixed "^rectcald: warning: 0015a\.pgm refused: 320x240, but this calibration is for 640x480 frames, the size of the recording's first frame; the recording $T/mixed mixes frame sizes: take the 320x240 frames out of it \(or replay them on their own to calibrate that size\), or record again at one size$"
+grep -Eq 'restart rectcald|set width and height' "$T/mixed.log" && fail "mixed: a camera's advice for a recording"
 # each broken file by its name, with what is wrong (no driver in a recording)
 expect_log mixed "^rectcald: warning: frame 0004a\.jpg skipped: $T/mixed/0004a\.jpg: JPEG: Premature end of JPEG file"
 expect_log mixed "^rectcald: warning: frame 0006a\.jpg skipped: $T/mixed/0006a\.jpg: empty file"

@@ -584,7 +584,7 @@ static int log_has(const char *text)
 static void event_loop_faults_stop_it_with_a_reason(void **state)
 {
     static cfg_t c;
-    char err[512], sub[128], out[160];
+    char err[512], sub[128], out[160], want[512];
     int rc;
     (void)state;
     snprintf(sub, sizeof(sub), "%s/loop", g_dir);
@@ -609,11 +609,16 @@ static void event_loop_faults_stop_it_with_a_reason(void **state)
     /* no descriptor for the signal pipe */
     assert_int_equal(in_child_without_fds(loop_in_child_no_fds, &c), EXIT_INTERNAL);
 
-    /* 64x48 frames asked for as 320x240: said, then the recording ends */
+    /* 64x48 frames asked for as 320x240: a recording's size is its files',
+     * said with what to do, then the recording ends */
     snprintf(g_log, sizeof(g_log), "%s/loop.log", g_dir);
     rc = in_child(loop_in_child, &c);
     printf("rectcald loop: exit %d\n", rc);
-    assert_true(log_has("asked for 320x240 frames; the source gives 64x48"));
+    snprintf(want, sizeof(want), "asked for 320x240 frames (width, height), but a recording plays "
+             "at the size of its files: %s's first frame is 64x48, and the calibration will be for "
+             "that; drop width and height for a recording, or replay one of 320x240 frames", sub);
+    if (!log_has(want))
+        fail_msg("no line \"%s\" in the log", want);
     assert_int_equal(rc, EXIT_SOURCE); /* the recording ended without a calibration */
 }
 

@@ -954,12 +954,17 @@ static void a_size_change_after_a_view_refuses_the_new_frames(void **state)
     g_fake.enodev_at = 12; /* after view 1 (frame 3) */
     g_fake.width2 = 160;
     g_fake.height2 = 120;
+    c.width = 320; /* asked for, and given until the reopen */
+    c.height = 240;
     assert_int_equal(run_loop(&c), EXIT_INTERRUPTED);
     expect_log("view 1 of 3 accepted");
+    expect_log("warning: asked for 320x240 frames; the source gives 160x120\n");
     expect_log("the source now delivers 160x120 frames, but this calibration is for 320x240: "
                "its frames will be refused");
     expect_log("warning: frame 1");
-    expect_log(" refused: 160x120, but this calibration is for 320x240 frames");
+    /* a camera's advice: its size can be set again (a recording's is its files') */
+    expect_log(" refused: 160x120, but this calibration is for 320x240 frames (restart "
+               "rectcald, or set width and height, to calibrate another size)");
 }
 
 static void without_calibrate_on_start_it_waits_for_sighup(void **state)

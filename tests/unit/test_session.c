@@ -437,12 +437,63 @@ static void frames_of_another_size_are_refused_once_per_run(void **state)
     expect_code(&v, SES_WRONG_SIZE);
     assert_true(v.logged);
     assert_non_null(strstr(v.message, "1280x720, but this calibration is for 640x480"));
+    /* a camera: its size can be set again */
+    assert_non_null(strstr(v.message, "(restart rectcald, or set width and height, to calibrate "
+                                      "another size)"));
     ses_offer(ses, &v, &det, 1280, 720, "big");
     expect_code(&v, SES_WRONG_SIZE);
     assert_false(v.logged);
     offer_n(ses, &det, p.stable_frames, &v);
     expect_code(&v, SES_ACCEPTED);
     ses_destroy(ses);
+}
+
+/* From a recording (source = replay) the refusal names the file and the
+ * recording and says to take the other size's frames out or record again:
+ * restarting would play the same files, and width and height do not
+ * resize a recording, so the camera's advice would send the user wrong. */
+static void a_recordings_frame_of_another_size_gets_advice_on_the_recording(void **state)
+{
+    scene_t s;
+    rectcal_detection_t det;
+    double pts[4 * PPS * 2];
+    cfg_t c;
+    char err[512] = "";
+    ses_params_t p;
+    ses_verdict_t v;
+    ses_t *ses;
+    (void)state;
+    make_scene(&s);
+    set_view(&s, 0, 40, 30, 0, 0);
+    detect_view(&det, pts, &s, 0, 1.0, 1);
+    cfg_defaults(&c);
+    if (cfg_set(&c, "source", "replay", "test.conf", 1, err, sizeof(err)) != 0 ||
+        cfg_set(&c, "replay", "/srv/frames", "test.conf", 2, err, sizeof(err)) != 0)
+        fail_msg("refused: %s", err);
+    ses_params_from_cfg(&p, &c);
+    assert_string_equal(p.recording, "/srv/frames");
+    p.focal_guess_px = F;
+    p.detect.points_per_side = PPS;
+    p.calib.n_radial = 0;
+    ses = make_session(&p);
+    ses_offer(ses, &v, &det, 320, 240, "0015a.pgm");
+    expect_code(&v, SES_WRONG_SIZE);
+    assert_true(v.logged);
+    assert_string_equal(v.message,
+                        "0015a.pgm refused: 320x240, but this calibration is for 640x480 frames, "
+                        "the size of the recording's first frame; the recording /srv/frames mixes "
+                        "frame sizes: take the 320x240 frames out of it (or replay them on their "
+                        "own to calibrate that size), or record again at one size");
+    assert_null(strstr(v.message, "restart"));
+    assert_null(strstr(v.message, "set width"));
+    ses_destroy(ses);
+    /* a camera's configuration with a replay directory that is not played
+     * (replay = DIR without source = replay) is still a camera's */
+    cfg_defaults(&c);
+    if (cfg_set(&c, "replay", "/srv/frames", "test.conf", 1, err, sizeof(err)) != 0)
+        fail_msg("refused: %s", err);
+    ses_params_from_cfg(&p, &c);
+    assert_string_equal(p.recording, "");
 }
 
 /* Three views tilted about different axes, each a diagonal-ish one. (The
@@ -898,6 +949,7 @@ int main(void)
         cmocka_unit_test(a_view_tilted_about_a_side_is_refused),
         cmocka_unit_test(a_repeated_orientation_is_refused_even_elsewhere_in_the_frame),
         cmocka_unit_test(frames_of_another_size_are_refused_once_per_run),
+        cmocka_unit_test(a_recordings_frame_of_another_size_gets_advice_on_the_recording),
         cmocka_unit_test(enough_good_views_give_a_calibration),
         cmocka_unit_test(a_view_the_solver_drops_is_named_in_the_log),
         cmocka_unit_test(an_unmet_uncertainty_target_ends_in_failure_at_max_views),
