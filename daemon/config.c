@@ -7,6 +7,7 @@
 #include "config.h"
 
 #include <errno.h>
+#include <pwd.h>
 #include <stdarg.h>
 #include <stdlib.h>
 #include <string.h>
@@ -479,6 +480,15 @@ static void dir_of(const char *path, char *buf, size_t size)
         snprintf(buf, size, "%.*s", (int)(slash - path), path);
 }
 
+void cfg_user_name(unsigned long uid, char *buf, size_t size)
+{
+    struct passwd *pw = getpwuid((uid_t)uid);
+    if (pw)
+        snprintf(buf, size, "%.40s", pw->pw_name);
+    else
+        snprintf(buf, size, "uid %lu", uid);
+}
+
 /* 0 when this process can create files in dir, else the errno that
  * creating one would meet: ENOENT (missing), ENOTDIR (a file where a
  * directory is named), EACCES (no write or search permission), EROFS. */
@@ -509,11 +519,24 @@ int cfg_systemd_hint(int e, const char *path, char *buf, size_t size)
 
 /* "create the directory first, or check the path" for e (atomic_hint, the
  * words the tool's writes use), or a general one; with the drop-in to add
- * for EROFS under systemd (ProtectSystem=strict). */
+ * for EROFS under systemd (ProtectSystem=strict); for a directory that
+ * refuses this user, whose it is and who this user is. */
 static void dir_hint(int e, const char *path, char *buf, size_t size)
 {
     const char *hint = atomic_hint(-e);
-    char unit[CFG_STR_MAX + 80];
+    char unit[CFG_STR_MAX + 80], dir[CFG_STR_MAX], owner[64], self[64];
+    struct stat st;
+    /* The directory itself refuses (it can be seen, so its parents can be
+     * searched): whose it is and who rectcald runs as say what to change. */
+    dir_of(path, dir, sizeof(dir));
+    if (e == EACCES && stat(dir, &st) == 0) {
+        cfg_user_name(st.st_uid, owner, sizeof(owner));
+        cfg_user_name(geteuid(), self, sizeof(self));
+        snprintf(buf, size, "the directory is %s's, mode %04o, and rectcald runs as %s: let %s "
+                 "write there (chown or chmod the directory), or write elsewhere", owner,
+                 (unsigned)(st.st_mode & 07777), self, self);
+        return;
+    }
     cfg_systemd_hint(e, path, unit, sizeof(unit));
     snprintf(buf, size, "%s%s", *hint ? hint : "check the path and its permissions", unit);
 }

@@ -199,6 +199,10 @@ int cfg_check_paths(const cfg_t *c, int at_start, char *err, size_t err_size);
  * into buf, returning 1; else buf "" and 0. */
 int cfg_systemd_hint(int e, const char *path, char *buf, size_t size);
 
+/* The name of user uid into buf, or "uid N" when it has none: for the
+ * messages that say whose a file is and who rectcald runs as. */
+void cfg_user_name(unsigned long uid, char *buf, size_t size);
+
 /* Writes every key with its value as a config file (comments carry the
  * documentation and where a value came from); cfg_load reads it back with
  * the same meaning (a replay directory that is not played is written

@@ -8,6 +8,7 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <sys/stat.h>
 
 #include "capture.h"
 #include "config.h"
@@ -101,6 +102,27 @@ static int add(assign_t *a, int *n, const char *key, const char *value, const ch
     return 0;
 }
 
+/* What to do when the socket refuses this user: connecting needs write
+ * permission on the socket (rectcald makes it 0600, its user's) and search
+ * permission on every directory above it (the units' /run/rectcald is
+ * 0750). Names the socket's owner when it can be seen. */
+static void access_hint(const char *path, char *hint, size_t size)
+{
+    struct stat st;
+    char owner[64];
+    if (stat(path, &st) != 0) {
+        snprintf(hint, size, "a directory on the way to the socket is closed to this user (the "
+                 "units make /run/rectcald mode 0750): run --send as the user rectcald runs as "
+                 "(rectcald under the units), or as root");
+        return;
+    }
+    cfg_user_name(st.st_uid, owner, sizeof(owner));
+    snprintf(hint, size, "the socket is %s's, mode %04o%s: run --send as %s, the user rectcald "
+             "runs as%s", owner, (unsigned)(st.st_mode & 07777),
+             st.st_mode & 077 ? "" : ", so only its owner may connect", owner,
+             st.st_uid == 0 ? "" : ", or as root");
+}
+
 static int send_command(const cfg_t *c, const char *command)
 {
     char path[CFG_STR_MAX], reply[CTL_REPLY_MAX];
@@ -122,12 +144,15 @@ static int send_command(const cfg_t *c, const char *command)
             snprintf(hint, sizeof(hint), "is rectcald running (systemctl status rectcald), "
                      "with its control socket at %s (--control PATH, control_socket)?", path);
         else if (rc == -EACCES || rc == -EPERM)
-            snprintf(hint, sizeof(hint), "the socket is mode 0600: run --send as the user "
-                     "rectcald runs as");
+            access_hint(path, hint, sizeof(hint));
         else if (rc == -ENAMETOOLONG)
             snprintf(hint, sizeof(hint), "a Unix socket's path holds at most 107 bytes");
-        else if (rc == -ETIMEDOUT)
-            snprintf(hint, sizeof(hint), "rectcald did not answer within 5 s");
+        else if (rc == -ETIMEDOUT || rc == -EAGAIN)
+            /* ETIMEDOUT: connected (the kernel queues the connection), no
+             * reply; EAGAIN: the queue is full, connect gave up after 5 s */
+            snprintf(hint, sizeof(hint), "rectcald did not %s within 5 s: is it stopped or stuck "
+                     "(systemctl status rectcald, journalctl -u rectcald)?",
+                     rc == -ETIMEDOUT ? "answer" : "take the connection");
         else
             snprintf(hint, sizeof(hint), "check the path");
         fprintf(stderr, "rectcald: --send: %s: %s; %s\n", path, strerror(-rc), hint);

@@ -132,6 +132,42 @@ pid=""
 rcd send-dead --control "$T/dead.sock" --send status
 expect_rc 1
 expect_log send-dead "^rectcald: --send: $T/dead.sock: Connection refused; is rectcald running \(systemctl status rectcald\), with its control socket at $T/dead.sock \(--control PATH, control_socket\)\?$"
+# a stopped (or stuck) daemon: no fake server, the real one under SIGSTOP.
+# The kernel queues a few connections for it (the listen backlog), whose
+# clients wait 5 s for an answer that never comes (ETIMEDOUT); past the
+# queue, connect itself gives up after 5 s (EAGAIN). Both say to look at
+# the daemon. Eight clients at once, so both happen whatever the backlog.
+rcd_bg stuck --replay "$SET" --output "$T/out/stuck" --control "$T/stuck.sock"
+wait_log stuck '^rectcald: control socket '
+kill -STOP "$pid"
+start=$(date +%s)
+clients=""
+for i in 1 2 3 4 5 6 7 8; do
+    "$RECTCALD" --control "$T/stuck.sock" --send status >"$T/send-stuck-$i.log" 2>&1 &
+    clients="$clients $!"
+done
+i=0
+for c in $clients; do
+    i=$((i + 1))
+    rc=0
+    wait "$c" || rc=$?
+    tests=$((tests + 1))
+    last=send-stuck-$i
+    expect_rc 1
+done
+secs=$(($(date +%s) - start))
+STUCK="is it stopped or stuck (systemctl status rectcald, journalctl -u rectcald)?"
+n_answer=$(grep -Flx "rectcald: --send: $T/stuck.sock: Connection timed out; rectcald did not answer within 5 s: $STUCK" "$T"/send-stuck-*.log | wc -l)
+n_take=$(grep -Flx "rectcald: --send: $T/stuck.sock: Resource temporarily unavailable; rectcald did not take the connection within 5 s: $STUCK" "$T"/send-stuck-*.log | wc -l)
+[ "$n_answer" -ge 1 ] && [ "$n_take" -ge 1 ] && [ $((n_answer + n_take)) = 8 ] ||
+    { last=""; fail "--send to a stopped daemon: $n_answer timed out waiting, $n_take not taken, of 8: $(cat "$T"/send-stuck-*.log)"; }
+[ "$secs" -ge 4 ] || fail "--send to a stopped daemon gave up after $secs s, not the 5 s it says"
+echo "--send to a stopped daemon: $n_answer of 8 timed out waiting for the answer, $n_take connections not taken, after $secs s"
+kill -CONT "$pid"
+kill -TERM "$pid"
+wait_exit
+last=stuck
+expect_rc 0
 rcd send-long --control "$T/$(printf '%0120d' 0).sock" --send status
 expect_rc 1
 expect_log send-long "File name too long; a Unix socket's path holds at most 107 bytes$"

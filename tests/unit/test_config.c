@@ -762,6 +762,19 @@ static void the_sample_config_and_the_man_page_document_every_key(void **state)
     }
 }
 
+/* The permission messages name users (the directory's owner, who
+ * rectcald runs as): by name when the user database has one, else by
+ * number. */
+static void users_are_named_or_numbered(void **state)
+{
+    char name[64];
+    (void)state;
+    cfg_user_name(0, name, sizeof(name));
+    assert_string_equal(name, "root");
+    cfg_user_name(3999999999UL, name, sizeof(name)); /* no such user */
+    assert_string_equal(name, "uid 3999999999");
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -784,6 +797,7 @@ int main(void)
         cmocka_unit_test(strict_numbers_take_c_decimals_only),
         cmocka_unit_test(the_aspect_key_takes_the_presets_of_rectcal_solve),
         cmocka_unit_test(the_sample_config_and_the_man_page_document_every_key),
+        cmocka_unit_test(users_are_named_or_numbered),
     };
     return cmocka_run_group_tests(tests, setup_dir, remove_dir);
 }
