@@ -3,8 +3,10 @@
 # judges every view once with its reason, calibrates and writes the three
 # files; continuous mode recalibrates on SIGHUP and on the control socket
 # and stops cleanly on SIGTERM; the command line and the config file are
-# checked, with file:line in every error; oneshot says why it gives up
-# (timeout 5, the recording ending 7) and refuses frames of another size.
+# checked, with file:line in every error; --send says what to check when
+# nobody answers (no socket, a dead daemon's, a stopped one); oneshot says
+# why it gives up (timeout 5, the recording ending 7) and refuses frames of
+# another size, with advice for a recording.
 set -eu
 . tests/cli/lib/daemon.sh
 
