@@ -207,313 +207,381 @@ static int option(void *ctx, int argc, char **argv, int *i, char *msg, size_t ms
     return r != 0 ? r : solve_cli_parse_option(o->so, argc, argv, i, msg, msg_size);
 }
 
+/* One call: its frames, what became of them, and the options they share. */
+typedef struct {
+    frame_t *fr;
+    int n_frames;
+    int n_used;   /* frames that are views (FRAME_USED so far) */
+    int n_same;   /* frames skipped as a view already in use */
+    int width, height; /* of the frames in use (0: none yet) */
+    rectcal_detect_params_t dp;
+    solve_cli_opts_t so;
+    double min_tilt, same_view_px;
+} calibrate_t;
+
+/* Frame i's view name: its file's, made unique with "-<i+1>" when an
+ * earlier frame has it (view names must be unique). */
+static void name_frame(frame_t *fr, int i)
+{
+    frame_t *f = &fr[i];
+    int k;
+    detect_io_view_name(f->name, f->file);
+    for (k = 0; k < i; k++)
+        if (strcmp(fr[k].name, f->name) == 0) {
+            char num[16];
+            size_t len = strlen(f->name), nl;
+            snprintf(num, sizeof(num), "-%d", (i + 1) % 100000);
+            nl = strlen(num);
+            memcpy(f->name + (len + nl < OBS_NAME_MAX ? len : OBS_NAME_MAX - 1 - nl), num, nl + 1);
+            return;
+        }
+}
+
+/* The verdict on frame i, whose rectangle was found: the same view as a
+ * frame in use, too frontal, one view too many, or used. */
+static void judge_found(calibrate_t *c, int i)
+{
+    frame_t *f = &c->fr[i];
+    const double(*q)[2] = (const double(*)[2])f->f->det.quad;
+    int w = f->f->gray.width, h = f->f->gray.height, same = -1, k;
+    double t0 = pair_tilt_deg(q[0], q[1], q[3], q[2], w, h);
+    double t1 = pair_tilt_deg(q[1], q[2], q[0], q[3], w, h), dist = 0.0;
+    for (k = 0; k < 4; k++)
+        f->n[k] = f->f->det.view.n[k];
+    for (k = 0; k < i && same < 0; k++)
+        if (c->fr[k].fate == FRAME_USED) {
+            dist = detect_io_quad_distance((const double(*)[2])c->fr[k].f->det.quad, q);
+            if (dist <= c->same_view_px)
+                same = k;
+        }
+    f->status = "ok";
+    if (same >= 0) {
+        f->status = "same_view";
+        snprintf(f->reason, sizeof(f->reason),
+                 "the same view as %s (every corner within %.2f px of it; --same-view %g): a "
+                 "pose held over several frames counts once",
+                 c->fr[same].file, dist, c->same_view_px);
+        c->n_same++;
+    } else if (t0 < c->min_tilt || t1 < c->min_tilt) {
+        f->status = "too_frontal";
+        snprintf(f->reason, sizeof(f->reason),
+                 "sides %s are nearly parallel in the image (a tilt of about %.2f degrees); "
+                 "tilt the rectangle by 20 degrees or more",
+                 t0 < t1 ? "AB and CD" : "BC and DA", t0 < t1 ? t0 : t1);
+    } else if (c->n_used >= RECTCAL_MAX_VIEWS) {
+        f->status = "too_many_views";
+        snprintf(f->reason, sizeof(f->reason), "rectcal takes at most %d views",
+                 RECTCAL_MAX_VIEWS);
+    } else {
+        f->fate = FRAME_USED;
+        c->width = w;
+        c->height = h;
+        c->n_used++;
+    }
+}
+
+/* Reads frame i, finds the rectangle in it and judges it (a frame not in
+ * use is released at once). Returns -1, or the exit code of an error that
+ * ends the call (out of memory; a --roi outside the frame). */
+static int detect_frame(calibrate_t *c, int i)
+{
+    frame_t *f = &c->fr[i];
+    char msg[1024];
+    image_status_t st;
+    name_frame(c->fr, i);
+    f->fate = FRAME_SKIPPED;
+    f->f = malloc(sizeof(*f->f));
+    if (!f->f)
+        return cli_error(&cmd, "io_error", "out of memory", NULL, 0, EXIT_USAGE);
+    st = detect_io_frame(f->f, f->file, &c->dp, f->reason, sizeof(f->reason));
+    if (st == IMAGE_OK &&
+        detect_cli_roi_outside(&c->dp, f->f->gray.width, f->f->gray.height, msg, sizeof(msg)))
+        /* bad usage, the same for every frame of this size: say so once,
+         * before the frames are judged one by one */
+        return cli_usage_error(&cmd, "%s (%s)", msg, f->file);
+    if (st != IMAGE_OK) {
+        f->status = image_status_name(st);
+    } else if (c->width && (f->f->gray.width != c->width || f->f->gray.height != c->height)) {
+        f->status = "size_mismatch";
+        snprintf(f->reason, sizeof(f->reason), "%dx%d, the frames before it are %dx%d",
+                 f->f->gray.width, f->f->gray.height, c->width, c->height);
+    } else if (f->f->det.status != RECTCAL_OK) {
+        f->status = rectcal_status_name(f->f->det.status);
+        snprintf(f->reason, sizeof(f->reason), "%s (%s)", rectcal_status_str(f->f->det.status),
+                 f->f->det.detail);
+    } else {
+        judge_found(c, i);
+    }
+    if (!c->so.quiet) {
+        if (f->fate == FRAME_USED)
+            fprintf(stderr, "rectcal calibrate: %s: found, %d %d %d %d points, score %.2f\n",
+                    f->file, f->n[0], f->n[1], f->n[2], f->n[3], f->f->det.score.total);
+        else
+            fprintf(stderr, "rectcal calibrate: %s: skipped: %s%s%s\n", f->file, f->status,
+                    f->reason[0] ? ": " : "", f->reason);
+    }
+    if (f->fate != FRAME_USED) {
+        detect_io_frame_free(f->f);
+        free(f->f);
+        f->f = NULL;
+    }
+    return -1;
+}
+
+/* The answer when fewer than 2 frames are left in the fit: too_few_views,
+ * with "frames" saying why the others were skipped. */
+static int too_few_frames(const calibrate_t *c, const solve_cli_holdout_t *hold,
+                          result_json_info_t *info, rectcal_result_t *res)
+{
+    char held[32] = "", message[2048];
+    json_writer_t w;
+    if (hold->n)
+        snprintf(held, sizeof(held), ", %d of them held out", hold->n);
+    snprintf(message, sizeof(message),
+             "%d usable frame%s of %d%s; 2 or more are needed in the fit (3 with "
+             "--pixel-ratio unknown): see \"frames\" for why the others were skipped",
+             c->n_used, c->n_used == 1 ? "" : "s", c->n_frames, held);
+    res->status = RECTCAL_ERR_TOO_FEW_VIEWS;
+    info->message = message;
+    if (!c->so.quiet)
+        fprintf(stderr, "rectcal calibrate: %s\n", message);
+    json_init(&w, stdout, 1);
+    result_json_write(&w, res, info);
+    return cli_finish(&w, EXIT_USAGE);
+}
+
+/* One engine for every solve and check, sized for all frames in use, in
+ * *mem (the caller frees it); NULL after the capacity error is answered
+ * (*rc its exit code). */
+static rectcal_calib_t *solver_for(const rectcal_view_t *views, int n, void **mem, int *rc)
+{
+    int i, k, max_pts = 2;
+    size_t size;
+    rectcal_calib_t *calib;
+    char message[256];
+    for (i = 0; i < n; i++)
+        for (k = 0; k < 4; k++)
+            max_pts = views[i].n[k] > max_pts ? views[i].n[k] : max_pts;
+    size = rectcal_calib_size(n, max_pts);
+    *mem = size ? malloc(size) : NULL;
+    calib = *mem ? rectcal_calib_init(*mem, size, n, max_pts) : NULL;
+    if (!calib) {
+        snprintf(message, sizeof(message),
+                 "cannot set up the solver for %d views of up to %d points per side (%zu "
+                 "bytes); give fewer --points",
+                 n, max_pts, size);
+        *rc = cli_error(&cmd, rectcal_status_name(RECTCAL_ERR_CAPACITY), message, NULL, 0,
+                        EXIT_USAGE);
+    }
+    return calib;
+}
+
+/* Solves with the frames in the fit into res (names: their views' names);
+ * when that finds no solution with 3 or more, solves without each frame in
+ * turn and keeps the smallest residual, naming the frame left out
+ * "dropped" (not with --no-drop). trial is scratch for the turns. */
+static void solve_dropping_a_frame(calibrate_t *c, rectcal_calib_t *calib, int n_fit,
+                                   rectcal_result_t *res, rectcal_result_t *trial,
+                                   const char **names, int *n_names)
+{
+    const char *trial_names[RECTCAL_MAX_VIEWS];
+    rectcal_status_t first;
+    double best_rms = HUGE_VAL;
+    int i, nt, dropped = -1;
+    frame_t *fr = c->fr;
+    solve_used(res, calib, fr, c->n_frames, -1, c->width, c->height, &c->so, names, n_names);
+    if (!no_solution(res->status) || n_fit < 3 || c->so.no_drop)
+        return;
+    first = res->status;
+    if (!c->so.quiet)
+        fprintf(stderr, "rectcal calibrate: %s with all %d; trying without each frame\n",
+                rectcal_status_name(first), n_fit);
+    for (i = 0; i < c->n_frames; i++)
+        if (fr[i].fate == FRAME_USED &&
+            solve_used(trial, calib, fr, c->n_frames, i, c->width, c->height, &c->so,
+                       trial_names, &nt) == RECTCAL_OK &&
+            trial->rms_px < best_rms) {
+            best_rms = trial->rms_px;
+            dropped = i;
+        }
+    /* the answer solved again: the turns overwrote the engine's state */
+    solve_used(res, calib, fr, c->n_frames, dropped, c->width, c->height, &c->so, names,
+               n_names);
+    if (dropped < 0)
+        return;
+    fr[dropped].fate = FRAME_DROPPED;
+    fr[dropped].status = "ok";
+    snprintf(fr[dropped].reason, sizeof(fr[dropped].reason),
+             "with it the solver found no solution (%s); without it, the smallest residual of "
+             "the frames left out in turn",
+             rectcal_status_name(first));
+    if (!c->so.quiet)
+        fprintf(stderr, "rectcal calibrate: dropped %s (%s)\n", fr[dropped].file,
+                fr[dropped].reason);
+}
+
+/* A view the solver's leave-one-view-out check dropped: its frame's fate. */
+static void mark_dropped_views(calibrate_t *c, const rectcal_result_t *res,
+                               const char *const *names, int n_names)
+{
+    int i, k;
+    for (i = 0; res->status == RECTCAL_OK && i < n_names; i++)
+        if ((res->dropped_views >> i) & 1u)
+            for (k = 0; k < c->n_frames; k++) {
+                frame_t *f = &c->fr[k];
+                if (f->fate != FRAME_USED || strcmp(f->name, names[i]) != 0)
+                    continue;
+                f->fate = FRAME_DROPPED;
+                snprintf(f->reason, sizeof(f->reason),
+                         "the calibration of the other frames misses it by %.3f px rms, %.1f "
+                         "times their noise of %.3f px, and no other frame stands out "
+                         "(\"dropped\"; its residual under the calibration: %.3f px)",
+                         res->views[i].left_out_rms_px, res->views[i].left_out_ratio,
+                         res->views[i].left_out_noise_px, res->views[i].rms_px);
+                if (!c->so.quiet)
+                    fprintf(stderr, "rectcal calibrate: dropped %s (%s)\n", f->file, f->reason);
+            }
+}
+
+/* The files' "source": the command and the frames in use. */
+static void describe_source(char *source, size_t size, const calibrate_t *c)
+{
+    int i, n = snprintf(source, size, "rectcal calibrate");
+    for (i = 0; i < c->n_frames && n >= 0 && (size_t)n < size; i++)
+        if (c->fr[i].fate == FRAME_USED)
+            n += snprintf(source + n, size - (size_t)n, " %s", c->fr[i].file);
+}
+
 int cmd_calibrate(int argc, char **argv)
 {
-    rectcal_detect_params_t dp = rectcal_detect_params_default();
-    solve_cli_opts_t so;
-    frame_t *fr = NULL;
+    calibrate_t c;
     frames_ctx_t ctx;
     rectcal_result_t *res = NULL, *trial = NULL;
     result_json_info_t info;
-    const char *names[RECTCAL_MAX_VIEWS], *trial_names[RECTCAL_MAX_VIEWS];
-    double min_tilt = 1.0, same_view_px = 1.5;
-    int i, k, rc = EXIT_USAGE, n_frames = 0, n_used = 0, n_same = 0, width = 0, height = 0;
-    int n_names = 0, dropped = -1, n_fit = 0, max_pts = 2;
-    int used[RECTCAL_MAX_VIEWS];                  /* frame of each used view */
+    const char *names[RECTCAL_MAX_VIEWS];
+    int i, k, rc = EXIT_USAGE, n_names = 0, n_fit = 0;
+    int used[RECTCAL_MAX_VIEWS]; /* frame of each used view */
     rectcal_view_t used_views[RECTCAL_MAX_VIEWS], fit_views[RECTCAL_MAX_VIEWS];
     const char *used_names[RECTCAL_MAX_VIEWS], *fit_names[RECTCAL_MAX_VIEWS];
     solve_cli_holdout_t *hold = NULL;
     const char **files = NULL;
     rectcal_calib_t *calib;
     void *mem = NULL;
-    size_t size;
     char msg[1024], message[2048];
     json_writer_t w;
 
-    solve_cli_init(&so, "calibrate");
-    fr = calloc((size_t)argc, sizeof(*fr));
+    memset(&c, 0, sizeof(c));
+    c.dp = rectcal_detect_params_default();
+    c.min_tilt = 1.0;
+    c.same_view_px = 1.5;
+    solve_cli_init(&c.so, "calibrate");
+    c.fr = calloc((size_t)argc, sizeof(*c.fr));
     res = calloc(1, sizeof(*res));
     trial = calloc(1, sizeof(*trial));
     hold = calloc(1, sizeof(*hold));
-    if (!fr || !res || !trial || !hold) {
-        rc = cli_error(&cmd, "io_error", "out of memory", NULL, 0, EXIT_USAGE);
-        goto done;
-    }
     files = calloc((size_t)argc, sizeof(*files));
-    if (!files) {
+    if (!c.fr || !res || !trial || !hold || !files) {
         rc = cli_error(&cmd, "io_error", "out of memory", NULL, 0, EXIT_USAGE);
         goto done;
     }
     {
-        options_t o = {&dp, &so, &min_tilt, &same_view_px};
+        options_t o = {&c.dp, &c.so, &c.min_tilt, &c.same_view_px};
         cli_args_t args = {NULL, 0, option, &o, files, argc, NULL, 0, help,
                            "rectcal calibrate IMAGE... [options] [-o PREFIX]"};
         if ((rc = cli_scan(&cmd, &args, argc, argv)) >= 0)
             goto done;
-        for (n_frames = 0; n_frames < args.n_pos; n_frames++)
-            fr[n_frames].file = files[n_frames];
+        for (c.n_frames = 0; c.n_frames < args.n_pos; c.n_frames++)
+            c.fr[c.n_frames].file = files[c.n_frames];
     }
-    if (n_frames == 0) {
+    if (c.n_frames == 0) {
         rc = cli_usage_error(&cmd, "no image given; usage: rectcal calibrate IMAGE... [options]");
         goto done;
     }
-    if (solve_cli_finish(&so, msg, sizeof(msg)) < 0) {
+    if (solve_cli_finish(&c.so, msg, sizeof(msg)) < 0) {
         rc = cli_usage_error(&cmd, "%s", msg);
         goto done;
     }
 
-    /* detect in every frame */
-    for (i = 0; i < n_frames; i++) {
-        frame_t *f = &fr[i];
-        image_status_t st;
-        detect_io_view_name(f->name, f->file);
-        for (k = 0; k < i; k++)
-            if (strcmp(fr[k].name, f->name) == 0) { /* view names must be unique */
-                char num[16];
-                size_t len = strlen(f->name), nl;
-                snprintf(num, sizeof(num), "-%d", (i + 1) % 100000);
-                nl = strlen(num);
-                memcpy(f->name + (len + nl < OBS_NAME_MAX ? len : OBS_NAME_MAX - 1 - nl), num,
-                       nl + 1);
-                break;
-            }
-        f->fate = FRAME_SKIPPED;
-        f->f = malloc(sizeof(*f->f));
-        if (!f->f) {
-            rc = cli_error(&cmd, "io_error", "out of memory", NULL, 0, EXIT_USAGE);
+    for (i = 0; i < c.n_frames; i++)
+        if ((rc = detect_frame(&c, i)) >= 0)
             goto done;
-        }
-        st = detect_io_frame(f->f, f->file, &dp, f->reason, sizeof(f->reason));
-        if (st == IMAGE_OK &&
-            detect_cli_roi_outside(&dp, f->f->gray.width, f->f->gray.height, msg, sizeof(msg))) {
-            /* bad usage, the same for every frame of this size: say so once,
-             * before the frames are judged one by one */
-            rc = cli_usage_error(&cmd, "%s (%s)", msg, f->file);
-            goto done;
-        }
-        if (st != IMAGE_OK) {
-            f->status = image_status_name(st);
-        } else if (width && (f->f->gray.width != width || f->f->gray.height != height)) {
-            f->status = "size_mismatch";
-            snprintf(f->reason, sizeof(f->reason), "%dx%d, the frames before it are %dx%d",
-                     f->f->gray.width, f->f->gray.height, width, height);
-        } else if (f->f->det.status != RECTCAL_OK) {
-            f->status = rectcal_status_name(f->f->det.status);
-            snprintf(f->reason, sizeof(f->reason), "%s (%s)", rectcal_status_str(f->f->det.status),
-                     f->f->det.detail);
-        } else {
-            const double(*q)[2] = (const double(*)[2])f->f->det.quad;
-            double t0 = pair_tilt_deg(q[0], q[1], q[3], q[2], f->f->gray.width, f->f->gray.height);
-            double t1 = pair_tilt_deg(q[1], q[2], q[0], q[3], f->f->gray.width, f->f->gray.height);
-            int same = -1;
-            double dist = 0.0;
-            for (k = 0; k < 4; k++)
-                f->n[k] = f->f->det.view.n[k];
-            for (k = 0; k < i && same < 0; k++)
-                if (fr[k].fate == FRAME_USED) {
-                    dist = detect_io_quad_distance(
-                        (const double(*)[2])fr[k].f->det.quad, q);
-                    if (dist <= same_view_px)
-                        same = k;
-                }
-            f->status = "ok";
-            if (same >= 0) {
-                f->status = "same_view";
-                snprintf(f->reason, sizeof(f->reason),
-                         "the same view as %s (every corner within %.2f px of it; "
-                         "--same-view %g): a pose held over several frames counts once",
-                         fr[same].file, dist, same_view_px);
-                n_same++;
-            } else if (t0 < min_tilt || t1 < min_tilt) {
-                f->status = "too_frontal";
-                snprintf(f->reason, sizeof(f->reason),
-                         "sides %s are nearly parallel in the image (a tilt of about %.2f "
-                         "degrees); tilt the rectangle by 20 degrees or more",
-                         t0 < t1 ? "AB and CD" : "BC and DA", t0 < t1 ? t0 : t1);
-            } else if (n_used >= RECTCAL_MAX_VIEWS) {
-                f->status = "too_many_views";
-                snprintf(f->reason, sizeof(f->reason), "rectcal takes at most %d views",
-                         RECTCAL_MAX_VIEWS);
-            } else {
-                f->fate = FRAME_USED;
-                width = f->f->gray.width;
-                height = f->f->gray.height;
-                n_used++;
-            }
-        }
-        if (!so.quiet) {
-            if (f->fate == FRAME_USED)
-                fprintf(stderr, "rectcal calibrate: %s: found, %d %d %d %d points, score %.2f\n",
-                        f->file, f->n[0], f->n[1], f->n[2], f->n[3], f->f->det.score.total);
-            else
-                fprintf(stderr, "rectcal calibrate: %s: skipped: %s%s%s\n", f->file, f->status,
-                        f->reason[0] ? ": " : "", f->reason);
-        }
-        if (f->fate != FRAME_USED) {
-            detect_io_frame_free(f->f);
-            free(f->f);
-            f->f = NULL;
-        }
-    }
 
     /* the frames in use as views; --holdout's among them leave the fit */
-    for (i = 0, k = 0; i < n_frames; i++)
-        if (fr[i].fate == FRAME_USED) {
+    for (i = 0, k = 0; i < c.n_frames; i++)
+        if (c.fr[i].fate == FRAME_USED) {
             used[k] = i;
-            used_views[k] = fr[i].f->det.view;
-            used_names[k++] = fr[i].name;
+            used_views[k] = c.fr[i].f->det.view;
+            used_names[k++] = c.fr[i].name;
         }
-    if (solve_cli_split_holdout(hold, fit_views, fit_names, &n_fit, &so, used_views, used_names,
-                                n_used, msg, sizeof(msg)) != 0) {
+    if (solve_cli_split_holdout(hold, fit_views, fit_names, &n_fit, &c.so, used_views,
+                                used_names, c.n_used, msg, sizeof(msg)) != 0) {
         rc = cli_usage_error(&cmd, "%s of the frames in use (named after their files, as in "
                              "\"frames\")", msg);
         goto done;
     }
     for (k = 0; k < hold->n; k++) {
-        frame_t *f = &fr[used[hold->index[k]]];
+        frame_t *f = &c.fr[used[hold->index[k]]];
         f->fate = FRAME_HELD_OUT;
         snprintf(f->reason, sizeof(f->reason),
                  "held out of the fit (--holdout) and checked against the calibration");
     }
-    ctx.frames = fr;
-    ctx.n_frames = n_frames;
+    ctx.frames = c.fr;
+    ctx.n_frames = c.n_frames;
     ctx.hold = hold;
     memset(&info, 0, sizeof(info));
-    solve_cli_rounds_info(&info, &so);
-    info.width = width;
-    info.height = height;
+    solve_cli_rounds_info(&info, &c.so);
+    info.width = c.width;
+    info.height = c.height;
     info.extra = write_frames;
     info.extra_ctx = &ctx;
     if (n_fit < 2) {
-        char held[32] = "";
-        if (hold->n)
-            snprintf(held, sizeof(held), ", %d of them held out", hold->n);
-        snprintf(message, sizeof(message),
-                 "%d usable frame%s of %d%s; 2 or more are needed in the fit (3 with "
-                 "--pixel-ratio unknown): see \"frames\" for why the others were skipped",
-                 n_used, n_used == 1 ? "" : "s", n_frames, held);
-        res->status = RECTCAL_ERR_TOO_FEW_VIEWS;
-        info.message = message;
-        if (!so.quiet)
-            fprintf(stderr, "rectcal calibrate: %s\n", message);
-        json_init(&w, stdout, 1);
-        result_json_write(&w, res, &info);
-        rc = cli_finish(&w, EXIT_USAGE);
+        rc = too_few_frames(&c, hold, &info, res);
         goto done;
     }
-
-    /* one engine for every solve and check, sized for all frames in use */
-    for (i = 0; i < n_used; i++)
-        for (k = 0; k < 4; k++)
-            max_pts = used_views[i].n[k] > max_pts ? used_views[i].n[k] : max_pts;
-    size = rectcal_calib_size(n_used, max_pts);
-    mem = size ? malloc(size) : NULL;
-    calib = mem ? rectcal_calib_init(mem, size, n_used, max_pts) : NULL;
-    if (!calib) {
-        snprintf(message, sizeof(message),
-                 "cannot set up the solver for %d views of up to %d points per side (%zu "
-                 "bytes); give fewer --points",
-                 n_used, max_pts, size);
-        rc = cli_error(&cmd, rectcal_status_name(RECTCAL_ERR_CAPACITY), message, NULL, 0,
-                       EXIT_USAGE);
+    if (!(calib = solver_for(used_views, c.n_used, &mem, &rc)))
         goto done;
-    }
 
-    /* solve; when that finds nothing, without each frame in turn */
-    solve_cli_apply(&so, width, height);
-    if (!so.quiet)
-    {
+    solve_cli_apply(&c.so, c.width, c.height);
+    if (!c.so.quiet) {
         char same[96] = "";
-        if (n_same)
+        if (c.n_same)
             snprintf(same, sizeof(same), "; %d repeat%s a view already in use (same_view)",
-                     n_same, n_same == 1 ? "s" : "");
-        fprintf(stderr, "rectcal calibrate: solving with %d of %d frames%s%s\n", n_fit, n_frames,
-                hold->n ? " (the others skipped or held out)" : "", same);
+                     c.n_same, c.n_same == 1 ? "s" : "");
+        fprintf(stderr, "rectcal calibrate: solving with %d of %d frames%s%s\n", n_fit,
+                c.n_frames, hold->n ? " (the others skipped or held out)" : "", same);
     }
-    solve_used(res, calib, fr, n_frames, -1, width, height, &so, names, &n_names);
-    if (no_solution(res->status) && n_fit >= 3 && !so.no_drop) {
-        rectcal_status_t first = res->status;
-        double best_rms = HUGE_VAL;
-        if (!so.quiet)
-            fprintf(stderr, "rectcal calibrate: %s with all %d; trying without each frame\n",
-                    rectcal_status_name(first), n_fit);
-        for (i = 0; i < n_frames; i++) {
-            int nt;
-            if (fr[i].fate != FRAME_USED)
-                continue;
-            if (solve_used(trial, calib, fr, n_frames, i, width, height, &so, trial_names,
-                           &nt) ==
-                    RECTCAL_OK &&
-                trial->rms_px < best_rms) {
-                best_rms = trial->rms_px;
-                dropped = i;
-            }
-        }
-        if (dropped >= 0) {
-            solve_used(res, calib, fr, n_frames, dropped, width, height, &so, names,
-                       &n_names);
-            fr[dropped].fate = FRAME_DROPPED;
-            fr[dropped].status = "ok";
-            snprintf(fr[dropped].reason, sizeof(fr[dropped].reason),
-                     "with it the solver found no solution (%s); without it, the smallest "
-                     "residual of the frames left out in turn",
-                     rectcal_status_name(first));
-            if (!so.quiet)
-                fprintf(stderr, "rectcal calibrate: dropped %s (%s)\n", fr[dropped].file,
-                        fr[dropped].reason);
-        } else {
-            solve_used(res, calib, fr, n_frames, -1, width, height, &so, names, &n_names);
-        }
-    }
-    /* a view the solver's leave-one-view-out check dropped: that frame's fate */
-    for (i = 0; res->status == RECTCAL_OK && i < n_names; i++)
-        if ((res->dropped_views >> i) & 1u)
-            for (k = 0; k < n_frames; k++)
-                if (fr[k].fate == FRAME_USED && strcmp(fr[k].name, names[i]) == 0) {
-                    fr[k].fate = FRAME_DROPPED;
-                    snprintf(fr[k].reason, sizeof(fr[k].reason),
-                             "the calibration of the other frames misses it by %.3f px rms, "
-                             "%.1f times their noise of %.3f px, and no other frame stands out "
-                             "(\"dropped\"; its residual under the calibration: %.3f px)",
-                             res->views[i].left_out_rms_px, res->views[i].left_out_ratio,
-                             res->views[i].left_out_noise_px, res->views[i].rms_px);
-                    if (!so.quiet)
-                        fprintf(stderr, "rectcal calibrate: dropped %s (%s)\n", fr[k].file,
-                                fr[k].reason);
-                }
-    solve_cli_check_holdout(hold, calib, used_views, res, width, height, &so.p);
+    solve_dropping_a_frame(&c, calib, n_fit, res, trial, names, &n_names);
+    mark_dropped_views(&c, res, names, n_names);
+    solve_cli_check_holdout(hold, calib, used_views, res, c.width, c.height, &c.so.p);
     info.view_names = names;
     info.n_names = n_names;
     rc = tool_exit_for_status(res->status);
 
-    if (res->status == RECTCAL_OK && so.prefix) {
+    if (res->status == RECTCAL_OK && c.so.prefix) {
         char source[1024];
         solve_cli_write_fail_t wf;
-        int n = snprintf(source, sizeof(source), "rectcal calibrate");
-        for (i = 0; i < n_frames && n >= 0 && (size_t)n < sizeof(source); i++)
-            if (fr[i].fate == FRAME_USED)
-                n += snprintf(source + n, sizeof(source) - (size_t)n, " %s", fr[i].file);
-        if (solve_cli_write_files(&so, res, &info, width, height, source, message,
+        describe_source(source, sizeof(source), &c);
+        if (solve_cli_write_files(&c.so, res, &info, c.width, c.height, source, message,
                                   sizeof(message), &wf) < 0) {
             rc = cli_error(&cmd, wf.status, message, wf.file, 0, wf.exit_code);
             goto done;
         }
     }
     result_json_message(message, sizeof(message), res, &info);
-    if (!so.quiet || res->status != RECTCAL_OK)
-        solve_cli_summary(res, &info, &so, message);
-    solve_cli_holdout_summary(hold, res, &so);
+    if (!c.so.quiet || res->status != RECTCAL_OK)
+        solve_cli_summary(res, &info, &c.so, message);
+    solve_cli_holdout_summary(hold, res, &c.so);
     json_init(&w, stdout, 1);
     result_json_write(&w, res, &info);
     rc = cli_finish(&w, rc);
 
 done:
-    for (i = 0; fr && i < n_frames; i++)
-        if (fr[i].f) {
-            detect_io_frame_free(fr[i].f);
-            free(fr[i].f);
+    for (i = 0; c.fr && i < c.n_frames; i++)
+        if (c.fr[i].f) {
+            detect_io_frame_free(c.fr[i].f);
+            free(c.fr[i].f);
         }
-    free(fr);
+    free(c.fr);
     free(res);
     free(trial);
     free(hold);

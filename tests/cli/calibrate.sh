@@ -81,6 +81,28 @@ expect_exit 0
 expect_json '.status == "ok" and .method == "paper" and (.fx - 701.0 | fabs) / 701.0 <= 0.02'
 expect_json '([(.aspect - 11 / 8.5 | fabs) / (11 / 8.5), (.aspect - 8.5 / 11 | fabs) / (8.5 / 11)] | min) <= 0.01'
 
+# ---- a frame from another camera among them: with --pixel-ratio unknown the
+# paper's linear solve on all four finds no valid pixel or aspect ratio
+# (no_solution); calibrate solves without each frame in turn and keeps the
+# smallest residual, which leaves out the stranger ("dropped", with the
+# reason) and calibrates the other three to the scene's camera (f 0.3%, 2 px).
+# --no-drop answers the failure instead.
+"$RECTCAL" render tests/data/scenes/other-camera.json -o "$T/o" >/dev/null 2>&1 ||
+    fail "render other-camera.json"
+run calibrate "$T/r/01.png" "$T/r/02.png" "$T/r/03.png" "$T/o/other.png" --pixel-ratio unknown --method paper
+expect_exit 0
+expect_json '.status == "ok" and (.fx - 600 | fabs) <= 1.8 and (.fy - 600 | fabs) <= 1.8'
+expect_json '((.u0 - 322) * (.u0 - 322) + (.v0 - 237) * (.v0 - 237)) <= 4'
+expect_json '[.frames[] | select(.fate == "used") | .name] == ["01", "02", "03"]'
+expect_json '.frames[3].fate == "dropped" and .frames[3].status == "ok" and
+             (.frames[3].reason | test("^with it the solver found no solution \\(no_solution\\); without it"))'
+expect_json '[.views[].name] == ["01", "02", "03"]'
+grep -q 'no_solution with all 4; trying without each frame' "$T/err" || fail "no line on leaving frames out"
+grep -q "dropped $T/o/other.png" "$T/err" || fail "the dropped frame is not named on stderr"
+run calibrate "$T/r/01.png" "$T/r/02.png" "$T/r/03.png" "$T/o/other.png" --pixel-ratio unknown --method paper --no-drop
+expect_exit 4
+expect_json '.status == "no_solution" and ([.frames[] | select(.fate == "dropped")] | length == 0)'
+
 # ---- frames from a video (rectcald's recording): each pose held for 4 identical
 # frames. Two views that constrain the camera the same way are refused by the
 # paper's linear solve (identical_views); the refinement's fallback leaves them
