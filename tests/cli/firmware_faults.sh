@@ -1,6 +1,7 @@
 #!/bin/sh
 # The firmware checks can fail: tools/firmware/cross_check.sh on objects
-# made to break each rule (an allocator and printf imported, mutable
+# made to break each rule (an allocator and printf imported, a libc
+# function outside the list README promises (qsort), mutable
 # globals, growth past the size budget) reports each one and exits 1, and
 # passes on a clean object within budget; stack_report.awk flags recursion,
 # callbacks and libm calls and sums frames along the deepest chain.
@@ -21,6 +22,8 @@ cat > "$T/bad.c" <<'SRC'
 int counter;              /* mutable, .bss: 4 bytes */
 int table[4] = {1, 2, 3, 4}; /* mutable, .data: 16 bytes */
 void *bad_alloc(int n) { counter++; printf("%d", table[n & 3]); return malloc((size_t)n); }
+static int cmp(const void *a, const void *b) { return *(const int *)a - *(const int *)b; }
+void bad_sort(void) { qsort(table, 4, sizeof(table[0]), cmp); } /* libc beyond the promise */
 SRC
 cat > "$T/good.c" <<'SRC'
 static const double w[4] = {1, 2, 3, 4};
@@ -52,10 +55,14 @@ run "$T/bad" "$T/budget-small"
 [ $? = 1 ] || fail "cross_check.sh passed objects that break the rules"
 grep -q 'FAIL: cortex-m7: bad.o imports .*malloc' "$T/log" || fail "malloc import not reported"
 grep -q 'FAIL: cortex-m7: bad.o imports .*printf' "$T/log" || fail "printf import not reported"
+grep -q 'FAIL: cortex-m7: librectcal imports .*qsort.*, not in the list README' "$T/log" ||
+    fail "an import outside the allowed list (qsort) not reported"
+grep 'not in the list README' "$T/log" | grep -q 'memcpy\|sqrt\|__aeabi' &&
+    fail "an allowed import reported as outside the list"
 grep -q 'FAIL: cortex-m7: bad.o has data 16, bss 4 bytes' "$T/log" || fail "mutable globals not reported"
 grep -q 'FAIL: cortex-m7: .*good.o .*grew more than 10%' "$T/log" || fail "growth over budget not reported"
 grep -q '^good.o .* OVER$' "$T/log" || fail "size table should show good.o over budget"
-echo "ok: imports, globals and growth are each reported and fail"
+echo "ok: imports (forbidden and unlisted), globals and growth are each reported and fail"
 
 run "$T/good" "$T/budget-ok"
 [ $? = 0 ] || fail "cross_check.sh failed a clean object within budget"

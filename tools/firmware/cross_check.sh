@@ -102,9 +102,13 @@ say "== rectcal cross-check: targets $CROSS_TARGETS"
 
 # ---- 1. imports ------------------------------------------------------------------
 FORBIDDEN='^(malloc|free|calloc|realloc|reallocarray|memalign|posix_memalign|aligned_alloc|valloc|_malloc_r|_free_r|_calloc_r|_realloc_r|sbrk|_sbrk|_sbrk_r|printf|fprintf|sprintf|snprintf|vprintf|vfprintf|vsprintf|vsnprintf|iprintf|puts|fputs|putchar|fputc|putc|fwrite|fread|fopen|fclose|fflush|fseek|ftell|getc|fgetc|fgets|getchar|scanf|fscanf|sscanf|perror|stdin|stdout|stderr|_impure_ptr|_global_impure_ptr|__sF|exit|_exit|_Exit|abort|atexit|__assert_func|__assert|__assert_fail|__errno|__errno_location|__stack_chk_fail|__[a-z]*printf_chk|__fprintf_chk|__printf_chk|__sprintf_chk|__snprintf_chk|__vfprintf_chk|__memcpy_chk|__memset_chk|rand|srand|time|clock|getenv|system|signal|raise)$'
+# What the library may import on a target: the string functions and libm
+# functions README "Linking into firmware" lists (all in newlib and
+# picolibc), and libgcc's arithmetic helpers (soft double on the M4F).
+ALLOWED='^(memcpy|memmove|memset|acos|atan2|ceil|cos|exp|floor|fmod|hypot|log1p|sin|sqrt|__aeabi_[a-z0-9]+|__[a-z]+[sdt][fi][0-9]?)$'
 check_imports() {
     say ""
-    say "== 1. imported symbols of the library objects (none may be an allocator, stdio, exit/abort or assert)"
+    say "== 1. imported symbols of the library objects (none may be an allocator, stdio, exit/abort or assert; on a target, only the string, libm and libgcc functions of ALLOWED)"
     for t in $CROSS_TARGETS host; do
         objs=$(objects_of "$t")
         [ -n "$objs" ] || { [ "$t" = host ] && continue; fail "$t: no librectcal.a (run make cross)"; continue; }
@@ -119,6 +123,11 @@ check_imports() {
             bad=$("${p}nm" -u "$o" | awk '{ print $NF }' | grep -E "$FORBIDDEN")
             [ -z "$bad" ] || fail "$t: $(basename "$o") imports $(echo $bad): lib/ must not allocate, print, exit or assert"
         done
+        # On the targets, nothing but what README promises a firmware
+        # needs (the host's libm may differ: glibc's sincos)
+        [ "$t" = host ] && continue
+        other=$(echo "$all" | grep -vE "$ALLOWED" || true)
+        [ -z "$other" ] || fail "$t: librectcal imports $(echo $other), not in the list README \"Linking into firmware\" promises (ALLOWED in tools/firmware/cross_check.sh): a libm function must be one newlib and picolibc have; then add it to both"
     done
 }
 
