@@ -305,6 +305,13 @@ rectcal_status_t rectcal_calib_solve(rectcal_calib_t *calib, rectcal_result_t *r
         if (st == RECTCAL_OK)
             rectcal_views_put_left_out(result, calib, n_views);
     }
+    if (st == RECTCAL_OK &&
+        rectcal_views_drop_stranger(calib, result, views, n_views, width, height, p)) {
+        memset(&acc, 0, sizeof(acc)); /* its refits were of the bent fit of all */
+        st = solve_all(calib, result, views, n_views, width, height, p);
+        if (st == RECTCAL_OK)
+            rectcal_views_put_left_out(result, calib, n_views);
+    }
     if (st == RECTCAL_OK)
         rectcal_views_jackknife(calib, result, views, n_views, p, &acc);
     return st;

@@ -318,6 +318,26 @@ void rectcal_views_put_left_out(rectcal_result_t *r, const rectcal_calib_t *c, i
     r->left_out_checked = 1;
 }
 
+/* result, the others' calibration (views but dropped, in order), back to
+ * every view's order with the dropped one in its place (vr: it checked
+ * against them), the views' masks widened, dropped_views and its warning;
+ * joined_views is the caller's. */
+static void put_dropped_view(rectcal_result_t *result, const rectcal_calib_t *c, int n_views,
+                             int dropped, const rectcal_view_result_t *vr)
+{
+    int j, m;
+    for (j = n_views - 1, m = n_views - 2; j >= 0; j--)
+        if (j != dropped)
+            result->views[j] = result->views[m--];
+    result->views[dropped] = *vr;
+    result->n_views = n_views;
+    rectcal_views_put_left_out(result, c, n_views);
+    result->redundant_views = insert_bit(result->redundant_views, dropped);
+    result->inconsistent_views = insert_bit(result->inconsistent_views, dropped);
+    result->warnings |= 1u << RECTCAL_WARN_DROPPED_VIEW;
+    result->dropped_views = 1u << dropped;
+}
+
 /*
  * The check on result (RECTCAL_OK from solve_all, calib.c, with every view). When a
  * view is dropped, result becomes the others' calibration with that view
@@ -411,19 +431,111 @@ NOINLINE int rectcal_views_drop_view(rectcal_calib_t *c, rectcal_result_t *resul
         rectcal_refine_view_pose(&vr, &cost, &views[best], rot, &pose, result, p, c->rwork,
                                  c->rwork_size) != RECTCAL_OK)
         return 1;
-    /* Back to the input's order, the dropped view in its place. */
-    for (j = n_views - 1, m--; j >= 0; j--)
-        if (j != best)
-            result->views[j] = result->views[m--];
-    result->views[best] = vr;
-    result->n_views = n_views;
-    rectcal_views_put_left_out(result, c, n_views);
-    result->redundant_views = insert_bit(result->redundant_views, best);
-    result->inconsistent_views = insert_bit(result->inconsistent_views, best);
+    put_dropped_view(result, c, n_views, best, &vr);
     result->joined_views = joined;
-    result->warnings |= (warnings & kept) | (1u << RECTCAL_WARN_DROPPED_VIEW);
-    result->dropped_views = 1u << best;
+    result->warnings |= warnings & kept;
     acc->n = 0; /* those were calibrations with the dropped view */
+    return 0;
+}
+
+/* ---- a view from elsewhere -------------------------------------------------------- */
+
+/* Views the others must be at least: three views of a target that is not
+ * flat can absorb the bend into f, the aspect and the principal point and
+ * fit at the noise (tests/slow/slow_refine.c: a keystone of 2-5% among 4
+ * random views, 4 of 60 scenes had one view's others clean, f off by up
+ * to 42%); four could not in 120 scenes of 5 and 6 views. */
+#define STRANGER_MIN_OTHERS 4
+
+/* A calibration of its own, clean: refined to convergence, no view the
+ * target test flags, its noise near its robust scale, f determined. */
+static int clean_calibration(const rectcal_result_t *r, const rectcal_calib_params_t *p)
+{
+    return r->status == RECTCAL_OK && r->method == RECTCAL_METHOD_REFINED &&
+           r->inconsistent_views == 0 && !(r->warnings & (1u << RECTCAL_WARN_NOT_CONVERGED)) &&
+           r->rel_sigma[RECTCAL_PARAM_FX] <= p->max_rel_sigma_f &&
+           r->noise_px <= DROP_CLEAN * r->robust_noise_px;
+}
+
+/* The calibration of the views but j (solved afresh: the paper's method,
+ * then the refinement) into result; c->sub holds them. */
+static rectcal_status_t solve_others(rectcal_calib_t *c, rectcal_result_t *result,
+                                     const rectcal_view_t *views, int n_views, int j, int width,
+                                     int height, const rectcal_calib_params_t *p)
+{
+    int i, m;
+    for (i = m = 0; i < n_views; i++)
+        if (i != j)
+            c->sub[m++] = views[i];
+    return rectcal_cand_solve_views(c, result, c->sub, m, width, height, p);
+}
+
+/*
+ * When the target test flags every view of the calibration (result), one
+ * view may be from elsewhere: another camera, zoom or frame size, a
+ * different rectangle. The calibration of all then bends to hold it and
+ * every view's residuals turn systematic, so rectcal_views_drop_view,
+ * which never drops a flagged view, cannot tell it apart, and its refits
+ * from the optimum of all stay in that bent minimum. Here each view j is
+ * left out in turn and the others are solved afresh; j is dropped when
+ * the others alone are a clean calibration (clean_calibration) for j
+ * only, and that calibration misses j by drop_view_ratio times its noise.
+ * A target that is not flat, or a lens beyond the model, stays wrong
+ * without any one view (test_refine's keystoned screen: no view
+ * dropped); when several views' others are clean, which one does not
+ * belong is not known, and none is dropped.
+ *
+ * Measured (tests/unit/test_refine.c, a_view_from_another_camera_is_
+ * dropped): three views of one camera (f 600) and one through f 300 or
+ * f 1500, the fit of all at 80-100 times the local noise, every view
+ * flagged; without the stranger the others fit at the noise, without any
+ * other view none is clean; the stranger is dropped, f within 0.3%.
+ *
+ * n_views + 1 solves, run only when every view is flagged. Returns 0
+ * with result the others' calibration and the dropped view checked
+ * against it (dropped_views, warning dropped_view), else 1: the caller
+ * solves every view again (result was used as scratch). left_out_* are
+ * each view's q as measured here (c->left_out).
+ */
+NOINLINE int rectcal_views_drop_stranger(rectcal_calib_t *c, rectcal_result_t *result,
+                                         const rectcal_view_t *views, int n_views, int width,
+                                         int height, const rectcal_calib_params_t *p)
+{
+    int min_views = !p->pixel_ratio_known ? 3 : (p->fix_principal_point ? 1 : 2);
+    uint32_t all = n_views >= 32 ? ~0u : (1u << n_views) - 1u;
+    rectcal_view_result_t vr;
+    int j, stranger = -1, n_clean = 0, last = -1;
+
+    if (!(p->drop_view_ratio > 0.0) || p->method != RECTCAL_METHOD_REFINED ||
+        result->status != RECTCAL_OK || result->method != RECTCAL_METHOD_REFINED ||
+        result->dropped_views || n_views - 1 < STRANGER_MIN_OTHERS || n_views - 1 < min_views ||
+        result->inconsistent_views != all)
+        return 0;
+    for (j = 0; j < n_views; j++) {
+        c->left_out[j][0] = c->left_out[j][1] = c->left_out[j][2] = -1.0; /* not measured */
+        last = j;
+        if (solve_others(c, result, views, n_views, j, width, height, p) != RECTCAL_OK ||
+            rectcal_calib_check_view(c, &vr, &views[j], result, width, height, p) != RECTCAL_OK ||
+            !(result->noise_px > 0.0))
+            continue;
+        c->left_out[j][0] = vr.rms_px;
+        c->left_out[j][1] = result->noise_px;
+        c->left_out[j][2] = vr.rms_px / result->noise_px;
+        if (clean_calibration(result, p)) {
+            n_clean++;
+            stranger = j;
+        }
+    }
+    if (n_clean != 1 || !(c->left_out[stranger][2] >= p->drop_view_ratio))
+        return 1;
+    if (last != stranger &&
+        solve_others(c, result, views, n_views, stranger, width, height, p) != RECTCAL_OK)
+        return 1;
+    if (rectcal_calib_check_view(c, &vr, &views[stranger], result, width, height, p) !=
+        RECTCAL_OK)
+        return 1;
+    put_dropped_view(result, c, n_views, stranger, &vr);
+    result->joined_views = insert_bit(result->joined_views, stranger);
     return 0;
 }
 

@@ -103,6 +103,19 @@ run calibrate "$T/r/01.png" "$T/r/02.png" "$T/r/03.png" "$T/o/other.png" --pixel
 expect_exit 4
 expect_json '.status == "no_solution" and ([.frames[] | select(.fate == "dropped")] | length == 0)'
 
+# With the default method and the four frames of the scene, the stranger is
+# calibrated with them, bends the fit of all until the target test flags
+# every frame, and is then found as the one frame whose others alone are a
+# clean calibration (lib/views.c, rectcal_views_drop_stranger): dropped,
+# and the other four calibrate to the scene's camera.
+run calibrate "$T/r/01.png" "$T/r/02.png" "$T/r/03.png" "$T/r/04.png" "$T/o/other.png"
+expect_exit 0
+expect_json '.status == "ok" and (.fx - 600 | fabs) <= 1.8 and (.fy - 600 | fabs) <= 1.8'
+expect_json '((.u0 - 322) * (.u0 - 322) + (.v0 - 237) * (.v0 - 237)) <= 4'
+expect_json '.frames[4].fate == "dropped" and (.frames[4].reason | test("misses it by"))'
+expect_json '.dropped_views == ["other"] and ([.warnings[].code] | index("dropped_view") != null)'
+expect_json '[.warnings[].code] | index("target_not_flat") == null'
+
 # ---- frames from a video (rectcald's recording): each pose held for 4 identical
 # frames. Two views that constrain the camera the same way are refused by the
 # paper's linear solve (identical_views); the refinement's fallback leaves them

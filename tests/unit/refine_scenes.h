@@ -80,4 +80,81 @@ static inline int scene_ring(scene_t *s, int n_views, double noise_px, int point
     return 0;
 }
 
+/* Points of view v of s, the rectangle bent (kind 1: a sheet sagging by
+ * amount * |BC| across BC, its sides BC and DA arcs; kind 2: keystoned,
+ * CD shorter than AB by the fraction amount, its sides straight), with the
+ * scene's Gaussian noise. */
+static inline void sample_bent(double *pts, rectcal_view_t *vw, const scene_t *s, int v, int kind,
+                        double amount, scene_rng_t *rng)
+{
+    int n = s->points_per_side, side, j, i;
+    for (side = 0; side < 4; side++) {
+        double *q = pts + 2 * n * side, a[3], b[3];
+        scene_vertex(a, s, side);
+        scene_vertex(b, s, (side + 1) & 3);
+        for (j = 0; j < n; j++) {
+            double p[3], t = (double)j / (n - 1), ud, vd, u, w;
+            for (i = 0; i < 3; i++)
+                p[i] = a[i] + t * (b[i] - a[i]);
+            if (kind == 1) {
+                double xn = 2.0 * p[0] / s->bc;
+                p[2] += amount * s->bc * (1.0 - xn * xn);
+            } else if (kind == 2) {
+                p[1] *= 1.0 - amount * (p[0] / s->bc + 0.5);
+            }
+            assert_int_equal(scene_project(&ud, &vd, &u, &w, s, v, p), RECTCAL_OK);
+            q[2 * j] = ud + s->noise_px * scene_rng_gauss(rng);
+            q[2 * j + 1] = vd + s->noise_px * scene_rng_gauss(rng);
+        }
+        vw->pts[side] = q;
+        vw->n[side] = n;
+    }
+}
+
+/* n views at random: turn, tilt 20-45 degrees about a random direction,
+ * size 0.45-0.7 of the height, centre within 0.1 of the image's. 0, or -1
+ * when a view finds no placement inside the image. */
+static inline int scene_random(scene_t *s, int n_views, double noise_px, int points_per_side,
+                        scene_rng_t *rng)
+{
+    int v, tries;
+    scene_base(s, n_views, noise_px, points_per_side);
+    for (v = 0; v < n_views; v++) {
+        for (tries = 0; tries < 100; tries++) {
+            scene_view(s, v, cs_uniform(rng, 0, 360), cs_uniform(rng, 20, 45),
+                       cs_uniform(rng, 0, 180), cs_uniform(rng, 0.45, 0.7),
+                       cs_uniform(rng, -0.1, 0.1), cs_uniform(rng, -0.1, 0.1));
+            if (cs_view_ok(s, v))
+                break;
+        }
+        if (tries == 100)
+            return -1;
+    }
+    return 0;
+}
+
+/* View bad of o replaced by the same view seen through another camera or
+ * of another rectangle (kind 0: f x 0.6; 1: f x 1.8; 2: a square instead
+ * of the A-series sheet; 3: another lens, k1 -0.2 instead of 0.1). o2 holds
+ * the stranger's points. */
+static inline void put_stranger(cs_obs_t *o, cs_obs_t *o2, const scene_t *s, int bad, int kind,
+                         uint64_t seed)
+{
+    scene_t s2 = *s;
+    int i;
+    if (kind <= 1) {
+        double k = kind == 0 ? 0.6 : 1.8;
+        s2.cam.fx *= k;
+        s2.cam.fy *= k;
+        for (i = 0; i < 3; i++)
+            s2.T[bad][i] *= k;
+    } else if (kind == 2) {
+        s2.ab = 1.0;
+    } else {
+        s2.dist.k[0] = -0.2;
+    }
+    assert_int_equal(cs_sample(o2, &s2, seed), 0);
+    o->views[bad] = o2->views[bad];
+}
+
 #endif /* REFINE_SCENES_H */

@@ -661,37 +661,6 @@ static void redundant_views_are_named(void **state)
 
 /* ---- the target test ----------------------------------------------------------------------------- */
 
-/* Points of view v of s, the rectangle bent (kind 1: a sheet sagging by
- * amount * |BC| across BC, its sides BC and DA arcs; kind 2: keystoned,
- * CD shorter than AB by the fraction amount, its sides straight), with the
- * scene's Gaussian noise. */
-static void sample_bent(double *pts, rectcal_view_t *vw, const scene_t *s, int v, int kind,
-                        double amount, scene_rng_t *rng)
-{
-    int n = s->points_per_side, side, j, i;
-    for (side = 0; side < 4; side++) {
-        double *q = pts + 2 * n * side, a[3], b[3];
-        scene_vertex(a, s, side);
-        scene_vertex(b, s, (side + 1) & 3);
-        for (j = 0; j < n; j++) {
-            double p[3], t = (double)j / (n - 1), ud, vd, u, w;
-            for (i = 0; i < 3; i++)
-                p[i] = a[i] + t * (b[i] - a[i]);
-            if (kind == 1) {
-                double xn = 2.0 * p[0] / s->bc;
-                p[2] += amount * s->bc * (1.0 - xn * xn);
-            } else if (kind == 2) {
-                p[1] *= 1.0 - amount * (p[0] / s->bc + 0.5);
-            }
-            assert_int_equal(scene_project(&ud, &vd, &u, &w, s, v, p), RECTCAL_OK);
-            q[2 * j] = ud + s->noise_px * scene_rng_gauss(rng);
-            q[2 * j + 1] = vd + s->noise_px * scene_rng_gauss(rng);
-        }
-        vw->pts[side] = q;
-        vw->n[side] = n;
-    }
-}
-
 /* Every 37th point of each view thrown 10 px (+8, -6): outlying points,
  * the automatic robust stage's evidence. */
 static void throw_every_37th(double *pts, int n_points)
@@ -1150,6 +1119,78 @@ static void a_view_with_half_a_side_misread_is_dropped(void **state)
 }
 
 /*
+ * A view from elsewhere: five views of one camera's scene (scene_random),
+ * one of them replaced by the same pose through a camera of 1.8 times
+ * the focal length (put_stranger). The fit of all bends to hold it and
+ * the target test flags every view, so rectcal_views_drop_view (which
+ * never drops a flagged view) cannot tell it out; the others solved
+ * afresh without it are clean, without any other view they are not
+ * (rectcal_views_drop_stranger). It is dropped, the calibration lands
+ * within 4 sigma of the truth, and in other orders the drop follows it.
+ * Without the check (drop_view_ratio 0) every view is flagged; with
+ * four views (three others, which a bent target can fit: lib/views.c,
+ * STRANGER_MIN_OTHERS) nothing is dropped and the views stay flagged.
+ * The rates over scenes, and bent targets never cured so:
+ * tests/slow/slow_drop.c.
+ */
+static void a_view_from_another_camera_is_dropped(void **state)
+{
+    rectcal_calib_params_t p = rectcal_calib_params_default();
+    rectcal_result_t r;
+    scene_rng_t rng;
+    scene_t s;
+    cs_obs_t o, o2;
+    cs_engine_t e;
+    const int bad = 1;
+    int v;
+    (void)state;
+    scene_rng_seed(&rng, 2001);
+    assert_int_equal(scene_random(&s, 5, 0.1, 60, &rng), 0);
+    assert_int_equal(cs_sample(&o, &s, 1), 0);
+    put_stranger(&o, &o2, &s, bad, 1, 8);
+    assert_non_null(cs_engine(&e, 5, 60));
+
+    assert_status(rectcal_calib_solve(e.calib, &r, o.views, 5, s.width, s.height, &p), RECTCAL_OK);
+    print_result("a stranger among five", &r);
+    printf("dropped %#x, inconsistent %#x, left-out ratios", r.dropped_views,
+           r.inconsistent_views);
+    for (v = 0; v < 5; v++)
+        printf(" %.2f", r.views[v].left_out_ratio);
+    printf("\n");
+    assert_int_equal(r.n_views, 5);
+    assert_int_equal(r.dropped_views, 1u << bad);
+    assert_true(r.warnings & (1u << RECTCAL_WARN_DROPPED_VIEW));
+    assert_false(r.warnings & (1u << RECTCAL_WARN_TARGET_NOT_FLAT));
+    assert_int_equal(r.inconsistent_views, 0);
+    assert_true(r.left_out_checked);
+    assert_true(r.views[bad].left_out_ratio >= p.drop_view_ratio);
+    assert_true(r.views[bad].rms_px > 10.0 * r.noise_px);
+    assert_true(r.views[bad].has_pose);
+    assert_near(r.noise_px, 0.1, 0.03, "the others' noise");
+    check_within_sigmas(&r, &s, 4.0);
+    the_drop_follows_the_view_in_any_order(&e, o.views, 5, bad, &s, &p, &r);
+
+    p.drop_view_ratio = 0.0;
+    assert_status(rectcal_calib_solve(e.calib, &r, o.views, 5, s.width, s.height, &p), RECTCAL_OK);
+    print_result("the same, no drop", &r);
+    assert_int_equal(r.inconsistent_views, 0x1f);
+    assert_int_equal(r.dropped_views, 0);
+    assert_true(r.warnings & (1u << RECTCAL_WARN_TARGET_NOT_FLAT));
+
+    p = rectcal_calib_params_default();
+    p.force = 1;
+    assert_status(rectcal_calib_solve(e.calib, &r, o.views + 1, 4, s.width, s.height, &p),
+                  RECTCAL_OK);
+    print_result("the stranger among four", &r);
+    printf("inconsistent %#x\n", r.inconsistent_views);
+    assert_int_equal(r.dropped_views, 0);
+    assert_true(r.warnings & (1u << RECTCAL_WARN_TARGET_NOT_FLAT));
+    cs_engine_free(&e);
+    cs_free(&o);
+    cs_free(&o2);
+}
+
+/*
  * Where no view is to blame, nothing is dropped: 3 and 4 random views,
  * 0.2 px noise, 3% of the points of every view thrown 5-20 px (the robust
  * stage's evidence, so the check runs), 20 scenes each: nothing is
@@ -1366,6 +1407,7 @@ int main(void)
         cmocka_unit_test(a_bent_target_is_not_cured_by_dropping_a_view),
         cmocka_unit_test(an_excluded_view_is_as_if_it_were_not_there),
         cmocka_unit_test(a_view_with_half_a_side_misread_is_dropped),
+        cmocka_unit_test(a_view_from_another_camera_is_dropped),
         cmocka_unit_test(views_that_agree_are_never_dropped),
         cmocka_unit_test(a_held_out_view_is_checked_against_the_calibration),
         cmocka_unit_test(a_fronto_parallel_view_is_joined_in_the_refinement),
