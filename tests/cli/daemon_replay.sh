@@ -3,8 +3,10 @@
 # judges every view once with its reason, calibrates and writes the three
 # files; continuous mode recalibrates on SIGHUP and on the control socket
 # and stops cleanly on SIGTERM; the command line and the config file are
-# checked, with file:line in every error; oneshot says why it gives up
-# (timeout 5, the recording ending 7) and refuses frames of another size.
+# checked, with file:line in every error; --send says what to check when
+# nobody answers (no socket, a dead daemon's, a stopped one); oneshot says
+# why it gives up (timeout 5, the recording ending 7) and refuses frames of
+# another size, with advice for a recording.
 set -eu
 . tests/cli/lib/daemon.sh
 
@@ -132,6 +134,42 @@ pid=""
 rcd send-dead --control "$T/dead.sock" --send status
 expect_rc 1
 expect_log send-dead "^rectcald: --send: $T/dead.sock: Connection refused; is rectcald running \(systemctl status rectcald\), with its control socket at $T/dead.sock \(--control PATH, control_socket\)\?$"
+# a stopped (or stuck) daemon: no fake server, the real one under SIGSTOP.
+# The kernel queues a few connections for it (the listen backlog), whose
+# clients wait 5 s for an answer that never comes (ETIMEDOUT); past the
+# queue, connect itself gives up after 5 s (EAGAIN). Both say to look at
+# the daemon. Eight clients at once, so both happen whatever the backlog.
+rcd_bg stuck --replay "$SET" --output "$T/out/stuck" --control "$T/stuck.sock"
+wait_log stuck '^rectcald: control socket '
+kill -STOP "$pid"
+start=$(date +%s)
+clients=""
+for i in 1 2 3 4 5 6 7 8; do
+    "$RECTCALD" --control "$T/stuck.sock" --send status >"$T/send-stuck-$i.log" 2>&1 &
+    clients="$clients $!"
+done
+i=0
+for c in $clients; do
+    i=$((i + 1))
+    rc=0
+    wait "$c" || rc=$?
+    tests=$((tests + 1))
+    last=send-stuck-$i
+    expect_rc 1
+done
+secs=$(($(date +%s) - start))
+STUCK="is it stopped or stuck (systemctl status rectcald, journalctl -u rectcald)?"
+n_answer=$(grep -Flx "rectcald: --send: $T/stuck.sock: Connection timed out; rectcald did not answer within 5 s: $STUCK" "$T"/send-stuck-*.log | wc -l)
+n_take=$(grep -Flx "rectcald: --send: $T/stuck.sock: Resource temporarily unavailable; rectcald did not take the connection within 5 s: $STUCK" "$T"/send-stuck-*.log | wc -l)
+[ "$n_answer" -ge 1 ] && [ "$n_take" -ge 1 ] && [ $((n_answer + n_take)) = 8 ] ||
+    { last=""; fail "--send to a stopped daemon: $n_answer timed out waiting, $n_take not taken, of 8: $(cat "$T"/send-stuck-*.log)"; }
+[ "$secs" -ge 4 ] || fail "--send to a stopped daemon gave up after $secs s, not the 5 s it says"
+echo "--send to a stopped daemon: $n_answer of 8 timed out waiting for the answer, $n_take connections not taken, after $secs s"
+kill -CONT "$pid"
+kill -TERM "$pid"
+wait_exit
+last=stuck
+expect_rc 0
 rcd send-long --control "$T/$(printf '%0120d' 0).sock" --send status
 expect_rc 1
 expect_log send-long "File name too long; a Unix socket's path holds at most 107 bytes$"
@@ -288,7 +326,10 @@ head -c 3000 "$SET/0005.jpg" > "$T/mixed/0004a.jpg" # truncated
 echo 'not an image' > "$T/mixed/0007a.png"          # not an image
 rcd mixed --replay "$T/mixed" --oneshot --output "$T/out/m" --control none
 expect_rc 0
-expect_log mixed "^rectcald: warning: 0015a\.pgm refused: 320x240, but this calibration is for 640x480 frames"
+# named with the recording, and what to do about a recording: restarting
+# would play the same files, and width and height do not resize them
+expect_log mixed "^rectcald: warning: 0015a\.pgm refused: 320x240, but this calibration is for 640x480 frames, the size of the recording's first frame; the recording $T/mixed mixes frame sizes: take the 320x240 frames out of it \(or replay them on their own to calibrate that size\), or record again at one size$"
+grep -Eq 'restart rectcald|set width and height' "$T/mixed.log" && fail "mixed: a camera's advice for a recording"
 # each broken file by its name, with what is wrong (no driver in a recording)
 expect_log mixed "^rectcald: warning: frame 0004a\.jpg skipped: $T/mixed/0004a\.jpg: JPEG: Premature end of JPEG file"
 expect_log mixed "^rectcald: warning: frame 0006a\.jpg skipped: $T/mixed/0006a\.jpg: empty file"
