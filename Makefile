@@ -574,7 +574,9 @@ endif
 
 uninstall:
 	rm -f $(DESTDIR)$(BINDIR)/rectcal
-	rm -f $(DESTDIR)$(LIBDIR)/librectcal.a $(DESTDIR)$(LIBDIR)/librectcal.so*
+# this version's library only: another soname may still serve older programs
+	rm -f $(DESTDIR)$(LIBDIR)/librectcal.a $(DESTDIR)$(LIBDIR)/librectcal.so \
+	  $(DESTDIR)$(LIBDIR)/librectcal.so.$(SOMAJOR) $(DESTDIR)$(LIBDIR)/librectcal.so.$(VERSION)
 	rm -f $(DESTDIR)$(INCLUDEDIR)/rectcal.h
 	rm -rf $(DESTDIR)$(INCLUDEDIR)/rectcal
 	rm -f $(DESTDIR)$(LIBDIR)/pkgconfig/rectcal.pc

@@ -5,7 +5,7 @@
 # group video; SBINDIR and SYSCONFDIR substituted) that systemd-analyze
 # verify accepts, the sysusers file, the man pages (groff clean), the
 # sample config (never over an edited one), and uninstall removing them
-# (an edited config kept).
+# (an edited config kept, another version's shared library too).
 set -eu
 . tests/cli/lib/daemon.sh
 R="$T/root"
@@ -81,7 +81,14 @@ echo "views = 4" >> "$R/etc/rectcald.conf"
 cp "$R/etc/rectcald.conf" "$T/edited.conf"
 mk install PREFIX="$R/usr" SYSCONFDIR="$R/etc" >/dev/null 2>&1 || fail "second make install failed"
 cmp -s "$R/etc/rectcald.conf" "$T/edited.conf" || fail "make install overwrote an edited config"
+# another version's library (soname 0, still needed by programs built
+# against 0.1.0) is not this uninstall's to remove
+printf 'old\n' > "$R/usr/lib/librectcal.so.0.1.0"
+ln -s librectcal.so.0.1.0 "$R/usr/lib/librectcal.so.0"
 mk uninstall PREFIX="$R/usr" SYSCONFDIR="$R/etc" >"$T/uninstall.log" 2>&1 || { last=uninstall; fail "make uninstall failed"; }
+[ -f "$R/usr/lib/librectcal.so.0.1.0" ] && [ -L "$R/usr/lib/librectcal.so.0" ] ||
+    fail "make uninstall removed another version's library (librectcal.so.0, .so.0.1.0)"
+rm -f "$R/usr/lib/librectcal.so.0.1.0" "$R/usr/lib/librectcal.so.0"
 left=$(find "$R" -type f -o -type l | grep -v "^$R/etc/rectcald.conf$" || true)
 [ -z "$left" ] || fail "make uninstall left: $left"
 [ -f "$R/etc/rectcald.conf" ] || fail "make uninstall removed an edited config"
