@@ -119,6 +119,33 @@ static void a_folding_distortion_is_distortion_domain_and_exit_4(void **state)
     rmdir(dir);
 }
 
+/* The same fold where the target test flags every view: the advice is
+ * about the views (a stranger among them, a bent target), not the lens;
+ * one view unflagged and it is the lens's again. */
+static void a_fold_with_every_view_flagged_points_at_the_views(void **state)
+{
+    char dir[] = "/tmp/rectcal-solvecli-XXXXXX", prefix[64], msg[2048];
+    rectcal_result_t r = result(600.0, -0.5);
+    solve_cli_write_fail_t wf;
+    (void)state;
+    assert_non_null(mkdtemp(dir));
+    snprintf(prefix, sizeof(prefix), "%s/cam", dir);
+    r.n_views = 4;
+    r.inconsistent_views = 0xf;
+    assert_int_equal(write_files(prefix, &r, msg, sizeof(msg), &wf), -1);
+    printf("%s\n", msg);
+    assert_string_equal(wf.status, "distortion_domain");
+    assert_int_equal(wf.exit_code, EXIT_NO_SOLUTION);
+    says_nothing_was_written(msg, prefix);
+    assert_non_null(strstr(msg, "kept). Every view's residuals are systematic"));
+    assert_null(strstr(msg, "Few lenses"));
+    r.inconsistent_views = 0x7;
+    assert_int_equal(write_files(prefix, &r, msg, sizeof(msg), &wf), -1);
+    assert_non_null(strstr(msg, "kept). Few lenses do this"));
+    no_files_written(prefix);
+    rmdir(dir);
+}
+
 /* A directory that does not exist: an I/O error, exit 2, the file named. */
 static void an_unwritable_file_is_io_error_and_exit_2(void **state)
 {
@@ -138,6 +165,7 @@ int main(void)
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(an_opencv_fit_failure_is_its_status_and_exit_4),
         cmocka_unit_test(a_folding_distortion_is_distortion_domain_and_exit_4),
+        cmocka_unit_test(a_fold_with_every_view_flagged_points_at_the_views),
         cmocka_unit_test(an_unwritable_file_is_io_error_and_exit_2),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
