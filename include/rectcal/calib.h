@@ -395,7 +395,9 @@ size_t rectcal_calib_size(int max_views, int max_points_per_side);
 #define RECTCAL_CALIB_SIZE_BOUND(max_views) ((size_t)1024 + (size_t)5632 * (size_t)(max_views))
 
 /* Place the engine in mem (size bytes, any alignment). NULL when mem is
- * NULL, too small, or the maxima are out of range. */
+ * NULL, too small, or the maxima are out of range (there is no status to
+ * say which: rectcal_calib_size() is 0 for maxima out of range, else size
+ * is below it). */
 rectcal_calib_t *rectcal_calib_init(void *mem, size_t size, int max_views,
                                     int max_points_per_side);
 
@@ -414,6 +416,8 @@ rectcal_calib_t *rectcal_calib_init(void *mem, size_t size, int max_views,
  * include it. One engine can solve any number of times (each solve starts
  * afresh and leaves earlier results, the caller's memory, untouched).
  * on_round, when set, is called on the calling thread inside the solve.
+ * Thread safety: one engine per thread at a time; engines in separate
+ * memory solve concurrently (the library has no global state).
  *
  * Views needed: 2 with a known pixel ratio (1 when the principal point is
  * fixed too), 3 with an unknown one. Two views without a known aspect are

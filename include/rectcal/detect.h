@@ -189,7 +189,7 @@ size_t rectcal_detector_size(int max_width, int max_height);
 
 /* Places the detector in mem (size bytes, any alignment). NULL when mem
  * is NULL, size is below rectcal_detector_size(max_width, max_height), or
- * the sizes are out of range. */
+ * the sizes are out of range (then that query is 0). */
 rectcal_detector_t *rectcal_detector_init(void *mem, size_t size, int max_width,
                                           int max_height);
 
