@@ -19,11 +19,17 @@
  *     check (and from 5 views the views' jackknife, which reuses the
  *     check's calibrations), the same with that check off
  *     (drop_view_ratio 0: the jackknife alone, refining its own), and
- *     with both off (jackknife_min_views 0), so each cost can be read off.
+ *     with both off (jackknife_min_views 0), so each cost can be read off;
+ *   - 5 and 16 of those views, no outliers, every side bowed by 1 px at its
+ *     middle (AB and CD one way, BC and DA the other: a bend no lens
+ *     model takes): the target test flags every view, so the check for a
+ *     view from elsewhere solves the views without each afresh (n + 1
+ *     solves, nothing dropped), and the same with it off (drop_view_ratio 0).
  * The first four run RECTCAL_METHOD_PAPER.
  * Each is solved RUNS times; the median wall time is printed (CLOCK_MONOTONIC),
  * with the workspace rectcal_calib_size() asks for.
  */
+#include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -51,8 +57,26 @@ static int cmp_double(const void *a, const void *b)
 #define MAX_VIEWS 16
 #define OUTLIER_EVERY 37 /* with outliers: every 37th point of a view thrown 8 px */
 
+/* How the points are spoilt: every 37th thrown, or every side bowed. */
+enum { CLEAN, OUTLIERS, BOWED };
+
+/* Side s of a view (n points from its first vertex to its second) bowed
+ * by amp px at its middle along its normal, by parabola; the sign by the
+ * pair of sides. */
+static void bow_side(double *q, int n, int s, double amp)
+{
+    double dx = q[2 * (n - 1)] - q[0], dy = q[2 * (n - 1) + 1] - q[1], len = sqrt(dx * dx + dy * dy);
+    double sign = s % 2 ? 1.0 : -1.0;
+    int j;
+    for (j = 0; j < n && len > 0.0; j++) {
+        double t = (double)j / (n - 1), b = sign * amp * 4.0 * t * (1.0 - t);
+        q[2 * j] += b * -dy / len;
+        q[2 * j + 1] += b * dx / len;
+    }
+}
+
 static void bench(const char *name, const scene_t *s, const rectcal_calib_params_t *p,
-                  rectcal_status_t expect, int outliers)
+                  rectcal_status_t expect, int spoil)
 {
     static double pts[MAX_VIEWS][4 * PTS * 2];
     rectcal_view_t views[MAX_VIEWS];
@@ -72,10 +96,12 @@ static void bench(const char *name, const scene_t *s, const rectcal_calib_params
             fprintf(stderr, "bench_calib: %s: cannot set up\n", name);
             exit(1);
         }
-        for (i = OUTLIER_EVERY / 2; outliers && i < 4 * n; i += OUTLIER_EVERY) {
+        for (i = OUTLIER_EVERY / 2; spoil == OUTLIERS && i < 4 * n; i += OUTLIER_EVERY) {
             pts[v][2 * i] += 6.4;
             pts[v][2 * i + 1] -= 4.8;
         }
+        for (i = 0; spoil == BOWED && i < 4; i++)
+            bow_side(pts[v] + 2 * n * i, n, i, 1.0);
     }
     for (i = 0; i < RUNS; i++) {
         double t0 = now_s();
@@ -89,8 +115,13 @@ static void bench(const char *name, const scene_t *s, const rectcal_calib_params
     qsort(t, RUNS, sizeof(t[0]), cmp_double);
     printf("| %s | %d | %d | %d | %.2f | %zu | %.4f / %.4f / %.5f |\n", name, s->n_views, n,
            r.iterations, 1e3 * t[RUNS / 2], size, r.cam.fx, r.cam.u0, r.dist.k[0]);
-    if (outliers && !(r.warnings & (1u << RECTCAL_WARN_OUTLIERS))) {
+    if (spoil == OUTLIERS && !(r.warnings & (1u << RECTCAL_WARN_OUTLIERS))) {
         fprintf(stderr, "bench_calib: %s: the robust stage did not run\n", name);
+        exit(1);
+    }
+    if (spoil == BOWED && (r.inconsistent_views != (1u << s->n_views) - 1u || r.dropped_views)) {
+        fprintf(stderr, "bench_calib: %s: views flagged %#x, dropped %#x: expected all, none\n",
+                name, r.inconsistent_views, r.dropped_views);
         exit(1);
     }
     free(mem);
@@ -116,17 +147,17 @@ int main(void)
     printf("|---|---:|---:|---:|---:|---:|---|\n");
     p.method = RECTCAL_METHOD_PAPER;
     p.iterations = 15;
-    bench("paper scene, aspect unknown (2 candidates)", &s2, &p, RECTCAL_AMBIGUOUS, 0);
+    bench("paper scene, aspect unknown (2 candidates)", &s2, &p, RECTCAL_AMBIGUOUS, CLEAN);
     p.aspect = 0.75;
-    bench("paper scene, aspect known", &s2, &p, RECTCAL_OK, 0);
+    bench("paper scene, aspect known", &s2, &p, RECTCAL_OK, CLEAN);
     p.aspect = 0.0;
     p.pixel_ratio_known = 0;
-    bench("3 views, pixel ratio unknown", &s3, &p, RECTCAL_OK, 0);
+    bench("3 views, pixel ratio unknown", &s3, &p, RECTCAL_OK, CLEAN);
     p.iterations = -1;
-    bench("3 views, pixel ratio unknown, stop rule", &s3, &p, RECTCAL_OK, 0);
+    bench("3 views, pixel ratio unknown, stop rule", &s3, &p, RECTCAL_OK, CLEAN);
     /* The library's default: the paper's method, then the joint refinement. */
     p = rectcal_calib_params_default();
-    bench("paper scene, defaults (method refined)", &s2, &p, RECTCAL_OK, 0);
+    bench("paper scene, defaults (method refined)", &s2, &p, RECTCAL_OK, CLEAN);
 
     /* Many views with outlying points: the robust stage and the check. */
     {
@@ -150,17 +181,28 @@ int main(void)
             p = rectcal_calib_params_default();
             snprintf(name, sizeof(name), "%d views, outliers, defaults (the check runs%s)",
                      counts[i], counts[i] >= p.jackknife_min_views ? ", the jackknife" : "");
-            bench(name, &sm, &p, RECTCAL_OK, 1);
+            bench(name, &sm, &p, RECTCAL_OK, OUTLIERS);
             p.drop_view_ratio = 0.0;
             if (counts[i] >= p.jackknife_min_views) {
                 snprintf(name, sizeof(name), "%d views, outliers, the check off (the jackknife)",
                          counts[i]);
-                bench(name, &sm, &p, RECTCAL_OK, 1);
+                bench(name, &sm, &p, RECTCAL_OK, OUTLIERS);
             }
             p.jackknife_min_views = 0;
             snprintf(name, sizeof(name), "%d views, outliers, the check and the jackknife off",
                      counts[i]);
-            bench(name, &sm, &p, RECTCAL_OK, 1);
+            bench(name, &sm, &p, RECTCAL_OK, OUTLIERS);
+        }
+        for (i = 0; i < 2; i++) {
+            sm.n_views = i == 0 ? 5 : 16;
+            p = rectcal_calib_params_default();
+            p.force = 1; /* the bend biases f: the case is about the cost */
+            snprintf(name, sizeof(name), "%d views, sides bowed 1 px, defaults (%d fresh solves)",
+                     sm.n_views, sm.n_views + 1);
+            bench(name, &sm, &p, RECTCAL_OK, BOWED);
+            p.drop_view_ratio = 0.0;
+            snprintf(name, sizeof(name), "%d views, sides bowed 1 px, the check off", sm.n_views);
+            bench(name, &sm, &p, RECTCAL_OK, BOWED);
         }
     }
     return 0;
