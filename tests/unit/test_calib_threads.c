@@ -19,7 +19,9 @@
 
 #define N_SCENES 4
 #define N_THREADS 4
-#define ROUNDS 20
+#define ROUNDS 20 /* per scene and thread; 1 under RECTCAL_UNDER_VALGRIND (tests/valgrind.sh),
+                   * which runs the threads one at a time anyway: its job is memory */
+static int rounds;
 
 typedef struct {
     scene_t s;
@@ -60,7 +62,7 @@ static void *work(void *arg)
     pthread_barrier_wait(&start);
     if (w->failed_setup)
         return NULL;
-    for (k = 0; k < ROUNDS * N_SCENES; k++) {
+    for (k = 0; k < rounds * N_SCENES; k++) {
         case_t *c = &cases[(k + w->id) % N_SCENES]; /* each thread its own order */
         i = (int)(c - cases);
         rectcal_calib_solve(e.calib, &w->r, c->o.views, c->s.n_views, c->s.width, c->s.height,
@@ -85,6 +87,7 @@ static void engines_in_separate_memory_solve_concurrently(void **state)
     scene_rng_t rng;
     int i, ok = 0;
     (void)state;
+    rounds = getenv("RECTCAL_UNDER_VALGRIND") ? 1 : ROUNDS;
 
     assert_non_null(cs_engine(&e, 5, 50));
     for (i = 0; i < N_SCENES; i++) {
@@ -118,7 +121,7 @@ static void engines_in_separate_memory_solve_concurrently(void **state)
     for (i = 0; i < N_THREADS; i++) {
         assert_int_equal(workers[i].failed_setup, 0);
         printf("thread %d: %d of %d solves differ from the solve alone\n", i,
-               workers[i].mismatches, ROUNDS * N_SCENES);
+               workers[i].mismatches, rounds * N_SCENES);
         assert_int_equal(workers[i].mismatches, 0);
     }
     for (i = 0; i < N_SCENES; i++)
