@@ -380,6 +380,23 @@ static int keep_view(ses_t *s, int i, const rectcal_view_t *src, const char *nam
     return 0;
 }
 
+/* The names of the views the target test flags in the session's result:
+ * "view0, view1 and view2" ("view" and the list of one). */
+static void flagged_names(const ses_t *s, char *buf, size_t size)
+{
+    uint32_t m = s->result.inconsistent_views;
+    int i, n = 0, total = 0, k = 0;
+    for (i = 0; i < s->n_views; i++)
+        total += (m >> i) & 1u;
+    k = snprintf(buf, size, "%s", total == 1 ? "view " : "views ");
+    for (i = 0; i < s->n_views && k >= 0 && (size_t)k < size; i++)
+        if ((m >> i) & 1u) {
+            n++;
+            k += snprintf(buf + k, size - (size_t)k, "%s%s",
+                          n == 1 ? "" : n == total ? " and " : ", ", s->names[i]);
+        }
+}
+
 /* After a new view: solve when there are enough, and decide whether the
  * session is done. Appends the outcome to the verdict's message. */
 static void solve_if_ready(ses_t *s, ses_verdict_t *v)
@@ -388,8 +405,9 @@ static void solve_if_ready(ses_t *s, ses_verdict_t *v)
     size_t len = strlen(v->message);
     char *tail = v->message + len;
     size_t room = sizeof(v->message) - len;
-    char sigma[64], advice[SES_MESSAGE_MAX];
+    char sigma[64], advice[SES_MESSAGE_MAX], names[SES_MESSAGE_MAX / 2];
     double rel;
+    int bent;
 
     if (s->n_views < s->p.views)
         return;
@@ -397,12 +415,32 @@ static void solve_if_ready(ses_t *s, ses_verdict_t *v)
                         &s->p.calib);
     v->solved = 1;
     v->solve = r->status;
+    bent = r->status == RECTCAL_OK && r->inconsistent_views != 0;
+    if (bent && s->n_views < s->p.max_views) {
+        /* more views: a view from elsewhere is told out from 5 views
+         * (lib/views.c), and with more a bent target shows for what it is */
+        flagged_names(s, names, sizeof(names));
+        snprintf(tail, room,
+                 "; the residuals of %s are systematic (target_not_flat): the target is not a "
+                 "flat rectangle, or a view is of another one or through another camera or "
+                 "zoom; collecting more, up to %d",
+                 names, s->p.max_views);
+        return;
+    }
     if (r->status == RECTCAL_OK) {
         rel = rel_sigma_f(r);
         if (s->p.target_sigma_f <= 0 || (r->has_sigma && rel <= s->p.target_sigma_f)) {
             int i, k;
             s->state = SES_DONE;
             k = snprintf(tail, room, "; calibrated: f %.1f px, rms %.2f px", r->cam.fx, r->rms_px);
+            if (bent && k >= 0 && (size_t)k < room) {
+                flagged_names(s, names, sizeof(names));
+                k += snprintf(tail + k, room - (size_t)k,
+                              "; warning: the residuals of %s are still systematic with %d "
+                              "views (target_not_flat): flatten the target or use a rigid one, "
+                              "and check those views",
+                              names, s->n_views);
+            }
             /* a view the solver's leave-one-view-out check dropped (calib.h) */
             for (i = 0; i < s->n_views && k >= 0 && (size_t)k < room; i++)
                 if ((r->dropped_views >> i) & 1u)

@@ -290,27 +290,39 @@ static rectcal_status_t solve_all(rectcal_calib_t *calib, rectcal_result_t *resu
     return st;
 }
 
+/* solve_all, then the leave-one-view-out check (views.c), its refits
+ * kept in acc for the jackknife. */
+static rectcal_status_t solve_checked(rectcal_calib_t *calib, rectcal_result_t *result,
+                                      const rectcal_view_t *views, int n_views, int width,
+                                      int height, const rectcal_calib_params_t *p, jk_acc_t *acc)
+{
+    rectcal_status_t st = solve_all(calib, result, views, n_views, width, height, p);
+    memset(acc, 0, sizeof(*acc));
+    if (st == RECTCAL_OK &&
+        rectcal_views_drop_view(calib, result, views, n_views, width, height, p, acc)) {
+        st = solve_all(calib, result, views, n_views, width, height, p);
+        if (st == RECTCAL_OK)
+            rectcal_views_put_left_out(result, calib, n_views);
+    }
+    return st;
+}
+
 rectcal_status_t rectcal_calib_solve(rectcal_calib_t *calib, rectcal_result_t *result,
                                      const rectcal_view_t *views, int n_views, int width,
                                      int height, const rectcal_calib_params_t *params)
 {
     rectcal_calib_params_t defaults = rectcal_calib_params_default();
     const rectcal_calib_params_t *p = params ? params : &defaults;
-    rectcal_status_t st = solve_all(calib, result, views, n_views, width, height, p);
     jk_acc_t acc;
-    memset(&acc, 0, sizeof(acc));
-    if (st == RECTCAL_OK &&
-        rectcal_views_drop_view(calib, result, views, n_views, width, height, p, &acc)) {
-        st = solve_all(calib, result, views, n_views, width, height, p);
-        if (st == RECTCAL_OK)
-            rectcal_views_put_left_out(result, calib, n_views);
-    }
+    rectcal_status_t st = solve_checked(calib, result, views, n_views, width, height, p, &acc);
     if (st == RECTCAL_OK &&
         rectcal_views_drop_stranger(calib, result, views, n_views, width, height, p)) {
-        memset(&acc, 0, sizeof(acc)); /* its refits were of the bent fit of all */
-        st = solve_all(calib, result, views, n_views, width, height, p);
-        if (st == RECTCAL_OK)
-            rectcal_views_put_left_out(result, calib, n_views);
+        /* nothing dropped: the result as if that check had not run */
+        st = solve_checked(calib, result, views, n_views, width, height, p, &acc);
+    } else if (result->dropped_views) {
+        /* a stranger dropped: acc holds refits with it in (a drop by the
+         * leave-one-view-out check has emptied acc itself) */
+        memset(&acc, 0, sizeof(acc));
     }
     if (st == RECTCAL_OK)
         rectcal_views_jackknife(calib, result, views, n_views, p, &acc);

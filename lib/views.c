@@ -446,6 +446,9 @@ NOINLINE int rectcal_views_drop_view(rectcal_calib_t *c, rectcal_result_t *resul
  * random views, 4 of 60 scenes had one view's others clean, f off by up
  * to 42%); four could not in 120 scenes of 5 and 6 views. */
 #define STRANGER_MIN_OTHERS 4
+/* The fit's noise over the local noise (blind to smooth misfits) from
+ * which a view from elsewhere is looked for. */
+#define STRANGER_NOISE_RATIO 3.0
 
 /* A calibration of its own, clean: refined to convergence, no view the
  * target test flags, its noise near its robust scale, f determined. */
@@ -471,45 +474,50 @@ static rectcal_status_t solve_others(rectcal_calib_t *c, rectcal_result_t *resul
 }
 
 /*
- * When the target test flags every view of the calibration (result), one
- * view may be from elsewhere: another camera, zoom or frame size, a
- * different rectangle. The calibration of all then bends to hold it and
- * every view's residuals turn systematic, so rectcal_views_drop_view,
- * which never drops a flagged view, cannot tell it apart, and its refits
- * from the optimum of all stay in that bent minimum. Here each view j is
- * left out in turn and the others are solved afresh; j is dropped when
- * the others alone are a clean calibration (clean_calibration) for j
- * only, and that calibration misses j by drop_view_ratio times its noise.
- * A target that is not flat, or a lens beyond the model, stays wrong
- * without any one view (test_refine's keystoned screen: no view
- * dropped); when several views' others are clean, which one does not
+ * One view may be from elsewhere: another camera, zoom or frame size, a
+ * different rectangle. The calibration of all then bends to hold it, the
+ * target test flags views (most or all, the stranger among them) and the
+ * fit's noise is several times the local noise along the sides, so
+ * rectcal_views_drop_view, which never drops a flagged view, cannot tell
+ * it apart, and its refits from the optimum of all stay in that bent
+ * minimum. So where the target test flags a view and the noise is more
+ * than STRANGER_NOISE_RATIO (3) times the local noise (the real sets:
+ * 0.9-1.9; a stranger 6-80; test_refine's keystoned screen 2.8), with 5
+ * views or more (STRANGER_MIN_OTHERS), each view j is left out in turn
+ * and the others are solved afresh; j is dropped when the others alone
+ * are a clean calibration (clean_calibration), no other view's others
+ * are, and they miss j by drop_view_ratio times their noise. A target
+ * that is not flat, or a lens beyond the model, stays wrong without any
+ * one view; when several views' others are clean, which one does not
  * belong is not known, and none is dropped.
  *
- * Measured (tests/unit/test_refine.c, a_view_from_another_camera_is_
- * dropped): three views of one camera (f 600) and one through f 300 or
- * f 1500, the fit of all at 80-100 times the local noise, every view
- * flagged; without the stranger the others fit at the noise, without any
- * other view none is clean; the stranger is dropped, f within 0.3%.
+ * Measured (tests/slow/slow_drop.c, random scenes; test_refine
+ * a_view_from_another_camera_is_dropped; test_session
+ * a_view_from_another_zoom_is_collected_past_and_dropped): a view
+ * through 0.6 or 1.8 times the focal length, or of a square among views
+ * of an A-series sheet, is dropped in most scenes of 5 and 6 views, a
+ * good view never, and the calibration lands within 4 sigma of the
+ * truth; no bent target (curled or keystoned by 2-5%) has a view dropped.
  *
- * n_views + 1 solves, run only when every view is flagged. Returns 0
- * with result the others' calibration and the dropped view checked
- * against it (dropped_views, warning dropped_view), else 1: the caller
- * solves every view again (result was used as scratch). left_out_* are
- * each view's q as measured here (c->left_out).
+ * n_views + 1 solves, only where it runs. Returns 0 with result the
+ * others' calibration and the dropped view checked against it
+ * (dropped_views, warning dropped_view; left_out_* each view's as
+ * measured here), or when it does not run; else 1: result was scratch
+ * and the caller solves again as if the check had not run.
  */
 NOINLINE int rectcal_views_drop_stranger(rectcal_calib_t *c, rectcal_result_t *result,
                                          const rectcal_view_t *views, int n_views, int width,
                                          int height, const rectcal_calib_params_t *p)
 {
     int min_views = !p->pixel_ratio_known ? 3 : (p->fix_principal_point ? 1 : 2);
-    uint32_t all = n_views >= 32 ? ~0u : (1u << n_views) - 1u;
     rectcal_view_result_t vr;
     int j, stranger = -1, n_clean = 0, last = -1;
 
     if (!(p->drop_view_ratio > 0.0) || p->method != RECTCAL_METHOD_REFINED ||
         result->status != RECTCAL_OK || result->method != RECTCAL_METHOD_REFINED ||
         result->dropped_views || n_views - 1 < STRANGER_MIN_OTHERS || n_views - 1 < min_views ||
-        result->inconsistent_views != all)
+        result->inconsistent_views == 0 ||
+        !(result->noise_px > STRANGER_NOISE_RATIO * result->local_noise_px))
         return 0;
     for (j = 0; j < n_views; j++) {
         c->left_out[j][0] = c->left_out[j][1] = c->left_out[j][2] = -1.0; /* not measured */

@@ -580,12 +580,6 @@ static double fold_radius(const rectcal_distortion_t *d)
     "a lens: check that every view shows the same rectangle, flat, through the same "       \
     "camera and zoom; with 5 views or more a single view from elsewhere is dropped"
 
-static int every_view_flagged(const rectcal_result_t *res)
-{
-    return res->n_views > 0 && res->n_views < 32 &&
-           res->inconsistent_views == (1u << res->n_views) - 1u;
-}
-
 /* The distortion that folds over inside the WIDTH x HEIGHT frame, and where. */
 static void describe_fold(char *what, size_t size, const rectcal_result_t *res, int width,
                           int height)
@@ -660,7 +654,7 @@ int solve_cli_write_files(const solve_cli_opts_t *o, const rectcal_result_t *res
                          res->cam.fx, res->cam.fy, width, height,
                          rectcal_status_name(why_fail.status));
             refuse_unholdable(msg, msg_size, fail, why_fail.status, o->prefix, what,
-                              every_view_flagged(res) ? BENT_FIT_ADVICE
+                              result_every_view_flagged(res) ? BENT_FIT_ADVICE
                               : fold                  ? FOLD_ADVICE
                                                       : NO_FORM_ADVICE);
             return -1;

@@ -10,19 +10,20 @@
  *    the A-series sheet, or through another lens, k1 -0.2), 10 scenes
  *    each: a good view is never dropped; among 5 and among 6 views the
  *    stranger of another focal length or rectangle is dropped in at least
- *    20 of the 30 scenes (measured: 28 of 29 answered, 24 of 29), and the
+ *    20 of the 30 scenes (measured: 29 of the 29 answered, both), and the
  *    calibration then lands within 4 of its sigmas of the truth; where it
- *    is not dropped it is flagged, with target_not_flat; among 4 (three others, which can
- *    fit a bent target: STRANGER_MIN_OTHERS) never. The other lens is not
- *    dropped (its others are not clean enough: measured, 0 of 20) but is
- *    the one view flagged, with target_not_flat.
+ *    is not dropped it is flagged, with target_not_flat; among 4 (three
+ *    others, which can fit a bent target: STRANGER_MIN_OTHERS) never. The
+ *    other lens bends the fit less: dropped in 2 and 3 of 10, else the one
+ *    view flagged.
  * 2. Bent targets (sample_bent: a sheet sagging by 2% or 5% of its width,
  *    a screen keystoned by 2% or 5%) among 4, 5 and 6 views, 15 scenes
  *    each: never a view dropped, target_not_flat always; among 5 and 6
- *    views the check runs (every view flagged) in at least half of them
- *    (measured: 107 of 120). Before STRANGER_MIN_OTHERS, 4 of the 60 keystoned
- *    4-view scenes had one view whose three others fit at the noise, and
- *    dropping it hid the keystone with f off by 6-42%.
+ *    views the check runs (a view flagged, the fit's noise above 3 times
+ *    the local noise) in at least half of them (measured: 114 of 120).
+ *    Before STRANGER_MIN_OTHERS, 4 of the 60 keystoned 4-view scenes had
+ *    one view whose three others fit at the noise, and dropping it hid
+ *    the keystone with f off by 6-42%.
  * Prints what it counts.
  */
 #include "testutil.h"
@@ -118,15 +119,17 @@ static void a_bent_target_is_never_cured_by_a_drop(void **state)
                     if (r.status != RECTCAL_OK)
                         continue;
                     runs += nv >= 5;
-                    checked += nv >= 5 && r.inconsistent_views == (1u << nv) - 1u;
+                    checked += nv >= 5 && r.inconsistent_views &&
+                               r.noise_px > 3.0 * r.local_noise_px;
                     if (r.dropped_views)
                         fail_msg("%d views, %s %.0f%%, scene %d: view mask %#x dropped, f %.1f",
                                  nv, kind == 1 ? "curled" : "keystoned", 100 * amounts[a], seed,
                                  r.dropped_views, r.cam.fx);
                     assert_true(r.warnings & (1u << RECTCAL_WARN_TARGET_NOT_FLAT));
                 }
-    printf("bent targets among 5 and 6 views: %d scenes answered, every view flagged (the "
-           "check ran) in %d; nothing dropped among 4, 5 or 6\n", runs, checked);
+    printf("bent targets among 5 and 6 views: %d scenes answered, the check ran (a view "
+           "flagged, noise above 3 times the local) in %d; nothing dropped among 4, 5 or 6\n",
+           runs, checked);
     assert_true(checked >= runs / 2);
 }
 

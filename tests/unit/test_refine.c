@@ -1121,15 +1121,16 @@ static void a_view_with_half_a_side_misread_is_dropped(void **state)
 /*
  * A view from elsewhere: five views of one camera's scene (scene_random),
  * one of them replaced by the same pose through a camera of 1.8 times
- * the focal length (put_stranger). The fit of all bends to hold it and
- * the target test flags every view, so rectcal_views_drop_view (which
- * never drops a flagged view) cannot tell it out; the others solved
- * afresh without it are clean, without any other view they are not
- * (rectcal_views_drop_stranger). It is dropped, the calibration lands
- * within 4 sigma of the truth, and in other orders the drop follows it.
- * Without the check (drop_view_ratio 0) every view is flagged; with
- * four views (three others, which a bent target can fit: lib/views.c,
- * STRANGER_MIN_OTHERS) nothing is dropped and the views stay flagged.
+ * the focal length (put_stranger). The fit of all bends to hold it, the
+ * target test flags every view and the noise is 5.5 times the local, so
+ * rectcal_views_drop_view (which never drops a flagged view) cannot tell
+ * it out; the others solved afresh without it are clean, without any
+ * other view they are not (rectcal_views_drop_stranger). It is dropped,
+ * the calibration lands within 4 sigma of the truth, and in other orders
+ * the drop follows it. Without the check (drop_view_ratio 0) every view
+ * is flagged; with four views (three others, which a bent target can fit:
+ * lib/views.c, STRANGER_MIN_OTHERS) nothing is dropped and the views stay
+ * flagged.
  * The rates over scenes, and bent targets never cured so:
  * tests/slow/slow_drop.c.
  */
@@ -1173,6 +1174,9 @@ static void a_view_from_another_camera_is_dropped(void **state)
     p.drop_view_ratio = 0.0;
     assert_status(rectcal_calib_solve(e.calib, &r, o.views, 5, s.width, s.height, &p), RECTCAL_OK);
     print_result("the same, no drop", &r);
+    printf("noise %.3f px, %.1f times the local noise %.3f px\n", r.noise_px,
+           r.noise_px / r.local_noise_px, r.local_noise_px);
+    assert_true(r.noise_px > 3.0 * r.local_noise_px);
     assert_int_equal(r.inconsistent_views, 0x1f);
     assert_int_equal(r.dropped_views, 0);
     assert_true(r.warnings & (1u << RECTCAL_WARN_TARGET_NOT_FLAT));

@@ -623,6 +623,84 @@ static void a_view_the_solver_drops_is_named_in_the_log(void **state)
                                       "misses it by"));
 }
 
+/*
+ * A view from elsewhere among the session's: view 1 through a camera of
+ * 1.8 times the focal length (another zoom), the others through this one.
+ * With 3 and 4 views the fit bends to hold it and the target test flags
+ * views (target_not_flat): the session does not stop there but collects more,
+ * naming the flagged views; at 5 views the solver tells the stranger out
+ * (lib/views.c, a view from elsewhere) and the session is done with the
+ * others' calibration (f within 0.5%), the log line naming the dropped
+ * view. With max_views 4 it ends at 4 with the bent calibration and a
+ * warning that says so.
+ */
+static void a_view_from_another_zoom_is_collected_past_and_dropped(void **state)
+{
+    static const double spins[] = {40, -50, 120, 10, -80, 70, -120, 160};
+    static const double tilts[] = {30, 0, 25, -20, 15, -30, 20, 0};
+    static const double tilts_y[] = {0, 35, -25, 25, 30, -15, -30, -35};
+    int max_views;
+    (void)state;
+    for (max_views = 8; max_views >= 4; max_views -= 4) {
+        scene_t s, s2;
+        rectcal_detection_t det, none;
+        double pts[4 * PPS * 2];
+        ses_params_t p;
+        ses_verdict_t v;
+        ses_t *ses;
+        int i, k;
+        make_scene(&s);
+        s.noise = SCENE_NOISE_GAUSSIAN;
+        s.noise_px = 0.1;
+        memset(&none, 0, sizeof(none));
+        none.status = RECTCAL_ERR_NOT_FOUND;
+        default_params(&p);
+        p.max_views = max_views;
+        ses = make_session(&p);
+        for (i = 0; i < 8 && ses_state(ses) == SES_COLLECTING; i++) {
+            char name[16];
+            set_view_xy(&s, i, spins[i], tilts[i], tilts_y[i], 0, 0);
+            s2 = s;
+            if (i == 1) {
+                s2.cam.fx = s2.cam.fy = 1.8 * F;
+                for (k = 0; k < 3; k++)
+                    s2.T[i][k] *= 1.8;
+            }
+            detect_view(&det, pts, &s2, i, 1.0, 300 + (uint64_t)i);
+            snprintf(name, sizeof(name), "view%d", i);
+            for (k = 0; k < p.stable_frames; k++)
+                ses_offer(ses, &v, &det, W, H, name);
+            print_message("max_views %d, view %d: %s\n", max_views, i, v.message);
+            expect_code(&v, SES_ACCEPTED);
+            if (i == 2 || (i == 3 && max_views > 4)) {
+                assert_int_equal(ses_state(ses), SES_COLLECTING);
+                assert_non_null(strstr(v.message, i == 2 ? "; the residuals of views view0, "
+                                                           "view1 and view2 are systematic "
+                                                           "(target_not_flat)"
+                                                         : "are systematic (target_not_flat)"));
+                assert_non_null(strstr(v.message, "collecting more, up to"));
+            }
+            if (ses_state(ses) == SES_COLLECTING)
+                ses_offer(ses, &v, &none, W, H, "between");
+        }
+        assert_int_equal(ses_state(ses), SES_DONE);
+        if (max_views == 8) {
+            assert_int_equal(i, 5);
+            assert_int_equal(ses_result(ses)->dropped_views, 1u << 1);
+            assert_near(ses_result(ses)->cam.fx, F, 0.005 * F, "f without the stranger");
+            assert_non_null(strstr(v.message, "; view view1 dropped: the other views' "
+                                              "calibration misses it by"));
+        } else {
+            assert_int_equal(i, 4);
+            assert_int_equal(ses_result(ses)->dropped_views, 0);
+            assert_true(ses_result(ses)->warnings & (1u << RECTCAL_WARN_TARGET_NOT_FLAT));
+            assert_non_null(strstr(v.message, "are still systematic with 4 views "
+                                              "(target_not_flat)"));
+        }
+        ses_destroy(ses);
+    }
+}
+
 static void an_unmet_uncertainty_target_ends_in_failure_at_max_views(void **state)
 {
     static const double spins[] = {40, -50, 120, 10, -80};
@@ -952,6 +1030,7 @@ int main(void)
         cmocka_unit_test(a_recordings_frame_of_another_size_gets_advice_on_the_recording),
         cmocka_unit_test(enough_good_views_give_a_calibration),
         cmocka_unit_test(a_view_the_solver_drops_is_named_in_the_log),
+        cmocka_unit_test(a_view_from_another_zoom_is_collected_past_and_dropped),
         cmocka_unit_test(an_unmet_uncertainty_target_ends_in_failure_at_max_views),
         cmocka_unit_test(an_uncertainty_target_stops_collecting_once_met),
         cmocka_unit_test(an_uncertainty_target_is_met_only_when_the_jackknife_agrees),

@@ -22,9 +22,10 @@
  *     with both off (jackknife_min_views 0), so each cost can be read off;
  *   - 5 and 16 of those views, no outliers, every side bowed by 1 px at its
  *     middle (AB and CD one way, BC and DA the other: a bend no lens
- *     model takes): the target test flags every view, so the check for a
- *     view from elsewhere solves the views without each afresh (n + 1
- *     solves, nothing dropped), and the same with it off (drop_view_ratio 0).
+ *     model takes): the target test flags every view, the noise is above 3
+ *     times the local, so the check for a view from elsewhere solves the
+ *     views without each afresh (n + 1 solves, nothing dropped, then the
+ *     views again), and the same with it off (drop_view_ratio 0).
  * The first four run RECTCAL_METHOD_PAPER.
  * Each is solved RUNS times; the median wall time is printed (CLOCK_MONOTONIC),
  * with the workspace rectcal_calib_size() asks for.
@@ -119,9 +120,11 @@ static void bench(const char *name, const scene_t *s, const rectcal_calib_params
         fprintf(stderr, "bench_calib: %s: the robust stage did not run\n", name);
         exit(1);
     }
-    if (spoil == BOWED && (r.inconsistent_views != (1u << s->n_views) - 1u || r.dropped_views)) {
-        fprintf(stderr, "bench_calib: %s: views flagged %#x, dropped %#x: expected all, none\n",
-                name, r.inconsistent_views, r.dropped_views);
+    if (spoil == BOWED && (r.inconsistent_views != (1u << s->n_views) - 1u || r.dropped_views ||
+                           !(r.noise_px > 3.0 * r.local_noise_px))) {
+        fprintf(stderr, "bench_calib: %s: views flagged %#x, dropped %#x, noise %.3g px (local "
+                "%.3g): expected all, none, above 3 times\n",
+                name, r.inconsistent_views, r.dropped_views, r.noise_px, r.local_noise_px);
         exit(1);
     }
     free(mem);
@@ -198,7 +201,7 @@ int main(void)
             p = rectcal_calib_params_default();
             p.force = 1; /* the bend biases f: the case is about the cost */
             snprintf(name, sizeof(name), "%d views, sides bowed 1 px, defaults (%d fresh solves)",
-                     sm.n_views, sm.n_views + 1);
+                     sm.n_views, sm.n_views + 2);
             bench(name, &sm, &p, RECTCAL_OK, BOWED);
             p.drop_view_ratio = 0.0;
             snprintf(name, sizeof(name), "%d views, sides bowed 1 px, the check off", sm.n_views);

@@ -38,6 +38,12 @@ const char *result_json_stop_name(rectcal_stop_t s)
     return stop_names[s];
 }
 
+int result_every_view_flagged(const rectcal_result_t *r)
+{
+    return r->status == RECTCAL_OK && r->n_views > 0 && r->n_views < 32 &&
+           r->inconsistent_views == (1u << r->n_views) - 1u;
+}
+
 const char *result_json_view_name(char *buf, size_t size, const result_json_info_t *info, int i)
 {
     if (info && info->view_names && i >= 0 && i < info->n_names && info->view_names[i])

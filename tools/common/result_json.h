@@ -111,6 +111,11 @@ const char *result_json_method_name(rectcal_method_t m);
 /* "no_distortion", ...; "unknown" when out of range. */
 const char *result_json_stop_name(rectcal_stop_t s);
 
+/* 1 when r is "ok" and the target test flags every one of its views
+ * (inconsistent_views all set): the fit bends to views that are not of one
+ * flat rectangle through one camera, more likely than a lens that odd. */
+int result_every_view_flagged(const rectcal_result_t *r);
+
 /* Name of view i: view_names[i], or its 1-based number. buf holds the
  * number; the returned pointer is valid while buf and info are. */
 const char *result_json_view_name(char *buf, size_t size, const result_json_info_t *info, int i);
