@@ -9,6 +9,8 @@
 #     RECTCAL_*_SIZE_BOUND, the size queries, init, a solve and a
 #     detection that fail with their named status) build with
 #     pkg-config --cflags --libs rectcal, link shared and static, and run;
+#     the C one also compiles with -Wconversion -Wsign-conversion -Wshadow
+#     -Wcast-qual -Wstrict-prototypes -Wmissing-prototypes;
 #   - the library defines no global symbol outside the rectcal_ prefix
 #     (an archive linked into firmware must not clash with its names).
 # Installing and uninstalling every file is daemon_install.sh's.
@@ -65,6 +67,13 @@ static unsigned char arena[RECTCAL_DETECTOR_SIZE_BOUND(W, H) + RECTCAL_CALIB_SIZ
 static unsigned char frame[W * H];
 static rectcal_result_t res;
 
+/* the bounds of run-time sizes too, clean under -Wconversion -Wsign-conversion */
+size_t bound_for(int w, int h, int views);
+size_t bound_for(int w, int h, int views)
+{
+    return RECTCAL_DETECTOR_SIZE_BOUND(w, h) + RECTCAL_CALIB_SIZE_BOUND(views);
+}
+
 int main(void)
 {
     size_t dn = rectcal_detector_size(W, H), cn = rectcal_calib_size(3, 100);
@@ -76,7 +85,7 @@ int main(void)
     rectcal_image_t img;
     rectcal_status_t st;
 
-    if (dn == 0 || cn == 0 || dn + cn > sizeof(arena))
+    if (dn == 0 || cn == 0 || dn + cn > sizeof(arena) || bound_for(W, H, 3) != sizeof(arena))
         return 10;
     det = rectcal_detector_init(arena, dn, W, H);
     cal = rectcal_calib_init(arena + dn, cn, 3, 100);
@@ -100,6 +109,10 @@ int main(void)
 EOF
 cp "$T/use.c" "$T/use.cpp"
 W="-Wall -Wextra -pedantic -Werror"
+# firmware code is often built stricter: the headers and macros as used here too
+$CC -std=c99 $W -Wconversion -Wsign-conversion -Wshadow -Wcast-qual -Wstrict-prototypes \
+    -Wmissing-prototypes $san -c "$T/use.c" $cflags -o "$T/use_strict.o" >"$T/log" 2>&1 ||
+    fail "C99 program with -Wconversion -Wsign-conversion -Wshadow -Wcast-qual -Wstrict-prototypes"
 $CC -std=c99 $W $san "$T/use.c" $cflags $libs -o "$T/use_c" >"$T/log" 2>&1 ||
     fail "C99 program: $CC -std=c99 $W use.c \$(pkg-config --cflags --libs rectcal)"
 $CXX -std=c++11 $W $san "$T/use.cpp" $cflags $libs -o "$T/use_cxx" >"$T/log" 2>&1 ||
