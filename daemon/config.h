@@ -99,9 +99,10 @@ typedef enum { CFG_SOURCE_V4L2, CFG_SOURCE_LIBCAMERA, CFG_SOURCE_REPLAY } cfg_so
     X(force, BOOL, NULL, 0, 0, NULL, "no",                                                    \
       "yes: write a calibration even when the solver finds it underdetermined")              \
     X(drop_view_ratio, DBL, NULL, 0, 1e6, NULL, "5",                                          \
-      "the solver's leave-one-view-out check: a view the other views' calibration misses by " \
-      "this many times their noise (and 3 times more than any other view) is dropped; 0: "    \
-      "never (as rectcal solve --drop-ratio)")                                                \
+      "the solver's checks that drop a view (leave-one-view-out; from 5 views, a view from "  \
+      "elsewhere): a view the other views' calibration misses by this many times their "     \
+      "noise (and 3 times more than any other view) is dropped; 0: never (as rectcal solve "  \
+      "--drop-ratio)")                                                                        \
     X(jackknife_min_views, INT, NULL, 3, RECTCAL_MAX_VIEWS, "0", "5",                         \
       "the views' jackknife (a second sigma, from the calibrations leaving each view out; "   \
       "target_sigma_f takes the larger) from this many views on, 3 to 32 (it costs 3 to "     \

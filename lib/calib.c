@@ -268,10 +268,10 @@ rectcal_status_t rectcal_calib_check_shapes(const rectcal_view_t *views, int n_v
 
 /* ---- solving ---------------------------------------------------------- */
 
-/* rectcal_calib_solve but the leave-one-view-out check: the paper's
- * method and the refinement (candidates.c), and the joining of views it
- * cannot use (views.c). */
-static rectcal_status_t solve_all(rectcal_calib_t *calib, rectcal_result_t *result,
+/* rectcal_calib_solve but the checks on the views: the paper's method and
+ * the refinement (candidates.c), and the joining of views it cannot use
+ * (views.c). */
+rectcal_status_t rectcal_calib_solve_all(rectcal_calib_t *calib, rectcal_result_t *result,
                                   const rectcal_view_t *views, int n_views, int width, int height,
                                   const rectcal_calib_params_t *p)
 {
@@ -290,17 +290,17 @@ static rectcal_status_t solve_all(rectcal_calib_t *calib, rectcal_result_t *resu
     return st;
 }
 
-/* solve_all, then the leave-one-view-out check (views.c), its refits
+/* rectcal_calib_solve_all, then the leave-one-view-out check (views.c), its refits
  * kept in acc for the jackknife. */
 static rectcal_status_t solve_checked(rectcal_calib_t *calib, rectcal_result_t *result,
                                       const rectcal_view_t *views, int n_views, int width,
                                       int height, const rectcal_calib_params_t *p, jk_acc_t *acc)
 {
-    rectcal_status_t st = solve_all(calib, result, views, n_views, width, height, p);
+    rectcal_status_t st = rectcal_calib_solve_all(calib, result, views, n_views, width, height, p);
     memset(acc, 0, sizeof(*acc));
     if (st == RECTCAL_OK &&
         rectcal_views_drop_view(calib, result, views, n_views, width, height, p, acc)) {
-        st = solve_all(calib, result, views, n_views, width, height, p);
+        st = rectcal_calib_solve_all(calib, result, views, n_views, width, height, p);
         if (st == RECTCAL_OK)
             rectcal_views_put_left_out(result, calib, n_views);
     }

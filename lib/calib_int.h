@@ -194,6 +194,14 @@ rectcal_status_t rectcal_cand_solve_views(rectcal_calib_t *calib, rectcal_result
                                           const rectcal_view_t *views, int n_views, int width,
                                           int height, const rectcal_calib_params_t *p);
 
+/* ---- calib.c ---------------------------------------------------------------- */
+
+/* rectcal_calib_solve without the checks on the views (dropped, jackknifed):
+ * the paper's method, the refinement, the views it cannot use joined. */
+rectcal_status_t rectcal_calib_solve_all(rectcal_calib_t *calib, rectcal_result_t *result,
+                                         const rectcal_view_t *views, int n_views, int width,
+                                         int height, const rectcal_calib_params_t *p);
+
 /* ---- views.c: joined, dropped, jackknifed ----------------------------------- */
 
 /* An error of the paper's method that joining views may get past. */

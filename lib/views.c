@@ -339,7 +339,7 @@ static void put_dropped_view(rectcal_result_t *result, const rectcal_calib_t *c,
 }
 
 /*
- * The check on result (RECTCAL_OK from solve_all, calib.c, with every view). When a
+ * The check on result (RECTCAL_OK from rectcal_calib_solve_all, calib.c, with every view). When a
  * view is dropped, result becomes the others' calibration with that view
  * checked against it; when the others cannot be refined into a
  * calibration after all, it returns 1: the caller solves the views again,
@@ -451,17 +451,20 @@ NOINLINE int rectcal_views_drop_view(rectcal_calib_t *c, rectcal_result_t *resul
 #define STRANGER_NOISE_RATIO 3.0
 
 /* A calibration of its own, clean: refined to convergence, no view the
- * target test flags, its noise near its robust scale, f determined. */
+ * target test flags, its noise near its robust scale, f determined by its
+ * own sigma (not forced: a singular fit has no sigma to judge). */
 static int clean_calibration(const rectcal_result_t *r, const rectcal_calib_params_t *p)
 {
-    return r->status == RECTCAL_OK && r->method == RECTCAL_METHOD_REFINED &&
-           r->inconsistent_views == 0 && !(r->warnings & (1u << RECTCAL_WARN_NOT_CONVERGED)) &&
+    return r->status == RECTCAL_OK && r->method == RECTCAL_METHOD_REFINED && r->has_sigma &&
+           r->inconsistent_views == 0 &&
+           !(r->warnings & ((1u << RECTCAL_WARN_NOT_CONVERGED) | (1u << RECTCAL_WARN_FORCED))) &&
            r->rel_sigma[RECTCAL_PARAM_FX] <= p->max_rel_sigma_f &&
            r->noise_px <= DROP_CLEAN * r->robust_noise_px;
 }
 
 /* The calibration of the views but j (solved afresh: the paper's method,
- * then the refinement) into result; c->sub holds them. */
+ * the refinement, views it cannot use joined) into result; c->sub holds
+ * them. */
 static rectcal_status_t solve_others(rectcal_calib_t *c, rectcal_result_t *result,
                                      const rectcal_view_t *views, int n_views, int j, int width,
                                      int height, const rectcal_calib_params_t *p)
@@ -470,7 +473,7 @@ static rectcal_status_t solve_others(rectcal_calib_t *c, rectcal_result_t *resul
     for (i = m = 0; i < n_views; i++)
         if (i != j)
             c->sub[m++] = views[i];
-    return rectcal_cand_solve_views(c, result, c->sub, m, width, height, p);
+    return rectcal_calib_solve_all(c, result, c->sub, m, width, height, p);
 }
 
 /*
@@ -520,12 +523,13 @@ NOINLINE int rectcal_views_drop_stranger(rectcal_calib_t *c, rectcal_result_t *r
         !(result->noise_px > STRANGER_NOISE_RATIO * result->local_noise_px))
         return 0;
     for (j = 0; j < n_views; j++) {
-        c->left_out[j][0] = c->left_out[j][1] = c->left_out[j][2] = -1.0; /* not measured */
         last = j;
+        /* the others of every view must be measured, as in
+         * rectcal_views_drop_view: one that could not be might be clean */
         if (solve_others(c, result, views, n_views, j, width, height, p) != RECTCAL_OK ||
             rectcal_calib_check_view(c, &vr, &views[j], result, width, height, p) != RECTCAL_OK ||
             !(result->noise_px > 0.0))
-            continue;
+            return 1;
         c->left_out[j][0] = vr.rms_px;
         c->left_out[j][1] = result->noise_px;
         c->left_out[j][2] = vr.rms_px / result->noise_px;
@@ -536,6 +540,9 @@ NOINLINE int rectcal_views_drop_stranger(rectcal_calib_t *c, rectcal_result_t *r
     }
     if (n_clean != 1 || !(c->left_out[stranger][2] >= p->drop_view_ratio))
         return 1;
+    for (j = 0; j < n_views; j++) /* it alone stands out */
+        if (j != stranger && !(c->left_out[stranger][2] >= DROP_SEPARATION * c->left_out[j][2]))
+            return 1;
     if (last != stranger &&
         solve_others(c, result, views, n_views, stranger, width, height, p) != RECTCAL_OK)
         return 1;

@@ -434,7 +434,7 @@ static void mark_dropped_views(calibrate_t *c, const rectcal_result_t *res,
                 f->fate = FRAME_DROPPED;
                 snprintf(f->reason, sizeof(f->reason),
                          "the calibration of the other frames misses it by %.3f px rms, %.1f "
-                         "times their noise of %.3f px, and no other frame stands out "
+                         "times their noise of %.3f px, and they fit cleanly without it "
                          "(\"dropped\"; its residual under the calibration: %.3f px)",
                          res->views[i].left_out_rms_px, res->views[i].left_out_ratio,
                          res->views[i].left_out_noise_px, res->views[i].rms_px);

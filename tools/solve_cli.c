@@ -23,7 +23,8 @@
  *     --loss none is least squares only.
  *   --drop-ratio Q is the leave-one-view-out check's threshold
  *     (drop_view_ratio: a view the other views' calibration misses by Q
- *     times their noise, and 3 times more than any other view, is dropped;
+ *     times their noise, and 3 times more than any other view, is dropped,
+ *     by the leave-one-view-out check or as a view from elsewhere;
  *     lib/views.c); --no-drop (or --drop-ratio 0) never drops a view, and
  *     in `rectcal calibrate` also turns off its search without each frame
  *     when no solution is found.
@@ -420,7 +421,7 @@ void solve_cli_summary(const rectcal_result_t *r, const result_json_info_t *info
             else if (r->left_out_checked && r->views[i].left_out_ratio >= 0.0)
                 fprintf(stderr, ", left out %.1fx the others' noise", r->views[i].left_out_ratio);
             else if (r->left_out_checked)
-                fprintf(stderr, ", left out: not measured (the others alone do not refine)");
+                fprintf(stderr, ", left out: not measured (the others alone do not solve)");
         }
         fprintf(stderr, "%s\n", r->views[i].relabelled ? ", relabelled" : "");
     }
@@ -578,7 +579,8 @@ static double fold_radius(const rectcal_distortion_t *d)
     "Every view's residuals are systematic (target_not_flat), so this is more likely the " \
     "fit bending to hold views that are not of one flat rectangle through one camera than " \
     "a lens: check that every view shows the same rectangle, flat, through the same "       \
-    "camera and zoom; with 5 views or more a single view from elsewhere is dropped"
+    "camera and zoom (from 5 views a single view from elsewhere is usually found and dropped; "  \
+    "here none was)"
 
 /* The distortion that folds over inside the WIDTH x HEIGHT frame, and where. */
 static void describe_fold(char *what, size_t size, const rectcal_result_t *res, int width,

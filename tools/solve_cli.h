@@ -36,8 +36,9 @@
     "                           sigmas (default 5; 0: never)\n"                                  \
     "  --drop-ratio Q           drop the one view the other views' calibration misses\n"        \
     "                           by Q times their noise, 3 times more than any other\n"         \
-    "                           (checked where the robust stage found outliers; never\n"     \
-    "                           a view that looks bent; default 5; 0: never)\n"               \
+    "                           (checked where the robust stage found outliers, never\n"     \
+    "                           a view that looks bent; and, from 5 views, a view from\n"   \
+    "                           elsewhere that bends them all; default 5; 0: never)\n"     \
     "  --no-drop                never drop a view: --drop-ratio 0 and, in calibrate,\n"        \
     "                           no search without each frame when no solution is found\n"     \
     "  --jackknife-min-views N  with N views or more in the fit, leave each out in\n"        \

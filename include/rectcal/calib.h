@@ -184,15 +184,23 @@ typedef struct {
                             * 2.385 robust noise sigmas (result robust_loss_px,
                             * n_downweighted; warning outliers). 0: never. 5 (a
                             * Gaussian value lies that far once in 1.7 million) */
-    double drop_view_ratio; /* the leave-one-view-out check (3 views or more, run when
-                             * the automatic robust stage found outliers and the target
-                             * test flags no view; lib/views.c): each view is left out
-                             * in turn and checked against the others' calibration; the
-                             * view the others miss by more than drop_view_ratio times
-                             * their noise, three times more than any other view, is
-                             * dropped when the others fit cleanly and consistently and
-                             * determine f (max_rel_sigma_f) without it (result
-                             * dropped_views; warning dropped_view). 0: never. 5 */
+    double drop_view_ratio; /* two checks that drop a view (lib/views.c; result
+                             * dropped_views, warning dropped_view; at most one view).
+                             * The leave-one-view-out check (3 views or more, run when
+                             * the automatic robust stage found outliers): each view is
+                             * left out in turn and checked against the others'
+                             * calibration refined from the optimum; the view the
+                             * others miss by more than drop_view_ratio times their
+                             * noise, three times more than any other view, and that
+                             * the target test does not flag, is dropped when the
+                             * others fit cleanly and consistently and determine f
+                             * (max_rel_sigma_f) without it. A view from elsewhere (5
+                             * views or more, run when the target test flags a view and
+                             * the noise is above 3 times local_noise_px): each view is
+                             * left out and the others solved afresh; the one view
+                             * whose others alone are a clean calibration, and that
+                             * they miss by drop_view_ratio times their noise (three
+                             * times more than any other), is dropped. 0: never. 5 */
     int jackknife_min_views; /* the views' jackknife (result sigma_jackknife), after a
                               * refinement of at least this many views (those the
                               * calibration uses: a dropped view not counted): each is
@@ -347,7 +355,11 @@ typedef struct {
     int n_downweighted;           /* points whose robust weight is below 1/2 (beyond
                                    * robust_loss_px for Cauchy, 2 robust_loss_px for Huber) */
     int left_out_checked;         /* 1: the leave-one-view-out check ran (drop_view_ratio;
-                                   * every view's left_out_*) */
+                                   * every view's left_out_*), or the check for a view
+                                   * from elsewhere dropped one (then each view's
+                                   * left_out_* are from the others solved afresh
+                                   * without it, the stranger among them for the views
+                                   * kept, and left_out_rms the plain rms) */
     uint32_t dropped_views;       /* bit i: view i was dropped by that check (warning
                                    * dropped_view): the calibration is the other views',
                                    * and views[i] is the dropped view checked against it

@@ -140,7 +140,8 @@ const char *rectcal_advice_str(rectcal_advice_t a);
       "corner or edge detection of the views with the largest residuals")           \
     X(RECTCAL_WARN_DROPPED_VIEW, "dropped_view",                                         \
       "a view disagrees with the others: the calibration of the other views misses "   \
-      "it by more than drop_view_ratio times their noise, and no other view does; it "  \
+      "it by more than drop_view_ratio times their noise, and they fit cleanly without " \
+      "it; it "                                                                          \
       "was dropped (dropped_views) and the calibration is the others'; check that "     \
       "view's detection, or retake it")                                                 \
     X(RECTCAL_WARN_VIEWS_DISAGREE, "views_disagree",                                     \

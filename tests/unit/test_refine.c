@@ -1195,6 +1195,50 @@ static void a_view_from_another_camera_is_dropped(void **state)
 }
 
 /*
+ * Where the check for a view from elsewhere runs and drops nothing (a
+ * sheet curled by 5% among five views: views flagged, the noise above 3
+ * times the local, no view whose others alone are clean), the result is
+ * the one without any check (drop_view_ratio 0: the leave-one-view-out
+ * check does not run here either, the robust stage having found no
+ * outliers), to the byte: the check's solves were scratch.
+ */
+static void a_check_that_drops_nothing_leaves_the_result_as_it_was(void **state)
+{
+    static double pts[5][4 * 60 * 2];
+    rectcal_view_t views[5];
+    rectcal_calib_params_t p = rectcal_calib_params_default();
+    rectcal_result_t *with = calloc(1, sizeof(*with)), *without = calloc(1, sizeof(*without));
+    scene_rng_t rng;
+    scene_t s;
+    cs_engine_t e;
+    int v;
+    (void)state;
+    assert_non_null(with);
+    assert_non_null(without);
+    scene_rng_seed(&rng, 1003);
+    assert_int_equal(scene_random(&s, 5, 0.1, 60, &rng), 0);
+    for (v = 0; v < 5; v++)
+        sample_bent(pts[v], &views[v], &s, v, 1, 0.05, &rng);
+    assert_non_null(cs_engine(&e, 5, 60));
+    p.force = 1;
+    assert_status(rectcal_calib_solve(e.calib, with, views, 5, s.width, s.height, &p), RECTCAL_OK);
+    printf("curled 5%%, five views: f %.1f, flagged %#x, noise %.3f px (local %.3f), dropped %#x, "
+           "left_out_checked %d\n",
+           with->cam.fx, with->inconsistent_views, with->noise_px, with->local_noise_px,
+           with->dropped_views, with->left_out_checked);
+    assert_true(with->inconsistent_views != 0 && with->noise_px > 3.0 * with->local_noise_px);
+    assert_false(with->warnings & (1u << RECTCAL_WARN_OUTLIERS));
+    assert_int_equal(with->dropped_views, 0);
+    p.drop_view_ratio = 0.0;
+    assert_status(rectcal_calib_solve(e.calib, without, views, 5, s.width, s.height, &p),
+                  RECTCAL_OK);
+    assert_memory_equal(with, without, sizeof(*with));
+    cs_engine_free(&e);
+    free(with);
+    free(without);
+}
+
+/*
  * Where no view is to blame, nothing is dropped: 3 and 4 random views,
  * 0.2 px noise, 3% of the points of every view thrown 5-20 px (the robust
  * stage's evidence, so the check runs), 20 scenes each: nothing is
@@ -1412,6 +1456,7 @@ int main(void)
         cmocka_unit_test(an_excluded_view_is_as_if_it_were_not_there),
         cmocka_unit_test(a_view_with_half_a_side_misread_is_dropped),
         cmocka_unit_test(a_view_from_another_camera_is_dropped),
+        cmocka_unit_test(a_check_that_drops_nothing_leaves_the_result_as_it_was),
         cmocka_unit_test(views_that_agree_are_never_dropped),
         cmocka_unit_test(a_held_out_view_is_checked_against_the_calibration),
         cmocka_unit_test(a_fronto_parallel_view_is_joined_in_the_refinement),

@@ -425,7 +425,7 @@ static void section_dropped(json_writer_t *w, const rectcal_result_t *r,
             continue;
         snprintf(why, sizeof(why),
                  "the calibration of the other views misses it by %.3f px rms, %.1f times "
-                 "their noise of %.3f px, and no other view stands out",
+                 "their noise of %.3f px, and they fit cleanly without it",
                  v->left_out_rms_px, v->left_out_ratio, v->left_out_noise_px);
         json_begin_object(w);
         json_kv_str(w, "name", result_json_view_name(num, sizeof(num), info, i));
