@@ -10,11 +10,11 @@
  *    the A-series sheet, or through another lens, k1 -0.2), 10 scenes
  *    each: a good view is never dropped; among 5 and among 6 views the
  *    stranger of another focal length or rectangle is dropped in at least
- *    20 of the 30 scenes (measured: 29 of the 29 answered, both), and the
+ *    20 of the 30 scenes (measured: 26 and 28 of the 29 answered), and the
  *    calibration then lands within 4 of its sigmas of the truth; where it
  *    is not dropped it is flagged, with target_not_flat; among 4 (three
  *    others, which can fit a bent target: STRANGER_MIN_OTHERS) never. The
- *    other lens bends the fit less: dropped in 2 and 3 of 10, else the one
+ *    other lens bends the fit less: dropped in 2 and 2 of 10, else the one
  *    view flagged.
  * 2. Bent targets (sample_bent: a sheet sagging by 2% or 5% of its width,
  *    a screen keystoned by 2% or 5%) among 4, 5 and 6 views, 15 scenes
