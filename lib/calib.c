@@ -319,7 +319,7 @@ rectcal_status_t rectcal_calib_solve(rectcal_calib_t *calib, rectcal_result_t *r
         rectcal_views_drop_stranger(calib, result, views, n_views, width, height, p)) {
         /* nothing dropped: the result as if that check had not run */
         st = solve_checked(calib, result, views, n_views, width, height, p, &acc);
-    } else if (result->dropped_views) {
+    } else if (st == RECTCAL_OK && result->dropped_views) {
         /* a stranger dropped: acc holds refits with it in (a drop by the
          * leave-one-view-out check has emptied acc itself) */
         memset(&acc, 0, sizeof(acc));
