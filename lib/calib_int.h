@@ -222,8 +222,9 @@ NOINLINE int rectcal_views_drop_view(rectcal_calib_t *c, rectcal_result_t *resul
                                      const rectcal_view_t *views, int n_views, int width,
                                      int height, const rectcal_calib_params_t *p, jk_acc_t *acc);
 
-/* The check for a view from elsewhere when every view is flagged; 1 when
- * the caller must solve again with every view. */
+/* The check for a view from elsewhere (a view flagged, the noise above 3
+ * times the local, 5 views or more); 1 when the caller must solve again
+ * with every view. */
 NOINLINE int rectcal_views_drop_stranger(rectcal_calib_t *c, rectcal_result_t *result,
                                          const rectcal_view_t *views, int n_views, int width,
                                          int height, const rectcal_calib_params_t *p);

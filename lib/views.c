@@ -339,10 +339,11 @@ static void put_dropped_view(rectcal_result_t *result, const rectcal_calib_t *c,
 }
 
 /*
- * The check on result (RECTCAL_OK from rectcal_calib_solve_all, calib.c, with every view). When a
- * view is dropped, result becomes the others' calibration with that view
- * checked against it; when the others cannot be refined into a
- * calibration after all, it returns 1: the caller solves the views again,
+ * The check on result (RECTCAL_OK from rectcal_calib_solve_all, calib.c,
+ * with every view). When a view is dropped, result becomes the others'
+ * calibration with that view checked against it; when the others cannot
+ * be refined into a calibration after all, it returns 1: the caller
+ * solves the views again,
  * every one kept (the solve is deterministic: the result with every view,
  * as before), outside this frame so that the solve's deep chain does not
  * carry it.
@@ -442,9 +443,9 @@ NOINLINE int rectcal_views_drop_view(rectcal_calib_t *c, rectcal_result_t *resul
 
 /* Views the others must be at least: three views of a target that is not
  * flat can absorb the bend into f, the aspect and the principal point and
- * fit at the noise (tests/slow/slow_refine.c: a keystone of 2-5% among 4
+ * fit at the noise (tests/slow/slow_drop.c: a keystone of 2-5% among 4
  * random views, 4 of 60 scenes had one view's others clean, f off by up
- * to 42%); four could not in 120 scenes of 5 and 6 views. */
+ * to 42%); four did not in 120 scenes of 5 and 6 views. */
 #define STRANGER_MIN_OTHERS 4
 /* The fit's noise over the local noise (blind to smooth misfits) from
  * which a view from elsewhere is looked for. */
@@ -489,7 +490,9 @@ static rectcal_status_t solve_others(rectcal_calib_t *c, rectcal_result_t *resul
  * views or more (STRANGER_MIN_OTHERS), each view j is left out in turn
  * and the others are solved afresh; j is dropped when the others alone
  * are a clean calibration (clean_calibration), no other view's others
- * are, and they miss j by drop_view_ratio times their noise. A target
+ * are, every view's others could be solved and checked, and they miss j
+ * by drop_view_ratio times their noise, three times more than any other
+ * view is missed by its others (DROP_SEPARATION). A target
  * that is not flat, or a lens beyond the model, stays wrong without any
  * one view; when several views' others are clean, which one does not
  * belong is not known, and none is dropped.
@@ -502,7 +505,9 @@ static rectcal_status_t solve_others(rectcal_calib_t *c, rectcal_result_t *resul
  * good view never, and the calibration lands within 4 sigma of the
  * truth; no bent target (curled or keystoned by 2-5%) has a view dropped.
  *
- * n_views + 1 solves, only where it runs. Returns 0 with result the
+ * n_views solves (one more to come back to the stranger's others, and
+ * the caller's of every view when nothing is dropped), only where it
+ * runs. Returns 0 with result the
  * others' calibration and the dropped view checked against it
  * (dropped_views, warning dropped_view; left_out_* each view's as
  * measured here), or when it does not run; else 1: result was scratch
