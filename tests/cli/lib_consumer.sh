@@ -21,9 +21,13 @@ trap 'rm -rf "$T"' EXIT INT TERM
 fail() { echo "FAIL: $*" >&2; [ ! -f "$T/log" ] || { echo "--- output:" >&2; cat "$T/log" >&2; }; exit 1; }
 CC=${CC:-cc}
 CXX=${CXX:-c++}
-# the SANITIZE=1 build's library needs its runtime in the consumer too
+# the SANITIZE=1 build's library needs its runtime in the consumer too, and
+# make coverage's (build/cov, gcc --coverage) its libgcov
 san=""
-case "$BUILD" in */san) san="-fsanitize=address,undefined" ;; esac
+case "$BUILD" in
+*/san) san="-fsanitize=address,undefined" ;;
+*/cov) san="--coverage" ;;
+esac
 mk() { env -u MAKEFLAGS -u MFLAGS -u MAKELEVEL make --no-print-directory "$@" BUILD="$BUILD"; }
 
 S="$T/stage"
@@ -135,5 +139,7 @@ rm -f "$T/log"
 bad=$( { nm -g --defined-only "$S/usr/lib/librectcal.a" | awk 'NF == 3 { print $3 }'
          nm -D --defined-only "$S/usr/lib/librectcal.so" | awk 'NF == 3 { print $3 }'; } |
        grep -v '^rectcal_' | sort -u)
+# (make coverage's library carries libgcov's own: not ours)
+[ "$san" != --coverage ] || bad=$(echo "$bad" | grep -v -e '^__gcov_' -e '^mangle_path$' || true)
 [ -z "$bad" ] || fail "librectcal defines global symbols outside rectcal_: $(echo $bad)"
 echo "lib_consumer: passed"
