@@ -45,6 +45,20 @@ static double perspective_strength(const rectcal_view_t *v, int width, int heigh
     return sum;
 }
 
+/* The fewest views the method calibrates from with these parameters. */
+static int views_needed(const rectcal_calib_params_t *p)
+{
+    return !p->pixel_ratio_known ? 3 : (p->fix_principal_point ? 1 : 2);
+}
+
+/* Whether a check that drops a view may look at result: asked for
+ * (drop_view_ratio), and result a refined calibration. */
+static int drop_may_run(const rectcal_result_t *result, const rectcal_calib_params_t *p)
+{
+    return p->drop_view_ratio > 0.0 && p->method == RECTCAL_METHOD_REFINED &&
+           result->status == RECTCAL_OK && result->method == RECTCAL_METHOD_REFINED;
+}
+
 int rectcal_views_joinable(rectcal_status_t st)
 {
     return st == RECTCAL_ERR_PARALLEL_SIDES || st == RECTCAL_ERR_NO_ROOT ||
@@ -115,7 +129,7 @@ rectcal_status_t rectcal_views_solve_joined(rectcal_calib_t *c, rectcal_result_t
 {
     rectcal_view_t sub[RECTCAL_MAX_VIEWS];
     int idx[RECTCAL_MAX_VIEWS], keep[RECTCAL_MAX_VIEWS], i, m, s, bv = -1, bs = -1;
-    int min_views = !p->pixel_ratio_known ? 3 : (p->fix_principal_point ? 1 : 2);
+    int min_views = views_needed(p);
     double strength[RECTCAL_MAX_VIEWS];
     rectcal_calib_params_t pp = *p;
     uint32_t joined = 0, fallback;
@@ -353,7 +367,6 @@ NOINLINE int rectcal_views_drop_view(rectcal_calib_t *c, rectcal_result_t *resul
                                      int height, const rectcal_calib_params_t *p, jk_acc_t *acc)
 {
     const uint32_t kept = (1u << RECTCAL_WARN_JOINED) | (1u << RECTCAL_WARN_PAPER_FALLBACK);
-    int min_views = !p->pixel_ratio_known ? 3 : (p->fix_principal_point ? 1 : 2);
     rectcal_refine_loo_t loo, loo_best;
     rectcal_view_result_t vr;
     rectcal_pose_t pose;
@@ -362,9 +375,7 @@ NOINLINE int rectcal_views_drop_view(rectcal_calib_t *c, rectcal_result_t *resul
     uint32_t joined, warnings;
     rectcal_status_t st;
 
-    if (!(p->drop_view_ratio > 0.0) || p->method != RECTCAL_METHOD_REFINED ||
-        result->status != RECTCAL_OK || result->method != RECTCAL_METHOD_REFINED ||
-        n_views < 3 || n_views - 1 < min_views ||
+    if (!drop_may_run(result, p) || n_views < 3 || n_views - 1 < views_needed(p) ||
         !(result->warnings & (1u << RECTCAL_WARN_OUTLIERS)))
         return 0;
     memset(&loo_best, 0, sizeof(loo_best));
@@ -517,13 +528,11 @@ NOINLINE int rectcal_views_drop_stranger(rectcal_calib_t *c, rectcal_result_t *r
                                          const rectcal_view_t *views, int n_views, int width,
                                          int height, const rectcal_calib_params_t *p)
 {
-    int min_views = !p->pixel_ratio_known ? 3 : (p->fix_principal_point ? 1 : 2);
     rectcal_view_result_t vr;
     int j, stranger = -1, n_clean = 0, last = -1;
 
-    if (!(p->drop_view_ratio > 0.0) || p->method != RECTCAL_METHOD_REFINED ||
-        result->status != RECTCAL_OK || result->method != RECTCAL_METHOD_REFINED ||
-        result->dropped_views || n_views - 1 < STRANGER_MIN_OTHERS || n_views - 1 < min_views ||
+    if (!drop_may_run(result, p) || result->dropped_views ||
+        n_views - 1 < STRANGER_MIN_OTHERS || n_views - 1 < views_needed(p) ||
         result->inconsistent_views == 0 ||
         !(result->noise_px > STRANGER_NOISE_RATIO * result->local_noise_px))
         return 0;
