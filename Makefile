@@ -402,11 +402,15 @@ lint:
 # them, and the daemon's error paths that no test reaches. RECTCAL_COVERAGE
 # lets a test write the counts of the child processes it kills (test_daemon_faults).
 COV_DIR := build/cov
+# A test that fails in this build fails the target, after the report is out.
 coverage:
 	-@rm -f $$(find $(COV_DIR) -name '*.gcda' 2>/dev/null)
-	-$(MAKE) --no-print-directory BUILD=$(COV_DIR) SANITIZE=0 CFLAGS="-O0 -g --coverage -DRECTCAL_COVERAGE" \
-	  CXXFLAGS="-O0 -g" LDFLAGS="--coverage" check
-	sh tools/coverage.sh $(COV_DIR)
+	@rc=0; $(MAKE) --no-print-directory BUILD=$(COV_DIR) SANITIZE=0 \
+	  CFLAGS="-O0 -g --coverage -DRECTCAL_COVERAGE" CXXFLAGS="-O0 -g" LDFLAGS="--coverage" \
+	  check || rc=$$?; \
+	sh tools/coverage.sh $(COV_DIR) || exit $$?; \
+	if [ $$rc -ne 0 ]; then echo "coverage: make check failed in $(COV_DIR) (above)" >&2; fi; \
+	exit $$rc
 
 # ---- benchmarks and demo ---------------------------------------------------
 $(BUILD)/bench_%: tools/bench/bench_%.c $(DAEMON_LIB) $(COMMON_LIB) $(STATIC_LIB)
