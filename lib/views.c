@@ -508,6 +508,7 @@ static rectcal_status_t solve_others(rectcal_calib_t *c, rectcal_result_t *resul
  * one view; when several views' others are clean, which one does not
  * belong is not known, and none is dropped.
  *
+ * Each rule that keeps a view: tests/unit/test_stranger.c.
  * Measured (tests/slow/slow_drop.c, random scenes; test_refine
  * a_view_from_another_camera_is_dropped; test_session
  * a_view_from_another_zoom_is_collected_past_and_dropped): a view
