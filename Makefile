@@ -204,6 +204,8 @@ TEST_WRAP_test_daemon_inject := fcntl fcntl64 unlink chmod listen poll __poll_ch
 # test_stranger scripts what the check for a view from elsewhere (lib/views.c)
 # gets back from its two calls into calib.c.
 TEST_WRAP_test_stranger := rectcal_calib_solve_all rectcal_calib_check_view
+# test_joining answers the joining's refined starts (lib/views.c) ambiguous.
+TEST_WRAP_test_joining := rectcal_cand_solve_views
 # A test of the rectcal tool's own modules links their objects
 # (TEST_OBJ_test_x, also its prerequisites).
 TEST_OBJ_test_solve_cli := $(BUILD)/obj/tools/solve_cli.o $(BUILD)/obj/tools/cli.o

@@ -116,7 +116,8 @@ static rectcal_status_t refined_start(rectcal_calib_t *c, rectcal_result_t *resu
  * views with the end points of every side cut off (test_refine_real,
  * a_set_the_paper_cannot_start_is_joined_from_a_refined_subset) lose four
  * views to parallel_sides, and on the 12 left the paper's method finds no
- * valid root while the refined method calibrates. Once it succeeds (uniquely) on the rest, the
+ * valid root while the refined method calibrates (an ambiguous start is
+ * none: tests/unit/test_joining.c). Once it succeeds (uniquely) on the rest, the
  * views left out get their poses from it (both labellings tried, as in
  * rectcal_cand_check_labels) and join the refinement of all. result->joined_views
  * names them. Returns RECTCAL_OK (or UNDERDETERMINED) with the joined
