@@ -389,15 +389,17 @@ static uint8_t *cls_row(const rectcal_detector_t *det, int ww, int y)
     return det->cls + (ptrdiff_t)(y + 1) * (ww + 2) + 1;
 }
 
-static void classify(rectcal_detector_t *det, const rectcal_image_t *w, int min_contrast)
+/* Step 1 of classify: the minimum and maximum grey level of each TILE x TILE tile of the
+ * working image, into det->tmin and det->tmax ((th, tw) each). */
+static void tile_extremes(rectcal_detector_t *det, const rectcal_image_t *w, int tw, int th)
 {
-    int tw = (w->width + TILE - 1) / TILE, th = (w->height + TILE - 1) / TILE;
-    int x, y, tx, ty, i;
+    int x, y, tx;
     memset(det->tmin, 255, (size_t)tw * th);
     memset(det->tmax, 0, (size_t)tw * th);
     for (y = 0; y < w->height; y++) {
         const uint8_t *row = w->data + (ptrdiff_t)y * w->stride;
-        uint8_t *mn = det->tmin + (size_t)(y / TILE) * tw, *mx = det->tmax + (size_t)(y / TILE) * tw;
+        uint8_t *mn = det->tmin + (size_t)(y / TILE) * tw;
+        uint8_t *mx = det->tmax + (size_t)(y / TILE) * tw;
         for (tx = 0; tx < tw; tx++) {
             int x1 = (tx + 1) * TILE < w->width ? (tx + 1) * TILE : w->width;
             int lo = mn[tx], hi = mx[tx];
@@ -419,8 +421,13 @@ static void classify(rectcal_detector_t *det, const rectcal_image_t *w, int min_
             mx[tx] = (uint8_t)hi;
         }
     }
-    /* 3x3 dilation of the tile extremes: every pixel's threshold sees at
-     * least one tile (8 px) beyond its own on every side. */
+}
+
+/* Step 2: the 3x3 dilation of the tile extremes into det->dmin and det->dmax: every pixel's
+ * threshold sees at least one tile (8 px) beyond its own on every side. */
+static void dilate_extremes(rectcal_detector_t *det, int tw, int th)
+{
+    int tx, ty;
     for (ty = 0; ty < th; ty++)
         for (tx = 0; tx < tw; tx++) {
             int lo = 255, hi = 0, i, j;
@@ -434,86 +441,116 @@ static void classify(rectcal_detector_t *det, const rectcal_image_t *w, int min_
             det->dmin[ty * tw + tx] = (uint8_t)lo;
             det->dmax[ty * tw + tx] = (uint8_t)hi;
         }
-    /*
-     * A tile with too little contrast takes the threshold of the nearest
-     * tile that has enough (chamfer distance, two raster passes): flat
-     * paper then stays solidly bright and flat desk solidly dark instead of
-     * breaking into noise specks, and a region reaching the border keeps
-     * its outline. thr reuses tmax, the distance (tiles, 255 = none) tmin.
-     */
-    {
-        uint8_t *thr = det->tmax, *dist = det->tmin;
-        int pass, hist[256], n_contrasted = 0, seg_contrast = min_contrast, acc;
-        /*
-         * Which tiles set thresholds: those with min_contrast and at least
-         * 0.4 of the contrast of the strongest edges in view (the 95th
-         * percentile of the contrasted tiles). A wood desk's grain (20-40
-         * levels) then takes the threshold of the sheet's edge (80-100)
-         * instead of its own, which would split it into bright and dark
-         * streaks touching the sheet. A target much fainter than the
-         * strongest clutter in view needs an ROI.
-         */
-        memset(hist, 0, sizeof(hist));
-        for (i = 0; i < tw * th; i++) {
-            int c = det->dmax[i] - det->dmin[i];
-            if (c >= min_contrast) {
-                hist[c]++;
-                n_contrasted++;
-            }
+}
+
+/*
+ * Step 3: the contrast (grey levels, dilated max - min) a tile needs to set its own
+ * threshold: min_contrast, or 0.4 of the contrast of the strongest edges in view (the 95th
+ * percentile of the tiles with min_contrast) when that is more. A wood desk's grain (20-40
+ * levels) then takes the threshold of the sheet's edge (80-100) instead of its own, which
+ * would split it into bright and dark streaks touching the sheet. A target much fainter than
+ * the strongest clutter in view needs an ROI.
+ */
+static int segmentation_contrast(const rectcal_detector_t *det, int ntiles, int min_contrast)
+{
+    int hist[256], n_contrasted = 0, seg_contrast = min_contrast, acc, i;
+    memset(hist, 0, sizeof(hist));
+    for (i = 0; i < ntiles; i++) {
+        int c = det->dmax[i] - det->dmin[i];
+        if (c >= min_contrast) {
+            hist[c]++;
+            n_contrasted++;
         }
-        for (i = 255, acc = 0; i > 0 && n_contrasted > 0; i--) {
-            acc += hist[i];
-            if (acc >= 0.05 * n_contrasted)
-                break;
-        }
-        if (n_contrasted > 0 && (int)(0.4 * i) > seg_contrast)
-            seg_contrast = (int)(0.4 * i);
-        for (i = 0; i < tw * th; i++) {
-            int ok = det->dmax[i] - det->dmin[i] >= seg_contrast;
-            thr[i] = (uint8_t)((det->dmin[i] + det->dmax[i] + 1) / 2);
-            dist[i] = ok ? 0 : 255;
-        }
-        for (pass = 0; pass < 2; pass++) {
-            int dy = pass == 0 ? 1 : -1;
-            for (ty = pass == 0 ? 0 : th - 1; ty >= 0 && ty < th; ty += dy)
-                for (tx = pass == 0 ? 0 : tw - 1; tx >= 0 && tx < tw; tx += dy) {
-                    /* the four neighbours already visited in this pass */
-                    static const int NX[4] = {-1, -1, 0, 1}, NY[4] = {0, -1, -1, -1};
-                    int t = ty * tw + tx, n;
-                    for (n = 0; n < 4; n++) {
-                        int nx = tx + dy * NX[n], ny = ty + dy * NY[n], u;
-                        if (nx < 0 || ny < 0 || nx >= tw || ny >= th)
-                            continue;
-                        u = ny * tw + nx;
-                        if (dist[u] < 254 && dist[u] + 1 < dist[t]) {
-                            dist[t] = (uint8_t)(dist[u] + 1);
-                            thr[t] = thr[u];
-                        }
+    }
+    for (i = 255, acc = 0; i > 0 && n_contrasted > 0; i--) {
+        acc += hist[i];
+        if (acc >= 0.05 * n_contrasted)
+            break;
+    }
+    if (n_contrasted > 0 && (int)(0.4 * i) > seg_contrast)
+        seg_contrast = (int)(0.4 * i);
+    return seg_contrast;
+}
+
+/*
+ * Step 4: each tile's threshold thr, (th, tw) grey levels. A tile with seg_contrast sets its
+ * own, the midpoint of its dilated extremes; one with less takes the threshold of the
+ * nearest tile that has enough (chamfer distance, two raster passes): flat paper then stays
+ * solidly bright and flat desk solidly dark instead of breaking into noise specks, and a
+ * region reaching the border keeps its outline. dist is that distance, tiles (255: no tile
+ * with the contrast anywhere).
+ */
+static void spread_thresholds(uint8_t *thr, uint8_t *dist, const rectcal_detector_t *det,
+                              int tw, int th, int seg_contrast)
+{
+    int pass, tx, ty, i;
+    for (i = 0; i < tw * th; i++) {
+        int ok = det->dmax[i] - det->dmin[i] >= seg_contrast;
+        thr[i] = (uint8_t)((det->dmin[i] + det->dmax[i] + 1) / 2);
+        dist[i] = ok ? 0 : 255;
+    }
+    for (pass = 0; pass < 2; pass++) {
+        int dy = pass == 0 ? 1 : -1;
+        for (ty = pass == 0 ? 0 : th - 1; ty >= 0 && ty < th; ty += dy)
+            for (tx = pass == 0 ? 0 : tw - 1; tx >= 0 && tx < tw; tx += dy) {
+                /* the four neighbours already visited in this pass */
+                static const int NX[4] = {-1, -1, 0, 1}, NY[4] = {0, -1, -1, -1};
+                int t = ty * tw + tx, n;
+                for (n = 0; n < 4; n++) {
+                    int nx = tx + dy * NX[n], ny = ty + dy * NY[n], u;
+                    if (nx < 0 || ny < 0 || nx >= tw || ny >= th)
+                        continue;
+                    u = ny * tw + nx;
+                    if (dist[u] < 254 && dist[u] + 1 < dist[t]) {
+                        dist[t] = (uint8_t)(dist[u] + 1);
+                        thr[t] = thr[u];
                     }
                 }
-        }
-        for (y = 0; y < w->height; y++) {
-            const uint8_t *row = w->data + (ptrdiff_t)y * w->stride;
-            uint8_t *out = cls_row(det, w->width, y);
-            const uint8_t *tt = thr + (size_t)(y / TILE) * tw, *td = dist + (size_t)(y / TILE) * tw;
-            for (tx = 0; tx < tw; tx++) {
-                int x1 = (tx + 1) * TILE < w->width ? (tx + 1) * TILE : w->width, t2 = 2 * tt[tx];
-                if (td[tx] == 255) {
-                    for (x = tx * TILE; x < x1; x++)
-                        out[x] = CLS_UNKNOWN;
-                } else if (w->step == 1) {
-                    for (x = tx * TILE; x < x1; x++)
-                        out[x] = (uint8_t)(1 + (2 * row[x] >= t2));
-                } else {
-                    for (x = tx * TILE; x < x1; x++)
-                        out[x] = (uint8_t)(1 + (2 * row[(ptrdiff_t)x * w->step] >= t2));
-                }
             }
-            out[-1] = out[w->width] = CLS_OUTSIDE;
-        }
-        memset(cls_row(det, w->width, -1) - 1, CLS_OUTSIDE, (size_t)w->width + 2);
-        memset(cls_row(det, w->width, w->height) - 1, CLS_OUTSIDE, (size_t)w->width + 2);
     }
+}
+
+/* Step 5: each pixel's class into det->cls: bright at or above its tile's threshold, dark
+ * below, unknown where no tile has the contrast; the one-pixel frame around the image
+ * CLS_OUTSIDE. */
+static void write_classes(rectcal_detector_t *det, const rectcal_image_t *w, const uint8_t *thr,
+                          const uint8_t *dist, int tw)
+{
+    int x, y, tx;
+    for (y = 0; y < w->height; y++) {
+        const uint8_t *row = w->data + (ptrdiff_t)y * w->stride;
+        uint8_t *out = cls_row(det, w->width, y);
+        const uint8_t *tt = thr + (size_t)(y / TILE) * tw, *td = dist + (size_t)(y / TILE) * tw;
+        for (tx = 0; tx < tw; tx++) {
+            int x1 = (tx + 1) * TILE < w->width ? (tx + 1) * TILE : w->width, t2 = 2 * tt[tx];
+            if (td[tx] == 255) {
+                for (x = tx * TILE; x < x1; x++)
+                    out[x] = CLS_UNKNOWN;
+            } else if (w->step == 1) {
+                for (x = tx * TILE; x < x1; x++)
+                    out[x] = (uint8_t)(1 + (2 * row[x] >= t2));
+            } else {
+                for (x = tx * TILE; x < x1; x++)
+                    out[x] = (uint8_t)(1 + (2 * row[(ptrdiff_t)x * w->step] >= t2));
+            }
+        }
+        out[-1] = out[w->width] = CLS_OUTSIDE;
+    }
+    memset(cls_row(det, w->width, -1) - 1, CLS_OUTSIDE, (size_t)w->width + 2);
+    memset(cls_row(det, w->width, w->height) - 1, CLS_OUTSIDE, (size_t)w->width + 2);
+}
+
+/* The class of every pixel of the working image w (the file's "thresholds" part). The
+ * thresholds reuse the raw tile extremes' memory once they are dilated: thr in tmax, the
+ * distance in tmin. */
+static void classify(rectcal_detector_t *det, const rectcal_image_t *w, int min_contrast)
+{
+    int tw = (w->width + TILE - 1) / TILE, th = (w->height + TILE - 1) / TILE;
+    tile_extremes(det, w, tw, th);
+    dilate_extremes(det, tw, th);
+    spread_thresholds(det->tmax, det->tmin, det, tw, th,
+                      segmentation_contrast(det, tw * th, min_contrast));
+    write_classes(det, w, det->tmax, det->tmin, tw);
 }
 
 /* ---- loops ----------------------------------------------------------------- */
