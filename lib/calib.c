@@ -324,8 +324,10 @@ rectcal_status_t rectcal_calib_solve(rectcal_calib_t *calib, rectcal_result_t *r
          * leave-one-view-out check has emptied acc itself) */
         memset(&acc, 0, sizeof(acc));
     }
-    if (st == RECTCAL_OK)
+    if (st == RECTCAL_OK) {
         rectcal_views_jackknife(calib, result, views, n_views, p, &acc);
+        st = rectcal_views_refuse_disagreeing(result, p);
+    }
     return st;
 }
 

@@ -234,4 +234,10 @@ NOINLINE void rectcal_views_jackknife(rectcal_calib_t *c, rectcal_result_t *resu
                                       const rectcal_view_t *views, int n_views,
                                       const rectcal_calib_params_t *p, jk_acc_t *acc);
 
+/* After the jackknife: refuses (RECTCAL_ERR_UNDERDETERMINED, advice
+ * check_views) a calibration whose views disagree by more than
+ * max_rel_sigma_f in f, unless p->force (warning forced); else RECTCAL_OK. */
+rectcal_status_t rectcal_views_refuse_disagreeing(rectcal_result_t *result,
+                                                 const rectcal_calib_params_t *p);
+
 #endif /* RECTCAL_LIB_CALIB_INT_H */

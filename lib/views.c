@@ -693,3 +693,69 @@ NOINLINE void rectcal_views_jackknife(rectcal_calib_t *c, rectcal_result_t *resu
          jk->v0 > t * result->sigma.v0))
         result->warnings |= 1u << RECTCAL_WARN_VIEWS_DISAGREE;
 }
+
+/*
+ * How sure the calibration is, where the views disagree: the jackknife's
+ * sigma of f, when it is above max_rel_sigma_f (the limit the refinement
+ * holds the Jacobian's sigma to: RECTCAL_ERR_UNDERDETERMINED) and more
+ * than the views' own information explains, refuses the calibration too.
+ * Views that do not belong together are the usual cause: two frames
+ * through another camera or zoom among 8 (the check for a view from
+ * elsewhere drops one view, not two) bend f by 12% while the Jacobian's
+ * sigma says 0.55% and the jackknife's 10.6% (test_refine,
+ * views_that_disagree_beyond_the_limit_are_refused).
+ *
+ * "More than their information explains": a view that alone pins a
+ * parameter down makes the jackknife large while the calibration with it
+ * is sound (four nearly frontal views and one tilted: the jackknife's
+ * sigma of f up to 4.7% with f within 0.6%). Without view j the
+ * Jacobian's sigma of f would be about (1 + g_j) sigma (g_j its
+ * sigma_gain, the largest over the parameters, so no smaller than f's),
+ * and the leave-one-out estimates then spread by about
+ *     E = (n - 1) / n sigma^2 sum_j ((1 + g_j)^2 - 1)
+ * (sigma^2 for n views alike, g_j ~ 1 / 2n); the refusal asks the
+ * jackknife's variance to exceed T(n)^2 E, views_disagree's threshold
+ * against that larger spread. In the frontal scenes above E puts the
+ * threshold near 13% (g 4-11); in the scene of two strangers the views'
+ * gains are below 1.2. On the bundled real sets the jackknife's sigma of
+ * f is 0.37-1.63% and nothing changes. The refusal keeps the diagnostics
+ * as the refinement's does, and beside them what says why: the
+ * calibration's numbers (cam: the scale of the sigmas), the jackknife's
+ * sigma, the views the target test flags, advice check_views. Forced,
+ * the calibration is kept with the warning forced.
+ */
+rectcal_status_t rectcal_views_refuse_disagreeing(rectcal_result_t *result,
+                                                 const rectcal_calib_params_t *p)
+{
+    rectcal_camera_t cam = result->cam;
+    rectcal_sigma_t jk = result->sigma_jackknife;
+    uint32_t inconsistent = result->inconsistent_views;
+    double e = 0.0, t;
+    int j, n_fit = 0;
+    if (result->status != RECTCAL_OK || !result->has_jackknife ||
+        !(result->warnings & (1u << RECTCAL_WARN_VIEWS_DISAGREE)) ||
+        jk.fx <= p->max_rel_sigma_f * cam.fx)
+        return result->status;
+    for (j = 0; j < result->n_views; j++)
+        if (!((result->dropped_views >> j) & 1u)) {
+            double g = 1.0 + result->views[j].sigma_gain;
+            e += g * g - 1.0;
+            n_fit++;
+        }
+    t = jk_disagree(n_fit);
+    e *= (double)(n_fit - 1) / n_fit * result->sigma.fx * result->sigma.fx;
+    if (!(t > 0.0) || !(jk.fx * jk.fx > t * t * e))
+        return result->status;
+    if (p->force) {
+        result->warnings |= 1u << RECTCAL_WARN_FORCED;
+        return RECTCAL_OK;
+    }
+    rectcal_refine_refuse(result);
+    result->cam = cam;
+    result->has_jackknife = 1;
+    result->sigma_jackknife = jk;
+    result->inconsistent_views = inconsistent;
+    result->weakest = RECTCAL_PARAM_FX;
+    result->advice = RECTCAL_ADVICE_CHECK_VIEWS;
+    return RECTCAL_ERR_UNDERDETERMINED;
+}

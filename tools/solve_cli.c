@@ -14,8 +14,9 @@
  *     or at zero; --fix k1 / --fix k2 hold one term. --k alone implies
  *     --fix k.
  *   --force reports a calibration the refinement finds underdetermined
- *     (sigma(f)/f above --max-rel-sigma-f, default 5%: "underdetermined",
- *     exit 4, without it), with the warning "forced".
+ *     (sigma(f)/f above --max-rel-sigma-f, default 5%, the Jacobian's or,
+ *     where the views disagree, the jackknife's: "underdetermined", exit 4,
+ *     without it), with the warning "forced".
  *   --loss huber|cauchy with --loss-px C (default 0.5 px) is the
  *     refinement's robust loss against outlying points. Without --loss the
  *     refinement is least squares with the library's automatic robust

@@ -48,7 +48,8 @@
     "  --loss-px C              the robust loss's scale, px (default 0.5; about 2-3\n"           \
     "                           times the noise)\n"                                              \
     "  --max-rel-sigma-f X      refuse a calibration whose sigma(f)/f exceeds X\n"               \
-    "                           (default 0.05) as \"underdetermined\" (exit 4)\n"               \
+    "                           (default 0.05) as \"underdetermined\" (exit 4); the\n"          \
+    "                           jackknife's too where the views disagree\n"                     \
     "  --force                  report it anyway (warning \"forced\")\n"                       \
     "  --holdout NAME[,NAME..]  leave these views out of the fit and report their\n"           \
     "                           residuals under the calibration (\"holdout\")\n"                 \

@@ -149,7 +149,10 @@ typedef struct {
                                 * count as in least squares */
     double max_rel_sigma_f;    /* refuse (RECTCAL_ERR_UNDERDETERMINED) when sigma(f)/f
                                 * exceeds this; 0.05 (5%: a calibration that loose is
-                                * worse than a guess from the lens's data sheet) */
+                                * worse than a guess from the lens's data sheet). The
+                                * views' jackknife's sigma of f too, where the views
+                                * disagree beyond what their information explains
+                                * (lib/views.c; advice check_views) */
     int force;                 /* 1: report a calibration even when underdetermined
                                 * (with the warning RECTCAL_WARN_FORCED); 0 */
     rectcal_loss_t refine_loss; /* with refine_loss_px > 0; RECTCAL_LOSS_HUBER */
@@ -462,7 +465,10 @@ rectcal_calib_t *rectcal_calib_init(void *mem, size_t size, int max_views,
  *                              pp_inside_image) none with its principal point inside the image
  *   RECTCAL_ERR_NO_SOLUTION    unknown pixel ratio: the linear solve gives Lam <= 0 or |C| >= 1
  *   RECTCAL_ERR_UNDERDETERMINED refined: sigma(f)/f > max_rel_sigma_f and not force
- *                              (weakest, advice, rel_sigma, sigma say why; -1/-1)
+ *                              (weakest, advice, rel_sigma, sigma say why; -1/-1);
+ *                              or the views' jackknife's, where they disagree (advice
+ *                              check_views: cam, sigma_jackknife, has_jackknife and
+ *                              inconsistent_views kept beside them)
  *   RECTCAL_ERR_NOT_CONVERGED  the stop rule (eq. 55) was not met within max_rounds rounds
  *                              (the alternation oscillates or drifts: its numbers are not
  *                              a calibration); or a non-finite number came out (a safety net)

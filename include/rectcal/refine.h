@@ -96,7 +96,11 @@ const char *rectcal_refine_stop_name(rectcal_refine_stop_t s);
       "camera)")                                                                         \
     X(RECTCAL_ADVICE_COVER_CORNERS, "cover_corners",                                      \
       "the distortion is poorly determined: add views with the rectangle's sides near " \
-      "the image's edges and corners (let it fill the frame)")
+      "the image's edges and corners (let it fill the frame)")                           \
+    X(RECTCAL_ADVICE_CHECK_VIEWS, "check_views",                                          \
+      "check that every view shows the same flat rectangle through the same camera "    \
+      "and zoom, and retake or leave out the views the target test flags "              \
+      "(inconsistent_views)")
 
 #define RECTCAL_ADVICE_ENUM_(e, name, msg) e,
 typedef enum { RECTCAL_ADVICE_LIST(RECTCAL_ADVICE_ENUM_) RECTCAL_ADVICE_COUNT } rectcal_advice_t;
@@ -120,8 +124,9 @@ const char *rectcal_advice_str(rectcal_advice_t a);
       "a parameter is poorly determined (relative sigma above weak_rel_sigma); see "   \
       "weakest and advice")                                                              \
     X(RECTCAL_WARN_FORCED, "forced",                                                     \
-      "the relative sigma of f exceeds max_rel_sigma_f: reported only because it was "  \
-      "forced; do not trust this calibration")                                          \
+      "the relative sigma of f (the jackknife's where the views disagree) exceeds "     \
+      "max_rel_sigma_f: reported only because it was forced; do not trust this "        \
+      "calibration")                                          \
     X(RECTCAL_WARN_NOT_CONVERGED, "refine_not_converged",                                \
       "the joint refinement stopped before converging; the result is the best point "  \
       "it reached")                                                                     \

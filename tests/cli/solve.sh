@@ -263,6 +263,52 @@ run solve -o "$T/fr" --method paper "$T/fronto.obs"
 expect_exit 4
 [ ! -e "$T/fr.json" ] && [ ! -e "$T/fr.yaml" ] || fail "a failed solve wrote files"
 
+# ---- exit 4: views that disagree beyond the limit ----------------------------------------
+# Six views of a sheet through f 600 and two through f 1000 (another camera):
+# the fit of all bends (f +5.7%, every view but one flagged) while the
+# Jacobian's sigma of f says 0.42%; the views' jackknife measures 6.3% and
+# the calibration is refused as one the views cannot pin down (5%,
+# --max-rel-sigma-f), naming the flagged views; no file is written. --force
+# reports it with the warning forced.
+cat > "$T/six.json" <<'JSON'
+{"camera": {"fx": 600, "fy": 600, "u0": 322, "v0": 237, "width": 640, "height": 480},
+ "k": [0.05, 0.0], "rectangle": [21, 29.7],
+ "views": [
+  {"name": "a1", "angles_deg": [10, 30, -10], "T": [-10, -14, 60]},
+  {"name": "a2", "angles_deg": [-20, -25, 15], "T": [-10, -14, 55]},
+  {"name": "a3", "angles_deg": [40, 10, 30], "T": [-10, -14, 65]},
+  {"name": "a4", "angles_deg": [-5, 35, 25], "T": [-10, -14, 60]},
+  {"name": "a5", "angles_deg": [70, -30, -5], "T": [-10, -14, 62]},
+  {"name": "a6", "angles_deg": [-60, 15, -30], "T": [-10, -14, 58]}
+ ], "points_per_side": 60, "noise": {"type": "gaussian", "amplitude": 0.1}, "seed": 5}
+JSON
+cat > "$T/two.json" <<'JSON'
+{"camera": {"fx": 1000, "fy": 1000, "u0": 322, "v0": 237, "width": 640, "height": 480},
+ "k": [0.05, 0.0], "rectangle": [21, 29.7],
+ "views": [
+  {"name": "b1", "angles_deg": [10, 30, -10], "T": [-17, -23, 100]},
+  {"name": "b2", "angles_deg": [-20, -25, 15], "T": [-17, -23, 100]}
+ ], "points_per_side": 60, "noise": {"type": "gaussian", "amplitude": 0.1}, "seed": 5}
+JSON
+mkdir -p "$T/six" "$T/two"
+"$RECTCAL" simulate "$T/six.json" -o "$T/six/" >/dev/null 2>&1 || fail "simulate six.json"
+"$RECTCAL" simulate "$T/two.json" -o "$T/two/" >/dev/null 2>&1 || fail "simulate two.json"
+run solve "$T"/six/*.obs
+expect_exit 0
+expect_json '.status == "ok" and (.fx - 600 | fabs) < 2 and (.inconsistent_views | length) == 0'
+run solve -o "$T/disagree" "$T"/six/*.obs "$T"/two/*.obs
+expect_exit 4
+expect_json '.status == "underdetermined" and .weakest.advice == "check_views" and
+             .jackknife_rel_sigma_f > 0.05 and .rel_sigma.fx < 0.05 and (has("fx") | not)'
+expect_json '(.inconsistent_views | index("b1")) != null and (.inconsistent_views | index("b2")) != null'
+expect_json '.message | test("^the views disagree: leaving each out in turn moves f by [0-9.]+% \\(1 sigma over the views, [0-9.]+ times the [0-9.]+% their residuals give\\), above the limit \\(max_rel_sigma_f\\); flagged: .*b1, b2; check that every view shows the same flat rectangle")'
+grep -q "rectcal solve: underdetermined: the views disagree" "$T/err" || fail "no refusal on stderr"
+[ ! -e "$T/disagree.json" ] && [ ! -e "$T/disagree.yaml" ] || fail "a refused calibration wrote files"
+run solve --force "$T"/six/*.obs "$T"/two/*.obs
+expect_exit 0
+expect_json '.status == "ok" and (.fx - 600) > 20 and
+             ([.warnings[].code] | index("forced") != null and index("views_disagree") != null)'
+
 # ---- exit 2: more views than one call takes (RECTCAL_MAX_VIEWS = 32) --------------------
 for i in $(seq 1 11); do
     sed "s/^view \(.*\)$/view \1-$i/" "$T/noisy3.obs" > "$T/many-$i.obs"

@@ -1195,6 +1195,122 @@ static void a_view_from_another_camera_is_dropped(void **state)
 }
 
 /*
+ * Two views from elsewhere among eight (scene_random, seed 5008, 0.1 px;
+ * views 1 and 6 through 1.8 times the focal length): the check for a view
+ * from elsewhere drops at most one view and none is clean without it, so
+ * the fit of all bends (f +12%) with every view flagged while the
+ * Jacobian's sigma of f says 0.55%. The views' jackknife measures the
+ * spread (10.6% in f, views_disagree), and a calibration whose views
+ * disagree by more than max_rel_sigma_f (5%) is refused as the Jacobian's
+ * would be (lib/views.c, rectcal_views_refuse_disagreeing): underdetermined,
+ * advice check_views, the calibration's numbers kept beside the
+ * jackknife's sigma and the flagged views, so that the message can say by
+ * how much. Forced, it is reported with the warnings forced and
+ * views_disagree.
+ */
+static void views_that_disagree_beyond_the_limit_are_refused(void **state)
+{
+    rectcal_calib_params_t p = rectcal_calib_params_default();
+    rectcal_result_t r, forced;
+    scene_rng_t rng;
+    scene_t s;
+    cs_obs_t o, o2, o3;
+    cs_engine_t e;
+    double jk;
+    (void)state;
+    scene_rng_seed(&rng, 5008);
+    assert_int_equal(scene_random(&s, 8, 0.1, 60, &rng), 0);
+    assert_int_equal(cs_sample(&o, &s, 1), 0);
+    put_stranger(&o, &o2, &s, 1, 1, 8);
+    put_stranger(&o, &o3, &s, 6, 1, 9);
+    assert_non_null(cs_engine(&e, 8, 60));
+
+    assert_status(rectcal_calib_solve(e.calib, &r, o.views, 8, s.width, s.height, &p),
+                  RECTCAL_ERR_UNDERDETERMINED);
+    jk = r.sigma_jackknife.fx / r.cam.fx;
+    printf("two strangers among eight: %s, f %.2f (%+.1f%%), sigma of f %.2f%% (Jacobian), "
+           "%.2f%% (jackknife), flagged %#x, advice %s\n",
+           rectcal_status_name(r.status), r.cam.fx, 100.0 * (r.cam.fx - s.cam.fx) / s.cam.fx,
+           100.0 * r.rel_sigma[RECTCAL_PARAM_FX], 100.0 * jk, r.inconsistent_views,
+           rectcal_advice_name(r.advice));
+    assert_int_equal(r.status, RECTCAL_ERR_UNDERDETERMINED);
+    assert_int_equal(r.advice, RECTCAL_ADVICE_CHECK_VIEWS);
+    assert_int_equal(r.weakest, RECTCAL_PARAM_FX);
+    assert_true(r.has_sigma && r.has_jackknife);
+    assert_true(r.rel_sigma[RECTCAL_PARAM_FX] < p.max_rel_sigma_f); /* not the Jacobian's */
+    assert_true(jk > p.max_rel_sigma_f);
+    assert_true(r.warnings & (1u << RECTCAL_WARN_VIEWS_DISAGREE));
+    assert_false(r.warnings & (1u << RECTCAL_WARN_FORCED));
+    assert_int_equal(r.inconsistent_views & 0x42u, 0x42u);
+    assert_true(fabs(r.cam.fx - s.cam.fx) > 0.05 * s.cam.fx); /* what it would have said */
+    assert_int_equal(r.dropped_views, 0);
+
+    p.force = 1;
+    assert_status(rectcal_calib_solve(e.calib, &forced, o.views, 8, s.width, s.height, &p),
+                  RECTCAL_OK);
+    assert_true(forced.warnings & (1u << RECTCAL_WARN_FORCED));
+    assert_true(forced.warnings & (1u << RECTCAL_WARN_VIEWS_DISAGREE));
+    assert_true(forced.has_jackknife);
+    assert_true(forced.cam.fx == r.cam.fx && forced.cam.u0 == r.cam.u0);
+    assert_true(forced.sigma_jackknife.fx == r.sigma_jackknife.fx);
+    assert_int_equal(forced.inconsistent_views, r.inconsistent_views);
+
+    /* a looser limit holds it, as it would the Jacobian's sigma */
+    p = rectcal_calib_params_default();
+    p.max_rel_sigma_f = 1.1 * jk;
+    assert_status(rectcal_calib_solve(e.calib, &forced, o.views, 8, s.width, s.height, &p),
+                  RECTCAL_OK);
+    assert_false(forced.warnings & (1u << RECTCAL_WARN_FORCED));
+    cs_engine_free(&e);
+    cs_free(&o);
+    cs_free(&o2);
+    cs_free(&o3);
+}
+
+/*
+ * A view that alone pins f down (four views 3-6 degrees from frontal, one
+ * tilted 25-40 degrees; seed 904, 0.2 px) makes the jackknife large, 4.7%
+ * in f with the Jacobian's 0.51%, views_disagree, while the calibration
+ * is sound (f within 0.5%): the tilted view's sigma_gain is 7, and the
+ * spread the views' gains explain puts the refusal's threshold far above.
+ * Under a limit of 4% (below the jackknife's sigma) it is still a
+ * calibration.
+ */
+static void a_view_that_alone_pins_f_is_no_disagreement(void **state)
+{
+    rectcal_calib_params_t p = rectcal_calib_params_default();
+    rectcal_result_t r;
+    scene_rng_t rng;
+    scene_t s;
+    cs_obs_t o;
+    cs_engine_t e;
+    int v;
+    (void)state;
+    scene_rng_seed(&rng, 904);
+    scene_base(&s, 5, 0.2, 40);
+    for (v = 0; v < 4; v++)
+        scene_view(&s, v, cs_uniform(&rng, -20, 20), cs_uniform(&rng, 3, 6),
+                   cs_uniform(&rng, 0, 360), cs_uniform(&rng, 0.45, 0.6),
+                   cs_uniform(&rng, -0.1, 0.1), cs_uniform(&rng, -0.1, 0.1));
+    scene_view(&s, 4, cs_uniform(&rng, -20, 20), cs_uniform(&rng, 25, 40), 90, 0.5, 0, 0);
+    assert_int_equal(cs_sample(&o, &s, 5), 0);
+    assert_non_null(cs_engine(&e, 5, 40));
+    p.max_rel_sigma_f = 0.04;
+    assert_status(rectcal_calib_solve(e.calib, &r, o.views, 5, s.width, s.height, &p), RECTCAL_OK);
+    printf("four nearly frontal views and one tilted: f %+.2f%%, sigma of f %.2f%% (Jacobian), "
+           "%.2f%% (jackknife), the tilted view's sigma_gain %.2f\n",
+           100.0 * (r.cam.fx - s.cam.fx) / s.cam.fx, 100.0 * r.rel_sigma[RECTCAL_PARAM_FX],
+           100.0 * r.sigma_jackknife.fx / r.cam.fx, r.views[4].sigma_gain);
+    assert_true(r.has_jackknife && r.sigma_jackknife.fx > p.max_rel_sigma_f * r.cam.fx);
+    assert_true(r.warnings & (1u << RECTCAL_WARN_VIEWS_DISAGREE));
+    assert_false(r.warnings & (1u << RECTCAL_WARN_FORCED));
+    assert_true(r.views[4].sigma_gain > 3.0);
+    assert_near(r.cam.fx, s.cam.fx, 0.01 * s.cam.fx, "f");
+    cs_engine_free(&e);
+    cs_free(&o);
+}
+
+/*
  * Where the check for a view from elsewhere runs and drops nothing (a
  * sheet curled by 5% among five views: views flagged, the noise above 3
  * times the local, no view whose others alone are clean), the result is
@@ -1457,6 +1573,8 @@ int main(void)
         cmocka_unit_test(a_view_with_half_a_side_misread_is_dropped),
         cmocka_unit_test(a_view_from_another_camera_is_dropped),
         cmocka_unit_test(a_check_that_drops_nothing_leaves_the_result_as_it_was),
+        cmocka_unit_test(views_that_disagree_beyond_the_limit_are_refused),
+        cmocka_unit_test(a_view_that_alone_pins_f_is_no_disagreement),
         cmocka_unit_test(views_that_agree_are_never_dropped),
         cmocka_unit_test(a_held_out_view_is_checked_against_the_calibration),
         cmocka_unit_test(a_fronto_parallel_view_is_joined_in_the_refinement),

@@ -269,6 +269,47 @@ static void underdetermined_names_the_sigma_that_decided(void **state)
     free(text);
 }
 
+/* Views that disagree beyond the limit (lib/views.c,
+ * rectcal_views_refuse_disagreeing: advice check_views, the numbers kept):
+ * the message says by how much, against the Jacobian's sigma, and names
+ * the views the target test flags; the JSON carries the jackknife's
+ * relative sigma of f and those views, and no calibration number. */
+static void disagreeing_views_are_named_with_the_spread(void **state)
+{
+    static const char *const omitted[] = {"fx", "fy", "u0", "v0", "k", "sigma", NULL};
+    rectcal_result_t r = ok_result();
+    result_json_info_t info = {640, 480, NAMES, 3, NULL, NULL, NULL, 0.0, NULL, 0, 0};
+    const json_value_t *flagged;
+    char *text;
+    json_value_t *j;
+    (void)state;
+    r.status = RECTCAL_ERR_UNDERDETERMINED;
+    r.method = RECTCAL_METHOD_REFINED;
+    r.has_sigma = 1;
+    r.sigma.fx = 2.0;
+    r.rel_sigma[RECTCAL_PARAM_FX] = 2.0 / r.cam.fx;
+    r.has_jackknife = 1;
+    r.sigma_jackknife.fx = 40.0;
+    r.inconsistent_views = 0x5;
+    r.weakest = RECTCAL_PARAM_FX;
+    r.advice = RECTCAL_ADVICE_CHECK_VIEWS;
+    text = to_json(&r, &info);
+    j = parse_or_fail(text);
+    printf("%s\n", str(j, "message"));
+    assert_string_equal(str(j, "status"), "underdetermined");
+    assert_non_null(strstr(str(j, "message"),
+                           "the views disagree: leaving each out in turn moves f by 7.5% (1 "
+                           "sigma over the views, 20 times the 0.37% their residuals give)"));
+    assert_non_null(strstr(str(j, "message"), "; flagged: left02, left11; check that every view"));
+    assert_near(num(j, "jackknife_rel_sigma_f"), 40.0 / 536.25, 1e-12, "jackknife_rel_sigma_f");
+    flagged = json_get(j, "inconsistent_views");
+    assert_true(flagged && flagged->type == JSON_ARRAY && flagged->count == 2);
+    assert_string_equal(str(json_get(j, "weakest"), "advice"), "check_views");
+    assert_absent(j, omitted);
+    json_free(j);
+    free(text);
+}
+
 /* not_converged has two causes in lib/: the round limit under the stop
  * rule, and a non-finite result (the safety net). Only the first, and only
  * when the user gave no --iterations, is told to give --iterations. */
@@ -739,6 +780,7 @@ int main(void)
         cmocka_unit_test(ok_result_has_every_key_of_the_schema),
         cmocka_unit_test(the_jackknife_sigma_sits_beside_the_jacobian_one),
         cmocka_unit_test(underdetermined_names_the_sigma_that_decided),
+        cmocka_unit_test(disagreeing_views_are_named_with_the_spread),
         cmocka_unit_test(ambiguous_result_lists_every_candidate),
         cmocka_unit_test(not_converged_advises_more_rounds_only_at_the_round_limit),
         cmocka_unit_test(a_dropped_view_is_named_with_its_reason),

@@ -65,6 +65,30 @@ static const char *bad_side_name(const rectcal_result_t *r)
     return r->bad_side >= 0 && r->bad_side < 4 ? side_names[r->bad_side] : NULL;
 }
 
+/* The refusal of views that disagree (lib/views.c,
+ * rectcal_views_refuse_disagreeing): by how much, and the views the
+ * target test flags. */
+static void disagreement_message(char *buf, size_t size, const rectcal_result_t *r,
+                                 const result_json_info_t *info)
+{
+    double jk = r->sigma_jackknife.fx / r->cam.fx, rel = r->rel_sigma[RECTCAL_PARAM_FX];
+    char num[16];
+    int i, k, first = 1;
+    k = snprintf(buf, size,
+                 "the views disagree: leaving each out in turn moves f by %.2g%% (1 sigma over "
+                 "the views, %.3g times the %.2g%% their residuals give), above the limit "
+                 "(max_rel_sigma_f)",
+                 100.0 * jk, rel > 0.0 ? jk / rel : 0.0, 100.0 * rel);
+    for (i = 0; i < r->n_views && i < RECTCAL_MAX_VIEWS && k >= 0 && (size_t)k < size; i++)
+        if ((r->inconsistent_views >> i) & 1u) {
+            k += snprintf(buf + k, size - (size_t)k, "%s%s", first ? "; flagged: " : ", ",
+                          result_json_view_name(num, sizeof(num), info, i));
+            first = 0;
+        }
+    if (k >= 0 && (size_t)k < size)
+        snprintf(buf + k, size - (size_t)k, "; %s", rectcal_advice_str(r->advice));
+}
+
 void result_json_message(char *buf, size_t size, const rectcal_result_t *r,
                          const result_json_info_t *info)
 {
@@ -90,6 +114,11 @@ void result_json_message(char *buf, size_t size, const rectcal_result_t *r,
     }
     if (r->status == RECTCAL_OK) {
         snprintf(buf, size, "calibrated from %d views", r->n_views);
+        return;
+    }
+    if (r->status == RECTCAL_ERR_UNDERDETERMINED && r->advice == RECTCAL_ADVICE_CHECK_VIEWS &&
+        r->has_jackknife && r->cam.fx > 0.0) {
+        disagreement_message(buf, size, r, info);
         return;
     }
     if (r->status == RECTCAL_ERR_UNDERDETERMINED && r->method == RECTCAL_METHOD_REFINED &&
@@ -480,8 +509,14 @@ static void section_refine(json_writer_t *w, const rectcal_result_t *r,
             json_end_object(w);
         }
     json_end_array(w);
-    if (under)
+    if (under) {
+        /* views that disagree (advice check_views): by how much, and which */
+        if (r->has_jackknife && r->cam.fx > 0.0) {
+            json_kv_num(w, "jackknife_rel_sigma_f", r->sigma_jackknife.fx / r->cam.fx);
+            view_list(w, "inconsistent_views", r->inconsistent_views, r, info);
+        }
         return;
+    }
     json_kv_num(w, "local_noise_px", r->local_noise_px);
     json_kv_int(w, "n_params", r->n_params);
     json_kv_int(w, "rejected_candidates", r->rejected_candidates);
