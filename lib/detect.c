@@ -782,43 +782,38 @@ static double angle_diff(double a, double b)
     return d > PI ? 2.0 * PI - d : d;
 }
 
-/*
- * Reads a loop as four sides. 1 when it is a quad (written to *q, minus
- * the edge check); 2 when it touches the border and looks like a part of
- * one (a rectangle cut by the border); 0 otherwise.
- */
-static int loop_to_quad(cand_t *q, const loopv_t *L, const loop_info_t *li, int ww, int wh,
-                        double frame_w, double frame_h)
+/* The chord of run p: its length (working px) and direction from its first to its last loop
+ * vertex. */
+static void run_chord(group_t *p, const loopv_t *L)
 {
-    int idx[MAX_POLY], m, k, g, ng = 0, touches;
-    group_t grp[MAX_GROUPS], side[MAX_GROUPS];
-    double perim = 0.0, eps, area = 0.5 * (double)li->area2;
-    /* Tolerance: the staircase plus a few percent of the size, so that a
-     * side bent by distortion (a sagitta of 1-3% of its length) stays one
-     * run while a quarter circle (29% of its chord) does not. */
-    eps = 1.5 + 0.02 * sqrt(area);
-    m = simplify(idx, L, eps);
-    if (m < 3)
-        return 0;
-    touches = li->border_cracks > 0;
+    double dx = lx(L, p->last) - lx(L, p->first), dy = ly(L, p->last) - ly(L, p->first);
+    p->len = sqrt(dx * dx + dy * dy);
+    p->ang = atan2(dy, dx);
+}
 
-    /* runs of simplified edges that turn by less than 20 degrees */
+/*
+ * Step 1 of loop_to_quad: the simplified loop idx[0..m-1] read as runs of edges that turn by
+ * less than RUN_TURN (20 degrees), into grp, and the simplified loop's perimeter (working px)
+ * into *perim. A run that the loop's start fell inside is joined into one. The number of
+ * runs, or -1 when there are more than MAX_GROUPS (not a quad).
+ */
+static int edge_runs(group_t grp[MAX_GROUPS], double *perim, const loopv_t *L, const int *idx,
+                     int m)
+{
+    int k, ng = 0;
+    *perim = 0.0;
     for (k = 0; k < m; k++) {
         int a = idx[k], b = k + 1 < m ? idx[k + 1] : idx[0] + L->n;
         double dx = lx(L, b) - lx(L, a), dy = ly(L, b) - ly(L, a);
         double len = sqrt(dx * dx + dy * dy), ang = atan2(dy, dx);
-        perim += len;
+        *perim += len;
         if (ng > 0 && angle_diff(ang, grp[ng - 1].ang) < RUN_TURN) {
-            group_t *p = &grp[ng - 1];
-            p->last = b;
-            dx = lx(L, p->last) - lx(L, p->first);
-            dy = ly(L, p->last) - ly(L, p->first);
-            p->len = sqrt(dx * dx + dy * dy);
-            p->ang = atan2(dy, dx);
+            grp[ng - 1].last = b;
+            run_chord(&grp[ng - 1], L);
             continue;
         }
         if (ng >= MAX_GROUPS)
-            return 0;
+            return -1;
         grp[ng].first = a;
         grp[ng].last = b;
         grp[ng].len = len;
@@ -827,98 +822,118 @@ static int loop_to_quad(cand_t *q, const loopv_t *L, const loop_info_t *li, int 
     }
     if (ng > 1 && angle_diff(grp[0].ang, grp[ng - 1].ang) < RUN_TURN) {
         /* the loop's start fell inside a side: join its two halves */
-        group_t *p = &grp[ng - 1];
-        double dx, dy;
-        p->last = grp[0].last + L->n;
-        dx = lx(L, p->last) - lx(L, p->first);
-        dy = ly(L, p->last) - ly(L, p->first);
-        p->len = sqrt(dx * dx + dy * dy);
-        p->ang = atan2(dy, dx);
+        grp[ng - 1].last = grp[0].last + L->n;
+        run_chord(&grp[ng - 1], L);
         memmove(grp, grp + 1, (size_t)(ng - 1) * sizeof(grp[0]));
         ng--;
     }
-    if (touches) {
-        /* Part of a quad cut by the border: a convex outline (every run
-         * turns the same way), two or more long runs off the border. */
-        int long_off = 0, convex = 1;
-        for (g = 0; g < ng; g++) {
-            double mx = 0.5 * (lx(L, grp[g].first) + lx(L, grp[g].last));
-            double my = 0.5 * (ly(L, grp[g].first) + ly(L, grp[g].last));
-            int on_border = (mx < 1.5 || my < 1.5 || mx > ww - 1.5 || my > wh - 1.5) &&
-                            (fmod(fabs(grp[g].ang), PI / 2) < 0.05 ||
-                             fmod(fabs(grp[g].ang), PI / 2) > PI / 2 - 0.05);
-            double turn = grp[(g + 1) % ng].ang - grp[g].ang;
-            while (turn > PI)
-                turn -= 2.0 * PI;
-            while (turn < -PI)
-                turn += 2.0 * PI;
-            if (turn < -0.35)
-                convex = 0;
-            if (!on_border && grp[g].len > 0.1 * perim)
-                long_off++;
-        }
-        return convex && long_off >= 2 ? 2 : 0;
-    }
+    return ng;
+}
 
-    /* drop short runs (rounded corners, specks) and join what they split */
-    {
-        int ns = 0;
-        for (g = 0; g < ng; g++)
-            if (grp[g].len >= 0.05 * perim)
-                side[ns++] = grp[g];
-        /* join neighbouring runs that point the same way (a side split by
-         * a speck or a blob touching it) */
-        for (;;) {
-            int merged = 0;
-            for (g = 0; g < ns && ns > 1 && !merged; g++) {
-                int h = (g + 1) % ns;
-                double dx, dy;
-                group_t *keep;
-                if (angle_diff(side[g].ang, side[h].ang) >= RUN_TURN)
-                    continue;
-                if (h == 0) { /* the last run joins the first */
-                    side[0].first = side[g].first - L->n;
-                    keep = &side[0];
-                } else {
-                    side[g].last = side[h].last;
-                    memmove(side + h, side + h + 1, (size_t)(ns - h - 1) * sizeof(side[0]));
-                    keep = &side[g];
-                }
-                ns--;
-                dx = lx(L, keep->last) - lx(L, keep->first);
-                dy = ly(L, keep->last) - ly(L, keep->first);
-                keep->len = sqrt(dx * dx + dy * dy);
-                keep->ang = atan2(dy, dx);
-                merged = 1;
+/*
+ * Step 2, for a loop that touches the border of the ww x wh working image: whether its runs
+ * grp[0..ng-1] look like part of a quad cut by the border: a convex outline (no run turns
+ * back by more than 0.35 rad) with two or more long runs (a tenth of the perimeter) off
+ * the border.
+ */
+static int cut_quad_part(const group_t *grp, int ng, const loopv_t *L, int ww, int wh,
+                         double perim)
+{
+    int long_off = 0, convex = 1, g;
+    for (g = 0; g < ng; g++) {
+        double mx = 0.5 * (lx(L, grp[g].first) + lx(L, grp[g].last));
+        double my = 0.5 * (ly(L, grp[g].first) + ly(L, grp[g].last));
+        int on_border = (mx < 1.5 || my < 1.5 || mx > ww - 1.5 || my > wh - 1.5) &&
+                        (fmod(fabs(grp[g].ang), PI / 2) < 0.05 ||
+                         fmod(fabs(grp[g].ang), PI / 2) > PI / 2 - 0.05);
+        double turn = grp[(g + 1) % ng].ang - grp[g].ang;
+        while (turn > PI)
+            turn -= 2.0 * PI;
+        while (turn < -PI)
+            turn += 2.0 * PI;
+        if (turn < -0.35)
+            convex = 0;
+        if (!on_border && grp[g].len > 0.1 * perim)
+            long_off++;
+    }
+    return convex && long_off >= 2;
+}
+
+/* Step 3a: neighbouring runs of side[0..ns-1] that point the same way (within RUN_TURN) joined
+ * into one (a side split by a speck or a blob touching it, once the short runs between are
+ * gone). The number of runs left. */
+static int join_aligned_runs(group_t *side, int ns, const loopv_t *L)
+{
+    for (;;) {
+        int merged = 0, g;
+        for (g = 0; g < ns && ns > 1 && !merged; g++) {
+            int h = (g + 1) % ns;
+            group_t *keep;
+            if (angle_diff(side[g].ang, side[h].ang) >= RUN_TURN)
+                continue;
+            if (h == 0) { /* the last run joins the first */
+                side[0].first = side[g].first - L->n;
+                keep = &side[0];
+            } else {
+                side[g].last = side[h].last;
+                memmove(side + h, side + h + 1, (size_t)(ns - h - 1) * sizeof(side[0]));
+                keep = &side[g];
             }
-            if (!merged)
-                break;
+            ns--;
+            run_chord(keep, L);
+            merged = 1;
         }
-        if (ns > 4) {
-            /* keep the four longest when they clearly stand out */
-            double l4, l5, lens[MAX_GROUPS];
-            int keep[MAX_GROUPS], nk = 0;
-            for (g = 0; g < ns; g++)
-                lens[g] = -side[g].len;
-            median(lens, ns); /* sorts ascending: lens[3] is minus the 4th longest */
-            l4 = -lens[3];
-            l5 = -lens[4];
-            if (l5 > 0.35 * l4)
-                return 0;
-            for (g = 0; g < ns; g++)
-                if (side[g].len >= l4 && nk < 4)
-                    keep[nk++] = g;
-            for (g = 0; g < nk; g++)
-                side[g] = side[keep[g]];
-            ns = nk;
-        }
-        if (ns != 4)
-            return 0;
-        ng = ns;
+        if (!merged)
+            return ns;
     }
+}
 
-    /* a line through the middle 80% of each side, then the meets */
-    memset(q, 0, sizeof(*q));
+/*
+ * Step 3: the quad's four sides from the runs grp[0..ng-1], into side[0..3]: runs shorter
+ * than 5% of the perimeter (rounded corners, specks) dropped, the runs they split joined,
+ * and of more than four the four longest, when the fifth is at most 0.35 of the fourth.
+ * 1 when that leaves four sides, else 0.
+ */
+static int four_sides(group_t side[MAX_GROUPS], const group_t *grp, int ng, const loopv_t *L,
+                      double perim)
+{
+    int ns = 0, g;
+    for (g = 0; g < ng; g++)
+        if (grp[g].len >= 0.05 * perim)
+            side[ns++] = grp[g];
+    ns = join_aligned_runs(side, ns, L);
+    if (ns > 4) {
+        /* keep the four longest when they clearly stand out */
+        double l4, l5, lens[MAX_GROUPS];
+        int keep[MAX_GROUPS], nk = 0;
+        for (g = 0; g < ns; g++)
+            lens[g] = -side[g].len;
+        median(lens, ns); /* sorts ascending: lens[3] is minus the 4th longest */
+        l4 = -lens[3];
+        l5 = -lens[4];
+        if (l5 > 0.35 * l4)
+            return 0;
+        for (g = 0; g < ns; g++)
+            if (side[g].len >= l4 && nk < 4)
+                keep[nk++] = g;
+        for (g = 0; g < nk; g++)
+            side[g] = side[keep[g]];
+        ns = nk;
+    }
+    return ns == 4;
+}
+
+/*
+ * Step 4: the coarse lines and vertices of q (frame pixels) from its four sides: a line
+ * through the middle 80% of each side's run, and their meets. 0 when a run is too short to
+ * fit (under 6 loop vertices), two sides do not meet, or a vertex is more than a quarter of
+ * the frame_w x frame_h frame outside it (sides nearly parallel, or a shape that is not a
+ * quad).
+ */
+static int coarse_vertices(cand_t *q, const group_t *side, const loopv_t *L, double frame_w,
+                           double frame_h)
+{
+    int k;
     for (k = 0; k < 4; k++) {
         int a = side[k].first, b = side[k].last, span = b - a, trim = span / 10;
         if (span < 6 || !fit_side_line(q->line[k], L, a + trim, b - trim))
@@ -928,14 +943,18 @@ static int loop_to_quad(cand_t *q, const loopv_t *L, const loop_info_t *li, int 
         const double *l0 = q->line[(k + 3) & 3], *l1 = q->line[k];
         if (!rectcal_geom_meet(&q->v[k][0], &q->v[k][1], l0, l1))
             return 0;
-        /* a vertex far outside the frame: sides nearly parallel, or a
-         * shape that is not a quad */
         if (q->v[k][0] < -0.25 * frame_w || q->v[k][0] > 1.25 * frame_w ||
             q->v[k][1] < -0.25 * frame_h || q->v[k][1] > 1.25 * frame_h)
             return 0;
     }
-    /* convex, clockwise on screen (positive in v-down axes), with corners
-     * between 15 and 165 degrees */
+    return 1;
+}
+
+/* Step 5: whether q's vertices make a quad worth checking: convex, clockwise on screen
+ * (positive in v-down axes), sides longer than 4 px, corners between 15 and 165 degrees. */
+static int plausible_corners(const cand_t *q)
+{
+    int k;
     for (k = 0; k < 4; k++) {
         const double *p0 = q->v[(k + 3) & 3], *p1 = q->v[k], *p2 = q->v[(k + 1) & 3];
         double ax = p0[0] - p1[0], ay = p0[1] - p1[1], bx = p2[0] - p1[0], by = p2[1] - p1[1];
@@ -943,16 +962,14 @@ static int loop_to_quad(cand_t *q, const loopv_t *L, const loop_info_t *li, int 
         if (!(la > 4.0 && lb > 4.0) || cr <= 0.0 || fabs(cr) / (la * lb) < sin(15.0 * PI / 180.0))
             return 0;
     }
-    q->area = 0.5 * quad_area2(q->v);
-    /* the loop encloses about the quad: rounded corners take a little
-     * away, a blob touching a side adds a little */
-    {
-        double loop_area = area * L->d * L->d;
-        if (!(loop_area > 0.75 * q->area && loop_area < 1.25 * q->area))
-            return 0;
-    }
-    /* boundary samples: means of a few crack vertices, evenly spread over
-     * the middle 80% of each side's run */
+    return 1;
+}
+
+/* Step 6: q's boundary samples for the edge check (frame pixels): SIDE_SAMPLES per side, each
+ * the mean of 5 crack vertices, evenly spread over the middle 80% of the side's run. */
+static void boundary_samples(cand_t *q, const group_t *side, const loopv_t *L)
+{
+    int k;
     for (k = 0; k < 4; k++) {
         int a = side[k].first, b = side[k].last, span = b - a, s, w = 2;
         q->nsamp[k] = 0;
@@ -969,6 +986,43 @@ static int loop_to_quad(cand_t *q, const loopv_t *L, const loop_info_t *li, int 
             q->nsamp[k]++;
         }
     }
+}
+
+/*
+ * Reads a loop as four sides. 1 when it is a quad (written to *q, minus
+ * the edge check); 2 when it touches the border and looks like a part of
+ * one (a rectangle cut by the border); 0 otherwise.
+ */
+static int loop_to_quad(cand_t *q, const loopv_t *L, const loop_info_t *li, int ww, int wh,
+                        double frame_w, double frame_h)
+{
+    int idx[MAX_POLY], m, ng;
+    group_t grp[MAX_GROUPS], side[MAX_GROUPS];
+    double perim, area = 0.5 * (double)li->area2;
+    /* Tolerance: the staircase plus a few percent of the size, so that a
+     * side bent by distortion (a sagitta of 1-3% of its length) stays one
+     * run while a quarter circle (29% of its chord) does not. */
+    double eps = 1.5 + 0.02 * sqrt(area), loop_area;
+    m = simplify(idx, L, eps);
+    if (m < 3)
+        return 0;
+    ng = edge_runs(grp, &perim, L, idx, m);
+    if (ng < 0)
+        return 0;
+    if (li->border_cracks > 0)
+        return cut_quad_part(grp, ng, L, ww, wh, perim) ? 2 : 0;
+    if (!four_sides(side, grp, ng, L, perim))
+        return 0;
+    memset(q, 0, sizeof(*q));
+    if (!coarse_vertices(q, side, L, frame_w, frame_h) || !plausible_corners(q))
+        return 0;
+    q->area = 0.5 * quad_area2(q->v);
+    /* the loop encloses about the quad: rounded corners take a little
+     * away, a blob touching a side adds a little */
+    loop_area = area * L->d * L->d;
+    if (!(loop_area > 0.75 * q->area && loop_area < 1.25 * q->area))
+        return 0;
+    boundary_samples(q, side, L);
     return 1;
 }
 
