@@ -159,9 +159,14 @@ $(STATIC_LIB): $(LIB_OBJ)
 	rm -f $@
 	$(AR) rcs $@ $^
 
-$(SHARED_LIB): $(LIB_OBJ)
+# The shared library exports the public API only (include/rectcal/*.h):
+# the version script lib/librectcal.map lists it, everything else is local.
+# The archive and the objects are not affected.
+LIB_MAP := lib/librectcal.map
+$(SHARED_LIB): $(LIB_OBJ) $(LIB_MAP)
 	@mkdir -p $(@D)
-	$(CC) -shared -Wl,-soname,librectcal.so.$(SOMAJOR) $(SANFLAGS) $(LDFLAGS) -o $@ $^ -lm
+	$(CC) -shared -Wl,-soname,librectcal.so.$(SOMAJOR) -Wl,--version-script=$(LIB_MAP) $(SANFLAGS) \
+	  $(LDFLAGS) -o $@ $(LIB_OBJ) -lm
 
 # rectcal.pc's lines; make install writes them again with its own PREFIX.
 PC_LINES = 'prefix=$(PREFIX)' 'libdir=$(LIBDIR)' 'includedir=$(INCLUDEDIR)' '' \

@@ -12,7 +12,11 @@
 #     the C one also compiles with -Wconversion -Wsign-conversion -Wshadow
 #     -Wcast-qual -Wstrict-prototypes -Wmissing-prototypes;
 #   - the library defines no global symbol outside the rectcal_ prefix
-#     (an archive linked into firmware must not clash with its names).
+#     (an archive linked into firmware must not clash with its names);
+#   - librectcal.so exports exactly the functions and objects the
+#     installed headers declare (tools/api_symbols.sh), each in a version
+#     node of lib/librectcal.map, and that map's list is the same set: the
+#     internals declared in lib/*.h are local to it.
 # Installing and uninstalling every file is daemon_install.sh's.
 set -eu
 : "${BUILD:=build}"
@@ -136,10 +140,56 @@ ldd "$T/use_static" | grep -q librectcal && fail "use_static needs a shared libr
 rm -f "$T/log"
 
 # ---- one namespace -------------------------------------------------------------------------
+# (the version nodes of lib/librectcal.map are absolute symbols of the .so)
+# The map read as ld reads it: comments out, then "NODE { global: names; local: *; };",
+# a later node naming its parent after the brace; prints "node NAME" and "global NAME".
+MAP=lib/librectcal.map
+awk '{ text = text " " $0 }
+     END {
+         while ((i = index(text, "/*")) > 0) {
+             rest = substr(text, i + 2); j = index(rest, "*/")
+             text = substr(text, 1, i - 1) " " (j ? substr(rest, j + 2) : "")
+         }
+         gsub(/[{};]/, " & ", text); gsub(/:/, ": ", text)
+         n = split(text, w, /[ \t]+/); g = 0
+         for (i = 1; i <= n; i++) {
+             if (w[i] == "") continue
+             if (w[i] == "{") { print "node", prev; g = 0 }
+             else if (w[i] == "}") g = 0
+             else if (w[i] == "global:") g = 1
+             else if (w[i] == "local:") g = 0
+             else if (g && w[i] != ";") print "global", w[i]
+             prev = w[i]
+         }
+     }' "$MAP" > "$T/map-parsed"
+nodes=$(awk '$1 == "node" { print $2 }' "$T/map-parsed")
+[ -n "$nodes" ] || fail "$MAP has no version node"
+nm -D --defined-only "$S/usr/lib/librectcal.so" | awk 'NF == 3 { print $3 }' |
+    grep -vxF "$nodes" > "$T/so-defined" || true
 bad=$( { nm -g --defined-only "$S/usr/lib/librectcal.a" | awk 'NF == 3 { print $3 }'
-         nm -D --defined-only "$S/usr/lib/librectcal.so" | awk 'NF == 3 { print $3 }'; } |
-       grep -v '^rectcal_' | sort -u)
+         sed 's/@.*//' "$T/so-defined"; } | grep -v '^rectcal_' | sort -u)
 # (make coverage's library carries libgcov's own: not ours)
 [ "$san" != --coverage ] || bad=$(echo "$bad" | grep -v -e '^__gcov_' -e '^mangle_path$' || true)
 [ -z "$bad" ] || fail "librectcal defines global symbols outside rectcal_: $(echo $bad)"
+
+# ---- the shared library exports the public API, nothing else ----------------------------
+# What the headers declare, what the .so exports, what the map lists: one set.
+CC="$CC" sh tools/api_symbols.sh "$S/usr/include" > "$T/api" 2>"$T/log" ||
+    fail "tools/api_symbols.sh $S/usr/include failed"
+rm -f "$T/log"
+[ -s "$T/api" ] || fail "tools/api_symbols.sh found no declaration in the installed headers"
+sed 's/@.*//' "$T/so-defined" | sort -u > "$T/exported"
+awk '$1 == "global" { print $2 }' "$T/map-parsed" | sort -u > "$T/map"
+only() { comm -23 "$1" "$2" | tr '\n' ' '; }
+x=$(only "$T/exported" "$T/api")
+[ -z "$x" ] || fail "librectcal.so exports what no public header declares (internal: make it static, or keep it out of $MAP): $x"
+x=$(only "$T/api" "$T/exported")
+[ -z "$x" ] || fail "librectcal.so does not export what the public headers declare (add it to $MAP, or define it): $x"
+x=$(only "$T/map" "$T/api")
+[ -z "$x" ] || fail "$MAP lists what no public header declares: $x"
+x=$(only "$T/api" "$T/map")
+[ -z "$x" ] || fail "$MAP does not list what the public headers declare: $x"
+x=$(grep -v '@@' "$T/so-defined" | tr '\n' ' ')
+[ -z "$x" ] || fail "librectcal.so exports symbols without a version ($MAP not applied?): $x"
+echo "exports: $(wc -l < "$T/exported") symbols, the public headers' $(wc -l < "$T/api") declarations, versioned $(echo $nodes)"
 echo "lib_consumer: passed"

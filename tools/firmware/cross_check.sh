@@ -180,7 +180,8 @@ check_size() {
 }
 
 # ---- 4. stack ------------------------------------------------------------------------
-PUBLIC=$(grep -ho 'rectcal_[a-z0-9_]*(' include/rectcal/*.h | tr -d '(' | sort -u | tr '\n' ' ')
+# the public functions: what include/rectcal/*.h declares (tools/api_symbols.sh)
+PUBLIC=$(sh tools/api_symbols.sh | tr '\n' ' ')
 check_stack() {
     say ""
     say "== 4. worst-case stack of each public function (bytes, static call graph; flags: what the sum leaves out)"
