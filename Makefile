@@ -206,6 +206,11 @@ comma := ,
 # the CFLAGS and the target.)
 TEST_WRAP_test_daemon_inject := fcntl fcntl64 unlink chmod listen poll __poll_chk \
   rectcal_detector_init rectcal_calib_init
+# test_stranger scripts what the check for a view from elsewhere (lib/views.c)
+# gets back from its two calls into calib.c.
+TEST_WRAP_test_stranger := rectcal_calib_solve_all rectcal_calib_check_view
+# test_joining answers the joining's refined starts (lib/views.c) ambiguous.
+TEST_WRAP_test_joining := rectcal_cand_solve_views
 # A test of the rectcal tool's own modules links their objects
 # (TEST_OBJ_test_x, also its prerequisites).
 TEST_OBJ_test_solve_cli := $(BUILD)/obj/tools/solve_cli.o $(BUILD)/obj/tools/cli.o
@@ -407,11 +412,15 @@ lint:
 # them, and the daemon's error paths that no test reaches. RECTCAL_COVERAGE
 # lets a test write the counts of the child processes it kills (test_daemon_faults).
 COV_DIR := build/cov
+# A test that fails in this build fails the target, after the report is out.
 coverage:
 	-@rm -f $$(find $(COV_DIR) -name '*.gcda' 2>/dev/null)
-	-$(MAKE) --no-print-directory BUILD=$(COV_DIR) SANITIZE=0 CFLAGS="-O0 -g --coverage -DRECTCAL_COVERAGE" \
-	  CXXFLAGS="-O0 -g" LDFLAGS="--coverage" check
-	sh tools/coverage.sh $(COV_DIR)
+	@rc=0; $(MAKE) --no-print-directory BUILD=$(COV_DIR) SANITIZE=0 \
+	  CFLAGS="-O0 -g --coverage -DRECTCAL_COVERAGE" CXXFLAGS="-O0 -g" LDFLAGS="--coverage" \
+	  check || rc=$$?; \
+	sh tools/coverage.sh $(COV_DIR) || exit $$?; \
+	if [ $$rc -ne 0 ]; then echo "coverage: make check failed in $(COV_DIR) (above)" >&2; fi; \
+	exit $$rc
 
 # ---- benchmarks and demo ---------------------------------------------------
 $(BUILD)/bench_%: tools/bench/bench_%.c $(DAEMON_LIB) $(COMMON_LIB) $(STATIC_LIB)
