@@ -159,9 +159,14 @@ $(STATIC_LIB): $(LIB_OBJ)
 	rm -f $@
 	$(AR) rcs $@ $^
 
-$(SHARED_LIB): $(LIB_OBJ)
+# The shared library exports the public API only (include/rectcal/*.h):
+# the version script lib/librectcal.map lists it, everything else is local.
+# The archive and the objects are not affected.
+LIB_MAP := lib/librectcal.map
+$(SHARED_LIB): $(LIB_OBJ) $(LIB_MAP)
 	@mkdir -p $(@D)
-	$(CC) -shared -Wl,-soname,librectcal.so.$(SOMAJOR) $(SANFLAGS) $(LDFLAGS) -o $@ $^ -lm
+	$(CC) -shared -Wl,-soname,librectcal.so.$(SOMAJOR) -Wl,--version-script=$(LIB_MAP) $(SANFLAGS) \
+	  $(LDFLAGS) -o $@ $(LIB_OBJ) -lm
 
 # rectcal.pc's lines; make install writes them again with its own PREFIX.
 PC_LINES = 'prefix=$(PREFIX)' 'libdir=$(LIBDIR)' 'includedir=$(INCLUDEDIR)' '' \
@@ -201,6 +206,11 @@ comma := ,
 # the CFLAGS and the target.)
 TEST_WRAP_test_daemon_inject := fcntl fcntl64 unlink chmod listen poll __poll_chk \
   rectcal_detector_init rectcal_calib_init
+# test_stranger scripts what the check for a view from elsewhere (lib/views.c)
+# gets back from its two calls into calib.c.
+TEST_WRAP_test_stranger := rectcal_calib_solve_all rectcal_calib_check_view
+# test_joining answers the joining's refined starts (lib/views.c) ambiguous.
+TEST_WRAP_test_joining := rectcal_cand_solve_views
 # A test of the rectcal tool's own modules links their objects
 # (TEST_OBJ_test_x, also its prerequisites).
 TEST_OBJ_test_solve_cli := $(BUILD)/obj/tools/solve_cli.o $(BUILD)/obj/tools/cli.o

@@ -116,7 +116,8 @@ static rectcal_status_t refined_start(rectcal_calib_t *c, rectcal_result_t *resu
  * views with the end points of every side cut off (test_refine_real,
  * a_set_the_paper_cannot_start_is_joined_from_a_refined_subset) lose four
  * views to parallel_sides, and on the 12 left the paper's method finds no
- * valid root while the refined method calibrates. Once it succeeds (uniquely) on the rest, the
+ * valid root while the refined method calibrates (an ambiguous start is
+ * none: tests/unit/test_joining.c). Once it succeeds (uniquely) on the rest, the
  * views left out get their poses from it (both labellings tried, as in
  * rectcal_cand_check_labels) and join the refinement of all. result->joined_views
  * names them. Returns RECTCAL_OK (or UNDERDETERMINED) with the joined
@@ -508,6 +509,7 @@ static rectcal_status_t solve_others(rectcal_calib_t *c, rectcal_result_t *resul
  * one view; when several views' others are clean, which one does not
  * belong is not known, and none is dropped.
  *
+ * Each rule that keeps a view: tests/unit/test_stranger.c.
  * Measured (tests/slow/slow_drop.c, random scenes; test_refine
  * a_view_from_another_camera_is_dropped; test_session
  * a_view_from_another_zoom_is_collected_past_and_dropped): a view
