@@ -1521,6 +1521,169 @@ static rectcal_status_t finish(rectcal_detection_t *out, rectcal_status_t s, con
 }
 
 
+/* Step 1 of measure_winner: each side of win tracked at full resolution (track_side) and
+ * cleaned (prune_side) into det->side_pts and det->side_n. 1 when every side keeps the 8
+ * points a vertex and the scores need, else 0. */
+static int track_sides(rectcal_detector_t *det, const rectcal_image_t *roi, const cand_t *win,
+                       const rectcal_detect_params_t *params)
+{
+    int k;
+    for (k = 0; k < 4; k++) {
+        det->side_n[k] = track_side(det, roi, win, k, params, win->blur);
+        det->side_n[k] = prune_side(det->side_pts[k], det->side_n[k], det->sortbuf);
+    }
+    for (k = 0; k < 4; k++)
+        if (det->side_n[k] < 8)
+            return 0;
+    return 1;
+}
+
+/* Step 2: the vertices v (ROI pixels, win's order) from the tracked points (refine_vertex).
+ * 1 when every pair of adjacent sides meets; else 0, and the vertices that did not are
+ * win's coarse ones. */
+static int point_vertices(double v[4][2], const rectcal_detector_t *det, const cand_t *win)
+{
+    int k, okv = 1;
+    for (k = 0; k < 4; k++)
+        if (!refine_vertex(v[k], det, (k + 3) & 3, k, win->v[k])) {
+            okv = 0;
+            v[k][0] = win->v[k][0];
+            v[k][1] = win->v[k][1];
+        }
+    return okv;
+}
+
+/* Step 3: which of win's vertices is labelled A: AB is the longer pair of sides in the
+ * image, and A the end of it nearer the top-left (smaller u + v; the higher on a tie). */
+static int label_shift(double v[4][2])
+{
+    double p0 = sqrt(sq(v[1][0] - v[0][0]) + sq(v[1][1] - v[0][1])) +
+                sqrt(sq(v[3][0] - v[2][0]) + sq(v[3][1] - v[2][1]));
+    double p1 = sqrt(sq(v[2][0] - v[1][0]) + sq(v[2][1] - v[1][1])) +
+                sqrt(sq(v[0][0] - v[3][0]) + sq(v[0][1] - v[3][1]));
+    int a0 = p0 >= p1 ? 0 : 1, a1 = a0 + 2;
+    double s0 = v[a0][0] + v[a0][1], s1 = v[a1][0] + v[a1][1];
+    return (s0 < s1 || (s0 == s1 && v[a0][1] <= v[a1][1])) ? a0 : a1;
+}
+
+/*
+ * Step 4: labelled side k (win's side src) written to out: its start vertex and points in
+ * frame pixels (the ROI's origin (rx, ry) added), and its scores: coverage (the span of the
+ * points over the side's length, at most 1), the rms across the side about a quadratic,
+ * the sagitta (the farthest point from the chord), and the median contrast and blur.
+ * Returns the sum of the squared residuals about the quadratic (px^2), for the frame's
+ * straightness.
+ */
+static double write_side(rectcal_detector_t *det, rectcal_detection_t *out, int k, int src,
+                         double v[4][2], const cand_t *win, int rx, int ry)
+{
+    int n = det->side_n[src], j;
+    rectcal_detect_side_t *sd = &out->side[k];
+    poly_t qd;
+    double *tmp = det->sortbuf, chord[3], sag = 0.0, rms = 0.0, cosphi;
+    const double *pa = v[src], *pb = v[(src + 1) & 3];
+    double len = sqrt(sq(pb[0] - pa[0]) + sq(pb[1] - pa[1]));
+    double u0, v0, u1, v1;
+    side_frame_t f;
+    side_frame(&f, win, src);
+    cosphi = f.cosphi;
+    out->quad[k][0] = v[src][0] + rx;
+    out->quad[k][1] = v[src][1] + ry;
+    for (j = 0; j < n; j++) {
+        double u, w;
+        side_uv(det, src, j, &u, &w);
+        det->pts[k][2 * j] = u + rx;
+        det->pts[k][2 * j + 1] = w + ry;
+    }
+    out->view.pts[k] = det->pts[k];
+    out->view.n[k] = n;
+    sd->n = n;
+    side_uv(det, src, 0, &u0, &v0);
+    side_uv(det, src, n - 1, &u1, &v1);
+    sd->coverage = len > 0.0 ? sqrt(sq(u1 - u0) + sq(v1 - v0)) / len : 0.0;
+    if (sd->coverage > 1.0)
+        sd->coverage = 1.0;
+    if (fit_poly(&qd, det->side_pts[src], n, 2))
+        for (j = 0; j < n; j++)
+            rms += sq((det->side_pts[src][j].c - poly_eval(&qd, det->side_pts[src][j].t)) *
+                      cosphi);
+    sd->rms_px = sqrt(rms / n);
+    rectcal_geom_line_through(chord, pa[0], pa[1], pb[0], pb[1]);
+    for (j = 0; j < n; j++) {
+        double dd = fabs(rectcal_geom_line_dist(chord, det->pts[k][2 * j] - rx,
+                                                det->pts[k][2 * j + 1] - ry));
+        sag = dd > sag ? dd : sag;
+    }
+    sd->sagitta_px = sag;
+    for (j = 0; j < n; j++)
+        tmp[j] = det->side_pts[src][j].b;
+    sd->contrast = median(tmp, n);
+    for (j = 0; j < n; j++)
+        tmp[j] = det->side_pts[src][j].sigma;
+    sd->blur_px = median(tmp, n);
+    return rms;
+}
+
+/*
+ * Step 5: the frame's scores in out->score: contrast and blur, the medians over every point
+ * of the four sides; coverage, the worst side's (worst_cov); straightness, the rms about
+ * the sides' quadratics over all all_n points (sum_sq, px^2); and the total, their product
+ * as weights in 0..1 (contrast against 4 min_contrast, blur against 1.2 px, straightness
+ * against 0.25 px).
+ */
+static void frame_scores(rectcal_detector_t *det, rectcal_detection_t *out, double worst_cov,
+                         double sum_sq, int all_n, double min_contrast)
+{
+    double *tmp = det->sortbuf;
+    int m = 0, j, k;
+    double c, b, r;
+    for (k = 0; k < 4; k++)
+        for (j = 0; j < det->side_n[k]; j++)
+            tmp[m++] = det->side_pts[k][j].b;
+    out->score.contrast = median(tmp, m);
+    m = 0;
+    for (k = 0; k < 4; k++)
+        for (j = 0; j < det->side_n[k]; j++)
+            tmp[m++] = det->side_pts[k][j].sigma;
+    out->score.blur_px = median(tmp, m);
+    out->score.coverage = worst_cov;
+    out->score.straightness_px = sqrt(sum_sq / (all_n > 0 ? all_n : 1));
+    c = out->score.contrast / (4.0 * min_contrast);
+    b = out->score.blur_px > 0.0 ? 1.2 / out->score.blur_px : 1.0;
+    r = out->score.straightness_px / 0.25;
+    out->score.total = worst_cov * (c < 1.0 ? c : 1.0) * (b < 1.0 ? b : 1.0) / (1.0 + r * r);
+}
+
+/* A measured detection refused: the quad and scores stay in out, but no points. */
+static rectcal_status_t refuse(rectcal_detection_t *out, rectcal_status_t s, const char *why)
+{
+    int i;
+    for (i = 0; i < 4; i++)
+        out->view.n[i] = 0;
+    return finish(out, s, why);
+}
+
+/* Step 6: the last checks on the measured detection: no vertex within the border margin of
+ * the rw x rh ROI, edges no wider than max_blur_px, every side covered to min_coverage. */
+static rectcal_status_t final_checks(rectcal_detection_t *out, int rw, int rh, int rx, int ry,
+                                     const rectcal_detect_params_t *params)
+{
+    int k;
+    for (k = 0; k < 4; k++) {
+        double u = out->quad[k][0] - rx, w = out->quad[k][1] - ry;
+        double m = params->border_margin_px;
+        if (u < m - 0.5 || w < m - 0.5 || u > rw - 0.5 - m || w > rh - 0.5 - m)
+            return refuse(out, RECTCAL_ERR_CUT_BY_BORDER,
+                          "a vertex lies within border_margin_px of the image border");
+    }
+    if (out->score.blur_px > params->max_blur_px)
+        return refuse(out, RECTCAL_ERR_BLURRED, "the edges are wider than max_blur_px");
+    if (out->score.coverage < params->min_coverage)
+        return refuse(out, RECTCAL_ERR_NOT_FOUND,
+                      "the points cover too little of a side (occluded or ragged edge)");
+    return finish(out, RECTCAL_OK, "found");
+}
+
 /*
  * The winner measured: each side tracked (track_side) and cleaned
  * (prune_side), the vertices from the points (refine_vertex), the labels
@@ -1533,129 +1696,22 @@ static rectcal_status_t measure_winner(rectcal_detector_t *det, rectcal_detectio
                                        const cand_t *win, const rectcal_image_t *roi, int rx,
                                        int ry, const rectcal_detect_params_t *params)
 {
-    int k, i, rw = roi->width, rh = roi->height;
-    double v[4][2];
-    int shift, okv = 1;
-    double worst_cov = 1.0, all_rms = 0.0;
-    int all_n = 0;
-    for (k = 0; k < 4; k++) {
-        det->side_n[k] = track_side(det, roi, win, k, params, win->blur);
-        det->side_n[k] = prune_side(det->side_pts[k], det->side_n[k], det->sortbuf);
-    }
-    for (k = 0; k < 4; k++)
-        if (det->side_n[k] < 8)
-            return finish(out, RECTCAL_ERR_NOT_FOUND, "a side of the chosen quad could not be followed");
-    for (k = 0; k < 4; k++)
-        if (!refine_vertex(v[k], det, (k + 3) & 3, k, win->v[k])) {
-            okv = 0;
-            v[k][0] = win->v[k][0];
-            v[k][1] = win->v[k][1];
-        }
-    if (!okv)
-        return finish(out, RECTCAL_ERR_NOT_FOUND, "the sides' points do not meet at the corners");
-
-    /* labels: AB the longer image pair, A nearer the top-left */
-    {
-        double p0 = sqrt(sq(v[1][0] - v[0][0]) + sq(v[1][1] - v[0][1])) +
-                    sqrt(sq(v[3][0] - v[2][0]) + sq(v[3][1] - v[2][1]));
-        double p1 = sqrt(sq(v[2][0] - v[1][0]) + sq(v[2][1] - v[1][1])) +
-                    sqrt(sq(v[0][0] - v[3][0]) + sq(v[0][1] - v[3][1]));
-        int a0 = p0 >= p1 ? 0 : 1, a1 = a0 + 2;
-        double s0 = v[a0][0] + v[a0][1], s1 = v[a1][0] + v[a1][1];
-        shift = (s0 < s1 || (s0 == s1 && v[a0][1] <= v[a1][1])) ? a0 : a1;
-    }
-    for (k = 0; k < 4; k++) {
-        int src = (shift + k) & 3, n = det->side_n[src], j;
-        rectcal_detect_side_t *sd = &out->side[k];
-        poly_t qd;
-        double *tmp = det->sortbuf, chord[3], sag = 0.0, rms = 0.0, cosphi;
-        const double *pa = v[src], *pb = v[(src + 1) & 3];
-        double len = sqrt(sq(pb[0] - pa[0]) + sq(pb[1] - pa[1]));
-        double u0, v0, u1, v1;
-        side_frame_t f;
-        side_frame(&f, win, src);
-        cosphi = f.cosphi;
-        out->quad[k][0] = v[src][0] + rx;
-        out->quad[k][1] = v[src][1] + ry;
-        for (j = 0; j < n; j++) {
-            double u, w;
-            side_uv(det, src, j, &u, &w);
-            det->pts[k][2 * j] = u + rx;
-            det->pts[k][2 * j + 1] = w + ry;
-        }
-        out->view.pts[k] = det->pts[k];
-        out->view.n[k] = n;
-        sd->n = n;
-        side_uv(det, src, 0, &u0, &v0);
-        side_uv(det, src, n - 1, &u1, &v1);
-        sd->coverage = len > 0.0 ? sqrt(sq(u1 - u0) + sq(v1 - v0)) / len : 0.0;
-        if (sd->coverage > 1.0)
-            sd->coverage = 1.0;
-        worst_cov = sd->coverage < worst_cov ? sd->coverage : worst_cov;
-        if (fit_poly(&qd, det->side_pts[src], n, 2))
-            for (j = 0; j < n; j++)
-                rms += sq((det->side_pts[src][j].c - poly_eval(&qd, det->side_pts[src][j].t)) *
-                          cosphi);
-        all_rms += rms;
-        all_n += n;
-        sd->rms_px = sqrt(rms / n);
-        rectcal_geom_line_through(chord, pa[0], pa[1], pb[0], pb[1]);
-        for (j = 0; j < n; j++) {
-            double dd = fabs(rectcal_geom_line_dist(chord, det->pts[k][2 * j] - rx,
-                                                    det->pts[k][2 * j + 1] - ry));
-            sag = dd > sag ? dd : sag;
-        }
-        sd->sagitta_px = sag;
-        for (j = 0; j < n; j++)
-            tmp[j] = det->side_pts[src][j].b;
-        sd->contrast = median(tmp, n);
-        for (j = 0; j < n; j++)
-            tmp[j] = det->side_pts[src][j].sigma;
-        sd->blur_px = median(tmp, n);
-    }
-    {
-        double *tmp = det->sortbuf;
-        int m = 0, j;
-        for (k = 0; k < 4; k++)
-            for (j = 0; j < det->side_n[k]; j++)
-                tmp[m++] = det->side_pts[k][j].b;
-        out->score.contrast = median(tmp, m);
-        m = 0;
-        for (k = 0; k < 4; k++)
-            for (j = 0; j < det->side_n[k]; j++)
-                tmp[m++] = det->side_pts[k][j].sigma;
-        out->score.blur_px = median(tmp, m);
-    }
-    out->score.coverage = worst_cov;
-    out->score.straightness_px = sqrt(all_rms / (all_n > 0 ? all_n : 1));
-    {
-        double c = out->score.contrast / (4.0 * params->min_contrast);
-        double b = out->score.blur_px > 0.0 ? 1.2 / out->score.blur_px : 1.0;
-        double r = out->score.straightness_px / 0.25;
-        out->score.total = worst_cov * (c < 1.0 ? c : 1.0) * (b < 1.0 ? b : 1.0) / (1.0 + r * r);
-    }
-    for (k = 0; k < 4; k++) {
-        double u = out->quad[k][0] - rx, w = out->quad[k][1] - ry;
-        double m = params->border_margin_px;
-        if (u < m - 0.5 || w < m - 0.5 || u > rw - 0.5 - m || w > rh - 0.5 - m) {
-            for (i = 0; i < 4; i++)
-                out->view.n[i] = 0;
-            return finish(out, RECTCAL_ERR_CUT_BY_BORDER,
-                          "a vertex lies within border_margin_px of the image border");
-        }
-    }
-    if (out->score.blur_px > params->max_blur_px) {
-        for (i = 0; i < 4; i++)
-            out->view.n[i] = 0;
-        return finish(out, RECTCAL_ERR_BLURRED, "the edges are wider than max_blur_px");
-    }
-    if (worst_cov < params->min_coverage) {
-        for (i = 0; i < 4; i++)
-            out->view.n[i] = 0;
+    double v[4][2], worst_cov = 1.0, all_rms = 0.0;
+    int k, shift, all_n = 0;
+    if (!track_sides(det, roi, win, params))
         return finish(out, RECTCAL_ERR_NOT_FOUND,
-                      "the points cover too little of a side (occluded or ragged edge)");
+                      "a side of the chosen quad could not be followed");
+    if (!point_vertices(v, det, win))
+        return finish(out, RECTCAL_ERR_NOT_FOUND, "the sides' points do not meet at the corners");
+    shift = label_shift(v);
+    for (k = 0; k < 4; k++) {
+        int src = (shift + k) & 3;
+        all_rms += write_side(det, out, k, src, v, win, rx, ry);
+        all_n += det->side_n[src];
+        worst_cov = out->side[k].coverage < worst_cov ? out->side[k].coverage : worst_cov;
     }
-    return finish(out, RECTCAL_OK, "found");
+    frame_scores(det, out, worst_cov, all_rms, all_n, params->min_contrast);
+    return final_checks(out, roi->width, roi->height, rx, ry, params);
 }
 
 
