@@ -782,43 +782,38 @@ static double angle_diff(double a, double b)
     return d > PI ? 2.0 * PI - d : d;
 }
 
-/*
- * Reads a loop as four sides. 1 when it is a quad (written to *q, minus
- * the edge check); 2 when it touches the border and looks like a part of
- * one (a rectangle cut by the border); 0 otherwise.
- */
-static int loop_to_quad(cand_t *q, const loopv_t *L, const loop_info_t *li, int ww, int wh,
-                        double frame_w, double frame_h)
+/* The chord of run p: its length (working px) and direction from its first to its last loop
+ * vertex. */
+static void run_chord(group_t *p, const loopv_t *L)
 {
-    int idx[MAX_POLY], m, k, g, ng = 0, touches;
-    group_t grp[MAX_GROUPS], side[MAX_GROUPS];
-    double perim = 0.0, eps, area = 0.5 * (double)li->area2;
-    /* Tolerance: the staircase plus a few percent of the size, so that a
-     * side bent by distortion (a sagitta of 1-3% of its length) stays one
-     * run while a quarter circle (29% of its chord) does not. */
-    eps = 1.5 + 0.02 * sqrt(area);
-    m = simplify(idx, L, eps);
-    if (m < 3)
-        return 0;
-    touches = li->border_cracks > 0;
+    double dx = lx(L, p->last) - lx(L, p->first), dy = ly(L, p->last) - ly(L, p->first);
+    p->len = sqrt(dx * dx + dy * dy);
+    p->ang = atan2(dy, dx);
+}
 
-    /* runs of simplified edges that turn by less than 20 degrees */
+/*
+ * Step 1 of loop_to_quad: the simplified loop idx[0..m-1] read as runs of edges that turn by
+ * less than RUN_TURN (20 degrees), into grp, and the simplified loop's perimeter (working px)
+ * into *perim. A run that the loop's start fell inside is joined into one. The number of
+ * runs, or -1 when there are more than MAX_GROUPS (not a quad).
+ */
+static int edge_runs(group_t grp[MAX_GROUPS], double *perim, const loopv_t *L, const int *idx,
+                     int m)
+{
+    int k, ng = 0;
+    *perim = 0.0;
     for (k = 0; k < m; k++) {
         int a = idx[k], b = k + 1 < m ? idx[k + 1] : idx[0] + L->n;
         double dx = lx(L, b) - lx(L, a), dy = ly(L, b) - ly(L, a);
         double len = sqrt(dx * dx + dy * dy), ang = atan2(dy, dx);
-        perim += len;
+        *perim += len;
         if (ng > 0 && angle_diff(ang, grp[ng - 1].ang) < RUN_TURN) {
-            group_t *p = &grp[ng - 1];
-            p->last = b;
-            dx = lx(L, p->last) - lx(L, p->first);
-            dy = ly(L, p->last) - ly(L, p->first);
-            p->len = sqrt(dx * dx + dy * dy);
-            p->ang = atan2(dy, dx);
+            grp[ng - 1].last = b;
+            run_chord(&grp[ng - 1], L);
             continue;
         }
         if (ng >= MAX_GROUPS)
-            return 0;
+            return -1;
         grp[ng].first = a;
         grp[ng].last = b;
         grp[ng].len = len;
@@ -827,98 +822,118 @@ static int loop_to_quad(cand_t *q, const loopv_t *L, const loop_info_t *li, int 
     }
     if (ng > 1 && angle_diff(grp[0].ang, grp[ng - 1].ang) < RUN_TURN) {
         /* the loop's start fell inside a side: join its two halves */
-        group_t *p = &grp[ng - 1];
-        double dx, dy;
-        p->last = grp[0].last + L->n;
-        dx = lx(L, p->last) - lx(L, p->first);
-        dy = ly(L, p->last) - ly(L, p->first);
-        p->len = sqrt(dx * dx + dy * dy);
-        p->ang = atan2(dy, dx);
+        grp[ng - 1].last = grp[0].last + L->n;
+        run_chord(&grp[ng - 1], L);
         memmove(grp, grp + 1, (size_t)(ng - 1) * sizeof(grp[0]));
         ng--;
     }
-    if (touches) {
-        /* Part of a quad cut by the border: a convex outline (every run
-         * turns the same way), two or more long runs off the border. */
-        int long_off = 0, convex = 1;
-        for (g = 0; g < ng; g++) {
-            double mx = 0.5 * (lx(L, grp[g].first) + lx(L, grp[g].last));
-            double my = 0.5 * (ly(L, grp[g].first) + ly(L, grp[g].last));
-            int on_border = (mx < 1.5 || my < 1.5 || mx > ww - 1.5 || my > wh - 1.5) &&
-                            (fmod(fabs(grp[g].ang), PI / 2) < 0.05 ||
-                             fmod(fabs(grp[g].ang), PI / 2) > PI / 2 - 0.05);
-            double turn = grp[(g + 1) % ng].ang - grp[g].ang;
-            while (turn > PI)
-                turn -= 2.0 * PI;
-            while (turn < -PI)
-                turn += 2.0 * PI;
-            if (turn < -0.35)
-                convex = 0;
-            if (!on_border && grp[g].len > 0.1 * perim)
-                long_off++;
-        }
-        return convex && long_off >= 2 ? 2 : 0;
-    }
+    return ng;
+}
 
-    /* drop short runs (rounded corners, specks) and join what they split */
-    {
-        int ns = 0;
-        for (g = 0; g < ng; g++)
-            if (grp[g].len >= 0.05 * perim)
-                side[ns++] = grp[g];
-        /* join neighbouring runs that point the same way (a side split by
-         * a speck or a blob touching it) */
-        for (;;) {
-            int merged = 0;
-            for (g = 0; g < ns && ns > 1 && !merged; g++) {
-                int h = (g + 1) % ns;
-                double dx, dy;
-                group_t *keep;
-                if (angle_diff(side[g].ang, side[h].ang) >= RUN_TURN)
-                    continue;
-                if (h == 0) { /* the last run joins the first */
-                    side[0].first = side[g].first - L->n;
-                    keep = &side[0];
-                } else {
-                    side[g].last = side[h].last;
-                    memmove(side + h, side + h + 1, (size_t)(ns - h - 1) * sizeof(side[0]));
-                    keep = &side[g];
-                }
-                ns--;
-                dx = lx(L, keep->last) - lx(L, keep->first);
-                dy = ly(L, keep->last) - ly(L, keep->first);
-                keep->len = sqrt(dx * dx + dy * dy);
-                keep->ang = atan2(dy, dx);
-                merged = 1;
+/*
+ * Step 2, for a loop that touches the border of the ww x wh working image: whether its runs
+ * grp[0..ng-1] look like part of a quad cut by the border: a convex outline (no run turns
+ * back by more than 0.35 rad) with two or more long runs (a tenth of the perimeter) off
+ * the border.
+ */
+static int cut_quad_part(const group_t *grp, int ng, const loopv_t *L, int ww, int wh,
+                         double perim)
+{
+    int long_off = 0, convex = 1, g;
+    for (g = 0; g < ng; g++) {
+        double mx = 0.5 * (lx(L, grp[g].first) + lx(L, grp[g].last));
+        double my = 0.5 * (ly(L, grp[g].first) + ly(L, grp[g].last));
+        int on_border = (mx < 1.5 || my < 1.5 || mx > ww - 1.5 || my > wh - 1.5) &&
+                        (fmod(fabs(grp[g].ang), PI / 2) < 0.05 ||
+                         fmod(fabs(grp[g].ang), PI / 2) > PI / 2 - 0.05);
+        double turn = grp[(g + 1) % ng].ang - grp[g].ang;
+        while (turn > PI)
+            turn -= 2.0 * PI;
+        while (turn < -PI)
+            turn += 2.0 * PI;
+        if (turn < -0.35)
+            convex = 0;
+        if (!on_border && grp[g].len > 0.1 * perim)
+            long_off++;
+    }
+    return convex && long_off >= 2;
+}
+
+/* Step 3a: neighbouring runs of side[0..ns-1] that point the same way (within RUN_TURN) joined
+ * into one (a side split by a speck or a blob touching it, once the short runs between are
+ * gone). The number of runs left. */
+static int join_aligned_runs(group_t *side, int ns, const loopv_t *L)
+{
+    for (;;) {
+        int merged = 0, g;
+        for (g = 0; g < ns && ns > 1 && !merged; g++) {
+            int h = (g + 1) % ns;
+            group_t *keep;
+            if (angle_diff(side[g].ang, side[h].ang) >= RUN_TURN)
+                continue;
+            if (h == 0) { /* the last run joins the first */
+                side[0].first = side[g].first - L->n;
+                keep = &side[0];
+            } else {
+                side[g].last = side[h].last;
+                memmove(side + h, side + h + 1, (size_t)(ns - h - 1) * sizeof(side[0]));
+                keep = &side[g];
             }
-            if (!merged)
-                break;
+            ns--;
+            run_chord(keep, L);
+            merged = 1;
         }
-        if (ns > 4) {
-            /* keep the four longest when they clearly stand out */
-            double l4, l5, lens[MAX_GROUPS];
-            int keep[MAX_GROUPS], nk = 0;
-            for (g = 0; g < ns; g++)
-                lens[g] = -side[g].len;
-            median(lens, ns); /* sorts ascending: lens[3] is minus the 4th longest */
-            l4 = -lens[3];
-            l5 = -lens[4];
-            if (l5 > 0.35 * l4)
-                return 0;
-            for (g = 0; g < ns; g++)
-                if (side[g].len >= l4 && nk < 4)
-                    keep[nk++] = g;
-            for (g = 0; g < nk; g++)
-                side[g] = side[keep[g]];
-            ns = nk;
-        }
-        if (ns != 4)
-            return 0;
-        ng = ns;
+        if (!merged)
+            return ns;
     }
+}
 
-    /* a line through the middle 80% of each side, then the meets */
-    memset(q, 0, sizeof(*q));
+/*
+ * Step 3: the quad's four sides from the runs grp[0..ng-1], into side[0..3]: runs shorter
+ * than 5% of the perimeter (rounded corners, specks) dropped, the runs they split joined,
+ * and of more than four the four longest, when the fifth is at most 0.35 of the fourth.
+ * 1 when that leaves four sides, else 0.
+ */
+static int four_sides(group_t side[MAX_GROUPS], const group_t *grp, int ng, const loopv_t *L,
+                      double perim)
+{
+    int ns = 0, g;
+    for (g = 0; g < ng; g++)
+        if (grp[g].len >= 0.05 * perim)
+            side[ns++] = grp[g];
+    ns = join_aligned_runs(side, ns, L);
+    if (ns > 4) {
+        /* keep the four longest when they clearly stand out */
+        double l4, l5, lens[MAX_GROUPS];
+        int keep[MAX_GROUPS], nk = 0;
+        for (g = 0; g < ns; g++)
+            lens[g] = -side[g].len;
+        median(lens, ns); /* sorts ascending: lens[3] is minus the 4th longest */
+        l4 = -lens[3];
+        l5 = -lens[4];
+        if (l5 > 0.35 * l4)
+            return 0;
+        for (g = 0; g < ns; g++)
+            if (side[g].len >= l4 && nk < 4)
+                keep[nk++] = g;
+        for (g = 0; g < nk; g++)
+            side[g] = side[keep[g]];
+        ns = nk;
+    }
+    return ns == 4;
+}
+
+/*
+ * Step 4: the coarse lines and vertices of q (frame pixels) from its four sides: a line
+ * through the middle 80% of each side's run, and their meets. 0 when a run is too short to
+ * fit (under 6 loop vertices), two sides do not meet, or a vertex is more than a quarter of
+ * the frame_w x frame_h frame outside it (sides nearly parallel, or a shape that is not a
+ * quad).
+ */
+static int coarse_vertices(cand_t *q, const group_t *side, const loopv_t *L, double frame_w,
+                           double frame_h)
+{
+    int k;
     for (k = 0; k < 4; k++) {
         int a = side[k].first, b = side[k].last, span = b - a, trim = span / 10;
         if (span < 6 || !fit_side_line(q->line[k], L, a + trim, b - trim))
@@ -928,14 +943,18 @@ static int loop_to_quad(cand_t *q, const loopv_t *L, const loop_info_t *li, int 
         const double *l0 = q->line[(k + 3) & 3], *l1 = q->line[k];
         if (!rectcal_geom_meet(&q->v[k][0], &q->v[k][1], l0, l1))
             return 0;
-        /* a vertex far outside the frame: sides nearly parallel, or a
-         * shape that is not a quad */
         if (q->v[k][0] < -0.25 * frame_w || q->v[k][0] > 1.25 * frame_w ||
             q->v[k][1] < -0.25 * frame_h || q->v[k][1] > 1.25 * frame_h)
             return 0;
     }
-    /* convex, clockwise on screen (positive in v-down axes), with corners
-     * between 15 and 165 degrees */
+    return 1;
+}
+
+/* Step 5: whether q's vertices make a quad worth checking: convex, clockwise on screen
+ * (positive in v-down axes), sides longer than 4 px, corners between 15 and 165 degrees. */
+static int plausible_corners(const cand_t *q)
+{
+    int k;
     for (k = 0; k < 4; k++) {
         const double *p0 = q->v[(k + 3) & 3], *p1 = q->v[k], *p2 = q->v[(k + 1) & 3];
         double ax = p0[0] - p1[0], ay = p0[1] - p1[1], bx = p2[0] - p1[0], by = p2[1] - p1[1];
@@ -943,16 +962,14 @@ static int loop_to_quad(cand_t *q, const loopv_t *L, const loop_info_t *li, int 
         if (!(la > 4.0 && lb > 4.0) || cr <= 0.0 || fabs(cr) / (la * lb) < sin(15.0 * PI / 180.0))
             return 0;
     }
-    q->area = 0.5 * quad_area2(q->v);
-    /* the loop encloses about the quad: rounded corners take a little
-     * away, a blob touching a side adds a little */
-    {
-        double loop_area = area * L->d * L->d;
-        if (!(loop_area > 0.75 * q->area && loop_area < 1.25 * q->area))
-            return 0;
-    }
-    /* boundary samples: means of a few crack vertices, evenly spread over
-     * the middle 80% of each side's run */
+    return 1;
+}
+
+/* Step 6: q's boundary samples for the edge check (frame pixels): SIDE_SAMPLES per side, each
+ * the mean of 5 crack vertices, evenly spread over the middle 80% of the side's run. */
+static void boundary_samples(cand_t *q, const group_t *side, const loopv_t *L)
+{
+    int k;
     for (k = 0; k < 4; k++) {
         int a = side[k].first, b = side[k].last, span = b - a, s, w = 2;
         q->nsamp[k] = 0;
@@ -969,6 +986,43 @@ static int loop_to_quad(cand_t *q, const loopv_t *L, const loop_info_t *li, int 
             q->nsamp[k]++;
         }
     }
+}
+
+/*
+ * Reads a loop as four sides. 1 when it is a quad (written to *q, minus
+ * the edge check); 2 when it touches the border and looks like a part of
+ * one (a rectangle cut by the border); 0 otherwise.
+ */
+static int loop_to_quad(cand_t *q, const loopv_t *L, const loop_info_t *li, int ww, int wh,
+                        double frame_w, double frame_h)
+{
+    int idx[MAX_POLY], m, ng;
+    group_t grp[MAX_GROUPS], side[MAX_GROUPS];
+    double perim, area = 0.5 * (double)li->area2;
+    /* Tolerance: the staircase plus a few percent of the size, so that a
+     * side bent by distortion (a sagitta of 1-3% of its length) stays one
+     * run while a quarter circle (29% of its chord) does not. */
+    double eps = 1.5 + 0.02 * sqrt(area), loop_area;
+    m = simplify(idx, L, eps);
+    if (m < 3)
+        return 0;
+    ng = edge_runs(grp, &perim, L, idx, m);
+    if (ng < 0)
+        return 0;
+    if (li->border_cracks > 0)
+        return cut_quad_part(grp, ng, L, ww, wh, perim) ? 2 : 0;
+    if (!four_sides(side, grp, ng, L, perim))
+        return 0;
+    memset(q, 0, sizeof(*q));
+    if (!coarse_vertices(q, side, L, frame_w, frame_h) || !plausible_corners(q))
+        return 0;
+    q->area = 0.5 * quad_area2(q->v);
+    /* the loop encloses about the quad: rounded corners take a little
+     * away, a blob touching a side adds a little */
+    loop_area = area * L->d * L->d;
+    if (!(loop_area > 0.75 * q->area && loop_area < 1.25 * q->area))
+        return 0;
+    boundary_samples(q, side, L);
     return 1;
 }
 
@@ -1467,6 +1521,169 @@ static rectcal_status_t finish(rectcal_detection_t *out, rectcal_status_t s, con
 }
 
 
+/* Step 1 of measure_winner: each side of win tracked at full resolution (track_side) and
+ * cleaned (prune_side) into det->side_pts and det->side_n. 1 when every side keeps the 8
+ * points a vertex and the scores need, else 0. */
+static int track_sides(rectcal_detector_t *det, const rectcal_image_t *roi, const cand_t *win,
+                       const rectcal_detect_params_t *params)
+{
+    int k;
+    for (k = 0; k < 4; k++) {
+        det->side_n[k] = track_side(det, roi, win, k, params, win->blur);
+        det->side_n[k] = prune_side(det->side_pts[k], det->side_n[k], det->sortbuf);
+    }
+    for (k = 0; k < 4; k++)
+        if (det->side_n[k] < 8)
+            return 0;
+    return 1;
+}
+
+/* Step 2: the vertices v (ROI pixels, win's order) from the tracked points (refine_vertex).
+ * 1 when every pair of adjacent sides meets; else 0, and the vertices that did not are
+ * win's coarse ones. */
+static int point_vertices(double v[4][2], const rectcal_detector_t *det, const cand_t *win)
+{
+    int k, okv = 1;
+    for (k = 0; k < 4; k++)
+        if (!refine_vertex(v[k], det, (k + 3) & 3, k, win->v[k])) {
+            okv = 0;
+            v[k][0] = win->v[k][0];
+            v[k][1] = win->v[k][1];
+        }
+    return okv;
+}
+
+/* Step 3: which of win's vertices is labelled A: AB is the longer pair of sides in the
+ * image, and A the end of it nearer the top-left (smaller u + v; the higher on a tie). */
+static int label_shift(double v[4][2])
+{
+    double p0 = sqrt(sq(v[1][0] - v[0][0]) + sq(v[1][1] - v[0][1])) +
+                sqrt(sq(v[3][0] - v[2][0]) + sq(v[3][1] - v[2][1]));
+    double p1 = sqrt(sq(v[2][0] - v[1][0]) + sq(v[2][1] - v[1][1])) +
+                sqrt(sq(v[0][0] - v[3][0]) + sq(v[0][1] - v[3][1]));
+    int a0 = p0 >= p1 ? 0 : 1, a1 = a0 + 2;
+    double s0 = v[a0][0] + v[a0][1], s1 = v[a1][0] + v[a1][1];
+    return (s0 < s1 || (s0 == s1 && v[a0][1] <= v[a1][1])) ? a0 : a1;
+}
+
+/*
+ * Step 4: labelled side k (win's side src) written to out: its start vertex and points in
+ * frame pixels (the ROI's origin (rx, ry) added), and its scores: coverage (the span of the
+ * points over the side's length, at most 1), the rms across the side about a quadratic,
+ * the sagitta (the farthest point from the chord), and the median contrast and blur.
+ * Returns the sum of the squared residuals about the quadratic (px^2), for the frame's
+ * straightness.
+ */
+static double write_side(rectcal_detector_t *det, rectcal_detection_t *out, int k, int src,
+                         double v[4][2], const cand_t *win, int rx, int ry)
+{
+    int n = det->side_n[src], j;
+    rectcal_detect_side_t *sd = &out->side[k];
+    poly_t qd;
+    double *tmp = det->sortbuf, chord[3], sag = 0.0, rms = 0.0, cosphi;
+    const double *pa = v[src], *pb = v[(src + 1) & 3];
+    double len = sqrt(sq(pb[0] - pa[0]) + sq(pb[1] - pa[1]));
+    double u0, v0, u1, v1;
+    side_frame_t f;
+    side_frame(&f, win, src);
+    cosphi = f.cosphi;
+    out->quad[k][0] = v[src][0] + rx;
+    out->quad[k][1] = v[src][1] + ry;
+    for (j = 0; j < n; j++) {
+        double u, w;
+        side_uv(det, src, j, &u, &w);
+        det->pts[k][2 * j] = u + rx;
+        det->pts[k][2 * j + 1] = w + ry;
+    }
+    out->view.pts[k] = det->pts[k];
+    out->view.n[k] = n;
+    sd->n = n;
+    side_uv(det, src, 0, &u0, &v0);
+    side_uv(det, src, n - 1, &u1, &v1);
+    sd->coverage = len > 0.0 ? sqrt(sq(u1 - u0) + sq(v1 - v0)) / len : 0.0;
+    if (sd->coverage > 1.0)
+        sd->coverage = 1.0;
+    if (fit_poly(&qd, det->side_pts[src], n, 2))
+        for (j = 0; j < n; j++)
+            rms += sq((det->side_pts[src][j].c - poly_eval(&qd, det->side_pts[src][j].t)) *
+                      cosphi);
+    sd->rms_px = sqrt(rms / n);
+    rectcal_geom_line_through(chord, pa[0], pa[1], pb[0], pb[1]);
+    for (j = 0; j < n; j++) {
+        double dd = fabs(rectcal_geom_line_dist(chord, det->pts[k][2 * j] - rx,
+                                                det->pts[k][2 * j + 1] - ry));
+        sag = dd > sag ? dd : sag;
+    }
+    sd->sagitta_px = sag;
+    for (j = 0; j < n; j++)
+        tmp[j] = det->side_pts[src][j].b;
+    sd->contrast = median(tmp, n);
+    for (j = 0; j < n; j++)
+        tmp[j] = det->side_pts[src][j].sigma;
+    sd->blur_px = median(tmp, n);
+    return rms;
+}
+
+/*
+ * Step 5: the frame's scores in out->score: contrast and blur, the medians over every point
+ * of the four sides; coverage, the worst side's (worst_cov); straightness, the rms about
+ * the sides' quadratics over all all_n points (sum_sq, px^2); and the total, their product
+ * as weights in 0..1 (contrast against 4 min_contrast, blur against 1.2 px, straightness
+ * against 0.25 px).
+ */
+static void frame_scores(rectcal_detector_t *det, rectcal_detection_t *out, double worst_cov,
+                         double sum_sq, int all_n, double min_contrast)
+{
+    double *tmp = det->sortbuf;
+    int m = 0, j, k;
+    double c, b, r;
+    for (k = 0; k < 4; k++)
+        for (j = 0; j < det->side_n[k]; j++)
+            tmp[m++] = det->side_pts[k][j].b;
+    out->score.contrast = median(tmp, m);
+    m = 0;
+    for (k = 0; k < 4; k++)
+        for (j = 0; j < det->side_n[k]; j++)
+            tmp[m++] = det->side_pts[k][j].sigma;
+    out->score.blur_px = median(tmp, m);
+    out->score.coverage = worst_cov;
+    out->score.straightness_px = sqrt(sum_sq / (all_n > 0 ? all_n : 1));
+    c = out->score.contrast / (4.0 * min_contrast);
+    b = out->score.blur_px > 0.0 ? 1.2 / out->score.blur_px : 1.0;
+    r = out->score.straightness_px / 0.25;
+    out->score.total = worst_cov * (c < 1.0 ? c : 1.0) * (b < 1.0 ? b : 1.0) / (1.0 + r * r);
+}
+
+/* A measured detection refused: the quad and scores stay in out, but no points. */
+static rectcal_status_t refuse(rectcal_detection_t *out, rectcal_status_t s, const char *why)
+{
+    int i;
+    for (i = 0; i < 4; i++)
+        out->view.n[i] = 0;
+    return finish(out, s, why);
+}
+
+/* Step 6: the last checks on the measured detection: no vertex within the border margin of
+ * the rw x rh ROI, edges no wider than max_blur_px, every side covered to min_coverage. */
+static rectcal_status_t final_checks(rectcal_detection_t *out, int rw, int rh, int rx, int ry,
+                                     const rectcal_detect_params_t *params)
+{
+    int k;
+    for (k = 0; k < 4; k++) {
+        double u = out->quad[k][0] - rx, w = out->quad[k][1] - ry;
+        double m = params->border_margin_px;
+        if (u < m - 0.5 || w < m - 0.5 || u > rw - 0.5 - m || w > rh - 0.5 - m)
+            return refuse(out, RECTCAL_ERR_CUT_BY_BORDER,
+                          "a vertex lies within border_margin_px of the image border");
+    }
+    if (out->score.blur_px > params->max_blur_px)
+        return refuse(out, RECTCAL_ERR_BLURRED, "the edges are wider than max_blur_px");
+    if (out->score.coverage < params->min_coverage)
+        return refuse(out, RECTCAL_ERR_NOT_FOUND,
+                      "the points cover too little of a side (occluded or ragged edge)");
+    return finish(out, RECTCAL_OK, "found");
+}
+
 /*
  * The winner measured: each side tracked (track_side) and cleaned
  * (prune_side), the vertices from the points (refine_vertex), the labels
@@ -1479,129 +1696,22 @@ static rectcal_status_t measure_winner(rectcal_detector_t *det, rectcal_detectio
                                        const cand_t *win, const rectcal_image_t *roi, int rx,
                                        int ry, const rectcal_detect_params_t *params)
 {
-    int k, i, rw = roi->width, rh = roi->height;
-    double v[4][2];
-    int shift, okv = 1;
-    double worst_cov = 1.0, all_rms = 0.0;
-    int all_n = 0;
-    for (k = 0; k < 4; k++) {
-        det->side_n[k] = track_side(det, roi, win, k, params, win->blur);
-        det->side_n[k] = prune_side(det->side_pts[k], det->side_n[k], det->sortbuf);
-    }
-    for (k = 0; k < 4; k++)
-        if (det->side_n[k] < 8)
-            return finish(out, RECTCAL_ERR_NOT_FOUND, "a side of the chosen quad could not be followed");
-    for (k = 0; k < 4; k++)
-        if (!refine_vertex(v[k], det, (k + 3) & 3, k, win->v[k])) {
-            okv = 0;
-            v[k][0] = win->v[k][0];
-            v[k][1] = win->v[k][1];
-        }
-    if (!okv)
-        return finish(out, RECTCAL_ERR_NOT_FOUND, "the sides' points do not meet at the corners");
-
-    /* labels: AB the longer image pair, A nearer the top-left */
-    {
-        double p0 = sqrt(sq(v[1][0] - v[0][0]) + sq(v[1][1] - v[0][1])) +
-                    sqrt(sq(v[3][0] - v[2][0]) + sq(v[3][1] - v[2][1]));
-        double p1 = sqrt(sq(v[2][0] - v[1][0]) + sq(v[2][1] - v[1][1])) +
-                    sqrt(sq(v[0][0] - v[3][0]) + sq(v[0][1] - v[3][1]));
-        int a0 = p0 >= p1 ? 0 : 1, a1 = a0 + 2;
-        double s0 = v[a0][0] + v[a0][1], s1 = v[a1][0] + v[a1][1];
-        shift = (s0 < s1 || (s0 == s1 && v[a0][1] <= v[a1][1])) ? a0 : a1;
-    }
-    for (k = 0; k < 4; k++) {
-        int src = (shift + k) & 3, n = det->side_n[src], j;
-        rectcal_detect_side_t *sd = &out->side[k];
-        poly_t qd;
-        double *tmp = det->sortbuf, chord[3], sag = 0.0, rms = 0.0, cosphi;
-        const double *pa = v[src], *pb = v[(src + 1) & 3];
-        double len = sqrt(sq(pb[0] - pa[0]) + sq(pb[1] - pa[1]));
-        double u0, v0, u1, v1;
-        side_frame_t f;
-        side_frame(&f, win, src);
-        cosphi = f.cosphi;
-        out->quad[k][0] = v[src][0] + rx;
-        out->quad[k][1] = v[src][1] + ry;
-        for (j = 0; j < n; j++) {
-            double u, w;
-            side_uv(det, src, j, &u, &w);
-            det->pts[k][2 * j] = u + rx;
-            det->pts[k][2 * j + 1] = w + ry;
-        }
-        out->view.pts[k] = det->pts[k];
-        out->view.n[k] = n;
-        sd->n = n;
-        side_uv(det, src, 0, &u0, &v0);
-        side_uv(det, src, n - 1, &u1, &v1);
-        sd->coverage = len > 0.0 ? sqrt(sq(u1 - u0) + sq(v1 - v0)) / len : 0.0;
-        if (sd->coverage > 1.0)
-            sd->coverage = 1.0;
-        worst_cov = sd->coverage < worst_cov ? sd->coverage : worst_cov;
-        if (fit_poly(&qd, det->side_pts[src], n, 2))
-            for (j = 0; j < n; j++)
-                rms += sq((det->side_pts[src][j].c - poly_eval(&qd, det->side_pts[src][j].t)) *
-                          cosphi);
-        all_rms += rms;
-        all_n += n;
-        sd->rms_px = sqrt(rms / n);
-        rectcal_geom_line_through(chord, pa[0], pa[1], pb[0], pb[1]);
-        for (j = 0; j < n; j++) {
-            double dd = fabs(rectcal_geom_line_dist(chord, det->pts[k][2 * j] - rx,
-                                                    det->pts[k][2 * j + 1] - ry));
-            sag = dd > sag ? dd : sag;
-        }
-        sd->sagitta_px = sag;
-        for (j = 0; j < n; j++)
-            tmp[j] = det->side_pts[src][j].b;
-        sd->contrast = median(tmp, n);
-        for (j = 0; j < n; j++)
-            tmp[j] = det->side_pts[src][j].sigma;
-        sd->blur_px = median(tmp, n);
-    }
-    {
-        double *tmp = det->sortbuf;
-        int m = 0, j;
-        for (k = 0; k < 4; k++)
-            for (j = 0; j < det->side_n[k]; j++)
-                tmp[m++] = det->side_pts[k][j].b;
-        out->score.contrast = median(tmp, m);
-        m = 0;
-        for (k = 0; k < 4; k++)
-            for (j = 0; j < det->side_n[k]; j++)
-                tmp[m++] = det->side_pts[k][j].sigma;
-        out->score.blur_px = median(tmp, m);
-    }
-    out->score.coverage = worst_cov;
-    out->score.straightness_px = sqrt(all_rms / (all_n > 0 ? all_n : 1));
-    {
-        double c = out->score.contrast / (4.0 * params->min_contrast);
-        double b = out->score.blur_px > 0.0 ? 1.2 / out->score.blur_px : 1.0;
-        double r = out->score.straightness_px / 0.25;
-        out->score.total = worst_cov * (c < 1.0 ? c : 1.0) * (b < 1.0 ? b : 1.0) / (1.0 + r * r);
-    }
-    for (k = 0; k < 4; k++) {
-        double u = out->quad[k][0] - rx, w = out->quad[k][1] - ry;
-        double m = params->border_margin_px;
-        if (u < m - 0.5 || w < m - 0.5 || u > rw - 0.5 - m || w > rh - 0.5 - m) {
-            for (i = 0; i < 4; i++)
-                out->view.n[i] = 0;
-            return finish(out, RECTCAL_ERR_CUT_BY_BORDER,
-                          "a vertex lies within border_margin_px of the image border");
-        }
-    }
-    if (out->score.blur_px > params->max_blur_px) {
-        for (i = 0; i < 4; i++)
-            out->view.n[i] = 0;
-        return finish(out, RECTCAL_ERR_BLURRED, "the edges are wider than max_blur_px");
-    }
-    if (worst_cov < params->min_coverage) {
-        for (i = 0; i < 4; i++)
-            out->view.n[i] = 0;
+    double v[4][2], worst_cov = 1.0, all_rms = 0.0;
+    int k, shift, all_n = 0;
+    if (!track_sides(det, roi, win, params))
         return finish(out, RECTCAL_ERR_NOT_FOUND,
-                      "the points cover too little of a side (occluded or ragged edge)");
+                      "a side of the chosen quad could not be followed");
+    if (!point_vertices(v, det, win))
+        return finish(out, RECTCAL_ERR_NOT_FOUND, "the sides' points do not meet at the corners");
+    shift = label_shift(v);
+    for (k = 0; k < 4; k++) {
+        int src = (shift + k) & 3;
+        all_rms += write_side(det, out, k, src, v, win, rx, ry);
+        all_n += det->side_n[src];
+        worst_cov = out->side[k].coverage < worst_cov ? out->side[k].coverage : worst_cov;
     }
-    return finish(out, RECTCAL_OK, "found");
+    frame_scores(det, out, worst_cov, all_rms, all_n, params->min_contrast);
+    return final_checks(out, roi->width, roi->height, rx, ry, params);
 }
 
 
