@@ -444,7 +444,9 @@ demo:
 
 # ---- firmware builds: make cross, make cross-check ---------------------------
 # lib/ for Cortex-M7 (double-precision FPU), Cortex-M4F (single-precision FPU,
-# doubles in software) and, when its compiler is installed, RV64GC. Tools are
+# doubles in software), Cortex-M33 (ARMv8-M with a single-precision FPU, so
+# doubles in software too; built and checked, not run under qemu)
+# and, when its compiler is installed, RV64GC. Tools are
 # variables, never CC: e.g. make cross CROSS_PREFIX_ARM=/opt/gcc-arm/bin/arm-none-eabi-
 # README "Linking into firmware" explains the flags; tools/firmware/ holds the
 # board support (startup, linker scripts, semihosting) and the checks.
@@ -452,6 +454,7 @@ CROSS_PREFIX_ARM ?= arm-none-eabi-
 CROSS_PREFIX_RV64 ?= riscv64-unknown-elf-
 CROSS_CC_M7 ?= $(CROSS_PREFIX_ARM)gcc
 CROSS_CC_M4 ?= $(CROSS_PREFIX_ARM)gcc
+CROSS_CC_M33 ?= $(CROSS_PREFIX_ARM)gcc
 CROSS_CC_RV64 ?= $(CROSS_PREFIX_RV64)gcc
 CROSS_CFLAGS ?= -O2 -g
 QEMU_ARM ?= qemu-system-arm
@@ -463,12 +466,15 @@ RV64_SYSINC ?= /usr/include/newlib
 
 CROSS_ARCH_cortex-m7 := -mcpu=cortex-m7 -mfpu=fpv5-d16 -mfloat-abi=hard -mthumb
 CROSS_ARCH_cortex-m4 := -mcpu=cortex-m4 -mfpu=fpv4-sp-d16 -mfloat-abi=hard -mthumb
+CROSS_ARCH_cortex-m33 := -mcpu=cortex-m33 -mfpu=fpv5-sp-d16 -mfloat-abi=hard -mthumb
 CROSS_ARCH_riscv64 := -march=rv64imafdc -mabi=lp64d -mcmodel=medany -isystem $(RV64_SYSINC)
 CROSS_CC_cortex-m7 = $(CROSS_CC_M7)
 CROSS_CC_cortex-m4 = $(CROSS_CC_M4)
+CROSS_CC_cortex-m33 = $(CROSS_CC_M33)
 CROSS_CC_riscv64 = $(CROSS_CC_RV64)
 CROSS_BIN_cortex-m7 = $(CROSS_PREFIX_ARM)
 CROSS_BIN_cortex-m4 = $(CROSS_PREFIX_ARM)
+CROSS_BIN_cortex-m33 = $(CROSS_PREFIX_ARM)
 CROSS_BIN_riscv64 = $(CROSS_PREFIX_RV64)
 # qemu boards for the firmware test: AN500 is a Cortex-M7, AN386 a Cortex-M4.
 FW_BOARD_cortex-m7 := mps2-an500
@@ -477,8 +483,12 @@ FW_BOARD_cortex-m4 := mps2-an386
 # -fstack-usage and -fcallgraph-info feed the stack report.
 CROSS_LIB_FLAGS := $(WARN) -Werror -ffp-contract=off -ffunction-sections -fdata-sections \
   -fstack-usage -fcallgraph-info=su
+# CROSS_ARM: the cores with a qemu board (the firmware test runs there);
+# CROSS_ARM_LIB: the library built and checked (imports, globals, size,
+# stack) but not run.
 CROSS_ARM := cortex-m7 cortex-m4
-CROSS_TARGETS := $(CROSS_ARM) $(if $(shell command -v $(CROSS_CC_RV64) 2>/dev/null),riscv64)
+CROSS_ARM_LIB := cortex-m33
+CROSS_TARGETS := $(CROSS_ARM) $(CROSS_ARM_LIB) $(if $(shell command -v $(CROSS_CC_RV64) 2>/dev/null),riscv64)
 
 FW_DIR := $(BUILD)/firmware
 FW_TEST_SRC := tests/firmware/fw_test.c tests/firmware/fw_synth.c tools/common/scene.c

@@ -1,6 +1,6 @@
 #!/bin/sh
 # The firmware proof (README "Linking into firmware"), in make check:
-# make cross-check builds lib/ for Cortex-M7, Cortex-M4F (and RV64 when its
+# make cross-check builds lib/ for Cortex-M7, Cortex-M4F, Cortex-M33 (and RV64 when its
 # compiler is installed), checks imports, mutable globals, the size budget
 # and the stack report, and runs the firmware test under qemu on both
 # Cortex-M boards, comparing every value with the host's.
