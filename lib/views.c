@@ -333,24 +333,32 @@ void rectcal_views_put_left_out(rectcal_result_t *r, const rectcal_calib_t *c, i
     r->left_out_checked = 1;
 }
 
-/* result, the others' calibration (views but dropped, in order), back to
- * every view's order with the dropped one in its place (vr: it checked
- * against them), the views' masks widened, dropped_views and its warning;
- * joined_views is the caller's. */
-static void put_dropped_view(rectcal_result_t *result, const rectcal_calib_t *c, int n_views,
-                             int dropped, const rectcal_view_result_t *vr)
+/* result, the others' calibration (the views but those of dropped, in
+ * order), back to every view's order with the dropped ones in their
+ * places (vr[k]: the k-th dropped view, in order, checked against them),
+ * the views' masks widened (joined_views too), dropped_views and its
+ * warning. */
+static void put_dropped_views(rectcal_result_t *result, const rectcal_calib_t *c, int n_views,
+                              uint32_t dropped, const rectcal_view_result_t *vr)
 {
-    int j, m;
-    for (j = n_views - 1, m = n_views - 2; j >= 0; j--)
-        if (j != dropped)
+    int j, m, k;
+    for (j = m = k = 0; j < n_views; j++)
+        k += (int)((dropped >> j) & 1u);
+    for (j = n_views - 1, m = n_views - k - 1; j >= 0; j--)
+        if ((dropped >> j) & 1u)
+            result->views[j] = vr[--k];
+        else
             result->views[j] = result->views[m--];
-    result->views[dropped] = *vr;
     result->n_views = n_views;
     rectcal_views_put_left_out(result, c, n_views);
-    result->redundant_views = insert_bit(result->redundant_views, dropped);
-    result->inconsistent_views = insert_bit(result->inconsistent_views, dropped);
+    for (j = 0; j < n_views; j++)
+        if ((dropped >> j) & 1u) {
+            result->redundant_views = insert_bit(result->redundant_views, j);
+            result->inconsistent_views = insert_bit(result->inconsistent_views, j);
+            result->joined_views = insert_bit(result->joined_views, j);
+        }
     result->warnings |= 1u << RECTCAL_WARN_DROPPED_VIEW;
-    result->dropped_views = 1u << dropped;
+    result->dropped_views = dropped;
 }
 
 /*
@@ -444,7 +452,7 @@ NOINLINE int rectcal_views_drop_view(rectcal_calib_t *c, rectcal_result_t *resul
         rectcal_refine_view_pose(&vr, &cost, &views[best], rot, &pose, result, p, c->rwork,
                                  c->rwork_size) != RECTCAL_OK)
         return 1;
-    put_dropped_view(result, c, n_views, best, &vr);
+    put_dropped_views(result, c, n_views, 1u << best, &vr);
     result->joined_views = joined;
     result->warnings |= warnings & kept;
     acc->n = 0; /* those were calibrations with the dropped view */
@@ -475,18 +483,98 @@ static int clean_calibration(const rectcal_result_t *r, const rectcal_calib_para
            r->noise_px <= DROP_CLEAN * r->robust_noise_px;
 }
 
-/* The calibration of the views but j (solved afresh: the paper's method,
- * the refinement, views it cannot use joined) into result; c->sub holds
- * them. */
-static rectcal_status_t solve_others(rectcal_calib_t *c, rectcal_result_t *result,
-                                     const rectcal_view_t *views, int n_views, int j, int width,
-                                     int height, const rectcal_calib_params_t *p)
+/* What is left once views from elsewhere are taken away must fit at the
+ * local noise, within this factor: a keystone of 2% among 5 to 7 views
+ * can leave a rest that the target test flags nowhere and within
+ * DROP_CLEAN of its robust scale, but at 1.30-1.65 times the local noise
+ * (a view or two that show the keystone were dropped, f 3-8% off); the
+ * rest of one or two strangers fit at 0.98-1.02 times it. */
+#define REST_NOISE 1.2
+
+/* The calibration of the views left once one or two from elsewhere are
+ * taken away: clean, and at the local noise. */
+static int clean_rest(const rectcal_result_t *r, const rectcal_calib_params_t *p)
+{
+    return clean_calibration(r, p) && r->noise_px <= REST_NOISE * r->local_noise_px;
+}
+
+/* The calibration of the views but those of out (solved afresh: the
+ * paper's method, the refinement, views it cannot use joined) into
+ * result; c->sub holds them. */
+static rectcal_status_t solve_without(rectcal_calib_t *c, rectcal_result_t *result,
+                                      const rectcal_view_t *views, int n_views, uint32_t out,
+                                      int width, int height, const rectcal_calib_params_t *p)
 {
     int i, m;
     for (i = m = 0; i < n_views; i++)
-        if (i != j)
+        if (!((out >> i) & 1u))
             c->sub[m++] = views[i];
     return rectcal_calib_solve_all(c, result, c->sub, m, width, height, p);
+}
+
+/* Views whose pairs the check for two views from elsewhere tries: those
+ * whose others fit best. */
+#define PAIR_CANDIDATES 4
+
+/*
+ * Two views from elsewhere (rectcal_views_drop_stranger found no view
+ * whose others alone are clean, each view's others measured): with one
+ * stranger left among the others of each, the others of a stranger still
+ * fit better than those of a good view (half the bend is gone), so the
+ * pairs of the PAIR_CANDIDATES views whose others' noise is lowest are
+ * left out in turn and the rest solved afresh; the pair is dropped when
+ * the rest alone are a clean calibration, no other pair's rest is, every
+ * pair's rest could be solved, and the rest miss each of the two by
+ * drop_view_ratio times their noise. The rest must be
+ * STRANGER_MIN_OTHERS views or more (6 views). vr: the caller's room for
+ * the two views' checks (one frame on the solve's deepest chain). Returns
+ * as rectcal_views_drop_stranger.
+ */
+static int drop_pair(rectcal_calib_t *c, rectcal_result_t *result, const rectcal_view_t *views,
+                     int n_views, int width, int height, const rectcal_calib_params_t *p,
+                     rectcal_view_result_t vr[2])
+{
+    int cand[PAIR_CANDIDATES], nc = 0, i, k, a, b, n_clean = 0;
+    uint32_t pair = 0, last = 0;
+
+    if (n_views - 2 < STRANGER_MIN_OTHERS || n_views - 2 < views_needed(p))
+        return 1;
+    for (i = 0; i < n_views; i++) { /* the lowest noise first */
+        for (k = nc < PAIR_CANDIDATES ? nc++ : PAIR_CANDIDATES;
+             k > 0 && c->left_out[i][1] < c->left_out[cand[k - 1]][1]; k--)
+            if (k < PAIR_CANDIDATES)
+                cand[k] = cand[k - 1];
+        if (k < PAIR_CANDIDATES)
+            cand[k] = i;
+    }
+    for (a = 0; a < nc; a++)
+        for (b = a + 1; b < nc; b++) {
+            last = (1u << cand[a]) | (1u << cand[b]);
+            if (solve_without(c, result, views, n_views, last, width, height, p) != RECTCAL_OK)
+                return 1;
+            if (clean_rest(result, p)) {
+                n_clean++;
+                pair = last;
+            }
+        }
+    if (n_clean != 1 ||
+        (last != pair &&
+         solve_without(c, result, views, n_views, pair, width, height, p) != RECTCAL_OK))
+        return 1;
+    for (i = k = 0; i < n_views; i++) {
+        if (!((pair >> i) & 1u))
+            continue;
+        if (rectcal_calib_check_view(c, &vr[k], &views[i], result, width, height, p) !=
+                RECTCAL_OK ||
+            !(vr[k].rms_px >= p->drop_view_ratio * result->noise_px))
+            return 1;
+        c->left_out[i][0] = vr[k].rms_px;
+        c->left_out[i][1] = result->noise_px;
+        c->left_out[i][2] = vr[k].rms_px / result->noise_px;
+        k++;
+    }
+    put_dropped_views(result, c, n_views, pair, vr);
+    return 0;
 }
 
 /*
@@ -501,13 +589,14 @@ static rectcal_status_t solve_others(rectcal_calib_t *c, rectcal_result_t *resul
  * 0.9-1.9; a stranger 6-80; test_refine's keystoned screen 2.8), with 5
  * views or more (STRANGER_MIN_OTHERS), each view j is left out in turn
  * and the others are solved afresh; j is dropped when the others alone
- * are a clean calibration (clean_calibration), no other view's others
- * are, every view's others could be solved and checked, and they miss j
- * by drop_view_ratio times their noise, three times more than any other
- * view is missed by its others (DROP_SEPARATION). A target
- * that is not flat, or a lens beyond the model, stays wrong without any
- * one view; when several views' others are clean, which one does not
- * belong is not known, and none is dropped.
+ * are a clean calibration at the local noise (clean_rest), no other
+ * view's others are, every view's others could be solved and checked,
+ * and they miss j by drop_view_ratio times their noise, three times more
+ * than any other view is missed by its others (DROP_SEPARATION). Where no
+ * view's others are clean, two views may be from elsewhere (drop_pair,
+ * from 6 views). A target that is not flat, or a lens beyond the model,
+ * stays wrong without any one view; when several views' others are
+ * clean, which one does not belong is not known, and none is dropped.
  *
  * Each rule that keeps a view: tests/unit/test_stranger.c.
  * Measured (tests/slow/slow_drop.c, random scenes; test_refine
@@ -517,10 +606,13 @@ static rectcal_status_t solve_others(rectcal_calib_t *c, rectcal_result_t *resul
  * of an A-series sheet, is dropped in most scenes of 5 and 6 views, a
  * good view never, and the calibration lands within 4 sigma of the
  * truth; no bent target (curled or keystoned by 2-5%) has a view dropped.
+ * Two strangers among 6, 8 and 10 views are both dropped in 23, 24 and 28
+ * of 30 scenes (test_refine two_views_from_elsewhere_are_dropped), and no
+ * bent target among 4 to 8 views loses a view or two.
  *
- * n_views solves (one more to come back to the stranger's others, and
- * the caller's of every view when nothing is dropped), only where it
- * runs. Returns 0 with result the
+ * n_views solves (one more to come back to the stranger's others, 6 or 7
+ * more for the pairs, and the caller's of every view when nothing is
+ * dropped), only where it runs. Returns 0 with result the
  * others' calibration and the dropped view checked against it
  * (dropped_views, warning dropped_view; left_out_* each view's as
  * measured here), or when it does not run; else 1: result was scratch
@@ -530,7 +622,7 @@ NOINLINE int rectcal_views_drop_stranger(rectcal_calib_t *c, rectcal_result_t *r
                                          const rectcal_view_t *views, int n_views, int width,
                                          int height, const rectcal_calib_params_t *p)
 {
-    rectcal_view_result_t vr;
+    rectcal_view_result_t vr[2];
     int j, stranger = -1, n_clean = 0, last = -1;
 
     if (!drop_may_run(result, p) || result->dropped_views ||
@@ -542,31 +634,32 @@ NOINLINE int rectcal_views_drop_stranger(rectcal_calib_t *c, rectcal_result_t *r
         last = j;
         /* the others of every view must be measured, as in
          * rectcal_views_drop_view: one that could not be might be clean */
-        if (solve_others(c, result, views, n_views, j, width, height, p) != RECTCAL_OK ||
-            rectcal_calib_check_view(c, &vr, &views[j], result, width, height, p) != RECTCAL_OK ||
+        if (solve_without(c, result, views, n_views, 1u << j, width, height, p) != RECTCAL_OK ||
+            rectcal_calib_check_view(c, vr, &views[j], result, width, height, p) != RECTCAL_OK ||
             !(result->noise_px > 0.0))
             return 1;
-        c->left_out[j][0] = vr.rms_px;
+        c->left_out[j][0] = vr[0].rms_px;
         c->left_out[j][1] = result->noise_px;
-        c->left_out[j][2] = vr.rms_px / result->noise_px;
-        if (clean_calibration(result, p)) {
+        c->left_out[j][2] = vr[0].rms_px / result->noise_px;
+        if (clean_rest(result, p)) {
             n_clean++;
             stranger = j;
         }
     }
+    if (n_clean == 0)
+        return drop_pair(c, result, views, n_views, width, height, p, vr);
     if (n_clean != 1 || !(c->left_out[stranger][2] >= p->drop_view_ratio))
         return 1;
     for (j = 0; j < n_views; j++) /* it alone stands out */
         if (j != stranger && !(c->left_out[stranger][2] >= DROP_SEPARATION * c->left_out[j][2]))
             return 1;
     if (last != stranger &&
-        solve_others(c, result, views, n_views, stranger, width, height, p) != RECTCAL_OK)
+        solve_without(c, result, views, n_views, 1u << stranger, width, height, p) != RECTCAL_OK)
         return 1;
-    if (rectcal_calib_check_view(c, &vr, &views[stranger], result, width, height, p) !=
+    if (rectcal_calib_check_view(c, vr, &views[stranger], result, width, height, p) !=
         RECTCAL_OK)
         return 1;
-    put_dropped_view(result, c, n_views, stranger, &vr);
-    result->joined_views = insert_bit(result->joined_views, stranger);
+    put_dropped_views(result, c, n_views, 1u << stranger, vr);
     return 0;
 }
 
@@ -699,10 +792,10 @@ NOINLINE void rectcal_views_jackknife(rectcal_calib_t *c, rectcal_result_t *resu
  * sigma of f, when it is above max_rel_sigma_f (the limit the refinement
  * holds the Jacobian's sigma to: RECTCAL_ERR_UNDERDETERMINED) and more
  * than the views' own information explains, refuses the calibration too.
- * Views that do not belong together are the usual cause: two frames
- * through another camera or zoom among 8 (the check for a view from
- * elsewhere drops one view, not two) bend f by 12% while the Jacobian's
- * sigma says 0.55% and the jackknife's 10.6% (test_refine,
+ * Views that do not belong together are the usual cause, where the check
+ * for views from elsewhere cannot tell them out: two frames through
+ * another camera among 7 bend f by 24% while the Jacobian's sigma says
+ * 0.54% and the jackknife's 12.1% (test_refine,
  * views_that_disagree_beyond_the_limit_are_refused).
  *
  * "More than their information explains": a view that alone pins a

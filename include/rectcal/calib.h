@@ -188,7 +188,8 @@ typedef struct {
                             * n_downweighted; warning outliers). 0: never. 5 (a
                             * Gaussian value lies that far once in 1.7 million) */
     double drop_view_ratio; /* two checks that drop a view (lib/views.c; result
-                             * dropped_views, warning dropped_view; at most one view).
+                             * dropped_views, warning dropped_view; one view, or two
+                             * from elsewhere).
                              * The leave-one-view-out check (3 views or more, run when
                              * the automatic robust stage found outliers): each view is
                              * left out in turn and checked against the others'
@@ -201,9 +202,12 @@ typedef struct {
                              * views or more, run when the target test flags a view and
                              * the noise is above 3 times local_noise_px): each view is
                              * left out and the others solved afresh; the one view
-                             * whose others alone are a clean calibration, and that
-                             * they miss by drop_view_ratio times their noise (three
-                             * times more than any other), is dropped. 0: never. 5 */
+                             * whose others alone are a clean calibration at the local
+                             * noise, and that they miss by drop_view_ratio times
+                             * their noise (three times more than any other), is
+                             * dropped; where none is, from 6 views, the one pair of
+                             * the four views whose others fit best whose rest is, and
+                             * misses each of the two so. 0: never. 5 */
     int jackknife_min_views; /* the views' jackknife (result sigma_jackknife), after a
                               * refinement of at least this many views (those the
                               * calibration uses: a dropped view not counted): each is

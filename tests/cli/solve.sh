@@ -263,13 +263,15 @@ run solve -o "$T/fr" --method paper "$T/fronto.obs"
 expect_exit 4
 [ ! -e "$T/fr.json" ] && [ ! -e "$T/fr.yaml" ] || fail "a failed solve wrote files"
 
-# ---- exit 4: views that disagree beyond the limit ----------------------------------------
+# ---- two views from elsewhere; exit 4: views that disagree beyond the limit -------------
 # Six views of a sheet through f 600 and two through f 1000 (another camera):
-# the fit of all bends (f +5.7%, every view but one flagged) while the
-# Jacobian's sigma of f says 0.42%; the views' jackknife measures 6.3% and
-# the calibration is refused as one the views cannot pin down (5%,
-# --max-rel-sigma-f), naming the flagged views; no file is written. --force
-# reports it with the warning forced.
+# both are dropped (the rest of the pair alone is clean), f 600 again.
+# Without the checks that drop views (--no-drop) the fit of all bends
+# (f +5.7%, every view but one flagged) while the Jacobian's sigma of f
+# says 0.42%; the views' jackknife measures 6.3% and the calibration is
+# refused as one the views cannot pin down (5%, --max-rel-sigma-f), naming
+# the flagged views; no file is written. --force reports it with the
+# warning forced.
 cat > "$T/six.json" <<'JSON'
 {"camera": {"fx": 600, "fy": 600, "u0": 322, "v0": 237, "width": 640, "height": 480},
  "k": [0.05, 0.0], "rectangle": [21, 29.7],
@@ -296,7 +298,12 @@ mkdir -p "$T/six" "$T/two"
 run solve "$T"/six/*.obs
 expect_exit 0
 expect_json '.status == "ok" and (.fx - 600 | fabs) < 2 and (.inconsistent_views | length) == 0'
-run solve -o "$T/disagree" "$T"/six/*.obs "$T"/two/*.obs
+run solve "$T"/six/*.obs "$T"/two/*.obs
+expect_exit 0
+expect_json '.status == "ok" and (.fx - 600 | fabs) < 2 and .dropped_views == ["b1", "b2"] and
+             (.inconsistent_views | length) == 0'
+expect_json '.message | test("^calibrated from 6 of 8 views; dropped b1 \\(the other views. calibration misses it by [0-9.]+ px rms, [0-9.]+ times their noise of [0-9.]+ px\\), b2 \\(")'
+run solve --no-drop -o "$T/disagree" "$T"/six/*.obs "$T"/two/*.obs
 expect_exit 4
 expect_json '.status == "underdetermined" and .weakest.advice == "check_views" and
              .jackknife_rel_sigma_f > 0.05 and .rel_sigma.fx < 0.05 and (has("fx") | not)'
@@ -304,7 +311,7 @@ expect_json '(.inconsistent_views | index("b1")) != null and (.inconsistent_view
 expect_json '.message | test("^the views disagree: leaving each out in turn moves f by [0-9.]+% \\(1 sigma over the views, [0-9.]+ times the [0-9.]+% their residuals give\\), above the limit \\(max_rel_sigma_f\\); flagged: .*b1, b2; check that every view shows the same flat rectangle")'
 grep -q "rectcal solve: underdetermined: the views disagree" "$T/err" || fail "no refusal on stderr"
 [ ! -e "$T/disagree.json" ] && [ ! -e "$T/disagree.yaml" ] || fail "a refused calibration wrote files"
-run solve --force "$T"/six/*.obs "$T"/two/*.obs
+run solve --no-drop --force "$T"/six/*.obs "$T"/two/*.obs
 expect_exit 0
 expect_json '.status == "ok" and (.fx - 600) > 20 and
              ([.warnings[].code] | index("forced") != null and index("views_disagree") != null)'

@@ -95,17 +95,71 @@ static void a_view_from_elsewhere_is_dropped_and_only_it(void **state)
     }
 }
 
+/* Two views from elsewhere among 6, 8 and 10 (views seed % n and
+ * (seed + 3) % n, both of one kind), 10 scenes of each kind: never a good
+ * view dropped; where two are dropped, they are the strangers and the
+ * calibration lands within 4 sigma of the truth. */
+static void two_views_from_elsewhere_are_dropped_together(void **state)
+{
+    static const int counts[3] = {6, 8, 10};
+    int c, kind;
+    (void)state;
+    for (c = 0; c < 3; c++) {
+        int nv = counts[c], both = 0, answered = 0, refused = 0;
+        for (kind = 0; kind < 3; kind++) {
+            int seed;
+            for (seed = 1; seed <= 10; seed++) {
+                rectcal_result_t r;
+                scene_rng_t rng;
+                scene_t s;
+                cs_obs_t o, o2, o3;
+                int a = seed % nv, b = (seed + 3) % nv;
+                uint32_t pair = (1u << a) | (1u << b);
+                scene_rng_seed(&rng, 3000 + (uint64_t)seed);
+                if (scene_random(&s, nv, 0.1, 60, &rng) != 0)
+                    continue;
+                assert_int_equal(cs_sample(&o, &s, (uint64_t)seed), 0);
+                put_stranger(&o, &o2, &s, a, kind, (uint64_t)seed + 7);
+                put_stranger(&o, &o3, &s, b, kind, (uint64_t)seed + 11);
+                solve_forced(&r, o.views, &s);
+                cs_free(&o);
+                cs_free(&o2);
+                cs_free(&o3);
+                if (r.status != RECTCAL_OK)
+                    continue;
+                answered++;
+                refused += (r.warnings & (1u << RECTCAL_WARN_FORCED)) != 0;
+                if (r.dropped_views & ~pair)
+                    fail_msg("%d views, strangers %d and %d, scene %d: view mask %#x dropped", nv,
+                             a, b, seed, r.dropped_views);
+                if (r.dropped_views == pair) {
+                    both++;
+                    assert_int_equal(r.inconsistent_views, 0);
+                    assert_near(r.cam.fx, s.cam.fx, 4.0 * r.sigma.fx, "f within 4 sigma");
+                    assert_near(r.cam.u0, s.cam.u0, 4.0 * r.sigma.u0, "u0 within 4 sigma");
+                    assert_near(r.cam.v0, s.cam.v0, 4.0 * r.sigma.v0, "v0 within 4 sigma");
+                }
+            }
+        }
+        printf("%d views, two strangers (f x 0.6, f x 1.8, a square; 10 scenes each): %d answered, "
+               "both dropped in %d, refused unforced (the views disagree) in %d\n",
+               nv, answered, both, refused);
+        if (both < (nv == 6 ? 8 : 18))
+            fail_msg("%d views: both strangers dropped in only %d scenes", nv, both);
+    }
+}
+
 static void a_bent_target_is_never_cured_by_a_drop(void **state)
 {
-    static double pts[6][4 * 60 * 2];
+    static double pts[8][4 * 60 * 2];
     static const double amounts[2] = {0.02, 0.05};
-    int nv, kind, a, seed, runs = 0, checked = 0; /* among 5 and 6 views */
+    int nv, kind, a, seed, runs = 0, checked = 0; /* among 5 to 8 views */
     (void)state;
-    for (nv = 4; nv <= 6; nv++)
+    for (nv = 4; nv <= 8; nv++)
         for (kind = 1; kind <= 2; kind++)
             for (a = 0; a < 2; a++)
                 for (seed = 1; seed <= 15; seed++) {
-                    rectcal_view_t views[6];
+                    rectcal_view_t views[8];
                     rectcal_result_t r;
                     scene_rng_t rng;
                     scene_t s;
@@ -127,8 +181,8 @@ static void a_bent_target_is_never_cured_by_a_drop(void **state)
                                  r.dropped_views, r.cam.fx);
                     assert_true(r.warnings & (1u << RECTCAL_WARN_TARGET_NOT_FLAT));
                 }
-    printf("bent targets among 5 and 6 views: %d scenes answered, the check ran (a view "
-           "flagged, noise above 3 times the local) in %d; nothing dropped among 4, 5 or 6\n",
+    printf("bent targets among 5 to 8 views: %d scenes answered, the check ran (a view "
+           "flagged, noise above 3 times the local) in %d; nothing dropped among 4 to 8\n",
            runs, checked);
     assert_true(checked >= runs / 2);
 }
@@ -137,6 +191,7 @@ int main(void)
 {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(a_view_from_elsewhere_is_dropped_and_only_it),
+        cmocka_unit_test(two_views_from_elsewhere_are_dropped_together),
         cmocka_unit_test(a_bent_target_is_never_cured_by_a_drop),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);

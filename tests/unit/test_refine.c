@@ -1196,17 +1196,77 @@ static void a_view_from_another_camera_is_dropped(void **state)
 
 /*
  * Two views from elsewhere among eight (scene_random, seed 5008, 0.1 px;
- * views 1 and 6 through 1.8 times the focal length): the check for a view
- * from elsewhere drops at most one view and none is clean without it, so
- * the fit of all bends (f +12%) with every view flagged while the
- * Jacobian's sigma of f says 0.55%. The views' jackknife measures the
- * spread (10.6% in f, views_disagree), and a calibration whose views
- * disagree by more than max_rel_sigma_f (5%) is refused as the Jacobian's
- * would be (lib/views.c, rectcal_views_refuse_disagreeing): underdetermined,
- * advice check_views, the calibration's numbers kept beside the
- * jackknife's sigma and the flagged views, so that the message can say by
- * how much. Forced, it is reported with the warnings forced and
- * views_disagree.
+ * views 1 and 6 through 1.8 times the focal length): no single view's
+ * others are clean (the other stranger stays among them), so the pairs of
+ * the four views whose others fit best are left out in turn
+ * (lib/views.c, drop_pair); the rest of views 1 and 6 alone is clean and
+ * at the local noise, and both are dropped; the calibration of the six
+ * lands within 4 sigma of the truth. Without the checks (drop_view_ratio
+ * 0) the fit of all bends, f off by more than 5%, every view flagged.
+ */
+static void two_views_from_elsewhere_are_dropped(void **state)
+{
+    rectcal_calib_params_t p = rectcal_calib_params_default();
+    rectcal_result_t r;
+    scene_rng_t rng;
+    scene_t s;
+    cs_obs_t o, o2, o3;
+    cs_engine_t e;
+    int v;
+    (void)state;
+    scene_rng_seed(&rng, 5008);
+    assert_int_equal(scene_random(&s, 8, 0.1, 60, &rng), 0);
+    assert_int_equal(cs_sample(&o, &s, 1), 0);
+    put_stranger(&o, &o2, &s, 1, 1, 8);
+    put_stranger(&o, &o3, &s, 6, 1, 9);
+    assert_non_null(cs_engine(&e, 8, 60));
+    assert_status(rectcal_calib_solve(e.calib, &r, o.views, 8, s.width, s.height, &p), RECTCAL_OK);
+    print_result("two strangers among eight", &r);
+    printf("dropped %#x, flagged %#x, noise %.3f px (local %.3f), left-out ratios", r.dropped_views,
+           r.inconsistent_views, r.noise_px, r.local_noise_px);
+    for (v = 0; v < 8; v++)
+        printf(" %.2f", r.views[v].left_out_ratio);
+    printf("\n");
+    assert_int_equal(r.n_views, 8);
+    assert_int_equal(r.dropped_views, (1u << 1) | (1u << 6));
+    assert_true(r.warnings & (1u << RECTCAL_WARN_DROPPED_VIEW));
+    assert_false(r.warnings & (1u << RECTCAL_WARN_TARGET_NOT_FLAT));
+    assert_int_equal(r.inconsistent_views, 0);
+    assert_true(r.left_out_checked);
+    for (v = 0; v < 8; v++)
+        if (v == 1 || v == 6) {
+            assert_true(r.views[v].left_out_ratio >= p.drop_view_ratio);
+            assert_true(r.views[v].has_pose && r.views[v].rms_px > 10.0 * r.noise_px);
+        }
+    assert_near(r.noise_px, 0.1, 0.03, "the rest's noise");
+    check_within_sigmas(&r, &s, 4.0);
+
+    p.drop_view_ratio = 0.0;
+    assert_status(rectcal_calib_solve(e.calib, &r, o.views, 8, s.width, s.height, &p),
+                  RECTCAL_ERR_UNDERDETERMINED);
+    printf("the same, no drop: %s, f %.1f (%+.1f%%), flagged %#x\n", rectcal_status_name(r.status),
+           r.cam.fx, 100.0 * (r.cam.fx - s.cam.fx) / s.cam.fx, r.inconsistent_views);
+    assert_true(fabs(r.cam.fx - s.cam.fx) > 0.05 * s.cam.fx);
+    assert_int_equal(r.inconsistent_views, 0xff);
+    cs_engine_free(&e);
+    cs_free(&o);
+    cs_free(&o2);
+    cs_free(&o3);
+}
+
+/*
+ * Two views from elsewhere among seven (scene_random, seed 5009, 0.1 px;
+ * views 1 and 5 through 1.8 times the focal length) that the check for
+ * views from elsewhere cannot tell out (no single view's others and no
+ * pair's rest are clean): the fit of all bends (f +24%) with every view
+ * flagged while the Jacobian's sigma of f says 0.54%. The views' jackknife
+ * measures the spread (12.1% in f, views_disagree), and a calibration
+ * whose views disagree by more than max_rel_sigma_f (5%) is refused as
+ * the Jacobian's would be (lib/views.c, rectcal_views_refuse_disagreeing):
+ * underdetermined, advice check_views, the calibration's numbers kept
+ * beside the jackknife's sigma and the flagged views, so that the message
+ * can say by how much. Forced, it is reported with the warnings forced
+ * and views_disagree.
  */
 static void views_that_disagree_beyond_the_limit_are_refused(void **state)
 {
@@ -1218,17 +1278,17 @@ static void views_that_disagree_beyond_the_limit_are_refused(void **state)
     cs_engine_t e;
     double jk;
     (void)state;
-    scene_rng_seed(&rng, 5008);
-    assert_int_equal(scene_random(&s, 8, 0.1, 60, &rng), 0);
+    scene_rng_seed(&rng, 5009);
+    assert_int_equal(scene_random(&s, 7, 0.1, 60, &rng), 0);
     assert_int_equal(cs_sample(&o, &s, 1), 0);
     put_stranger(&o, &o2, &s, 1, 1, 8);
-    put_stranger(&o, &o3, &s, 6, 1, 9);
-    assert_non_null(cs_engine(&e, 8, 60));
+    put_stranger(&o, &o3, &s, 5, 1, 9);
+    assert_non_null(cs_engine(&e, 7, 60));
 
-    assert_status(rectcal_calib_solve(e.calib, &r, o.views, 8, s.width, s.height, &p),
+    assert_status(rectcal_calib_solve(e.calib, &r, o.views, 7, s.width, s.height, &p),
                   RECTCAL_ERR_UNDERDETERMINED);
     jk = r.sigma_jackknife.fx / r.cam.fx;
-    printf("two strangers among eight: %s, f %.2f (%+.1f%%), sigma of f %.2f%% (Jacobian), "
+    printf("two strangers among seven: %s, f %.2f (%+.1f%%), sigma of f %.2f%% (Jacobian), "
            "%.2f%% (jackknife), flagged %#x, advice %s\n",
            rectcal_status_name(r.status), r.cam.fx, 100.0 * (r.cam.fx - s.cam.fx) / s.cam.fx,
            100.0 * r.rel_sigma[RECTCAL_PARAM_FX], 100.0 * jk, r.inconsistent_views,
@@ -1241,12 +1301,12 @@ static void views_that_disagree_beyond_the_limit_are_refused(void **state)
     assert_true(jk > p.max_rel_sigma_f);
     assert_true(r.warnings & (1u << RECTCAL_WARN_VIEWS_DISAGREE));
     assert_false(r.warnings & (1u << RECTCAL_WARN_FORCED));
-    assert_int_equal(r.inconsistent_views & 0x42u, 0x42u);
+    assert_int_equal(r.inconsistent_views & 0x22u, 0x22u);
     assert_true(fabs(r.cam.fx - s.cam.fx) > 0.05 * s.cam.fx); /* what it would have said */
     assert_int_equal(r.dropped_views, 0);
 
     p.force = 1;
-    assert_status(rectcal_calib_solve(e.calib, &forced, o.views, 8, s.width, s.height, &p),
+    assert_status(rectcal_calib_solve(e.calib, &forced, o.views, 7, s.width, s.height, &p),
                   RECTCAL_OK);
     assert_true(forced.warnings & (1u << RECTCAL_WARN_FORCED));
     assert_true(forced.warnings & (1u << RECTCAL_WARN_VIEWS_DISAGREE));
@@ -1258,7 +1318,7 @@ static void views_that_disagree_beyond_the_limit_are_refused(void **state)
     /* a looser limit holds it, as it would the Jacobian's sigma */
     p = rectcal_calib_params_default();
     p.max_rel_sigma_f = 1.1 * jk;
-    assert_status(rectcal_calib_solve(e.calib, &forced, o.views, 8, s.width, s.height, &p),
+    assert_status(rectcal_calib_solve(e.calib, &forced, o.views, 7, s.width, s.height, &p),
                   RECTCAL_OK);
     assert_false(forced.warnings & (1u << RECTCAL_WARN_FORCED));
     cs_engine_free(&e);
@@ -1573,6 +1633,7 @@ int main(void)
         cmocka_unit_test(a_view_with_half_a_side_misread_is_dropped),
         cmocka_unit_test(a_view_from_another_camera_is_dropped),
         cmocka_unit_test(a_check_that_drops_nothing_leaves_the_result_as_it_was),
+        cmocka_unit_test(two_views_from_elsewhere_are_dropped),
         cmocka_unit_test(views_that_disagree_beyond_the_limit_are_refused),
         cmocka_unit_test(a_view_that_alone_pins_f_is_no_disagreement),
         cmocka_unit_test(views_that_agree_are_never_dropped),

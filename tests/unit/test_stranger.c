@@ -104,11 +104,11 @@ rectcal_status_t __wrap_rectcal_calib_solve_all(rectcal_calib_t *calib, rectcal_
         return RECTCAL_ERR_NO_SOLUTION;
     }
     if (script.kind == OTHERS_CLEAN && st == RECTCAL_OK) {
-        /* what clean_calibration (lib/views.c) asks of a calibration */
+        /* what clean_rest (lib/views.c) asks of a calibration */
         result->inconsistent_views = 0;
         result->warnings &= ~((1u << RECTCAL_WARN_NOT_CONVERGED) | (1u << RECTCAL_WARN_FORCED) |
                               (1u << RECTCAL_WARN_TARGET_NOT_FLAT));
-        result->noise_px = result->robust_noise_px;
+        result->noise_px = fmin(result->robust_noise_px, result->local_noise_px);
     }
     return st;
 }

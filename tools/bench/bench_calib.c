@@ -24,8 +24,9 @@
  *     middle (AB and CD one way, BC and DA the other: a bend no lens
  *     model takes): the target test flags every view, the noise is above 3
  *     times the local, so the check for a view from elsewhere solves the
- *     views without each afresh (n + 1 solves, nothing dropped, then the
- *     views again), and the same with it off (drop_view_ratio 0).
+ *     views without each afresh (n solves; from 6 views 6 more without
+ *     pairs; nothing dropped, then the views again), and the same with it
+ *     off (drop_view_ratio 0).
  * The first four run RECTCAL_METHOD_PAPER.
  * Each is solved RUNS times; the median wall time is printed (CLOCK_MONOTONIC),
  * with the workspace rectcal_calib_size() asks for.
@@ -200,8 +201,10 @@ int main(void)
             sm.n_views = i == 0 ? 5 : 16;
             p = rectcal_calib_params_default();
             p.force = 1; /* the bend biases f: the case is about the cost */
+            /* the first, each view's others, the pairs' rests from 6 views
+             * (none clean), all again */
             snprintf(name, sizeof(name), "%d views, sides bowed 1 px, defaults (%d fresh solves)",
-                     sm.n_views, sm.n_views + 2);
+                     sm.n_views, sm.n_views + (sm.n_views >= 6 ? 8 : 2));
             bench(name, &sm, &p, RECTCAL_OK, BOWED);
             p.drop_view_ratio = 0.0;
             snprintf(name, sizeof(name), "%d views, sides bowed 1 px, the check off", sm.n_views);

@@ -100,16 +100,21 @@ void result_json_message(char *buf, size_t size, const rectcal_result_t *r,
         return;
     }
     if (r->status == RECTCAL_OK && r->dropped_views) {
-        int i, k = snprintf(buf, size, "calibrated from %d of %d views; dropped", r->n_views - 1,
-                            r->n_views);
+        int i, k, n_dropped = 0, first = 1;
+        for (i = 0; i < r->n_views && i < RECTCAL_MAX_VIEWS; i++)
+            n_dropped += (int)((r->dropped_views >> i) & 1u);
+        k = snprintf(buf, size, "calibrated from %d of %d views; dropped", r->n_views - n_dropped,
+                     r->n_views);
         for (i = 0; i < r->n_views && i < RECTCAL_MAX_VIEWS && k >= 0 && (size_t)k < size; i++)
-            if ((r->dropped_views >> i) & 1u)
+            if ((r->dropped_views >> i) & 1u) {
                 k += snprintf(buf + k, size - (size_t)k,
-                              " %s (the other views' calibration misses it by %.2f px rms, "
+                              "%s %s (the other views' calibration misses it by %.2f px rms, "
                               "%.1f times their noise of %.3f px)",
-                              result_json_view_name(num, sizeof(num), info, i),
+                              first ? "" : ",", result_json_view_name(num, sizeof(num), info, i),
                               r->views[i].left_out_rms_px, r->views[i].left_out_ratio,
                               r->views[i].left_out_noise_px);
+                first = 0;
+            }
         return;
     }
     if (r->status == RECTCAL_OK) {
