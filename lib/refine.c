@@ -1486,21 +1486,16 @@ static int total_information(double *S0, const prob_t *pb, vblock_t *blk)
 }
 
 /*
- * The statistics at the optimum (top of the file) into r: sigma, noise,
- * condition, rel_sigma, weakest, advice, each view's sigma_gain and
- * excess, redundant and inconsistent views, local noise. Returns 0, or -1
- * when the information matrix is singular (no sigma: has_sigma stays 0).
+ * Step 1 of statistics: the noise r->noise_px, sqrt(sum w r^2 / (N - P)), and r->n_params,
+ * P = the free globals + NP per view. Returns the covariance's scale (top of the file):
+ * noise^2 under least squares, the M-estimator's sandwich under a robust loss; 0 without
+ * degrees of freedom.
  */
-static int statistics(rectcal_result_t *r, const prob_t *pb, const double g[NG],
-                      const vpose_t *poses, vblock_t *blk, int width, int height,
-                      const rectcal_calib_params_t *p)
+static double covariance_scale(rectcal_result_t *r, const prob_t *pb, const vblock_t *blk)
 {
-    double S0[NG * NG], Si[NG * NG], inv[NG * NG], inv_i[NG * NG], sig[NG];
-    double ssw = 0.0, dof, noise2, rc, worst = -1.0, local2;
-    double spsi2 = 0.0, sdpsi = 0.0, sh = 0.0, var2;
-    int i, a, b, nf = pb->n_free, singular, geometric;
-    double P = nf + (double)NP * pb->n_views;
-
+    double ssw = 0.0, spsi2 = 0.0, sdpsi = 0.0, sh = 0.0, dof, noise2, var2;
+    double P = pb->n_free + (double)NP * pb->n_views;
+    int i;
     for (i = 0; i < pb->n_views; i++) {
         ssw += blk[i].ssw;
         spsi2 += blk[i].spsi2;
@@ -1510,25 +1505,24 @@ static int statistics(rectcal_result_t *r, const prob_t *pb, const double g[NG],
     dof = pb->n_points - P;
     noise2 = dof > 0.0 ? ssw / dof : 0.0;
     r->noise_px = sqrt(noise2);
-    /* The covariance's scale (top of the file): noise2 for least squares,
-     * the M-estimator's sandwich under a robust loss. */
     var2 = noise2;
     if (pb->loss_c > 0.0 && dof > 0.0 && sdpsi > 0.0)
         var2 = spsi2 / dof * pb->n_points * sh / (sdpsi * sdpsi);
     r->n_params = (int)P;
+    return var2;
+}
 
-    /* Local noise and the target test. */
-    if (target_test(&r->inconsistent_views, r->views, &local2, pb, g, poses, blk, p) != 0)
-        return -1;
-    r->local_noise_px = sqrt(local2);
-    if (r->inconsistent_views)
-        r->warnings |= 1u << RECTCAL_WARN_TARGET_NOT_FLAT;
-
-    /* The globals' information and covariance. */
-    if (total_information(S0, pb, blk) != 0)
-        return -1;
-    r->condition = scaled_condition(S0, nf);
-    singular = sym_inverse(inv, S0, nf) != 0;
+/*
+ * Step 2: the globals' sigmas from their covariance var2 inv (inv: (n_free, n_free), ld NG):
+ * sig (NG; 0 for a held parameter, every one 0 when singular), fy's from fx's where fy is
+ * tied to it (fy = fx / lambda), and r->sigma, with the aspect's (aspect = 1/h: sigma_h /
+ * h^2) and, when fx and fy are both free, lambda's (fx / fy, to first order with their
+ * correlation).
+ */
+static void global_sigmas(double sig[NG], rectcal_result_t *r, const prob_t *pb,
+                          const double g[NG], const double *inv, double var2, int singular)
+{
+    int a, nf = pb->n_free;
     for (a = 0; a < NG; a++)
         sig[a] = 0.0;
     if (!singular)
@@ -1546,7 +1540,6 @@ static int statistics(rectcal_result_t *r, const prob_t *pb, const double g[NG],
     r->sigma.v0 = sig[V0];
     r->sigma.k[0] = sig[K1];
     r->sigma.k[1] = sig[K2];
-    /* aspect = 1/h: sigma_aspect = sigma_h / h^2. lambda = fx/fy. */
     r->sigma.aspect = sig[HH] / (g[HH] * g[HH]);
     if (!pb->fy_tied && !singular) {
         int jx = -1, jy = -1;
@@ -1563,9 +1556,22 @@ static int statistics(rectcal_result_t *r, const prob_t *pb, const double g[NG],
             r->sigma.lambda = v > 0.0 ? sqrt(v) : 0.0;
         }
     }
+}
 
-    /* Relative sigmas on one scale (calib.h) and the weakest. */
-    rc = corner_radius(g, width, height);
+/*
+ * Step 3: the relative sigmas on one scale (calib.h) in r->rel_sigma: f and the principal
+ * point over f, the k over their effect at the farthest image corner (r_c, normalised), the
+ * aspect over itself; and r->dist_rel_sigma, the distortion as a whole: the sigma of the
+ * correction's scale k1 r_c^2 + k2 r_c^4 at that corner, correlations included (k1 and k2
+ * are strongly correlated, so each alone looks worse than what they leave uncertain
+ * together; 0 when singular).
+ */
+static void relative_sigmas(rectcal_result_t *r, const prob_t *pb, const double g[NG],
+                            const double sig[NG], const double *inv, double var2, int singular,
+                            int width, int height)
+{
+    double rc = corner_radius(g, width, height), q[NG], v = 0.0;
+    int a, b, nf = pb->n_free;
     r->rel_sigma[RECTCAL_PARAM_FX] = sig[FX] / g[FX];
     r->rel_sigma[RECTCAL_PARAM_FY] = sig[FY] / g[FY];
     r->rel_sigma[RECTCAL_PARAM_U0] = sig[U0] / g[FX];
@@ -1573,24 +1579,25 @@ static int statistics(rectcal_result_t *r, const prob_t *pb, const double g[NG],
     r->rel_sigma[RECTCAL_PARAM_K1] = sig[K1] * rc * rc;
     r->rel_sigma[RECTCAL_PARAM_K2] = sig[K2] * rc * rc * rc * rc;
     r->rel_sigma[RECTCAL_PARAM_ASPECT] = sig[HH] / g[HH];
-    /* The distortion as a whole: the sigma of the correction's scale
-     * k1 r_c^2 + k2 r_c^4 at the farthest corner, correlations included
-     * (k1 and k2 are strongly correlated, so each alone looks worse than
-     * what they leave uncertain together). */
-    {
-        double q[NG], v = 0.0;
-        for (a = 0; a < nf; a++) {
-            int gi = pb->free_idx[a];
-            q[a] = gi == K1 ? rc * rc : (gi == K2 ? rc * rc * rc * rc : 0.0);
-        }
-        for (a = 0; a < nf && !singular; a++)
-            for (b = 0; b < nf; b++)
-                v += q[a] * q[b] * var2 * inv[a * NG + b];
-        r->dist_rel_sigma = v > 0.0 ? sqrt(v) : 0.0;
+    for (a = 0; a < nf; a++) {
+        int gi = pb->free_idx[a];
+        q[a] = gi == K1 ? rc * rc : (gi == K2 ? rc * rc * rc * rc : 0.0);
     }
-    /* The weakest: the largest relative sigma among the free parameters,
-     * with the distortion counted as one (dist_rel_sigma; reported as the
-     * k with the larger share). */
+    for (a = 0; a < nf && !singular; a++)
+        for (b = 0; b < nf; b++)
+            v += q[a] * q[b] * var2 * inv[a * NG + b];
+    r->dist_rel_sigma = v > 0.0 ? sqrt(v) : 0.0;
+}
+
+/*
+ * Step 4: r->weakest, the free parameter with the largest relative sigma, the distortion
+ * counted as one (dist_rel_sigma, reported as the k with the larger share; a tied fy is not
+ * free); RECTCAL_PARAM_COUNT when none is free. Returns its relative sigma, or -1.
+ */
+static double weakest_parameter(rectcal_result_t *r, const prob_t *pb)
+{
+    double worst = -1.0;
+    int a, b, nf = pb->n_free;
     r->weakest = RECTCAL_PARAM_COUNT;
     for (a = 0; a < NG; a++) {
         int is_free = 0;
@@ -1611,9 +1618,22 @@ static int statistics(rectcal_result_t *r, const prob_t *pb, const double g[NG],
             r->weakest = (rectcal_param_t)a;
         }
     }
+    return worst;
+}
 
-    /* What each view adds: the covariance without it, (S0 - S_i)^-1. */
-    for (i = 0; i < pb->n_views && !singular; i++) {
+/*
+ * Step 5: what each view adds, from the covariance without it, (S0 - S_i)^-1 against inv =
+ * S0^-1 (both (n_free, n_free), ld NG): r->views[i].sigma_gain, the largest relative growth
+ * of a global's sigma without view i (GAIN_ESSENTIAL when the rest cannot determine them),
+ * and the views that add less than redundant_rel in r->redundant_views. 0, or -1 when a
+ * view's pose block is singular.
+ */
+static int view_gains(rectcal_result_t *r, const prob_t *pb, vblock_t *blk, const double *S0,
+                      const double *inv, double redundant_rel)
+{
+    double Si[NG * NG], inv_i[NG * NG];
+    int i, a, b, nf = pb->n_free;
+    for (i = 0; i < pb->n_views; i++) {
         double gain = 0.0;
         if (view_information(Si, pb, &blk[i]) != 0)
             return -1;
@@ -1633,17 +1653,59 @@ static int statistics(rectcal_result_t *r, const prob_t *pb, const double g[NG],
             }
         }
         r->views[i].sigma_gain = gain;
-        if (gain < p->redundant_rel)
+        if (gain < redundant_rel)
             r->redundant_views |= 1u << i;
     }
+    return 0;
+}
 
-    {
-        double geo = r->rel_sigma[RECTCAL_PARAM_FX];
-        for (a = RECTCAL_PARAM_FY; a <= RECTCAL_PARAM_V0; a++)
-            if (r->rel_sigma[a] > geo)
-                geo = r->rel_sigma[a];
-        geometric = singular || geo > p->weak_rel_sigma || !(r->dist_rel_sigma > p->weak_rel_sigma);
-    }
+/* Step 6: whether the weakness is the geometry's (what advise() is told): f or the
+ * principal point above weak_rel_sigma, or the distortion not above it (so it is not what
+ * is weak). */
+static int weak_geometry(const rectcal_result_t *r, double weak_rel_sigma)
+{
+    double geo = r->rel_sigma[RECTCAL_PARAM_FX];
+    int a;
+    for (a = RECTCAL_PARAM_FY; a <= RECTCAL_PARAM_V0; a++)
+        if (r->rel_sigma[a] > geo)
+            geo = r->rel_sigma[a];
+    return geo > weak_rel_sigma || !(r->dist_rel_sigma > weak_rel_sigma);
+}
+
+/*
+ * The statistics at the optimum (top of the file) into r: sigma, noise,
+ * condition, rel_sigma, weakest, advice, each view's sigma_gain and
+ * excess, redundant and inconsistent views, local noise. Returns 0, or -1
+ * when the information matrix is singular (no sigma: has_sigma stays 0).
+ */
+static int statistics(rectcal_result_t *r, const prob_t *pb, const double g[NG],
+                      const vpose_t *poses, vblock_t *blk, int width, int height,
+                      const rectcal_calib_params_t *p)
+{
+    double S0[NG * NG], inv[NG * NG], sig[NG], var2, local2, worst;
+    int nf = pb->n_free, singular, geometric;
+
+    var2 = covariance_scale(r, pb, blk);
+
+    /* Local noise and the target test. */
+    if (target_test(&r->inconsistent_views, r->views, &local2, pb, g, poses, blk, p) != 0)
+        return -1;
+    r->local_noise_px = sqrt(local2);
+    if (r->inconsistent_views)
+        r->warnings |= 1u << RECTCAL_WARN_TARGET_NOT_FLAT;
+
+    /* The globals' information and covariance, and what the sigmas say. */
+    if (total_information(S0, pb, blk) != 0)
+        return -1;
+    r->condition = scaled_condition(S0, nf);
+    singular = sym_inverse(inv, S0, nf) != 0;
+    global_sigmas(sig, r, pb, g, inv, var2, singular);
+    relative_sigmas(r, pb, g, sig, inv, var2, singular, width, height);
+    worst = weakest_parameter(r, pb);
+    if (!singular && view_gains(r, pb, blk, S0, inv, p->redundant_rel) != 0)
+        return -1;
+
+    geometric = singular || weak_geometry(r, p->weak_rel_sigma);
     if (singular) {
         r->has_sigma = 0;
         r->advice = advise(geometric, poses, pb->n_views);
