@@ -832,9 +832,9 @@ static int edge_runs(group_t grp[MAX_GROUPS], double *perim, const loopv_t *L, c
 
 /*
  * Step 2, for a loop that touches the border of the ww x wh working image: whether its runs
- * grp[0..ng-1] look like part of a quad cut by the border: a convex outline (no run turns
- * back by more than 0.35 rad) with two or more long runs (a tenth of the perimeter) off
- * the border.
+ * grp[0..ng-1] look like part of a quad cut by the border: a convex outline (no turn from
+ * one run to the next against the loop's way by more than 0.35 rad) with two or more runs
+ * longer than a tenth of the perimeter off the border.
  */
 static int cut_quad_part(const group_t *grp, int ng, const loopv_t *L, int ww, int wh,
                          double perim)
@@ -924,10 +924,10 @@ static int four_sides(group_t side[MAX_GROUPS], const group_t *grp, int ng, cons
 }
 
 /*
- * Step 4: the coarse lines and vertices of q (frame pixels) from its four sides: a line
+ * Step 4: the coarse lines and vertices of q (ROI pixels) from its four sides: a line
  * through the middle 80% of each side's run, and their meets. 0 when a run is too short to
  * fit (under 6 loop vertices), two sides do not meet, or a vertex is more than a quarter of
- * the frame_w x frame_h frame outside it (sides nearly parallel, or a shape that is not a
+ * the frame_w x frame_h ROI outside it (sides nearly parallel, or a shape that is not a
  * quad).
  */
 static int coarse_vertices(cand_t *q, const group_t *side, const loopv_t *L, double frame_w,
@@ -965,7 +965,7 @@ static int plausible_corners(const cand_t *q)
     return 1;
 }
 
-/* Step 6: q's boundary samples for the edge check (frame pixels): SIDE_SAMPLES per side, each
+/* Step 6: q's boundary samples for the edge check (ROI pixels): SIDE_SAMPLES per side, each
  * the mean of 5 crack vertices, evenly spread over the middle 80% of the side's run. */
 static void boundary_samples(cand_t *q, const group_t *side, const loopv_t *L)
 {
