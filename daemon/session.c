@@ -281,8 +281,9 @@ const char *ses_view_name(const ses_t *s, int i) { return s->names[i]; }
 const rectcal_result_t *ses_result(const ses_t *s) { return &s->result; }
 
 /* sigma(f)/f of a result with sigmas: from the calibration while it has
- * its numbers, else (an error keeps only the diagnostics) the library's
- * rel_sigma, which is the same ratio. Once the views' jackknife runs
+ * its numbers (a refusal of views that disagree keeps them), else (an
+ * error keeps only the diagnostics) the library's rel_sigma, which is
+ * the same ratio. Once the views' jackknife runs
  * (has_jackknife: from jackknife_min_views views, 5 unless configured)
  * the larger of the two sigmas: where the views disagree beyond their
  * noise the Jacobian's under-states it, and target_sigma_f is reached

@@ -326,7 +326,7 @@ rectcal_status_t rectcal_calib_solve(rectcal_calib_t *calib, rectcal_result_t *r
     }
     if (st == RECTCAL_OK) {
         rectcal_views_jackknife(calib, result, views, n_views, p, &acc);
-        st = rectcal_views_refuse_disagreeing(result, p);
+        st = rectcal_views_refuse_disagreeing(result, &acc, p);
     }
     return st;
 }

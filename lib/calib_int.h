@@ -18,8 +18,9 @@
  *
  * rectcal_calib_solve runs rectcal_cand_solve_views on every view (and,
  * when the paper's method fails on them, rectcal_views_solve_joined), then
- * rectcal_views_drop_view and rectcal_views_jackknife. Each function is
- * documented where it is defined.
+ * rectcal_views_drop_view, rectcal_views_drop_stranger,
+ * rectcal_views_jackknife and rectcal_views_refuse_disagreeing. Each
+ * function is documented where it is defined.
  */
 #ifndef RECTCAL_LIB_CALIB_INT_H
 #define RECTCAL_LIB_CALIB_INT_H
@@ -107,6 +108,8 @@ enum { JK_FX, JK_FY, JK_U0, JK_V0, JK_K1, JK_ASPECT = JK_K1 + RECTCAL_MAX_RADIAL
 typedef struct {
     int n;
     double sum[JK_N], sum2[JK_N];
+    double low_fx; /* > 0: the spread of fx with refits that stopped short (a lower
+                    * bound; rectcal_views_jackknife left has_jackknife 0) */
 } jk_acc_t;
 
 /* ---- calib.c: input checks ----------------------------------------------- */
@@ -235,9 +238,11 @@ NOINLINE void rectcal_views_jackknife(rectcal_calib_t *c, rectcal_result_t *resu
                                       const rectcal_calib_params_t *p, jk_acc_t *acc);
 
 /* After the jackknife: refuses (RECTCAL_ERR_UNDERDETERMINED, advice
- * check_views) a calibration whose views disagree by more than
- * max_rel_sigma_f in f, unless p->force (warning forced); else RECTCAL_OK. */
-rectcal_status_t rectcal_views_refuse_disagreeing(rectcal_result_t *result,
+ * check_views) a calibration whose views' jackknife sigma of f (or, where
+ * refits stopped short, acc->low_fx: warning jackknife_short) exceeds
+ * max_rel_sigma_f and T(n)^2 times the spread the views' sigma_gain
+ * explain, unless p->force (warning forced); else RECTCAL_OK. */
+rectcal_status_t rectcal_views_refuse_disagreeing(rectcal_result_t *result, const jk_acc_t *acc,
                                                  const rectcal_calib_params_t *p);
 
 #endif /* RECTCAL_LIB_CALIB_INT_H */

@@ -4,9 +4,12 @@
  * refined: views the paper's method cannot use (a fronto-parallel one)
  * joined to the refinement of the others' calibration
  * (rectcal_views_solve_joined); a view the others' calibration misses,
- * dropped (the leave-one-view-out check, rectcal_views_drop_view); and the
- * views' jackknife, the spread of the calibrations that leave one view
- * out each (rectcal_views_jackknife). Each section's comment gives its
+ * dropped (the leave-one-view-out check, rectcal_views_drop_view); one
+ * or two views from elsewhere, dropped (rectcal_views_drop_stranger,
+ * drop_pair); the views' jackknife, the spread of the calibrations that
+ * leave one view out each (rectcal_views_jackknife); and the refusal of
+ * views that disagree by more than the limit
+ * (rectcal_views_refuse_disagreeing). Each section's comment gives its
  * rule and what it was measured on; README's "The joint refinement and
  * its uncertainty" describes them for users.
  */
@@ -534,16 +537,18 @@ static int drop_pair(rectcal_calib_t *c, rectcal_result_t *result, const rectcal
                      int n_views, int width, int height, const rectcal_calib_params_t *p,
                      rectcal_view_result_t vr[2])
 {
-    int cand[PAIR_CANDIDATES], nc = 0, i, k, a, b, n_clean = 0;
+    int cand[PAIR_CANDIDATES] = {0}, nc = 0, i, k, a, b, n_clean = 0;
     uint32_t pair = 0, last = 0;
 
     if (n_views - 2 < STRANGER_MIN_OTHERS || n_views - 2 < views_needed(p))
         return 1;
-    for (i = 0; i < n_views; i++) { /* the lowest noise first */
-        for (k = nc < PAIR_CANDIDATES ? nc++ : PAIR_CANDIDATES;
-             k > 0 && c->left_out[i][1] < c->left_out[cand[k - 1]][1]; k--)
+    for (i = 0; i < n_views; i++) { /* i among the lowest noises, in order */
+        k = nc < PAIR_CANDIDATES ? nc++ : PAIR_CANDIDATES;
+        while (k > 0 && c->left_out[i][1] < c->left_out[cand[k - 1]][1]) {
             if (k < PAIR_CANDIDATES)
                 cand[k] = cand[k - 1];
+            k--;
+        }
         if (k < PAIR_CANDIDATES)
             cand[k] = i;
     }
@@ -559,7 +564,8 @@ static int drop_pair(rectcal_calib_t *c, rectcal_result_t *result, const rectcal
         }
     if (n_clean != 1 ||
         (last != pair &&
-         solve_without(c, result, views, n_views, pair, width, height, p) != RECTCAL_OK))
+         solve_without(c, result, views, n_views, pair, width, height, p) != RECTCAL_OK) ||
+        !(result->noise_px > 0.0))
         return 1;
     for (i = k = 0; i < n_views; i++) {
         if (!((pair >> i) & 1u))
@@ -607,8 +613,9 @@ static int drop_pair(rectcal_calib_t *c, rectcal_result_t *result, const rectcal
  * good view never, and the calibration lands within 4 sigma of the
  * truth; no bent target (curled or keystoned by 2-5%) has a view dropped.
  * Two strangers among 6, 8 and 10 views are both dropped in 23, 24 and 28
- * of 30 scenes (test_refine two_views_from_elsewhere_are_dropped), and no
- * bent target among 4 to 8 views loses a view or two.
+ * of 30 scenes (slow_drop two_views_from_elsewhere_are_dropped_together;
+ * test_refine two_views_from_elsewhere_are_dropped), and no bent target
+ * among 4 to 8 views loses a view or two.
  *
  * n_views solves (one more to come back to the stranger's others, 6 or 7
  * more for the pairs, and the caller's of every view when nothing is
@@ -732,7 +739,7 @@ NOINLINE void rectcal_views_jackknife(rectcal_calib_t *c, rectcal_result_t *resu
     rectcal_sigma_t *jk = &result->sigma_jackknife;
     rectcal_refine_loo_t loo;
     double var[JK_N], t;
-    int j, n_fit = 0, i;
+    int j, n_fit = 0, i, short_refits = 0;
 
     result->has_jackknife = 0;
     memset(jk, 0, sizeof(*jk));
@@ -751,11 +758,12 @@ NOINLINE void rectcal_views_jackknife(rectcal_calib_t *c, rectcal_result_t *resu
             if ((result->dropped_views >> j) & 1u)
                 continue;
             if (rectcal_refine_others(&loo, result, views, n_views, j, result->dropped_views,
-                                      c->sub, p, c->rwork, c->rwork_size) != RECTCAL_OK ||
-                !loo.converged)
-                return; /* not measured: a refit that stopped short of the others'
-                         * optimum sits near the optimum of all and would shrink
-                         * the spread */
+                                      c->sub, p, c->rwork, c->rwork_size) != RECTCAL_OK)
+                return;
+            /* a refit that stopped short of the others' optimum sits near
+             * the optimum of all and shrinks the spread: then not
+             * measured, but the spread is a lower bound (acc->low_fx) */
+            short_refits += !loo.converged;
             jk_add(acc, &loo, result);
         }
     }
@@ -772,6 +780,10 @@ NOINLINE void rectcal_views_jackknife(rectcal_calib_t *c, rectcal_result_t *resu
               result->sigma.k, result->sigma.aspect, result->sigma.lambda);
     for (i = 0; i < JK_N; i++)
         sig[i] = fixed[i] == 0.0 ? 0.0 : sqrt(var[i]);
+    if (short_refits) {
+        acc->low_fx = sig[JK_FX];
+        return;
+    }
     jk->fx = sig[JK_FX];
     jk->fy = sig[JK_FY];
     jk->u0 = sig[JK_U0];
@@ -806,7 +818,9 @@ NOINLINE void rectcal_views_jackknife(rectcal_calib_t *c, rectcal_result_t *resu
  * sigma_gain, the largest over the parameters, so no smaller than f's),
  * and the leave-one-out estimates then spread by about
  *     E = (n - 1) / n sigma^2 sum_j ((1 + g_j)^2 - 1)
- * (sigma^2 for n views alike, g_j ~ 1 / 2n); the refusal asks the
+ * (sigma^2 for n views alike, g_j ~ 1 / 2n; the largest gain over every
+ * parameter, so a view essential to k2 alone keeps E large and the
+ * calibration: conservative); the refusal asks the
  * jackknife's variance to exceed T(n)^2 E, views_disagree's threshold
  * against that larger spread. In the frontal scenes above E puts the
  * threshold near 13% (g 4-11); in the scene of two strangers the views'
@@ -816,18 +830,38 @@ NOINLINE void rectcal_views_jackknife(rectcal_calib_t *c, rectcal_result_t *resu
  * calibration's numbers (cam: the scale of the sigmas), the jackknife's
  * sigma, the views the target test flags, advice check_views. Forced,
  * the calibration is kept with the warning forced.
+ *
+ * Where some of the jackknife's refits stopped short (a fit bent by views
+ * that do not belong together is where they do: of two strangers among
+ * 6-10 views not dropped as a pair, none had its jackknife measured), the
+ * spread of what they reached is a lower bound (each stopped nearer the
+ * optimum of all), acc->low_fx, and the same rule on it refuses with the
+ * warning jackknife_short ("at least"). In random scenes (0.1 px, 10
+ * each): two strangers among 6 views, 14 of the 16 not dropped as a pair
+ * refused so, the other 2 still answered with every view flagged; one
+ * stranger among 5 or 6 views not dropped, 5 of 24; a screen keystoned
+ * by 2-5% among 5 or 6 views, 35 of 40 (f 1-22% off when answered);
+ * sheets curled by 2-5% (f within about 6%), 1 of 40.
  */
-rectcal_status_t rectcal_views_refuse_disagreeing(rectcal_result_t *result,
+rectcal_status_t rectcal_views_refuse_disagreeing(rectcal_result_t *result, const jk_acc_t *acc,
                                                  const rectcal_calib_params_t *p)
 {
     rectcal_camera_t cam = result->cam;
     rectcal_sigma_t jk = result->sigma_jackknife;
     uint32_t inconsistent = result->inconsistent_views;
     double e = 0.0, t;
-    int j, n_fit = 0;
-    if (result->status != RECTCAL_OK || !result->has_jackknife ||
-        !(result->warnings & (1u << RECTCAL_WARN_VIEWS_DISAGREE)) ||
-        jk.fx <= p->max_rel_sigma_f * cam.fx)
+    int j, n_fit = 0, low = 0;
+    if (result->status != RECTCAL_OK)
+        return result->status;
+    if (!result->has_jackknife && acc->low_fx > 0.0) { /* refits stopped short */
+        memset(&jk, 0, sizeof(jk));
+        jk.fx = acc->low_fx;
+        low = 1;
+    } else if (!result->has_jackknife ||
+               !(result->warnings & (1u << RECTCAL_WARN_VIEWS_DISAGREE))) {
+        return result->status;
+    }
+    if (jk.fx <= p->max_rel_sigma_f * cam.fx)
         return result->status;
     for (j = 0; j < result->n_views; j++)
         if (!((result->dropped_views >> j) & 1u)) {
@@ -841,9 +875,14 @@ rectcal_status_t rectcal_views_refuse_disagreeing(rectcal_result_t *result,
         return result->status;
     if (p->force) {
         result->warnings |= 1u << RECTCAL_WARN_FORCED;
+        result->warnings |= (uint32_t)low << RECTCAL_WARN_JACKKNIFE_SHORT;
         return RECTCAL_OK;
     }
     rectcal_refine_refuse(result);
+    /* the calibration refused had dropped none (a drop leaves a clean
+     * rest), but the error keeps no dropped view to go with the warning */
+    result->warnings &= ~(1u << RECTCAL_WARN_DROPPED_VIEW);
+    result->warnings |= (uint32_t)low << RECTCAL_WARN_JACKKNIFE_SHORT;
     result->cam = cam;
     result->has_jackknife = 1;
     result->sigma_jackknife = jk;

@@ -25,8 +25,8 @@
  *   --drop-ratio Q is the leave-one-view-out check's threshold
  *     (drop_view_ratio: a view the other views' calibration misses by Q
  *     times their noise, and 3 times more than any other view, is dropped,
- *     by the leave-one-view-out check or as a view from elsewhere;
- *     lib/views.c); --no-drop (or --drop-ratio 0) never drops a view, and
+ *     by the leave-one-view-out check or as a view from elsewhere; or two
+ *     from elsewhere, each missed by Q times the rest's noise; lib/views.c); --no-drop (or --drop-ratio 0) never drops a view, and
  *     in `rectcal calibrate` also turns off its search without each frame
  *     when no solution is found.
  *   --jackknife-min-views N is the views' jackknife's minimum

@@ -366,7 +366,8 @@ typedef struct {
                                    * from elsewhere dropped one (then each view's
                                    * left_out_* are from the others solved afresh
                                    * without it, the stranger among them for the views
-                                   * kept, and left_out_rms the plain rms) */
+                                   * kept, and left_out_rms the plain rms) or two (the
+                                   * pair's from their rest, the others' as for one) */
     uint32_t dropped_views;       /* bit i: view i was dropped by that check (warning
                                    * dropped_view): the calibration is the other views',
                                    * and views[i] is the dropped view checked against it

@@ -154,7 +154,11 @@ const char *rectcal_advice_str(rectcal_advice_t a);
       "in turn moves f or the principal point by several times its sigma "             \
       "(sigma_jackknife against sigma); the points' errors are systematic within "     \
       "views (a target that is not flat, biased corner or edge detection), and "       \
-      "sigma_jackknife, not sigma, says how sure the calibration is")
+      "sigma_jackknife, not sigma, says how sure the calibration is")                  \
+    X(RECTCAL_WARN_JACKKNIFE_SHORT, "jackknife_short",                                   \
+      "some of the views' jackknife refits stopped short of their optimum, so the "    \
+      "spread they give (sigma_jackknife.fx beside a refusal, check_views) is a lower " \
+      "bound: the views disagree at least that much")
 
 #define RECTCAL_WARNING_ENUM_(e, name, msg) e,
 typedef enum { RECTCAL_WARNING_LIST(RECTCAL_WARNING_ENUM_) RECTCAL_WARNING_COUNT } rectcal_warning_t;

@@ -144,7 +144,7 @@ static void two_views_from_elsewhere_are_dropped_together(void **state)
         printf("%d views, two strangers (f x 0.6, f x 1.8, a square; 10 scenes each): %d answered, "
                "both dropped in %d, refused unforced (the views disagree) in %d\n",
                nv, answered, both, refused);
-        if (both < (nv == 6 ? 8 : 18))
+        if (both < (nv == 6 ? 20 : nv == 8 ? 21 : 25))
             fail_msg("%d views: both strangers dropped in only %d scenes", nv, both);
     }
 }

@@ -1128,7 +1128,8 @@ static void a_view_with_half_a_side_misread_is_dropped(void **state)
  * other view they are not (rectcal_views_drop_stranger). It is dropped,
  * the calibration lands within 4 sigma of the truth, and in other orders
  * the drop follows it. Without the check (drop_view_ratio 0) every view
- * is flagged; with four views (three others, which a bent target can fit:
+ * is flagged and the views disagree by more than the limit (refused,
+ * check_views, unless forced); with four views (three others, which a bent target can fit:
  * lib/views.c, STRANGER_MIN_OTHERS) nothing is dropped and the views stay
  * flagged.
  * The rates over scenes, and bent targets never cured so:
@@ -1172,8 +1173,13 @@ static void a_view_from_another_camera_is_dropped(void **state)
     the_drop_follows_the_view_in_any_order(&e, o.views, 5, bad, &s, &p, &r);
 
     p.drop_view_ratio = 0.0;
+    assert_status(rectcal_calib_solve(e.calib, &r, o.views, 5, s.width, s.height, &p),
+                  RECTCAL_ERR_UNDERDETERMINED);
+    assert_int_equal(r.advice, RECTCAL_ADVICE_CHECK_VIEWS);
+    assert_true(r.warnings & (1u << RECTCAL_WARN_JACKKNIFE_SHORT));
+    p.force = 1;
     assert_status(rectcal_calib_solve(e.calib, &r, o.views, 5, s.width, s.height, &p), RECTCAL_OK);
-    print_result("the same, no drop", &r);
+    print_result("the same, no drop, forced", &r);
     printf("noise %.3f px, %.1f times the local noise %.3f px\n", r.noise_px,
            r.noise_px / r.local_noise_px, r.local_noise_px);
     assert_true(r.noise_px > 3.0 * r.local_noise_px);

@@ -308,6 +308,13 @@ static void disagreeing_views_are_named_with_the_spread(void **state)
     assert_absent(j, omitted);
     json_free(j);
     free(text);
+    /* some refits stopped short: the spread is a lower bound */
+    r.warnings |= 1u << RECTCAL_WARN_JACKKNIFE_SHORT;
+    text = to_json(&r, &info);
+    j = parse_or_fail(text);
+    assert_non_null(strstr(str(j, "message"), "moves f by at least 7.5% (1 sigma over the views"));
+    json_free(j);
+    free(text);
 }
 
 /* not_converged has two causes in lib/: the round limit under the stop

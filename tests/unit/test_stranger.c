@@ -17,7 +17,9 @@
  * the second through 1.8 times the focal length (put_stranger), the one
  * test_refine drops. Unscripted, it is dropped here too (the control);
  * each scripted case that breaks one rule drops nothing, and its result
- * is the one where the check could not run, to the byte.
+ * is the one where the check could not run, to the byte: a refusal, the
+ * views disagreeing (advice check_views; the jackknife's refits stop short
+ * in that bent fit, so by at least the spread they give: jackknife_short).
  */
 #include "testutil.h"
 
@@ -166,8 +168,9 @@ static int setup(void **state)
     /* the check needs every view's others solved: the first failing, it
      * returns at once and the caller solves again as if it had not run */
     script_set(f, OTHERS_FAIL, 0, 0.0);
-    if (rectcal_calib_solve(f->e.calib, memset(&f->plain, 0, sizeof(f->plain)), f->o.views, N_VIEWS, f->s.width, f->s.height,
-                            &p) != RECTCAL_OK || script.solves != 1)
+    rectcal_calib_solve(f->e.calib, memset(&f->plain, 0, sizeof(f->plain)), f->o.views, N_VIEWS,
+                        f->s.width, f->s.height, &p);
+    if (script.solves != 1)
         return -1;
     *state = f;
     return 0;
@@ -176,6 +179,8 @@ static int setup(void **state)
 static int teardown(void **state)
 {
     fixture_t *f = *state;
+    if (!f)
+        return 0;
     cs_engine_free(&f->e);
     cs_free(&f->o);
     cs_free(&f->o2);
@@ -183,14 +188,14 @@ static int teardown(void **state)
     return 0;
 }
 
-/* Solve under the script; the result in r. */
+/* Solve under the script; the result in r (checked by the caller: a
+ * stranger dropped is a calibration, nothing dropped the fixture's
+ * refusal). */
 static void solve(fixture_t *f, rectcal_result_t *r)
 {
     rectcal_calib_params_t p = rectcal_calib_params_default();
     memset(r, 0, sizeof(*r));
-    assert_status(rectcal_calib_solve(f->e.calib, r, f->o.views, N_VIEWS, f->s.width, f->s.height,
-                                      &p),
-                  RECTCAL_OK);
+    rectcal_calib_solve(f->e.calib, r, f->o.views, N_VIEWS, f->s.width, f->s.height, &p);
 }
 
 /* Nothing dropped, and the result is the one where the check did not run. */
@@ -217,15 +222,24 @@ static void the_stranger_alone_is_dropped(void **state)
     rectcal_calib_params_t p = rectcal_calib_params_default();
     rectcal_result_t r;
     int j;
+    printf("where the check cannot run: %s (advice %s, f moves by at least %.1f%% over the "
+           "views), flagged %#x\n",
+           rectcal_status_name(f->plain.status), rectcal_advice_name(f->plain.advice),
+           100.0 * f->plain.sigma_jackknife.fx / f->plain.cam.fx, f->plain.inconsistent_views);
+    assert_int_equal(f->plain.status, RECTCAL_ERR_UNDERDETERMINED);
+    assert_int_equal(f->plain.advice, RECTCAL_ADVICE_CHECK_VIEWS);
+    assert_true(f->plain.warnings & (1u << RECTCAL_WARN_JACKKNIFE_SHORT));
     assert_int_equal(f->plain.dropped_views, 0);
     assert_int_equal(f->plain.inconsistent_views, (1u << N_VIEWS) - 1u);
     script_set(f, AS_IS, -1, 0.0);
     solve(f, &r);
+    assert_int_equal(r.status, RECTCAL_OK);
     printf("unscripted: %d solves, %d measures, dropped %#x; left-out ratios", script.solves,
            script.measures, r.dropped_views);
     for (j = 0; j < N_VIEWS; j++)
         printf(" %.2f", script.ratio[j]);
     printf("\n");
+    assert_int_equal(r.status, RECTCAL_OK);
     assert_int_equal(r.dropped_views, 1u << STRANGER);
     assert_int_equal(script.solves, N_VIEWS + 1);
     assert_int_equal(script.measures, N_VIEWS + 1);
@@ -310,6 +324,7 @@ static void the_miss_must_be_large_and_alone(void **state)
     for (j = 0; j < N_VIEWS; j++)
         assert_near(script.ratio[j], j == STRANGER ? 1.01 * p.drop_view_ratio : 1.0, 1e-9,
                     "the scripted ratios");
+    assert_int_equal(r.status, RECTCAL_OK);
     assert_int_equal(r.dropped_views, 1u << STRANGER);
 
     script_set(f, AS_IS, -1, 0.0);
@@ -322,6 +337,7 @@ static void the_miss_must_be_large_and_alone(void **state)
     solve(f, &r);
     printf("another view missed by %.2f, the stranger by %.2f: dropped %#x\n", q / 3.1, q,
            r.dropped_views);
+    assert_int_equal(r.status, RECTCAL_OK);
     assert_int_equal(r.dropped_views, 1u << STRANGER);
 }
 

@@ -75,10 +75,11 @@ static void disagreement_message(char *buf, size_t size, const rectcal_result_t 
     char num[16];
     int i, k, first = 1;
     k = snprintf(buf, size,
-                 "the views disagree: leaving each out in turn moves f by %.2g%% (1 sigma over "
+                 "the views disagree: leaving each out in turn moves f by %s%.2g%% (1 sigma over "
                  "the views, %.3g times the %.2g%% their residuals give), above the limit "
                  "(max_rel_sigma_f)",
-                 100.0 * jk, rel > 0.0 ? jk / rel : 0.0, 100.0 * rel);
+                 r->warnings & (1u << RECTCAL_WARN_JACKKNIFE_SHORT) ? "at least " : "", 100.0 * jk,
+                 rel > 0.0 ? jk / rel : 0.0, 100.0 * rel);
     for (i = 0; i < r->n_views && i < RECTCAL_MAX_VIEWS && k >= 0 && (size_t)k < size; i++)
         if ((r->inconsistent_views >> i) & 1u) {
             k += snprintf(buf + k, size - (size_t)k, "%s%s", first ? "; flagged: " : ", ",
