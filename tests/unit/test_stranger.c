@@ -53,7 +53,8 @@ typedef enum {
     OTHERS_CLEAN,   /* the others of view look like a clean calibration */
     OTHERS_FAIL,    /* the others of view cannot be solved */
     MEASURE_FAIL,   /* the view cannot be measured against its others */
-    MISSED_BY       /* the view's rms under its others set to factor times their noise */
+    MISSED_BY,      /* the view's rms under its others set to factor times their noise */
+    REST_AT         /* the others of view fit at factor times the local noise */
 } script_kind_t;
 
 static struct {
@@ -104,6 +105,10 @@ rectcal_status_t __wrap_rectcal_calib_solve_all(rectcal_calib_t *calib, rectcal_
     if (script.kind == OTHERS_FAIL) {
         result->status = RECTCAL_ERR_NO_SOLUTION;
         return RECTCAL_ERR_NO_SOLUTION;
+    }
+    if (script.kind == REST_AT && st == RECTCAL_OK) {
+        result->noise_px = script.factor * result->local_noise_px;
+        return st;
     }
     if (script.kind == OTHERS_CLEAN && st == RECTCAL_OK) {
         /* what clean_rest (lib/views.c) asks of a calibration */
@@ -341,6 +346,24 @@ static void the_miss_must_be_large_and_alone(void **state)
     assert_int_equal(r.dropped_views, 1u << STRANGER);
 }
 
+/* The stranger's others fit at about the local noise (0.98-1.02 in scenes);
+ * a rest must fit within 1.2 times it (lib/views.c, clean_rest: a
+ * keystoned screen leaves rests at 1.30-1.65): at 1.3 times, nothing is
+ * dropped; at 1.15 times, the stranger is (its miss then measured against
+ * that noise). */
+static void the_rest_must_fit_at_the_local_noise(void **state)
+{
+    fixture_t *f = *state;
+    rectcal_result_t r;
+    script_set(f, REST_AT, STRANGER, 1.3);
+    solve(f, &r);
+    assert_dropped_nothing(f, &r, "the stranger's others at 1.3 times the local noise");
+    script_set(f, REST_AT, STRANGER, 1.15);
+    solve(f, &r);
+    assert_int_equal(r.status, RECTCAL_OK);
+    assert_int_equal(r.dropped_views, 1u << STRANGER);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -349,6 +372,7 @@ int main(void)
         cmocka_unit_test(an_unsolvable_subset_drops_nothing),
         cmocka_unit_test(an_unmeasured_view_drops_nothing),
         cmocka_unit_test(the_miss_must_be_large_and_alone),
+        cmocka_unit_test(the_rest_must_fit_at_the_local_noise),
     };
     return cmocka_run_group_tests(tests, setup, teardown);
 }
