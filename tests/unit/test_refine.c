@@ -1200,6 +1200,21 @@ static void a_view_from_another_camera_is_dropped(void **state)
     cs_free(&o2);
 }
 
+/* n views of scene_random (seed, 0.1 px, 60 points a side), views a and
+ * b through 1.8 times the focal length (put_stranger: o2, o3 hold their
+ * points), and an engine for them; cs_free the three and free e after. */
+static void scene_two_strangers(scene_t *s, cs_obs_t *o, cs_obs_t *o2, cs_obs_t *o3,
+                                cs_engine_t *e, uint64_t seed, int n, int a, int b)
+{
+    scene_rng_t rng;
+    scene_rng_seed(&rng, seed);
+    assert_int_equal(scene_random(s, n, 0.1, 60, &rng), 0);
+    assert_int_equal(cs_sample(o, s, 1), 0);
+    put_stranger(o, o2, s, a, 1, 8);
+    put_stranger(o, o3, s, b, 1, 9);
+    assert_non_null(cs_engine(e, n, 60));
+}
+
 /*
  * Two views from elsewhere among eight (scene_random, seed 5008, 0.1 px;
  * views 1 and 6 through 1.8 times the focal length): no single view's
@@ -1214,18 +1229,12 @@ static void two_views_from_elsewhere_are_dropped(void **state)
 {
     rectcal_calib_params_t p = rectcal_calib_params_default();
     rectcal_result_t r;
-    scene_rng_t rng;
     scene_t s;
     cs_obs_t o, o2, o3;
     cs_engine_t e;
     int v;
     (void)state;
-    scene_rng_seed(&rng, 5008);
-    assert_int_equal(scene_random(&s, 8, 0.1, 60, &rng), 0);
-    assert_int_equal(cs_sample(&o, &s, 1), 0);
-    put_stranger(&o, &o2, &s, 1, 1, 8);
-    put_stranger(&o, &o3, &s, 6, 1, 9);
-    assert_non_null(cs_engine(&e, 8, 60));
+    scene_two_strangers(&s, &o, &o2, &o3, &e, 5008, 8, 1, 6);
     assert_status(rectcal_calib_solve(e.calib, &r, o.views, 8, s.width, s.height, &p), RECTCAL_OK);
     print_result("two strangers among eight", &r);
     printf("dropped %#x, flagged %#x, noise %.3f px (local %.3f), left-out ratios", r.dropped_views,
@@ -1278,18 +1287,12 @@ static void views_that_disagree_beyond_the_limit_are_refused(void **state)
 {
     rectcal_calib_params_t p = rectcal_calib_params_default();
     rectcal_result_t r, forced;
-    scene_rng_t rng;
     scene_t s;
     cs_obs_t o, o2, o3;
     cs_engine_t e;
     double jk;
     (void)state;
-    scene_rng_seed(&rng, 5009);
-    assert_int_equal(scene_random(&s, 7, 0.1, 60, &rng), 0);
-    assert_int_equal(cs_sample(&o, &s, 1), 0);
-    put_stranger(&o, &o2, &s, 1, 1, 8);
-    put_stranger(&o, &o3, &s, 5, 1, 9);
-    assert_non_null(cs_engine(&e, 7, 60));
+    scene_two_strangers(&s, &o, &o2, &o3, &e, 5009, 7, 1, 5);
 
     assert_status(rectcal_calib_solve(e.calib, &r, o.views, 7, s.width, s.height, &p),
                   RECTCAL_ERR_UNDERDETERMINED);
