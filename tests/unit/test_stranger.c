@@ -13,13 +13,19 @@
  * calib.c's own calls are not wrapped (a wrap replaces undefined
  * references only), so the solves before and after the check are real.
  *
- * The scene: five views of one camera (scene_random, seed 2001, 0.1 px),
+ * Two fixtures. One view from elsewhere: five views of one camera
+ * (scene_random, seed 2001, 0.1 px),
  * the second through 1.8 times the focal length (put_stranger), the one
  * test_refine drops. Unscripted, it is dropped here too (the control);
  * each scripted case that breaks one rule drops nothing, and its result
  * is the one where the check could not run, to the byte: a refusal, the
  * views disagreeing (advice check_views; the jackknife's refits stop short
  * in that bent fit, so by at least the spread they give: jackknife_short).
+ * Two views from elsewhere (drop_pair): eight views (seed 5008), 1 and 6
+ * through 1.8 times the focal length, the pair test_refine drops; each
+ * rule of the pair check broken in turn (another pair's rest clean, a
+ * rest unsolvable, one of the pair missed below Q, the rest above 1.2
+ * times the local noise) drops nothing.
  */
 #include "testutil.h"
 
@@ -44,10 +50,14 @@ rectcal_status_t __wrap_rectcal_calib_check_view(rectcal_calib_t *calib,
                                                  const rectcal_result_t *calibration, int width,
                                                  int height, const rectcal_calib_params_t *p);
 
-#define N_VIEWS 5
+#define N_VIEWS 5 /* the fixture of one stranger */
 #define STRANGER 1
+#define N_PAIR 8 /* the fixture of two: views 1 and 6 */
+#define PAIR ((1u << 1) | (1u << 6))
+#define MAX_VIEWS 8
 
-/* What one left-out view's calls return; view -1: nothing scripted. */
+/* What the calls of one subset return (the views left out: out), or the
+ * measures of one view; view -1: nothing scripted. */
 typedef enum {
     AS_IS,          /* the real answers */
     OTHERS_CLEAN,   /* the others of view look like a clean calibration */
@@ -58,34 +68,41 @@ typedef enum {
 } script_kind_t;
 
 static struct {
-    const rectcal_view_t *all; /* the test's views, to tell which one is left out */
+    const rectcal_view_t *all; /* the test's views, to tell which are left out */
+    int n_all;
     script_kind_t kind;
-    int view;
+    uint32_t out;     /* the subset scripted (its views left out) */
+    int view;         /* the view whose measures are scripted */
+    uint32_t when;    /* and only against this subset's calibration; 0: any */
     double factor;
     double others_at; /* > 0: every other view's rms so many times its others' noise */
     int solves, measures; /* calls seen */
-    double ratio[N_VIEWS]; /* the left-out ratio each view's measure returned */
+    uint32_t last_out;    /* the subset of the last solve */
+    uint32_t pairs[8];    /* the pairs left out, in order */
+    int n_pairs;
+    double ratio[MAX_VIEWS]; /* the left-out ratio each view's last measure returned */
 } script;
 
-/* The one of the test's views missing from views[0..n-1], or -1. */
-static int left_out_of(const rectcal_view_t *views, int n)
+/* The test's views missing from views[0..n-1]. */
+static uint32_t left_out_of(const rectcal_view_t *views, int n)
 {
+    uint32_t out = 0;
     int j, i;
-    for (j = 0; j < N_VIEWS; j++) {
+    for (j = 0; j < script.n_all; j++) {
         for (i = 0; i < n; i++)
             if (views[i].pts[0] == script.all[j].pts[0])
                 break;
         if (i == n)
-            return j;
+            out |= 1u << j;
     }
-    return -1;
+    return out;
 }
 
 /* The view measured: the test's view with the same points. */
 static int view_index(const rectcal_view_t *view)
 {
     int j;
-    for (j = 0; j < N_VIEWS; j++)
+    for (j = 0; j < script.n_all; j++)
         if (view->pts[0] == script.all[j].pts[0])
             return j;
     return -1;
@@ -98,9 +115,12 @@ rectcal_status_t __wrap_rectcal_calib_solve_all(rectcal_calib_t *calib, rectcal_
 {
     rectcal_status_t st =
         __real_rectcal_calib_solve_all(calib, result, views, n_views, width, height, p);
-    int j = left_out_of(views, n_views);
+    uint32_t out = left_out_of(views, n_views);
     script.solves++;
-    if (j < 0 || j != script.view)
+    script.last_out = out;
+    if ((out & (out - 1u)) && script.n_pairs < 8)
+        script.pairs[script.n_pairs++] = out;
+    if (!out || out != script.out)
         return st;
     if (script.kind == OTHERS_FAIL) {
         result->status = RECTCAL_ERR_NO_SOLUTION;
@@ -129,10 +149,11 @@ rectcal_status_t __wrap_rectcal_calib_check_view(rectcal_calib_t *calib,
     rectcal_status_t st =
         __real_rectcal_calib_check_view(calib, out, view, calibration, width, height, p);
     int j = view_index(view);
+    int mine = j >= 0 && j == script.view && (!script.when || script.when == script.last_out);
     script.measures++;
-    if (j == script.view && script.kind == MEASURE_FAIL)
+    if (mine && script.kind == MEASURE_FAIL)
         return RECTCAL_ERR_NO_SOLUTION;
-    if (j == script.view && script.kind == MISSED_BY && st == RECTCAL_OK)
+    if (mine && script.kind == MISSED_BY && st == RECTCAL_OK)
         out->rms_px = script.factor * calibration->noise_px;
     else if (j >= 0 && script.others_at > 0.0 && st == RECTCAL_OK)
         out->rms_px = script.others_at * calibration->noise_px;
@@ -142,44 +163,62 @@ rectcal_status_t __wrap_rectcal_calib_check_view(rectcal_calib_t *calib,
 }
 
 typedef struct {
+    int n;
     scene_t s;
-    cs_obs_t o, o2;
+    cs_obs_t o, o2, o3;
     cs_engine_t e;
     rectcal_result_t plain; /* the result where the check cannot run */
 } fixture_t;
 
+/* The script for the measures of view (any subset's) and for the subset
+ * without view alone. */
 static void script_set(const fixture_t *f, script_kind_t kind, int view, double factor)
 {
     memset(&script, 0, sizeof(script));
     script.all = f->o.views;
+    script.n_all = f->n;
     script.kind = kind;
     script.view = view;
+    script.out = view >= 0 ? 1u << view : 0u;
     script.factor = factor;
 }
 
-static int setup(void **state)
+/* The script for the subset without the views of out. */
+static void script_subset(const fixture_t *f, script_kind_t kind, uint32_t out)
+{
+    script_set(f, kind, -1, 0.0);
+    script.out = out;
+}
+
+/* scene_random (seed, n views, 0.1 px), views a and b (b -1: none) through
+ * 1.8 times the focal length, and the result where the check cannot run:
+ * it needs every view's others solved; the first failing, it returns at
+ * once and the caller solves again as if it had not run. */
+static int setup_scene(void **state, uint64_t seed, int n, int a, int b)
 {
     fixture_t *f = calloc(1, sizeof(*f));
     rectcal_calib_params_t p = rectcal_calib_params_default();
     scene_rng_t rng;
+    *state = f;
     if (!f)
         return -1;
-    scene_rng_seed(&rng, 2001);
-    if (scene_random(&f->s, N_VIEWS, 0.1, 60, &rng) != 0 || cs_sample(&f->o, &f->s, 1) != 0)
+    f->n = n;
+    scene_rng_seed(&rng, seed);
+    if (scene_random(&f->s, n, 0.1, 60, &rng) != 0 || cs_sample(&f->o, &f->s, 1) != 0)
         return -1;
-    put_stranger(&f->o, &f->o2, &f->s, STRANGER, 1, 8);
-    if (!cs_engine(&f->e, N_VIEWS, 60))
+    put_stranger(&f->o, &f->o2, &f->s, a, 1, 8);
+    if (b >= 0)
+        put_stranger(&f->o, &f->o3, &f->s, b, 1, 9);
+    if (!cs_engine(&f->e, n, 60))
         return -1;
-    /* the check needs every view's others solved: the first failing, it
-     * returns at once and the caller solves again as if it had not run */
     script_set(f, OTHERS_FAIL, 0, 0.0);
-    rectcal_calib_solve(f->e.calib, memset(&f->plain, 0, sizeof(f->plain)), f->o.views, N_VIEWS,
+    rectcal_calib_solve(f->e.calib, memset(&f->plain, 0, sizeof(f->plain)), f->o.views, n,
                         f->s.width, f->s.height, &p);
-    if (script.solves != 1)
-        return -1;
-    *state = f;
-    return 0;
+    return script.solves == 1 ? 0 : -1;
 }
+
+static int setup(void **state) { return setup_scene(state, 2001, N_VIEWS, STRANGER, -1); }
+static int setup_pair(void **state) { return setup_scene(state, 5008, N_PAIR, 1, 6); }
 
 static int teardown(void **state)
 {
@@ -189,6 +228,7 @@ static int teardown(void **state)
     cs_engine_free(&f->e);
     cs_free(&f->o);
     cs_free(&f->o2);
+    cs_free(&f->o3);
     free(f);
     return 0;
 }
@@ -200,7 +240,7 @@ static void solve(fixture_t *f, rectcal_result_t *r)
 {
     rectcal_calib_params_t p = rectcal_calib_params_default();
     memset(r, 0, sizeof(*r));
-    rectcal_calib_solve(f->e.calib, r, f->o.views, N_VIEWS, f->s.width, f->s.height, &p);
+    rectcal_calib_solve(f->e.calib, r, f->o.views, f->n, f->s.width, f->s.height, &p);
 }
 
 /* Nothing dropped, and the result is the one where the check did not run. */
@@ -364,6 +404,101 @@ static void the_rest_must_fit_at_the_local_noise(void **state)
     assert_int_equal(r.dropped_views, 1u << STRANGER);
 }
 
+/* ---- two views from elsewhere (drop_pair) ------------------------------------- */
+
+static uint32_t tried[8]; /* the pairs the control left out, in order */
+static int n_tried;
+
+/*
+ * The control: eight views, 1 and 6 through 1.8 times the focal length.
+ * No single view's others are clean (8 solves), so the pairs of the four
+ * views whose others fit best are left out (6 solves, one more to come
+ * back to the clean pair's rest unless it was last); only the rest of 1
+ * and 6 is clean, it misses each by more than drop_view_ratio, and both
+ * are dropped. Where the check cannot run: refused, the views disagreeing.
+ */
+static void the_pair_alone_is_dropped(void **state)
+{
+    fixture_t *f = *state;
+    rectcal_calib_params_t p = rectcal_calib_params_default();
+    rectcal_result_t r;
+    int k, at = -1;
+    assert_int_equal(f->plain.status, RECTCAL_ERR_UNDERDETERMINED);
+    assert_int_equal(f->plain.advice, RECTCAL_ADVICE_CHECK_VIEWS);
+    script_set(f, AS_IS, -1, 0.0);
+    solve(f, &r);
+    printf("unscripted: %d solves, %d measures, dropped %#x; the pairs tried", script.solves,
+           script.measures, r.dropped_views);
+    for (k = 0; k < script.n_pairs; k++) {
+        printf(" %#x", script.pairs[k]);
+        if (script.pairs[k] == PAIR && at < 0)
+            at = k;
+    }
+    printf("; misses %.1f, %.1f\n", script.ratio[1], script.ratio[6]);
+    assert_int_equal(r.status, RECTCAL_OK);
+    assert_int_equal(r.dropped_views, PAIR);
+    assert_true(script.n_pairs >= 6 && at >= 0);
+    assert_int_equal(script.solves, N_PAIR + 6 + (at == 5 ? 0 : 1));
+    assert_true(script.ratio[1] >= p.drop_view_ratio && script.ratio[6] >= p.drop_view_ratio);
+    for (n_tried = 0; n_tried < 6; n_tried++)
+        tried[n_tried] = script.pairs[n_tried];
+}
+
+/* Another pair's rest clean too (the first tried other than 1 and 6, and
+ * the last): which pair does not belong is not known, none is dropped. */
+static void two_clean_pairs_drop_nothing(void **state)
+{
+    fixture_t *f = *state;
+    rectcal_result_t r;
+    uint32_t other = tried[0] == PAIR ? tried[1] : tried[0];
+    assert_int_equal(n_tried, 6);
+    script_subset(f, OTHERS_CLEAN, other);
+    solve(f, &r);
+    assert_dropped_nothing(f, &r, "another pair's rest clean too");
+    script_subset(f, OTHERS_CLEAN, tried[5] == PAIR ? tried[4] : tried[5]);
+    solve(f, &r);
+    assert_dropped_nothing(f, &r, "the last pair's rest clean too");
+}
+
+/* A pair's rest unsolvable (the first tried, or 1 and 6's own): it
+ * might have been clean, none is dropped. */
+static void an_unsolvable_rest_drops_nothing(void **state)
+{
+    fixture_t *f = *state;
+    rectcal_result_t r;
+    script_subset(f, OTHERS_FAIL, tried[0] == PAIR ? tried[1] : tried[0]);
+    solve(f, &r);
+    assert_dropped_nothing(f, &r, "a pair's rest unsolvable");
+    script_subset(f, OTHERS_FAIL, PAIR);
+    solve(f, &r);
+    assert_dropped_nothing(f, &r, "the strangers' rest unsolvable");
+}
+
+/* One of the two missed by less than drop_view_ratio times the rest's
+ * noise (view 6, 0.9 Q): none is dropped; at 1.1 Q, both are. The rest
+ * must fit at 1.2 times the local noise: at 1.3, none is dropped. */
+static void each_of_the_pair_is_missed_by_the_rest(void **state)
+{
+    fixture_t *f = *state;
+    rectcal_calib_params_t p = rectcal_calib_params_default();
+    rectcal_result_t r;
+    script_set(f, MISSED_BY, 6, 0.9 * p.drop_view_ratio);
+    script.out = 0;
+    script.when = PAIR;
+    solve(f, &r);
+    assert_dropped_nothing(f, &r, "view 6 missed by 0.9 drop_view_ratio");
+    script_set(f, MISSED_BY, 6, 1.1 * p.drop_view_ratio);
+    script.out = 0;
+    script.when = PAIR;
+    solve(f, &r);
+    assert_int_equal(r.status, RECTCAL_OK);
+    assert_int_equal(r.dropped_views, PAIR);
+    script_subset(f, REST_AT, PAIR);
+    script.factor = 1.3;
+    solve(f, &r);
+    assert_dropped_nothing(f, &r, "the strangers' rest at 1.3 times the local noise");
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -374,5 +509,13 @@ int main(void)
         cmocka_unit_test(the_miss_must_be_large_and_alone),
         cmocka_unit_test(the_rest_must_fit_at_the_local_noise),
     };
-    return cmocka_run_group_tests(tests, setup, teardown);
+    const struct CMUnitTest pair_tests[] = {
+        cmocka_unit_test(the_pair_alone_is_dropped),
+        cmocka_unit_test(two_clean_pairs_drop_nothing),
+        cmocka_unit_test(an_unsolvable_rest_drops_nothing),
+        cmocka_unit_test(each_of_the_pair_is_missed_by_the_rest),
+    };
+    int failed = cmocka_run_group_tests_name("one view from elsewhere", tests, setup, teardown);
+    return failed + cmocka_run_group_tests_name("two views from elsewhere", pair_tests, setup_pair,
+                                                teardown);
 }
