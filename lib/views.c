@@ -840,7 +840,7 @@ NOINLINE void rectcal_views_jackknife(rectcal_calib_t *c, rectcal_result_t *resu
  * each): two strangers among 6 views, 14 of the 16 not dropped as a pair
  * refused so, the other 2 still answered with every view flagged; one
  * stranger among 5 or 6 views not dropped, 5 of 24; a screen keystoned
- * by 2-5% among 5 or 6 views, 35 of 40 (f 1-22% off when answered);
+ * by 2-5% among 5 or 6 views, 35 of 40 (f up to 22% off when answered);
  * sheets curled by 2-5% (f within about 6%), 1 of 40.
  */
 rectcal_status_t rectcal_views_refuse_disagreeing(rectcal_result_t *result, const jk_acc_t *acc,
