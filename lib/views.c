@@ -345,7 +345,7 @@ static void put_dropped_views(rectcal_result_t *result, const rectcal_calib_t *c
                               uint32_t dropped, const rectcal_view_result_t *vr)
 {
     int j, m, k;
-    for (j = m = k = 0; j < n_views; j++)
+    for (j = k = 0; j < n_views; j++)
         k += (int)((dropped >> j) & 1u);
     for (j = n_views - 1, m = n_views - k - 1; j >= 0; j--)
         if ((dropped >> j) & 1u)
@@ -515,6 +515,22 @@ static rectcal_status_t solve_without(rectcal_calib_t *c, rectcal_result_t *resu
     return rectcal_calib_solve_all(c, result, c->sub, m, width, height, p);
 }
 
+/* View j checked against result, the calibration of views without it
+ * (vr; c->left_out[j]: its rms, their noise, the ratio). */
+static rectcal_status_t measure_left_out(rectcal_calib_t *c, rectcal_view_result_t *vr,
+                                         const rectcal_view_t *views, int j,
+                                         const rectcal_result_t *result, int width, int height,
+                                         const rectcal_calib_params_t *p)
+{
+    rectcal_status_t st = rectcal_calib_check_view(c, vr, &views[j], result, width, height, p);
+    if (st != RECTCAL_OK || !(result->noise_px > 0.0))
+        return st != RECTCAL_OK ? st : RECTCAL_ERR_NO_SOLUTION;
+    c->left_out[j][0] = vr->rms_px;
+    c->left_out[j][1] = result->noise_px;
+    c->left_out[j][2] = vr->rms_px / result->noise_px;
+    return RECTCAL_OK;
+}
+
 /* Views whose pairs the check for two views from elsewhere tries: those
  * whose others fit best. */
 #define PAIR_CANDIDATES 4
@@ -564,21 +580,15 @@ static int drop_pair(rectcal_calib_t *c, rectcal_result_t *result, const rectcal
         }
     if (n_clean != 1 ||
         (last != pair &&
-         solve_without(c, result, views, n_views, pair, width, height, p) != RECTCAL_OK) ||
-        !(result->noise_px > 0.0))
+         solve_without(c, result, views, n_views, pair, width, height, p) != RECTCAL_OK))
         return 1;
-    for (i = k = 0; i < n_views; i++) {
-        if (!((pair >> i) & 1u))
-            continue;
-        if (rectcal_calib_check_view(c, &vr[k], &views[i], result, width, height, p) !=
-                RECTCAL_OK ||
-            !(vr[k].rms_px >= p->drop_view_ratio * result->noise_px))
-            return 1;
-        c->left_out[i][0] = vr[k].rms_px;
-        c->left_out[i][1] = result->noise_px;
-        c->left_out[i][2] = vr[k].rms_px / result->noise_px;
-        k++;
-    }
+    for (i = k = 0; i < n_views; i++)
+        if ((pair >> i) & 1u) {
+            if (measure_left_out(c, &vr[k], views, i, result, width, height, p) != RECTCAL_OK ||
+                !(c->left_out[i][2] >= p->drop_view_ratio))
+                return 1;
+            k++;
+        }
     put_dropped_views(result, c, n_views, pair, vr);
     return 0;
 }
@@ -642,12 +652,8 @@ NOINLINE int rectcal_views_drop_stranger(rectcal_calib_t *c, rectcal_result_t *r
         /* the others of every view must be measured, as in
          * rectcal_views_drop_view: one that could not be might be clean */
         if (solve_without(c, result, views, n_views, 1u << j, width, height, p) != RECTCAL_OK ||
-            rectcal_calib_check_view(c, vr, &views[j], result, width, height, p) != RECTCAL_OK ||
-            !(result->noise_px > 0.0))
+            measure_left_out(c, vr, views, j, result, width, height, p) != RECTCAL_OK)
             return 1;
-        c->left_out[j][0] = vr[0].rms_px;
-        c->left_out[j][1] = result->noise_px;
-        c->left_out[j][2] = vr[0].rms_px / result->noise_px;
         if (clean_rest(result, p)) {
             n_clean++;
             stranger = j;

@@ -21,7 +21,7 @@
 
 #include <string.h>
 
-#include "obs.h"
+#include "obs_set.h"
 #include "rectcal.h"
 
 #include "../../lib/calib_int.h"
@@ -72,41 +72,26 @@ static int setup(void **state)
     static const char *const refused[] = {"calibration6", "calibration8", "calibration12",
                                           "calibration19"};
     fixture_t *f = calloc(1, sizeof(*f));
-    char path[512];
-    obs_error_t err;
-    size_t size;
-    int v, s, k, maxp;
+    int v, k;
+    *state = f;
     if (!f)
         return -1;
-    snprintf(path, sizeof(path), "%s/udacity-lane-camcal/udacity-lane-camcal-all.obs",
-             testdata_dir());
-    obs_init(&f->obs);
-    if (obs_read_file(&f->obs, path, &err) != OBS_OK || f->obs.n_views != 16) {
-        fprintf(stderr, "%s: %s\n", path, err.message);
+    f->c = read_set(&f->obs, &f->mem, "udacity-lane-camcal", "all");
+    if (f->obs.n_views != 16)
         return -1;
-    }
-    maxp = obs_max_points_per_side(&f->obs);
-    size = rectcal_calib_size(f->obs.n_views, maxp);
-    f->mem = malloc(size);
-    if (!f->mem || !(f->c = rectcal_calib_init(f->mem, size, f->obs.n_views, maxp)))
-        return -1;
-    for (v = 0; v < f->obs.n_views; v++) {
-        f->cut[v] = f->obs.views[v];
-        for (s = 0; s < 4; s++) {
-            f->cut[v].pts[s] = f->obs.views[v].pts[s] + 2;
-            f->cut[v].n[s] = f->obs.views[v].n[s] - 2;
-        }
+    cut_side_ends(f->cut, &f->obs);
+    for (v = 0; v < f->obs.n_views; v++)
         for (k = 0; k < 4; k++)
             if (strcmp(f->obs.names[v], refused[k]) == 0)
                 f->four |= 1u << v;
-    }
-    *state = f;
     return 0;
 }
 
 static int teardown(void **state)
 {
     fixture_t *f = *state;
+    if (!f)
+        return 0;
     free(f->mem);
     obs_free(&f->obs);
     free(f);

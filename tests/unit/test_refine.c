@@ -1202,7 +1202,7 @@ static void a_view_from_another_camera_is_dropped(void **state)
 
 /* n views of scene_random (seed, 0.1 px, 60 points a side), views a and
  * b through 1.8 times the focal length (put_stranger: o2, o3 hold their
- * points), and an engine for them; cs_free the three and free e after. */
+ * points), and an engine for them (free_two_strangers after). */
 static void scene_two_strangers(scene_t *s, cs_obs_t *o, cs_obs_t *o2, cs_obs_t *o3,
                                 cs_engine_t *e, uint64_t seed, int n, int a, int b)
 {
@@ -1213,6 +1213,14 @@ static void scene_two_strangers(scene_t *s, cs_obs_t *o, cs_obs_t *o2, cs_obs_t 
     put_stranger(o, o2, s, a, 1, 8);
     put_stranger(o, o3, s, b, 1, 9);
     assert_non_null(cs_engine(e, n, 60));
+}
+
+static void free_two_strangers(cs_obs_t *o, cs_obs_t *o2, cs_obs_t *o3, cs_engine_t *e)
+{
+    cs_engine_free(e);
+    cs_free(o);
+    cs_free(o2);
+    cs_free(o3);
 }
 
 /*
@@ -1263,10 +1271,7 @@ static void two_views_from_elsewhere_are_dropped(void **state)
            r.cam.fx, 100.0 * (r.cam.fx - s.cam.fx) / s.cam.fx, r.inconsistent_views);
     assert_true(fabs(r.cam.fx - s.cam.fx) > 0.05 * s.cam.fx);
     assert_int_equal(r.inconsistent_views, 0xff);
-    cs_engine_free(&e);
-    cs_free(&o);
-    cs_free(&o2);
-    cs_free(&o3);
+    free_two_strangers(&o, &o2, &o3, &e);
 }
 
 /*
@@ -1330,10 +1335,7 @@ static void views_that_disagree_beyond_the_limit_are_refused(void **state)
     assert_status(rectcal_calib_solve(e.calib, &forced, o.views, 7, s.width, s.height, &p),
                   RECTCAL_OK);
     assert_false(forced.warnings & (1u << RECTCAL_WARN_FORCED));
-    cs_engine_free(&e);
-    cs_free(&o);
-    cs_free(&o2);
-    cs_free(&o3);
+    free_two_strangers(&o, &o2, &o3, &e);
 }
 
 /*

@@ -56,7 +56,7 @@
 #include <string.h>
 
 #include "json.h"
-#include "obs.h"
+#include "obs_set.h"
 #include "rectcal.h"
 #include "scene.h"
 
@@ -94,29 +94,6 @@ typedef struct {
     char dropped[64];           /* the views the leave-one-view-out check dropped */
     char flagged[512];          /* the views the target test flags, with their excess */
 } run_t;
-
-/* Solves tests/data/<set>/<set>-<which>.obs. */
-/* tests/data/<set>/<set>-<which>.obs into obs, and an engine sized for it
- * in *mem (the caller frees both). */
-static rectcal_calib_t *read_set(obs_set_t *obs, void **mem, const char *set, const char *which)
-{
-    char path[512];
-    obs_error_t err;
-    rectcal_calib_t *c;
-    size_t size;
-    int maxp;
-    snprintf(path, sizeof(path), "%s/%s/%s-%s.obs", testdata_dir(), set, set, which);
-    obs_init(obs);
-    if (obs_read_file(obs, path, &err) != OBS_OK)
-        fail_msg("%s", err.message);
-    maxp = obs_max_points_per_side(obs);
-    size = rectcal_calib_size(obs->n_views, maxp);
-    *mem = malloc(size);
-    assert_non_null(*mem);
-    c = rectcal_calib_init(*mem, size, obs->n_views, maxp);
-    assert_non_null(c);
-    return c;
-}
 
 /* "name (value), ..." of the views in mask, value[i] beside view i. */
 static void list_views(char *buf, size_t size, const obs_set_t *obs, uint32_t mask,
@@ -951,15 +928,11 @@ static void a_set_the_paper_cannot_start_is_joined_from_a_refined_subset(void **
     void *mem;
     rectcal_calib_t *c = read_set(&obs, &mem, "udacity-lane-camcal", "all");
     uint32_t want = 0;
-    int v, s, k;
+    int v, k;
     (void)state;
     assert_true(obs.n_views == 16);
+    cut_side_ends(cut, &obs);
     for (v = 0; v < obs.n_views; v++) {
-        cut[v] = obs.views[v];
-        for (s = 0; s < 4; s++) {
-            cut[v].pts[s] = obs.views[v].pts[s] + 2;
-            cut[v].n[s] = obs.views[v].n[s] - 2;
-        }
         for (k = 0; k < 4; k++)
             if (strcmp(obs.names[v], joined[k]) == 0)
                 want |= 1u << v;

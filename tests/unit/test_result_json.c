@@ -239,22 +239,31 @@ static void the_jackknife_sigma_sits_beside_the_jacobian_one(void **state)
     free(text);
 }
 
+/* ok_result() refused as underdetermined by the refinement, sigma(fx)
+ * sigma_fx, fx the weakest parameter (its numbers kept, as rectcald's
+ * session and the refusal of views that disagree keep them). */
+static rectcal_result_t underdetermined_result(double sigma_fx)
+{
+    rectcal_result_t r = ok_result();
+    r.status = RECTCAL_ERR_UNDERDETERMINED;
+    r.method = RECTCAL_METHOD_REFINED;
+    r.has_sigma = 1;
+    r.sigma.fx = sigma_fx;
+    r.rel_sigma[RECTCAL_PARAM_FX] = sigma_fx / r.cam.fx;
+    r.weakest = RECTCAL_PARAM_FX;
+    return r;
+}
+
 /* An underdetermined result that kept its numbers (rectcald's session
  * when the views' jackknife keeps target_sigma_f unmet at max_views)
  * names the larger sigma of f, the jackknife's, in its message. */
 static void underdetermined_names_the_sigma_that_decided(void **state)
 {
-    rectcal_result_t r = ok_result();
+    rectcal_result_t r = underdetermined_result(0.5);
     result_json_info_t info = {640, 480, NAMES, 3, NULL, NULL, NULL, 0.0, NULL, 0, 0};
     char *text;
     json_value_t *j;
     (void)state;
-    r.status = RECTCAL_ERR_UNDERDETERMINED;
-    r.method = RECTCAL_METHOD_REFINED;
-    r.has_sigma = 1;
-    r.sigma.fx = 0.5;
-    r.rel_sigma[RECTCAL_PARAM_FX] = 0.5 / r.cam.fx;
-    r.weakest = RECTCAL_PARAM_FX;
     text = to_json(&r, &info);
     j = parse_or_fail(text);
     assert_non_null(strstr(str(j, "message"), "uncertain by 0.093% (1 sigma), above"));
@@ -277,21 +286,15 @@ static void underdetermined_names_the_sigma_that_decided(void **state)
 static void disagreeing_views_are_named_with_the_spread(void **state)
 {
     static const char *const omitted[] = {"fx", "fy", "u0", "v0", "k", "sigma", NULL};
-    rectcal_result_t r = ok_result();
+    rectcal_result_t r = underdetermined_result(2.0);
     result_json_info_t info = {640, 480, NAMES, 3, NULL, NULL, NULL, 0.0, NULL, 0, 0};
     const json_value_t *flagged;
     char *text;
     json_value_t *j;
     (void)state;
-    r.status = RECTCAL_ERR_UNDERDETERMINED;
-    r.method = RECTCAL_METHOD_REFINED;
-    r.has_sigma = 1;
-    r.sigma.fx = 2.0;
-    r.rel_sigma[RECTCAL_PARAM_FX] = 2.0 / r.cam.fx;
     r.has_jackknife = 1;
     r.sigma_jackknife.fx = 40.0;
     r.inconsistent_views = 0x5;
-    r.weakest = RECTCAL_PARAM_FX;
     r.advice = RECTCAL_ADVICE_CHECK_VIEWS;
     text = to_json(&r, &info);
     j = parse_or_fail(text);
